@@ -1,0 +1,44 @@
+cmake_minimum_required(VERSION 3.25)
+project(aibo_learn VERSION 0.1.0 LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE)
+  set(CMAKE_BUILD_TYPE RelWithDebInfo CACHE STRING "Build type" FORCE)
+endif()
+
+find_program(CCACHE_PROGRAM ccache)
+if(CCACHE_PROGRAM)
+  set(CMAKE_CXX_COMPILER_LAUNCHER "${CCACHE_PROGRAM}")
+endif()
+
+option(AIBO_BUILD_TESTS "Build the GoogleTest suites" ON)
+option(AIBO_BUILD_BENCH "Build the benchmarks under bench/" ON)
+
+# Warnings apply to our own targets only (generated protobuf code is exempt).
+set(AIBO_WARNINGS -Wall -Wextra -Wpedantic)
+
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+find_package(Threads REQUIRED)
+
+add_subdirectory(common)
+add_subdirectory(server/learning)
+# Modules are added as they exist, in dependency order.
+foreach(module proto storage server rcode_bridge clients)
+  if(EXISTS ${PROJECT_SOURCE_DIR}/${module}/CMakeLists.txt)
+    add_subdirectory(${module})
+  endif()
+endforeach()
+
+if(AIBO_BUILD_TESTS)
+  enable_testing()
+  find_package(GTest REQUIRED)
+  include(GoogleTest)
+  add_subdirectory(tests)
+endif()
+if(AIBO_BUILD_BENCH)
+  add_subdirectory(bench)
+endif()
+add_subdirectory(experiments)

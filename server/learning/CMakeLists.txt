@@ -1,0 +1,18 @@
+# The learning core: state, Q-table, traces, Q(lambda)/SARSA(lambda), policies,
+# the reward model. No I/O; depends on the standard library (and Eigen, later,
+# for RBF generalization).
+add_library(aibo_learning
+  actions.cc
+  discretizer.cc
+  eligibility_traces.cc
+  learner_config.cc
+  policy.cc
+  preference_learner.cc
+  q_table.cc
+  reward_model.cc
+  state_space.cc
+  td_learner.cc
+)
+target_link_libraries(aibo_learning PUBLIC aibo_common)
+target_include_directories(aibo_learning PUBLIC ${PROJECT_SOURCE_DIR})
+target_compile_options(aibo_learning PRIVATE ${AIBO_WARNINGS})

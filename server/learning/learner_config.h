@@ -1,0 +1,71 @@
+// LearnerConfig: everything that defines a learner - its state space, algorithm,
+// policy and reward model - and the factory that builds one.
+//
+// ValidateConfig names the offending field; MakeLearner refuses an invalid config.
+#ifndef AIBO_SERVER_LEARNING_LEARNER_CONFIG_H_
+#define AIBO_SERVER_LEARNING_LEARNER_CONFIG_H_
+
+#include <cstdint>
+#include <memory>
+#include <string_view>
+#include <vector>
+
+#include "common/status.h"
+#include "server/learning/actions.h"
+#include "server/learning/clock.h"
+#include "server/learning/eligibility_traces.h"
+#include "server/learning/learner.h"
+#include "server/learning/policy.h"
+#include "server/learning/reward_model.h"
+#include "server/learning/state_space.h"
+
+namespace aibo::learning {
+
+enum class Algorithm : uint8_t { kWatkinsQ = 0, kSarsa = 1 };
+std::string_view AlgorithmName(Algorithm algorithm);
+StatusOr<Algorithm> AlgorithmFromName(std::string_view name);
+
+// Which learner: ours, or the context-free preference baseline (what the thesis
+// describes AIBO Explorer doing).
+enum class LearnerKind : uint8_t { kTd = 0, kPreference = 1 };
+
+struct TdParams {
+  Algorithm algorithm = Algorithm::kWatkinsQ;
+  double alpha = 0.3;   // learning rate
+  double gamma = 0.95;  // discount
+  double lambda = 0.9;  // trace decay
+  TraceOptions traces;
+  int instant_replays = 1;  // replays of a taught transition (0 disables)
+  float initial_q = 0.0f;
+};
+
+struct PreferenceParams {
+  double step = 0.5;  // weight change per praise or scolding
+};
+
+struct LearnerConfig {
+  LearnerKind kind = LearnerKind::kTd;
+  std::vector<SensorSpec> sensors;
+  ActionSet actions;
+  int memory_length = 3;
+  TdParams td;
+  PolicyParams policy;
+  RewardOptions reward;
+  PreferenceParams preference;
+};
+
+// OK, or INVALID_ARGUMENT naming the field: "td.alpha must be in (0, 1], got 1.5".
+Status ValidateConfig(const LearnerConfig& config);
+
+struct LearnerOptions {
+  uint64_t seed = 1;
+  const Clock* clock = nullptr;  // not owned; null stamps transitions with 0
+  size_t reserve_states = 0;     // Q-table capacity to allocate up front
+};
+
+StatusOr<std::unique_ptr<Learner>> MakeLearner(const LearnerConfig& config,
+                                               const LearnerOptions& options);
+
+}  // namespace aibo::learning
+
+#endif  // AIBO_SERVER_LEARNING_LEARNER_CONFIG_H_

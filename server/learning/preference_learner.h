@@ -1,0 +1,74 @@
+// PreferenceLearner: the baseline. A context-free weight per action, raised
+// when the last action is praised and lowered when it is scolded, sampled by
+// softmax - what the thesis (section 1.3.1) observed AIBO Explorer doing. It has
+// no state, no memory and no reward model, so it cannot learn sequences; it is
+// here so experiments can show that side by side. Same event contract as every
+// Learner. Not thread-safe.
+#ifndef AIBO_SERVER_LEARNING_PREFERENCE_LEARNER_H_
+#define AIBO_SERVER_LEARNING_PREFERENCE_LEARNER_H_
+
+#include <vector>
+
+#include "server/learning/learner.h"
+#include "server/learning/learner_config.h"
+
+namespace aibo::learning {
+
+class PreferenceLearner final : public Learner {
+ public:
+  PreferenceLearner(StateSpace space, const LearnerConfig& config, const LearnerOptions& options);
+
+  const StateSpace& state_space() const override { return space_; }
+  using Learner::Observe;
+  StatusOr<StepResult> Observe(std::span<const double> raw) override;
+  Status ChooseInto(Choice* choice) override;
+  Status ProposeInto(Choice* choice) override;
+  Status Act(ActionId action, ActionSource source) override;
+  StatusOr<FeedbackResult> Praise() override { return Feedback(true); }
+  StatusOr<FeedbackResult> Scold() override { return Feedback(false); }
+  void EndEpisode(Outcome outcome = Outcome::kAborted) override;
+  void Interrupt() override { pending_ = false; }
+  Status RemoveRewardEntry(uint64_t id) override { return reward_.Remove(id); }
+  const RewardModel& reward_model() const override { return reward_; }
+  StatusOr<std::vector<float>> QValues() const override { return weights_; }
+  StatusOr<std::vector<float>> QValues(std::span<const double> raw,
+                                       std::span<const ActionId> memory) override;
+  StatusOr<Explanation> Explain() override;
+  StatusOr<Explanation> Explain(std::span<const double> raw,
+                                std::span<const ActionId> memory) override;
+  std::string SaveState() const override;
+  Status LoadState(std::string_view bytes) override;
+  uint64_t Fingerprint() const override;
+  const QTable* q_table() const override { return nullptr; }
+  bool has_state() const override { return has_state_; }
+  StateKey current_state() const override { return current_; }
+  bool action_pending() const override { return pending_; }
+  uint64_t episode() const override { return episode_; }
+  uint32_t step() const override { return step_; }
+
+  const std::vector<float>& weights() const { return weights_; }
+
+ private:
+  StatusOr<FeedbackResult> Feedback(bool positive);
+  Explanation MakeExplanation() const;
+
+  StateSpace space_;
+  PolicyParams policy_;
+  PreferenceParams params_;
+  RewardModel reward_;  // stays empty: the baseline keeps no reward states
+  Rng rng_;
+  const Clock* clock_;
+  std::vector<float> weights_;
+  uint64_t episode_ = 1;
+  uint32_t step_ = 0;
+  bool has_state_ = false;
+  StateKey current_ = 0;
+  bool pending_ = false;
+  int pending_action_ = 0;
+  ActionSource pending_source_ = ActionSource::kPolicy;
+  int last_action_ = -1;  // the action praise or scolding applies to
+};
+
+}  // namespace aibo::learning
+
+#endif  // AIBO_SERVER_LEARNING_PREFERENCE_LEARNER_H_

@@ -1,0 +1,139 @@
+// RewardModel: the reward function, learnt from the person (thesis section 3.5).
+//
+// Three kinds of reward states: remote-control states (reached after a person's
+// command; +r_rc from then on), positive final states (praise; +1) and negative
+// final states (scolding; -1). Final states end the episode. A look-up checks
+// finals before remote-control states and negative before positive.
+// Beyond the thesis, by configuration:
+//  - final feedback can be keyed on the transition (previous state, action,
+//    state) rather than the state alone, so "sat down without the ball" and "sat
+//    down with the ball" are different entries (the failure of Andy's test);
+//  - every entry counts its positive and negative evidence, and with
+//    `resolve_by_evidence` a state recorded both ways is decided by the counts
+//    (ties go to negative) instead of by negative precedence alone;
+//  - every entry has a stable id and can be listed and removed.
+// Ids are assigned in recording order, so replaying the same events rebuilds the
+// same model. Not thread-safe: owned by one learner.
+#ifndef AIBO_SERVER_LEARNING_REWARD_MODEL_H_
+#define AIBO_SERVER_LEARNING_REWARD_MODEL_H_
+
+#include <cstdint>
+#include <optional>
+#include <string_view>
+#include <unordered_map>
+#include <vector>
+
+#include "common/status.h"
+#include "server/learning/detail/bytes.h"
+#include "server/learning/q_table.h"
+
+namespace aibo::learning {
+
+enum class RewardKind : uint8_t {
+  kNone = 0,
+  kRemoteControl = 1,
+  kPositiveFinal = 2,
+  kNegativeFinal = 3,
+};
+std::string_view RewardKindName(RewardKind kind);
+
+enum class FinalKey : uint8_t { kState = 0, kTransition = 1 };
+
+struct RewardOptions {
+  double remote_control_reward = 0.2;  // r_rc; the thesis used 0.1, then 0.2
+  double positive_reward = 1.0;
+  double negative_reward = -1.0;
+  FinalKey final_key = FinalKey::kState;
+  bool resolve_by_evidence = false;
+};
+
+struct Reward {
+  double value = 0.0;
+  RewardKind kind = RewardKind::kNone;
+  bool final() const {
+    return kind == RewardKind::kPositiveFinal || kind == RewardKind::kNegativeFinal;
+  }
+};
+
+// The transition a reward is looked up for. `has_previous` is false for the
+// first state of an episode (no action led to it).
+struct TransitionKey {
+  bool has_previous = false;
+  StateKey previous = 0;
+  int action = -1;  // action column index
+  StateKey state = 0;
+};
+
+struct RewardEntry {
+  uint64_t id = 0;
+  // kRemoteControl, or the entry's current verdict for a final entry.
+  RewardKind kind = RewardKind::kNone;
+  bool keyed_on_transition = false;
+  TransitionKey key;           // only .state is meaningful unless keyed_on_transition
+  uint32_t remote_control = 0;  // times reached by a person's command
+  uint32_t positive = 0;        // praise evidence
+  uint32_t negative = 0;        // scolding evidence
+};
+
+class RewardModel {
+ public:
+  explicit RewardModel(RewardOptions options = {}) : options_(options) {}
+
+  const RewardOptions& options() const { return options_; }
+  // Changes r_rc and the final rewards; keying changes are refused by the
+  // learner's configuration check, not here.
+  void set_options(const RewardOptions& options) { options_ = options; }
+
+  // The reward for reaching t.state by t.action from t.previous.
+  Reward Lookup(const TransitionKey& t) const;
+
+  // Records that a person's command led to t.state. Returns the entry id.
+  uint64_t RecordRemoteControl(StateKey state);
+  // Records praise (positive) or scolding (negative) of t. Returns the entry id.
+  uint64_t RecordFinal(const TransitionKey& t, bool positive);
+
+  // NOT_FOUND when no entry has the id.
+  Status Remove(uint64_t id);
+  std::vector<RewardEntry> List() const;
+  // Entries that involve `state` (as the state reached or as the previous state).
+  std::vector<RewardEntry> EntriesFor(StateKey state) const;
+
+  size_t num_remote_control() const { return rc_.size(); }
+  // Final entries whose current verdict is positive / negative.
+  size_t num_positive() const;
+  size_t num_negative() const;
+  size_t size() const { return rc_.size() + finals_.size(); }
+  void Clear();
+
+  // Entries, counts and the id counter (not the options) to bytes and back.
+  void Save(detail::ByteWriter* out) const;
+  // False (model cleared) when the bytes end early.
+  bool Load(detail::ByteReader* in);
+  // Order-independent hash of every entry.
+  uint64_t Fingerprint() const;
+
+ private:
+  struct FinalCounts {
+    uint64_t id;
+    TransitionKey key;
+    uint32_t positive = 0;
+    uint32_t negative = 0;
+  };
+  struct RcCounts {
+    uint64_t id;
+    uint32_t count = 0;
+  };
+  RewardKind Verdict(const FinalCounts& c) const;
+  uint64_t FinalHash(const TransitionKey& t) const;
+  RewardEntry ToEntry(const FinalCounts& c) const;
+
+  RewardOptions options_;
+  uint64_t next_id_ = 1;
+  std::unordered_map<StateKey, RcCounts> rc_;
+  // Keyed by a hash of the (state or transition) key; the stored key is compared.
+  std::unordered_multimap<uint64_t, FinalCounts> finals_;
+};
+
+}  // namespace aibo::learning
+
+#endif  // AIBO_SERVER_LEARNING_REWARD_MODEL_H_

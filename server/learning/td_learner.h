@@ -1,0 +1,115 @@
+// TdLearner: the thesis's learner - a sparse Q-table learnt online by Watkins
+// Q(lambda) (Figure 7 with traces) or SARSA(lambda) (Figure 9), a softmax policy,
+// a reward model learnt from the person, and instant learning.
+//
+// Watkins Q(lambda) cuts the traces when the action taken was not greedy in its
+// state, whoever chose it (a person's override included). SARSA(lambda) needs
+// the next action, so its update for a transition waits until that action is
+// committed (or the episode ends). Instant learning replays a person-caused
+// transition `instant_replays` times as one-step updates right after learning it.
+// See learner.h for the event contract. Not thread-safe.
+#ifndef AIBO_SERVER_LEARNING_TD_LEARNER_H_
+#define AIBO_SERVER_LEARNING_TD_LEARNER_H_
+
+#include <vector>
+
+#include "server/learning/learner.h"
+#include "server/learning/learner_config.h"
+
+namespace aibo::learning {
+
+class TdLearner final : public Learner {
+ public:
+  // REQUIRES: config passed ValidateConfig; space built from it.
+  TdLearner(StateSpace space, const LearnerConfig& config, const LearnerOptions& options);
+
+  const StateSpace& state_space() const override { return space_; }
+  using Learner::Observe;
+  StatusOr<StepResult> Observe(std::span<const double> raw) override;
+  Status ChooseInto(Choice* choice) override;
+  Status ProposeInto(Choice* choice) override;
+  Status Act(ActionId action, ActionSource source) override;
+  StatusOr<FeedbackResult> Praise() override { return Feedback(true); }
+  StatusOr<FeedbackResult> Scold() override { return Feedback(false); }
+  void EndEpisode(Outcome outcome = Outcome::kAborted) override;
+  void Interrupt() override;
+  Status RemoveRewardEntry(uint64_t id) override { return reward_.Remove(id); }
+  const RewardModel& reward_model() const override { return reward_; }
+  StatusOr<std::vector<float>> QValues() const override;
+  StatusOr<std::vector<float>> QValues(std::span<const double> raw,
+                                       std::span<const ActionId> memory) override;
+  StatusOr<Explanation> Explain() override;
+  StatusOr<Explanation> Explain(std::span<const double> raw,
+                                std::span<const ActionId> memory) override;
+  std::string SaveState() const override;
+  Status LoadState(std::string_view bytes) override;
+  uint64_t Fingerprint() const override;
+  const QTable* q_table() const override { return &q_; }
+  bool has_state() const override { return has_state_; }
+  StateKey current_state() const override { return current_; }
+  bool action_pending() const override { return pending_.active; }
+  uint64_t episode() const override { return episode_; }
+  uint32_t step() const override { return step_; }
+
+  const EligibilityTraces& traces() const { return traces_; }
+  const TdParams& params() const { return params_; }
+  // Live parameter changes (alpha, gamma, lambda, beta, r_rc...); the state
+  // space and action set cannot change on a live learner.
+  Status SetParams(const TdParams& td, const PolicyParams& policy, const RewardOptions& reward);
+
+ private:
+  struct Pending {  // an action committed and not yet observed
+    bool active = false;
+    int action = 0;
+    ActionSource source = ActionSource::kPolicy;
+    bool greedy = true;
+    StateKey from = 0;
+    ShortTermMemory memory_before;
+  };
+  struct Last {  // the transition that led to the current state
+    bool valid = false;
+    StateKey previous = 0;
+    int action = 0;
+    ActionSource source = ActionSource::kPolicy;
+    double target = 0;       // the target its update used (for corrections)
+    bool applied = false;    // false while a SARSA update waits for the next action
+    double reward = 0;
+    float decay = 0;         // trace decay its (deferred) update applies
+  };
+
+  StatusOr<FeedbackResult> Feedback(bool positive);
+  double MaxQ(StateKey s) const;
+  double QAt(StateKey s, int action) const;
+  // One TD update of (s, a) towards target through the traces.
+  double Update(StateKey s, int action, double target, float decay);
+  // Instant learning: one-step replays of (s, a) -> target.
+  void Replay(StateKey s, int action, const Reward& reward, StateKey next);
+  void RowOrInitial(StateKey s, std::span<float> out) const;
+  StatusOr<StateKey> KeyFor(std::span<const double> raw, std::span<const ActionId> memory,
+                            std::vector<int>* bins);
+  Explanation MakeExplanation(StateKey key, std::span<const int> bins,
+                              const ShortTermMemory& memory) const;
+  int64_t Now() const { return clock_ ? clock_->NowMicros() : 0; }
+
+  StateSpace space_;
+  TdParams params_;
+  PolicyParams policy_;
+  RewardModel reward_;
+  QTable q_;
+  EligibilityTraces traces_;
+  Rng rng_;
+  const Clock* clock_;
+
+  uint64_t episode_ = 1;
+  uint32_t step_ = 0;
+  bool has_state_ = false;
+  StateKey current_ = 0;
+  std::vector<int> bins_;
+  ShortTermMemory memory_;
+  Pending pending_;
+  Last last_;
+};
+
+}  // namespace aibo::learning
+
+#endif  // AIBO_SERVER_LEARNING_TD_LEARNER_H_
