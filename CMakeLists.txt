@@ -25,9 +25,11 @@ find_package(Threads REQUIRED)
 
 add_subdirectory(common)
 add_subdirectory(server/learning)
-# Modules are added as they exist, in dependency order.
+# Modules are added as they exist, in dependency order. AIBO_SKIP_MODULES leaves
+# some out (e.g. to build the learning core alone).
+set(AIBO_SKIP_MODULES "" CACHE STRING "Top-level modules not to build")
 foreach(module proto storage server rcode_bridge clients)
-  if(EXISTS ${PROJECT_SOURCE_DIR}/${module}/CMakeLists.txt)
+  if(EXISTS ${PROJECT_SOURCE_DIR}/${module}/CMakeLists.txt AND NOT module IN_LIST AIBO_SKIP_MODULES)
     add_subdirectory(${module})
   endif()
 endforeach()

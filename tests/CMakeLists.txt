@@ -9,7 +9,7 @@ function(aibo_add_test_binary name)
 endfunction()
 
 foreach(dir learning storage server rcode_bridge clients integration experiments)
-  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${dir}/CMakeLists.txt)
+  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${dir}/CMakeLists.txt AND NOT dir IN_LIST AIBO_SKIP_MODULES)
     add_subdirectory(${dir})
   endif()
 endforeach()

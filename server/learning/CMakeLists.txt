@@ -12,6 +12,7 @@ add_library(aibo_learning
   reward_model.cc
   state_space.cc
   td_learner.cc
+  thesis_settings.cc
 )
 target_link_libraries(aibo_learning PUBLIC aibo_common)
 target_include_directories(aibo_learning PUBLIC ${PROJECT_SOURCE_DIR})

@@ -32,13 +32,15 @@ StatusOr<Discretizer> Discretizer::EqualWidth(double min, double max, int bins) 
   return d;
 }
 
-StatusOr<Discretizer> Discretizer::Edges(double min, double max, std::vector<double> edges) {
+StatusOr<Discretizer> Discretizer::Edges(double min, double max,
+                                         std::vector<double> edges) {
   AIBO_RETURN_IF_ERROR(CheckRange(min, max));
   double previous = min;
   for (double e : edges) {
     if (!std::isfinite(e) || e <= previous || e > max) {
       std::ostringstream m;
-      m << "edge " << e << " must be finite, above " << previous << " and at most " << max;
+      m << "edge " << e << " must be finite, above " << previous << " and at most "
+        << max;
       return InvalidArgumentError(m.str());
     }
     previous = e;
@@ -94,7 +96,8 @@ StatusOr<Discretizer> Discretizer::Quantile(std::span<const double> samples, dou
 StatusOr<Discretizer> Discretizer::ValueMap(std::vector<std::pair<int, int>> map,
                                             int default_class, int classes) {
   if (classes < 1 || classes > 1 << 16) {
-    return InvalidArgumentError("classes must be in 1..65536, got " + std::to_string(classes));
+    return InvalidArgumentError("classes must be in 1..65536, got " +
+                                std::to_string(classes));
   }
   if (default_class < 0 || default_class >= classes) {
     return InvalidArgumentError("default class " + std::to_string(default_class) +
@@ -103,9 +106,9 @@ StatusOr<Discretizer> Discretizer::ValueMap(std::vector<std::pair<int, int>> map
   std::sort(map.begin(), map.end());
   for (size_t i = 0; i < map.size(); ++i) {
     if (map[i].second < 0 || map[i].second >= classes) {
-      return InvalidArgumentError("value " + std::to_string(map[i].first) + " maps to class " +
-                                  std::to_string(map[i].second) + ", outside 0.." +
-                                  std::to_string(classes - 1));
+      return InvalidArgumentError("value " + std::to_string(map[i].first) +
+                                  " maps to class " + std::to_string(map[i].second) +
+                                  ", outside 0.." + std::to_string(classes - 1));
     }
     if (i > 0 && map[i].first == map[i - 1].first) {
       return InvalidArgumentError("value " + std::to_string(map[i].first) +
@@ -125,7 +128,8 @@ StatusOr<Discretizer> Discretizer::ValueMap(std::vector<std::pair<int, int>> map
 StatusOr<Discretizer> Discretizer::Integer(int min, int max) {
   if (min > max || static_cast<int64_t>(max) - min >= (1 << 16)) {
     return InvalidArgumentError("integer range [" + std::to_string(min) + ", " +
-                                std::to_string(max) + "] must be non-empty and < 65536 wide");
+                                std::to_string(max) +
+                                "] must be non-empty and < 65536 wide");
   }
   Discretizer d;
   d.kind_ = Kind::kInteger;
@@ -139,8 +143,10 @@ int Discretizer::Bin(double value, bool* clamped) const {
   if (kind_ == Kind::kValueMap) {
     *clamped = false;
     const int v = static_cast<int>(std::lround(value));
-    auto it = std::lower_bound(map_.begin(), map_.end(), std::pair<int, int>(v, -1 << 30));
-    if (it != map_.end() && it->first == v && static_cast<double>(v) == value) return it->second;
+    auto it =
+        std::lower_bound(map_.begin(), map_.end(), std::pair<int, int>(v, -1 << 30));
+    if (it != map_.end() && it->first == v && static_cast<double>(v) == value)
+      return it->second;
     return default_class_;
   }
   *clamped = value < min_ || value > max_;
@@ -155,7 +161,8 @@ int Discretizer::Bin(double value, bool* clamped) const {
       break;
     case Kind::kEdges:
     case Kind::kQuantile:
-      bin = static_cast<int>(std::upper_bound(edges_.begin(), edges_.end(), v) - edges_.begin());
+      bin = static_cast<int>(std::upper_bound(edges_.begin(), edges_.end(), v) -
+                             edges_.begin());
       break;
     case Kind::kInteger:
       bin = static_cast<int>(std::lround(v - min_));

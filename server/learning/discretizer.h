@@ -34,12 +34,12 @@ class Discretizer {
   // Edges at the 1/bins, 2/bins, ... quantiles of `samples` (values outside
   // [min, max] are clamped first); repeated edges are merged, so fewer bins may
   // result. INVALID_ARGUMENT on no samples or a NaN sample.
-  static StatusOr<Discretizer> Quantile(std::span<const double> samples, double min, double max,
-                                        int bins);
+  static StatusOr<Discretizer> Quantile(std::span<const double> samples, double min,
+                                        double max, int bins);
   // Exact integer values map to classes; everything else is `default_class`.
   // Classes are 0..classes-1.
-  static StatusOr<Discretizer> ValueMap(std::vector<std::pair<int, int>> map, int default_class,
-                                        int classes);
+  static StatusOr<Discretizer> ValueMap(std::vector<std::pair<int, int>> map,
+                                        int default_class, int classes);
   // One bin per integer in [min, max]; values are rounded to the nearest integer.
   static StatusOr<Discretizer> Integer(int min, int max);
 
@@ -54,9 +54,7 @@ class Discretizer {
   int default_class() const { return default_class_; }
   // True for kinds that order their bins along a continuous axis, so that
   // neighbouring bins are similar (RBF generalization blends only these).
-  bool continuous() const {
-    return kind_ != Kind::kValueMap && kind_ != Kind::kInteger;
-  }
+  bool continuous() const { return kind_ != Kind::kValueMap && kind_ != Kind::kInteger; }
 
   // The bin of `value`. Sets *clamped when value lay outside [min, max].
   // REQUIRES: value is not NaN (StateSpace checks and names the sensor).
@@ -67,8 +65,9 @@ class Discretizer {
   std::string Describe() const;
 
   friend bool operator==(const Discretizer& a, const Discretizer& b) {
-    return a.kind_ == b.kind_ && a.min_ == b.min_ && a.max_ == b.max_ && a.radix_ == b.radix_ &&
-           a.edges_ == b.edges_ && a.map_ == b.map_ && a.default_class_ == b.default_class_;
+    return a.kind_ == b.kind_ && a.min_ == b.min_ && a.max_ == b.max_ &&
+           a.radix_ == b.radix_ && a.edges_ == b.edges_ && a.map_ == b.map_ &&
+           a.default_class_ == b.default_class_;
   }
 
  private:

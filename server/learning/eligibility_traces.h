@@ -50,7 +50,8 @@ class EligibilityTraces {
   // cut them after a non-greedy action), drops those below the threshold, marks
   // (key, action) visited, then adds step * e to Q for every live entry.
   // `row` is table->FindOrInsert(key). Returns the live entry count.
-  size_t Step(QTable* table, StateKey key, float* row, int action, float decay, float step);
+  size_t Step(QTable* table, StateKey key, float* row, int action, float decay,
+              float step);
 
   // Adds step * e to Q for every live entry, traces unchanged (a correction
   // through the traces of the last Step).

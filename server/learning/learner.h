@@ -43,7 +43,7 @@ std::string_view OutcomeName(Outcome outcome);
 
 struct Choice {
   ActionId action = ActionId::kDoNothing;
-  int index = 0;                    // column in the action set
+  int index = 0;                     // column in the action set
   std::vector<float> probabilities;  // per enabled action, as chosen with
   bool greedy = false;
 };
@@ -52,7 +52,7 @@ struct Choice {
 struct StepResult {
   bool transition = false;  // false: the frame only set the episode's start state
   uint64_t episode = 0;
-  uint32_t step = 0;        // transitions so far in this episode
+  uint32_t step = 0;  // transitions so far in this episode
   StateKey previous = 0;
   StateKey state = 0;
   ActionId action = ActionId::kDoNothing;
@@ -68,9 +68,9 @@ struct StepResult {
 // What praise or scolding did.
 struct FeedbackResult {
   uint64_t episode = 0;
-  StateKey state = 0;          // the state judged (the current state)
-  uint64_t reward_entry = 0;   // id of the final entry recorded
-  Reward reward;               // the model's verdict after recording
+  StateKey state = 0;              // the state judged (the current state)
+  uint64_t reward_entry = 0;       // id of the final entry recorded
+  Reward reward;                   // the model's verdict after recording
   bool learnt_transition = false;  // false when no action preceded in this episode
   double td_error = 0.0;
 };
@@ -78,13 +78,13 @@ struct FeedbackResult {
 struct Explanation {
   StateKey state = 0;
   bool visited = false;
-  std::vector<int> bins;                // discretized sensors
-  std::vector<ActionId> memory;         // newest first; empty slots omitted
-  std::vector<float> q;                 // per enabled action
-  std::vector<float> probabilities;     // per enabled action
+  std::vector<int> bins;             // discretized sensors
+  std::vector<ActionId> memory;      // newest first; empty slots omitted
+  std::vector<float> q;              // per enabled action
+  std::vector<float> probabilities;  // per enabled action
   ActionId greedy = ActionId::kDoNothing;
-  std::vector<RewardEntry> rewards;     // entries that involve this state
-  std::string text;                     // for a person to read
+  std::vector<RewardEntry> rewards;  // entries that involve this state
+  std::string text;                  // for a person to read
 };
 
 class Learner {

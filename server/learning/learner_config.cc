@@ -13,7 +13,8 @@ Status Range(std::string_view field, double v, double lo, double hi, bool lo_ope
   const bool ok = std::isfinite(v) && (lo_open ? v > lo : v >= lo) && v <= hi;
   if (ok) return Status::Ok();
   std::ostringstream m;
-  m << field << " must be in " << (lo_open ? "(" : "[") << lo << ", " << hi << "], got " << v;
+  m << field << " must be in " << (lo_open ? "(" : "[") << lo << ", " << hi << "], got "
+    << v;
   return InvalidArgumentError(m.str());
 }
 
@@ -32,19 +33,26 @@ StatusOr<Algorithm> AlgorithmFromName(std::string_view name) {
 
 std::string_view ActionSourceName(ActionSource source) {
   switch (source) {
-    case ActionSource::kPolicy: return "policy";
-    case ActionSource::kPerson: return "person";
-    case ActionSource::kReplay: return "replay";
+    case ActionSource::kPolicy:
+      return "policy";
+    case ActionSource::kPerson:
+      return "person";
+    case ActionSource::kReplay:
+      return "replay";
   }
   return "policy";
 }
 
 std::string_view OutcomeName(Outcome outcome) {
   switch (outcome) {
-    case Outcome::kNone: return "none";
-    case Outcome::kSuccess: return "success";
-    case Outcome::kFailure: return "failure";
-    case Outcome::kAborted: return "aborted";
+    case Outcome::kNone:
+      return "none";
+    case Outcome::kSuccess:
+      return "success";
+    case Outcome::kFailure:
+      return "failure";
+    case Outcome::kAborted:
+      return "aborted";
   }
   return "none";
 }
@@ -52,6 +60,12 @@ std::string_view OutcomeName(Outcome outcome) {
 StatusOr<StepResult> Learner::Observe(const SensorFrame& frame) {
   AIBO_ASSIGN_OR_RETURN(std::vector<double> raw, state_space().ValuesFromFrame(frame));
   return Observe(std::span<const double>(raw));
+}
+
+StatusOr<Choice> Learner::Choose() {
+  Choice choice;
+  AIBO_RETURN_IF_ERROR(ChooseInto(&choice));
+  return choice;
 }
 
 Status ValidateConfig(const LearnerConfig& c) {
@@ -70,10 +84,12 @@ Status ValidateConfig(const LearnerConfig& c) {
   AIBO_RETURN_IF_ERROR(Range("td.initial_q", c.td.initial_q, -1e6, 1e6, false));
   AIBO_RETURN_IF_ERROR(Range("policy.beta", c.policy.beta, 0, 1e6, false));
   AIBO_RETURN_IF_ERROR(Range("policy.epsilon", c.policy.epsilon, 0, 1, false));
+  AIBO_RETURN_IF_ERROR(Range("reward.remote_control_reward",
+                             c.reward.remote_control_reward, -1e3, 1e3, false));
   AIBO_RETURN_IF_ERROR(
-      Range("reward.remote_control_reward", c.reward.remote_control_reward, -1e3, 1e3, false));
-  AIBO_RETURN_IF_ERROR(Range("reward.positive_reward", c.reward.positive_reward, -1e3, 1e3, false));
-  AIBO_RETURN_IF_ERROR(Range("reward.negative_reward", c.reward.negative_reward, -1e3, 1e3, false));
+      Range("reward.positive_reward", c.reward.positive_reward, -1e3, 1e3, false));
+  AIBO_RETURN_IF_ERROR(
+      Range("reward.negative_reward", c.reward.negative_reward, -1e3, 1e3, false));
   AIBO_RETURN_IF_ERROR(Range("preference.step", c.preference.step, 0, 1e3, true));
   if (c.memory_length < 0 || c.memory_length > ShortTermMemory::kMaxLength) {
     return InvalidArgumentError("memory_length must be in 0..10, got " +
@@ -85,8 +101,9 @@ Status ValidateConfig(const LearnerConfig& c) {
 StatusOr<std::unique_ptr<Learner>> MakeLearner(const LearnerConfig& config,
                                                const LearnerOptions& options) {
   AIBO_RETURN_IF_ERROR(ValidateConfig(config));
-  AIBO_ASSIGN_OR_RETURN(StateSpace space,
-                        StateSpace::Create(config.sensors, config.actions, config.memory_length));
+  AIBO_ASSIGN_OR_RETURN(
+      StateSpace space,
+      StateSpace::Create(config.sensors, config.actions, config.memory_length));
   std::unique_ptr<Learner> learner;
   if (config.kind == LearnerKind::kPreference) {
     learner = std::make_unique<PreferenceLearner>(std::move(space), config, options);

@@ -38,9 +38,12 @@ inline float ExpNonPositive(float x) {
 
 std::string_view PolicyKindName(PolicyKind kind) {
   switch (kind) {
-    case PolicyKind::kSoftmax: return "softmax";
-    case PolicyKind::kEpsilonGreedy: return "epsilon_greedy";
-    case PolicyKind::kGreedy: return "greedy";
+    case PolicyKind::kSoftmax:
+      return "softmax";
+    case PolicyKind::kEpsilonGreedy:
+      return "epsilon_greedy";
+    case PolicyKind::kGreedy:
+      return "greedy";
   }
   return "softmax";
 }

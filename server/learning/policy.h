@@ -24,8 +24,8 @@ StatusOr<PolicyKind> PolicyKindFromName(std::string_view name);
 
 struct PolicyParams {
   PolicyKind kind = PolicyKind::kSoftmax;
-  double beta = 50.0;     // softmax sharpness; the thesis used 9 and later 50
-  double epsilon = 0.1;   // epsilon-greedy exploration rate
+  double beta = 50.0;    // softmax sharpness; the thesis used 9 and later 50
+  double epsilon = 0.1;  // epsilon-greedy exploration rate
 };
 
 // Fills probs (same size as q) with the policy's action probabilities.

@@ -46,8 +46,9 @@ StatusOr<StepResult> PreferenceLearner::Observe(std::span<const double> raw) {
 
 Status PreferenceLearner::ProposeInto(Choice* choice) {
   if (!has_state_) {
-    return FailedPreconditionError("episode " + std::to_string(episode_) +
-                                   " has no observed state yet; send a sensor frame first");
+    return FailedPreconditionError(
+        "episode " + std::to_string(episode_) +
+        " has no observed state yet; send a sensor frame first");
   }
   if (pending_) return FailedPreconditionError("an action is still running");
   choice->probabilities.resize(weights_.size());
@@ -70,8 +71,9 @@ Status PreferenceLearner::Act(ActionId action, ActionSource source) {
                                 "' is not enabled in this learner");
   }
   if (!has_state_) {
-    return FailedPreconditionError("episode " + std::to_string(episode_) +
-                                   " has no observed state yet; send a sensor frame first");
+    return FailedPreconditionError(
+        "episode " + std::to_string(episode_) +
+        " has no observed state yet; send a sensor frame first");
   }
   if (pending_) return FailedPreconditionError("an action is still running");
   pending_ = true;
@@ -88,8 +90,9 @@ StatusOr<FeedbackResult> PreferenceLearner::Feedback(bool positive) {
   FeedbackResult r;
   r.episode = episode_;
   r.state = current_;
-  r.reward = positive ? Reward{reward_.options().positive_reward, RewardKind::kPositiveFinal}
-                      : Reward{reward_.options().negative_reward, RewardKind::kNegativeFinal};
+  r.reward = positive
+                 ? Reward{reward_.options().positive_reward, RewardKind::kPositiveFinal}
+                 : Reward{reward_.options().negative_reward, RewardKind::kNegativeFinal};
   if (last_action_ >= 0) {
     weights_[last_action_] += static_cast<float>(positive ? params_.step : -params_.step);
     r.learnt_transition = true;
@@ -121,7 +124,8 @@ Explanation PreferenceLearner::MakeExplanation() const {
   ActionProbabilities(policy_, weights_, e.probabilities);
   e.greedy = space_.actions().at(ArgMax(weights_));
   std::ostringstream t;
-  t << "preference baseline: one weight per action, the same in every state; would choose "
+  t << "preference baseline: one weight per action, the same in every state; would "
+       "choose "
     << ActionName(e.greedy) << " (weight " << weights_[ArgMax(weights_)] << ")";
   e.text = t.str();
   return e;
@@ -166,7 +170,8 @@ Status PreferenceLearner::LoadState(std::string_view bytes) {
   if (!r.Get(&n)) return DataLossError("preference state is truncated");
   if (n != weights_.size()) {
     return InvalidArgumentError("saved state has " + std::to_string(n) +
-                                " actions; this learner has " + std::to_string(weights_.size()));
+                                " actions; this learner has " +
+                                std::to_string(weights_.size()));
   }
   std::vector<float> weights(n);
   uint64_t episode, current;
@@ -174,14 +179,15 @@ Status PreferenceLearner::LoadState(std::string_view bytes) {
   uint8_t has_state, pending, source;
   int32_t pending_action, last_action;
   uint64_t rng[4];
-  if (!r.GetBytes(weights.data(), n * sizeof(float)) || !r.Get(&episode) || !r.Get(&step) ||
-      !r.Get(&has_state) || !r.Get(&current) || !r.Get(&pending) || !r.Get(&pending_action) ||
-      !r.Get(&source) || !r.Get(&last_action) || !r.Get(&rng[0]) || !r.Get(&rng[1]) ||
-      !r.Get(&rng[2]) || !r.Get(&rng[3])) {
+  if (!r.GetBytes(weights.data(), n * sizeof(float)) || !r.Get(&episode) ||
+      !r.Get(&step) || !r.Get(&has_state) || !r.Get(&current) || !r.Get(&pending) ||
+      !r.Get(&pending_action) || !r.Get(&source) || !r.Get(&last_action) ||
+      !r.Get(&rng[0]) || !r.Get(&rng[1]) || !r.Get(&rng[2]) || !r.Get(&rng[3])) {
     return DataLossError("preference state is truncated");
   }
-  if (pending_action < 0 || pending_action >= static_cast<int32_t>(n) || last_action < -1 ||
-      last_action >= static_cast<int32_t>(n) || source > 2 || r.remaining() != 0) {
+  if (pending_action < 0 || pending_action >= static_cast<int32_t>(n) ||
+      last_action < -1 || last_action >= static_cast<int32_t>(n) || source > 2 ||
+      r.remaining() != 0) {
     return DataLossError("preference state holds values out of range");
   }
   weights_ = std::move(weights);

@@ -16,7 +16,8 @@ namespace aibo::learning {
 
 class PreferenceLearner final : public Learner {
  public:
-  PreferenceLearner(StateSpace space, const LearnerConfig& config, const LearnerOptions& options);
+  PreferenceLearner(StateSpace space, const LearnerConfig& config,
+                    const LearnerOptions& options);
 
   const StateSpace& state_space() const override { return space_; }
   using Learner::Observe;

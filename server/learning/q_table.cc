@@ -136,7 +136,8 @@ bool QTable::Equals(const QTable& other) const {
   ForEach([&](StateKey key, const float* row) {
     if (!equal) return;
     const float* theirs = other.Find(key);
-    equal = theirs != nullptr && std::memcmp(row, theirs, num_actions_ * sizeof(float)) == 0;
+    equal =
+        theirs != nullptr && std::memcmp(row, theirs, num_actions_ * sizeof(float)) == 0;
   });
   return equal;
 }

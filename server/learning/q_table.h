@@ -48,7 +48,9 @@ class QTable {
   uint64_t generation() const { return generation_; }
 
   // Q(s, .) for a visited state, or nullptr.
-  const float* Find(StateKey key) const { return const_cast<QTable*>(this)->FindMutable(key); }
+  const float* Find(StateKey key) const {
+    return const_cast<QTable*>(this)->FindMutable(key);
+  }
   float* FindMutable(StateKey key);
   // Q(s, .), creating the row filled with the initial value when s is new.
   float* FindOrInsert(StateKey key, bool* inserted = nullptr);

@@ -25,10 +25,14 @@ bool SameKey(const TransitionKey& a, const TransitionKey& b, bool transition) {
 
 std::string_view RewardKindName(RewardKind kind) {
   switch (kind) {
-    case RewardKind::kNone: return "none";
-    case RewardKind::kRemoteControl: return "remote_control";
-    case RewardKind::kPositiveFinal: return "positive_final";
-    case RewardKind::kNegativeFinal: return "negative_final";
+    case RewardKind::kNone:
+      return "none";
+    case RewardKind::kRemoteControl:
+      return "remote_control";
+    case RewardKind::kPositiveFinal:
+      return "positive_final";
+    case RewardKind::kNegativeFinal:
+      return "negative_final";
   }
   return "none";
 }
@@ -63,7 +67,8 @@ Reward RewardModel::Lookup(const TransitionKey& t) const {
     if (verdict == RewardKind::kNegativeFinal) return {options_.negative_reward, verdict};
     if (verdict == RewardKind::kPositiveFinal) return {options_.positive_reward, verdict};
   }
-  if (rc_.count(t.state)) return {options_.remote_control_reward, RewardKind::kRemoteControl};
+  if (rc_.count(t.state))
+    return {options_.remote_control_reward, RewardKind::kRemoteControl};
   return {};
 }
 

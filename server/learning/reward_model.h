@@ -69,7 +69,7 @@ struct RewardEntry {
   // kRemoteControl, or the entry's current verdict for a final entry.
   RewardKind kind = RewardKind::kNone;
   bool keyed_on_transition = false;
-  TransitionKey key;           // only .state is meaningful unless keyed_on_transition
+  TransitionKey key;            // only .state is meaningful unless keyed_on_transition
   uint32_t remote_control = 0;  // times reached by a person's command
   uint32_t positive = 0;        // praise evidence
   uint32_t negative = 0;        // scolding evidence

@@ -50,9 +50,7 @@ class Rng {
   double Uniform() { return static_cast<double>(Next() >> 11) * 0x1.0p-53; }
 
   // Uniform integer in [0, n). REQUIRES: n > 0.
-  uint64_t Below(uint64_t n) {
-    return detail::MulHigh(Next(), n);
-  }
+  uint64_t Below(uint64_t n) { return detail::MulHigh(Next(), n); }
 
  private:
   static uint64_t Rotl(uint64_t x, int k) { return (x << k) | (x >> (64 - k)); }

@@ -16,7 +16,8 @@ uint64_t Mix(uint64_t h) {
   return h;
 }
 
-uint64_t HashDigits(std::span<const int> bins, const ShortTermMemory& memory, uint64_t seed) {
+uint64_t HashDigits(std::span<const int> bins, const ShortTermMemory& memory,
+                    uint64_t seed) {
   uint64_t h = seed;
   for (int b : bins) h = Mix(h ^ (static_cast<uint64_t>(b) + 0x9E3779B97F4A7C15ull));
   for (int i = 0; i < memory.length(); ++i) {
@@ -27,15 +28,16 @@ uint64_t HashDigits(std::span<const int> bins, const ShortTermMemory& memory, ui
 
 }  // namespace
 
-StatusOr<StateSpace> StateSpace::Create(std::vector<SensorSpec> sensors, ActionSet actions,
-                                        int memory_length) {
+StatusOr<StateSpace> StateSpace::Create(std::vector<SensorSpec> sensors,
+                                        ActionSet actions, int memory_length) {
   if (memory_length < 0 || memory_length > ShortTermMemory::kMaxLength) {
     return InvalidArgumentError("memory length must be in 0..10, got " +
                                 std::to_string(memory_length));
   }
   if (sensors.size() > kMaxSensors) {
     return InvalidArgumentError("at most " + std::to_string(kMaxSensors) +
-                                " sensors make a state, got " + std::to_string(sensors.size()));
+                                " sensors make a state, got " +
+                                std::to_string(sensors.size()));
   }
   StateSpace space;
   space.actions_ = std::move(actions);
@@ -54,21 +56,23 @@ StatusOr<StateSpace> StateSpace::Create(std::vector<SensorSpec> sensors, ActionS
     if (s.mask) {
       gate = space.SensorIndex(s.mask->gate);
       if (gate < 0) {
-        return InvalidArgumentError("sensor '" + s.name + "' is masked by unknown sensor '" +
-                                    s.mask->gate + "'");
+        return InvalidArgumentError(
+            "sensor '" + s.name + "' is masked by unknown sensor '" + s.mask->gate + "'");
       }
       if (space.sensors_[gate].mask) {
-        return InvalidArgumentError("sensor '" + s.name + "' is masked by '" + s.mask->gate +
-                                    "', which is itself masked");
+        return InvalidArgumentError("sensor '" + s.name + "' is masked by '" +
+                                    s.mask->gate + "', which is itself masked");
       }
-      if (s.mask->gate_bin < 0 || s.mask->gate_bin >= space.sensors_[gate].discretizer.radix()) {
+      if (s.mask->gate_bin < 0 ||
+          s.mask->gate_bin >= space.sensors_[gate].discretizer.radix()) {
         return InvalidArgumentError("mask of sensor '" + s.name + "': gate bin " +
-                                    std::to_string(s.mask->gate_bin) + " is not a bin of '" +
-                                    s.mask->gate + "'");
+                                    std::to_string(s.mask->gate_bin) +
+                                    " is not a bin of '" + s.mask->gate + "'");
       }
       if (s.mask->preset_bin < 0 || s.mask->preset_bin >= s.discretizer.radix()) {
         return InvalidArgumentError("mask of sensor '" + s.name + "': preset bin " +
-                                    std::to_string(s.mask->preset_bin) + " is outside 0.." +
+                                    std::to_string(s.mask->preset_bin) +
+                                    " is outside 0.." +
                                     std::to_string(s.discretizer.radix() - 1));
       }
     }
@@ -108,7 +112,8 @@ double StateSpace::Complexity() const {
   return c * actions_.size();
 }
 
-StatusOr<std::vector<double>> StateSpace::ValuesFromFrame(const SensorFrame& frame) const {
+StatusOr<std::vector<double>> StateSpace::ValuesFromFrame(
+    const SensorFrame& frame) const {
   std::vector<double> values(sensors_.size());
   std::vector<bool> seen(sensors_.size(), false);
   for (const SensorReading& r : frame) {
@@ -119,7 +124,8 @@ StatusOr<std::vector<double>> StateSpace::ValuesFromFrame(const SensorFrame& fra
   }
   for (size_t i = 0; i < sensors_.size(); ++i) {
     if (!seen[i]) {
-      return InvalidArgumentError("sensor frame is missing sensor '" + sensors_[i].name + "'");
+      return InvalidArgumentError("sensor frame is missing sensor '" + sensors_[i].name +
+                                  "'");
     }
   }
   return values;
@@ -183,7 +189,8 @@ StatusOr<StateKey> StateSpace::Encode(std::span<const double> raw,
   return Key(out, memory);
 }
 
-Status StateSpace::Decode(StateKey key, std::span<int> bins, ShortTermMemory* memory) const {
+Status StateSpace::Decode(StateKey key, std::span<int> bins,
+                          ShortTermMemory* memory) const {
   if (hashed_) return FailedPreconditionError("hashed state keys cannot be decoded");
   if (bins.size() != sensors_.size()) return InvalidArgumentError("wrong bin count");
   size_t d = 0;

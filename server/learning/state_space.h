@@ -30,9 +30,9 @@ using StateKey = uint64_t;
 // A sensor that is irrelevant while another sensor's bin says so reads a preset
 // bin instead of its value: ball distance and angles while no ball is seen.
 struct SensorMask {
-  std::string gate;     // name of the sensor that decides relevance
-  int gate_bin = 0;     // while the gate reads this bin, this sensor is masked
-  int preset_bin = 0;   // the bin a masked sensor reads
+  std::string gate;    // name of the sensor that decides relevance
+  int gate_bin = 0;    // while the gate reads this bin, this sensor is masked
+  int preset_bin = 0;  // the bin a masked sensor reads
 };
 
 struct SensorSpec {

@@ -37,7 +37,8 @@ TdLearner::TdLearner(StateSpace space, const LearnerConfig& config,
       params_(config.td),
       policy_(config.policy),
       reward_(config.reward),
-      q_(space_.actions().size(), QTable::Options{config.td.initial_q, options.reserve_states}),
+      q_(space_.actions().size(),
+         QTable::Options{config.td.initial_q, options.reserve_states}),
       traces_(config.td.traces),
       rng_(options.seed),
       clock_(options.clock),
@@ -56,7 +57,8 @@ Status TdLearner::SetParams(const TdParams& td, const PolicyParams& policy,
   AIBO_RETURN_IF_ERROR(ValidateConfig(check));
   if (reward.final_key != reward_.options().final_key) {
     return FailedPreconditionError(
-        "reward.final_key cannot change on a live learner; re-derive from the log instead");
+        "reward.final_key cannot change on a live learner; re-derive from the log "
+        "instead");
   }
   params_ = td;
   policy_ = policy;
@@ -93,7 +95,8 @@ double TdLearner::Update(StateKey s, int action, double target, float decay) {
 
 void TdLearner::Replay(StateKey s, int action, const Reward& reward, StateKey next) {
   for (int k = 0; k < params_.instant_replays; ++k) {
-    const double target = reward.value + (reward.final() ? 0.0 : params_.gamma * MaxQ(next));
+    const double target =
+        reward.value + (reward.final() ? 0.0 : params_.gamma * MaxQ(next));
     float* row = q_.FindOrInsert(s);
     row[action] += static_cast<float>(params_.alpha * (target - row[action]));
   }
@@ -160,8 +163,9 @@ StatusOr<StepResult> TdLearner::Observe(std::span<const double> raw) {
 
 Status TdLearner::ProposeInto(Choice* choice) {
   if (!has_state_) {
-    return FailedPreconditionError("episode " + std::to_string(episode_) +
-                                   " has no observed state yet; send a sensor frame first");
+    return FailedPreconditionError(
+        "episode " + std::to_string(episode_) +
+        " has no observed state yet; send a sensor frame first");
   }
   if (pending_.active) {
     return FailedPreconditionError(
@@ -191,8 +195,9 @@ Status TdLearner::Act(ActionId action, ActionSource source) {
                                 "' is not enabled in this learner");
   }
   if (!has_state_) {
-    return FailedPreconditionError("episode " + std::to_string(episode_) +
-                                   " has no observed state yet; send a sensor frame first");
+    return FailedPreconditionError(
+        "episode " + std::to_string(episode_) +
+        " has no observed state yet; send a sensor frame first");
   }
   if (pending_.active) {
     return FailedPreconditionError(
@@ -221,13 +226,13 @@ Status TdLearner::Act(ActionId action, ActionSource source) {
 
 StatusOr<FeedbackResult> TdLearner::Feedback(bool positive) {
   if (!has_state_) {
-    return FailedPreconditionError("episode " + std::to_string(episode_) +
-                                   " has no observed state to " +
-                                   (positive ? "praise" : "scold") +
-                                   " (it has just ended or not begun)");
+    return FailedPreconditionError(
+        "episode " + std::to_string(episode_) + " has no observed state to " +
+        (positive ? "praise" : "scold") + " (it has just ended or not begun)");
   }
-  const TransitionKey key = last_.valid ? TransitionKey{true, last_.previous, last_.action, current_}
-                                        : TransitionKey{false, 0, -1, current_};
+  const TransitionKey key =
+      last_.valid ? TransitionKey{true, last_.previous, last_.action, current_}
+                  : TransitionKey{false, 0, -1, current_};
   FeedbackResult result;
   result.episode = episode_;
   result.state = current_;
@@ -236,7 +241,8 @@ StatusOr<FeedbackResult> TdLearner::Feedback(bool positive) {
   if (last_.valid) {
     result.learnt_transition = true;
     if (!last_.applied) {
-      result.td_error = Update(last_.previous, last_.action, result.reward.value, last_.decay);
+      result.td_error =
+          Update(last_.previous, last_.action, result.reward.value, last_.decay);
     } else {
       // The last update used a bootstrapped target; the traces that carried it
       // are intact, so the same update towards the final reward is a correction.
@@ -278,7 +284,8 @@ void TdLearner::Interrupt() {
 
 StatusOr<std::vector<float>> TdLearner::QValues() const {
   if (!has_state_) {
-    return FailedPreconditionError("no current state: episode " + std::to_string(episode_) +
+    return FailedPreconditionError("no current state: episode " +
+                                   std::to_string(episode_) +
                                    " has no observed sensor frame yet");
   }
   std::vector<float> q(q_.num_actions());
@@ -287,7 +294,8 @@ StatusOr<std::vector<float>> TdLearner::QValues() const {
 }
 
 StatusOr<StateKey> TdLearner::KeyFor(std::span<const double> raw,
-                                     std::span<const ActionId> memory, std::vector<int>* bins) {
+                                     std::span<const ActionId> memory,
+                                     std::vector<int>* bins) {
   if (static_cast<int>(memory.size()) > space_.memory_length()) {
     return InvalidArgumentError("memory lists " + std::to_string(memory.size()) +
                                 " actions but the learner remembers " +
@@ -335,7 +343,8 @@ Explanation TdLearner::MakeExplanation(StateKey key, std::span<const int> bins,
   e.rewards = reward_.EntriesFor(key);
 
   std::ostringstream t;
-  t << "state " << key << (e.visited ? " (visited)" : " (never visited: all values initial)")
+  t << "state " << key
+    << (e.visited ? " (visited)" : " (never visited: all values initial)")
     << "\n  sensors:";
   for (int i = 0; i < space_.num_sensors(); ++i) {
     t << " " << space_.sensor(i).name << "=bin " << bins[i];
@@ -347,7 +356,8 @@ Explanation TdLearner::MakeExplanation(StateKey key, std::span<const int> bins,
     << e.probabilities[best] << ")";
   std::vector<int> order(n);
   for (int i = 0; i < n; ++i) order[i] = i;
-  std::stable_sort(order.begin(), order.end(), [&](int a, int b) { return e.q[a] > e.q[b]; });
+  std::stable_sort(order.begin(), order.end(),
+                   [&](int a, int b) { return e.q[a] > e.q[b]; });
   t << "\n  top actions:";
   for (int i = 0; i < std::min(n, 3); ++i) {
     t << " " << ActionName(space_.actions().at(order[i])) << " Q=" << e.q[order[i]]
@@ -369,7 +379,8 @@ Explanation TdLearner::MakeExplanation(StateKey key, std::span<const int> bins,
 
 StatusOr<Explanation> TdLearner::Explain() {
   if (!has_state_) {
-    return FailedPreconditionError("no current state: episode " + std::to_string(episode_) +
+    return FailedPreconditionError("no current state: episode " +
+                                   std::to_string(episode_) +
                                    " has no observed sensor frame yet");
   }
   return MakeExplanation(current_, bins_, memory_);
@@ -433,7 +444,8 @@ Status TdLearner::LoadState(std::string_view bytes) {
   detail::ByteReader r(bytes);
   auto truncated = [] { return DataLossError("learner state is truncated"); };
   char magic[sizeof kStateMagic];
-  if (!r.GetBytes(magic, sizeof magic) || std::memcmp(magic, kStateMagic, sizeof magic) != 0) {
+  if (!r.GetBytes(magic, sizeof magic) ||
+      std::memcmp(magic, kStateMagic, sizeof magic) != 0) {
     return InvalidArgumentError("bytes are not a saved TD learner state");
   }
   uint32_t actions = 0, sensors = 0, memory = 0;
@@ -441,11 +453,11 @@ Status TdLearner::LoadState(std::string_view bytes) {
   if (actions != static_cast<uint32_t>(q_.num_actions()) ||
       sensors != static_cast<uint32_t>(space_.num_sensors()) ||
       memory != static_cast<uint32_t>(space_.memory_length())) {
-    return InvalidArgumentError("saved state has " + std::to_string(actions) + " actions, " +
-                                std::to_string(sensors) + " sensors, memory " +
-                                std::to_string(memory) + "; this learner has " +
-                                std::to_string(q_.num_actions()) + ", " +
-                                std::to_string(space_.num_sensors()) + ", " +
+    return InvalidArgumentError("saved state has " + std::to_string(actions) +
+                                " actions, " + std::to_string(sensors) +
+                                " sensors, memory " + std::to_string(memory) +
+                                "; this learner has " + std::to_string(q_.num_actions()) +
+                                ", " + std::to_string(space_.num_sensors()) + ", " +
                                 std::to_string(space_.memory_length()));
   }
   const int n = static_cast<int>(actions);
@@ -504,7 +516,8 @@ Status TdLearner::LoadState(std::string_view bytes) {
   }
   if (r.remaining() != 0) return DataLossError("learner state has trailing bytes");
   for (const EligibilityTraces::Entry& e : traces) {
-    if (q.Find(e.key) == nullptr) return DataLossError("a saved trace names an unknown state");
+    if (q.Find(e.key) == nullptr)
+      return DataLossError("a saved trace names an unknown state");
   }
 
   // Everything parsed: commit.
@@ -519,9 +532,10 @@ Status TdLearner::LoadState(std::string_view bytes) {
   bins_ = std::move(bins);
   memory_ = mem;
   pending_ = Pending{p_active != 0, p_action, static_cast<ActionSource>(p_source),
-                     p_greedy != 0, p_from, p_mem};
-  last_ = Last{l_valid != 0, l_previous, l_action, static_cast<ActionSource>(l_source),
-               l_target, l_applied != 0, l_reward, l_decay};
+                     p_greedy != 0, p_from,   p_mem};
+  last_ =
+      Last{l_valid != 0, l_previous,     l_action, static_cast<ActionSource>(l_source),
+           l_target,     l_applied != 0, l_reward, l_decay};
   return Status::Ok();
 }
 

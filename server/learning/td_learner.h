@@ -55,7 +55,8 @@ class TdLearner final : public Learner {
   const TdParams& params() const { return params_; }
   // Live parameter changes (alpha, gamma, lambda, beta, r_rc...); the state
   // space and action set cannot change on a live learner.
-  Status SetParams(const TdParams& td, const PolicyParams& policy, const RewardOptions& reward);
+  Status SetParams(const TdParams& td, const PolicyParams& policy,
+                   const RewardOptions& reward);
 
  private:
   struct Pending {  // an action committed and not yet observed
@@ -71,10 +72,10 @@ class TdLearner final : public Learner {
     StateKey previous = 0;
     int action = 0;
     ActionSource source = ActionSource::kPolicy;
-    double target = 0;       // the target its update used (for corrections)
-    bool applied = false;    // false while a SARSA update waits for the next action
+    double target = 0;     // the target its update used (for corrections)
+    bool applied = false;  // false while a SARSA update waits for the next action
     double reward = 0;
-    float decay = 0;         // trace decay its (deferred) update applies
+    float decay = 0;  // trace decay its (deferred) update applies
   };
 
   StatusOr<FeedbackResult> Feedback(bool positive);

@@ -1,0 +1,12 @@
+aibo_add_test_binary(learning_test
+  SOURCES
+    actions_test.cc
+    discretizer_test.cc
+    state_space_test.cc
+    q_table_test.cc
+    eligibility_traces_test.cc
+    policy_test.cc
+    reward_model_test.cc
+    td_learner_test.cc
+    behaviour_sequence_test.cc
+  LIBS aibo_learning)

@@ -1,0 +1,102 @@
+#include "server/learning/reward_model.h"
+
+#include <gtest/gtest.h>
+
+namespace aibo::learning {
+namespace {
+
+TransitionKey T(StateKey prev, int action, StateKey state) {
+  return TransitionKey{true, prev, action, state};
+}
+
+TEST(RewardModelTest, RemoteControlStatesEarnTheSmallReward) {
+  RewardModel m({.remote_control_reward = 0.2});
+  EXPECT_EQ(m.Lookup(T(1, 0, 2)).kind, RewardKind::kNone);
+  m.RecordRemoteControl(2);
+  const Reward r = m.Lookup(T(7, 3, 2));  // from then on, however it is reached
+  EXPECT_EQ(r.kind, RewardKind::kRemoteControl);
+  EXPECT_DOUBLE_EQ(r.value, 0.2);
+  EXPECT_FALSE(r.final());
+}
+
+TEST(RewardModelTest, FinalsComeBeforeRemoteControlAndNegativeBeforePositive) {
+  RewardModel m;
+  m.RecordRemoteControl(5);
+  m.RecordFinal(T(1, 0, 5), true);
+  EXPECT_EQ(m.Lookup(T(1, 0, 5)).kind, RewardKind::kPositiveFinal);
+  EXPECT_TRUE(m.Lookup(T(1, 0, 5)).final());
+  m.RecordFinal(T(1, 0, 5), true);
+  m.RecordFinal(T(1, 0, 5), false);
+  // The thesis: one scolding outweighs any number of praises.
+  EXPECT_EQ(m.Lookup(T(1, 0, 5)).kind, RewardKind::kNegativeFinal);
+  EXPECT_DOUBLE_EQ(m.Lookup(T(1, 0, 5)).value, -1.0);
+  EXPECT_EQ(m.num_negative(), 1u);
+  EXPECT_EQ(m.num_positive(), 0u);
+}
+
+TEST(RewardModelTest, EvidenceCountsDecideConflicts) {
+  RewardModel m({.resolve_by_evidence = true});
+  m.RecordFinal(T(1, 0, 5), true);
+  m.RecordFinal(T(1, 0, 5), false);
+  EXPECT_EQ(m.Lookup(T(1, 0, 5)).kind,
+            RewardKind::kNegativeFinal);  // a tie goes negative
+  m.RecordFinal(T(1, 0, 5), true);
+  EXPECT_EQ(m.Lookup(T(1, 0, 5)).kind, RewardKind::kPositiveFinal);
+  const auto entries = m.List();
+  ASSERT_EQ(entries.size(), 1u);
+  EXPECT_EQ(entries[0].positive, 2u);
+  EXPECT_EQ(entries[0].negative, 1u);
+}
+
+TEST(RewardModelTest, TransitionKeyedFinalsSeparateHowAStateWasReached) {
+  // Andy sat down (state 9) without the ball (from 3) and with it (from 4).
+  RewardModel state_keyed;
+  state_keyed.RecordFinal(T(3, 1, 9), false);
+  EXPECT_EQ(state_keyed.Lookup(T(4, 1, 9)).kind, RewardKind::kNegativeFinal);
+
+  RewardModel m({.final_key = FinalKey::kTransition});
+  m.RecordFinal(T(3, 1, 9), false);
+  m.RecordFinal(T(4, 1, 9), true);
+  EXPECT_EQ(m.Lookup(T(3, 1, 9)).kind, RewardKind::kNegativeFinal);
+  EXPECT_EQ(m.Lookup(T(4, 1, 9)).kind, RewardKind::kPositiveFinal);
+  EXPECT_EQ(m.Lookup(T(4, 2, 9)).kind, RewardKind::kNone);
+  EXPECT_EQ(m.size(), 2u);
+}
+
+TEST(RewardModelTest, EntriesCanBeListedAndRemoved) {
+  RewardModel m;
+  const uint64_t rc = m.RecordRemoteControl(2);
+  const uint64_t fin = m.RecordFinal(T(1, 0, 5), false);
+  EXPECT_NE(rc, fin);
+  EXPECT_EQ(m.RecordRemoteControl(2), rc);  // same state, same entry
+  auto list = m.List();
+  ASSERT_EQ(list.size(), 2u);
+  EXPECT_EQ(list[0].id, rc);
+  EXPECT_EQ(list[0].remote_control, 2u);
+  EXPECT_EQ(list[1].kind, RewardKind::kNegativeFinal);
+  ASSERT_TRUE(m.Remove(fin).ok());
+  EXPECT_EQ(m.Lookup(T(1, 0, 5)).kind, RewardKind::kNone);
+  Status missing = m.Remove(fin);
+  EXPECT_EQ(missing.code(), StatusCode::kNotFound);
+  EXPECT_EQ(m.EntriesFor(2).size(), 1u);
+}
+
+TEST(RewardModelTest, SaveAndLoadKeepIdsAndCounts) {
+  RewardModel m({.final_key = FinalKey::kTransition});
+  m.RecordRemoteControl(2);
+  m.RecordFinal(T(3, 1, 9), false);
+  m.RecordFinal(T(3, 1, 9), true);
+  std::string bytes;
+  detail::ByteWriter w(&bytes);
+  m.Save(&w);
+  RewardModel copy({.final_key = FinalKey::kTransition});
+  detail::ByteReader r(bytes);
+  ASSERT_TRUE(copy.Load(&r));
+  EXPECT_EQ(copy.Fingerprint(), m.Fingerprint());
+  EXPECT_EQ(copy.RecordRemoteControl(77), m.RecordRemoteControl(77));
+  detail::ByteReader shortened(std::string_view(bytes).substr(0, bytes.size() - 3));
+  EXPECT_FALSE(copy.Load(&shortened));
+}
+
+}  // namespace
+}  // namespace aibo::learning

@@ -1,0 +1,314 @@
+#include "server/learning/td_learner.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "server/learning/preference_learner.h"
+#include "server/learning/thesis_settings.h"
+
+namespace aibo::learning {
+namespace {
+
+constexpr ActionId kSit = ActionId::kSitDown;
+constexpr ActionId kStand = ActionId::kStandUp;
+const double kNoBall[] = {0};
+const double kBall[] = {1};
+
+// Two states (ball / no ball, no memory) and two actions: small enough to
+// compute every update by hand from the thesis's formulas.
+LearnerConfig TinyConfig(Algorithm algorithm) {
+  LearnerConfig c;
+  c.sensors = {{"Pink_Ball", *Discretizer::Integer(0, 1), {}}};
+  c.actions = *ActionSet::Create({kSit, kStand});
+  c.memory_length = 0;
+  c.td.algorithm = algorithm;
+  c.td.alpha = 0.3;
+  c.td.gamma = 0.95;
+  c.td.lambda = 0.9;
+  c.td.instant_replays = 0;
+  c.reward.remote_control_reward = 0.2;
+  return c;
+}
+
+std::unique_ptr<Learner> Make(const LearnerConfig& c, uint64_t seed = 1) {
+  auto l = MakeLearner(c, {.seed = seed});
+  EXPECT_TRUE(l.ok()) << l.status().ToString();
+  return std::move(l).value();
+}
+
+float Q(Learner& l, const double* raw, ActionId a) {
+  auto q = l.QValues(std::span<const double>(raw, 1), {});
+  return (*q)[l.actions().IndexOf(a)];
+}
+
+// s0 --sit (person)--> s1 --stand (person)--> s0, then praise.
+void TeachTwoSteps(Learner& l, bool praise) {
+  ASSERT_TRUE(l.Observe(kNoBall).ok());
+  ASSERT_TRUE(l.Command(kSit).ok());
+  auto r1 = l.Observe(kBall);
+  ASSERT_TRUE(r1.ok());
+  EXPECT_EQ(r1->reward.kind, RewardKind::kRemoteControl);
+  ASSERT_TRUE(l.Command(kStand).ok());
+  ASSERT_TRUE(l.Observe(kNoBall).ok());
+  if (praise) {
+    ASSERT_TRUE(l.Praise().ok());
+  }
+}
+
+TEST(TdLearnerTest, WatkinsQLambdaUpdatesMatchHandComputation) {
+  auto l = Make(TinyConfig(Algorithm::kWatkinsQ));
+  ASSERT_TRUE(l->Observe(kNoBall).ok());
+  ASSERT_TRUE(l->Command(kSit).ok());
+  auto first = l->Observe(kBall);
+  ASSERT_TRUE(first.ok());
+  EXPECT_NEAR(first->td_error, 0.2, 1e-7);
+  EXPECT_NEAR(Q(*l, kNoBall, kSit), 0.06, 1e-7);
+  ASSERT_TRUE(l->Command(kStand).ok());
+  auto second = l->Observe(kNoBall);
+  ASSERT_TRUE(second.ok());
+  EXPECT_NEAR(second->td_error, 0.257, 1e-6);
+  // Step 1: delta = 0.2 + 0.95*0 - 0;  Q(s0,sit) = 0.3*0.2 = 0.06.
+  // Step 2: delta = 0.2 + 0.95*max Q(s0) - 0 = 0.257; e(s0,sit) = 0.855.
+  EXPECT_NEAR(Q(*l, kBall, kStand), 0.3 * 0.257, 1e-6);
+  EXPECT_NEAR(Q(*l, kNoBall, kSit), 0.06 + 0.3 * 0.257 * 0.855, 1e-6);
+  // Praise: s0 becomes a positive final state; the last transition is learnt as
+  // final (delta = 1 - 0), through the same traces.
+  auto fb = l->Praise();
+  ASSERT_TRUE(fb.ok());
+  EXPECT_EQ(fb->reward.kind, RewardKind::kPositiveFinal);
+  EXPECT_TRUE(fb->learnt_transition);
+  EXPECT_NEAR(Q(*l, kBall, kStand), 0.3, 1e-6);
+  EXPECT_NEAR(Q(*l, kNoBall, kSit), 0.06 + 0.3 * 1.0 * 0.855, 1e-6);
+  EXPECT_FALSE(l->has_state());
+  EXPECT_EQ(l->episode(), 2u);
+}
+
+TEST(TdLearnerTest, SarsaLambdaUpdatesMatchHandComputation) {
+  auto l = Make(TinyConfig(Algorithm::kSarsa));
+  ASSERT_TRUE(l->Observe(kNoBall).ok());
+  ASSERT_TRUE(l->Command(kSit).ok());
+  ASSERT_TRUE(l->Observe(kBall).ok());
+  EXPECT_EQ(Q(*l, kNoBall, kSit), 0.0f);  // waits for the next action
+  ASSERT_TRUE(l->Command(kStand).ok());
+  // delta = 0.2 + 0.95*Q(s1,stand) - Q(s0,sit) = 0.2.
+  EXPECT_NEAR(Q(*l, kNoBall, kSit), 0.06, 1e-7);
+  ASSERT_TRUE(l->Observe(kNoBall).ok());
+  ASSERT_TRUE(l->Act(kSit, ActionSource::kPolicy).ok());
+  // delta = 0.2 + 0.95*Q(s0,sit) - Q(s1,stand) = 0.257, through e(s0,sit) = 0.855.
+  EXPECT_NEAR(Q(*l, kBall, kStand), 0.3 * 0.257, 1e-6);
+  EXPECT_NEAR(Q(*l, kNoBall, kSit), 0.06 + 0.3 * 0.257 * 0.855, 1e-6);
+  auto* td = dynamic_cast<TdLearner*>(l.get());
+  ASSERT_NE(td, nullptr);
+  // Mixed-radix keys with no memory: s0 = 0, s1 = 1; columns: sit 0, stand 1.
+  EXPECT_EQ(td->traces().size(), 2u);
+  EXPECT_NEAR(td->traces().Get(1, 1), 1.0, 1e-7);
+  EXPECT_NEAR(td->traces().Get(0, 0), 0.855, 1e-6);
+}
+
+TEST(TdLearnerTest, WatkinsCutsTracesAfterANonGreedyAction) {
+  auto l = Make(TinyConfig(Algorithm::kWatkinsQ));
+  TeachTwoSteps(*l, false);
+  l->EndEpisode();  // Q(s0): sit > stand = 0; Q(s1): stand > sit = 0; no final states
+  auto* td = dynamic_cast<TdLearner*>(l.get());
+  ASSERT_TRUE(l->Observe(kNoBall).ok());
+  ASSERT_TRUE(l->Act(kSit, ActionSource::kPolicy).ok());  // greedy in s0
+  ASSERT_TRUE(l->Observe(kBall).ok());
+  EXPECT_EQ(td->traces().size(), 1u);
+  ASSERT_TRUE(l->Command(kSit).ok());  // a person overrides with a non-greedy action
+  ASSERT_TRUE(l->Observe(kNoBall).ok());
+  EXPECT_EQ(td->traces().size(), 1u);  // the trace of (s0, sit) was cut
+  EXPECT_EQ(td->traces().Get(l->current_state(), 0), 0.0f);
+  ASSERT_TRUE(l->Act(kSit, ActionSource::kPolicy).ok());  // greedy: traces survive
+  ASSERT_TRUE(l->Observe(kBall).ok());
+  EXPECT_EQ(td->traces().size(), 2u);
+
+  // SARSA never cuts.
+  auto s = Make(TinyConfig(Algorithm::kSarsa));
+  TeachTwoSteps(*s, false);
+  s->EndEpisode();
+  ASSERT_TRUE(s->Observe(kNoBall).ok());
+  ASSERT_TRUE(s->Act(kStand, ActionSource::kPolicy).ok());
+  ASSERT_TRUE(s->Observe(kBall).ok());
+  ASSERT_TRUE(s->Act(kSit, ActionSource::kPolicy).ok());
+  ASSERT_TRUE(s->Observe(kNoBall).ok());
+  ASSERT_TRUE(s->Act(kSit, ActionSource::kPolicy).ok());
+  EXPECT_EQ(dynamic_cast<TdLearner*>(s.get())->traces().size(), 2u);
+}
+
+TEST(TdLearnerTest, PraiseWhileTheNextActionRunsEqualsPraiseBeforeIt) {
+  auto before = Make(TinyConfig(Algorithm::kWatkinsQ));
+  auto during = Make(TinyConfig(Algorithm::kWatkinsQ));
+  TeachTwoSteps(*before, false);
+  TeachTwoSteps(*during, false);
+  ASSERT_TRUE(before->Praise().ok());
+  ASSERT_TRUE(during->Act(kSit, ActionSource::kPolicy).ok());  // already running
+  ASSERT_TRUE(during->Praise().ok());
+  EXPECT_NEAR(Q(*before, kNoBall, kSit), Q(*during, kNoBall, kSit), 1e-6);
+  EXPECT_NEAR(Q(*before, kBall, kStand), Q(*during, kBall, kStand), 1e-6);
+}
+
+TEST(TdLearnerTest, ReachingAKnownFinalStateEndsTheEpisode) {
+  auto l = Make(TinyConfig(Algorithm::kWatkinsQ));
+  TeachTwoSteps(*l, true);  // s0 is a positive final state
+  ASSERT_TRUE(l->Observe(kBall).ok());
+  ASSERT_TRUE(l->Act(kStand, ActionSource::kPolicy).ok());
+  auto r = l->Observe(kNoBall);
+  ASSERT_TRUE(r.ok());
+  EXPECT_TRUE(r->episode_ended);
+  EXPECT_EQ(r->outcome, Outcome::kSuccess);
+  EXPECT_EQ(r->reward.kind, RewardKind::kPositiveFinal);
+  EXPECT_FALSE(l->has_state());
+  EXPECT_EQ(l->Choose().status().code(), StatusCode::kFailedPrecondition);
+}
+
+TEST(TdLearnerTest, InstantLearningLinksCauseAndEffectOnTheFirstExample) {
+  LearnerConfig c = TinyConfig(Algorithm::kWatkinsQ);
+  c.td.instant_replays = 3;
+  auto with = Make(c);
+  auto without = Make(TinyConfig(Algorithm::kWatkinsQ));
+  for (Learner* l : {with.get(), without.get()}) {
+    ASSERT_TRUE(l->Observe(kNoBall).ok());
+    ASSERT_TRUE(l->Command(kSit).ok());
+    ASSERT_TRUE(l->Observe(kBall).ok());
+    ASSERT_TRUE(l->Praise().ok());
+  }
+  // Without replays: 0.06 after the command, then the final correction
+  // 0.3 * (1 - 0.2) gives 0.3. With three: each replay moves 30% of the way to
+  // its target (0.2 after the command, +1 after the praise).
+  EXPECT_NEAR(Q(*without, kNoBall, kSit), 0.3, 1e-6);
+  double q = 0.06;
+  for (int i = 0; i < 3; ++i) q += 0.3 * (0.2 - q);
+  q += 0.3 * (1.0 - 0.2);
+  for (int i = 0; i < 3; ++i) q += 0.3 * (1.0 - q);
+  EXPECT_NEAR(Q(*with, kNoBall, kSit), q, 1e-5);
+  EXPECT_GT(Q(*with, kNoBall, kSit), Q(*without, kNoBall, kSit));
+  auto row = with->QValues(kNoBall, {});
+  EXPECT_EQ(ArgMax(*row), with->actions().IndexOf(kSit));
+}
+
+TEST(TdLearnerTest, BadEventsAreRefusedAndChangeNothing) {
+  auto l = Make(TinyConfig(Algorithm::kWatkinsQ));
+  EXPECT_EQ(l->Command(kSit).code(), StatusCode::kFailedPrecondition);  // no state yet
+  EXPECT_EQ(l->Praise().status().code(), StatusCode::kFailedPrecondition);
+  const double nan[] = {std::nan("")};
+  auto r = l->Observe(nan);
+  ASSERT_FALSE(r.ok());
+  EXPECT_NE(r.status().message().find("Pink_Ball"), std::string::npos);
+  EXPECT_FALSE(l->has_state());
+  ASSERT_TRUE(l->Observe(kNoBall).ok());
+  Status s = l->Command(ActionId::kLieDown);
+  EXPECT_EQ(s.code(), StatusCode::kInvalidArgument);
+  EXPECT_NE(s.message().find("lie_down"), std::string::npos);
+  ASSERT_TRUE(l->Command(kSit).ok());
+  EXPECT_EQ(l->Command(kStand).code(), StatusCode::kFailedPrecondition);  // still running
+  auto q = l->QValues(kNoBall, std::vector<ActionId>{kSit});
+  EXPECT_EQ(q.status().code(), StatusCode::kInvalidArgument);  // memory longer than 0
+}
+
+TEST(TdLearnerTest, InterruptLearnsNothingAcrossTheGap) {
+  auto l = Make(TinyConfig(Algorithm::kWatkinsQ));
+  ASSERT_TRUE(l->Observe(kNoBall).ok());
+  ASSERT_TRUE(l->Command(kSit).ok());
+  l->Interrupt();              // robot lost while sitting down
+  auto r = l->Observe(kBall);  // robot back
+  ASSERT_TRUE(r.ok());
+  EXPECT_FALSE(r->transition);
+  EXPECT_EQ(Q(*l, kNoBall, kSit), 0.0f);
+  EXPECT_EQ(l->reward_model().size(), 0u);
+}
+
+TEST(TdLearnerTest, ExplainNamesActionsMemoryAndRewards) {
+  LearnerConfig c = BehaviourSequenceConfig();
+  auto l = Make(c);
+  ASSERT_TRUE(l->Observe(kBall).ok());
+  ASSERT_TRUE(l->Command(ActionId::kWalkBackward).ok());
+  ASSERT_TRUE(l->Observe(kBall).ok());
+  auto e = l->Explain();
+  ASSERT_TRUE(e.ok());
+  EXPECT_EQ(e->memory, std::vector<ActionId>{ActionId::kWalkBackward});
+  ASSERT_EQ(e->rewards.size(), 1u);
+  EXPECT_EQ(e->rewards[0].kind, RewardKind::kRemoteControl);
+  EXPECT_NE(e->text.find("walk_backward"), std::string::npos);
+  EXPECT_NE(e->text.find("remote_control"), std::string::npos);
+  auto before = l->Explain(kBall, {});
+  ASSERT_TRUE(before.ok());
+  EXPECT_EQ(before->greedy, ActionId::kWalkBackward);
+}
+
+TEST(TdLearnerTest, SavedStateContinuesBitForBit) {
+  auto a = Make(BehaviourSequenceConfig(), 5);
+  ASSERT_TRUE(a->Observe(kNoBall).ok());
+  for (ActionId x :
+       {ActionId::kStandUp, ActionId::kSearchPinkBall, ActionId::kTurnLeft}) {
+    ASSERT_TRUE(a->Command(x).ok());
+    ASSERT_TRUE(a->Observe(kNoBall).ok());
+  }
+  ASSERT_TRUE(a->Praise().ok());
+  ASSERT_TRUE(a->Observe(kBall).ok());
+  ASSERT_TRUE(a->Choose().ok());
+  const std::string saved = a->SaveState();  // mid-episode, action running
+  auto b = Make(BehaviourSequenceConfig(), 999);
+  ASSERT_TRUE(b->LoadState(saved).ok());
+  EXPECT_EQ(a->Fingerprint(), b->Fingerprint());
+  for (int i = 0; i < 30; ++i) {
+    std::span<const double> frame(i % 7 == 3 ? kNoBall : kBall, 1);
+    auto ra = a->Observe(frame);
+    auto rb = b->Observe(frame);
+    ASSERT_TRUE(ra.ok() && rb.ok());
+    EXPECT_EQ(ra->state, rb->state);
+    if (!a->has_state()) continue;
+    auto ca = a->Choose();
+    auto cb = b->Choose();  // same RNG state, so the same choice
+    ASSERT_TRUE(ca.ok() && cb.ok());
+    EXPECT_EQ(ca->action, cb->action);
+  }
+  EXPECT_EQ(a->Fingerprint(), b->Fingerprint());
+  EXPECT_TRUE(dynamic_cast<TdLearner*>(a.get())->q_table()->Equals(*b->q_table()));
+
+  // Damaged bytes are refused and leave the learner as it was.
+  const uint64_t fp = b->Fingerprint();
+  EXPECT_FALSE(b->LoadState(saved.substr(0, saved.size() - 5)).ok());
+  EXPECT_FALSE(b->LoadState("not a state").ok());
+  auto other = Make(TinyConfig(Algorithm::kWatkinsQ));
+  EXPECT_EQ(other->LoadState(saved).code(), StatusCode::kInvalidArgument);
+  EXPECT_EQ(b->Fingerprint(), fp);
+}
+
+TEST(TdLearnerTest, ParametersAreValidatedNamingTheField) {
+  LearnerConfig c = TinyConfig(Algorithm::kWatkinsQ);
+  c.td.alpha = 1.5;
+  auto l = MakeLearner(c, {});
+  ASSERT_FALSE(l.ok());
+  EXPECT_NE(l.status().message().find("td.alpha"), std::string::npos);
+  c = TinyConfig(Algorithm::kWatkinsQ);
+  c.policy.beta = -1;
+  EXPECT_NE(MakeLearner(c, {}).status().message().find("policy.beta"), std::string::npos);
+  c = TinyConfig(Algorithm::kWatkinsQ);
+  c.memory_length = 11;
+  EXPECT_NE(MakeLearner(c, {}).status().message().find("memory_length"),
+            std::string::npos);
+}
+
+TEST(PreferenceLearnerTest, PraiseRaisesAndScoldingLowersTheLastAction) {
+  LearnerConfig c = TinyConfig(Algorithm::kWatkinsQ);
+  c.kind = LearnerKind::kPreference;
+  auto l = Make(c);
+  ASSERT_TRUE(l->Observe(kNoBall).ok());
+  ASSERT_TRUE(l->Command(kSit).ok());
+  ASSERT_TRUE(l->Observe(kBall).ok());
+  ASSERT_TRUE(l->Praise().ok());
+  ASSERT_TRUE(l->Observe(kBall).ok());
+  ASSERT_TRUE(l->Command(kStand).ok());
+  ASSERT_TRUE(l->Observe(kNoBall).ok());
+  ASSERT_TRUE(l->Scold().ok());
+  auto q = l->QValues();
+  ASSERT_TRUE(q.ok());
+  EXPECT_FLOAT_EQ((*q)[0], 0.5f);
+  EXPECT_FLOAT_EQ((*q)[1], -0.5f);
+  // Context-free: the same values whatever the state.
+  EXPECT_EQ(*l->QValues(kBall, {}), *l->QValues(kNoBall, {}));
+}
+
+}  // namespace
+}  // namespace aibo::learning
