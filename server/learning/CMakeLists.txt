@@ -17,3 +17,8 @@ add_library(aibo_learning
 target_link_libraries(aibo_learning PUBLIC aibo_common)
 target_include_directories(aibo_learning PUBLIC ${PROJECT_SOURCE_DIR})
 target_compile_options(aibo_learning PRIVATE ${AIBO_WARNINGS})
+# The per-step loops (softmax, trace updates) are written to vectorize; -O2 in
+# GCC 12 does not vectorize them.
+if(NOT CMAKE_BUILD_TYPE STREQUAL "Debug")
+  target_compile_options(aibo_learning PRIVATE -O3)
+endif()

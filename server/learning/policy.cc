@@ -61,13 +61,11 @@ void Softmax(double beta, std::span<const float> q, std::span<float> probs) {
   float max = -std::numeric_limits<float>::infinity();
   for (size_t i = 0; i < n; ++i) max = std::max(max, q[i]);
   const float b = static_cast<float>(beta);
+  // beta * (Q_i - max) <= 0, so every term is in (0, 1] and the max term is 1.
+  // Kept free of the reduction so that it vectorizes.
+  for (size_t i = 0; i < n; ++i) probs[i] = ExpNonPositive(b * (q[i] - max));
   float sum = 0.0f;
-  for (size_t i = 0; i < n; ++i) {
-    // beta * (Q_i - max) <= 0, so every term is in (0, 1] and the max term is 1.
-    const float e = ExpNonPositive(b * (q[i] - max));
-    probs[i] = e;
-    sum += e;
-  }
+  for (size_t i = 0; i < n; ++i) sum += probs[i];
   const float inv = 1.0f / sum;
   for (size_t i = 0; i < n; ++i) probs[i] *= inv;
 }

@@ -12,7 +12,7 @@ size_t GrowAt(size_t capacity) { return capacity - capacity / 8; }
 }  // namespace
 
 QTable::QTable(int num_actions, Options options)
-    : num_actions_(num_actions), stride_(2 + num_actions), options_(options) {
+    : num_actions_(num_actions), stride_(3 + num_actions), options_(options) {
   assert(num_actions >= 1 && num_actions <= 64);
   Rehash(std::max(kMinCapacity, options.reserve_states + options.reserve_states / 7 + 1));
 }
@@ -72,6 +72,7 @@ float* QTable::FindOrInsert(StateKey key, bool* inserted) {
   }
   tags_[i] = tag;
   std::memcpy(Slot(i), &key, sizeof key);
+  SetMarks(SlotRow(i), 0);
   std::fill_n(SlotRow(i), num_actions_, options_.initial_value);
   ++size_;
   return SlotRow(i);

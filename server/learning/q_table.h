@@ -1,10 +1,12 @@
 // QTable: the sparse table of action values Q(s, a) (the thesis's "Brain").
 //
 // Only visited states take memory. Each state owns one contiguous row of |A|
-// floats stored inline next to its key, so a look-up touches one place in
-// memory; a one-byte tag per slot (kept in a separate, cache-resident array)
-// makes probing cheap. Open addressing, linear probing, grows by 1.5x at 7/8
-// load: about 5-7.5 bytes per stored value at 24 actions.
+// floats stored inline next to its key and a 32-bit word of marks (the learner
+// flags reward states there, so the reward look-up of a state without entries
+// costs nothing), so a look-up touches one place in memory; a one-byte tag per
+// slot (kept in a separate, cache-resident array) makes probing cheap. Open
+// addressing, linear probing, grows by 1.5x at 7/8 load: about 5-7.8 bytes per
+// stored value at 24 actions.
 //
 // Row pointers stay valid until the next insertion that grows the table;
 // generation() changes exactly then. Not thread-safe: one owner (the brain
@@ -54,6 +56,15 @@ class QTable {
   float* FindMutable(StateKey key);
   // Q(s, .), creating the row filled with the initial value when s is new.
   float* FindOrInsert(StateKey key, bool* inserted = nullptr);
+  // The marks word stored beside a row (0 for a new row). REQUIRES: row came
+  // from this table and is still valid.
+  static uint32_t Marks(const float* row) {
+    uint32_t m;
+    std::memcpy(&m, row - 1, sizeof m);
+    return m;
+  }
+  static void SetMarks(float* row, uint32_t marks) { std::memcpy(row - 1, &marks, sizeof marks); }
+
   // Sets a whole row (snapshot loading). REQUIRES: values has num_actions() floats.
   void Put(StateKey key, const float* values);
   void Clear();
@@ -92,11 +103,11 @@ class QTable {
     std::memcpy(&k, Slot(i), sizeof k);
     return k;
   }
-  float* SlotRow(size_t i) const { return Slot(i) + 2; }
+  float* SlotRow(size_t i) const { return Slot(i) + 3; }
   void Rehash(size_t new_capacity);
 
   int num_actions_;
-  size_t stride_;  // floats per slot: 2 for the key, then the row
+  size_t stride_;  // 4-byte words per slot: 2 for the key, 1 for marks, then the row
   Options options_;
   size_t capacity_ = 0;
   size_t size_ = 0;

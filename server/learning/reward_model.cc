@@ -112,6 +112,24 @@ Status RewardModel::Remove(uint64_t id) {
   return NotFoundError("no reward entry has id " + std::to_string(id));
 }
 
+bool RewardModel::Rewards(StateKey state) const {
+  if (rc_.count(state)) return true;
+  for (const auto& [h, c] : finals_) {
+    if (c.key.state == state) return true;
+  }
+  return false;
+}
+
+StatusOr<StateKey> RewardModel::StateOf(uint64_t id) const {
+  for (const auto& [state, c] : rc_) {
+    if (c.id == id) return state;
+  }
+  for (const auto& [h, c] : finals_) {
+    if (c.id == id) return c.key.state;
+  }
+  return NotFoundError("no reward entry has id " + std::to_string(id));
+}
+
 RewardEntry RewardModel::ToEntry(const FinalCounts& c) const {
   RewardEntry e;
   e.id = c.id;

@@ -95,6 +95,10 @@ class RewardModel {
   // NOT_FOUND when no entry has the id.
   Status Remove(uint64_t id);
   std::vector<RewardEntry> List() const;
+  // True when some entry rewards reaching `state` (Lookup may then be non-zero).
+  bool Rewards(StateKey state) const;
+  // The state an entry rewards reaching, or NOT_FOUND.
+  StatusOr<StateKey> StateOf(uint64_t id) const;
   // Entries that involve `state` (as the state reached or as the previous state).
   std::vector<RewardEntry> EntriesFor(StateKey state) const;
 

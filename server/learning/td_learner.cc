@@ -126,16 +126,26 @@ StatusOr<StepResult> TdLearner::Observe(std::span<const double> raw) {
   const Pending p = pending_;
   pending_.active = false;
   ++step_;
-  if (p.source == ActionSource::kPerson) reward_.RecordRemoteControl(next);
-  const Reward reward = reward_.Lookup(TransitionKey{true, p.from, p.action, next});
+  if (p.source == ActionSource::kPerson) {
+    reward_.RecordRemoteControl(next);
+    MarkRewardState(next);
+  }
+  // One look-up of the next state's row serves the reward check and max Q.
+  const float* next_row = q_.Find(next);
+  const Reward reward = next_row != nullptr && QTable::Marks(next_row) != 0
+                            ? reward_.Lookup(TransitionKey{true, p.from, p.action, next})
+                            : Reward{};
   const bool final = reward.final();
+  const double max_next =
+      next_row == nullptr ? q_.initial_value()
+                          : *std::max_element(next_row, next_row + q_.num_actions());
   const float gl = static_cast<float>(params_.gamma * params_.lambda);
   const float decay = params_.algorithm == Algorithm::kWatkinsQ && !p.greedy ? 0.0f : gl;
 
   last_ = Last{true, p.from, p.action, p.source, 0.0, false, reward.value, decay};
   double td_error = 0.0;
   if (params_.algorithm == Algorithm::kWatkinsQ || final) {
-    const double target = reward.value + (final ? 0.0 : params_.gamma * MaxQ(next));
+    const double target = reward.value + (final ? 0.0 : params_.gamma * max_next);
     td_error = Update(p.from, p.action, target, decay);
     last_.applied = true;
     last_.target = target;
@@ -161,17 +171,21 @@ StatusOr<StepResult> TdLearner::Observe(std::span<const double> raw) {
   return result;
 }
 
-Status TdLearner::ProposeInto(Choice* choice) {
+Status TdLearner::CheckCanAct() const {
   if (!has_state_) {
-    return FailedPreconditionError(
-        "episode " + std::to_string(episode_) +
-        " has no observed state yet; send a sensor frame first");
+    return FailedPreconditionError("episode " + std::to_string(episode_) +
+                                   " has no observed state yet; send a sensor frame first");
   }
   if (pending_.active) {
     return FailedPreconditionError(
         "action '" + std::string(ActionName(space_.actions().at(pending_.action))) +
         "' is still running; its result must be observed first");
   }
+  return Status::Ok();
+}
+
+Status TdLearner::ProposeInto(Choice* choice) {
+  AIBO_RETURN_IF_ERROR(CheckCanAct());
   const int n = q_.num_actions();
   float q[64];
   RowOrInitial(current_, std::span<float>(q, n));
@@ -185,7 +199,8 @@ Status TdLearner::ProposeInto(Choice* choice) {
 
 Status TdLearner::ChooseInto(Choice* choice) {
   AIBO_RETURN_IF_ERROR(ProposeInto(choice));
-  return Act(choice->action, ActionSource::kPolicy);
+  Commit(choice->index, ActionSource::kPolicy, choice->greedy);
+  return Status::Ok();
 }
 
 Status TdLearner::Act(ActionId action, ActionSource source) {
@@ -194,19 +209,14 @@ Status TdLearner::Act(ActionId action, ActionSource source) {
     return InvalidArgumentError("action '" + std::string(ActionName(action)) +
                                 "' is not enabled in this learner");
   }
-  if (!has_state_) {
-    return FailedPreconditionError(
-        "episode " + std::to_string(episode_) +
-        " has no observed state yet; send a sensor frame first");
-  }
-  if (pending_.active) {
-    return FailedPreconditionError(
-        "action '" + std::string(ActionName(space_.actions().at(pending_.action))) +
-        "' is still running; its result must be observed first");
-  }
+  AIBO_RETURN_IF_ERROR(CheckCanAct());
   const float* row = q_.Find(current_);
-  const bool greedy =
-      row == nullptr || IsGreedy(std::span<const float>(row, q_.num_actions()), index);
+  Commit(index, source,
+         row == nullptr || IsGreedy(std::span<const float>(row, q_.num_actions()), index));
+  return Status::Ok();
+}
+
+void TdLearner::Commit(int index, ActionSource source, bool greedy) {
   if (last_.valid && !last_.applied) {
     // SARSA(lambda): the next action is known, so the waiting update can run.
     const double target = last_.reward + params_.gamma * QAt(current_, index);
@@ -221,6 +231,16 @@ Status TdLearner::Act(ActionId action, ActionSource source) {
   pending_.from = current_;
   pending_.memory_before = memory_;
   memory_.Push(index);
+}
+
+void TdLearner::MarkRewardState(StateKey state) { QTable::SetMarks(q_.FindOrInsert(state), 1); }
+
+Status TdLearner::RemoveRewardEntry(uint64_t id) {
+  AIBO_ASSIGN_OR_RETURN(StateKey state, reward_.StateOf(id));
+  AIBO_RETURN_IF_ERROR(reward_.Remove(id));
+  if (!reward_.Rewards(state)) {
+    if (float* row = q_.FindMutable(state)) QTable::SetMarks(row, 0);
+  }
   return Status::Ok();
 }
 
@@ -237,6 +257,7 @@ StatusOr<FeedbackResult> TdLearner::Feedback(bool positive) {
   result.episode = episode_;
   result.state = current_;
   result.reward_entry = reward_.RecordFinal(key, positive);
+  MarkRewardState(current_);
   result.reward = reward_.Lookup(key);
   if (last_.valid) {
     result.learnt_transition = true;
@@ -520,7 +541,8 @@ Status TdLearner::LoadState(std::string_view bytes) {
       return DataLossError("a saved trace names an unknown state");
   }
 
-  // Everything parsed: commit.
+  // Everything parsed: commit. Marks are derived from the reward model.
+  for (const RewardEntry& e : reward.List()) QTable::SetMarks(q.FindOrInsert(e.key.state), 1);
   q_ = std::move(q);
   traces_.Restore(std::move(traces));
   reward_ = std::move(reward);

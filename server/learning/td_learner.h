@@ -33,7 +33,7 @@ class TdLearner final : public Learner {
   StatusOr<FeedbackResult> Scold() override { return Feedback(false); }
   void EndEpisode(Outcome outcome = Outcome::kAborted) override;
   void Interrupt() override;
-  Status RemoveRewardEntry(uint64_t id) override { return reward_.Remove(id); }
+  Status RemoveRewardEntry(uint64_t id) override;
   const RewardModel& reward_model() const override { return reward_; }
   StatusOr<std::vector<float>> QValues() const override;
   StatusOr<std::vector<float>> QValues(std::span<const double> raw,
@@ -79,6 +79,10 @@ class TdLearner final : public Learner {
   };
 
   StatusOr<FeedbackResult> Feedback(bool positive);
+  Status CheckCanAct() const;
+  void Commit(int index, ActionSource source, bool greedy);
+  // Flags the row of a state that has reward entries (see QTable::Marks).
+  void MarkRewardState(StateKey state);
   double MaxQ(StateKey s) const;
   double QAt(StateKey s, int action) const;
   // One TD update of (s, a) towards target through the traces.
