@@ -95,8 +95,9 @@ class ReferenceLearner {
     }
     Row& row = table_[from_];
     auto it = table_.find(next);
-    const double max_next =
-        final || it == table_.end() ? 0 : *std::max_element(it->second.begin(), it->second.end());
+    const double max_next = final || it == table_.end()
+                                ? 0
+                                : *std::max_element(it->second.begin(), it->second.end());
     if (sarsa_ && !final) {
       waiting_ = true;
       wait_r_ = r;
@@ -106,7 +107,8 @@ class ReferenceLearner {
     } else {
       Update(from_, &row, action_, r + 0.95 * max_next, sarsa_ || greedy_);
     }
-    if (person_) row[action_] += static_cast<float>(0.3 * (r + 0.95 * max_next - row[action_]));
+    if (person_)
+      row[action_] += static_cast<float>(0.3 * (r + 0.95 * max_next - row[action_]));
     last_from_ = from_;
     current_ = next;
     if (final) EndEpisode();
@@ -167,10 +169,13 @@ class ReferenceLearner {
   };
 
   uint64_t Key(const double* raw) const {
-    const uint64_t x = std::min<uint64_t>(bins_ - 1, static_cast<uint64_t>(raw[0] * bins_));
-    const uint64_t y = std::min<uint64_t>(bins_ - 1, static_cast<uint64_t>(raw[1] * bins_));
+    const uint64_t x =
+        std::min<uint64_t>(bins_ - 1, static_cast<uint64_t>(raw[0] * bins_));
+    const uint64_t y =
+        std::min<uint64_t>(bins_ - 1, static_cast<uint64_t>(raw[1] * bins_));
     const uint64_t z = raw[2] > 0.5;
-    return (((x * bins_ + y) * 2 + z) * 25 + memory_[0]) * 625 + memory_[1] * 25 + memory_[2];
+    return (((x * bins_ + y) * 2 + z) * 25 + memory_[0]) * 625 + memory_[1] * 25 +
+           memory_[2];
   }
 
   void Update(uint64_t key, Row* row, int a, double target, bool keep) {
@@ -206,7 +211,8 @@ class ReferenceLearner {
   std::vector<Trace> traces_;
   std::array<int, kMemory> memory_{0, 0, 0};
   uint64_t current_ = 0, from_ = 0, wait_key_ = 0, last_from_ = 0;
-  bool has_state_ = false, pending_ = false, person_ = false, greedy_ = true, waiting_ = false;
+  bool has_state_ = false, pending_ = false, person_ = false, greedy_ = true,
+       waiting_ = false;
   int action_ = 0, wait_action_ = 0;
   double wait_r_ = 0;
   Row* wait_from_ = nullptr;
@@ -245,7 +251,8 @@ double TimerOverhead() {
 // Drives either learner through the same kind of life: frames, choices, a
 // person's command every kCommandEvery steps, praise/scold every kEpisodeSteps.
 template <typename StepFn, typename FeedbackFn>
-void Live(World& world, long steps, StepFn step, FeedbackFn feedback, std::vector<double>* ns) {
+void Live(World& world, long steps, StepFn step, FeedbackFn feedback,
+          std::vector<double>* ns) {
   double raw[3];
   for (long i = 0; i < steps; ++i) {
     world.Frame(raw, i % kEpisodeSteps == kEpisodeSteps - 1);
@@ -299,7 +306,8 @@ Figures RunOurs(Algorithm algorithm, int bins, long warmup, long steps, double o
                    q->MemoryBytes(), seconds);
 }
 
-Figures RunReference(Algorithm algorithm, int bins, long warmup, long steps, double overhead) {
+Figures RunReference(Algorithm algorithm, int bins, long warmup, long steps,
+                     double overhead) {
   const size_t heap0 = HeapInUse();
   auto* ref = new ReferenceLearner(algorithm, bins, 42);
   World world(7, bins);
@@ -325,8 +333,8 @@ Figures RunReference(Algorithm algorithm, int bins, long warmup, long steps, dou
   Live(world, steps, step, feedback, &ns);
   const double seconds = std::chrono::duration<double>(Clock::now() - t0).count();
   const size_t bytes = HeapInUse() - heap0 - ns.size() * sizeof(double);
-  Figures f = Summarize(ns, overhead, live_sum / std::max(1L, live_n), ref->values(), bytes,
-                        seconds);
+  Figures f = Summarize(ns, overhead, live_sum / std::max(1L, live_n), ref->values(),
+                        bytes, seconds);
   delete ref;
   return f;
 }
@@ -343,28 +351,33 @@ int main(int argc, char** argv) {
     if (!std::strcmp(argv[i], "--steps")) steps = std::atol(argv[i + 1]);
   }
   const double overhead = TimerOverhead();
-  std::printf("learning_bench: online step = observe + choose + update, memory 3, 24 actions\n");
-  std::printf("timer overhead %.1f ns subtracted; %ld measured steps per row\n\n", overhead,
-              steps);
-  std::printf("%-7s %-6s %-9s %12s %9s %9s %12s %7s %9s %8s\n", "algo", "target", "learner",
-              "values", "median", "p99", "steps/s", "traces", "B/value", "speedup");
+  std::printf(
+      "learning_bench: online step = observe + choose + update, memory 3, 24 actions\n");
+  std::printf("timer overhead %.1f ns subtracted; %ld measured steps per row\n\n",
+              overhead, steps);
+  std::printf("%-7s %-6s %-9s %12s %9s %9s %12s %7s %9s %8s\n", "algo", "target",
+              "learner", "values", "median", "p99", "steps/s", "traces", "B/value",
+              "speedup");
   for (double target : {1e5, 1e6, 1e7, 1e8}) {
     if (target > max_values) break;
     // Enough possible states that ~90% of them hold the target after warm-up.
     const double states = target / kActions;
-    const int bins = std::max(1, static_cast<int>(std::ceil(std::sqrt(states / 0.9 / 13824.0))));
+    const int bins =
+        std::max(1, static_cast<int>(std::ceil(std::sqrt(states / 0.9 / 13824.0))));
     const double possible = bins * bins * 13824.0;
-    const long warmup = static_cast<long>(possible * -std::log(1 - std::min(0.9, states / possible)));
+    const long warmup =
+        static_cast<long>(possible * -std::log(1 - std::min(0.9, states / possible)));
     for (Algorithm algo : {Algorithm::kWatkinsQ, Algorithm::kSarsa}) {
       const Figures ours = RunOurs(algo, bins, warmup, steps, overhead);
       const Figures ref = RunReference(algo, bins, warmup, steps, overhead);
       const char* name = algo == Algorithm::kWatkinsQ ? "Q(l)" : "SARSA(l)";
-      std::printf("%-7s %-6.0e %-9s %12zu %7.0fns %7.0fns %12.0f %7.1f %9.2f %7.2fx\n", name,
-                  target, "ours", ours.values, ours.median_ns, ours.p99_ns, ours.steps_per_s,
-                  ours.live_traces, ours.bytes_per_value, ref.median_ns / ours.median_ns);
-      std::printf("%-7s %-6.0e %-9s %12zu %7.0fns %7.0fns %12.0f %7.1f %9.2f\n", name, target,
-                  "reference", ref.values, ref.median_ns, ref.p99_ns, ref.steps_per_s,
-                  ref.live_traces, ref.bytes_per_value);
+      std::printf("%-7s %-6.0e %-9s %12zu %7.0fns %7.0fns %12.0f %7.1f %9.2f %7.2fx\n",
+                  name, target, "ours", ours.values, ours.median_ns, ours.p99_ns,
+                  ours.steps_per_s, ours.live_traces, ours.bytes_per_value,
+                  ref.median_ns / ours.median_ns);
+      std::printf("%-7s %-6.0e %-9s %12zu %7.0fns %7.0fns %12.0f %7.1f %9.2f\n", name,
+                  target, "reference", ref.values, ref.median_ns, ref.p99_ns,
+                  ref.steps_per_s, ref.live_traces, ref.bytes_per_value);
       std::fflush(stdout);
     }
   }
