@@ -1,0 +1,41 @@
+# rcode_bridge: the R-CODE line protocol (aibo_rcode) and the simulated robot
+# that speaks it (aibo_sim, aibo-sim).
+find_package(Threads REQUIRED)
+find_package(Boost 1.74 REQUIRED)
+find_package(spdlog REQUIRED)
+find_package(CLI11 REQUIRED)
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(TOMLPP REQUIRED IMPORTED_TARGET tomlplusplus)
+
+cmake_path(GET CMAKE_CURRENT_SOURCE_DIR PARENT_PATH AIBO_RCODE_ROOT)
+
+# Framing of R-CODE byte streams; no I/O, reusable by the bridge.
+add_library(aibo_rcode rcode_reader.cc)
+target_include_directories(aibo_rcode PUBLIC ${AIBO_RCODE_ROOT})
+target_link_libraries(aibo_rcode PUBLIC aibo_common)
+target_compile_options(aibo_rcode PRIVATE ${AIBO_WARNINGS})
+
+# The world model, its control API, the R-CODE interpreter and TCP server.
+add_library(aibo_sim
+  sim/world.cc
+  sim/sim_control.cc
+  sim/sim_config.cc
+  sim/rcode_interpreter.cc
+  sim/rcode_server.cc)
+target_include_directories(aibo_sim PUBLIC ${AIBO_RCODE_ROOT})
+target_link_libraries(aibo_sim
+  PUBLIC aibo_common aibo_rcode
+  PRIVATE Boost::headers Threads::Threads spdlog::spdlog PkgConfig::TOMLPP)
+target_compile_options(aibo_sim PRIVATE ${AIBO_WARNINGS})
+
+add_executable(aibo-sim sim/main.cc)
+target_link_libraries(aibo-sim PRIVATE aibo_sim CLI11::CLI11 spdlog::spdlog Threads::Threads)
+target_compile_options(aibo-sim PRIVATE ${AIBO_WARNINGS})
+
+if(AIBO_BUILD_BENCH)
+  find_package(benchmark REQUIRED)
+  add_executable(sim_bench ${AIBO_RCODE_ROOT}/bench/sim_bench.cc)
+  target_link_libraries(sim_bench PRIVATE aibo_sim aibo_rcode Boost::headers Threads::Threads
+                                          benchmark::benchmark spdlog::spdlog)
+  target_compile_options(sim_bench PRIVATE ${AIBO_WARNINGS})
+endif()

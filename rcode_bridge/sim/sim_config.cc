@@ -1,0 +1,242 @@
+#include "rcode_bridge/sim/sim_config.h"
+
+#include <toml++/toml.h>
+
+#include <charconv>
+#include <cmath>
+#include <filesystem>
+
+namespace aibo::sim {
+
+namespace {
+
+std::optional<double> ParseDouble(std::string_view s) {
+  double v = 0;
+  const char* end = s.data() + s.size();
+  const auto [ptr, ec] = std::from_chars(s.data(), end, v);
+  if (s.empty() || ec != std::errc() || ptr != end || !std::isfinite(v))
+    return std::nullopt;
+  return v;
+}
+
+SimMillis SecondsToMs(double s) {
+  return static_cast<SimMillis>(std::llround(s * 1000.0));
+}
+
+// Reads a number (integer or float) at key into *out if present.
+Status ReadNumber(const toml::table& t, std::string_view key, double* out) {
+  const toml::node* node = t.get(key);
+  if (node == nullptr) return Status::Ok();
+  const std::optional<double> v = node->value<double>();
+  if (!v || !std::isfinite(*v)) {
+    return InvalidArgumentError("'" + std::string(key) + "' must be a number");
+  }
+  *out = *v;
+  return Status::Ok();
+}
+
+Status ReadBool(const toml::table& t, std::string_view key, bool* out) {
+  const toml::node* node = t.get(key);
+  if (node == nullptr) return Status::Ok();
+  if (!node->is_boolean()) {
+    return InvalidArgumentError("'" + std::string(key) + "' must be true or false");
+  }
+  *out = node->value<bool>().value_or(*out);
+  return Status::Ok();
+}
+
+const toml::table* Section(const toml::table& root, std::string_view name) {
+  const toml::node* node = root.get(name);
+  return node == nullptr ? nullptr : node->as_table();
+}
+
+Status ParseEvent(const toml::table& t, ScriptedEvent* e) {
+  double at_s = 0;
+  AIBO_RETURN_IF_ERROR(ReadNumber(t, "at_s", &at_s));
+  if (at_s < 0) return InvalidArgumentError("event 'at_s' must be >= 0");
+  e->at_ms = SecondsToMs(at_s);
+  if (const auto say = t["say"].value<int64_t>()) {
+    e->kind = ScriptedEvent::Kind::kSay;
+    e->voice_id = static_cast<int>(*say);
+    return Status::Ok();
+  }
+  if (const auto touch = t["touch"].value<std::string>()) {
+    if (*touch == "head_pat") {
+      e->kind = ScriptedEvent::Kind::kPatHead;
+    } else if (*touch == "head_hit") {
+      e->kind = ScriptedEvent::Kind::kHitHead;
+    } else if (*touch == "back") {
+      e->kind = ScriptedEvent::Kind::kPressBack;
+    } else {
+      return InvalidArgumentError("event 'touch' must be head_pat, head_hit or back");
+    }
+    return Status::Ok();
+  }
+  if (const toml::array* ball = t["ball"].as_array()) {
+    if (ball->size() != 2 || !(*ball)[0].value<double>() || !(*ball)[1].value<double>()) {
+      return InvalidArgumentError("event 'ball' must be [x_mm, y_mm]");
+    }
+    e->kind = ScriptedEvent::Kind::kPlaceBall;
+    e->ball = Point{*(*ball)[0].value<double>(), *(*ball)[1].value<double>()};
+    return Status::Ok();
+  }
+  if (t["remove_ball"].value_or(false)) {
+    e->kind = ScriptedEvent::Kind::kRemoveBall;
+    return Status::Ok();
+  }
+  return InvalidArgumentError("event needs say, touch, ball or remove_ball");
+}
+
+Status ApplyTable(const toml::table& root, SimConfig* c) {
+  if (const toml::node* seed = root.get("seed")) {
+    const auto v = seed->value<int64_t>();
+    if (!v || *v < 0) return InvalidArgumentError("'seed' must be an integer >= 0");
+    c->world.seed = static_cast<uint64_t>(*v);
+  }
+  if (const toml::node* speed = root.get("speed")) {
+    if (const auto text = speed->value<std::string>()) {
+      AIBO_ASSIGN_OR_RETURN(c->speed, ParseSpeed(*text));
+    } else {
+      const auto v = speed->value<double>();
+      if (!v || !(*v > 0) || !std::isfinite(*v)) {
+        return InvalidArgumentError("'speed' must be a positive number or \"max\"");
+      }
+      c->speed = *v;
+    }
+  }
+  if (const toml::table* s = Section(root, "server")) {
+    if (const toml::node* port = s->get("port")) {
+      const auto v = port->value<int64_t>();
+      if (!v || *v < 0 || *v > 65535)
+        return InvalidArgumentError("'server.port' must be 0..65535");
+      c->server.port = static_cast<uint16_t>(*v);
+    }
+    if (const toml::node* bind = s->get("bind")) {
+      const auto v = bind->value<std::string>();
+      if (!v) return InvalidArgumentError("'server.bind' must be a string");
+      c->server.bind_address = *v;
+    }
+  }
+  if (const toml::table* y = Section(root, "yard")) {
+    AIBO_RETURN_IF_ERROR(ReadNumber(*y, "width_mm", &c->world.yard.width_mm));
+    AIBO_RETURN_IF_ERROR(ReadNumber(*y, "depth_mm", &c->world.yard.depth_mm));
+    AIBO_RETURN_IF_ERROR(ReadNumber(*y, "wall_height_mm", &c->world.yard.wall_height_mm));
+  }
+  if (const toml::table* b = Section(root, "ball")) {
+    bool present = c->world.ball.has_value();
+    AIBO_RETURN_IF_ERROR(ReadBool(*b, "present", &present));
+    Point p = c->world.ball.value_or(WorldOptions{}.ball.value());
+    AIBO_RETURN_IF_ERROR(ReadNumber(*b, "x_mm", &p.x_mm));
+    AIBO_RETURN_IF_ERROR(ReadNumber(*b, "y_mm", &p.y_mm));
+    c->world.ball = present ? std::optional<Point>(p) : std::nullopt;
+  }
+  if (const toml::table* r = Section(root, "robot")) {
+    Pose& p = c->world.robot.start_pose;
+    AIBO_RETURN_IF_ERROR(ReadNumber(*r, "x_mm", &p.x_mm));
+    AIBO_RETURN_IF_ERROR(ReadNumber(*r, "y_mm", &p.y_mm));
+    AIBO_RETURN_IF_ERROR(ReadNumber(*r, "heading_deg", &p.heading_deg));
+  }
+  if (const toml::table* n = Section(root, "noise")) {
+    AIBO_RETURN_IF_ERROR(ReadNumber(*n, "scale", &c->noise_scale));
+    if (c->noise_scale < 0) return InvalidArgumentError("'noise.scale' must be >= 0");
+  }
+  if (const toml::table* b = Section(root, "busy_lab")) {
+    BusyLabOptions& bl = c->world.busy_lab;
+    AIBO_RETURN_IF_ERROR(ReadBool(*b, "enabled", &bl.enabled));
+    AIBO_RETURN_IF_ERROR(
+        ReadNumber(*b, "ball_moves_per_minute", &bl.ball_moves_per_minute));
+    AIBO_RETURN_IF_ERROR(
+        ReadNumber(*b, "false_voices_per_minute", &bl.false_voices_per_minute));
+    if (bl.ball_moves_per_minute < 0 || bl.false_voices_per_minute < 0) {
+      return InvalidArgumentError("busy_lab rates must be >= 0");
+    }
+  }
+  if (const toml::table* k = Section(root, "clock")) {
+    double hour = static_cast<double>(c->world.clock_start_s) / 3600.0;
+    AIBO_RETURN_IF_ERROR(ReadNumber(*k, "start_hour", &hour));
+    if (hour < 0 || hour >= 24)
+      return InvalidArgumentError("'clock.start_hour' must be 0..23");
+    c->world.clock_start_s = static_cast<int64_t>(hour * 3600.0);
+  }
+  if (const toml::node* events = root.get("event")) {
+    const toml::array* list = events->as_array();
+    if (list == nullptr)
+      return InvalidArgumentError("'event' must be an array of tables");
+    for (const toml::node& node : *list) {
+      const toml::table* t = node.as_table();
+      if (t == nullptr) return InvalidArgumentError("each [[event]] must be a table");
+      ScriptedEvent e;
+      AIBO_RETURN_IF_ERROR(ParseEvent(*t, &e));
+      c->script.push_back(e);
+    }
+  }
+  return Status::Ok();
+}
+
+}  // namespace
+
+StatusOr<double> ParseSpeed(std::string_view text) {
+  if (text == "max") return 0.0;
+  const auto v = ParseDouble(text);
+  if (!v || *v <= 0) {
+    return InvalidArgumentError("speed must be a positive number or 'max', got '" +
+                                std::string(text) + "'");
+  }
+  return *v;
+}
+
+StatusOr<Point> ParsePoint(std::string_view text) {
+  const size_t comma = text.find(',');
+  if (comma == std::string_view::npos) {
+    return InvalidArgumentError("expected x,y in mm, got '" + std::string(text) + "'");
+  }
+  const auto x = ParseDouble(text.substr(0, comma));
+  const auto y = ParseDouble(text.substr(comma + 1));
+  if (!x || !y)
+    return InvalidArgumentError("expected x,y in mm, got '" + std::string(text) + "'");
+  return Point{*x, *y};
+}
+
+StatusOr<ScriptedEvent> ParseScriptedEvent(ScriptedEvent::Kind kind,
+                                           std::string_view text) {
+  const size_t colon = text.find(':');
+  const bool needs_arg =
+      kind == ScriptedEvent::Kind::kSay || kind == ScriptedEvent::Kind::kPlaceBall;
+  if (needs_arg != (colon != std::string_view::npos)) {
+    return InvalidArgumentError(
+        needs_arg ? "expected T:VALUE, got '" + std::string(text) + "'"
+                  : "expected T (seconds), got '" + std::string(text) + "'");
+  }
+  const auto t = ParseDouble(text.substr(0, colon));
+  if (!t || *t < 0)
+    return InvalidArgumentError("bad time in '" + std::string(text) + "'");
+  ScriptedEvent e;
+  e.kind = kind;
+  e.at_ms = SecondsToMs(*t);
+  if (kind == ScriptedEvent::Kind::kSay) {
+    const auto id = ParseDouble(text.substr(colon + 1));
+    if (!id || *id != std::floor(*id) || *id < 0 || *id > 69) {
+      return InvalidArgumentError("voice id must be 0..69 in '" + std::string(text) +
+                                  "'");
+    }
+    e.voice_id = static_cast<int>(*id);
+  } else if (kind == ScriptedEvent::Kind::kPlaceBall) {
+    AIBO_ASSIGN_OR_RETURN(e.ball, ParsePoint(text.substr(colon + 1)));
+  }
+  return e;
+}
+
+Status LoadTomlConfig(const std::string& path, SimConfig* config) {
+  std::error_code ec;
+  if (!std::filesystem::is_regular_file(path, ec)) {
+    return NotFoundError("config file not found: " + path);
+  }
+  try {
+    const toml::table root = toml::parse_file(path);
+    return ApplyTable(root, config).WithContext(path);
+  } catch (const toml::parse_error& e) {
+    return InvalidArgumentError(path + ": " + std::string(e.description()));
+  }
+}
+
+}  // namespace aibo::sim

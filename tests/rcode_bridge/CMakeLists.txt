@@ -1,0 +1,13 @@
+find_package(Boost 1.74 REQUIRED)
+aibo_add_test_binary(rcode_bridge_test
+  SOURCES
+    rcode_reader_test.cc
+    world_test.cc
+    sim_control_test.cc
+    rcode_interpreter_test.cc
+    rcode_server_test.cc
+    sim_config_test.cc
+    aibo_sim_process_test.cc
+  LIBS aibo_rcode aibo_sim Boost::headers Threads::Threads)
+target_compile_definitions(rcode_bridge_test PRIVATE AIBO_SIM_BIN="$<TARGET_FILE:aibo-sim>")
+add_dependencies(rcode_bridge_test aibo-sim)

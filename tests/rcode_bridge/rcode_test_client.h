@@ -1,0 +1,157 @@
+// A blocking R-CODE client for tests: connects to 127.0.0.1, sends lines, and
+// returns what comes back as LineReader events, with a timeout so a broken
+// server fails the test instead of hanging it. Not thread-safe.
+#ifndef AIBO_TESTS_RCODE_BRIDGE_RCODE_TEST_CLIENT_H_
+#define AIBO_TESTS_RCODE_BRIDGE_RCODE_TEST_CLIENT_H_
+
+#include <poll.h>
+
+#include <boost/asio.hpp>
+#include <chrono>
+#include <cstdint>
+#include <deque>
+#include <optional>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "rcode_bridge/rcode_reader.h"
+
+namespace aibo::testing {
+
+class RcodeTestClient {
+ public:
+  RcodeTestClient() : socket_(io_) {}
+
+  // True when connected to 127.0.0.1:port.
+  bool Connect(uint16_t port) {
+    boost::system::error_code ec;
+    socket_.connect({boost::asio::ip::make_address_v4("127.0.0.1"), port}, ec);
+    if (!ec) socket_.set_option(boost::asio::ip::tcp::no_delay(true), ec);
+    return !ec;
+  }
+
+  void Send(std::string_view bytes) {
+    boost::system::error_code ec;
+    boost::asio::write(socket_, boost::asio::buffer(bytes.data(), bytes.size()), ec);
+  }
+  void SendLine(std::string_view line) { Send(std::string(line) + "\n"); }
+
+  // The next event, or nullopt when none comes within timeout. After the peer
+  // closes, the rest of the stream and then nullopt, with closed() true.
+  std::optional<rcode::ReaderEvent> Next(
+      std::chrono::milliseconds timeout = std::chrono::seconds(5)) {
+    const auto deadline = std::chrono::steady_clock::now() + timeout;
+    while (events_.empty() && !closed_) {
+      const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(
+          deadline - std::chrono::steady_clock::now());
+      if (left.count() <= 0) return std::nullopt;
+      pollfd p{socket_.native_handle(), POLLIN, 0};
+      if (::poll(&p, 1, static_cast<int>(left.count())) <= 0) return std::nullopt;
+      char buf[4096];
+      boost::system::error_code ec;
+      const size_t n = socket_.read_some(boost::asio::buffer(buf), ec);
+      std::vector<rcode::ReaderEvent> out;
+      if (ec) {
+        closed_ = true;
+        reader_.Close(&out);
+      } else {
+        reader_.Feed(std::string_view(buf, n), &out);
+      }
+      events_.insert(events_.end(), out.begin(), out.end());
+    }
+    if (events_.empty()) return std::nullopt;
+    rcode::ReaderEvent e = std::move(events_.front());
+    events_.pop_front();
+    return e;
+  }
+
+  // The text of the next event; "<none>" on timeout, "<ACK>" etc. for control
+  // bytes, so a test can compare a sequence of replies in one expectation.
+  std::string NextText(std::chrono::milliseconds timeout = std::chrono::seconds(5)) {
+    const auto e = Next(timeout);
+    if (!e) return "<none>";
+    if (e->kind == rcode::EventKind::kControl) {
+      switch (e->control) {
+        case rcode::ControlByte::kAck:
+          return "<ACK>";
+        case rcode::ControlByte::kSyn:
+          return "<SYN>";
+        case rcode::ControlByte::kNak:
+          return "<NAK>";
+      }
+    }
+    return e->text;
+  }
+
+  // Reads up to and including the ACK after "<READY>"; returns the lines.
+  std::vector<std::string> ReadBanner() {
+    std::vector<std::string> lines;
+    for (int i = 0; i < 20; ++i) {
+      const std::string t = NextText();
+      lines.push_back(t);
+      if (t == "<ACK>" || t == "<none>") break;
+    }
+    return lines;
+  }
+
+  // Sends a line and returns the reply after its echo (the echo is checked).
+  std::string Query(std::string_view line) {
+    SendLine(line);
+    const std::string echo = NextText();
+    if (echo != line) return "<bad echo: " + echo + ">";
+    return NextText();
+  }
+
+  // The raw bytes up to and including the first occurrence of suffix, for
+  // tests of exact framing; "" on timeout. Do not mix with Next().
+  std::string ReadRawUntil(std::string_view suffix,
+                           std::chrono::milliseconds timeout = std::chrono::seconds(5)) {
+    const auto deadline = std::chrono::steady_clock::now() + timeout;
+    while (raw_.find(suffix) == std::string::npos) {
+      const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(
+          deadline - std::chrono::steady_clock::now());
+      if (left.count() <= 0) return "";
+      pollfd p{socket_.native_handle(), POLLIN, 0};
+      if (::poll(&p, 1, static_cast<int>(left.count())) <= 0) return "";
+      char buf[4096];
+      boost::system::error_code ec;
+      const size_t n = socket_.read_some(boost::asio::buffer(buf), ec);
+      if (ec) return "";
+      raw_.append(buf, n);
+    }
+    const size_t end = raw_.find(suffix) + suffix.size();
+    std::string out = raw_.substr(0, end);
+    raw_.erase(0, end);
+    return out;
+  }
+
+  // Sends a statement that prints nothing when it succeeds (PLAY, SET, ...),
+  // followed by a comment line as a fence. Returns "" when only the two echoes
+  // came back, else the first reply in between (e.g. an ERROR line).
+  std::string Command(std::string_view line) {
+    SendLine(line);
+    SendLine("// fence");
+    const std::string echo = NextText();
+    if (echo != line) return "<bad echo: " + echo + ">";
+    const std::string next = NextText();
+    if (next == "// fence") return "";
+    for (int i = 0; i < 10 && NextText() != "// fence"; ++i) {
+    }
+    return next;
+  }
+
+  bool closed() const { return closed_; }
+
+ private:
+  boost::asio::io_context io_;
+  boost::asio::ip::tcp::socket socket_;
+  rcode::LineReader reader_;
+  std::deque<rcode::ReaderEvent> events_;
+  std::string raw_;
+  bool closed_ = false;
+};
+
+}  // namespace aibo::testing
+
+#endif  // AIBO_TESTS_RCODE_BRIDGE_RCODE_TEST_CLIENT_H_
