@@ -28,6 +28,15 @@ target_link_libraries(aibo_sim
   PRIVATE Boost::headers Threads::Threads spdlog::spdlog PkgConfig::TOMLPP)
 target_compile_options(aibo_sim PRIVATE ${AIBO_WARNINGS})
 
+# The robot side of the bridge: the R-CODE client, the action map and the
+# reconnect policy. Boost and toml++ stay private.
+add_library(aibo_bridge robot_client.cc action_map.cc backoff.cc)
+target_include_directories(aibo_bridge PUBLIC ${AIBO_RCODE_ROOT})
+target_link_libraries(aibo_bridge
+  PUBLIC aibo_common aibo_rcode aibo_learning
+  PRIVATE Boost::headers Threads::Threads PkgConfig::TOMLPP)
+target_compile_options(aibo_bridge PRIVATE ${AIBO_WARNINGS})
+
 add_executable(aibo-sim sim/main.cc)
 target_link_libraries(aibo-sim PRIVATE aibo_sim CLI11::CLI11 spdlog::spdlog Threads::Threads)
 target_compile_options(aibo-sim PRIVATE ${AIBO_WARNINGS})

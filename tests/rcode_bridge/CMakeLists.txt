@@ -8,6 +8,11 @@ aibo_add_test_binary(rcode_bridge_test
     rcode_server_test.cc
     sim_config_test.cc
     aibo_sim_process_test.cc
-  LIBS aibo_rcode aibo_sim Boost::headers Threads::Threads)
+    robot_client_test.cc
+    action_map_test.cc
+    backoff_test.cc
+  LIBS aibo_rcode aibo_sim aibo_bridge Boost::headers Threads::Threads)
 target_compile_definitions(rcode_bridge_test PRIVATE AIBO_SIM_BIN="$<TARGET_FILE:aibo-sim>")
 add_dependencies(rcode_bridge_test aibo-sim)
+target_compile_definitions(rcode_bridge_test PRIVATE
+  AIBO_ACTIONS_ERS210_TOML="${PROJECT_SOURCE_DIR}/deploy/actions-ers210.toml")
