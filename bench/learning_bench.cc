@@ -346,9 +346,20 @@ int main(int argc, char** argv) {
   using namespace aibo::learning;
   double max_values = 1e8;
   long steps = 200000;
-  for (int i = 1; i + 1 < argc; i += 2) {
-    if (!std::strcmp(argv[i], "--max-values")) max_values = std::atof(argv[i + 1]);
-    if (!std::strcmp(argv[i], "--steps")) steps = std::atol(argv[i + 1]);
+  bool with_reference = true;
+  for (int i = 1; i < argc; ++i) {
+    if (!std::strcmp(argv[i], "--max-values") && i + 1 < argc) {
+      max_values = std::atof(argv[++i]);
+    } else if (!std::strcmp(argv[i], "--steps") && i + 1 < argc) {
+      steps = std::atol(argv[++i]);
+    } else if (!std::strcmp(argv[i], "--no-reference")) {
+      with_reference = false;
+    } else {
+      std::fprintf(
+          stderr,
+          "usage: learning_bench [--max-values N] [--steps N] [--no-reference]\n");
+      return 2;
+    }
   }
   const double overhead = TimerOverhead();
   std::printf(
@@ -369,7 +380,8 @@ int main(int argc, char** argv) {
         static_cast<long>(possible * -std::log(1 - std::min(0.9, states / possible)));
     for (Algorithm algo : {Algorithm::kWatkinsQ, Algorithm::kSarsa}) {
       const Figures ours = RunOurs(algo, bins, warmup, steps, overhead);
-      const Figures ref = RunReference(algo, bins, warmup, steps, overhead);
+      const Figures ref =
+          with_reference ? RunReference(algo, bins, warmup, steps, overhead) : Figures{};
       const char* name = algo == Algorithm::kWatkinsQ ? "Q(l)" : "SARSA(l)";
       std::printf("%-7s %-6.0e %-9s %12zu %7.0fns %7.0fns %12.0f %7.1f %9.2f %7.2fx\n",
                   name, target, "ours", ours.values, ours.median_ns, ours.p99_ns,

@@ -18,7 +18,9 @@ target_link_libraries(aibo_learning PUBLIC aibo_common)
 target_include_directories(aibo_learning PUBLIC ${PROJECT_SOURCE_DIR})
 target_compile_options(aibo_learning PRIVATE ${AIBO_WARNINGS})
 # The per-step loops (softmax, trace updates) are written to vectorize; -O2 in
-# GCC 12 does not vectorize them.
+# GCC 12 does not vectorize them, and the clamp in the softmax's exp only
+# if-converts when floating-point traps are not modelled (values are unchanged:
+# the core never enables FP exceptions).
 if(NOT CMAKE_BUILD_TYPE STREQUAL "Debug")
-  target_compile_options(aibo_learning PRIVATE -O3)
+  target_compile_options(aibo_learning PRIVATE -O3 -fno-trapping-math)
 endif()

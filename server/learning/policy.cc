@@ -11,7 +11,7 @@ namespace {
 // exp(x) for x <= 0, accurate to a few ulp in float, written so that the
 // compiler vectorizes the loop (std::exp calls do not).
 inline float ExpNonPositive(float x) {
-  x = std::max(x, -87.0f);
+  x = x < -87.0f ? -87.0f : x;
   const float kLog2e = 1.44269504088896341f;
   const float kLn2Hi = 0.693359375f;
   const float kLn2Lo = -2.12194440e-4f;

@@ -1,7 +1,11 @@
 #include "server/learning/q_table.h"
 
+#include <sys/mman.h>
+
 #include <algorithm>
 #include <cassert>
+#include <cstdlib>
+#include <new>
 #include <vector>
 
 namespace aibo::learning {
@@ -32,7 +36,7 @@ QTable& QTable::operator=(const QTable& other) {
   grow_at_ = other.grow_at_;
   ++generation_;
   tags_.reset(new uint8_t[capacity_]);
-  data_.reset(new float[capacity_ * stride_]);
+  data_.reset(AllocateSlots(capacity_ * stride_));
   std::memcpy(tags_.get(), other.tags_.get(), capacity_);
   for (size_t i = 0; i < capacity_; ++i) {
     if (tags_[i] != 0) std::memcpy(Slot(i), other.Slot(i), stride_ * sizeof(float));
@@ -95,12 +99,12 @@ void QTable::Reserve(size_t states) {
 
 void QTable::Rehash(size_t new_capacity) {
   std::unique_ptr<uint8_t[]> old_tags = std::move(tags_);
-  std::unique_ptr<float[]> old_data = std::move(data_);
+  std::unique_ptr<float[], FreeSlots> old_data = std::move(data_);
   const size_t old_capacity = capacity_;
   capacity_ = std::max(new_capacity, kMinCapacity);
   grow_at_ = GrowAt(capacity_);
   tags_.reset(new uint8_t[capacity_]());
-  data_.reset(new float[capacity_ * stride_]);
+  data_.reset(AllocateSlots(capacity_ * stride_));
   ++generation_;
   for (size_t j = 0; j < old_capacity; ++j) {
     if (old_tags[j] == 0) continue;
@@ -116,6 +120,20 @@ void QTable::Rehash(size_t new_capacity) {
     std::memcpy(Slot(i), src, stride_ * sizeof(float));
   }
 }
+
+float* QTable::AllocateSlots(size_t floats) {
+  constexpr size_t kHugePage = size_t{2} << 20;
+  const size_t bytes = std::max<size_t>(floats * sizeof(float), 64);
+  const size_t align = bytes >= 2 * kHugePage ? kHugePage : 64;
+  const size_t rounded = (bytes + align - 1) / align * align;
+  void* p = std::aligned_alloc(align, rounded);
+  if (p == nullptr) throw std::bad_alloc();
+  // A hint only: where huge pages are unavailable the table works the same.
+  if (align == kHugePage) madvise(p, rounded, MADV_HUGEPAGE);
+  return static_cast<float*>(p);
+}
+
+void QTable::FreeSlots::operator()(float* p) const { std::free(p); }
 
 uint64_t QTable::Fingerprint() const {
   uint64_t sum = Hash(static_cast<uint64_t>(num_actions_)) + size_;

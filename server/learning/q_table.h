@@ -63,7 +63,9 @@ class QTable {
     std::memcpy(&m, row - 1, sizeof m);
     return m;
   }
-  static void SetMarks(float* row, uint32_t marks) { std::memcpy(row - 1, &marks, sizeof marks); }
+  static void SetMarks(float* row, uint32_t marks) {
+    std::memcpy(row - 1, &marks, sizeof marks);
+  }
 
   // Sets a whole row (snapshot loading). REQUIRES: values has num_actions() floats.
   void Put(StateKey key, const float* values);
@@ -114,7 +116,13 @@ class QTable {
   size_t grow_at_ = 0;
   uint64_t generation_ = 0;
   std::unique_ptr<uint8_t[]> tags_;
-  std::unique_ptr<float[]> data_;
+  struct FreeSlots {
+    void operator()(float* p) const;
+  };
+  // Slot storage; large tables ask for transparent huge pages, since a random
+  // state look-up in a table of 10^7 values otherwise also misses the TLB.
+  static float* AllocateSlots(size_t floats);
+  std::unique_ptr<float[], FreeSlots> data_;
 };
 
 }  // namespace aibo::learning

@@ -136,9 +136,9 @@ StatusOr<StepResult> TdLearner::Observe(std::span<const double> raw) {
                             ? reward_.Lookup(TransitionKey{true, p.from, p.action, next})
                             : Reward{};
   const bool final = reward.final();
-  const double max_next =
-      next_row == nullptr ? q_.initial_value()
-                          : *std::max_element(next_row, next_row + q_.num_actions());
+  const double max_next = next_row == nullptr
+                              ? q_.initial_value()
+                              : *std::max_element(next_row, next_row + q_.num_actions());
   const float gl = static_cast<float>(params_.gamma * params_.lambda);
   const float decay = params_.algorithm == Algorithm::kWatkinsQ && !p.greedy ? 0.0f : gl;
 
@@ -173,8 +173,9 @@ StatusOr<StepResult> TdLearner::Observe(std::span<const double> raw) {
 
 Status TdLearner::CheckCanAct() const {
   if (!has_state_) {
-    return FailedPreconditionError("episode " + std::to_string(episode_) +
-                                   " has no observed state yet; send a sensor frame first");
+    return FailedPreconditionError(
+        "episode " + std::to_string(episode_) +
+        " has no observed state yet; send a sensor frame first");
   }
   if (pending_.active) {
     return FailedPreconditionError(
@@ -211,8 +212,9 @@ Status TdLearner::Act(ActionId action, ActionSource source) {
   }
   AIBO_RETURN_IF_ERROR(CheckCanAct());
   const float* row = q_.Find(current_);
-  Commit(index, source,
-         row == nullptr || IsGreedy(std::span<const float>(row, q_.num_actions()), index));
+  Commit(
+      index, source,
+      row == nullptr || IsGreedy(std::span<const float>(row, q_.num_actions()), index));
   return Status::Ok();
 }
 
@@ -233,7 +235,9 @@ void TdLearner::Commit(int index, ActionSource source, bool greedy) {
   memory_.Push(index);
 }
 
-void TdLearner::MarkRewardState(StateKey state) { QTable::SetMarks(q_.FindOrInsert(state), 1); }
+void TdLearner::MarkRewardState(StateKey state) {
+  QTable::SetMarks(q_.FindOrInsert(state), 1);
+}
 
 Status TdLearner::RemoveRewardEntry(uint64_t id) {
   AIBO_ASSIGN_OR_RETURN(StateKey state, reward_.StateOf(id));
@@ -542,7 +546,8 @@ Status TdLearner::LoadState(std::string_view bytes) {
   }
 
   // Everything parsed: commit. Marks are derived from the reward model.
-  for (const RewardEntry& e : reward.List()) QTable::SetMarks(q.FindOrInsert(e.key.state), 1);
+  for (const RewardEntry& e : reward.List())
+    QTable::SetMarks(q.FindOrInsert(e.key.state), 1);
   q_ = std::move(q);
   traces_.Restore(std::move(traces));
   reward_ = std::move(reward);
