@@ -159,12 +159,23 @@ std::vector<RewardEntry> RewardModel::List() const {
 }
 
 std::vector<RewardEntry> RewardModel::EntriesFor(StateKey state) const {
+  // Explain calls this per question: touch only the entries of this state.
   std::vector<RewardEntry> out;
-  for (const RewardEntry& e : List()) {
-    if (e.key.state == state || (e.key.has_previous && e.key.previous == state)) {
-      out.push_back(e);
+  if (auto it = rc_.find(state); it != rc_.end()) {
+    RewardEntry e;
+    e.id = it->second.id;
+    e.kind = RewardKind::kRemoteControl;
+    e.key.state = state;
+    e.remote_control = it->second.count;
+    out.push_back(e);
+  }
+  for (const auto& [h, c] : finals_) {
+    if (c.key.state == state || (c.key.has_previous && c.key.previous == state)) {
+      out.push_back(ToEntry(c));
     }
   }
+  std::sort(out.begin(), out.end(),
+            [](const RewardEntry& a, const RewardEntry& b) { return a.id < b.id; });
   return out;
 }
 

@@ -1,0 +1,27 @@
+# The experience log (SQLite, the source of truth), Q-table snapshots, recovery
+# and re-derivation, export and import.
+find_package(SQLite3 REQUIRED)
+find_package(nlohmann_json 3.2 REQUIRED)
+
+add_library(aibo_storage
+  config_codec.cc
+  detail/lock_file.cc
+  detail/sqlite.cc
+  export.cc
+  log_record.cc
+  log_writer.cc
+  recorder.cc
+  replay.cc
+  sqlite_store.cc
+)
+target_link_libraries(aibo_storage
+  PUBLIC aibo_learning aibo_common
+  PRIVATE SQLite::SQLite3 nlohmann_json::nlohmann_json Threads::Threads)
+target_include_directories(aibo_storage PUBLIC ${PROJECT_SOURCE_DIR})
+target_compile_options(aibo_storage PRIVATE ${AIBO_WARNINGS})
+
+if(AIBO_BUILD_BENCH)
+  add_executable(storage_bench ${PROJECT_SOURCE_DIR}/bench/storage_bench.cc)
+  target_link_libraries(storage_bench PRIVATE aibo_storage SQLite::SQLite3)
+  target_compile_options(storage_bench PRIVATE ${AIBO_WARNINGS})
+endif()

@@ -1,0 +1,76 @@
+// LogRecord: one learner event in the experience log, the store's source of truth.
+//
+// Every call that changes what a learner knows is one record, in the order it was
+// made, numbered by a sequence number the store assigns. Replaying the records in
+// sequence order through the Learner methods they name rebuilds the learner bit
+// for bit (see replay.h). Frames keep the raw sensor values as read, so the log
+// can be re-derived under another discretization or memory length.
+// A plain value; safe to copy between threads.
+#ifndef AIBO_STORAGE_LOG_RECORD_H_
+#define AIBO_STORAGE_LOG_RECORD_H_
+
+#include <cstdint>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "common/status.h"
+#include "server/learning/learner.h"
+
+namespace aibo::storage {
+
+enum class RecordKind : uint8_t {
+  kFrame = 1,              // Observe(raw): a transition, or a start frame
+  kAct = 2,                // Act(action, source)
+  kPraise = 3,             // Praise()
+  kScold = 4,              // Scold()
+  kEndEpisode = 5,         // EndEpisode(outcome)
+  kInterrupt = 6,          // Interrupt(): the robot was lost
+  kRemoveRewardEntry = 7,  // RemoveRewardEntry(target)
+  kDeleteEpisode = 8,      // the episode `target` is struck from the log
+};
+std::string_view RecordKindName(RecordKind kind);
+StatusOr<RecordKind> RecordKindFromName(std::string_view name);
+
+struct LogRecord {
+  uint64_t seq = 0;  // assigned by Store::Append
+  RecordKind kind = RecordKind::kFrame;
+  uint64_t episode = 0;  // the log's episode number (see LogWriter), not the learner's
+  uint32_t step = 0;     // transitions so far in the episode (frames)
+  int64_t time_micros = 0;
+  std::string mode;  // daemon mode; recorded on an episode's first record only
+
+  // kFrame: what Observe was given and what it did.
+  std::vector<double> raw;  // in the config's sensor order
+  bool transition = false;  // false: the frame only set a state
+  uint64_t previous = 0;
+  uint64_t state = 0;
+  double reward = 0;
+  learning::RewardKind reward_kind = learning::RewardKind::kNone;
+  bool final = false;
+
+  // kAct (and the action a frame's transition completed).
+  learning::ActionId action = learning::ActionId::kDoNothing;
+  learning::ActionSource source = learning::ActionSource::kPolicy;
+  std::vector<float> probabilities;  // policy choices: per enabled action
+
+  // kEndEpisode, kPraise, kScold, final frames.
+  learning::Outcome outcome = learning::Outcome::kNone;
+
+  // kRemoveRewardEntry: the entry id; kDeleteEpisode: the episode; kPraise and
+  // kScold: the entry the feedback recorded.
+  uint64_t target = 0;
+  // kRemoveRewardEntry: the record that created the entry, so a re-derivation
+  // under another discretization removes the same experience (0: unknown).
+  uint64_t anchor_seq = 0;
+
+  // True for the records that close their episode.
+  bool ends_episode() const {
+    return kind == RecordKind::kEndEpisode || kind == RecordKind::kPraise ||
+           kind == RecordKind::kScold || (kind == RecordKind::kFrame && final);
+  }
+};
+
+}  // namespace aibo::storage
+
+#endif  // AIBO_STORAGE_LOG_RECORD_H_

@@ -1,0 +1,148 @@
+#include "storage/recorder.h"
+
+#include <algorithm>
+#include <chrono>
+#include <future>
+#include <unordered_set>
+#include <utility>
+
+namespace aibo::storage {
+
+using learning::ActionSource;
+
+StatusOr<RecoveryStats> Recover(Store* store, learning::Learner* learner,
+                                const RecoverOptions& options) {
+  AIBO_RETURN_IF_ERROR(store->Resume());
+  AIBO_ASSIGN_OR_RETURN(std::vector<EpisodeInfo> episodes, store->Episodes());
+  std::unordered_set<uint64_t> deleted;
+  uint64_t min_seq = 0;
+  for (const EpisodeInfo& e : episodes) {
+    if (!e.deleted) continue;
+    deleted.insert(e.id);
+    min_seq = std::max(min_seq, e.deleted_seq);
+  }
+  RecoveryStats stats;
+  Replayer replayer(learner, std::move(deleted));
+  std::optional<Snapshot> snap;
+  if (!options.ignore_snapshots) {
+    AIBO_ASSIGN_OR_RETURN(snap, store->LatestSnapshot(store->config_hash(), min_seq));
+  }
+  uint64_t after = 0;
+  if (snap) {
+    Status s = learner->LoadState(snap->learner_state);
+    if (!s.ok()) return s.WithContext("snapshot " + std::to_string(snap->id));
+    replayer.SetAnchors(std::move(snap->anchors));
+    stats.used_snapshot = true;
+    stats.snapshot_seq = after = snap->covers_seq;
+  } else {
+    stats.rederived = store->config_changed();
+  }
+  uint64_t total = 0;
+  if (options.progress) {
+    AIBO_ASSIGN_OR_RETURN(total, store->CountRecords(after));
+  }
+  AIBO_RETURN_IF_ERROR(store->ReadLog(after, [&](const LogRecord& r) -> Status {
+    AIBO_RETURN_IF_ERROR(replayer.Apply(r, /*strict=*/false));
+    ++stats.replayed;
+    if (options.progress &&
+        stats.replayed % std::max<uint64_t>(1, options.progress_every) == 0) {
+      options.progress(stats.replayed, total);
+    }
+    return Status::Ok();
+  }));
+  if (options.progress) options.progress(stats.replayed, total);
+  stats.replay = replayer.stats();
+  stats.anchors = replayer.anchors();
+  return stats;
+}
+
+StatusOr<std::unique_ptr<Recorder>> Recorder::Create(
+    Store* store, const learning::LearnerOptions& learner,
+    const RecorderOptions& options) {
+  std::unique_ptr<Recorder> r(new Recorder(store, learner, options));
+  AIBO_RETURN_IF_ERROR(r->Rebuild(options.recover));
+  return r;
+}
+
+Status Recorder::Rebuild(const RecoverOptions& options) {
+  AIBO_ASSIGN_OR_RETURN(std::unique_ptr<learning::Learner> fresh,
+                        learning::MakeLearner(store_->config(), learner_options_));
+  AIBO_ASSIGN_OR_RETURN(RecoveryStats stats, Recover(store_, fresh.get(), options));
+  AIBO_ASSIGN_OR_RETURN(
+      std::unique_ptr<LogWriter> writer,
+      LogWriter::Create(store_, fresh.get(), stats.anchors, options_.writer));
+  learner_ = std::move(fresh);
+  writer_ = std::move(writer);
+  recovery_ = std::move(stats);
+  // What was replayed need not be replayed again next time.
+  if (recovery_.replayed > 0) writer_->Snapshot();
+  return Status::Ok();
+}
+
+StatusOr<learning::StepResult> Recorder::Observe(std::span<const double> raw,
+                                                 AckCallback done) {
+  AIBO_ASSIGN_OR_RETURN(learning::StepResult s, learner_->Observe(raw));
+  writer_->Frame(raw, s, std::move(done));
+  return s;
+}
+
+StatusOr<learning::Choice> Recorder::Choose(AckCallback done) {
+  AIBO_RETURN_IF_ERROR(learner_->ChooseInto(&choice_));
+  writer_->Action(choice_.action, ActionSource::kPolicy, choice_.probabilities,
+                  std::move(done));
+  return choice_;
+}
+
+Status Recorder::Act(learning::ActionId action, ActionSource source, AckCallback done) {
+  AIBO_RETURN_IF_ERROR(learner_->Act(action, source));
+  writer_->Action(action, source, {}, std::move(done));
+  return Status::Ok();
+}
+
+StatusOr<learning::FeedbackResult> Recorder::Praise(AckCallback done) {
+  AIBO_ASSIGN_OR_RETURN(learning::FeedbackResult f, learner_->Praise());
+  writer_->Feedback(true, f, std::move(done));
+  return f;
+}
+
+StatusOr<learning::FeedbackResult> Recorder::Scold(AckCallback done) {
+  AIBO_ASSIGN_OR_RETURN(learning::FeedbackResult f, learner_->Scold());
+  writer_->Feedback(false, f, std::move(done));
+  return f;
+}
+
+Status Recorder::EndEpisode(learning::Outcome outcome, AckCallback done) {
+  learner_->EndEpisode(outcome);
+  writer_->EpisodeEnd(outcome, std::move(done));
+  return Status::Ok();
+}
+
+Status Recorder::Interrupt(AckCallback done) {
+  learner_->Interrupt();
+  writer_->Interrupt(std::move(done));
+  return Status::Ok();
+}
+
+Status Recorder::RemoveRewardEntry(uint64_t id, AckCallback done) {
+  AIBO_RETURN_IF_ERROR(learner_->RemoveRewardEntry(id));
+  writer_->RewardEntryRemoved(id, std::move(done));
+  return Status::Ok();
+}
+
+Status Recorder::DeleteEpisode(uint64_t episode, const RecoverOptions& options) {
+  AIBO_RETURN_IF_ERROR(writer_->EpisodeDeleted(episode));
+  return Rebuild(options);
+}
+
+Status Recorder::Resync() { return Rebuild(options_.recover); }
+
+Status Recorder::Close() {
+  std::promise<Status> p;
+  std::future<Status> f = p.get_future();
+  writer_->Snapshot([&p](const Status& s) { p.set_value(s); });
+  Status snap = f.get();
+  AIBO_RETURN_IF_ERROR(store_->Flush());
+  return snap;
+}
+
+}  // namespace aibo::storage

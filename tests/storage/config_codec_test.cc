@@ -1,0 +1,83 @@
+#include "storage/config_codec.h"
+
+#include <gtest/gtest.h>
+
+#include "tests/storage/world.h"
+
+namespace aibo::storage {
+namespace {
+
+using learning::LearnerConfig;
+
+TEST(storage_ConfigCodecTest, RoundTripsExactly) {
+  LearnerConfig c = testing::TestConfig();
+  c.sensors.push_back(
+      {"Voice", *learning::Discretizer::ValueMap({{37, 1}}, 0, 2), std::nullopt});
+  c.sensors.push_back({"Head_Angle", *learning::Discretizer::Logarithmic(0, 90, 5),
+                       learning::SensorMask{"Pink_Ball", 0, 2}});
+  c.td.alpha = 0.1 + 0.2;  // not representable in few digits
+  c.td.traces.threshold = 1e-4f;
+  c.policy.kind = learning::PolicyKind::kEpsilonGreedy;
+  c.reward.final_key = learning::FinalKey::kTransition;
+  c.reward.resolve_by_evidence = true;
+  const std::string text = EncodeConfig(c);
+  auto parsed = ParseConfig(text);
+  ASSERT_TRUE(parsed.ok()) << parsed.status().ToString();
+  EXPECT_EQ(EncodeConfig(*parsed), text);
+  EXPECT_EQ(parsed->td.alpha, c.td.alpha);
+  EXPECT_EQ(parsed->sensors[3].discretizer, c.sensors[3].discretizer);
+  EXPECT_EQ(ConfigHash(*parsed), ConfigHash(c));
+}
+
+TEST(storage_ConfigCodecTest, HashChangesWithAnyField) {
+  LearnerConfig a = testing::TestConfig();
+  LearnerConfig b = a;
+  b.policy.beta = 9;
+  EXPECT_NE(ConfigHash(a), ConfigHash(b));
+}
+
+TEST(storage_ConfigCodecTest, ParseNamesTheBadLine) {
+  std::string text = EncodeConfig(testing::TestConfig());
+  text.replace(text.find("td.alpha="), 9, "td.alpha=x");
+  auto parsed = ParseConfig(text);
+  ASSERT_FALSE(parsed.ok());
+  EXPECT_NE(parsed.status().message().find("td.alpha"), std::string::npos);
+}
+
+TEST(storage_ConfigCodecTest, DiscretizationAndMemoryAreRederivable) {
+  LearnerConfig a = testing::TestConfig(3);
+  LearnerConfig b = testing::TestConfig(2);
+  b.sensors[1].discretizer = *learning::Discretizer::EqualWidth(100, 900, 8);
+  ConfigDiff d = DiffConfigs(EncodeConfig(a), EncodeConfig(b));
+  EXPECT_FALSE(d.equal);
+  EXPECT_TRUE(d.rederivable);
+  EXPECT_EQ(d.field, "sensor.1.discretizer");
+  EXPECT_TRUE(DiffConfigs(EncodeConfig(a), EncodeConfig(a)).equal);
+}
+
+TEST(storage_ConfigCodecTest, ActionSetIsNotRederivableAndTheMessageCounts) {
+  LearnerConfig a = testing::TestConfig();
+  LearnerConfig b = a;
+  std::vector<learning::ActionId> some(a.actions.actions().begin(),
+                                       a.actions.actions().begin() + 13);
+  b.actions = *learning::ActionSet::Create(some);
+  b.memory_length = 1;
+  ConfigDiff d = DiffConfigs(EncodeConfig(b), EncodeConfig(a));
+  EXPECT_FALSE(d.rederivable);
+  EXPECT_EQ(d.field, "actions");
+  EXPECT_NE(d.message.find("stored config enables 13 actions"), std::string::npos)
+      << d.message;
+  EXPECT_NE(d.message.find("new config 24"), std::string::npos) << d.message;
+}
+
+TEST(storage_ConfigCodecTest, RenamedSensorIsNotRederivable) {
+  LearnerConfig a = testing::TestConfig();
+  LearnerConfig b = a;
+  b.sensors[0].name = "Ball";
+  ConfigDiff d = DiffConfigs(EncodeConfig(a), EncodeConfig(b));
+  EXPECT_FALSE(d.rederivable);
+  EXPECT_EQ(d.field, "sensor.0.name");
+}
+
+}  // namespace
+}  // namespace aibo::storage

@@ -1,0 +1,82 @@
+// Helpers for the storage tests: a fresh temporary directory per test, file
+// bytes for "left untouched" checks, and clean replays to compare against.
+#ifndef AIBO_TESTS_STORAGE_TEST_UTIL_H_
+#define AIBO_TESTS_STORAGE_TEST_UTIL_H_
+
+#include <gtest/gtest.h>
+#include <stdlib.h>
+
+#include <filesystem>
+#include <fstream>
+#include <memory>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "server/learning/learner_config.h"
+#include "storage/replay.h"
+#include "storage/store.h"
+
+namespace aibo::storage::testing {
+
+class TempDirTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    std::string tmpl =
+        (std::filesystem::temp_directory_path() / "aibo_storage_XXXXXX").string();
+    ASSERT_NE(mkdtemp(tmpl.data()), nullptr);
+    dir_ = tmpl;
+  }
+  void TearDown() override { std::filesystem::remove_all(dir_); }
+  std::string Path(const std::string& name) const { return (dir_ / name).string(); }
+
+  std::filesystem::path dir_;
+};
+
+inline std::string FileBytes(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::stringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+inline std::vector<LogRecord> ReadAll(const Store& store) {
+  std::vector<LogRecord> out;
+  Status s = store.ReadLog(0, [&](const LogRecord& r) {
+    out.push_back(r);
+    return Status::Ok();
+  });
+  EXPECT_TRUE(s.ok()) << s.ToString();
+  return out;
+}
+
+// A learner built from `config` that replayed the whole log from the start.
+inline std::unique_ptr<learning::Learner> CleanReplay(
+    const Store& store, const learning::LearnerConfig& config, bool strict = true) {
+  auto learner = learning::MakeLearner(config, {});
+  EXPECT_TRUE(learner.ok());
+  std::vector<LogRecord> records = ReadAll(store);
+  if (strict) {
+    Status s = ReplayInto(learner->get(), records);
+    EXPECT_TRUE(s.ok()) << s.ToString();
+  } else {
+    std::unordered_set<uint64_t> deleted;
+    for (const LogRecord& r : records) {
+      if (r.kind == RecordKind::kDeleteEpisode) deleted.insert(r.target);
+    }
+    Replayer replayer(learner->get(), deleted);
+    EXPECT_TRUE(replayer.ApplyAll(records, false).ok());
+  }
+  return std::move(*learner);
+}
+
+inline void ExpectSameLearning(const learning::Learner& a, const learning::Learner& b) {
+  EXPECT_EQ(a.Fingerprint(), b.Fingerprint());
+  ASSERT_NE(a.q_table(), nullptr);
+  EXPECT_TRUE(a.q_table()->Equals(*b.q_table()));
+  EXPECT_GT(a.q_table()->num_states(), 0u);
+}
+
+}  // namespace aibo::storage::testing
+
+#endif  // AIBO_TESTS_STORAGE_TEST_UTIL_H_
