@@ -1,5 +1,6 @@
 # rcode_bridge: the R-CODE line protocol (aibo_rcode) and the simulated robot
-# that speaks it (aibo_sim, aibo-sim).
+# that speaks it (aibo_sim, aibo-sim), with its gRPC control service
+# (aibo_sim_grpc).
 find_package(Threads REQUIRED)
 find_package(Boost 1.74 REQUIRED)
 find_package(spdlog REQUIRED)
@@ -37,8 +38,21 @@ target_link_libraries(aibo_bridge
   PRIVATE Boost::headers Threads::Threads PkgConfig::TOMLPP)
 target_compile_options(aibo_bridge PRIVATE ${AIBO_WARNINGS})
 
+# The gRPC SimWorld control service (and its loopback server), kept apart so
+# aibo_sim stays free of gRPC. sim_world_service.h includes generated code, so
+# aibo_proto is public; sim_world_server.h does not.
+if(NOT TARGET aibo_proto)
+  message(FATAL_ERROR "rcode_bridge needs the proto module (aibo_proto) for aibo-sim's "
+                      "SimWorld service; do not list proto in AIBO_SKIP_MODULES")
+endif()
+add_library(aibo_sim_grpc sim/sim_world_service.cc sim/sim_world_server.cc)
+target_include_directories(aibo_sim_grpc PUBLIC ${AIBO_RCODE_ROOT})
+target_link_libraries(aibo_sim_grpc PUBLIC aibo_sim aibo_common aibo_proto)
+target_compile_options(aibo_sim_grpc PRIVATE ${AIBO_WARNINGS})
+
 add_executable(aibo-sim sim/main.cc)
-target_link_libraries(aibo-sim PRIVATE aibo_sim CLI11::CLI11 spdlog::spdlog Threads::Threads)
+target_link_libraries(aibo-sim
+  PRIVATE aibo_sim aibo_sim_grpc CLI11::CLI11 spdlog::spdlog Threads::Threads)
 target_compile_options(aibo-sim PRIVATE ${AIBO_WARNINGS})
 
 if(AIBO_BUILD_BENCH)

@@ -2,6 +2,11 @@
 // on a loopback TCP port. Prints "aibo-sim listening on 127.0.0.1:PORT" on
 // stdout once it accepts clients; logs go to stderr. SIGINT/SIGTERM stop it
 // with exit status 0.
+//
+// With --control-listen HOST:PORT it also serves the gRPC SimWorld control
+// service (and grpc.health.v1) there, and prints "aibo-sim control on
+// HOST:PORT" with the bound port after the R-CODE line. Off by default: the
+// control interface has no authentication, so only loopback hosts are accepted.
 #include <signal.h>
 #include <spdlog/sinks/stdout_color_sinks.h>
 #include <spdlog/spdlog.h>
@@ -9,12 +14,15 @@
 #include <CLI/CLI.hpp>
 #include <cstdio>
 #include <iostream>
+#include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
 #include "rcode_bridge/sim/rcode_server.h"
 #include "rcode_bridge/sim/sim_config.h"
 #include "rcode_bridge/sim/sim_control.h"
+#include "rcode_bridge/sim/sim_world_server.h"
 
 namespace {
 
@@ -30,7 +38,7 @@ int Fail(const Status& s) {
 
 int main(int argc, char** argv) {
   CLI::App app{"aibo-sim: a simulated AIBO ERS-210 speaking R-CODE over TCP"};
-  std::string config_file, speed_text, ball_text, bind = "127.0.0.1";
+  std::string config_file, speed_text, ball_text, bind = "127.0.0.1", control_listen;
   int port = aibo::sim::kDefaultRcodePort;
   uint64_t seed = 1;
   double width = 0, depth = 0, noise = 1.0;
@@ -57,6 +65,9 @@ int main(int argc, char** argv) {
   app.add_option("--hit-at", hit_at, "T  hit the head at simulated second T");
   app.add_option("--back-at", back_at, "T  press the back at simulated second T");
   app.add_option("--ball-at", ball_at, "T:X,Y  move the ball at simulated second T");
+  app.add_option("--control-listen", control_listen,
+                 "serve the gRPC SimWorld control service on HOST:PORT (loopback only; "
+                 "port 0 picks a free one); off unless given");
   app.add_flag("-v,--verbose", verbose, "log every connection event");
   CLI11_PARSE(app, argc, argv);
 
@@ -107,6 +118,13 @@ int main(int argc, char** argv) {
     }
   }
 
+  std::optional<aibo::sim::ControlListen> control_address;
+  if (app.count("--control-listen")) {
+    auto listen = aibo::sim::ParseControlListen(control_listen);
+    if (!listen.ok()) return Fail(listen.status());
+    control_address = *listen;
+  }
+
   // Block the stop signals before any thread starts, so only sigwait sees them.
   sigset_t stop_signals;
   sigemptyset(&stop_signals);
@@ -123,7 +141,17 @@ int main(int argc, char** argv) {
   auto server = aibo::sim::RcodeServer::Start(&control, config.server);
   if (!server.ok()) return Fail(server.status());
 
+  std::unique_ptr<aibo::sim::SimWorldServer> control_server;
+  if (control_address) {
+    auto started = aibo::sim::SimWorldServer::Start(&control, *control_address);
+    if (!started.ok()) return Fail(started.status());
+    control_server = std::move(*started);
+  }
+
   std::cout << "aibo-sim listening on 127.0.0.1:" << (*server)->port() << std::endl;
+  if (control_server) {
+    std::cout << "aibo-sim control on " << control_server->address() << std::endl;
+  }
   spdlog::info("seed {}, speed {}, yard {} x {} mm, ball {}, noise x{}, busy lab {}",
                config.world.seed,
                config.speed == 0 ? std::string("max") : std::to_string(config.speed),
@@ -134,6 +162,7 @@ int main(int argc, char** argv) {
   int signal = 0;
   sigwait(&stop_signals, &signal);
   spdlog::info("signal {}: stopping", signal);
+  if (control_server) control_server->Stop();
   (*server)->Stop();
   return 0;
 }

@@ -1,11 +1,11 @@
 // SimControl: the one shared owner of a simulated World, and its control API.
 //
-// The R-CODE server, scripted runs and (later) the gRPC SimWorld service all
-// reach the world through a SimControl. It decides how simulated time relates to
-// real time: at speed N the world runs N simulated seconds per real second; at
-// max speed (speed 0) time moves only when the client reads something, and then
-// at once to the end of the pending actions, so an action completes as soon as
-// the client polls.
+// The R-CODE server, scripted runs and the gRPC SimWorld service
+// (sim_world_service.h) all reach the world through a SimControl. It decides
+// how simulated time relates to real time: at speed N the world runs N
+// simulated seconds per real second; at max speed (speed 0) time moves only
+// when the client reads something, and then at once to the end of the pending
+// actions, so an action completes as soon as the client polls.
 //
 // The control methods map one to one onto a SimWorld service (Say, Touch,
 // PlaceBall, RemoveBall, Reset, SetNoise, SetBusyLab, GetGroundTruth): plain

@@ -89,6 +89,28 @@ constexpr std::array<std::pair<Sensor, std::string_view>, 15> kSensorNames = {{
 
 }  // namespace
 
+std::string_view ActionKindName(Action::Kind kind) {
+  switch (kind) {
+    case Action::Kind::kWalk:
+      return "walk";
+    case Action::Kind::kTurn:
+      return "turn";
+    case Action::Kind::kMoveHead:
+      return "move_head";
+    case Action::Kind::kSit:
+      return "sit";
+    case Action::Kind::kStand:
+      return "stand";
+    case Action::Kind::kLie:
+      return "lie";
+    case Action::Kind::kSearchPinkBall:
+      return "search_pink_ball";
+    case Action::Kind::kSong:
+      return "song";
+  }
+  return "unknown";
+}
+
 std::string_view PostureName(Posture posture) {
   switch (posture) {
     case Posture::kStanding:
@@ -736,6 +758,7 @@ GroundTruth World::GetGroundTruth() const {
   if (ball_) g.ball = *ball_;
   g.ball_visible = ViewOfBall().visible;
   g.pending_actions = pending_actions();
+  if (running_) g.running_action = running_->action.kind;
   g.songs_started = songs_started_;
   g.last_song_id = last_song_id_;
   return g;

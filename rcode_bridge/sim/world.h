@@ -137,6 +137,9 @@ struct Action {
   static Action Song(int id) { return {Kind::kSong, 0.0, 0.0, id}; }
 };
 
+// "walk", "turn", "move_head", "sit", "stand", "lie", "search_pink_ball", "song".
+std::string_view ActionKindName(Action::Kind kind);
+
 // The R-CODE variables the simulator serves (RCODE.md, Variables).
 enum class Sensor {
   kDistance,
@@ -193,7 +196,8 @@ struct GroundTruth {
   bool ball_present = false;
   Point ball;
   bool ball_visible = false;
-  int pending_actions = 0;  // the Wait variable
+  int pending_actions = 0;                     // the Wait variable
+  std::optional<Action::Kind> running_action;  // nullopt = idle
   int songs_started = 0;
   int last_song_id = -1;  // -1 = none yet
 };

@@ -11,7 +11,8 @@ aibo_add_test_binary(rcode_bridge_test
     robot_client_test.cc
     action_map_test.cc
     backoff_test.cc
-  LIBS aibo_rcode aibo_sim aibo_bridge Boost::headers Threads::Threads)
+    sim_world_service_test.cc
+  LIBS aibo_rcode aibo_sim aibo_sim_grpc aibo_proto aibo_bridge Boost::headers Threads::Threads)
 target_compile_definitions(rcode_bridge_test PRIVATE AIBO_SIM_BIN="$<TARGET_FILE:aibo-sim>")
 add_dependencies(rcode_bridge_test aibo-sim)
 target_compile_definitions(rcode_bridge_test PRIVATE

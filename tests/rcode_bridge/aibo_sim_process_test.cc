@@ -1,6 +1,7 @@
 // Starts the real aibo-sim binary on port 0, reads the port it prints, talks
-// R-CODE to it and stops it with SIGTERM.
+// R-CODE (and SimWorld gRPC) to it and stops it with SIGTERM.
 #include <fcntl.h>
+#include <grpcpp/grpcpp.h>
 #include <gtest/gtest.h>
 #include <poll.h>
 #include <signal.h>
@@ -12,6 +13,7 @@
 #include <string>
 #include <vector>
 
+#include "aibo/v1/sim.grpc.pb.h"
 #include "tests/rcode_bridge/rcode_test_client.h"
 
 extern char** environ;
@@ -127,6 +129,52 @@ TEST(AiboSimProcessTest, ServesRcodeOnAnEphemeralPortAndStopsOnSigterm) {
   ASSERT_NE(status, -1) << "aibo-sim did not exit after SIGTERM";
   ASSERT_TRUE(WIFEXITED(status)) << "status " << status;
   EXPECT_EQ(WEXITSTATUS(status), 0);
+}
+
+// The port of "aibo-sim control on 127.0.0.1:PORT", or 0.
+uint16_t ControlPortFrom(const std::string& line) {
+  const std::string prefix = "aibo-sim control on 127.0.0.1:";
+  if (!line.starts_with(prefix)) return 0;
+  return static_cast<uint16_t>(std::stoi(line.substr(prefix.size())));
+}
+
+TEST(AiboSimProcessTest, ServesSimWorldOverGrpcWhenAskedAndStopsOnSigterm) {
+  AiboSimProcess sim;
+  ASSERT_TRUE(sim.Start({"--port", "0", "--control-listen", "127.0.0.1:0", "--speed",
+                         "max", "--noise", "0", "--ball", "750,900"}));
+  const std::string rcode_line = sim.ReadLine();
+  ASSERT_NE(PortFrom(rcode_line), 0) << "stdout said: " << rcode_line;
+  const std::string control_line = sim.ReadLine();
+  const uint16_t control_port = ControlPortFrom(control_line);
+  ASSERT_NE(control_port, 0) << "stdout said: " << control_line;
+
+  auto stub = aibo::v1::SimWorld::NewStub(grpc::CreateChannel(
+      "127.0.0.1:" + std::to_string(control_port), grpc::InsecureChannelCredentials()));
+  grpc::ClientContext ctx;
+  ctx.set_deadline(std::chrono::system_clock::now() + std::chrono::seconds(10));
+  aibo::v1::GroundTruth truth;
+  const grpc::Status s =
+      stub->GetGroundTruth(&ctx, aibo::v1::GroundTruthRequest{}, &truth);
+  ASSERT_TRUE(s.ok()) << s.error_message();
+  EXPECT_DOUBLE_EQ(truth.pose().x_m(), 0.75);
+  EXPECT_DOUBLE_EQ(truth.pose().y_m(), 0.25);
+  EXPECT_TRUE(truth.ball_present());
+  EXPECT_DOUBLE_EQ(truth.ball().y_m(), 0.9);
+  EXPECT_EQ(truth.posture(), "standing");
+
+  const int status = sim.SignalAndWait(SIGTERM);
+  ASSERT_NE(status, -1) << "aibo-sim did not exit after SIGTERM";
+  ASSERT_TRUE(WIFEXITED(status)) << "status " << status;
+  EXPECT_EQ(WEXITSTATUS(status), 0);
+}
+
+TEST(AiboSimProcessTest, RefusesANonLoopbackControlAddress) {
+  AiboSimProcess sim;
+  ASSERT_TRUE(sim.Start({"--port", "0", "--control-listen", "0.0.0.0:0"}));
+  EXPECT_EQ(sim.ReadLine(), "");  // exits before printing a port
+  const int status = sim.SignalAndWait(0);
+  ASSERT_TRUE(status != -1 && WIFEXITED(status));
+  EXPECT_EQ(WEXITSTATUS(status), 2);
 }
 
 TEST(AiboSimProcessTest, SigintAlsoExitsCleanlyWithoutClients) {

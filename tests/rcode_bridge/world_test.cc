@@ -289,6 +289,19 @@ TEST(WorldMotionTest, WalkStopsAtTheWallAndCountsACollision) {
   EXPECT_NEAR(w.GetGroundTruth().pose.y_mm, g.pose.y_mm - 200.0, 1e-6);
 }
 
+TEST(WorldMotionTest, GroundTruthNamesTheRunningAction) {
+  World w(Quiet());
+  EXPECT_FALSE(w.GetGroundTruth().running_action.has_value());
+  ASSERT_TRUE(w.Enqueue(Action::Turn(90)).ok());
+  ASSERT_TRUE(w.Enqueue(Action::Sit()).ok());
+  w.Advance(100);
+  ASSERT_TRUE(w.GetGroundTruth().running_action.has_value());
+  EXPECT_EQ(ActionKindName(*w.GetGroundTruth().running_action), "turn");
+  w.RunUntilIdle();
+  EXPECT_FALSE(w.GetGroundTruth().running_action.has_value());
+  EXPECT_EQ(ActionKindName(Action::Kind::kSearchPinkBall), "search_pink_ball");
+}
+
 TEST(WorldMotionTest, SideWallStopsASidewaysWalk) {
   World w(Quiet());
   Put(w, 300, 750, 90);
