@@ -141,7 +141,7 @@ void LogWriter::Snapshot(AckCallback done) {
   s.covers_seq = store_->last_seq();
   s.config_hash = store_->config_hash();
   s.time_micros = Now();
-  s.learner_state = learner_->SaveState();
+  s.capture = learner_->CaptureState();
   s.anchors = anchors_.anchors();
   s.reward_entries = learner_->reward_model().List();
   since_snapshot_ = 0;

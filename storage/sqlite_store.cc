@@ -791,7 +791,11 @@ class SqliteStoreImpl final : public Store {
     return Status::Ok();
   }
 
-  Status WriteSnapshotNow(const Snapshot& snap) {
+  Status WriteSnapshotNow(Snapshot& snap) {
+    if (snap.capture && snap.learner_state.empty()) {
+      snap.learner_state = snap.capture();
+      snap.capture = nullptr;
+    }
     {
       std::lock_guard<std::mutex> lk(mu_);
       if (!error_.ok()) {

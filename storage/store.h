@@ -38,6 +38,9 @@ struct Snapshot {
   uint64_t config_hash = 0;
   int64_t time_micros = 0;
   std::string learner_state;  // Learner::SaveState()
+  // When set (and learner_state empty), the writer thread calls it to produce
+  // learner_state: Learner::CaptureState(), so the brain pauses only to copy.
+  std::function<std::string()> capture;
   // Reward entry id -> seq of the record that created it (see Replayer).
   std::unordered_map<uint64_t, uint64_t> anchors;
   // The reward model at covers_seq, for listing without a learner.

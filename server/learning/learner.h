@@ -17,6 +17,7 @@
 #define AIBO_SERVER_LEARNING_LEARNER_H_
 
 #include <cstdint>
+#include <functional>
 #include <memory>
 #include <span>
 #include <string>
@@ -142,6 +143,11 @@ class Learner {
   // RNG) as bytes, and back. LoadState refuses bytes of another shape with
   // INVALID_ARGUMENT / DATA_LOSS and leaves the learner unchanged.
   virtual std::string SaveState() const = 0;
+  // A copy of the learning state taken now, serialized later: the returned
+  // function produces exactly what SaveState() returns at this moment. The copy
+  // is rows and counters only, so the owner pauses for a memory copy while the
+  // serialization runs wherever the function is called (a writer thread).
+  virtual std::function<std::string()> CaptureState() const = 0;
   virtual Status LoadState(std::string_view bytes) = 0;
   // Order-independent hash of the Q-table and reward model: equal for learners
   // that learnt the same values bit for bit.

@@ -42,6 +42,12 @@ class TdLearner final : public Learner {
   StatusOr<Explanation> Explain(std::span<const double> raw,
                                 std::span<const ActionId> memory) override;
   std::string SaveState() const override;
+  std::function<std::string()> CaptureState() const override {
+    // A copy's traces keep row pointers into this table, but SaveState reads
+    // only their keys, actions and values.
+    auto copy = std::make_shared<const TdLearner>(*this);
+    return [copy] { return copy->SaveState(); };
+  }
   Status LoadState(std::string_view bytes) override;
   uint64_t Fingerprint() const override;
   const QTable* q_table() const override { return &q_; }

@@ -248,6 +248,7 @@ TEST(TdLearnerTest, SavedStateContinuesBitForBit) {
   ASSERT_TRUE(a->Observe(kBall).ok());
   ASSERT_TRUE(a->Choose().ok());
   const std::string saved = a->SaveState();  // mid-episode, action running
+  auto captured = a->CaptureState();
   auto b = Make(BehaviourSequenceConfig(), 999);
   ASSERT_TRUE(b->LoadState(saved).ok());
   EXPECT_EQ(a->Fingerprint(), b->Fingerprint());
@@ -265,6 +266,8 @@ TEST(TdLearnerTest, SavedStateContinuesBitForBit) {
   }
   EXPECT_EQ(a->Fingerprint(), b->Fingerprint());
   EXPECT_TRUE(dynamic_cast<TdLearner*>(a.get())->q_table()->Equals(*b->q_table()));
+  // A capture serializes the state as it was when taken, whatever came after.
+  EXPECT_EQ(captured(), saved);
 
   // Damaged bytes are refused and leave the learner as it was.
   const uint64_t fp = b->Fingerprint();
