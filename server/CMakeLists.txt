@@ -1,0 +1,52 @@
+# aibod: the learner daemon (brain, services, config, security, metrics) as the
+# library aibo_server, and the executable around it.
+find_package(Boost 1.74 REQUIRED)
+find_package(spdlog REQUIRED)
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(TOMLPP REQUIRED IMPORTED_TARGET tomlplusplus)
+pkg_check_modules(SYSTEMD IMPORTED_TARGET libsystemd)
+find_package(CLI11 CONFIG QUIET)
+find_package(gRPC CONFIG REQUIRED)
+
+add_library(aibo_server
+  brain.cc
+  learner_driver.cc
+  daemon.cc
+  daemon_config.cc
+  detail/metrics_http.cc
+  event_hub.cc
+  metrics.cc
+  mode.cc
+  security.cc
+  services.cc
+)
+target_link_libraries(aibo_server
+  PUBLIC aibo_learning aibo_proto Boost::headers spdlog::spdlog
+  PRIVATE PkgConfig::TOMLPP gRPC::grpc++_reflection Threads::Threads)
+target_include_directories(aibo_server PUBLIC ${PROJECT_SOURCE_DIR})
+target_compile_options(aibo_server PRIVATE ${AIBO_WARNINGS})
+# The experience store, once the storage module is there.
+if(TARGET aibo_storage)
+  target_sources(aibo_server PRIVATE recorded_driver.cc)
+  target_link_libraries(aibo_server PUBLIC aibo_storage)
+  target_compile_definitions(aibo_server PRIVATE AIBO_HAVE_STORAGE=1)
+endif()
+if(SYSTEMD_FOUND)
+  target_link_libraries(aibo_server PRIVATE PkgConfig::SYSTEMD)
+  target_compile_definitions(aibo_server PRIVATE AIBO_HAVE_SYSTEMD=1)
+endif()
+
+add_executable(aibod main.cc)
+target_link_libraries(aibod PRIVATE aibo_server)
+if(TARGET CLI11::CLI11)
+  target_link_libraries(aibod PRIVATE CLI11::CLI11)
+endif()
+target_compile_options(aibod PRIVATE ${AIBO_WARNINGS})
+
+if(AIBO_BUILD_BENCH)
+  add_executable(daemon_bench ${PROJECT_SOURCE_DIR}/bench/daemon_bench.cc)
+  target_link_libraries(daemon_bench PRIVATE aibo_proto gRPC::grpc++)
+  target_compile_options(daemon_bench PRIVATE ${AIBO_WARNINGS})
+  target_compile_definitions(daemon_bench PRIVATE AIBOD_BIN="$<TARGET_FILE:aibod>")
+  add_dependencies(daemon_bench aibod)
+endif()

@@ -1,0 +1,740 @@
+#include "server/brain.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include "aibo/v1/control.pb.h"
+#include "aibo/v1/events.pb.h"
+#include "aibo/v1/policy.pb.h"
+#include "aibo/v1/robot_link.pb.h"
+#include "aibo/v1/teleop.pb.h"
+#include "server/event_hub.h"
+#include "server/metrics.h"
+
+namespace aibo::server {
+namespace {
+
+using learning::ActionId;
+using learning::ActionSource;
+using learning::Outcome;
+using learning::RewardKind;
+
+class SystemClock final : public learning::Clock {
+ public:
+  int64_t NowMicros() const override {
+    return std::chrono::duration_cast<std::chrono::microseconds>(
+               std::chrono::system_clock::now().time_since_epoch())
+        .count();
+  }
+};
+
+aibo::v1::ActionSource ToProto(ActionSource s) {
+  return s == ActionSource::kPolicy ? aibo::v1::ACTION_SOURCE_POLICY
+                                    : aibo::v1::ACTION_SOURCE_PERSON;
+}
+aibo::v1::RewardKind ToProto(RewardKind k) {
+  return static_cast<aibo::v1::RewardKind>(k);
+}
+aibo::v1::Outcome ToProto(Outcome o) { return static_cast<aibo::v1::Outcome>(o); }
+
+void SetAction(ActionId id, aibo::v1::Action* out) {
+  out->set_id(static_cast<int>(id));
+  out->set_name(std::string(learning::ActionName(id)));
+}
+
+void FillEntry(const learning::RewardEntry& e, const learning::ActionSet& actions,
+               aibo::v1::RewardEntry* out) {
+  out->set_id(e.id);
+  out->set_kind(ToProto(e.kind));
+  out->set_keyed_on_transition(e.keyed_on_transition);
+  out->set_state(e.key.state);
+  out->set_previous_state(e.key.previous);
+  out->set_action_id(e.keyed_on_transition && e.key.action >= 0
+                         ? static_cast<int>(actions.at(e.key.action))
+                         : -1);
+  out->set_remote_control(e.remote_control);
+  out->set_positive(e.positive);
+  out->set_negative(e.negative);
+}
+
+// Raw values in sensor order from named proto values; INVALID_ARGUMENT names
+// the field and the sensor.
+Status ValuesFrom(const learning::StateSpace& space,
+                  const google::protobuf::RepeatedPtrField<aibo::v1::SensorValue>& values,
+                  std::string_view field, std::vector<double>* raw) {
+  raw->resize(space.num_sensors());
+  for (int i = 0; i < space.num_sensors(); ++i) {
+    const std::string& name = space.sensor(i).name;
+    const aibo::v1::SensorValue* found = nullptr;
+    for (const auto& v : values) {
+      if (v.name() == name) {
+        found = &v;
+        break;
+      }
+    }
+    const std::string where = std::string(field) + ": sensor '" + name + "'";
+    if (found == nullptr) return InvalidArgumentError(where + " is missing");
+    switch (found->value_case()) {
+      case aibo::v1::SensorValue::kRaw:
+        (*raw)[i] = static_cast<double>(found->raw());
+        break;
+      case aibo::v1::SensorValue::kReal:
+        if (std::isnan(found->real())) return InvalidArgumentError(where + " is NaN");
+        if (!std::isfinite(found->real()))
+          return InvalidArgumentError(where + " is infinite");
+        (*raw)[i] = found->real();
+        break;
+      case aibo::v1::SensorValue::kUnparsed:
+        return InvalidArgumentError(where + " is not a number: '" + found->unparsed() +
+                                    "'");
+      case aibo::v1::SensorValue::VALUE_NOT_SET:
+        return InvalidArgumentError(where + " has no value");
+    }
+  }
+  return Status::Ok();
+}
+
+}  // namespace
+
+StatusOr<std::unique_ptr<Brain>> Brain::Create(boost::asio::io_context& io,
+                                               BrainOptions options) {
+  auto own_clock = std::make_unique<SystemClock>();
+  learning::LearnerOptions lo;
+  lo.seed = options.seed;
+  lo.clock = options.clock != nullptr ? options.clock : own_clock.get();
+  DriverFactory factory = options.driver_factory ? options.driver_factory
+                                                 : DriverFactory(MakeUnrecordedDriver);
+  AIBO_ASSIGN_OR_RETURN(std::unique_ptr<LearnerDriver> driver,
+                        factory(options.learner, lo));
+  std::unique_ptr<Brain> brain(new Brain(io, std::move(options), std::move(driver)));
+  brain->own_clock_ = std::move(own_clock);
+  brain->clock_ = lo.clock;
+  return brain;
+}
+
+Brain::Brain(boost::asio::io_context& io, BrainOptions options,
+             std::unique_ptr<LearnerDriver> driver)
+    : strand_(boost::asio::make_strand(io)),
+      options_(std::move(options)),
+      config_(options_.learner),
+      clock_(options_.clock),
+      driver_(std::move(driver)),
+      started_(std::chrono::steady_clock::now()),
+      mode_(options_.initial_mode),
+      lease_timer_(strand_),
+      action_timer_(strand_) {}
+
+Brain::~Brain() = default;
+
+int64_t Brain::NowMicros() const { return clock_ != nullptr ? clock_->NowMicros() : 0; }
+
+void Brain::Publish(aibo::v1::Event event) { options_.hub->Publish(std::move(event)); }
+
+void Brain::Fault(const std::string& what, const std::string& message,
+                  uint64_t command_id) {
+  aibo::v1::Event e;
+  e.mutable_fault()->set_what(what);
+  e.mutable_fault()->set_message(message);
+  e.mutable_fault()->set_command_id(command_id);
+  Publish(std::move(e));
+}
+
+void Brain::PublishLink() {
+  aibo::v1::Event e;
+  e.mutable_link()->set_linked(robot_ != nullptr);
+  e.mutable_link()->set_lost(robot_lost_);
+  if (robot_ != nullptr) e.mutable_link()->set_peer(robot_->peer());
+  Publish(std::move(e));
+}
+
+Status Brain::AttachRobot(RobotChannel* channel) {
+  if (robot_ != nullptr && robot_ != channel) {
+    return FailedPreconditionError("robot link is held by " + robot_->peer());
+  }
+  robot_ = channel;
+  robot_lost_ = false;
+  PublishLink();
+  return Status::Ok();
+}
+
+void Brain::DetachRobot(RobotChannel* channel) {
+  if (robot_ != channel) return;
+  Interrupt("robot link dropped");
+  robot_ = nullptr;
+  PublishLink();
+}
+
+void Brain::Interrupt(const std::string& why) {
+  action_timer_.cancel();
+  const bool had_action = in_flight_ != 0 || driver_->learner().action_pending();
+  if (in_flight_ != 0 && robot_ != nullptr) {
+    aibo::v1::RobotCommand stop;
+    stop.mutable_stop()->set_reason(why);
+    robot_->Send(stop);
+  }
+  in_flight_ = 0;
+  if (had_action) {
+    driver_->Interrupt();
+  }
+}
+
+void Brain::OnBridgeMessage(RobotChannel* channel, const aibo::v1::BridgeMessage& m) {
+  if (channel != robot_) return;
+  switch (m.kind_case()) {
+    case aibo::v1::BridgeMessage::kFrame:
+      OnFrame(m);
+      break;
+    case aibo::v1::BridgeMessage::kFinished:
+      OnFinished(m.finished().command_id(), m.finished().ok(), m.finished().error());
+      break;
+    case aibo::v1::BridgeMessage::kTouch: {
+      if (!options_.touch_feedback) break;
+      const auto sensor = m.touch().sensor();
+      if (sensor == aibo::v1::TouchEvent::SENSOR_HEAD && TakesFeedback(mode_)) {
+        (void)Feedback(true, "head pat");
+      } else if (sensor == aibo::v1::TouchEvent::SENSOR_BACK && TakesFeedback(mode_)) {
+        (void)Feedback(false, "back press");
+      }
+      break;
+    }
+    case aibo::v1::BridgeMessage::kVoice: {
+      const int id = m.voice().voice_id();
+      auto has = [id](const std::vector<int>& v) {
+        return std::find(v.begin(), v.end(), id) != v.end();
+      };
+      if (TakesFeedback(mode_) && has(options_.praise_voice_ids)) {
+        (void)Feedback(true, "voice " + std::to_string(id));
+      } else if (TakesFeedback(mode_) && has(options_.scold_voice_ids)) {
+        (void)Feedback(false, "voice " + std::to_string(id));
+      }
+      break;
+    }
+    case aibo::v1::BridgeMessage::kLost:
+      Interrupt("robot lost");
+      robot_lost_ = true;
+      Fault("robot_lost", m.lost().reason(), 0);
+      PublishLink();
+      break;
+    case aibo::v1::BridgeMessage::kBack:
+      robot_lost_ = false;
+      PublishLink();
+      break;
+    case aibo::v1::BridgeMessage::KIND_NOT_SET:
+      break;
+  }
+}
+
+void Brain::OnFrame(const aibo::v1::BridgeMessage& m) {
+  frame_arrived_ = std::chrono::steady_clock::now();
+  const aibo::v1::SensorFrame& frame = m.frame();
+  {
+    aibo::v1::Event e;
+    *e.mutable_frame() = frame;
+    Publish(std::move(e));
+  }
+  if (mode_ == Mode::kOffline) return;  // the robot holds still; nothing to learn
+  Status s =
+      ValuesFrom(driver_->learner().state_space(), frame.values(), "frame.values", &raw_);
+  if (s.ok() && in_flight_ != 0)
+    return;  // mid-action: its result comes after it finishes
+  StatusOr<learning::StepResult> r =
+      s.ok() ? driver_->learner().Observe(std::span<const double>(raw_))
+             : StatusOr<learning::StepResult>(s);
+  if (!r.ok()) {
+    options_.metrics->rejected_frames.fetch_add(1);
+    aibo::v1::RobotCommand reject;
+    reject.mutable_rejection()->set_code(static_cast<int>(r.status().code()));
+    reject.mutable_rejection()->set_message(r.status().message());
+    reject.mutable_rejection()->set_frame_seq(frame.seq());
+    if (robot_ != nullptr) robot_->Send(reject);
+    Fault("bad_frame", r.status().message(), 0);
+    return;
+  }
+  robot_lost_ = false;
+  const learning::StepResult& step = *r;
+  {
+    aibo::v1::Event e;
+    auto* st = e.mutable_state();
+    st->set_episode(step.episode);
+    st->set_step(step.step);
+    st->set_previous(step.previous);
+    st->set_state(step.state);
+    st->set_transition(step.transition);
+    st->set_td_error(step.td_error);
+    Publish(std::move(e));
+  }
+  if (step.transition) {
+    ++steps_total_;
+    options_.metrics->steps.fetch_add(1);
+    if (step.reward.kind != RewardKind::kNone) {
+      if (step.reward.kind == RewardKind::kRemoteControl) {
+        options_.metrics->rewards_remote_control.fetch_add(1);
+      } else if (step.reward.kind == RewardKind::kPositiveFinal) {
+        options_.metrics->rewards_positive.fetch_add(1);
+      } else {
+        options_.metrics->rewards_negative.fetch_add(1);
+      }
+      aibo::v1::Event e;
+      auto* rw = e.mutable_reward();
+      rw->set_episode(step.episode);
+      rw->set_state(step.state);
+      rw->set_kind(ToProto(step.reward.kind));
+      rw->set_value(step.reward.value);
+      rw->set_cause("transition");
+      Publish(std::move(e));
+    }
+    if (teleop_ != nullptr) {
+      aibo::v1::TeleopUpdate u;
+      auto* t = u.mutable_step();
+      t->set_episode(step.episode);
+      t->set_step(step.step);
+      t->set_state(step.state);
+      SetAction(step.action, t->mutable_action());
+      t->set_reward_kind(ToProto(step.reward.kind));
+      t->set_reward(step.reward.value);
+      t->set_episode_ended(step.episode_ended);
+      teleop_->Send(u);
+    }
+    if (step.episode_ended) {
+      if (step.outcome == Outcome::kSuccess)
+        options_.metrics->episodes_success.fetch_add(1);
+      if (step.outcome == Outcome::kFailure)
+        options_.metrics->episodes_failure.fetch_add(1);
+      aibo::v1::Event e;
+      e.mutable_episode_end()->set_episode(step.episode);
+      e.mutable_episode_end()->set_steps(step.step);
+      e.mutable_episode_end()->set_outcome(ToProto(step.outcome));
+      Publish(std::move(e));
+    }
+  }
+  in_frame_ = true;
+  NextAction();
+  in_frame_ = false;
+}
+
+void Brain::OnFinished(uint64_t command_id, bool ok, const std::string& error) {
+  if (command_id == 0 || command_id != in_flight_) return;  // stale: stopped or timed out
+  action_timer_.cancel();
+  in_flight_ = 0;
+  if (!ok) {
+    Fault("action_failed",
+          error.empty() ? "the robot could not perform the action" : error, command_id);
+    driver_->Interrupt();
+  }
+}
+
+void Brain::NextAction() {
+  if (robot_ == nullptr || robot_lost_ || in_flight_ != 0 ||
+      driver_->learner().action_pending() || !driver_->learner().has_state()) {
+    return;
+  }
+  if (queued_command_.has_value() && TakesCommands(mode_)) {
+    const ActionId a = *queued_command_;
+    queued_command_.reset();
+    (void)SendAction(a, ActionSource::kPerson, {});
+    return;
+  }
+  queued_command_.reset();
+  if (!PolicyActs(mode_)) return;
+  if (!driver_->ChooseInto(&choice_).ok()) return;
+  SendAction(choice_.action, ActionSource::kPolicy, choice_.probabilities).ok();
+}
+
+Status Brain::SendAction(ActionId action, ActionSource source,
+                         std::span<const float> probabilities) {
+  if (source != ActionSource::kPolicy) {
+    AIBO_RETURN_IF_ERROR(driver_->Act(action, source));
+  }
+  const uint64_t id = next_command_id_++;
+  in_flight_ = id;
+  in_flight_source_ = source;
+  aibo::v1::RobotCommand cmd;
+  auto* ac = cmd.mutable_action();
+  ac->set_command_id(id);
+  SetAction(action, ac->mutable_action());
+  ac->set_timeout_ms(static_cast<uint32_t>(options_.action_timeout.count()));
+  robot_->Send(cmd);
+  if (in_frame_) {
+    options_.metrics->step_latency.Observe(
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - frame_arrived_)
+            .count());
+  }
+  (source == ActionSource::kPolicy ? options_.metrics->actions_policy
+                                   : options_.metrics->actions_person)
+      .fetch_add(1);
+  action_timer_.expires_after(options_.action_timeout);
+  action_timer_.async_wait([this, id](const boost::system::error_code& ec) {
+    if (ec || in_flight_ != id) return;
+    options_.metrics->action_timeouts.fetch_add(1);
+    Fault("action_timeout",
+          "the robot did not finish command " + std::to_string(id) + " within " +
+              std::to_string(options_.action_timeout.count()) + " ms",
+          id);
+    Interrupt("action timed out");
+  });
+  aibo::v1::Event e;
+  auto* chosen = e.mutable_action();
+  chosen->set_command_id(id);
+  SetAction(action, chosen->mutable_action());
+  chosen->set_source(ToProto(source));
+  for (float p : probabilities) chosen->add_probabilities(p);
+  chosen->set_state(driver_->learner().current_state());
+  Publish(std::move(e));
+  if (teleop_ != nullptr) {
+    aibo::v1::TeleopUpdate u;
+    SetAction(action, u.mutable_action()->mutable_action());
+    u.mutable_action()->set_source(ToProto(source));
+    u.mutable_action()->set_command_id(id);
+    teleop_->Send(u);
+  }
+  return Status::Ok();
+}
+
+StatusOr<learning::FeedbackResult> Brain::Feedback(bool positive,
+                                                   const std::string& cause) {
+  if (!TakesFeedback(mode_)) {
+    return FailedPreconditionError("mode " + std::string(ModeName(mode_)) +
+                                   " does not take " +
+                                   (positive ? "praise" : "scolding"));
+  }
+  // The judged state is the current one; an action still running is abandoned.
+  action_timer_.cancel();
+  in_flight_ = 0;
+  queued_command_.reset();
+  StatusOr<learning::FeedbackResult> r = driver_->Feedback(positive);
+  if (!r.ok()) return r;
+  (positive ? options_.metrics->rewards_positive : options_.metrics->rewards_negative)
+      .fetch_add(1);
+  (positive ? options_.metrics->episodes_success : options_.metrics->episodes_failure)
+      .fetch_add(1);
+  {
+    aibo::v1::Event e;
+    auto* rw = e.mutable_reward();
+    rw->set_episode(r->episode);
+    rw->set_state(r->state);
+    rw->set_kind(ToProto(r->reward.kind));
+    rw->set_value(r->reward.value);
+    rw->set_cause(positive ? "praise: " + cause : "scold: " + cause);
+    Publish(std::move(e));
+  }
+  {
+    aibo::v1::Event e;
+    e.mutable_episode_end()->set_episode(r->episode);
+    e.mutable_episode_end()->set_outcome(positive ? aibo::v1::OUTCOME_SUCCESS
+                                                  : aibo::v1::OUTCOME_FAILURE);
+    Publish(std::move(e));
+  }
+  if (teleop_ != nullptr) {
+    aibo::v1::TeleopUpdate u;
+    u.mutable_feedback()->set_episode(r->episode);
+    u.mutable_feedback()->set_state(r->state);
+    u.mutable_feedback()->set_reward_entry(r->reward_entry);
+    u.mutable_feedback()->set_verdict(ToProto(r->reward.kind));
+    teleop_->Send(u);
+  }
+  return r;
+}
+
+void Brain::EndEpisode(Outcome outcome) {
+  Interrupt("episode ended");
+  const uint64_t episode = driver_->learner().episode();
+  const uint32_t steps = driver_->learner().step();
+  driver_->EndEpisode(outcome);
+  if (outcome == Outcome::kAborted) options_.metrics->episodes_aborted.fetch_add(1);
+  aibo::v1::Event e;
+  e.mutable_episode_end()->set_episode(episode);
+  e.mutable_episode_end()->set_steps(steps);
+  e.mutable_episode_end()->set_outcome(ToProto(outcome));
+  Publish(std::move(e));
+}
+
+Status Brain::AttachTeleop(TeleopChannel* channel) {
+  if (teleop_ != nullptr && teleop_ != channel) {
+    return FailedPreconditionError("teleop lease is held by " + teleop_->peer());
+  }
+  teleop_ = channel;
+  ArmLease();
+  aibo::v1::TeleopUpdate u;
+  u.mutable_accepted()->set_lease_timeout_ms(options_.lease_timeout.count());
+  channel->Send(u);
+  return Status::Ok();
+}
+
+void Brain::DetachTeleop(TeleopChannel* channel) {
+  if (teleop_ != channel) return;
+  teleop_ = nullptr;
+  ++lease_generation_;
+  lease_timer_.cancel();
+  // A person who lets go of the controls must not leave their command running.
+  if (in_flight_ != 0 && in_flight_source_ == ActionSource::kPerson) {
+    Interrupt("teleop client left");
+  }
+  queued_command_.reset();
+}
+
+void Brain::ArmLease() {
+  const uint64_t generation = ++lease_generation_;
+  lease_timer_.expires_after(options_.lease_timeout);
+  lease_timer_.async_wait([this, generation](const boost::system::error_code& ec) {
+    if (ec || generation != lease_generation_) return;
+    OnLeaseExpired();
+  });
+}
+
+void Brain::OnLeaseExpired() {
+  if (teleop_ == nullptr) return;
+  TeleopChannel* holder = teleop_;
+  teleop_ = nullptr;
+  queued_command_.reset();
+  Interrupt("teleop lease expired");
+  const std::string why = "teleop lease expired after " +
+                          std::to_string(options_.lease_timeout.count()) +
+                          " ms without a message from " + holder->peer();
+  Fault("lease_expired", why, 0);
+  holder->Close(AbortedError(why));
+}
+
+void Brain::OnTeleopRequest(TeleopChannel* channel,
+                            const aibo::v1::TeleopRequest& request) {
+  if (channel != teleop_) return;
+  ArmLease();
+  Status s;
+  switch (request.kind_case()) {
+    case aibo::v1::TeleopRequest::kCommand: {
+      StatusOr<ActionId> a = learning::ActionFromInt(request.command());
+      if (!a.ok()) {
+        s = InvalidArgumentError("command: unknown action id " +
+                                 std::to_string(request.command()) + " (ids are 0..23)");
+      } else if (!driver_->learner().actions().Contains(*a)) {
+        s = InvalidArgumentError("command: action '" +
+                                 std::string(learning::ActionName(*a)) +
+                                 "' is not enabled in this learner");
+      } else if (!TakesCommands(mode_)) {
+        s = FailedPreconditionError("command: mode " + std::string(ModeName(mode_)) +
+                                    " does not take commands (teach and combined do)");
+      } else if (robot_ == nullptr || robot_lost_) {
+        s = FailedPreconditionError("command: no robot is linked");
+      } else if (!driver_->learner().has_state()) {
+        s = FailedPreconditionError("command: no sensor frame yet in this episode");
+      } else if (in_flight_ != 0 || driver_->learner().action_pending()) {
+        // The robot is busy; the person's command goes next (overriding the
+        // policy's choice in combined mode).
+        queued_command_ = *a;
+        queued_seq_ = request.seq();
+        aibo::v1::TeleopUpdate u;
+        u.set_seq(request.seq());
+        SetAction(*a, u.mutable_queued()->mutable_action());
+        channel->Send(u);
+      } else {
+        s = SendAction(*a, ActionSource::kPerson, {});
+      }
+      break;
+    }
+    case aibo::v1::TeleopRequest::kPraise:
+      s = Feedback(true, "teleop").status();
+      break;
+    case aibo::v1::TeleopRequest::kScold:
+      s = Feedback(false, "teleop").status();
+      break;
+    case aibo::v1::TeleopRequest::kEpisodeDone:
+      if (!TakesFeedback(mode_)) {
+        s = FailedPreconditionError("episode_done: mode " + std::string(ModeName(mode_)) +
+                                    " has no running episode");
+      } else {
+        EndEpisode(Outcome::kAborted);
+      }
+      break;
+    case aibo::v1::TeleopRequest::kHeartbeat:
+      break;
+    case aibo::v1::TeleopRequest::KIND_NOT_SET:
+      s = InvalidArgumentError(
+          "kind: the request sets none of command, praise, scold, "
+          "episode_done, heartbeat");
+      break;
+  }
+  if (!s.ok()) {
+    aibo::v1::TeleopUpdate u;
+    u.set_seq(request.seq());
+    u.mutable_rejected()->set_code(static_cast<int>(s.code()));
+    u.mutable_rejected()->set_message(s.message());
+    channel->Send(u);
+  }
+}
+
+StatusOr<Mode> Brain::SetMode(std::string_view name) {
+  AIBO_ASSIGN_OR_RETURN(Mode to, ModeFromName(name));
+  AIBO_RETURN_IF_ERROR(CheckModeTransition(mode_, to, robot_ != nullptr, false));
+  const Mode from = mode_;
+  if (from == to) return from;
+  if (to == Mode::kIdle || to == Mode::kOffline) {
+    Interrupt(std::string("mode ") + std::string(ModeName(to)));
+  }
+  if (!TakesCommands(to)) queued_command_.reset();
+  mode_ = to;
+  driver_->SetMode(ModeName(to));
+  aibo::v1::Event e;
+  e.mutable_mode()->set_mode(std::string(ModeName(to)));
+  e.mutable_mode()->set_previous(std::string(ModeName(from)));
+  Publish(std::move(e));
+  return from;
+}
+
+void Brain::FillStatus(aibo::v1::StatusReply* reply) const {
+  reply->set_mode(std::string(ModeName(mode_)));
+  reply->set_robot_linked(robot_ != nullptr);
+  if (robot_ != nullptr) reply->set_robot_peer(robot_->peer());
+  reply->set_robot_lost(robot_lost_);
+  reply->set_episode(driver_->learner().episode());
+  reply->set_step(driver_->learner().step());
+  const learning::QTable* q = driver_->learner().q_table();
+  reply->set_table_states(q != nullptr ? q->num_states() : 0);
+  const learning::RewardModel& rm = driver_->learner().reward_model();
+  reply->set_remote_control_entries(rm.num_remote_control());
+  reply->set_positive_final_entries(rm.num_positive());
+  reply->set_negative_final_entries(rm.num_negative());
+  reply->set_store_health(driver_->Health());
+  reply->set_uptime_s(
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - started_).count());
+  if (teleop_ != nullptr) reply->set_teleop_holder(teleop_->peer());
+  reply->set_fingerprint(driver_->learner().Fingerprint());
+  reply->set_steps_total(steps_total_);
+}
+
+void Brain::FillParams(aibo::v1::LearnerParams* p) const {
+  p->set_alpha(config_.td.alpha);
+  p->set_gamma(config_.td.gamma);
+  p->set_lambda(config_.td.lambda);
+  p->set_beta(config_.policy.beta);
+  p->set_remote_control_reward(config_.reward.remote_control_reward);
+  p->set_memory_length(config_.memory_length);
+  static constexpr const char* kKinds[] = {"equal_width", "edges",     "log",
+                                           "quantile",    "value_map", "integer"};
+  for (const learning::SensorSpec& s : config_.sensors) {
+    auto* d = p->add_sensors();
+    d->set_name(s.name);
+    d->set_kind(kKinds[static_cast<int>(s.discretizer.kind())]);
+    d->set_description(s.discretizer.Describe());
+    d->set_bins(s.discretizer.radix());
+  }
+}
+
+Status Brain::SetParams(const aibo::v1::SetParamsRequest& request) {
+  const aibo::v1::LearnerParams& p = request.params();
+  if (p.sensors_size() > 0) {
+    return InvalidArgumentError(
+        "params.sensors: discretization is set in the config file, not live");
+  }
+  learning::LearnerConfig next = config_;
+  if (p.has_alpha()) next.td.alpha = p.alpha();
+  if (p.has_gamma()) next.td.gamma = p.gamma();
+  if (p.has_lambda()) next.td.lambda = p.lambda();
+  if (p.has_beta()) next.policy.beta = p.beta();
+  if (p.has_remote_control_reward())
+    next.reward.remote_control_reward = p.remote_control_reward();
+  if (p.has_memory_length()) next.memory_length = p.memory_length();
+  Status valid = learning::ValidateConfig(next);
+  if (!valid.ok()) return valid.WithContext("params");
+  if (next.memory_length != config_.memory_length) {
+    if (!request.reset_table()) {
+      return FailedPreconditionError(
+          "params.memory_length: changing it changes the state space; set reset_table to "
+          "start "
+          "a new table");
+    }
+    if (driver_->Health() != "none") {
+      return FailedPreconditionError(
+          "params.memory_length: the experience store keeps the learner's configuration; "
+          "change "
+          "it in the config file and restart (the log is re-derived)");
+    }
+    learning::LearnerOptions lo;
+    lo.seed = options_.seed;
+    lo.clock = clock_;
+    AIBO_ASSIGN_OR_RETURN(std::unique_ptr<LearnerDriver> fresh,
+                          MakeUnrecordedDriver(next, lo));
+    Interrupt("learner reset");
+    driver_ = std::move(fresh);
+    config_ = next;
+    return Status::Ok();
+  }
+  AIBO_RETURN_IF_ERROR(driver_->SetParams(next));
+  config_ = next;
+  return Status::Ok();
+}
+
+Status Brain::Query(const aibo::v1::PolicyQuery& query, aibo::v1::PolicyAnswer* answer) {
+  StatusOr<learning::Explanation> ex = learning::Explanation{};
+  if (query.has_state()) {
+    std::vector<double> raw;
+    AIBO_RETURN_IF_ERROR(ValuesFrom(driver_->learner().state_space(),
+                                    query.state().sensors(), "state.sensors", &raw));
+    std::vector<ActionId> memory;
+    for (int id : query.state().memory()) {
+      StatusOr<ActionId> a = learning::ActionFromInt(id);
+      if (!a.ok() || !driver_->learner().actions().Contains(*a)) {
+        return InvalidArgumentError("state.memory: action id " + std::to_string(id) +
+                                    " is not an enabled action");
+      }
+      memory.push_back(*a);
+    }
+    if (static_cast<int>(memory.size()) >
+        driver_->learner().state_space().memory_length()) {
+      return InvalidArgumentError(
+          "state.memory: " + std::to_string(memory.size()) +
+          " actions given, memory length is " +
+          std::to_string(driver_->learner().state_space().memory_length()));
+    }
+    ex = driver_->learner().Explain(raw, memory);
+  } else {
+    ex = driver_->learner().Explain();
+  }
+  if (!ex.ok()) return ex.status();
+  answer->set_state(ex->state);
+  answer->set_visited(ex->visited);
+  for (int b : ex->bins) answer->add_bins(b);
+  for (ActionId a : ex->memory) answer->add_memory(static_cast<int>(a));
+  const learning::ActionSet& actions = driver_->learner().actions();
+  for (int i = 0; i < actions.size(); ++i) {
+    auto* av = answer->add_actions();
+    SetAction(actions.at(i), av->mutable_action());
+    if (i < static_cast<int>(ex->q.size())) av->set_q(ex->q[i]);
+    if (i < static_cast<int>(ex->probabilities.size()))
+      av->set_probability(ex->probabilities[i]);
+  }
+  SetAction(ex->greedy, answer->mutable_greedy());
+  for (const auto& e : ex->rewards) FillEntry(e, actions, answer->add_rewards());
+  answer->set_explanation(ex->text);
+  return Status::Ok();
+}
+
+void Brain::ListRewardEntries(aibo::v1::ListRewardEntriesReply* reply) const {
+  for (const auto& e : driver_->learner().reward_model().List()) {
+    FillEntry(e, driver_->learner().actions(), reply->add_entries());
+  }
+}
+
+Status Brain::DeleteRewardEntry(uint64_t id) {
+  Status s = driver_->RemoveRewardEntry(id);
+  if (!s.ok()) return Status(s.code(), "id: " + s.message());
+  return Status::Ok();
+}
+
+StatusOr<uint64_t> Brain::Snapshot() { return driver_->Snapshot(); }
+
+void Brain::SetTimeouts(std::chrono::milliseconds lease,
+                        std::chrono::milliseconds action) {
+  options_.lease_timeout = lease;
+  options_.action_timeout = action;
+}
+
+void Brain::Quiesce() {
+  Interrupt("aibod is shutting down");
+  if (teleop_ != nullptr) {
+    TeleopChannel* holder = teleop_;
+    DetachTeleop(holder);
+    holder->Close(UnavailableError("aibod is shutting down"));
+  }
+  (void)driver_->Flush();
+}
+
+}  // namespace aibo::server

@@ -1,0 +1,192 @@
+// Brain: the one owner of the learner, its reward model and the episode, and
+// the modes that decide who acts (thesis section 4.3; see mode.h).
+//
+// Threading: every method marked "on the strand" must run on strand(); gRPC
+// handlers reach them with Post(). Channels (the robot link, the teleop client)
+// are called back on the strand and must queue writes themselves.
+//
+// A step: a sensor frame arrives -> the learner observes it (learning the
+// transition if an action was in flight and finished) -> the next action is
+// chosen (policy, or a person's queued command) and sent. An action the robot
+// does not finish within action_timeout is a fault: it is reported, the robot
+// stopped, and the learner interrupted so nothing is learnt across it. A lost
+// or dropped robot link interrupts likewise.
+#ifndef AIBO_SERVER_BRAIN_H_
+#define AIBO_SERVER_BRAIN_H_
+
+#include <boost/asio/io_context.hpp>
+#include <boost/asio/post.hpp>
+#include <boost/asio/steady_timer.hpp>
+#include <boost/asio/strand.hpp>
+#include <chrono>
+#include <cstdint>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "common/status.h"
+#include "server/learner_driver.h"
+#include "server/learning/learner_config.h"
+#include "server/mode.h"
+
+namespace aibo::v1 {
+class BridgeMessage;
+class RobotCommand;
+class TeleopRequest;
+class TeleopUpdate;
+class StatusReply;
+class LearnerParams;
+class SetParamsRequest;
+class PolicyQuery;
+class PolicyAnswer;
+class ListRewardEntriesReply;
+class Event;
+}  // namespace aibo::v1
+
+namespace aibo::server {
+
+class EventHub;
+struct Metrics;
+
+// The robot side, as the brain sees it. Called on the strand.
+class RobotChannel {
+ public:
+  virtual ~RobotChannel() = default;
+  virtual void Send(const aibo::v1::RobotCommand& command) = 0;
+  virtual std::string peer() const = 0;
+};
+
+// The teleop client holding the lease. Called on the strand.
+class TeleopChannel {
+ public:
+  virtual ~TeleopChannel() = default;
+  virtual void Send(const aibo::v1::TeleopUpdate& update) = 0;
+  // Ends the stream with `status`; no Send after.
+  virtual void Close(const Status& status) = 0;
+  virtual std::string peer() const = 0;
+};
+
+struct BrainOptions {
+  learning::LearnerConfig learner;
+  uint64_t seed = 1;
+  const learning::Clock* clock = nullptr;  // not owned; null: the system clock
+  std::chrono::milliseconds lease_timeout{500};
+  std::chrono::milliseconds action_timeout{5000};
+  // Voice ids that praise / scold (the thesis's "Good AIBO!" / "Don't do that!").
+  std::vector<int> praise_voice_ids;
+  std::vector<int> scold_voice_ids;
+  bool touch_feedback = true;  // head pat praises, back press scolds
+  Mode initial_mode = Mode::kIdle;
+  // Builds the learner and what records it; null: MakeUnrecordedDriver.
+  DriverFactory driver_factory;
+  EventHub* hub = nullptr;     // not owned; required
+  Metrics* metrics = nullptr;  // not owned; required
+};
+
+class Brain {
+ public:
+  // INVALID_ARGUMENT when the learner config is invalid.
+  static StatusOr<std::unique_ptr<Brain>> Create(boost::asio::io_context& io,
+                                                 BrainOptions options);
+  ~Brain();
+
+  boost::asio::strand<boost::asio::io_context::executor_type>& strand() {
+    return strand_;
+  }
+  template <typename F>
+  void Post(F&& f) {
+    boost::asio::post(strand_, std::forward<F>(f));
+  }
+
+  // --- All below: on the strand. ---
+
+  // FAILED_PRECONDITION naming the holder when another link is attached.
+  Status AttachRobot(RobotChannel* channel);
+  void DetachRobot(RobotChannel* channel);
+  void OnBridgeMessage(RobotChannel* channel, const aibo::v1::BridgeMessage& message);
+
+  // FAILED_PRECONDITION naming the holder when another client holds the lease.
+  Status AttachTeleop(TeleopChannel* channel);
+  void DetachTeleop(TeleopChannel* channel);
+  void OnTeleopRequest(TeleopChannel* channel, const aibo::v1::TeleopRequest& request);
+
+  // Returns the previous mode. INVALID_ARGUMENT for an unknown name,
+  // FAILED_PRECONDITION with the reason for a refused transition.
+  StatusOr<Mode> SetMode(std::string_view name);
+  Mode mode() const { return mode_; }
+
+  void FillStatus(aibo::v1::StatusReply* reply) const;
+  void FillParams(aibo::v1::LearnerParams* params) const;
+  // INVALID_ARGUMENT naming the field; FAILED_PRECONDITION for a state-space
+  // change without reset_table or on a learner without live parameters.
+  Status SetParams(const aibo::v1::SetParamsRequest& request);
+  // INVALID_ARGUMENT naming the sensor for a bad query state.
+  Status Query(const aibo::v1::PolicyQuery& query, aibo::v1::PolicyAnswer* answer);
+  void ListRewardEntries(aibo::v1::ListRewardEntriesReply* reply) const;
+  // NOT_FOUND for an unknown id.
+  Status DeleteRewardEntry(uint64_t id);
+  StatusOr<uint64_t> Snapshot();
+  // Live-safe settings (SIGHUP).
+  void SetTimeouts(std::chrono::milliseconds lease, std::chrono::milliseconds action);
+  // Stops the robot, ends the lease, flushes the sink. The learner stays.
+  void Quiesce();
+
+  learning::Learner& learner() { return driver_->learner(); }
+  const learning::LearnerConfig& learner_config() const { return config_; }
+
+ private:
+  Brain(boost::asio::io_context& io, BrainOptions options,
+        std::unique_ptr<LearnerDriver> driver);
+
+  void OnFrame(const aibo::v1::BridgeMessage& message);
+  void OnFinished(uint64_t command_id, bool ok, const std::string& error);
+  // Chooses (or takes the person's queued command) and sends it, if the mode
+  // and the robot allow.
+  void NextAction();
+  Status SendAction(learning::ActionId action, learning::ActionSource source,
+                    std::span<const float> probabilities);
+  // Abandons the action in flight: stop the robot, no transition learnt.
+  void Interrupt(const std::string& why);
+  StatusOr<learning::FeedbackResult> Feedback(bool positive, const std::string& cause);
+  void EndEpisode(learning::Outcome outcome);
+  void ArmLease();
+  void OnLeaseExpired();
+  void Publish(aibo::v1::Event event);
+  void Fault(const std::string& what, const std::string& message, uint64_t command_id);
+  void PublishLink();
+  int64_t NowMicros() const;
+
+  boost::asio::strand<boost::asio::io_context::executor_type> strand_;
+  BrainOptions options_;
+  learning::LearnerConfig config_;
+  std::unique_ptr<learning::Clock> own_clock_;
+  const learning::Clock* clock_;
+  std::unique_ptr<LearnerDriver> driver_;
+  std::chrono::steady_clock::time_point started_;
+
+  Mode mode_;
+  RobotChannel* robot_ = nullptr;
+  bool robot_lost_ = false;
+  TeleopChannel* teleop_ = nullptr;
+  boost::asio::steady_timer lease_timer_;
+  uint64_t lease_generation_ = 0;
+
+  // The action command the robot is performing, if any.
+  uint64_t next_command_id_ = 1;
+  uint64_t in_flight_ = 0;  // command id; 0: none
+  learning::ActionSource in_flight_source_ = learning::ActionSource::kPolicy;
+  boost::asio::steady_timer action_timer_;
+  std::optional<learning::ActionId> queued_command_;  // a person's, waiting its turn
+  uint64_t queued_seq_ = 0;
+
+  learning::Choice choice_;
+  std::vector<double> raw_;
+  uint64_t steps_total_ = 0;
+  std::chrono::steady_clock::time_point frame_arrived_;
+  bool in_frame_ = false;  // NextAction runs in answer to a frame (latency metric)
+};
+
+}  // namespace aibo::server
+
+#endif  // AIBO_SERVER_BRAIN_H_

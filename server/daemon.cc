@@ -1,0 +1,287 @@
+#include "server/daemon.h"
+
+#include <grpcpp/ext/proto_server_reflection_plugin.h>
+#include <grpcpp/grpcpp.h>
+#include <grpcpp/health_check_service_interface.h>
+#include <pthread.h>
+#include <signal.h>
+#include <spdlog/spdlog.h>
+
+#include <filesystem>
+#include <fstream>
+#include <future>
+#include <thread>
+
+#ifdef AIBO_HAVE_SYSTEMD
+#include <systemd/sd-daemon.h>
+#endif
+
+#include "aibo/v1/control.pb.h"
+#include "server/brain.h"
+#include "server/detail/metrics_http.h"
+#include "server/event_hub.h"
+#include "server/metrics.h"
+#ifdef AIBO_HAVE_STORAGE
+#include "server/recorded_driver.h"
+#endif
+#include "server/security.h"
+#include "server/services.h"
+
+namespace aibo::server {
+namespace {
+
+void Notify(const char* state) {
+#ifdef AIBO_HAVE_SYSTEMD
+  sd_notify(0, state);
+#else
+  (void)state;
+#endif
+}
+
+StatusOr<std::string> ReadFile(const std::string& field, const std::string& path) {
+  std::ifstream in(path);
+  if (!in) return NotFoundError(field + ": cannot read '" + path + "'");
+  std::stringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+Status WriteFileAtomically(const std::string& path, const std::string& text) {
+  const std::string tmp = path + ".tmp";
+  {
+    std::ofstream out(tmp, std::ios::trunc);
+    if (!out) return UnavailableError("cannot write '" + tmp + "'");
+    out << text;
+  }
+  std::error_code ec;
+  std::filesystem::rename(tmp, path, ec);
+  if (ec) return UnavailableError("cannot rename to '" + path + "': " + ec.message());
+  return Status::Ok();
+}
+
+// Waits for the brain's strand to run `f`.
+template <typename F>
+void RunOnStrand(Brain* brain, F f) {
+  std::promise<void> done;
+  brain->Post([&] {
+    f();
+    done.set_value();
+  });
+  done.get_future().wait();
+}
+
+}  // namespace
+
+int RunDaemon(const DaemonConfig& start_config, const std::string& config_path,
+              const std::function<void(DaemonConfig*)>& apply_flags) {
+  DaemonConfig config = start_config;
+  spdlog::set_level(spdlog::level::from_str(config.log_level));
+
+  const bool tls = !config.security.tls_cert.empty();
+  TokenAuth auth;
+  if (!config.security.token_file.empty()) {
+    StatusOr<TokenAuth> loaded = TokenAuth::LoadFile(config.security.token_file);
+    if (!loaded.ok()) {
+      spdlog::critical("refusing to start: {}", loaded.status().ToString());
+      return 2;
+    }
+    auth = std::move(*loaded);
+  }
+  if (Status s = CheckListenPolicy(config.listen, tls, auth.enabled()); !s.ok()) {
+    spdlog::critical("refusing to start: {}", s.ToString());
+    return 2;
+  }
+  std::shared_ptr<grpc::ServerCredentials> creds = grpc::InsecureServerCredentials();
+  if (tls) {
+    grpc::SslServerCredentialsOptions ssl(GRPC_SSL_DONT_REQUEST_CLIENT_CERTIFICATE);
+    StatusOr<std::string> cert = ReadFile("security.tls_cert", config.security.tls_cert);
+    StatusOr<std::string> key = ReadFile("security.tls_key", config.security.tls_key);
+    if (!cert.ok() || !key.ok()) {
+      spdlog::critical("refusing to start: {}",
+                       (!cert.ok() ? cert.status() : key.status()).ToString());
+      return 2;
+    }
+    ssl.pem_key_cert_pairs.push_back({*key, *cert});
+    if (!config.security.tls_client_ca.empty()) {
+      StatusOr<std::string> ca =
+          ReadFile("security.tls_client_ca", config.security.tls_client_ca);
+      if (!ca.ok()) {
+        spdlog::critical("refusing to start: {}", ca.status().ToString());
+        return 2;
+      }
+      ssl.pem_root_certs = *ca;
+      ssl.client_certificate_request =
+          GRPC_SSL_REQUEST_AND_REQUIRE_CLIENT_CERTIFICATE_AND_VERIFY;
+    }
+    creds = grpc::SslServerCredentials(ssl);
+  }
+
+  // Signals are taken by sigwait below; block them before any thread starts.
+  sigset_t signals;
+  sigemptyset(&signals);
+  sigaddset(&signals, SIGTERM);
+  sigaddset(&signals, SIGINT);
+  sigaddset(&signals, SIGHUP);
+  pthread_sigmask(SIG_BLOCK, &signals, nullptr);
+
+  boost::asio::io_context io(1);
+  auto work = boost::asio::make_work_guard(io);
+  Metrics metrics;
+  EventHub hub(static_cast<size_t>(config.event_queue));
+  metrics.subscribers = [&hub] { return hub.subscribers(); };
+  metrics.dropped_events = [&hub] { return hub.dropped_total(); };
+
+  BrainOptions bo;
+  bo.learner = config.learner;
+  bo.seed = config.seed;
+  bo.lease_timeout = std::chrono::milliseconds(config.lease_timeout_ms);
+  bo.action_timeout = std::chrono::milliseconds(config.action_timeout_ms);
+  bo.praise_voice_ids = config.praise_voice_ids;
+  bo.scold_voice_ids = config.scold_voice_ids;
+  bo.touch_feedback = config.touch_feedback;
+  StatusOr<Mode> initial = ModeFromName(config.mode);
+  if (!initial.ok()) {
+    spdlog::critical("refusing to start: {}", initial.status().ToString());
+    return 2;
+  }
+  // Modes where the policy acts need a robot; start idle and let it link first.
+  bo.initial_mode = PolicyActs(*initial) ? Mode::kIdle : *initial;
+  bo.hub = &hub;
+#ifdef AIBO_HAVE_STORAGE
+  if (!config.state_dir.empty()) {
+    RecordedDriverOptions ro;
+    ro.state_dir = config.state_dir;
+    ro.snapshot_every = config.snapshot_every;
+    bo.driver_factory = [ro](const learning::LearnerConfig& c,
+                             const learning::LearnerOptions& lo) {
+      return OpenRecordedDriver(ro, c, lo);
+    };
+  }
+#else
+  spdlog::warn("built without the experience store: nothing learnt is kept");
+#endif
+  bo.metrics = &metrics;
+  StatusOr<std::unique_ptr<Brain>> made = Brain::Create(io, std::move(bo));
+  if (!made.ok()) {
+    spdlog::critical("refusing to start: {}", made.status().ToString());
+    return 2;
+  }
+  std::unique_ptr<Brain> brain = std::move(*made);
+  std::thread brain_thread([&io] { io.run(); });
+
+  grpc::EnableDefaultHealthCheckService(true);
+  grpc::reflection::InitProtoReflectionServerBuilderPlugin();
+  ServiceDeps deps{brain.get(), &hub, &auth};
+  std::vector<std::unique_ptr<grpc::Service>> services = MakeServices(deps);
+  grpc::ServerBuilder builder;
+  int port = 0;
+  builder.AddListeningPort(config.listen, creds, &port);
+  builder.SetMaxReceiveMessageSize(config.max_message_bytes);
+  for (auto& s : services) builder.RegisterService(s.get());
+  std::unique_ptr<grpc::Server> server = builder.BuildAndStart();
+  if (server == nullptr || port == 0) {
+    spdlog::critical("cannot listen on {}", config.listen);
+    work.reset();
+    io.stop();
+    brain_thread.join();
+    return 1;
+  }
+  grpc::HealthCheckServiceInterface* health = server->GetHealthCheckService();
+  health->SetServingStatus(false);
+  spdlog::info("aibod listening on {} (port {}), {}", config.listen, port,
+               tls ? "TLS" : "plaintext");
+
+  detail::MetricsHttpServer metrics_http(
+      [&metrics] { return metrics.RenderPrometheus(); });
+  if (!config.metrics_listen.empty()) {
+    StatusOr<int> mport = metrics_http.Start(config.metrics_listen);
+    if (!mport.ok()) {
+      spdlog::error("{}", mport.status().ToString());
+    } else {
+      spdlog::info("metrics on {} (port {})", config.metrics_listen, *mport);
+      if (!config.metrics_port_file.empty()) {
+        (void)WriteFileAtomically(config.metrics_port_file,
+                                  std::to_string(*mport) + "\n");
+      }
+    }
+  }
+
+  health->SetServingStatus(true);
+  if (!config.port_file.empty()) {
+    if (Status s = WriteFileAtomically(config.port_file, std::to_string(port) + "\n");
+        !s.ok()) {
+      spdlog::error("port_file: {}", s.ToString());
+    }
+  }
+  Notify("READY=1");
+
+  for (;;) {
+    int sig = 0;
+    if (sigwait(&signals, &sig) != 0) continue;
+    if (sig == SIGHUP) {
+      if (config_path.empty()) {
+        spdlog::info("SIGHUP: no --config file to reload");
+        continue;
+      }
+      DaemonConfig next = DefaultDaemonConfig();
+      Status s = LoadDaemonConfigFile(config_path, &next);
+      if (s.ok()) {
+        apply_flags(&next);
+        s = ValidateDaemonConfig(next);
+      }
+      if (!s.ok()) {
+        spdlog::error("SIGHUP: config not reloaded: {}", s.ToString());
+        continue;
+      }
+      const std::vector<std::string> live = LiveChanges(config, next);
+      const std::vector<std::string> restart = RestartChanges(config, next);
+      spdlog::set_level(spdlog::level::from_str(next.log_level));
+      hub.set_capacity(static_cast<size_t>(next.event_queue));
+      RunOnStrand(brain.get(), [&] {
+        brain->SetTimeouts(std::chrono::milliseconds(next.lease_timeout_ms),
+                           std::chrono::milliseconds(next.action_timeout_ms));
+        aibo::v1::SetParamsRequest beta;
+        beta.mutable_params()->set_beta(next.learner.policy.beta);
+        if (Status s = brain->SetParams(beta); !s.ok()) {
+          spdlog::error("SIGHUP: learner.beta not applied: {}", s.ToString());
+        }
+      });
+      std::string applied, ignored;
+      for (const auto& f : live) applied += (applied.empty() ? "" : ", ") + f;
+      for (const auto& f : restart) ignored += (ignored.empty() ? "" : ", ") + f;
+      spdlog::info("SIGHUP: applied [{}]; need a restart [{}]", applied, ignored);
+      config.log_level = next.log_level;
+      config.lease_timeout_ms = next.lease_timeout_ms;
+      config.action_timeout_ms = next.action_timeout_ms;
+      config.event_queue = next.event_queue;
+      config.learner.policy.beta = next.learner.policy.beta;
+      continue;
+    }
+    spdlog::info("signal {}: shutting down", sig);
+    break;
+  }
+
+  Notify("STOPPING=1");
+  health->SetServingStatus(false);
+  // Streams are cancelled after the deadline; the brain finishes its step first
+  // because every handler runs on its strand.
+  server->Shutdown(std::chrono::system_clock::now() + std::chrono::milliseconds(500));
+  RunOnStrand(brain.get(), [&] {
+    brain->Quiesce();
+    StatusOr<uint64_t> snap = brain->Snapshot();
+    if (snap.ok()) {
+      spdlog::info("snapshot {} written", *snap);
+    } else {
+      spdlog::warn("no snapshot: {}", snap.status().ToString());
+    }
+  });
+  metrics_http.Stop();
+  server.reset();
+  work.reset();
+  io.stop();
+  brain_thread.join();
+  spdlog::info("aibod stopped");
+  return 0;
+}
+
+}  // namespace aibo::server

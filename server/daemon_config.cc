@@ -1,0 +1,412 @@
+#include "server/daemon_config.h"
+
+#include <toml++/toml.h>
+
+#include <fstream>
+#include <sstream>
+
+namespace aibo::server {
+namespace {
+
+using learning::Discretizer;
+
+template <typename T>
+Status Get(const toml::table& t, std::string_view key, std::string_view path, T* out) {
+  const toml::node* n = t.get(key);
+  if (n == nullptr) return Status::Ok();
+  if constexpr (std::is_same_v<T, bool>) {
+    if (auto v = n->value<bool>()) {
+      *out = *v;
+      return Status::Ok();
+    }
+  } else if constexpr (std::is_integral_v<T>) {
+    if (auto v = n->value<int64_t>()) {
+      *out = static_cast<T>(*v);
+      return Status::Ok();
+    }
+  } else if constexpr (std::is_floating_point_v<T>) {
+    if (auto v = n->value<double>()) {
+      *out = static_cast<T>(*v);
+      return Status::Ok();
+    }
+  } else {
+    if (auto v = n->value<std::string>()) {
+      *out = *v;
+      return Status::Ok();
+    }
+  }
+  return InvalidArgumentError(std::string(path) + std::string(key) + ": wrong type");
+}
+
+Status GetIntList(const toml::table& t, std::string_view key, std::string_view path,
+                  std::vector<int>* out) {
+  const toml::node* n = t.get(key);
+  if (n == nullptr) return Status::Ok();
+  const toml::array* a = n->as_array();
+  if (a == nullptr)
+    return InvalidArgumentError(std::string(path) + std::string(key) + ": not a list");
+  out->clear();
+  for (const auto& e : *a) {
+    auto v = e.value<int64_t>();
+    if (!v)
+      return InvalidArgumentError(std::string(path) + std::string(key) +
+                                  ": not integers");
+    out->push_back(static_cast<int>(*v));
+  }
+  return Status::Ok();
+}
+
+Status GetDoubleList(const toml::table& t, std::string_view key, std::string_view path,
+                     std::vector<double>* out) {
+  const toml::node* n = t.get(key);
+  if (n == nullptr) return Status::Ok();
+  const toml::array* a = n->as_array();
+  if (a == nullptr)
+    return InvalidArgumentError(std::string(path) + std::string(key) + ": not a list");
+  out->clear();
+  for (const auto& e : *a) {
+    auto v = e.value<double>();
+    if (!v)
+      return InvalidArgumentError(std::string(path) + std::string(key) + ": not numbers");
+    out->push_back(*v);
+  }
+  return Status::Ok();
+}
+
+StatusOr<learning::SensorSpec> ParseSensor(const toml::table& t,
+                                           const std::string& path) {
+  std::string name;
+  std::string kind = "equal_width";
+  double min = 0, max = 1;
+  int bins = 1, default_class = 0, classes = 2;
+  std::vector<double> edges, samples;
+  AIBO_RETURN_IF_ERROR(Get(t, "name", path, &name));
+  if (name.empty()) return InvalidArgumentError(path + "name: required");
+  AIBO_RETURN_IF_ERROR(Get(t, "kind", path, &kind));
+  AIBO_RETURN_IF_ERROR(Get(t, "min", path, &min));
+  AIBO_RETURN_IF_ERROR(Get(t, "max", path, &max));
+  AIBO_RETURN_IF_ERROR(Get(t, "bins", path, &bins));
+  AIBO_RETURN_IF_ERROR(Get(t, "default_class", path, &default_class));
+  AIBO_RETURN_IF_ERROR(Get(t, "classes", path, &classes));
+  AIBO_RETURN_IF_ERROR(GetDoubleList(t, "edges", path, &edges));
+  AIBO_RETURN_IF_ERROR(GetDoubleList(t, "samples", path, &samples));
+  StatusOr<Discretizer> d =
+      InvalidArgumentError(path + "kind: unknown discretizer '" + kind +
+                           "' (equal_width, edges, log, quantile, "
+                           "value_map, integer)");
+  if (kind == "equal_width") d = Discretizer::EqualWidth(min, max, bins);
+  if (kind == "edges") d = Discretizer::Edges(min, max, edges);
+  if (kind == "log") d = Discretizer::Logarithmic(min, max, bins);
+  if (kind == "quantile") d = Discretizer::Quantile(samples, min, max, bins);
+  if (kind == "integer") {
+    d = Discretizer::Integer(static_cast<int>(min), static_cast<int>(max));
+  }
+  if (kind == "value_map") {
+    std::vector<std::pair<int, int>> map;
+    if (const toml::array* a = t.get_as<toml::array>("map")) {
+      for (const auto& e : *a) {
+        const toml::array* pair = e.as_array();
+        if (pair == nullptr || pair->size() != 2 || !pair->get(0)->value<int64_t>() ||
+            !pair->get(1)->value<int64_t>()) {
+          return InvalidArgumentError(path + "map: expected [[value, class], ...]");
+        }
+        map.emplace_back(static_cast<int>(*pair->get(0)->value<int64_t>()),
+                         static_cast<int>(*pair->get(1)->value<int64_t>()));
+      }
+    }
+    d = Discretizer::ValueMap(std::move(map), default_class, classes);
+  }
+  if (!d.ok()) return d.status().WithContext(path.substr(0, path.size() - 1));
+  learning::SensorSpec spec{name, *d, std::nullopt};
+  if (const toml::table* m = t.get_as<toml::table>("mask")) {
+    learning::SensorMask mask;
+    AIBO_RETURN_IF_ERROR(Get(*m, "gate", path + "mask.", &mask.gate));
+    AIBO_RETURN_IF_ERROR(Get(*m, "gate_bin", path + "mask.", &mask.gate_bin));
+    AIBO_RETURN_IF_ERROR(Get(*m, "preset_bin", path + "mask.", &mask.preset_bin));
+    spec.mask = mask;
+  }
+  return spec;
+}
+
+Status ParseLearner(const toml::table& t, learning::LearnerConfig* c) {
+  const std::string p = "learner.";
+  std::string kind = c->kind == learning::LearnerKind::kTd ? "td" : "baseline";
+  AIBO_RETURN_IF_ERROR(Get(t, "kind", p, &kind));
+  if (kind == "td") {
+    c->kind = learning::LearnerKind::kTd;
+  } else if (kind == "baseline") {
+    c->kind = learning::LearnerKind::kPreference;
+  } else {
+    return InvalidArgumentError("learner.kind: unknown '" + kind + "' (td or baseline)");
+  }
+  std::string algorithm(learning::AlgorithmName(c->td.algorithm));
+  AIBO_RETURN_IF_ERROR(Get(t, "algorithm", p, &algorithm));
+  AIBO_ASSIGN_OR_RETURN(c->td.algorithm, learning::AlgorithmFromName(algorithm));
+  AIBO_RETURN_IF_ERROR(Get(t, "memory_length", p, &c->memory_length));
+  AIBO_RETURN_IF_ERROR(Get(t, "alpha", p, &c->td.alpha));
+  AIBO_RETURN_IF_ERROR(Get(t, "gamma", p, &c->td.gamma));
+  AIBO_RETURN_IF_ERROR(Get(t, "lambda", p, &c->td.lambda));
+  AIBO_RETURN_IF_ERROR(Get(t, "instant_replays", p, &c->td.instant_replays));
+  AIBO_RETURN_IF_ERROR(Get(t, "beta", p, &c->policy.beta));
+  AIBO_RETURN_IF_ERROR(Get(t, "epsilon", p, &c->policy.epsilon));
+  std::string policy(learning::PolicyKindName(c->policy.kind));
+  AIBO_RETURN_IF_ERROR(Get(t, "policy", p, &policy));
+  StatusOr<learning::PolicyKind> pk = learning::PolicyKindFromName(policy);
+  if (!pk.ok()) return pk.status().WithContext("learner.policy");
+  c->policy.kind = *pk;
+  AIBO_RETURN_IF_ERROR(Get(t, "r_rc", p, &c->reward.remote_control_reward));
+  std::string final_key =
+      c->reward.final_key == learning::FinalKey::kState ? "state" : "transition";
+  AIBO_RETURN_IF_ERROR(Get(t, "final_key", p, &final_key));
+  if (final_key == "state") {
+    c->reward.final_key = learning::FinalKey::kState;
+  } else if (final_key == "transition") {
+    c->reward.final_key = learning::FinalKey::kTransition;
+  } else {
+    return InvalidArgumentError("learner.final_key: '" + final_key +
+                                "' (state or transition)");
+  }
+  AIBO_RETURN_IF_ERROR(Get(t, "resolve_by_evidence", p, &c->reward.resolve_by_evidence));
+  if (const toml::array* a = t.get_as<toml::array>("actions")) {
+    std::vector<std::string> names;
+    for (const auto& e : *a) {
+      auto v = e.value<std::string>();
+      if (!v) return InvalidArgumentError("learner.actions: expected snake_case names");
+      names.push_back(*v);
+    }
+    StatusOr<learning::ActionSet> set = learning::ActionSet::FromNames(names);
+    if (!set.ok()) return set.status().WithContext("learner.actions");
+    c->actions = *set;
+  }
+  if (const toml::array* a = t.get_as<toml::array>("sensors")) {
+    c->sensors.clear();
+    int i = 0;
+    for (const auto& e : *a) {
+      const toml::table* s = e.as_table();
+      const std::string path = "learner.sensors[" + std::to_string(i++) + "].";
+      if (s == nullptr) return InvalidArgumentError(path + ": not a table");
+      AIBO_ASSIGN_OR_RETURN(learning::SensorSpec spec, ParseSensor(*s, path));
+      c->sensors.push_back(std::move(spec));
+    }
+  }
+  return Status::Ok();
+}
+
+std::string Quote(const std::string& s) {
+  std::string out = "\"";
+  for (char ch : s) {
+    if (ch == '"' || ch == '\\') out += '\\';
+    out += ch;
+  }
+  return out + "\"";
+}
+
+template <typename T>
+std::string List(const std::vector<T>& v) {
+  std::ostringstream o;
+  o << "[";
+  for (size_t i = 0; i < v.size(); ++i) o << (i ? ", " : "") << v[i];
+  o << "]";
+  return o.str();
+}
+
+}  // namespace
+
+DaemonConfig DefaultDaemonConfig() {
+  DaemonConfig c;
+  learning::SensorSpec ball{"Pink_Ball", *Discretizer::Integer(0, 1), std::nullopt};
+  c.learner.sensors.push_back(ball);
+  c.learner.memory_length = 3;
+  c.learner.td.alpha = 0.3;
+  c.learner.policy.beta = 50;
+  c.learner.reward.remote_control_reward = 0.1;
+  return c;
+}
+
+Status ParseDaemonConfig(std::string_view text, DaemonConfig* c) {
+  toml::table root;
+  try {
+    root = toml::parse(text);
+  } catch (const toml::parse_error& e) {
+    std::ostringstream m;
+    m << "config: " << e.description() << " at line " << e.source().begin.line;
+    return InvalidArgumentError(m.str());
+  }
+  AIBO_RETURN_IF_ERROR(Get(root, "listen", "", &c->listen));
+  AIBO_RETURN_IF_ERROR(Get(root, "port_file", "", &c->port_file));
+  AIBO_RETURN_IF_ERROR(Get(root, "state_dir", "", &c->state_dir));
+  AIBO_RETURN_IF_ERROR(Get(root, "log_level", "", &c->log_level));
+  AIBO_RETURN_IF_ERROR(Get(root, "mode", "", &c->mode));
+  AIBO_RETURN_IF_ERROR(Get(root, "metrics_listen", "", &c->metrics_listen));
+  AIBO_RETURN_IF_ERROR(Get(root, "lease_timeout_ms", "", &c->lease_timeout_ms));
+  AIBO_RETURN_IF_ERROR(Get(root, "action_timeout_ms", "", &c->action_timeout_ms));
+  AIBO_RETURN_IF_ERROR(Get(root, "event_queue", "", &c->event_queue));
+  AIBO_RETURN_IF_ERROR(Get(root, "max_message_bytes", "", &c->max_message_bytes));
+  AIBO_RETURN_IF_ERROR(Get(root, "seed", "", &c->seed));
+  AIBO_RETURN_IF_ERROR(Get(root, "snapshot_every", "", &c->snapshot_every));
+  AIBO_RETURN_IF_ERROR(Get(root, "touch_feedback", "", &c->touch_feedback));
+  AIBO_RETURN_IF_ERROR(GetIntList(root, "praise_voice_ids", "", &c->praise_voice_ids));
+  AIBO_RETURN_IF_ERROR(GetIntList(root, "scold_voice_ids", "", &c->scold_voice_ids));
+  if (const toml::table* s = root.get_as<toml::table>("security")) {
+    AIBO_RETURN_IF_ERROR(Get(*s, "tls_cert", "security.", &c->security.tls_cert));
+    AIBO_RETURN_IF_ERROR(Get(*s, "tls_key", "security.", &c->security.tls_key));
+    AIBO_RETURN_IF_ERROR(
+        Get(*s, "tls_client_ca", "security.", &c->security.tls_client_ca));
+    AIBO_RETURN_IF_ERROR(Get(*s, "token_file", "security.", &c->security.token_file));
+  }
+  if (const toml::table* l = root.get_as<toml::table>("learner")) {
+    AIBO_RETURN_IF_ERROR(ParseLearner(*l, &c->learner));
+  }
+  return Status::Ok();
+}
+
+Status LoadDaemonConfigFile(const std::string& path, DaemonConfig* config) {
+  std::ifstream in(path);
+  if (!in) return NotFoundError("--config: cannot read '" + path + "'");
+  std::stringstream text;
+  text << in.rdbuf();
+  return ParseDaemonConfig(text.str(), config).WithContext(path);
+}
+
+Status ValidateDaemonConfig(const DaemonConfig& c) {
+  auto range = [](const char* field, int v, int lo, int hi) -> Status {
+    if (v >= lo && v <= hi) return Status::Ok();
+    return InvalidArgumentError(std::string(field) + " must be in " + std::to_string(lo) +
+                                ".." + std::to_string(hi) + ", got " + std::to_string(v));
+  };
+  AIBO_RETURN_IF_ERROR(range("lease_timeout_ms", c.lease_timeout_ms, 10, 600000));
+  AIBO_RETURN_IF_ERROR(range("action_timeout_ms", c.action_timeout_ms, 10, 600000));
+  AIBO_RETURN_IF_ERROR(range("event_queue", c.event_queue, 1, 1 << 20));
+  AIBO_RETURN_IF_ERROR(range("max_message_bytes", c.max_message_bytes, 1024, 64 << 20));
+  static constexpr const char* kLevels[] = {"trace", "debug",    "info", "warn",
+                                            "error", "critical", "off"};
+  bool level_ok = false;
+  for (const char* l : kLevels) level_ok = level_ok || c.log_level == l;
+  if (!level_ok)
+    return InvalidArgumentError("log_level: unknown level '" + c.log_level + "'");
+  if (c.security.tls_cert.empty() != c.security.tls_key.empty()) {
+    return InvalidArgumentError("security: tls_cert and tls_key go together");
+  }
+  return learning::ValidateConfig(c.learner).WithContext("learner");
+}
+
+std::string DaemonConfigToToml(const DaemonConfig& c) {
+  static constexpr const char* kKinds[] = {"equal_width", "edges",     "log",
+                                           "quantile",    "value_map", "integer"};
+  std::ostringstream o;
+  o << "listen = " << Quote(c.listen) << "\n"
+    << "port_file = " << Quote(c.port_file) << "\n"
+    << "state_dir = " << Quote(c.state_dir) << "\n"
+    << "log_level = " << Quote(c.log_level) << "\n"
+    << "mode = " << Quote(c.mode) << "\n"
+    << "metrics_listen = " << Quote(c.metrics_listen) << "\n"
+    << "lease_timeout_ms = " << c.lease_timeout_ms << "\n"
+    << "action_timeout_ms = " << c.action_timeout_ms << "\n"
+    << "event_queue = " << c.event_queue << "\n"
+    << "max_message_bytes = " << c.max_message_bytes << "\n"
+    << "seed = " << c.seed << "\n"
+    << "snapshot_every = " << c.snapshot_every << "\n"
+    << "touch_feedback = " << (c.touch_feedback ? "true" : "false") << "\n"
+    << "praise_voice_ids = " << List(c.praise_voice_ids) << "\n"
+    << "scold_voice_ids = " << List(c.scold_voice_ids) << "\n\n"
+    << "[security]\n"
+    << "tls_cert = " << Quote(c.security.tls_cert) << "\n"
+    << "tls_key = " << Quote(c.security.tls_key) << "\n"
+    << "tls_client_ca = " << Quote(c.security.tls_client_ca) << "\n"
+    << "token_file = " << Quote(c.security.token_file) << "\n\n";
+  const learning::LearnerConfig& l = c.learner;
+  // 15 digits print what people write (0.3, not 0.29999999999999999).
+  o.precision(15);
+  o << "[learner]\n"
+    << "kind = " << (l.kind == learning::LearnerKind::kTd ? "\"td\"" : "\"baseline\"")
+    << "\n"
+    << "algorithm = " << Quote(std::string(learning::AlgorithmName(l.td.algorithm)))
+    << "\n"
+    << "memory_length = " << l.memory_length << "\n"
+    << "alpha = " << l.td.alpha << "\ngamma = " << l.td.gamma
+    << "\nlambda = " << l.td.lambda << "\ninstant_replays = " << l.td.instant_replays
+    << "\n"
+    << "policy = " << Quote(std::string(learning::PolicyKindName(l.policy.kind))) << "\n"
+    << "beta = " << l.policy.beta << "\nepsilon = " << l.policy.epsilon << "\n"
+    << "r_rc = " << l.reward.remote_control_reward << "\n"
+    << "final_key = "
+    << (l.reward.final_key == learning::FinalKey::kState ? "\"state\"" : "\"transition\"")
+    << "\nresolve_by_evidence = " << (l.reward.resolve_by_evidence ? "true" : "false")
+    << "\n"
+    << "actions = [";
+  for (int i = 0; i < l.actions.size(); ++i) {
+    o << (i ? ", " : "") << Quote(std::string(learning::ActionName(l.actions.at(i))));
+  }
+  o << "]\n";
+  for (const learning::SensorSpec& s : l.sensors) {
+    const Discretizer& d = s.discretizer;
+    o << "\n[[learner.sensors]]\nname = " << Quote(s.name)
+      << "\nkind = " << Quote(kKinds[static_cast<int>(d.kind())]) << "\n";
+    switch (d.kind()) {
+      case Discretizer::Kind::kValueMap: {
+        o << "default_class = " << d.default_class() << "\nclasses = " << d.radix()
+          << "\nmap = [";
+        for (size_t i = 0; i < d.value_map().size(); ++i) {
+          o << (i ? ", " : "") << "[" << d.value_map()[i].first << ", "
+            << d.value_map()[i].second << "]";
+        }
+        o << "]\n";
+        break;
+      }
+      case Discretizer::Kind::kEdges:
+      case Discretizer::Kind::kQuantile:
+        // A quantile discretizer prints as the edges it computed.
+        o << "min = " << d.min() << "\nmax = " << d.max()
+          << "\nedges = " << List(d.edges()) << "\n";
+        break;
+      default:
+        o << "min = " << d.min() << "\nmax = " << d.max() << "\nbins = " << d.radix()
+          << "\n";
+    }
+    if (s.mask) {
+      o << "mask = { gate = " << Quote(s.mask->gate)
+        << ", gate_bin = " << s.mask->gate_bin << ", preset_bin = " << s.mask->preset_bin
+        << " }\n";
+    }
+  }
+  return o.str();
+}
+
+std::vector<std::string> LiveChanges(const DaemonConfig& a, const DaemonConfig& b) {
+  std::vector<std::string> out;
+  if (a.log_level != b.log_level) out.push_back("log_level");
+  if (a.lease_timeout_ms != b.lease_timeout_ms) out.push_back("lease_timeout_ms");
+  if (a.action_timeout_ms != b.action_timeout_ms) out.push_back("action_timeout_ms");
+  if (a.event_queue != b.event_queue) out.push_back("event_queue");
+  // Only the policy: replays use the recorded actions, so beta cannot make the
+  // log and the table disagree; alpha, gamma, lambda and r_rc can.
+  if (a.learner.policy.beta != b.learner.policy.beta) out.push_back("learner.beta");
+  return out;
+}
+
+std::vector<std::string> RestartChanges(const DaemonConfig& a, const DaemonConfig& b) {
+  std::vector<std::string> out;
+  if (a.listen != b.listen) out.push_back("listen");
+  if (a.state_dir != b.state_dir) out.push_back("state_dir");
+  if (a.metrics_listen != b.metrics_listen) out.push_back("metrics_listen");
+  if (a.security.tls_cert != b.security.tls_cert ||
+      a.security.tls_key != b.security.tls_key ||
+      a.security.token_file != b.security.token_file) {
+    out.push_back("security");
+  }
+  if (a.learner.td.alpha != b.learner.td.alpha) out.push_back("learner.alpha");
+  if (a.learner.td.gamma != b.learner.td.gamma) out.push_back("learner.gamma");
+  if (a.learner.td.lambda != b.learner.td.lambda) out.push_back("learner.lambda");
+  if (a.learner.reward.remote_control_reward != b.learner.reward.remote_control_reward) {
+    out.push_back("learner.r_rc");
+  }
+  if (a.learner.memory_length != b.learner.memory_length) {
+    out.push_back("learner.memory_length");
+  }
+  if (!(a.learner.actions == b.learner.actions)) out.push_back("learner.actions");
+  if (a.learner.sensors.size() != b.learner.sensors.size())
+    out.push_back("learner.sensors");
+  return out;
+}
+
+}  // namespace aibo::server

@@ -1,0 +1,66 @@
+// DaemonConfig: everything aibod is started with, read from a TOML file
+// (deploy/aibod.toml documents every field) and overridden by flags.
+//
+// Plain values; the functions are pure and thread-safe.
+#ifndef AIBO_SERVER_DAEMON_CONFIG_H_
+#define AIBO_SERVER_DAEMON_CONFIG_H_
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "common/status.h"
+#include "server/learning/learner_config.h"
+
+namespace aibo::server {
+
+struct SecurityConfig {
+  std::string tls_cert;       // PEM server certificate chain
+  std::string tls_key;        // PEM private key
+  std::string tls_client_ca;  // PEM; when set, clients must present a cert it signed
+  std::string token_file;     // "<role> <token>" lines; not world-readable
+};
+
+struct DaemonConfig {
+  std::string listen = "127.0.0.1:50051";
+  std::string port_file;  // when set, the bound port is written here after start
+  std::string state_dir = "/var/lib/aibod";
+  std::string log_level = "info";
+  std::string mode = "idle";                      // the mode at start-up
+  std::string metrics_listen = "127.0.0.1:9464";  // empty: no /metrics
+  std::string metrics_port_file;
+  int lease_timeout_ms = 500;
+  int action_timeout_ms = 5000;
+  int event_queue = 1024;  // per subscriber
+  int max_message_bytes = 1 << 20;
+  uint64_t seed = 1;
+  uint64_t snapshot_every = 50000;  // log records between automatic snapshots
+  std::vector<int> praise_voice_ids;
+  std::vector<int> scold_voice_ids;
+  bool touch_feedback = true;
+  SecurityConfig security;
+  learning::LearnerConfig learner;
+};
+
+// The defaults, with the thesis's behaviour-sequence learner (Pink_Ball, all 24
+// actions, memory 3) as the learner.
+DaemonConfig DefaultDaemonConfig();
+
+// Reads TOML over `base`; fields absent from the text keep their value.
+// INVALID_ARGUMENT naming the field ("learner.sensors[2].edges: ...").
+Status ParseDaemonConfig(std::string_view toml_text, DaemonConfig* config);
+Status LoadDaemonConfigFile(const std::string& path, DaemonConfig* config);
+// OK, or INVALID_ARGUMENT naming the first bad field (including the learner's).
+Status ValidateDaemonConfig(const DaemonConfig& config);
+
+// The effective config as TOML that ParseDaemonConfig reads back.
+std::string DaemonConfigToToml(const DaemonConfig& config);
+
+// Which live-safe fields differ between a and b (for SIGHUP's log line).
+std::vector<std::string> LiveChanges(const DaemonConfig& a, const DaemonConfig& b);
+// The fields SIGHUP cannot change that differ (they need a restart).
+std::vector<std::string> RestartChanges(const DaemonConfig& a, const DaemonConfig& b);
+
+}  // namespace aibo::server
+
+#endif  // AIBO_SERVER_DAEMON_CONFIG_H_

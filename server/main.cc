@@ -1,0 +1,77 @@
+// aibod: the learner daemon. See server/daemon.h and deploy/aibod.toml.
+#include <spdlog/sinks/stdout_color_sinks.h>
+#include <spdlog/spdlog.h>
+
+#include <CLI/CLI.hpp>
+#include <iostream>
+
+#include "server/daemon.h"
+#include "server/daemon_config.h"
+
+int main(int argc, char** argv) {
+  CLI::App app{"aibod - the aibo-learn learner daemon"};
+  std::string config_path;
+  std::string listen, port_file, state_dir, log_level, mode, metrics_listen,
+      metrics_port_file;
+  std::string token_file;
+  int lease_timeout_ms = 0, action_timeout_ms = 0;
+  bool print_config = false;
+  app.add_option("--config", config_path, "TOML config file");
+  app.add_option("--listen", listen, "gRPC address host:port (port 0 picks one)");
+  app.add_option("--port-file", port_file, "write the bound gRPC port here");
+  app.add_option("--state-dir", state_dir, "directory for the store and snapshots");
+  app.add_option("--log-level", log_level, "trace|debug|info|warn|error|critical|off");
+  app.add_option("--mode", mode, "mode at start-up");
+  app.add_option("--metrics-listen", metrics_listen,
+                 "address of /metrics; 'off' disables");
+  app.add_option("--metrics-port-file", metrics_port_file,
+                 "write the bound metrics port here");
+  app.add_option("--token-file", token_file, "bearer tokens with roles");
+  app.add_option("--lease-timeout-ms", lease_timeout_ms, "teleop lease timeout");
+  app.add_option("--action-timeout-ms", action_timeout_ms, "action command timeout");
+  app.add_flag("--print-config", print_config, "print the effective config and exit");
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e);
+  }
+
+  // Logs go to stderr, which journald captures; no timestamps of our own.
+  auto logger = spdlog::stderr_color_mt("aibod");
+  logger->set_pattern("%^%l%$: %v");
+  spdlog::set_default_logger(logger);
+
+  // Flags override the file; SIGHUP re-reads the file under the same flags.
+  aibo::server::DaemonConfig config = aibo::server::DefaultDaemonConfig();
+  if (!config_path.empty()) {
+    aibo::Status s = aibo::server::LoadDaemonConfigFile(config_path, &config);
+    if (!s.ok()) {
+      spdlog::critical("{}", s.ToString());
+      return 2;
+    }
+  }
+  auto apply_flags = [&](aibo::server::DaemonConfig* c) {
+    if (!listen.empty()) c->listen = listen;
+    if (!port_file.empty()) c->port_file = port_file;
+    if (!state_dir.empty()) c->state_dir = state_dir;
+    if (!log_level.empty()) c->log_level = log_level;
+    if (!mode.empty()) c->mode = mode;
+    if (!metrics_listen.empty())
+      c->metrics_listen = metrics_listen == "off" ? "" : metrics_listen;
+    if (!metrics_port_file.empty()) c->metrics_port_file = metrics_port_file;
+    if (!token_file.empty()) c->security.token_file = token_file;
+    if (lease_timeout_ms > 0) c->lease_timeout_ms = lease_timeout_ms;
+    if (action_timeout_ms > 0) c->action_timeout_ms = action_timeout_ms;
+  };
+  apply_flags(&config);
+  aibo::Status valid = aibo::server::ValidateDaemonConfig(config);
+  if (!valid.ok()) {
+    spdlog::critical("{}", valid.ToString());
+    return 2;
+  }
+  if (print_config) {
+    std::cout << aibo::server::DaemonConfigToToml(config);
+    return 0;
+  }
+  return aibo::server::RunDaemon(config, config_path, apply_flags);
+}

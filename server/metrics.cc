@@ -1,0 +1,86 @@
+#include "server/metrics.h"
+
+#include <cstdio>
+
+namespace aibo::server {
+namespace {
+
+void Counter(const std::string& name, const std::string& help, const std::string& labels,
+             uint64_t v, bool header, std::string* out) {
+  if (header) {
+    *out += "# HELP " + name + " " + help + "\n# TYPE " + name + " counter\n";
+  }
+  *out +=
+      name + (labels.empty() ? "" : "{" + labels + "}") + " " + std::to_string(v) + "\n";
+}
+
+std::string Num(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%g", v);
+  return buf;
+}
+
+}  // namespace
+
+void Histogram::Observe(double seconds) {
+  size_t i = 0;
+  while (i < kBounds.size() && seconds > kBounds[i]) ++i;
+  buckets_[i].fetch_add(1, std::memory_order_relaxed);
+  count_.fetch_add(1, std::memory_order_relaxed);
+  sum_nanos_.fetch_add(static_cast<uint64_t>(seconds * 1e9), std::memory_order_relaxed);
+}
+
+void Histogram::Render(const std::string& name, const std::string& help,
+                       std::string* out) const {
+  *out += "# HELP " + name + " " + help + "\n# TYPE " + name + " histogram\n";
+  uint64_t cumulative = 0;
+  for (size_t i = 0; i < kBounds.size(); ++i) {
+    cumulative += buckets_[i].load(std::memory_order_relaxed);
+    *out += name + "_bucket{le=\"" + Num(kBounds[i]) + "\"} " +
+            std::to_string(cumulative) + "\n";
+  }
+  cumulative += buckets_[kBounds.size()].load(std::memory_order_relaxed);
+  *out += name + "_bucket{le=\"+Inf\"} " + std::to_string(cumulative) + "\n";
+  *out += name + "_sum " + Num(static_cast<double>(sum_nanos_.load()) / 1e9) + "\n";
+  *out += name + "_count " + std::to_string(count_.load()) + "\n";
+}
+
+std::string Metrics::RenderPrometheus() const {
+  std::string out;
+  Counter("aibo_steps_total", "Transitions learnt.", "", steps.load(), true, &out);
+  Counter("aibo_actions_total", "Actions sent to the robot, by who chose them.",
+          "source=\"policy\"", actions_policy.load(), true, &out);
+  Counter("aibo_actions_total", "", "source=\"person\"", actions_person.load(), false,
+          &out);
+  Counter("aibo_rewards_total", "Rewards given, by kind.", "kind=\"remote_control\"",
+          rewards_remote_control.load(), true, &out);
+  Counter("aibo_rewards_total", "", "kind=\"positive_final\"", rewards_positive.load(),
+          false, &out);
+  Counter("aibo_rewards_total", "", "kind=\"negative_final\"", rewards_negative.load(),
+          false, &out);
+  Counter("aibo_episodes_total", "Episodes ended, by outcome.", "outcome=\"success\"",
+          episodes_success.load(), true, &out);
+  Counter("aibo_episodes_total", "", "outcome=\"failure\"", episodes_failure.load(),
+          false, &out);
+  Counter("aibo_episodes_total", "", "outcome=\"aborted\"", episodes_aborted.load(),
+          false, &out);
+  Counter("aibo_action_timeouts_total",
+          "Action commands the robot did not finish in time.", "", action_timeouts.load(),
+          true, &out);
+  Counter("aibo_rejected_frames_total", "Sensor frames refused as malformed.", "",
+          rejected_frames.load(), true, &out);
+  Counter("aibo_dropped_events_total", "Events dropped from slow subscribers' queues.",
+          "", dropped_events ? dropped_events() : 0, true, &out);
+  out += "# HELP aibo_event_subscribers Events subscribers attached.\n";
+  out += "# TYPE aibo_event_subscribers gauge\n";
+  out +=
+      "aibo_event_subscribers " + std::to_string(subscribers ? subscribers() : 0) + "\n";
+  step_latency.Render("aibo_step_latency_seconds",
+                      "Sensor frame in to next action command out, in the brain.", &out);
+  store_append.Render(
+      "aibo_store_append_seconds",
+      "Observe of one frame, including handing its record to the store writer.", &out);
+  return out;
+}
+
+}  // namespace aibo::server

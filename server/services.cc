@@ -1,0 +1,419 @@
+#include "server/services.h"
+
+#include <memory>
+#include <string>
+
+#include "aibo/v1/control.grpc.pb.h"
+#include "aibo/v1/events.grpc.pb.h"
+#include "aibo/v1/policy.grpc.pb.h"
+#include "aibo/v1/robot_link.grpc.pb.h"
+#include "aibo/v1/teleop.grpc.pb.h"
+#include "server/brain.h"
+#include "server/detail/stream.h"
+#include "server/event_hub.h"
+#include "server/security.h"
+
+namespace aibo::server {
+namespace {
+
+namespace v1 = aibo::v1;
+
+grpc::Status ToGrpc(const Status& s) {
+  return grpc::Status(static_cast<grpc::StatusCode>(s.code()), s.message());
+}
+
+Status Authorize(const ServiceDeps& d, grpc::CallbackServerContext* ctx, Role role) {
+  const auto& md = ctx->client_metadata();
+  const auto it = md.find("authorization");
+  std::string_view value;
+  if (it != md.end()) value = std::string_view(it->second.data(), it->second.size());
+  return d.auth->Check(value, role);
+}
+
+// Runs `body` on the brain's strand and finishes the unary call with its Status.
+template <typename Body>
+grpc::ServerUnaryReactor* OnStrand(const ServiceDeps& d, grpc::CallbackServerContext* ctx,
+                                   Role role, Body body) {
+  grpc::ServerUnaryReactor* reactor = ctx->DefaultReactor();
+  Status auth = Authorize(d, ctx, role);
+  if (!auth.ok()) {
+    reactor->Finish(ToGrpc(auth));
+    return reactor;
+  }
+  d.brain->Post(
+      [reactor, body = std::move(body)]() mutable { reactor->Finish(ToGrpc(body())); });
+  return reactor;
+}
+
+// --- RobotLink ---
+
+class RobotLinkStream final
+    : public detail::BidiStream<v1::BridgeMessage, v1::RobotCommand>,
+      public RobotChannel {
+ public:
+  RobotLinkStream(Brain* brain, std::string peer)
+      : brain_(brain), peer_(std::move(peer)) {
+    brain_->Post([this] {
+      Status s = brain_->AttachRobot(this);
+      if (!s.ok()) FinishOnce(ToGrpc(s));
+    });
+    StartReading();
+  }
+  void Send(const v1::RobotCommand& command) override {
+    detail::BidiStream<v1::BridgeMessage, v1::RobotCommand>::Send(command);
+  }
+  std::string peer() const override { return peer_; }
+
+ private:
+  void OnMessage(v1::BridgeMessage* message) override {
+    auto m = std::make_shared<v1::BridgeMessage>(std::move(*message));
+    message->Clear();
+    brain_->Post([this, m] { brain_->OnBridgeMessage(this, *m); });
+  }
+  // Through the strand, so that a refusal decided there (a second client) is
+  // the status the client sees even when it half-closes at once.
+  void OnReadsDone() override {
+    brain_->Post([this] { FinishOnce(grpc::Status::OK); });
+  }
+  void OnStreamDone() override {
+    brain_->Post([this] {
+      brain_->DetachRobot(this);
+      delete this;
+    });
+  }
+
+  Brain* brain_;
+  std::string peer_;
+};
+
+class RobotLinkService final : public v1::RobotLink::CallbackService {
+ public:
+  explicit RobotLinkService(ServiceDeps d) : d_(d) {}
+  grpc::ServerBidiReactor<v1::BridgeMessage, v1::RobotCommand>* Connect(
+      grpc::CallbackServerContext* ctx) override {
+    Status auth = Authorize(d_, ctx, Role::kRobot);
+    if (!auth.ok()) {
+      class Refused final
+          : public grpc::ServerBidiReactor<v1::BridgeMessage, v1::RobotCommand> {
+       public:
+        explicit Refused(const grpc::Status& s) { Finish(s); }
+        void OnDone() override { delete this; }
+      };
+      return new Refused(ToGrpc(auth));
+    }
+    return new RobotLinkStream(d_.brain, ctx->peer());
+  }
+
+ private:
+  ServiceDeps d_;
+};
+
+// --- Teleop ---
+
+class TeleopStream final : public detail::BidiStream<v1::TeleopRequest, v1::TeleopUpdate>,
+                           public TeleopChannel {
+ public:
+  TeleopStream(Brain* brain, std::string peer) : brain_(brain), peer_(std::move(peer)) {
+    brain_->Post([this] {
+      Status s = brain_->AttachTeleop(this);
+      if (!s.ok()) FinishOnce(ToGrpc(s));
+    });
+    StartReading();
+  }
+  void Send(const v1::TeleopUpdate& update) override {
+    detail::BidiStream<v1::TeleopRequest, v1::TeleopUpdate>::Send(update);
+  }
+  void Close(const Status& status) override { FinishOnce(ToGrpc(status)); }
+  std::string peer() const override { return peer_; }
+
+ private:
+  void OnMessage(v1::TeleopRequest* message) override {
+    auto m = std::make_shared<v1::TeleopRequest>(std::move(*message));
+    message->Clear();
+    brain_->Post([this, m] { brain_->OnTeleopRequest(this, *m); });
+  }
+  // Through the strand, so that a refusal decided there (a second client) is
+  // the status the client sees even when it half-closes at once.
+  void OnReadsDone() override {
+    brain_->Post([this] { FinishOnce(grpc::Status::OK); });
+  }
+  void OnStreamDone() override {
+    brain_->Post([this] {
+      brain_->DetachTeleop(this);
+      delete this;
+    });
+  }
+
+  Brain* brain_;
+  std::string peer_;
+};
+
+class TeleopService final : public v1::Teleop::CallbackService {
+ public:
+  explicit TeleopService(ServiceDeps d) : d_(d) {}
+  grpc::ServerBidiReactor<v1::TeleopRequest, v1::TeleopUpdate>* Drive(
+      grpc::CallbackServerContext* ctx) override {
+    Status auth = Authorize(d_, ctx, Role::kOperator);
+    if (!auth.ok()) {
+      class Refused final
+          : public grpc::ServerBidiReactor<v1::TeleopRequest, v1::TeleopUpdate> {
+       public:
+        explicit Refused(const grpc::Status& s) { Finish(s); }
+        void OnDone() override { delete this; }
+      };
+      return new Refused(ToGrpc(auth));
+    }
+    return new TeleopStream(d_.brain, ctx->peer());
+  }
+
+ private:
+  ServiceDeps d_;
+};
+
+// --- Control ---
+
+class ControlService final : public v1::Control::CallbackService {
+ public:
+  explicit ControlService(ServiceDeps d) : d_(d) {}
+
+  grpc::ServerUnaryReactor* GetMode(grpc::CallbackServerContext* ctx,
+                                    const v1::GetModeRequest*,
+                                    v1::ModeReply* reply) override {
+    return OnStrand(d_, ctx, Role::kViewer, [this, reply] {
+      reply->set_mode(std::string(ModeName(d_.brain->mode())));
+      return Status::Ok();
+    });
+  }
+  grpc::ServerUnaryReactor* SetMode(grpc::CallbackServerContext* ctx,
+                                    const v1::SetModeRequest* request,
+                                    v1::ModeReply* reply) override {
+    return OnStrand(d_, ctx, Role::kOperator, [this, request, reply] {
+      StatusOr<Mode> previous = d_.brain->SetMode(request->mode());
+      if (!previous.ok()) return previous.status();
+      reply->set_mode(std::string(ModeName(d_.brain->mode())));
+      reply->set_previous(std::string(ModeName(*previous)));
+      return Status::Ok();
+    });
+  }
+  grpc::ServerUnaryReactor* GetStatus(grpc::CallbackServerContext* ctx,
+                                      const v1::GetStatusRequest*,
+                                      v1::StatusReply* reply) override {
+    return OnStrand(d_, ctx, Role::kViewer, [this, reply] {
+      d_.brain->FillStatus(reply);
+      return Status::Ok();
+    });
+  }
+  grpc::ServerUnaryReactor* GetParams(grpc::CallbackServerContext* ctx,
+                                      const v1::GetParamsRequest*,
+                                      v1::LearnerParams* reply) override {
+    return OnStrand(d_, ctx, Role::kViewer, [this, reply] {
+      d_.brain->FillParams(reply);
+      return Status::Ok();
+    });
+  }
+  grpc::ServerUnaryReactor* SetParams(grpc::CallbackServerContext* ctx,
+                                      const v1::SetParamsRequest* request,
+                                      v1::LearnerParams* reply) override {
+    return OnStrand(d_, ctx, Role::kOperator, [this, request, reply] {
+      AIBO_RETURN_IF_ERROR(d_.brain->SetParams(*request));
+      d_.brain->FillParams(reply);
+      return Status::Ok();
+    });
+  }
+  grpc::ServerWriteReactor<v1::DreamProgress>* StartDreaming(
+      grpc::CallbackServerContext* ctx, const v1::StartDreamingRequest*) override {
+    Status auth = Authorize(d_, ctx, Role::kOperator);
+    if (!auth.ok()) return new detail::FinishedWriter<v1::DreamProgress>(ToGrpc(auth));
+    return new detail::FinishedWriter<v1::DreamProgress>(
+        grpc::Status(grpc::StatusCode::UNIMPLEMENTED,
+                     "dreaming (offline SARSA(lambda) replay) is not implemented in this "
+                     "aibod yet; offline "
+                     "mode holds the robot still"));
+  }
+  grpc::ServerUnaryReactor* CancelDreaming(grpc::CallbackServerContext* ctx,
+                                           const v1::CancelDreamingRequest*,
+                                           v1::CancelDreamingReply*) override {
+    return OnStrand(d_, ctx, Role::kOperator, [] {
+      return UnimplementedError("dreaming is not implemented in this aibod yet");
+    });
+  }
+  grpc::ServerUnaryReactor* Snapshot(grpc::CallbackServerContext* ctx,
+                                     const v1::SnapshotRequest*,
+                                     v1::SnapshotReply* reply) override {
+    return OnStrand(d_, ctx, Role::kOperator, [this, reply] {
+      StatusOr<uint64_t> id = d_.brain->Snapshot();
+      if (!id.ok()) return id.status();
+      reply->set_snapshot_id(*id);
+      return Status::Ok();
+    });
+  }
+  grpc::ServerWriteReactor<v1::ExportChunk>* Export(grpc::CallbackServerContext* ctx,
+                                                    const v1::ExportRequest*) override {
+    Status auth = Authorize(d_, ctx, Role::kViewer);
+    if (!auth.ok()) return new detail::FinishedWriter<v1::ExportChunk>(ToGrpc(auth));
+    return new detail::FinishedWriter<v1::ExportChunk>(grpc::Status(
+        grpc::StatusCode::UNIMPLEMENTED,
+        "export reads the experience store, which aibod is not wired to yet"));
+  }
+
+ private:
+  ServiceDeps d_;
+};
+
+// --- Policy ---
+
+class PolicyService final : public v1::Policy::CallbackService {
+ public:
+  explicit PolicyService(ServiceDeps d) : d_(d) {}
+
+  grpc::ServerUnaryReactor* Query(grpc::CallbackServerContext* ctx,
+                                  const v1::PolicyQuery* query,
+                                  v1::PolicyAnswer* answer) override {
+    return OnStrand(d_, ctx, Role::kViewer,
+                    [this, query, answer] { return d_.brain->Query(*query, answer); });
+  }
+  grpc::ServerUnaryReactor* ListRewardEntries(
+      grpc::CallbackServerContext* ctx, const v1::ListRewardEntriesRequest*,
+      v1::ListRewardEntriesReply* reply) override {
+    return OnStrand(d_, ctx, Role::kViewer, [this, reply] {
+      d_.brain->ListRewardEntries(reply);
+      return Status::Ok();
+    });
+  }
+  grpc::ServerUnaryReactor* DeleteRewardEntry(grpc::CallbackServerContext* ctx,
+                                              const v1::DeleteRewardEntryRequest* request,
+                                              v1::DeleteRewardEntryReply*) override {
+    return OnStrand(d_, ctx, Role::kOperator, [this, request] {
+      return d_.brain->DeleteRewardEntry(request->id());
+    });
+  }
+  grpc::ServerUnaryReactor* ListEpisodes(grpc::CallbackServerContext* ctx,
+                                         const v1::ListEpisodesRequest*,
+                                         v1::ListEpisodesReply*) override {
+    return NoStore(ctx, Role::kViewer);
+  }
+  grpc::ServerUnaryReactor* GetEpisode(grpc::CallbackServerContext* ctx,
+                                       const v1::GetEpisodeRequest*,
+                                       v1::Episode*) override {
+    return NoStore(ctx, Role::kViewer);
+  }
+  grpc::ServerUnaryReactor* DeleteEpisode(grpc::CallbackServerContext* ctx,
+                                          const v1::DeleteEpisodeRequest*,
+                                          v1::DeleteEpisodeReply*) override {
+    return NoStore(ctx, Role::kOperator);
+  }
+
+ private:
+  grpc::ServerUnaryReactor* NoStore(grpc::CallbackServerContext* ctx, Role role) {
+    return OnStrand(d_, ctx, role, [] {
+      return UnimplementedError(
+          "episodes are kept by the experience store, which aibod is not wired to yet");
+    });
+  }
+  ServiceDeps d_;
+};
+
+// --- Events ---
+
+class EventsStream final : public grpc::ServerWriteReactor<v1::Event> {
+ public:
+  EventsStream(EventHub* hub, bool skip_frames)
+      : hub_(hub), shared_(std::make_shared<Shared>()) {
+    shared_->stream = this;
+    std::weak_ptr<Shared> weak = shared_;
+    subscriber_ = hub_->Subscribe(skip_frames, [weak] {
+      if (auto s = weak.lock()) {
+        std::lock_guard<std::recursive_mutex> lock(s->mu);
+        if (s->stream != nullptr) s->stream->PumpLocked();
+      }
+    });
+    std::lock_guard<std::recursive_mutex> lock(shared_->mu);
+    // Tells the client it is subscribed: events from now on reach it.
+    StartSendInitialMetadata();
+    PumpLocked();
+  }
+  void OnSendInitialMetadataDone(bool) override {}
+
+  void OnWriteDone(bool ok) override {
+    std::lock_guard<std::recursive_mutex> lock(shared_->mu);
+    writing_ = false;
+    if (pending_finish_) {
+      Finish(grpc::Status::CANCELLED);
+      return;
+    }
+    if (!ok) {
+      FinishLocked(grpc::Status::OK);
+      return;
+    }
+    PumpLocked();
+  }
+  void OnCancel() override {
+    std::lock_guard<std::recursive_mutex> lock(shared_->mu);
+    FinishLocked(grpc::Status::CANCELLED);
+  }
+  void OnDone() override {
+    hub_->Unsubscribe(subscriber_);
+    {
+      std::lock_guard<std::recursive_mutex> lock(shared_->mu);
+      shared_->stream = nullptr;
+    }
+    delete this;
+  }
+
+ private:
+  struct Shared {
+    std::recursive_mutex mu;
+    EventsStream* stream = nullptr;  // GUARDED_BY(mu)
+  };
+  void PumpLocked() {
+    if (writing_ || finishing_) return;
+    if (subscriber_->Pop(&event_)) {
+      writing_ = true;
+      StartWrite(&event_);
+    }
+  }
+  void FinishLocked(const grpc::Status& status) {
+    if (finishing_) return;
+    finishing_ = true;
+    if (!writing_)
+      Finish(status);
+    else
+      pending_finish_ = true;
+  }
+
+  EventHub* hub_;
+  std::shared_ptr<Shared> shared_;
+  std::shared_ptr<EventHub::Subscriber> subscriber_;
+  v1::Event event_;
+  bool writing_ = false;
+  bool finishing_ = false;
+  bool pending_finish_ = false;
+};
+
+class EventsService final : public v1::Events::CallbackService {
+ public:
+  explicit EventsService(ServiceDeps d) : d_(d) {}
+  grpc::ServerWriteReactor<v1::Event>* Subscribe(
+      grpc::CallbackServerContext* ctx, const v1::SubscribeRequest* request) override {
+    Status auth = Authorize(d_, ctx, Role::kViewer);
+    if (!auth.ok()) return new detail::FinishedWriter<v1::Event>(ToGrpc(auth));
+    return new EventsStream(d_.hub, request->skip_frames());
+  }
+
+ private:
+  ServiceDeps d_;
+};
+
+}  // namespace
+
+std::vector<std::unique_ptr<grpc::Service>> MakeServices(const ServiceDeps& deps) {
+  std::vector<std::unique_ptr<grpc::Service>> services;
+  services.push_back(std::make_unique<RobotLinkService>(deps));
+  services.push_back(std::make_unique<TeleopService>(deps));
+  services.push_back(std::make_unique<ControlService>(deps));
+  services.push_back(std::make_unique<PolicyService>(deps));
+  services.push_back(std::make_unique<EventsService>(deps));
+  return services;
+}
+
+}  // namespace aibo::server

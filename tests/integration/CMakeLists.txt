@@ -1,0 +1,35 @@
+# Integration tests: the real aibod, started on a free loopback port.
+find_package(gRPC CONFIG REQUIRED)
+aibo_add_test_binary(integration_test
+  SOURCES integration_test.cc daemon_harness.cc
+  LIBS aibo_proto gRPC::grpc++)
+target_compile_definitions(integration_test PRIVATE AIBOD_BIN="$<TARGET_FILE:aibod>")
+add_dependencies(integration_test aibod)
+
+# The same daemon through Python's grpcio (Debian's python3-grpcio): health,
+# reflection, aibo.v1 calls. The first python3 that can import grpc runs it
+# (a pyenv shim on PATH may not have it; Debian's own interpreter does).
+find_package(Protobuf REQUIRED)
+find_program(AIBO_PATH_PYTHON3 NAMES python3)
+find_program(AIBO_SYSTEM_PYTHON3 NAMES python3 PATHS /usr/bin NO_DEFAULT_PATH)
+set(AIBO_GRPC_PYTHON "")
+foreach(candidate ${AIBO_PATH_PYTHON3} ${AIBO_SYSTEM_PYTHON3})
+  if(NOT AIBO_GRPC_PYTHON)
+    execute_process(COMMAND ${candidate} -c "import grpc, google.protobuf"
+                    RESULT_VARIABLE no_grpc OUTPUT_QUIET ERROR_QUIET)
+    if(no_grpc EQUAL 0)
+      set(AIBO_GRPC_PYTHON ${candidate})
+    endif()
+  endif()
+endforeach()
+if(AIBO_GRPC_PYTHON)
+  add_test(NAME IntegrationPythonGrpcInterop
+    COMMAND ${AIBO_GRPC_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/python_interop_test.py
+      --aibod $<TARGET_FILE:aibod>
+      --protoc $<TARGET_FILE:protobuf::protoc>
+      --proto-dir ${AIBO_PROTO_SOURCE_DIR}
+      --std-proto-dir ${CMAKE_CURRENT_SOURCE_DIR}/proto)
+  set_tests_properties(IntegrationPythonGrpcInterop PROPERTIES TIMEOUT 120)
+else()
+  message(WARNING "no python3 with grpcio: IntegrationPythonGrpcInterop not added")
+endif()

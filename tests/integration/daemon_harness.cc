@@ -1,0 +1,306 @@
+#include "tests/integration/daemon_harness.h"
+
+#include <signal.h>
+#include <sys/stat.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+namespace aibo::testing {
+namespace {
+
+// Distance edges are the thesis's 4-slot table; Pink_Ball is 0/1.
+constexpr char kConfig[] = R"(
+log_level = "warn"
+lease_timeout_ms = 500
+action_timeout_ms = 4000
+praise_voice_ids = [1]
+scold_voice_ids = [2]
+
+[learner]
+memory_length = 1
+alpha = 0.3
+beta = 9
+r_rc = 0.2
+actions = ["do_nothing", "sit_down", "walk_forward", "turn_left", "search_pink_ball"]
+
+[[learner.sensors]]
+name = "Pink_Ball"
+kind = "integer"
+min = 0
+max = 1
+
+[[learner.sensors]]
+name = "Distance"
+kind = "edges"
+min = 100
+max = 900
+edges = [300, 500, 700]
+)";
+
+std::string ReadAll(const std::string& path) {
+  std::ifstream in(path);
+  std::stringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+pid_t Spawn(const std::vector<std::string>& args) {
+  std::vector<char*> argv;
+  std::string bin = AIBOD_BIN;
+  argv.push_back(bin.data());
+  std::vector<std::string> copy = args;
+  for (auto& a : copy) argv.push_back(a.data());
+  argv.push_back(nullptr);
+  const pid_t pid = fork();
+  if (pid == 0) {
+    execv(bin.c_str(), argv.data());
+    _exit(127);
+  }
+  return pid;
+}
+
+int WaitExit(pid_t pid) {
+  int status = 0;
+  if (waitpid(pid, &status, 0) != pid) return -1000;
+  if (WIFEXITED(status)) return WEXITSTATUS(status);
+  if (WIFSIGNALED(status)) return -WTERMSIG(status);
+  return -1000;
+}
+
+}  // namespace
+
+Daemon::Daemon(DaemonOptions options) {
+  char tmpl[] = "/tmp/aibod-test-XXXXXX";
+  dir_ = mkdtemp(tmpl);
+  config_ = dir_ + "/aibod.toml";
+  const std::string& config = config_;
+  std::ofstream(config) << kConfig << options.extra_toml;
+  std::vector<std::string> args = {
+      "--config",
+      config,
+      "--listen",
+      "127.0.0.1:0",
+      "--port-file",
+      dir_ + "/port",
+      "--metrics-listen",
+      "127.0.0.1:0",
+      "--metrics-port-file",
+      dir_ + "/metrics_port",
+      "--state-dir",
+      options.state_dir.empty() ? dir_ + "/state" : options.state_dir};
+  args.insert(args.end(), options.extra_args.begin(), options.extra_args.end());
+  pid_ = Spawn(args);
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(20);
+  while (std::chrono::steady_clock::now() < deadline) {
+    if (std::filesystem::exists(dir_ + "/port")) {
+      port_ = std::atoi(ReadAll(dir_ + "/port").c_str());
+      if (std::filesystem::exists(dir_ + "/metrics_port")) {
+        metrics_port_ = std::atoi(ReadAll(dir_ + "/metrics_port").c_str());
+      }
+      break;
+    }
+    int status = 0;
+    if (waitpid(pid_, &status, WNOHANG) == pid_) {
+      pid_ = -1;
+      return;
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  if (port_ > 0)
+    channel_ = grpc::CreateChannel(address(), grpc::InsecureChannelCredentials());
+}
+
+Daemon::~Daemon() {
+  if (pid_ > 0) Kill();
+  std::error_code ec;
+  std::filesystem::remove_all(dir_, ec);
+}
+
+int Daemon::Stop() {
+  if (pid_ <= 0) return -1000;
+  kill(pid_, SIGTERM);
+  const int code = WaitExit(pid_);
+  pid_ = -1;
+  return code;
+}
+
+void Daemon::Signal(int sig) {
+  if (pid_ > 0) kill(pid_, sig);
+}
+
+void Daemon::Kill() {
+  kill(pid_, SIGKILL);
+  WaitExit(pid_);
+  pid_ = -1;
+}
+
+int Daemon::RunToExit(const std::vector<std::string>& args) {
+  return WaitExit(Spawn(args));
+}
+
+void SetToken(grpc::ClientContext* ctx, const std::string& token) {
+  if (!token.empty()) ctx->AddMetadata("authorization", "Bearer " + token);
+}
+
+// --- FakeRobot ---
+
+FakeRobot::FakeRobot(const std::shared_ptr<grpc::Channel>& channel,
+                     const std::string& token)
+    : stub_(aibo::v1::RobotLink::NewStub(channel)) {
+  SetToken(&ctx_, token);
+  stream_ = stub_->Connect(&ctx_);
+  reader_ = std::thread([this] {
+    aibo::v1::RobotCommand c;
+    while (stream_->Read(&c)) inbox.Push(c);
+  });
+}
+
+FakeRobot::~FakeRobot() {
+  if (!closed_) {
+    ctx_.TryCancel();
+    reader_.join();
+    (void)stream_->Finish();
+  }
+}
+
+void FakeRobot::Send(const aibo::v1::BridgeMessage& m) {
+  std::lock_guard<std::mutex> lock(write_mu_);
+  stream_->Write(m);
+}
+
+void FakeRobot::Frame(int pink_ball, int distance, uint64_t seq) {
+  aibo::v1::BridgeMessage m;
+  auto* f = m.mutable_frame();
+  f->set_seq(seq);
+  auto* b = f->add_values();
+  b->set_name("Pink_Ball");
+  b->set_raw(pink_ball);
+  auto* d = f->add_values();
+  d->set_name("Distance");
+  d->set_raw(distance);
+  Send(m);
+}
+
+void FakeRobot::Finished(uint64_t command_id) {
+  aibo::v1::BridgeMessage m;
+  m.mutable_finished()->set_command_id(command_id);
+  m.mutable_finished()->set_ok(true);
+  Send(m);
+}
+
+std::optional<aibo::v1::RobotCommand> FakeRobot::Next(
+    const std::function<bool(const aibo::v1::RobotCommand&)>& pred) {
+  return inbox.WaitFor(pred);
+}
+
+std::optional<aibo::v1::RobotCommand> FakeRobot::NextAction() {
+  return Next([](const aibo::v1::RobotCommand& c) { return c.has_action(); });
+}
+
+grpc::Status FakeRobot::Close() {
+  {
+    std::lock_guard<std::mutex> lock(write_mu_);
+    stream_->WritesDone();
+  }
+  reader_.join();
+  closed_ = true;
+  return stream_->Finish();
+}
+
+// --- FakeTeleop ---
+
+FakeTeleop::FakeTeleop(const std::shared_ptr<grpc::Channel>& channel,
+                       const std::string& token)
+    : stub_(aibo::v1::Teleop::NewStub(channel)) {
+  SetToken(&ctx_, token);
+  stream_ = stub_->Drive(&ctx_);
+  reader_ = std::thread([this] {
+    aibo::v1::TeleopUpdate u;
+    while (stream_->Read(&u)) inbox.Push(u);
+    grpc::Status s = stream_->Finish();
+    std::lock_guard<std::mutex> lock(status_mu_);
+    final_status_ = s;
+    status_cv_.notify_all();
+  });
+}
+
+FakeTeleop::~FakeTeleop() {
+  ctx_.TryCancel();
+  reader_.join();
+}
+
+void FakeTeleop::Send(const aibo::v1::TeleopRequest& r) {
+  std::lock_guard<std::mutex> lock(write_mu_);
+  stream_->Write(r);
+}
+
+void FakeTeleop::Command(int action_id, uint64_t seq) {
+  aibo::v1::TeleopRequest r;
+  r.set_seq(seq);
+  r.set_command(action_id);
+  Send(r);
+}
+void FakeTeleop::Praise(uint64_t seq) {
+  aibo::v1::TeleopRequest r;
+  r.set_seq(seq);
+  r.mutable_praise();
+  Send(r);
+}
+void FakeTeleop::Scold(uint64_t seq) {
+  aibo::v1::TeleopRequest r;
+  r.set_seq(seq);
+  r.mutable_scold();
+  Send(r);
+}
+void FakeTeleop::Heartbeat() {
+  aibo::v1::TeleopRequest r;
+  r.mutable_heartbeat();
+  Send(r);
+}
+
+std::optional<aibo::v1::TeleopUpdate> FakeTeleop::Next(
+    const std::function<bool(const aibo::v1::TeleopUpdate&)>& pred) {
+  return inbox.WaitFor(pred);
+}
+
+grpc::Status FakeTeleop::WaitFinish() {
+  std::unique_lock<std::mutex> lock(status_mu_);
+  if (!status_cv_.wait_for(lock, std::chrono::seconds(10),
+                           [this] { return final_status_.has_value(); })) {
+    return grpc::Status(grpc::StatusCode::UNKNOWN, "the server never ended the stream");
+  }
+  return *final_status_;
+}
+
+// --- FakeDashboard ---
+
+FakeDashboard::FakeDashboard(const std::shared_ptr<grpc::Channel>& channel,
+                             bool skip_frames)
+    : stub_(aibo::v1::Events::NewStub(channel)) {
+  aibo::v1::SubscribeRequest req;
+  req.set_skip_frames(skip_frames);
+  stream_ = stub_->Subscribe(&ctx_, req);
+  stream_->WaitForInitialMetadata();  // subscribed from here on
+  reader_ = std::thread([this] {
+    aibo::v1::Event e;
+    while (stream_->Read(&e)) inbox.Push(e);
+  });
+}
+
+FakeDashboard::~FakeDashboard() {
+  ctx_.TryCancel();
+  reader_.join();
+  (void)stream_->Finish();
+}
+
+std::optional<aibo::v1::Event> FakeDashboard::Next(
+    const std::function<bool(const aibo::v1::Event&)>& pred) {
+  return inbox.WaitFor(pred);
+}
+
+}  // namespace aibo::testing

@@ -1,0 +1,186 @@
+// Test harness: starts the real aibod on a free loopback port with a temporary
+// state directory, and fake peers (robot, teleop, events) that talk to it over
+// gRPC. Each fake reads its stream on its own thread into a queue.
+#ifndef AIBO_TESTS_INTEGRATION_DAEMON_HARNESS_H_
+#define AIBO_TESTS_INTEGRATION_DAEMON_HARNESS_H_
+
+#include <grpcpp/grpcpp.h>
+#include <sys/types.h>
+
+#include <chrono>
+#include <condition_variable>
+#include <deque>
+#include <functional>
+#include <memory>
+#include <mutex>
+#include <optional>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "aibo/v1/control.grpc.pb.h"
+#include "aibo/v1/events.grpc.pb.h"
+#include "aibo/v1/policy.grpc.pb.h"
+#include "aibo/v1/robot_link.grpc.pb.h"
+#include "aibo/v1/teleop.grpc.pb.h"
+
+namespace aibo::testing {
+
+// A queue one thread fills and the test drains, waiting up to a generous
+// deadline (so a broken daemon fails the test instead of hanging it).
+template <typename T>
+class Inbox {
+ public:
+  void Push(T v) {
+    std::lock_guard<std::mutex> lock(mu_);
+    items_.push_back(std::move(v));
+    cv_.notify_all();
+  }
+  // The first item matching `pred`, dropping those before it; nullopt on timeout.
+  std::optional<T> WaitFor(const std::function<bool(const T&)>& pred,
+                           std::chrono::milliseconds timeout = std::chrono::seconds(10)) {
+    std::unique_lock<std::mutex> lock(mu_);
+    const auto deadline = std::chrono::steady_clock::now() + timeout;
+    for (;;) {
+      while (!items_.empty()) {
+        T v = std::move(items_.front());
+        items_.pop_front();
+        if (pred(v)) return v;
+      }
+      if (cv_.wait_until(lock, deadline) == std::cv_status::timeout && items_.empty()) {
+        return std::nullopt;
+      }
+    }
+  }
+
+ private:
+  std::mutex mu_;
+  std::condition_variable cv_;
+  std::deque<T> items_;
+};
+
+struct DaemonOptions {
+  std::string extra_toml;  // appended to the test config
+  std::vector<std::string> extra_args;
+  // The store's directory; empty: a fresh one inside the temporary directory.
+  // A given one is kept, so a second Daemon can recover from it.
+  std::string state_dir;
+};
+
+class Daemon {
+ public:
+  // Starts aibod and waits until it serves. ASSERTs via ok().
+  explicit Daemon(DaemonOptions options = {});
+  ~Daemon();
+
+  bool ok() const { return port_ > 0; }
+  int port() const { return port_; }
+  int metrics_port() const { return metrics_port_; }
+  const std::string& state_dir() const { return dir_; }
+  std::string address() const { return "127.0.0.1:" + std::to_string(port_); }
+  std::shared_ptr<grpc::Channel> channel() const { return channel_; }
+  const std::string& config_path() const { return config_; }
+  void Signal(int sig);
+  // SIGTERM and wait; returns the exit code (or -signal).
+  int Stop();
+  // SIGKILL and wait.
+  void Kill();
+
+  // Runs aibod with args and returns its exit code (for start-up refusals).
+  static int RunToExit(const std::vector<std::string>& args);
+
+ private:
+  std::string dir_;
+  std::string config_;
+  pid_t pid_ = -1;
+  int port_ = 0;
+  int metrics_port_ = 0;
+  std::shared_ptr<grpc::Channel> channel_;
+};
+
+// Adds `authorization: Bearer token` when token is non-empty.
+void SetToken(grpc::ClientContext* ctx, const std::string& token);
+
+class FakeRobot {
+ public:
+  explicit FakeRobot(const std::shared_ptr<grpc::Channel>& channel,
+                     const std::string& token = "");
+  ~FakeRobot();
+  void Send(const aibo::v1::BridgeMessage& m);
+  void Frame(int pink_ball, int distance, uint64_t seq = 0);
+  void Finished(uint64_t command_id);
+  std::optional<aibo::v1::RobotCommand> NextAction();
+  std::optional<aibo::v1::RobotCommand> Next(
+      const std::function<bool(const aibo::v1::RobotCommand&)>& pred);
+  // Closes the stream; returns its final status.
+  grpc::Status Close();
+  void Cancel() { ctx_.TryCancel(); }
+
+ private:
+  grpc::ClientContext ctx_;
+  std::unique_ptr<aibo::v1::RobotLink::Stub> stub_;
+  std::unique_ptr<
+      grpc::ClientReaderWriter<aibo::v1::BridgeMessage, aibo::v1::RobotCommand>>
+      stream_;
+  std::mutex write_mu_;
+  std::thread reader_;
+  bool closed_ = false;
+
+ public:
+  Inbox<aibo::v1::RobotCommand> inbox;
+  std::optional<grpc::Status> final_status;  // set after the reader ends
+};
+
+class FakeTeleop {
+ public:
+  explicit FakeTeleop(const std::shared_ptr<grpc::Channel>& channel,
+                      const std::string& token = "");
+  ~FakeTeleop();
+  void Command(int action_id, uint64_t seq);
+  void Praise(uint64_t seq);
+  void Scold(uint64_t seq);
+  void Heartbeat();
+  std::optional<aibo::v1::TeleopUpdate> Next(
+      const std::function<bool(const aibo::v1::TeleopUpdate&)>& pred);
+  // Waits for the server to end the stream; returns its status.
+  grpc::Status WaitFinish();
+  void Cancel() { ctx_.TryCancel(); }
+
+ private:
+  void Send(const aibo::v1::TeleopRequest& r);
+  grpc::ClientContext ctx_;
+  std::unique_ptr<aibo::v1::Teleop::Stub> stub_;
+  std::unique_ptr<
+      grpc::ClientReaderWriter<aibo::v1::TeleopRequest, aibo::v1::TeleopUpdate>>
+      stream_;
+  std::mutex write_mu_;
+  std::thread reader_;
+  std::mutex status_mu_;
+  std::condition_variable status_cv_;
+  std::optional<grpc::Status> final_status_;
+
+ public:
+  Inbox<aibo::v1::TeleopUpdate> inbox;
+};
+
+class FakeDashboard {
+ public:
+  explicit FakeDashboard(const std::shared_ptr<grpc::Channel>& channel,
+                         bool skip_frames = false);
+  ~FakeDashboard();
+  std::optional<aibo::v1::Event> Next(
+      const std::function<bool(const aibo::v1::Event&)>& pred);
+
+ private:
+  grpc::ClientContext ctx_;
+  std::unique_ptr<aibo::v1::Events::Stub> stub_;
+  std::unique_ptr<grpc::ClientReader<aibo::v1::Event>> stream_;
+  std::thread reader_;
+
+ public:
+  Inbox<aibo::v1::Event> inbox;
+};
+
+}  // namespace aibo::testing
+
+#endif  // AIBO_TESTS_INTEGRATION_DAEMON_HARNESS_H_

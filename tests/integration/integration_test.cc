@@ -1,0 +1,676 @@
+// End-to-end tests against the real aibod binary over loopback: the thesis's
+// teach -> praise -> online -> combined override -> offline walk, the bad
+// inputs the protocol must refuse, security, the lease and metrics.
+#include <arpa/inet.h>
+#include <gmock/gmock.h>
+#include <grpcpp/health_check_service_interface.h>
+#include <gtest/gtest.h>
+#include <netinet/in.h>
+#include <sys/socket.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <csignal>
+#include <filesystem>
+#include <fstream>
+#include <string>
+
+#include "tests/integration/daemon_harness.h"
+
+namespace aibo::testing {
+namespace {
+
+namespace v1 = aibo::v1;
+using ::testing::HasSubstr;
+
+constexpr int kDoNothing = 0;
+constexpr int kSitDown = 1;
+constexpr int kSearchPinkBall = 20;
+constexpr int kUnknownAction = 99;
+
+class Client {
+ public:
+  explicit Client(const std::shared_ptr<grpc::Channel>& channel, std::string token = "")
+      : control(v1::Control::NewStub(channel)),
+        policy(v1::Policy::NewStub(channel)),
+        token_(std::move(token)) {}
+
+  grpc::Status SetMode(const std::string& mode, v1::ModeReply* reply = nullptr) {
+    grpc::ClientContext ctx;
+    SetToken(&ctx, token_);
+    v1::SetModeRequest req;
+    req.set_mode(mode);
+    v1::ModeReply local;
+    return control->SetMode(&ctx, req, reply ? reply : &local);
+  }
+  v1::StatusReply Status() {
+    grpc::ClientContext ctx;
+    SetToken(&ctx, token_);
+    v1::StatusReply reply;
+    EXPECT_TRUE(control->GetStatus(&ctx, {}, &reply).ok());
+    return reply;
+  }
+  grpc::Status StatusCall(v1::StatusReply* reply) {
+    grpc::ClientContext ctx;
+    SetToken(&ctx, token_);
+    return control->GetStatus(&ctx, {}, reply);
+  }
+  grpc::Status SetParams(const v1::LearnerParams& p, v1::LearnerParams* out = nullptr) {
+    grpc::ClientContext ctx;
+    SetToken(&ctx, token_);
+    v1::SetParamsRequest req;
+    *req.mutable_params() = p;
+    v1::LearnerParams local;
+    return control->SetParams(&ctx, req, out ? out : &local);
+  }
+  grpc::Status Query(int pink_ball, int distance, std::vector<int> memory,
+                     v1::PolicyAnswer* a) {
+    grpc::ClientContext ctx;
+    SetToken(&ctx, token_);
+    v1::PolicyQuery q;
+    auto* b = q.mutable_state()->add_sensors();
+    b->set_name("Pink_Ball");
+    b->set_raw(pink_ball);
+    auto* d = q.mutable_state()->add_sensors();
+    d->set_name("Distance");
+    d->set_raw(distance);
+    for (int m : memory) q.mutable_state()->add_memory(m);
+    return policy->Query(&ctx, q, a);
+  }
+
+  std::unique_ptr<v1::Control::Stub> control;
+  std::unique_ptr<v1::Policy::Stub> policy;
+
+ private:
+  std::string token_;
+};
+
+// The robot link attaches asynchronously; polls (bounded) until it has.
+void WaitLinked(Client& client) {
+  v1::StatusReply st;
+  for (int i = 0; i < 2000 && !st.robot_linked(); ++i) {
+    ASSERT_TRUE(client.StatusCall(&st).ok());
+    if (!st.robot_linked()) std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  }
+  ASSERT_TRUE(st.robot_linked());
+}
+
+// Polls (bounded) until the brain has seen a frame: the current state exists.
+void WaitForState(Client& client) {
+  grpc::Status s;
+  for (int i = 0; i < 2000; ++i) {
+    grpc::ClientContext ctx;
+    v1::PolicyAnswer a;
+    s = client.policy->Query(&ctx, v1::PolicyQuery(), &a);
+    if (s.ok()) return;
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  }
+  FAIL() << "no state: " << s.error_message();
+}
+
+DaemonOptions WithArgs(std::vector<std::string> args) {
+  DaemonOptions o;
+  o.extra_args = std::move(args);
+  return o;
+}
+DaemonOptions WithStateDir(std::string dir) {
+  DaemonOptions o;
+  o.state_dir = std::move(dir);
+  return o;
+}
+
+bool IsRejected(const v1::TeleopUpdate& u) { return u.has_rejected(); }
+
+float QOf(const v1::PolicyAnswer& a, int action) {
+  for (const auto& av : a.actions()) {
+    if (av.action().id() == action) return av.q();
+  }
+  return -1e9f;
+}
+
+TEST(DaemonIntegrationTest, TeachPraiseOnlineCombinedOffline) {
+  Daemon daemon;
+  ASSERT_TRUE(daemon.ok());
+  Client client(daemon.channel());
+  FakeDashboard dash(daemon.channel(), /*skip_frames=*/true);
+  FakeRobot robot(daemon.channel());
+  ASSERT_TRUE(
+      dash.Next([](const v1::Event& e) { return e.has_link() && e.link().linked(); }));
+
+  // teach: the robot does only what the person commands.
+  ASSERT_TRUE(client.SetMode("teach").ok());
+  FakeTeleop teleop(daemon.channel());
+  ASSERT_TRUE(teleop.Next([](const v1::TeleopUpdate& u) { return u.has_accepted(); }));
+  robot.Frame(0, 800, 1);
+  ASSERT_TRUE(dash.Next([](const v1::Event& e) { return e.has_state(); }));
+  teleop.Command(kSearchPinkBall, 10);
+  auto cmd = robot.NextAction();
+  ASSERT_TRUE(cmd);
+  EXPECT_EQ(cmd->action().action().id(), kSearchPinkBall);
+  auto chosen = dash.Next([](const v1::Event& e) { return e.has_action(); });
+  ASSERT_TRUE(chosen);
+  EXPECT_EQ(chosen->action().source(), v1::ACTION_SOURCE_PERSON);
+  robot.Finished(cmd->action().command_id());
+  robot.Frame(1, 400, 2);
+  auto step = teleop.Next([](const v1::TeleopUpdate& u) { return u.has_step(); });
+  ASSERT_TRUE(step);
+  EXPECT_EQ(step->step().reward_kind(), v1::REWARD_KIND_REMOTE_CONTROL);
+  EXPECT_DOUBLE_EQ(step->step().reward(), 0.2);
+
+  // praise makes the state a positive final state and ends the episode.
+  teleop.Praise(11);
+  auto feedback = teleop.Next([](const v1::TeleopUpdate& u) { return u.has_feedback(); });
+  ASSERT_TRUE(feedback);
+  EXPECT_EQ(feedback->feedback().verdict(), v1::REWARD_KIND_POSITIVE_FINAL);
+  ASSERT_TRUE(dash.Next([](const v1::Event& e) {
+    return e.has_episode_end() && e.episode_end().outcome() == v1::OUTCOME_SUCCESS;
+  }));
+  v1::StatusReply status = client.Status();
+  EXPECT_EQ(status.mode(), "teach");
+  EXPECT_EQ(status.remote_control_entries(), 1u);
+  EXPECT_EQ(status.positive_final_entries(), 1u);
+  EXPECT_EQ(status.steps_total(), 1u);
+  EXPECT_GE(status.table_states(), 1u);
+
+  // The taught action is now the greedy one where it was taught (instant learning).
+  v1::PolicyAnswer answer;
+  ASSERT_TRUE(client.Query(0, 800, {}, &answer).ok());
+  EXPECT_EQ(answer.greedy().id(), kSearchPinkBall);
+  EXPECT_GT(QOf(answer, kSearchPinkBall), QOf(answer, kDoNothing));
+  EXPECT_FALSE(answer.explanation().empty());
+
+  // online: the robot acts on its own policy; commands are refused, naming the mode.
+  ASSERT_TRUE(client.SetMode("online").ok());
+  ASSERT_TRUE(dash.Next([](const v1::Event& e) { return e.has_mode(); }));
+  teleop.Command(kSitDown, 12);
+  auto rejected = teleop.Next(IsRejected);
+  ASSERT_TRUE(rejected);
+  EXPECT_EQ(rejected->rejected().code(),
+            static_cast<int>(grpc::StatusCode::FAILED_PRECONDITION));
+  EXPECT_THAT(rejected->rejected().message(), HasSubstr("online"));
+  robot.Frame(0, 800, 3);
+  auto policy_cmd = robot.NextAction();
+  ASSERT_TRUE(policy_cmd);
+  auto policy_event = dash.Next([](const v1::Event& e) { return e.has_action(); });
+  ASSERT_TRUE(policy_event);
+  EXPECT_EQ(policy_event->action().source(), v1::ACTION_SOURCE_POLICY);
+  EXPECT_EQ(policy_event->action().probabilities_size(), 5);
+
+  // combined: a person's command overrides the policy's next choice.
+  ASSERT_TRUE(client.SetMode("combined").ok());
+  ASSERT_TRUE(dash.Next([](const v1::Event& e) { return e.has_mode(); }));
+  teleop.Command(kSitDown, 13);
+  // The command is queued behind the running policy action; the next command
+  // the robot gets is the person's.
+  auto queued = teleop.Next(
+      [](const v1::TeleopUpdate& u) { return u.has_queued() || u.has_rejected(); });
+  ASSERT_TRUE(queued);
+  ASSERT_TRUE(queued->has_queued()) << queued->DebugString();
+  EXPECT_EQ(queued->seq(), 13u);
+  EXPECT_EQ(queued->queued().action().id(), kSitDown);
+  robot.Finished(policy_cmd->action().command_id());
+  robot.Frame(0, 600, 4);
+  auto override_cmd = robot.NextAction();
+  ASSERT_TRUE(override_cmd);
+  EXPECT_EQ(override_cmd->action().action().id(), kSitDown);
+  auto override_event = dash.Next([](const v1::Event& e) { return e.has_action(); });
+  ASSERT_TRUE(override_event);
+  EXPECT_EQ(override_event->action().source(), v1::ACTION_SOURCE_PERSON);
+  robot.Finished(override_cmd->action().command_id());
+  robot.Frame(0, 600, 5);
+  ASSERT_TRUE(teleop.Next([](const v1::TeleopUpdate& u) {
+    return u.has_step() && u.step().action().id() == kSitDown;
+  }));
+  auto after_override = robot.NextAction();  // the policy acts again
+  ASSERT_TRUE(after_override);
+
+  // offline: the robot is stopped and holds still; dreaming is not there yet.
+  ASSERT_TRUE(client.SetMode("offline").ok());
+  ASSERT_TRUE(robot.Next([](const v1::RobotCommand& c) { return c.has_stop(); }));
+  ASSERT_TRUE(dash.Next([](const v1::Event& e) { return e.has_mode(); }));
+  robot.Frame(1, 300, 6);
+  ASSERT_TRUE(client.SetMode("idle").ok());
+  // Between the frame and the mode change no action may have been chosen.
+  auto next =
+      dash.Next([](const v1::Event& e) { return e.has_action() || e.has_mode(); });
+  ASSERT_TRUE(next);
+  EXPECT_TRUE(next->has_mode()) << next->DebugString();
+  {
+    ASSERT_TRUE(client.SetMode("offline").ok());
+    grpc::ClientContext ctx;
+    auto reader = client.control->StartDreaming(&ctx, {});
+    v1::DreamProgress progress;
+    EXPECT_FALSE(reader->Read(&progress));
+    grpc::Status s = reader->Finish();
+    EXPECT_EQ(s.error_code(), grpc::StatusCode::UNIMPLEMENTED);
+    EXPECT_THAT(s.error_message(), HasSubstr("dreaming"));
+  }
+  teleop.Command(kSitDown, 14);
+  rejected = teleop.Next(IsRejected);
+  ASSERT_TRUE(rejected);
+  EXPECT_THAT(rejected->rejected().message(), HasSubstr("offline"));
+
+  EXPECT_EQ(daemon.Stop(), 0);
+}
+
+TEST(DaemonIntegrationTest, BadInputIsRefusedAndTheDaemonKeepsRunning) {
+  Daemon daemon;
+  ASSERT_TRUE(daemon.ok());
+  Client client(daemon.channel());
+  FakeRobot robot(daemon.channel());
+  ASSERT_TRUE(client.SetMode("teach").ok());
+  const uint64_t fingerprint = client.Status().fingerprint();
+
+  // Frames: missing, non-numeric and NaN values, each naming the sensor.
+  {
+    v1::BridgeMessage m;
+    m.mutable_frame()->set_seq(7);
+    auto* b = m.mutable_frame()->add_values();
+    b->set_name("Pink_Ball");
+    b->set_raw(1);
+    robot.Send(m);
+    auto r = robot.Next([](const v1::RobotCommand& c) { return c.has_rejection(); });
+    ASSERT_TRUE(r);
+    EXPECT_EQ(r->rejection().code(),
+              static_cast<int>(grpc::StatusCode::INVALID_ARGUMENT));
+    EXPECT_THAT(r->rejection().message(), HasSubstr("'Distance' is missing"));
+    EXPECT_EQ(r->rejection().frame_seq(), 7u);
+
+    m.mutable_frame()->add_values()->set_name("Distance");
+    m.mutable_frame()->mutable_values(1)->set_unparsed("far");
+    robot.Send(m);
+    r = robot.Next([](const v1::RobotCommand& c) { return c.has_rejection(); });
+    ASSERT_TRUE(r);
+    EXPECT_THAT(r->rejection().message(), HasSubstr("'Distance' is not a number"));
+
+    m.mutable_frame()->mutable_values(1)->set_real(std::nan(""));
+    robot.Send(m);
+    r = robot.Next([](const v1::RobotCommand& c) { return c.has_rejection(); });
+    ASSERT_TRUE(r);
+    EXPECT_THAT(r->rejection().message(), HasSubstr("'Distance' is NaN"));
+  }
+
+  // Teleop: an unknown action id.
+  FakeTeleop teleop(daemon.channel());
+  ASSERT_TRUE(teleop.Next([](const v1::TeleopUpdate& u) { return u.has_accepted(); }));
+  robot.Frame(0, 500);
+  teleop.Command(kUnknownAction, 1);
+  auto rejected = teleop.Next(IsRejected);
+  ASSERT_TRUE(rejected);
+  EXPECT_EQ(rejected->rejected().code(),
+            static_cast<int>(grpc::StatusCode::INVALID_ARGUMENT));
+  EXPECT_THAT(rejected->rejected().message(), HasSubstr("command: unknown action id 99"));
+
+  // A second teleop client and a second robot are refused, naming the holder.
+  {
+    FakeTeleop second(daemon.channel());
+    grpc::Status s = second.WaitFinish();
+    EXPECT_EQ(s.error_code(), grpc::StatusCode::FAILED_PRECONDITION);
+    EXPECT_THAT(s.error_message(), HasSubstr("held by"));
+  }
+  {
+    FakeRobot second(daemon.channel());
+    grpc::Status s = second.Close();
+    EXPECT_EQ(s.error_code(), grpc::StatusCode::FAILED_PRECONDITION);
+    EXPECT_THAT(s.error_message(), HasSubstr("robot link is held by"));
+  }
+
+  // Parameters out of range name the field; nothing changes.
+  struct Case {
+    v1::LearnerParams params;
+    std::string field;
+  };
+  std::vector<Case> cases(3);
+  cases[0].params.set_alpha(1.5);
+  cases[0].field = "alpha";
+  cases[1].params.set_beta(-1);
+  cases[1].field = "beta";
+  cases[2].params.set_memory_length(11);
+  cases[2].field = "memory_length";
+  for (const Case& c : cases) {
+    grpc::Status s = client.SetParams(c.params);
+    EXPECT_EQ(s.error_code(), grpc::StatusCode::INVALID_ARGUMENT) << c.field;
+    EXPECT_THAT(s.error_message(), HasSubstr(c.field));
+  }
+  // The policy's beta may change live; alpha would not survive recovery (the
+  // log has no record of it), so it is refused, naming the field.
+  v1::LearnerParams good;
+  good.set_beta(20);
+  v1::LearnerParams applied;
+  ASSERT_TRUE(client.SetParams(good, &applied).ok());
+  EXPECT_DOUBLE_EQ(applied.beta(), 20);
+  EXPECT_EQ(applied.memory_length(), 1);
+  v1::LearnerParams alpha;
+  alpha.set_alpha(0.5);
+  grpc::Status refused = client.SetParams(alpha);
+  EXPECT_EQ(refused.error_code(), grpc::StatusCode::FAILED_PRECONDITION);
+  EXPECT_THAT(refused.error_message(), HasSubstr("params.alpha"));
+
+  // An unknown mode name.
+  grpc::Status s = client.SetMode("sleepy");
+  EXPECT_EQ(s.error_code(), grpc::StatusCode::INVALID_ARGUMENT);
+  EXPECT_THAT(s.error_message(), HasSubstr("mode"));
+
+  // An oversized message.
+  {
+    grpc::ClientContext ctx;
+    v1::PolicyQuery q;
+    q.mutable_state()->add_sensors()->set_name(std::string(2 << 20, 'x'));
+    v1::PolicyAnswer a;
+    s = client.policy->Query(&ctx, q, &a);
+    EXPECT_EQ(s.error_code(), grpc::StatusCode::RESOURCE_EXHAUSTED);
+  }
+  // A query with a bad state names the sensor.
+  {
+    v1::PolicyAnswer a;
+    grpc::ClientContext ctx;
+    v1::PolicyQuery q;
+    q.mutable_state()->add_sensors()->set_name("Pink_Ball");
+    s = client.policy->Query(&ctx, q, &a);
+    EXPECT_EQ(s.error_code(), grpc::StatusCode::INVALID_ARGUMENT);
+    EXPECT_THAT(s.error_message(),
+                HasSubstr("state.sensors: sensor 'Pink_Ball' has no value"));
+  }
+  // Deleting an entry that does not exist.
+  {
+    grpc::ClientContext ctx;
+    v1::DeleteRewardEntryRequest req;
+    req.set_id(12345);
+    v1::DeleteRewardEntryReply reply;
+    s = client.policy->DeleteRewardEntry(&ctx, req, &reply);
+    EXPECT_EQ(s.error_code(), grpc::StatusCode::NOT_FOUND);
+  }
+  // Nothing learnt from all that.
+  EXPECT_EQ(client.Status().fingerprint(), fingerprint);
+
+  // Clients that disconnect mid-stream free their place for the next one.
+  teleop.Cancel();
+  robot.Cancel();
+  // The daemon notices the cancellations on its own time; wait until it has.
+  v1::StatusReply st;
+  for (int i = 0; i < 1000; ++i) {
+    ASSERT_TRUE(client.StatusCall(&st).ok());
+    if (st.teleop_holder().empty() && !st.robot_linked()) break;
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  }
+  ASSERT_TRUE(st.teleop_holder().empty());
+  ASSERT_FALSE(st.robot_linked());
+  {
+    FakeTeleop again(daemon.channel());
+    EXPECT_TRUE(again.Next([](const v1::TeleopUpdate& u) { return u.has_accepted(); }));
+  }
+  {
+    FakeRobot again(daemon.channel());
+    again.Frame(1, 200);
+    ASSERT_TRUE(client.StatusCall(&st).ok());
+  }
+  EXPECT_EQ(daemon.Stop(), 0);
+}
+
+TEST(DaemonIntegrationTest, SilenceEndsTheLeaseAndStopsTheRobot) {
+  Daemon daemon(WithArgs({"--lease-timeout-ms", "200"}));
+  ASSERT_TRUE(daemon.ok());
+  Client client(daemon.channel());
+  FakeRobot robot(daemon.channel());
+  ASSERT_TRUE(client.SetMode("teach").ok());
+  robot.Frame(0, 500);
+  WaitForState(client);
+  FakeTeleop teleop(daemon.channel());
+  ASSERT_TRUE(teleop.Next([](const v1::TeleopUpdate& u) { return u.has_accepted(); }));
+  teleop.Command(kSearchPinkBall, 1);
+  ASSERT_TRUE(robot.NextAction());
+  // No more messages: the lease runs out, the robot is told to stop.
+  ASSERT_TRUE(robot.Next([](const v1::RobotCommand& c) { return c.has_stop(); }));
+  grpc::Status s = teleop.WaitFinish();
+  EXPECT_EQ(s.error_code(), grpc::StatusCode::ABORTED);
+  EXPECT_THAT(s.error_message(), HasSubstr("lease expired"));
+  EXPECT_TRUE(client.Status().teleop_holder().empty());
+  EXPECT_EQ(daemon.Stop(), 0);
+}
+
+TEST(DaemonIntegrationTest, AnActionNotFinishedInTimeIsAFault) {
+  Daemon daemon(WithArgs({"--action-timeout-ms", "200"}));
+  ASSERT_TRUE(daemon.ok());
+  Client client(daemon.channel());
+  FakeDashboard dash(daemon.channel(), true);
+  FakeRobot robot(daemon.channel());
+  ASSERT_TRUE(dash.Next([](const v1::Event& e) { return e.has_link(); }));
+  ASSERT_TRUE(client.SetMode("online").ok());
+  robot.Frame(0, 500);
+  auto cmd = robot.NextAction();
+  ASSERT_TRUE(cmd);
+  auto fault = dash.Next([](const v1::Event& e) { return e.has_fault(); });
+  ASSERT_TRUE(fault);
+  EXPECT_EQ(fault->fault().what(), "action_timeout");
+  EXPECT_EQ(fault->fault().command_id(), cmd->action().command_id());
+  ASSERT_TRUE(robot.Next([](const v1::RobotCommand& c) { return c.has_stop(); }));
+  // The late notice is ignored; the next frame starts afresh, nothing learnt across.
+  robot.Finished(cmd->action().command_id());
+  robot.Frame(1, 500);
+  ASSERT_TRUE(robot.NextAction());
+  EXPECT_EQ(client.Status().steps_total(), 0u);
+  EXPECT_EQ(daemon.Stop(), 0);
+}
+
+TEST(DaemonIntegrationTest, RobotLostPausesTheEpisode) {
+  Daemon daemon;
+  ASSERT_TRUE(daemon.ok());
+  Client client(daemon.channel());
+  FakeRobot robot(daemon.channel());
+  WaitLinked(client);
+  ASSERT_TRUE(client.SetMode("online").ok());
+  robot.Frame(0, 500);
+  auto cmd = robot.NextAction();
+  ASSERT_TRUE(cmd);
+  v1::BridgeMessage lost;
+  lost.mutable_lost()->set_reason("tcp reset");
+  robot.Send(lost);
+  v1::BridgeMessage back;
+  back.mutable_back();
+  robot.Send(back);
+  robot.Finished(cmd->action().command_id());  // stale after the gap
+  robot.Frame(1, 300);
+  ASSERT_TRUE(robot.NextAction());
+  EXPECT_EQ(client.Status().steps_total(), 0u);
+  EXPECT_EQ(daemon.Stop(), 0);
+}
+
+// Teaches one episode, stops aibod (SIGTERM: snapshot), starts it again on the
+// same state directory and asks the same questions.
+TEST(DaemonIntegrationTest, ARestartedDaemonHasTheSameTable) {
+  char tmpl[] = "/tmp/aibod-test-state-XXXXXX";
+  const std::string state = mkdtemp(tmpl);
+  auto ask = [](Client& client, v1::StatusReply* status,
+                std::vector<v1::PolicyAnswer>* answers) {
+    *status = client.Status();
+    answers->clear();
+    for (int ball : {0, 1}) {
+      for (int distance : {200, 800}) {
+        v1::PolicyAnswer a;
+        ASSERT_TRUE(client.Query(ball, distance, {kSearchPinkBall}, &a).ok());
+        answers->push_back(a);
+      }
+    }
+  };
+  v1::StatusReply before, after;
+  std::vector<v1::PolicyAnswer> answers_before, answers_after;
+  {
+    Daemon daemon(WithStateDir(state));
+    ASSERT_TRUE(daemon.ok());
+    Client client(daemon.channel());
+    FakeRobot robot(daemon.channel());
+    ASSERT_TRUE(client.SetMode("teach").ok());
+    FakeTeleop teleop(daemon.channel());
+    ASSERT_TRUE(teleop.Next([](const v1::TeleopUpdate& u) { return u.has_accepted(); }));
+    robot.Frame(0, 800);
+    WaitForState(client);
+    uint64_t seq = 1;
+    for (int action : {kSearchPinkBall, kSitDown}) {
+      teleop.Command(action, seq++);
+      auto cmd = robot.NextAction();
+      ASSERT_TRUE(cmd);
+      robot.Finished(cmd->action().command_id());
+      robot.Frame(1, 200);
+      ASSERT_TRUE(teleop.Next([](const v1::TeleopUpdate& u) { return u.has_step(); }));
+    }
+    teleop.Praise(seq++);
+    ASSERT_TRUE(teleop.Next([](const v1::TeleopUpdate& u) { return u.has_feedback(); }));
+    ask(client, &before, &answers_before);
+    EXPECT_EQ(before.store_health(), "ok");
+    EXPECT_EQ(before.positive_final_entries(), 1u);
+    EXPECT_EQ(daemon.Stop(), 0);
+  }
+  {
+    Daemon daemon(WithStateDir(state));
+    ASSERT_TRUE(daemon.ok());
+    Client client(daemon.channel());
+    ask(client, &after, &answers_after);
+    EXPECT_EQ(daemon.Stop(), 0);
+  }
+  EXPECT_EQ(after.fingerprint(), before.fingerprint());
+  EXPECT_EQ(after.table_states(), before.table_states());
+  EXPECT_EQ(after.remote_control_entries(), before.remote_control_entries());
+  EXPECT_EQ(after.positive_final_entries(), before.positive_final_entries());
+  ASSERT_EQ(answers_after.size(), answers_before.size());
+  for (size_t i = 0; i < answers_before.size(); ++i) {
+    EXPECT_EQ(answers_after[i].SerializeAsString(), answers_before[i].SerializeAsString())
+        << i;
+  }
+  std::error_code ec;
+  std::filesystem::remove_all(state, ec);
+}
+
+TEST(DaemonIntegrationTest, SighupAppliesTheLiveFieldsOfTheEditedConfig) {
+  Daemon daemon;
+  ASSERT_TRUE(daemon.ok());
+  Client client(daemon.channel());
+  auto beta = [&] {
+    grpc::ClientContext ctx;
+    v1::LearnerParams p;
+    EXPECT_TRUE(client.control->GetParams(&ctx, {}, &p).ok());
+    return p.beta();
+  };
+  ASSERT_DOUBLE_EQ(beta(), 9);
+  std::string text;
+  {
+    std::ifstream in(daemon.config_path());
+    text.assign(std::istreambuf_iterator<char>(in), {});
+  }
+  const auto at = text.find("beta = 9");
+  ASSERT_NE(at, std::string::npos);
+  text.replace(at, 8, "beta = 25");
+  std::ofstream(daemon.config_path()) << text;
+  daemon.Signal(SIGHUP);
+  double now = 0;
+  for (int i = 0; i < 1000 && now != 25; ++i) {
+    now = beta();
+    if (now != 25) std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  }
+  EXPECT_DOUBLE_EQ(now, 25);
+  EXPECT_EQ(daemon.Stop(), 0);
+}
+
+TEST(DaemonIntegrationTest, NonLoopbackWithoutTlsIsRefused) {
+  EXPECT_EQ(Daemon::RunToExit({"--listen", "0.0.0.0:0", "--metrics-listen", "off"}), 2);
+}
+
+TEST(DaemonIntegrationTest, WorldReadableTokenFileIsRefused) {
+  const std::string path = "/tmp/aibod-test-tokens-" + std::to_string(getpid());
+  std::ofstream(path) << "operator op-token-0123456789abcdef\n";
+  chmod(path.c_str(), 0644);
+  EXPECT_EQ(Daemon::RunToExit({"--listen", "127.0.0.1:0", "--metrics-listen", "off",
+                               "--token-file", path}),
+            2);
+  unlink(path.c_str());
+}
+
+TEST(DaemonIntegrationTest, TokensCarryRoles) {
+  const std::string path = "/tmp/aibod-test-tokens-ok-" + std::to_string(getpid());
+  std::ofstream(path) << "# role token\n"
+                      << "viewer view-token-0123456789abcdef\n"
+                      << "operator op-token-0123456789abcdef\n"
+                      << "robot robot-token-0123456789abcdef\n";
+  chmod(path.c_str(), 0600);
+  Daemon daemon(WithArgs({"--token-file", path}));
+  ASSERT_TRUE(daemon.ok());
+  unlink(path.c_str());
+  v1::StatusReply st;
+  EXPECT_EQ(Client(daemon.channel()).StatusCall(&st).error_code(),
+            grpc::StatusCode::UNAUTHENTICATED);
+  EXPECT_EQ(Client(daemon.channel(), "wrong-token-0123456789abcdef")
+                .StatusCall(&st)
+                .error_code(),
+            grpc::StatusCode::UNAUTHENTICATED);
+  Client viewer(daemon.channel(), "view-token-0123456789abcdef");
+  EXPECT_TRUE(viewer.StatusCall(&st).ok());
+  grpc::Status s = viewer.SetMode("teach");
+  EXPECT_EQ(s.error_code(), grpc::StatusCode::PERMISSION_DENIED);
+  EXPECT_THAT(s.error_message(), HasSubstr("operator"));
+  Client op(daemon.channel(), "op-token-0123456789abcdef");
+  EXPECT_TRUE(op.SetMode("teach").ok());
+  EXPECT_TRUE(op.StatusCall(&st).ok());
+  {
+    FakeRobot wrong(daemon.channel(), "op-token-0123456789abcdef");
+    EXPECT_EQ(wrong.Close().error_code(), grpc::StatusCode::PERMISSION_DENIED);
+  }
+  {
+    FakeRobot right(daemon.channel(), "robot-token-0123456789abcdef");
+    right.Frame(0, 500);
+    v1::StatusReply linked;
+    for (int i = 0; i < 100 && !linked.robot_linked(); ++i) {
+      ASSERT_TRUE(op.StatusCall(&linked).ok());
+    }
+    EXPECT_TRUE(linked.robot_linked());
+  }
+  EXPECT_EQ(daemon.Stop(), 0);
+}
+
+std::string HttpGet(int port, const std::string& path) {
+  const int fd = socket(AF_INET, SOCK_STREAM, 0);
+  sockaddr_in addr{};
+  addr.sin_family = AF_INET;
+  addr.sin_port = htons(static_cast<uint16_t>(port));
+  addr.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+  if (connect(fd, reinterpret_cast<sockaddr*>(&addr), sizeof addr) != 0) {
+    close(fd);
+    return "";
+  }
+  const std::string req = "GET " + path + " HTTP/1.1\r\nHost: 127.0.0.1\r\n\r\n";
+  (void)!write(fd, req.data(), req.size());
+  std::string out;
+  char buf[4096];
+  ssize_t n;
+  while ((n = read(fd, buf, sizeof buf)) > 0) out.append(buf, static_cast<size_t>(n));
+  close(fd);
+  return out;
+}
+
+TEST(DaemonIntegrationTest, MetricsCountStepsAndActions) {
+  Daemon daemon;
+  ASSERT_TRUE(daemon.ok());
+  ASSERT_GT(daemon.metrics_port(), 0);
+  Client client(daemon.channel());
+  FakeRobot robot(daemon.channel());
+  WaitLinked(client);
+  ASSERT_TRUE(client.SetMode("online").ok());
+  robot.Frame(0, 500);
+  auto cmd = robot.NextAction();
+  ASSERT_TRUE(cmd);
+  robot.Finished(cmd->action().command_id());
+  robot.Frame(1, 500);
+  ASSERT_TRUE(robot.NextAction());
+  const std::string text = HttpGet(daemon.metrics_port(), "/metrics");
+  EXPECT_THAT(text, HasSubstr("200 OK"));
+  EXPECT_THAT(text, HasSubstr("aibo_steps_total 1\n"));
+  EXPECT_THAT(text, HasSubstr("aibo_actions_total{source=\"policy\"} 2\n"));
+  EXPECT_THAT(text, HasSubstr("aibo_step_latency_seconds_count 2\n"));
+  EXPECT_EQ(daemon.Stop(), 0);
+}
+
+TEST(DaemonIntegrationTest, PrintConfigShowsTheEffectiveConfig) {
+  // --print-config exits 0; its output parsing is covered by server_test.
+  EXPECT_EQ(Daemon::RunToExit({"--print-config", "--lease-timeout-ms", "321"}), 0);
+}
+
+}  // namespace
+}  // namespace aibo::testing

@@ -1,0 +1,80 @@
+#include "server/daemon_config.h"
+
+#include <gtest/gtest.h>
+
+namespace aibo::server {
+namespace {
+
+TEST(ServerDaemonConfigTest, TheDeployExampleParsesAndValidates) {
+  DaemonConfig c = DefaultDaemonConfig();
+  Status s = LoadDaemonConfigFile(AIBO_DEPLOY_CONFIG, &c);
+  ASSERT_TRUE(s.ok()) << s.ToString();
+  ASSERT_TRUE(ValidateDaemonConfig(c).ok()) << ValidateDaemonConfig(c).ToString();
+  EXPECT_EQ(c.learner.sensors.size(), 5u);
+  EXPECT_EQ(c.learner.actions.size(), 24);
+  EXPECT_EQ(c.learner.reward.final_key, learning::FinalKey::kTransition);
+  EXPECT_TRUE(c.learner.reward.resolve_by_evidence);
+  ASSERT_TRUE(c.learner.sensors[1].mask.has_value());
+  EXPECT_EQ(c.learner.sensors[1].mask->gate, "Pink_Ball");
+  EXPECT_EQ(c.learner.sensors[4].discretizer.radix(), 4);
+  EXPECT_EQ(c.learner.sensors[3].discretizer.kind(),
+            learning::Discretizer::Kind::kValueMap);
+}
+
+TEST(ServerDaemonConfigTest, PrintedConfigReadsBackTheSame) {
+  DaemonConfig c = DefaultDaemonConfig();
+  ASSERT_TRUE(LoadDaemonConfigFile(AIBO_DEPLOY_CONFIG, &c).ok());
+  c.lease_timeout_ms = 321;
+  const std::string text = DaemonConfigToToml(c);
+  DaemonConfig back = DefaultDaemonConfig();
+  Status s = ParseDaemonConfig(text, &back);
+  ASSERT_TRUE(s.ok()) << s.ToString() << "\n" << text;
+  EXPECT_EQ(DaemonConfigToToml(back), text);
+  EXPECT_EQ(back.lease_timeout_ms, 321);
+  EXPECT_TRUE(LiveChanges(c, back).empty());
+  EXPECT_TRUE(RestartChanges(c, back).empty());
+}
+
+TEST(ServerDaemonConfigTest, BadFieldsAreNamed) {
+  struct Case {
+    const char* toml;
+    const char* field;
+  };
+  const Case cases[] = {
+      {"[learner]\nalpha = 1.5\n", "alpha"},
+      {"[learner]\nbeta = -1.0\n", "beta"},
+      {"[learner]\nmemory_length = 11\n", "memory_length"},
+      {"[learner]\nfinal_key = \"maybe\"\n", "final_key"},
+      {"[learner]\nactions = [\"fly\"]\n", "learner.actions"},
+      {"[[learner.sensors]]\nname = \"D\"\nkind = \"edges\"\nmin = 0\nmax = 10\nedges = "
+       "[5, 3]\n",
+       "learner.sensors[0]"},
+      {"[[learner.sensors]]\nname = \"D\"\nkind = \"cubic\"\n",
+       "learner.sensors[0].kind"},
+      {"lease_timeout_ms = 1\n", "lease_timeout_ms"},
+      {"log_level = \"loud\"\n", "log_level"},
+      {"listen = 5\n", "listen"},
+      {"this is not toml", "config"},
+  };
+  for (const Case& c : cases) {
+    DaemonConfig config = DefaultDaemonConfig();
+    Status s = ParseDaemonConfig(c.toml, &config);
+    if (s.ok()) s = ValidateDaemonConfig(config);
+    EXPECT_FALSE(s.ok()) << c.toml;
+    EXPECT_NE(s.message().find(c.field), std::string::npos) << s.ToString();
+  }
+}
+
+TEST(ServerDaemonConfigTest, LiveChangesAreListed) {
+  DaemonConfig a = DefaultDaemonConfig();
+  DaemonConfig b = a;
+  b.log_level = "debug";
+  b.learner.policy.beta = 9;
+  b.learner.td.alpha = 0.5;
+  b.listen = "127.0.0.1:1";
+  EXPECT_EQ(LiveChanges(a, b), (std::vector<std::string>{"log_level", "learner.beta"}));
+  EXPECT_EQ(RestartChanges(a, b), (std::vector<std::string>{"listen", "learner.alpha"}));
+}
+
+}  // namespace
+}  // namespace aibo::server
