@@ -1,0 +1,17 @@
+# aiboctl: the command-line client. The command logic is a library so tests can
+# run it in-process; the executable is a thin main().
+find_package(CLI11 CONFIG REQUIRED)
+find_package(nlohmann_json CONFIG REQUIRED)
+find_package(gRPC CONFIG REQUIRED)
+
+add_library(aibo_aiboctl STATIC aiboctl.cc)
+target_include_directories(aibo_aiboctl PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(aibo_aiboctl
+  PUBLIC aibo_proto
+  PRIVATE CLI11::CLI11 nlohmann_json::nlohmann_json gRPC::grpc++)
+target_compile_options(aibo_aiboctl PRIVATE ${AIBO_WARNINGS})
+
+add_executable(aiboctl main.cc)
+target_link_libraries(aiboctl PRIVATE aibo_aiboctl)
+target_compile_options(aiboctl PRIVATE ${AIBO_WARNINGS})
+install(TARGETS aiboctl RUNTIME DESTINATION bin)

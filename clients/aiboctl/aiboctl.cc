@@ -1,0 +1,1302 @@
+#include "clients/aiboctl/aiboctl.h"
+
+#include <google/protobuf/util/json_util.h>
+#include <grpcpp/generic/generic_stub.h>
+#include <grpcpp/grpcpp.h>
+
+#include <CLI/CLI.hpp>
+#include <algorithm>
+#include <charconv>
+#include <chrono>
+#include <cmath>
+#include <cstdint>
+#include <cstdlib>
+#include <fstream>
+#include <future>
+#include <iomanip>
+#include <map>
+#include <memory>
+#include <nlohmann/json.hpp>
+#include <sstream>
+#include <string_view>
+#include <utility>
+
+#include "aibo/v1/control.grpc.pb.h"
+#include "aibo/v1/events.grpc.pb.h"
+#include "aibo/v1/policy.grpc.pb.h"
+
+namespace aibo::aiboctl {
+namespace {
+
+namespace v1 = aibo::v1;
+using nlohmann::json;
+using Clock = std::chrono::system_clock;
+
+constexpr char kDefaultAddr[] = "127.0.0.1:50051";
+const std::vector<std::string> kModes = {"idle", "teach", "online", "combined",
+                                         "offline"};
+
+// Everything the command line can say; one struct so the CLI binds to it.
+struct Settings {
+  std::string addr;
+  std::string token_file;
+  double timeout_s = 10;
+  std::string output = "text";
+  bool tls = false;
+  std::string ca_file;
+
+  std::string mode;
+  std::string state;
+  std::string memory;
+  uint64_t id = 0;
+  uint32_t sweeps = 1;
+  double max_time_s = 0;
+  std::string format = "jsonl";
+  std::string file;
+  bool with_frames = false;
+  double for_s = 0;
+  uint64_t count = 0;
+  std::string service;
+  double alpha = 0, gamma = 0, lambda = 0, beta = 0, r_rc = 0;
+  int memory_length = 0;
+  bool reset_table = false;
+  std::string shell = "bash";
+};
+
+// A usage problem found after parsing (bad --state syntax, unreadable token
+// file): exit 2 with a message.
+struct UsageError {
+  std::string message;
+};
+
+std::string_view CodeName(grpc::StatusCode code) {
+  switch (code) {
+    case grpc::StatusCode::OK:
+      return "OK";
+    case grpc::StatusCode::CANCELLED:
+      return "CANCELLED";
+    case grpc::StatusCode::UNKNOWN:
+      return "UNKNOWN";
+    case grpc::StatusCode::INVALID_ARGUMENT:
+      return "INVALID_ARGUMENT";
+    case grpc::StatusCode::DEADLINE_EXCEEDED:
+      return "DEADLINE_EXCEEDED";
+    case grpc::StatusCode::NOT_FOUND:
+      return "NOT_FOUND";
+    case grpc::StatusCode::ALREADY_EXISTS:
+      return "ALREADY_EXISTS";
+    case grpc::StatusCode::PERMISSION_DENIED:
+      return "PERMISSION_DENIED";
+    case grpc::StatusCode::RESOURCE_EXHAUSTED:
+      return "RESOURCE_EXHAUSTED";
+    case grpc::StatusCode::FAILED_PRECONDITION:
+      return "FAILED_PRECONDITION";
+    case grpc::StatusCode::ABORTED:
+      return "ABORTED";
+    case grpc::StatusCode::OUT_OF_RANGE:
+      return "OUT_OF_RANGE";
+    case grpc::StatusCode::UNIMPLEMENTED:
+      return "UNIMPLEMENTED";
+    case grpc::StatusCode::INTERNAL:
+      return "INTERNAL";
+    case grpc::StatusCode::UNAVAILABLE:
+      return "UNAVAILABLE";
+    case grpc::StatusCode::DATA_LOSS:
+      return "DATA_LOSS";
+    case grpc::StatusCode::UNAUTHENTICATED:
+      return "UNAUTHENTICATED";
+    default:
+      return "UNKNOWN";
+  }
+}
+
+std::string Seconds(double s) {
+  std::ostringstream o;
+  o << s << " s";
+  return o.str();
+}
+
+// The token from a token file: the first line that is not blank or a comment,
+// either "<token>" or aibod's own "<role> <token>" form.
+std::string ReadToken(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) {
+    throw UsageError{"cannot read token file '" + path +
+                     "'; pass --token-file FILE (or set AIBO_TOKEN_FILE) naming a "
+                     "readable file that holds your token"};
+  }
+  std::string line;
+  while (std::getline(in, line)) {
+    std::istringstream words(line);
+    std::vector<std::string> w;
+    for (std::string x; words >> x;) w.push_back(x);
+    if (w.empty() || w[0][0] == '#') continue;
+    if (w.size() == 1) return w[0];
+    if (w.size() == 2) return w[1];
+    break;
+  }
+  throw UsageError{"token file '" + path +
+                   "' holds no token; put the token (or \"<role> <token>\") on its "
+                   "first line"};
+}
+
+// One invocation: where to connect, how to authenticate, where output goes.
+class Session {
+ public:
+  Session(const Settings& s, std::string command, std::string token, std::ostream& out,
+          std::ostream& err)
+      : s_(s),
+        command_(std::move(command)),
+        token_(std::move(token)),
+        out_(out),
+        err_(err) {}
+
+  const Settings& settings() const { return s_; }
+  bool is_json() const { return s_.output == "json"; }
+  std::ostream& out() { return out_; }
+  std::ostream& err() { return err_; }
+
+  std::shared_ptr<grpc::Channel> channel() {
+    if (channel_ == nullptr) {
+      std::shared_ptr<grpc::ChannelCredentials> creds;
+      if (s_.tls) {
+        grpc::SslCredentialsOptions ssl;
+        if (!s_.ca_file.empty()) {
+          std::ifstream in(s_.ca_file);
+          if (!in) throw UsageError{"cannot read --ca-file '" + s_.ca_file + "'"};
+          std::stringstream pem;
+          pem << in.rdbuf();
+          ssl.pem_root_certs = pem.str();
+        }
+        creds = grpc::SslCredentials(ssl);
+      } else {
+        creds = grpc::InsecureChannelCredentials();
+      }
+      channel_ = grpc::CreateChannel(s_.addr, creds);
+    }
+    return channel_;
+  }
+
+  // A unary call's context: the --timeout deadline and the token.
+  void Prepare(grpc::ClientContext* ctx) { Prepare(ctx, s_.timeout_s); }
+  // seconds <= 0: no deadline (only for tails that end by --count or Ctrl-C).
+  void Prepare(grpc::ClientContext* ctx, double seconds) {
+    if (seconds > 0) {
+      ctx->set_deadline(Clock::now() + std::chrono::duration_cast<Clock::duration>(
+                                           std::chrono::duration<double>(seconds)));
+    }
+    if (!token_.empty()) ctx->AddMetadata("authorization", "Bearer " + token_);
+  }
+
+  // Streams wait for the server first, so that "no server" fails within
+  // --timeout whatever the stream's own deadline.
+  bool Connect() {
+    const auto deadline = Clock::now() + std::chrono::duration_cast<Clock::duration>(
+                                             std::chrono::duration<double>(s_.timeout_s));
+    if (channel()->WaitForConnected(deadline)) return true;
+    Fail(grpc::Status(grpc::StatusCode::UNAVAILABLE, "could not connect"));
+    return false;
+  }
+
+  // Writes what went wrong and what to do about it; returns kExitServerError.
+  int Fail(const grpc::Status& st) { return Fail(st, s_.timeout_s); }
+  int Fail(const grpc::Status& st, double deadline_s) {
+    const std::string at = "aibod at " + s_.addr;
+    const std::string what =
+        std::string(CodeName(st.error_code())) + ": " + st.error_message();
+    std::string msg;
+    switch (st.error_code()) {
+      case grpc::StatusCode::UNAVAILABLE:
+        msg = "cannot reach " + at + " within the " + Seconds(s_.timeout_s) +
+              " deadline (" + what +
+              "). Is aibod running there? Pass --addr HOST:PORT or set AIBO_ADDR.";
+        break;
+      case grpc::StatusCode::DEADLINE_EXCEEDED:
+        msg = at + " did not answer within the " + Seconds(deadline_s) + " deadline (" +
+              what + "). Check that it is running and reachable, or raise --timeout.";
+        break;
+      case grpc::StatusCode::UNAUTHENTICATED:
+        msg = at + " refused the credentials (" + what +
+              "). Pass --token-file FILE (or set AIBO_TOKEN_FILE) holding a token "
+              "listed in aibod's token file.";
+        break;
+      case grpc::StatusCode::PERMISSION_DENIED:
+        msg = at + " refused the call (" + what +
+              "). Use a token of the role named there (changes need an operator "
+              "token).";
+        break;
+      case grpc::StatusCode::UNIMPLEMENTED:
+        msg = at + " does not support this yet (" + what +
+              "). Upgrade aibod, or use another subcommand.";
+        break;
+      case grpc::StatusCode::INVALID_ARGUMENT:
+        msg = at + " rejected the request (" + what +
+              "). Fix the argument; see aiboctl " + command_ + " --help.";
+        break;
+      case grpc::StatusCode::FAILED_PRECONDITION:
+        msg = at + " cannot do this now (" + what + ").";
+        break;
+      default:
+        msg = at + " failed the call (" + what + ").";
+        break;
+    }
+    err_ << "aiboctl " << command_ << ": error: " << msg << '\n';
+    return kExitServerError;
+  }
+
+  void Emit(const nlohmann::json& j) { out_ << j.dump() << '\n'; }
+
+ private:
+  const Settings& s_;
+  std::string command_;
+  std::string token_;
+  std::ostream& out_;
+  std::ostream& err_;
+  std::shared_ptr<grpc::Channel> channel_;
+};
+
+// 64-bit state keys and hashes are JSON strings: many JSON readers hold numbers
+// as doubles, which cannot carry them exactly.
+std::string Key(uint64_t k) { return std::to_string(k); }
+
+std::string_view KindName(v1::RewardKind k) {
+  switch (k) {
+    case v1::REWARD_KIND_REMOTE_CONTROL:
+      return "remote_control";
+    case v1::REWARD_KIND_POSITIVE_FINAL:
+      return "positive_final";
+    case v1::REWARD_KIND_NEGATIVE_FINAL:
+      return "negative_final";
+    default:
+      return "none";
+  }
+}
+
+std::string_view OutcomeName(v1::Outcome o) {
+  switch (o) {
+    case v1::OUTCOME_SUCCESS:
+      return "success";
+    case v1::OUTCOME_FAILURE:
+      return "failure";
+    case v1::OUTCOME_ABORTED:
+      return "aborted";
+    default:
+      return "none";
+  }
+}
+
+json ActionJson(const v1::Action& a) { return {{"id", a.id()}, {"name", a.name()}}; }
+
+json EntryJson(const v1::RewardEntry& e) {
+  json j = {{"id", e.id()},
+            {"kind", KindName(e.kind())},
+            {"keyed_on_transition", e.keyed_on_transition()},
+            {"state", Key(e.state())},
+            {"counts",
+             {{"remote_control", e.remote_control()},
+              {"positive", e.positive()},
+              {"negative", e.negative()}}}};
+  if (e.keyed_on_transition()) {
+    j["previous_state"] = Key(e.previous_state());
+    j["action_id"] = e.action_id();
+  }
+  return j;
+}
+
+void PrintEntryText(std::ostream& o, const v1::RewardEntry& e) {
+  o << std::left << std::setw(6) << e.id() << std::setw(16) << KindName(e.kind())
+    << "state " << e.state();
+  if (e.keyed_on_transition()) {
+    o << " after state " << e.previous_state() << " action " << e.action_id();
+  }
+  o << "  (rc " << e.remote_control() << ", +" << e.positive() << ", -" << e.negative()
+    << ")\n";
+}
+
+json EpisodeJson(const v1::EpisodeSummary& e) {
+  return {{"id", e.id()}, {"steps", e.steps()}, {"outcome", OutcomeName(e.outcome())}};
+}
+
+// --- status, mode, health ---
+
+int CmdStatus(Session& s) {
+  auto stub = v1::Control::NewStub(s.channel());
+  grpc::ClientContext ctx;
+  s.Prepare(&ctx);
+  v1::StatusReply r;
+  grpc::Status st = stub->GetStatus(&ctx, v1::GetStatusRequest(), &r);
+  if (!st.ok()) return s.Fail(st);
+  if (s.is_json()) {
+    s.Emit({{"mode", r.mode()},
+            {"robot",
+             {{"linked", r.robot_linked()},
+              {"lost", r.robot_lost()},
+              {"peer", r.robot_peer()}}},
+            {"episode", r.episode()},
+            {"step", r.step()},
+            {"steps_total", r.steps_total()},
+            {"table_states", r.table_states()},
+            {"reward_entries",
+             {{"remote_control", r.remote_control_entries()},
+              {"positive_final", r.positive_final_entries()},
+              {"negative_final", r.negative_final_entries()}}},
+            {"store_health", r.store_health()},
+            {"teleop_holder", r.teleop_holder()},
+            {"uptime_s", r.uptime_s()},
+            {"fingerprint", Key(r.fingerprint())}});
+    return kExitOk;
+  }
+  std::ostream& o = s.out();
+  auto row = [&o](std::string_view k) -> std::ostream& {
+    return o << std::left << std::setw(15) << k;
+  };
+  row("mode") << r.mode() << '\n';
+  row("robot") << (r.robot_linked() ? "linked" : "not linked")
+               << (r.robot_lost() ? ", lost" : "")
+               << (r.robot_peer().empty() ? "" : " (" + r.robot_peer() + ")") << '\n';
+  row("episode") << r.episode() << " (step " << r.step() << ")\n";
+  row("steps total") << r.steps_total() << '\n';
+  row("table states") << r.table_states() << '\n';
+  row("reward states") << "remote control " << r.remote_control_entries()
+                       << ", positive final " << r.positive_final_entries()
+                       << ", negative final " << r.negative_final_entries() << '\n';
+  row("store") << r.store_health() << '\n';
+  row("teleop") << (r.teleop_holder().empty() ? "(free)" : r.teleop_holder()) << '\n';
+  row("uptime") << std::fixed << std::setprecision(1) << r.uptime_s() << " s\n";
+  row("fingerprint") << std::hex << r.fingerprint() << std::dec << '\n';
+  return kExitOk;
+}
+
+int CmdModeGet(Session& s) {
+  auto stub = v1::Control::NewStub(s.channel());
+  grpc::ClientContext ctx;
+  s.Prepare(&ctx);
+  v1::ModeReply r;
+  grpc::Status st = stub->GetMode(&ctx, v1::GetModeRequest(), &r);
+  if (!st.ok()) return s.Fail(st);
+  if (s.is_json()) {
+    s.Emit({{"mode", r.mode()}});
+  } else {
+    s.out() << r.mode() << '\n';
+  }
+  return kExitOk;
+}
+
+int CmdModeSet(Session& s) {
+  auto stub = v1::Control::NewStub(s.channel());
+  grpc::ClientContext ctx;
+  s.Prepare(&ctx);
+  v1::SetModeRequest req;
+  req.set_mode(s.settings().mode);
+  v1::ModeReply r;
+  grpc::Status st = stub->SetMode(&ctx, req, &r);
+  if (!st.ok()) return s.Fail(st);
+  if (s.is_json()) {
+    s.Emit({{"mode", r.mode()}, {"previous", r.previous()}});
+  } else {
+    s.out() << r.mode() << " (was " << r.previous() << ")\n";
+  }
+  return kExitOk;
+}
+
+std::string_view HealthName(int status) {
+  switch (status) {
+    case 1:
+      return "SERVING";
+    case 2:
+      return "NOT_SERVING";
+    case 3:
+      return "SERVICE_UNKNOWN";
+    default:
+      return "UNKNOWN";
+  }
+}
+
+// grpc.health.v1.Health/Check through the generic stub: the request and reply
+// are one-field messages, encoded here rather than generating health.proto.
+int CmdHealth(Session& s) {
+  const std::string& service = s.settings().service;
+  std::string bytes;
+  if (!service.empty()) {
+    bytes.push_back(0x0a);  // field 1, length-delimited
+    for (size_t n = service.size();; n >>= 7) {
+      if (n < 0x80) {
+        bytes.push_back(static_cast<char>(n));
+        break;
+      }
+      bytes.push_back(static_cast<char>((n & 0x7f) | 0x80));
+    }
+    bytes += service;
+  }
+  grpc::Slice slice(bytes);
+  grpc::ByteBuffer request(&slice, 1);
+  grpc::ByteBuffer reply;
+  grpc::GenericStub stub(s.channel());
+  grpc::ClientContext ctx;
+  s.Prepare(&ctx);
+  std::promise<grpc::Status> done;
+  stub.UnaryCall(&ctx, "/grpc.health.v1.Health/Check", grpc::StubOptions(), &request,
+                 &reply, [&done](grpc::Status st) { done.set_value(std::move(st)); });
+  grpc::Status st = done.get_future().get();
+  if (!st.ok()) return s.Fail(st);
+  std::vector<grpc::Slice> slices;
+  std::string data;
+  if (reply.Valid() && reply.Dump(&slices).ok()) {
+    for (const auto& sl : slices) {
+      data.append(reinterpret_cast<const char*>(sl.begin()), sl.size());
+    }
+  }
+  int status = 0;  // absent field: UNKNOWN
+  for (size_t i = 0; i + 1 < data.size(); ++i) {
+    if (data[i] == 0x08) {
+      status = static_cast<unsigned char>(data[i + 1]) & 0x7f;
+      break;
+    }
+  }
+  const std::string_view name = HealthName(status);
+  if (s.is_json()) {
+    s.Emit({{"service", service}, {"status", name}});
+  } else {
+    s.out() << name << '\n';
+  }
+  if (status != 1) {
+    s.err() << "aiboctl health: aibod at " << s.settings().addr << " reports " << name
+            << (service.empty() ? "" : " for service '" + service + "'")
+            << "; it may be starting or stopping, see its log.\n";
+    return kExitServerError;
+  }
+  return kExitOk;
+}
+
+// --- policy, why ---
+
+std::vector<std::string> SplitComma(const std::string& text) {
+  std::vector<std::string> parts;
+  std::string cur;
+  std::istringstream in(text);
+  while (std::getline(in, cur, ',')) {
+    if (!cur.empty()) parts.push_back(cur);
+  }
+  return parts;
+}
+
+bool ParseInt(std::string_view t, int64_t* v) {
+  auto [p, ec] = std::from_chars(t.data(), t.data() + t.size(), *v);
+  return ec == std::errc() && p == t.data() + t.size();
+}
+
+// "Pink_Ball=1,Distance=400" -> sensors; "sit_down,3" -> action ids (names
+// resolved through the action list in `known`).
+void FillState(const Settings& set, const v1::PolicyAnswer& known, v1::StateQuery* q) {
+  for (const std::string& kv : SplitComma(set.state)) {
+    const size_t eq = kv.find('=');
+    if (eq == std::string::npos || eq == 0 || eq + 1 == kv.size()) {
+      throw UsageError{"--state: '" + kv +
+                       "' is not NAME=VALUE; write e.g. "
+                       "--state Pink_Ball=1,Distance=400"};
+    }
+    auto* sv = q->add_sensors();
+    sv->set_name(kv.substr(0, eq));
+    const std::string value = kv.substr(eq + 1);
+    int64_t i = 0;
+    char* end = nullptr;
+    if (ParseInt(value, &i)) {
+      sv->set_raw(i);
+    } else if (double d = std::strtod(value.c_str(), &end);
+               end == value.c_str() + value.size() && std::isfinite(d)) {
+      sv->set_real(d);
+    } else {
+      throw UsageError{"--state: the value of " + sv->name() + " ('" + value +
+                       "') is not a finite number"};
+    }
+  }
+  for (const std::string& a : SplitComma(set.memory)) {
+    int64_t id = 0;
+    if (ParseInt(a, &id)) {
+      q->add_memory(static_cast<int32_t>(id));
+      continue;
+    }
+    bool found = false;
+    std::string names;
+    for (const auto& av : known.actions()) {
+      if (av.action().name() == a) {
+        q->add_memory(av.action().id());
+        found = true;
+        break;
+      }
+      names += (names.empty() ? "" : ", ") + av.action().name();
+    }
+    if (!found) {
+      throw UsageError{"--memory: unknown action '" + a + "'; known actions: " + names};
+    }
+  }
+}
+
+bool NeedsActionNames(const Settings& set) {
+  for (const std::string& a : SplitComma(set.memory)) {
+    int64_t id = 0;
+    if (!ParseInt(a, &id)) return true;
+  }
+  return false;
+}
+
+int QueryPolicy(Session& s, v1::PolicyAnswer* answer) {
+  auto stub = v1::Policy::NewStub(s.channel());
+  v1::PolicyQuery query;
+  const Settings& set = s.settings();
+  if (!set.state.empty() || !set.memory.empty()) {
+    v1::PolicyAnswer known;
+    if (NeedsActionNames(set)) {
+      // The action list comes with any answer; ask for the state without memory.
+      Settings sensors_only = set;
+      sensors_only.memory.clear();
+      v1::PolicyQuery first;
+      if (!set.state.empty()) FillState(sensors_only, known, first.mutable_state());
+      grpc::ClientContext ctx;
+      s.Prepare(&ctx);
+      grpc::Status st = stub->Query(&ctx, first, &known);
+      if (!st.ok()) return s.Fail(st);
+    }
+    FillState(set, known, query.mutable_state());
+  }
+  grpc::ClientContext ctx;
+  s.Prepare(&ctx);
+  grpc::Status st = stub->Query(&ctx, query, answer);
+  if (!st.ok()) return s.Fail(st);
+  return kExitOk;
+}
+
+std::string ActionName(const v1::PolicyAnswer& a, int id) {
+  for (const auto& av : a.actions()) {
+    if (av.action().id() == id) return av.action().name();
+  }
+  return std::to_string(id);
+}
+
+int CmdPolicy(Session& s) {
+  v1::PolicyAnswer a;
+  if (int rc = QueryPolicy(s, &a); rc != kExitOk) return rc;
+  if (s.is_json()) {
+    json actions = json::array();
+    for (const auto& av : a.actions()) {
+      actions.push_back({{"id", av.action().id()},
+                         {"name", av.action().name()},
+                         {"q", av.q()},
+                         {"probability", av.probability()}});
+    }
+    json memory = json::array();
+    for (int id : a.memory()) memory.push_back({{"id", id}, {"name", ActionName(a, id)}});
+    json rewards = json::array();
+    for (const auto& e : a.rewards()) rewards.push_back(EntryJson(e));
+    s.Emit({{"state", Key(a.state())},
+            {"visited", a.visited()},
+            {"bins", std::vector<int>(a.bins().begin(), a.bins().end())},
+            {"memory", memory},
+            {"actions", actions},
+            {"greedy", ActionJson(a.greedy())},
+            {"rewards", rewards}});
+    return kExitOk;
+  }
+  std::ostream& o = s.out();
+  o << "state " << a.state() << (a.visited() ? " (visited)" : " (not visited yet)")
+    << "  bins [";
+  for (int i = 0; i < a.bins_size(); ++i) o << (i ? " " : "") << a.bins(i);
+  o << "]  memory [";
+  for (int i = 0; i < a.memory_size(); ++i) {
+    o << (i ? " " : "") << ActionName(a, a.memory(i));
+  }
+  o << "]\n";
+  o << "  " << std::left << std::setw(4) << "id" << std::setw(20) << "action"
+    << std::right << std::setw(10) << "q" << std::setw(8) << "p" << '\n';
+  for (const auto& av : a.actions()) {
+    o << (av.action().id() == a.greedy().id() ? "* " : "  ") << std::left << std::setw(4)
+      << av.action().id() << std::setw(20) << av.action().name() << std::right
+      << std::fixed << std::setprecision(4) << std::setw(10) << av.q() << std::setw(8)
+      << av.probability() << '\n';
+  }
+  o << "greedy: " << a.greedy().name() << '\n';
+  if (a.rewards_size() > 0) {
+    o << "reward states here:\n";
+    for (const auto& e : a.rewards()) PrintEntryText(o << "  ", e);
+  }
+  return kExitOk;
+}
+
+int CmdWhy(Session& s) {
+  v1::PolicyAnswer a;
+  if (int rc = QueryPolicy(s, &a); rc != kExitOk) return rc;
+  if (s.is_json()) {
+    s.Emit({{"state", Key(a.state())},
+            {"visited", a.visited()},
+            {"greedy", ActionJson(a.greedy())},
+            {"explanation", a.explanation()}});
+  } else {
+    s.out() << a.explanation();
+    if (a.explanation().empty() || a.explanation().back() != '\n') s.out() << '\n';
+  }
+  return kExitOk;
+}
+
+// --- rewards, episodes ---
+
+int CmdRewardsList(Session& s) {
+  auto stub = v1::Policy::NewStub(s.channel());
+  grpc::ClientContext ctx;
+  s.Prepare(&ctx);
+  v1::ListRewardEntriesReply r;
+  grpc::Status st = stub->ListRewardEntries(&ctx, v1::ListRewardEntriesRequest(), &r);
+  if (!st.ok()) return s.Fail(st);
+  if (s.is_json()) {
+    json entries = json::array();
+    for (const auto& e : r.entries()) entries.push_back(EntryJson(e));
+    s.Emit({{"entries", entries}});
+    return kExitOk;
+  }
+  if (r.entries_size() == 0) s.err() << "aiboctl rewards list: no reward states yet\n";
+  for (const auto& e : r.entries()) PrintEntryText(s.out(), e);
+  return kExitOk;
+}
+
+int CmdRewardsDelete(Session& s) {
+  auto stub = v1::Policy::NewStub(s.channel());
+  grpc::ClientContext ctx;
+  s.Prepare(&ctx);
+  v1::DeleteRewardEntryRequest req;
+  req.set_id(s.settings().id);
+  v1::DeleteRewardEntryReply r;
+  grpc::Status st = stub->DeleteRewardEntry(&ctx, req, &r);
+  if (!st.ok()) return s.Fail(st);
+  if (s.is_json()) {
+    s.Emit({{"deleted", s.settings().id}});
+  } else {
+    s.out() << "deleted reward state " << s.settings().id << '\n';
+  }
+  return kExitOk;
+}
+
+int CmdEpisodesList(Session& s) {
+  auto stub = v1::Policy::NewStub(s.channel());
+  grpc::ClientContext ctx;
+  s.Prepare(&ctx);
+  v1::ListEpisodesReply r;
+  grpc::Status st = stub->ListEpisodes(&ctx, v1::ListEpisodesRequest(), &r);
+  if (!st.ok()) return s.Fail(st);
+  if (s.is_json()) {
+    json list = json::array();
+    for (const auto& e : r.episodes()) list.push_back(EpisodeJson(e));
+    s.Emit({{"episodes", list}});
+    return kExitOk;
+  }
+  for (const auto& e : r.episodes()) {
+    s.out() << std::left << std::setw(8) << e.id() << std::setw(8) << e.steps()
+            << OutcomeName(e.outcome()) << '\n';
+  }
+  return kExitOk;
+}
+
+int CmdEpisodesShow(Session& s) {
+  auto stub = v1::Policy::NewStub(s.channel());
+  grpc::ClientContext ctx;
+  s.Prepare(&ctx);
+  v1::GetEpisodeRequest req;
+  req.set_id(s.settings().id);
+  v1::Episode r;
+  grpc::Status st = stub->GetEpisode(&ctx, req, &r);
+  if (!st.ok()) return s.Fail(st);
+  if (s.is_json()) {
+    s.Emit(EpisodeJson(r.summary()));
+  } else {
+    s.out() << "episode " << r.summary().id() << ": " << r.summary().steps() << " steps, "
+            << OutcomeName(r.summary().outcome()) << '\n';
+  }
+  return kExitOk;
+}
+
+int CmdEpisodesDelete(Session& s) {
+  auto stub = v1::Policy::NewStub(s.channel());
+  grpc::ClientContext ctx;
+  s.Prepare(&ctx);
+  v1::DeleteEpisodeRequest req;
+  req.set_id(s.settings().id);
+  v1::DeleteEpisodeReply r;
+  grpc::Status st = stub->DeleteEpisode(&ctx, req, &r);
+  if (!st.ok()) return s.Fail(st);
+  if (s.is_json()) {
+    s.Emit({{"deleted", s.settings().id}});
+  } else {
+    s.out() << "deleted episode " << s.settings().id << '\n';
+  }
+  return kExitOk;
+}
+
+// --- params, snapshot ---
+
+void PrintParams(Session& s, const v1::LearnerParams& p) {
+  if (s.is_json()) {
+    json sensors = json::array();
+    for (const auto& d : p.sensors()) {
+      sensors.push_back({{"name", d.name()},
+                         {"kind", d.kind()},
+                         {"bins", d.bins()},
+                         {"description", d.description()}});
+    }
+    s.Emit({{"alpha", p.alpha()},
+            {"gamma", p.gamma()},
+            {"lambda", p.lambda()},
+            {"beta", p.beta()},
+            {"remote_control_reward", p.remote_control_reward()},
+            {"memory_length", p.memory_length()},
+            {"sensors", sensors}});
+    return;
+  }
+  std::ostream& o = s.out();
+  auto row = [&o](std::string_view k) -> std::ostream& {
+    return o << std::left << std::setw(24) << k;
+  };
+  row("alpha") << p.alpha() << '\n';
+  row("gamma") << p.gamma() << '\n';
+  row("lambda") << p.lambda() << '\n';
+  row("beta") << p.beta() << '\n';
+  row("remote_control_reward") << p.remote_control_reward() << '\n';
+  row("memory_length") << p.memory_length() << '\n';
+  for (const auto& d : p.sensors()) {
+    o << "sensor " << d.name() << ": " << d.kind() << ", " << d.bins() << " bins"
+      << (d.description().empty() ? "" : " (" + d.description() + ")") << '\n';
+  }
+}
+
+int CmdParamsGet(Session& s) {
+  auto stub = v1::Control::NewStub(s.channel());
+  grpc::ClientContext ctx;
+  s.Prepare(&ctx);
+  v1::LearnerParams p;
+  grpc::Status st = stub->GetParams(&ctx, v1::GetParamsRequest(), &p);
+  if (!st.ok()) return s.Fail(st);
+  PrintParams(s, p);
+  return kExitOk;
+}
+
+struct ParamsGiven {
+  CLI::Option *alpha, *gamma, *lambda, *beta, *r_rc, *memory_length;
+};
+
+int CmdParamsSet(Session& s, const ParamsGiven& given) {
+  const Settings& set = s.settings();
+  v1::SetParamsRequest req;
+  auto* p = req.mutable_params();
+  if (given.alpha->count() > 0) p->set_alpha(set.alpha);
+  if (given.gamma->count() > 0) p->set_gamma(set.gamma);
+  if (given.lambda->count() > 0) p->set_lambda(set.lambda);
+  if (given.beta->count() > 0) p->set_beta(set.beta);
+  if (given.r_rc->count() > 0) p->set_remote_control_reward(set.r_rc);
+  if (given.memory_length->count() > 0) p->set_memory_length(set.memory_length);
+  req.set_reset_table(set.reset_table);
+  if (p->ByteSizeLong() == 0 && !set.reset_table) {
+    throw UsageError{
+        "params set: nothing to set; give at least one of --alpha, "
+        "--gamma, --lambda, --beta, --r-rc, --memory-length, "
+        "--reset-table"};
+  }
+  auto stub = v1::Control::NewStub(s.channel());
+  grpc::ClientContext ctx;
+  s.Prepare(&ctx);
+  v1::LearnerParams reply;
+  grpc::Status st = stub->SetParams(&ctx, req, &reply);
+  if (!st.ok()) return s.Fail(st);
+  PrintParams(s, reply);
+  return kExitOk;
+}
+
+int CmdSnapshot(Session& s) {
+  auto stub = v1::Control::NewStub(s.channel());
+  grpc::ClientContext ctx;
+  s.Prepare(&ctx);
+  v1::SnapshotReply r;
+  grpc::Status st = stub->Snapshot(&ctx, v1::SnapshotRequest(), &r);
+  if (!st.ok()) return s.Fail(st);
+  if (s.is_json()) {
+    s.Emit({{"snapshot_id", r.snapshot_id()}, {"bytes", r.bytes()}});
+  } else {
+    s.out() << "snapshot " << r.snapshot_id() << " (" << r.bytes() << " bytes)\n";
+  }
+  return kExitOk;
+}
+
+// --- dreaming ---
+
+void DrawProgress(std::ostream& err, double fraction, const std::string& detail) {
+  constexpr int kWidth = 30;
+  fraction = std::clamp(fraction, 0.0, 1.0);
+  const int n = static_cast<int>(fraction * kWidth + 0.5);
+  err << "\r[" << std::string(n, '#') << std::string(kWidth - n, '.') << "] "
+      << std::setw(3) << static_cast<int>(fraction * 100 + 0.5) << "%" << detail
+      << std::flush;
+}
+
+int CmdDreamStart(Session& s) {
+  if (!s.Connect()) return kExitServerError;
+  auto stub = v1::Control::NewStub(s.channel());
+  grpc::ClientContext ctx;
+  s.Prepare(&ctx, s.settings().max_time_s);
+  v1::StartDreamingRequest req;
+  req.set_sweeps(s.settings().sweeps);
+  auto reader = stub->StartDreaming(&ctx, req);
+  v1::DreamProgress p;
+  bool drew = false;
+  while (reader->Read(&p)) {
+    if (s.is_json()) {
+      s.Emit({{"episodes_done", p.episodes_done()},
+              {"episodes_total", p.episodes_total()},
+              {"sweep", p.sweep()},
+              {"fraction", p.fraction()}});
+    } else {
+      DrawProgress(s.err(), p.fraction(),
+                   " sweep " + std::to_string(p.sweep()) + ", episode " +
+                       std::to_string(p.episodes_done()) + "/" +
+                       std::to_string(p.episodes_total()));
+      drew = true;
+    }
+  }
+  if (drew) s.err() << '\n';
+  grpc::Status st = reader->Finish();
+  if (!st.ok()) return s.Fail(st, s.settings().max_time_s);
+  if (!s.is_json()) {
+    s.out() << "dreaming finished: " << p.episodes_done() << " episodes, sweep "
+            << p.sweep() << '\n';
+  }
+  return kExitOk;
+}
+
+int CmdDreamCancel(Session& s) {
+  auto stub = v1::Control::NewStub(s.channel());
+  grpc::ClientContext ctx;
+  s.Prepare(&ctx);
+  v1::CancelDreamingReply r;
+  grpc::Status st = stub->CancelDreaming(&ctx, v1::CancelDreamingRequest(), &r);
+  if (!st.ok()) return s.Fail(st);
+  if (s.is_json()) {
+    s.Emit({{"cancelled", true}});
+  } else {
+    s.out() << "dreaming cancelled\n";
+  }
+  return kExitOk;
+}
+
+// Follows the Events stream until dreaming reaches 100% or the mode leaves
+// offline (a cancel, or another client switching).
+int CmdDreamWatch(Session& s) {
+  if (!s.Connect()) return kExitServerError;
+  auto stub = v1::Events::NewStub(s.channel());
+  grpc::ClientContext ctx;
+  s.Prepare(&ctx, s.settings().max_time_s);
+  v1::SubscribeRequest req;
+  req.set_skip_frames(true);
+  auto reader = stub->Subscribe(&ctx, req);
+  v1::Event e;
+  bool drew = false;
+  bool finished = false;
+  std::string ended = "finished";
+  while (!finished && reader->Read(&e)) {
+    if (e.has_dreaming()) {
+      const double f = e.dreaming().fraction();
+      if (s.is_json()) {
+        s.Emit({{"fraction", f}});
+      } else {
+        DrawProgress(s.err(), f, "");
+        drew = true;
+      }
+      finished = f >= 1.0;
+    } else if (e.has_mode() && e.mode().previous() == "offline") {
+      ended = "stopped (mode is now " + e.mode().mode() + ")";
+      finished = true;
+    }
+  }
+  if (drew) s.err() << '\n';
+  if (finished) {
+    ctx.TryCancel();
+    (void)reader->Finish();
+    if (!s.is_json()) s.out() << "dreaming " << ended << '\n';
+    return kExitOk;
+  }
+  grpc::Status st = reader->Finish();
+  return s.Fail(st.ok() ? grpc::Status(grpc::StatusCode::UNAVAILABLE,
+                                       "the event stream ended before dreaming did")
+                        : st,
+                s.settings().max_time_s);
+}
+
+// --- export, watch ---
+
+int CmdExport(Session& s) {
+  std::ofstream file;
+  std::ostream* out = &s.out();
+  if (!s.settings().file.empty()) {
+    file.open(s.settings().file, std::ios::binary | std::ios::trunc);
+    if (!file) throw UsageError{"export: cannot write '" + s.settings().file + "'"};
+    out = &file;
+  }
+  if (!s.Connect()) return kExitServerError;
+  auto stub = v1::Control::NewStub(s.channel());
+  grpc::ClientContext ctx;
+  s.Prepare(&ctx, s.settings().max_time_s);
+  v1::ExportRequest req;
+  req.set_format(s.settings().format);
+  auto reader = stub->Export(&ctx, req);
+  v1::ExportChunk chunk;
+  uint64_t bytes = 0;
+  while (reader->Read(&chunk)) {
+    out->write(chunk.data().data(), static_cast<std::streamsize>(chunk.data().size()));
+    bytes += chunk.data().size();
+  }
+  out->flush();
+  grpc::Status st = reader->Finish();
+  if (!st.ok()) return s.Fail(st, s.settings().max_time_s);
+  if (!s.settings().file.empty()) {
+    s.err() << "aiboctl export: wrote " << bytes << " bytes to " << s.settings().file
+            << '\n';
+  }
+  return kExitOk;
+}
+
+std::string_view EventKind(const v1::Event& e) {
+  switch (e.kind_case()) {
+    case v1::Event::kFrame:
+      return "frame";
+    case v1::Event::kState:
+      return "state";
+    case v1::Event::kAction:
+      return "action";
+    case v1::Event::kReward:
+      return "reward";
+    case v1::Event::kMode:
+      return "mode";
+    case v1::Event::kEpisodeEnd:
+      return "episode_end";
+    case v1::Event::kDreaming:
+      return "dreaming";
+    case v1::Event::kFault:
+      return "fault";
+    case v1::Event::kLink:
+      return "link";
+    default:
+      return "unknown";
+  }
+}
+
+std::string EventText(const v1::Event& e) {
+  const google::protobuf::Reflection* r = e.GetReflection();
+  const google::protobuf::OneofDescriptor* oneof =
+      e.GetDescriptor()->FindOneofByName("kind");
+  const google::protobuf::FieldDescriptor* f = r->GetOneofFieldDescriptor(e, oneof);
+  return f == nullptr ? "" : r->GetMessage(e, f).ShortDebugString();
+}
+
+int CmdWatch(Session& s) {
+  if (!s.Connect()) return kExitServerError;
+  auto stub = v1::Events::NewStub(s.channel());
+  grpc::ClientContext ctx;
+  s.Prepare(&ctx, s.settings().for_s);
+  v1::SubscribeRequest req;
+  req.set_skip_frames(!s.settings().with_frames);
+  auto reader = stub->Subscribe(&ctx, req);
+  google::protobuf::util::JsonPrintOptions jopt;
+  jopt.preserve_proto_field_names = true;
+  v1::Event e;
+  uint64_t n = 0;
+  const uint64_t limit = s.settings().count;
+  while ((limit == 0 || n < limit) && reader->Read(&e)) {
+    ++n;
+    if (e.dropped_before() > 0) {
+      s.err() << "aiboctl watch: " << e.dropped_before()
+              << " events dropped (this client read too slowly)\n";
+    }
+    if (s.is_json()) {
+      std::string line;
+      (void)google::protobuf::util::MessageToJsonString(e, &line, jopt);
+      s.out() << line << '\n';
+    } else {
+      s.out() << '#' << e.seq() << ' ' << EventKind(e) << ' ' << EventText(e) << '\n';
+    }
+    s.out().flush();
+  }
+  if (limit > 0 && n >= limit) {
+    ctx.TryCancel();
+    (void)reader->Finish();
+    return kExitOk;
+  }
+  grpc::Status st = reader->Finish();
+  // --for elapsing is how a bounded tail ends.
+  if (st.ok() || (st.error_code() == grpc::StatusCode::DEADLINE_EXCEEDED &&
+                  s.settings().for_s > 0)) {
+    return kExitOk;
+  }
+  return s.Fail(st, s.settings().for_s);
+}
+
+// --- the command line ---
+
+struct Leaf {
+  CLI::App* app;
+  std::string name;  // "mode set"
+  std::function<int(Session&)> run;
+};
+
+class Cli {
+ public:
+  Cli() : app_("aiboctl: control and inspect aibod, the AIBO learner daemon", "aiboctl") {
+    Settings& s = settings_;
+    app_.fallthrough();
+    app_.require_subcommand(1);
+    app_.set_help_all_flag("--help-all", "Print help for all subcommands");
+    app_.add_option("--addr", s.addr,
+                    "aibod's gRPC address host:port (env AIBO_ADDR; default " +
+                        std::string(kDefaultAddr) + ")");
+    app_.add_option("--token-file", s.token_file,
+                    "File holding the bearer token (env AIBO_TOKEN_FILE)");
+    app_.add_option("--timeout", s.timeout_s,
+                    "Deadline in seconds for each call (streams: for connecting)")
+        ->check(CLI::PositiveNumber)
+        ->capture_default_str();
+    app_.add_option("-o,--output", s.output, "Output format: text or json")
+        ->check(CLI::IsMember({"text", "json"}))
+        ->capture_default_str();
+    app_.add_flag("--tls", s.tls, "Connect with TLS (needed off loopback)");
+    app_.add_option("--ca-file", s.ca_file, "PEM roots for --tls (default: system)");
+
+    Add(app_.add_subcommand("status", "Mode, robot link, episode, table and store"),
+        "status", CmdStatus);
+
+    CLI::App* mode = app_.add_subcommand("mode", "Get or set the learner's mode");
+    mode->require_subcommand(1);
+    Add(mode->add_subcommand("get", "Print the current mode"), "mode get", CmdModeGet);
+    CLI::App* mode_set = mode->add_subcommand("set", "Switch mode");
+    mode_set->add_option("mode", s.mode, "idle | teach | online | combined | offline")
+        ->required()
+        ->check(CLI::IsMember(kModes));
+    Add(mode_set, "mode set", CmdModeSet);
+
+    auto state_options = [&s](CLI::App* a) {
+      a->add_option("--state", s.state,
+                    "Sensor values NAME=VALUE,... (default: the robot's current state)");
+      a->add_option("--memory", s.memory,
+                    "Short-term memory, newest first: action names or ids a,b,c");
+    };
+    CLI::App* policy = app_.add_subcommand(
+        "policy", "Q-values, probabilities and greedy action for a state");
+    state_options(policy);
+    Add(policy, "policy", CmdPolicy);
+    CLI::App* why =
+        app_.add_subcommand("why", "Why the robot would act as it does in a state");
+    state_options(why);
+    Add(why, "why", CmdWhy);
+
+    CLI::App* episodes = app_.add_subcommand("episodes", "Recorded episodes");
+    episodes->require_subcommand(1);
+    Add(episodes->add_subcommand("list", "List episodes"), "episodes list",
+        CmdEpisodesList);
+    Add(WithId(episodes->add_subcommand("show", "Show one episode"), "Episode id"),
+        "episodes show", CmdEpisodesShow);
+    Add(WithId(episodes->add_subcommand("delete", "Delete one episode"), "Episode id"),
+        "episodes delete", CmdEpisodesDelete);
+
+    CLI::App* rewards = app_.add_subcommand("rewards", "The learnt reward states");
+    rewards->require_subcommand(1);
+    Add(rewards->add_subcommand("list", "List reward states"), "rewards list",
+        CmdRewardsList);
+    Add(WithId(rewards->add_subcommand("delete", "Delete one reward state"),
+               "Reward entry id"),
+        "rewards delete", CmdRewardsDelete);
+
+    CLI::App* dream = app_.add_subcommand("dream", "Offline replay (dreaming)");
+    dream->require_subcommand(1);
+    CLI::App* start = dream->add_subcommand("start", "Dream, showing progress");
+    start->add_option("--sweeps", s.sweeps, "Replays of all episodes")
+        ->check(CLI::PositiveNumber)
+        ->capture_default_str();
+    MaxTime(start, 3600);
+    Add(start, "dream start", CmdDreamStart);
+    Add(dream->add_subcommand("cancel", "Stop dreaming"), "dream cancel", CmdDreamCancel);
+    CLI::App* dwatch =
+        dream->add_subcommand("watch", "Follow a dream another client started");
+    MaxTime(dwatch, 3600);
+    Add(dwatch, "dream watch", CmdDreamWatch);
+
+    CLI::App* params = app_.add_subcommand("params", "Learning parameters");
+    params->require_subcommand(1);
+    Add(params->add_subcommand("get", "Print the parameters"), "params get",
+        CmdParamsGet);
+    CLI::App* pset = params->add_subcommand("set", "Change parameters");
+    ParamsGiven given{
+        pset->add_option("--alpha", s.alpha, "Learning rate"),
+        pset->add_option("--gamma", s.gamma, "Discount"),
+        pset->add_option("--lambda", s.lambda, "Trace decay"),
+        pset->add_option("--beta", s.beta, "Softmax inverse temperature"),
+        pset->add_option("--r-rc", s.r_rc, "Remote-control reward"),
+        pset->add_option("--memory-length", s.memory_length, "Short-term memory 0-10"),
+    };
+    pset->add_flag("--reset-table", s.reset_table, "Start from an empty Q-table");
+    Add(pset, "params set", [given](Session& x) { return CmdParamsSet(x, given); });
+
+    Add(app_.add_subcommand("snapshot", "Write a Q-table snapshot now"), "snapshot",
+        CmdSnapshot);
+
+    CLI::App* exp = app_.add_subcommand("export", "Export the experience store");
+    exp->add_option("--format", s.format, "jsonl or csv")
+        ->check(CLI::IsMember({"jsonl", "csv"}))
+        ->capture_default_str();
+    exp->add_option("-f,--file", s.file, "Write here instead of stdout");
+    MaxTime(exp, 600);
+    Add(exp, "export", CmdExport);
+
+    CLI::App* health = app_.add_subcommand("health", "grpc.health.v1 check");
+    health->add_option("--service", s.service, "Service name (default: the server)");
+    Add(health, "health", CmdHealth);
+
+    CLI::App* watch = app_.add_subcommand("watch", "Live tail of aibod's events");
+    watch->add_flag("--frames", s.with_frames, "Include sensor frames");
+    watch->add_option("--for", s.for_s, "Stop after this many seconds (default: never)")
+        ->check(CLI::NonNegativeNumber);
+    watch->add_option("--count", s.count, "Stop after this many events");
+    Add(watch, "watch", CmdWatch);
+
+    CLI::App* completion = app_.add_subcommand("completion", "Print a shell completion");
+    completion->add_option("shell", s.shell, "Only bash")
+        ->check(CLI::IsMember({"bash"}))
+        ->capture_default_str();
+    completion_ = completion;
+  }
+
+  CLI::App& app() { return app_; }
+  Settings& settings() { return settings_; }
+  const std::vector<Leaf>& leaves() const { return leaves_; }
+  CLI::App* completion() const { return completion_; }
+
+ private:
+  void Add(CLI::App* a, std::string name, std::function<int(Session&)> run) {
+    leaves_.push_back({a, std::move(name), std::move(run)});
+  }
+  CLI::App* WithId(CLI::App* a, const std::string& what) {
+    a->add_option("id", settings_.id, what)->required();
+    return a;
+  }
+  void MaxTime(CLI::App* a, double seconds) {
+    a->add_option("--max-time", settings_.max_time_s, "Deadline of the whole stream, s")
+        ->check(CLI::PositiveNumber)
+        ->default_val(seconds);
+  }
+
+  CLI::App app_;
+  Settings settings_;
+  std::vector<Leaf> leaves_;
+  CLI::App* completion_ = nullptr;
+};
+
+std::optional<std::string> ProcessEnv(const std::string& name) {
+  const char* v = std::getenv(name.c_str());
+  if (v == nullptr || *v == '\0') return std::nullopt;
+  return std::string(v);
+}
+
+// Words completing after `path` ("" top level, "mode set", ...).
+void CollectCompletion(const CLI::App* app, const std::string& path,
+                       std::vector<std::string> inherited,
+                       std::vector<std::pair<std::string, std::string>>* out) {
+  std::vector<std::string> words;
+  for (const CLI::App* sub : app->get_subcommands({})) words.push_back(sub->get_name());
+  for (const CLI::Option* o : app->get_options()) {
+    if (o->get_lnames().empty() && o->get_snames().empty()) continue;
+    for (const auto& l : o->get_lnames()) inherited.push_back("--" + l);
+  }
+  std::sort(inherited.begin(), inherited.end());
+  inherited.erase(std::unique(inherited.begin(), inherited.end()), inherited.end());
+  if (path == "mode set") words.insert(words.end(), kModes.begin(), kModes.end());
+  if (path == "completion") words.push_back("bash");
+  words.insert(words.end(), inherited.begin(), inherited.end());
+  std::string joined;
+  for (const auto& w : words) joined += (joined.empty() ? "" : " ") + w;
+  out->emplace_back(path, joined);
+  for (const CLI::App* sub : app->get_subcommands({})) {
+    CollectCompletion(sub, path.empty() ? sub->get_name() : path + " " + sub->get_name(),
+                      inherited, out);
+  }
+}
+
+}  // namespace
+
+std::string BashCompletion() {
+  Cli cli;
+  std::vector<std::pair<std::string, std::string>> paths;
+  CollectCompletion(&cli.app(), "", {}, &paths);
+  std::ostringstream o;
+  o << "# bash completion for aiboctl; generated by `aiboctl completion bash`.\n"
+       "# Install: copy to /usr/share/bash-completion/completions/aiboctl\n"
+       "_aiboctl() {\n"
+       "  local cur prev path w i words\n"
+       "  cur=\"${COMP_WORDS[COMP_CWORD]}\"\n"
+       "  prev=\"${COMP_WORDS[COMP_CWORD-1]}\"\n"
+       "  case \"$prev\" in\n"
+       "    -o|--output) COMPREPLY=($(compgen -W \"text json\" -- \"$cur\")); return ;;\n"
+       "    --format) COMPREPLY=($(compgen -W \"jsonl csv\" -- \"$cur\")); return ;;\n"
+       "    --token-file|--ca-file|-f|--file) COMPREPLY=($(compgen -f -- \"$cur\")); "
+       "return ;;\n"
+       "    --addr|--timeout|--state|--memory|--max-time|--for|--count|--sweeps|"
+       "--service|--alpha|--gamma|--lambda|--beta|--r-rc|--memory-length) return ;;\n"
+       "  esac\n"
+       "  path=\"\"\n"
+       "  for ((i = 1; i < COMP_CWORD; i++)); do\n"
+       "    w=\"${COMP_WORDS[i]}\"\n"
+       "    case \"${path:+$path }$w\" in\n";
+  std::string alternatives;
+  for (const auto& [path, words] : paths) {
+    if (path.empty()) continue;
+    alternatives += (alternatives.empty() ? "" : "|") + ("\"" + path + "\"");
+  }
+  o << "      " << alternatives << ") path=\"${path:+$path }$w\" ;;\n"
+    << "    esac\n"
+       "  done\n"
+       "  case \"$path\" in\n";
+  for (const auto& [path, words] : paths) {
+    o << "    \"" << path << "\") words=\"" << words << "\" ;;\n";
+  }
+  o << "  esac\n"
+       "  COMPREPLY=($(compgen -W \"$words\" -- \"$cur\"))\n"
+       "}\n"
+       "complete -F _aiboctl aiboctl\n";
+  return o.str();
+}
+
+int Run(const std::vector<std::string>& args, std::ostream& out, std::ostream& err,
+        const Options& options) {
+  Cli cli;
+  try {
+    std::vector<std::string> reversed(args.rbegin(), args.rend());
+    cli.app().parse(reversed);
+  } catch (const CLI::ParseError& e) {
+    // CLI11 prints help to `out` (exit 0) and errors to `err`.
+    const int code = cli.app().exit(e, out, err);
+    return code == 0 ? kExitOk : kExitUsage;
+  }
+  if (cli.completion()->parsed()) {
+    out << BashCompletion();
+    return kExitOk;
+  }
+  Settings& s = cli.settings();
+  const auto env = options.getenv ? options.getenv : ProcessEnv;
+  if (s.addr.empty()) s.addr = env("AIBO_ADDR").value_or(kDefaultAddr);
+  if (s.token_file.empty()) s.token_file = env("AIBO_TOKEN_FILE").value_or("");
+  for (const Leaf& leaf : cli.leaves()) {
+    if (!leaf.app->parsed()) continue;
+    try {
+      const std::string token = s.token_file.empty() ? "" : ReadToken(s.token_file);
+      Session session(s, leaf.name, token, out, err);
+      return leaf.run(session);
+    } catch (const UsageError& e) {
+      err << "aiboctl " << leaf.name << ": error: " << e.message << '\n';
+      return kExitUsage;
+    }
+  }
+  err << "aiboctl: error: no subcommand; run aiboctl --help\n";
+  return kExitUsage;
+}
+
+}  // namespace aibo::aiboctl

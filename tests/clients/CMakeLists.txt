@@ -1,0 +1,9 @@
+# aiboctl against the real aibod on loopback (in-process and as a process).
+find_package(gRPC CONFIG REQUIRED)
+aibo_add_test_binary(clients_test
+  SOURCES aiboctl_test.cc ../integration/daemon_harness.cc
+  LIBS aibo_aiboctl aibo_proto gRPC::grpc++)
+target_compile_definitions(clients_test PRIVATE
+  AIBOD_BIN="$<TARGET_FILE:aibod>" AIBOCTL_BIN="$<TARGET_FILE:aiboctl>"
+  AIBO_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+add_dependencies(clients_test aibod aiboctl)

@@ -1,0 +1,465 @@
+// aiboctl against the real aibod (started by the integration harness) on
+// loopback: in-process through Run(), and as a process for stdout/stderr/exit.
+#include "clients/aiboctl/aiboctl.h"
+
+#include <fcntl.h>
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+#include <sys/stat.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <atomic>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <nlohmann/json.hpp>
+#include <sstream>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "tests/integration/daemon_harness.h"
+
+namespace aibo::aiboctl {
+namespace {
+
+using aibo::testing::Daemon;
+using aibo::testing::DaemonOptions;
+using nlohmann::json;
+using ::testing::HasSubstr;
+
+struct Result {
+  int code = -1;
+  std::string out;
+  std::string err;
+};
+
+// Runs aiboctl in-process with only `env` as its environment.
+Result Ctl(const std::vector<std::string>& args,
+           const std::map<std::string, std::string>& env = {}) {
+  std::ostringstream out, err;
+  Options options;
+  options.getenv = [env](const std::string& name) -> std::optional<std::string> {
+    auto it = env.find(name);
+    if (it == env.end()) return std::nullopt;
+    return it->second;
+  };
+  Result r;
+  r.code = Run(args, out, err, options);
+  r.out = out.str();
+  r.err = err.str();
+  return r;
+}
+
+std::string ReadFile(const std::string& path) {
+  std::ifstream in(path);
+  std::stringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+// Runs the real binary with stdout and stderr captured separately.
+Result RunBinary(const std::vector<std::string>& args, const std::string& dir) {
+  const std::string out_path = dir + "/ctl.out", err_path = dir + "/ctl.err";
+  std::vector<std::string> copy = args;
+  std::string bin = AIBOCTL_BIN;
+  std::vector<char*> argv = {bin.data()};
+  for (auto& a : copy) argv.push_back(a.data());
+  argv.push_back(nullptr);
+  const pid_t pid = fork();
+  if (pid == 0) {
+    const int o = open(out_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0600);
+    const int e = open(err_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0600);
+    dup2(o, 1);
+    dup2(e, 2);
+    unsetenv("AIBO_ADDR");
+    unsetenv("AIBO_TOKEN_FILE");
+    execv(bin.c_str(), argv.data());
+    _exit(127);
+  }
+  int status = 0;
+  waitpid(pid, &status, 0);
+  Result r;
+  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  r.out = ReadFile(out_path);
+  r.err = ReadFile(err_path);
+  return r;
+}
+
+class TempDir {
+ public:
+  TempDir() {
+    char tmpl[] = "/tmp/aiboctl-test-XXXXXX";
+    path_ = mkdtemp(tmpl);
+  }
+  ~TempDir() {
+    std::error_code ec;
+    std::filesystem::remove_all(path_, ec);
+  }
+  const std::string& path() const { return path_; }
+  std::string Write(const std::string& name, const std::string& text) const {
+    const std::string p = path_ + "/" + name;
+    std::ofstream(p) << text;
+    chmod(p.c_str(), 0600);
+    return p;
+  }
+
+ private:
+  std::string path_;
+};
+
+// A privileged port no test machine serves on loopback.
+constexpr char kNoServer[] = "127.0.0.1:1";
+
+class AiboctlTest : public ::testing::Test {
+ protected:
+  void SetUp() override { ASSERT_TRUE(daemon_.ok()); }
+  std::vector<std::string> With(std::vector<std::string> args) {
+    args.insert(args.begin(), {"--addr", daemon_.address()});
+    return args;
+  }
+  Daemon daemon_;
+};
+
+TEST_F(AiboctlTest, StatusText) {
+  Result r = Ctl(With({"status"}));
+  EXPECT_EQ(r.code, 0) << r.err;
+  EXPECT_THAT(r.out, HasSubstr("mode"));
+  EXPECT_THAT(r.out, HasSubstr("table states"));
+  EXPECT_THAT(r.out, HasSubstr("store"));
+  EXPECT_EQ(r.err, "");
+}
+
+TEST_F(AiboctlTest, StatusJson) {
+  Result r = Ctl(With({"-o", "json", "status"}));
+  ASSERT_EQ(r.code, 0) << r.err;
+  json j = json::parse(r.out);
+  EXPECT_TRUE(j["mode"].is_string());
+  EXPECT_TRUE(j["robot"]["linked"].is_boolean());
+  EXPECT_FALSE(j["robot"]["linked"].get<bool>());
+  EXPECT_TRUE(j["table_states"].is_number_unsigned());
+  EXPECT_TRUE(j["reward_entries"]["positive_final"].is_number());
+  EXPECT_TRUE(j["fingerprint"].is_string());
+  EXPECT_TRUE(j["uptime_s"].is_number());
+}
+
+TEST_F(AiboctlTest, HealthTextAndJson) {
+  Result text = Ctl(With({"health"}));
+  EXPECT_EQ(text.code, 0) << text.err;
+  EXPECT_EQ(text.out, "SERVING\n");
+  Result js = Ctl(With({"health", "-o", "json"}));
+  ASSERT_EQ(js.code, 0) << js.err;
+  EXPECT_EQ(json::parse(js.out), json({{"service", ""}, {"status", "SERVING"}}));
+  Result unknown = Ctl(With({"health", "--service", "no.such.Service"}));
+  EXPECT_EQ(unknown.code, 1);
+  EXPECT_THAT(unknown.err, HasSubstr("NOT_FOUND"));
+}
+
+TEST_F(AiboctlTest, ModeSetGetRoundTrip) {
+  Result set = Ctl(With({"mode", "set", "teach"}));
+  EXPECT_EQ(set.code, 0) << set.err;
+  EXPECT_THAT(set.out, HasSubstr("teach (was "));
+  Result get = Ctl(With({"mode", "get"}));
+  EXPECT_EQ(get.code, 0) << get.err;
+  EXPECT_EQ(get.out, "teach\n");
+  Result js = Ctl(With({"-o", "json", "mode", "set", "idle"}));
+  ASSERT_EQ(js.code, 0) << js.err;
+  EXPECT_EQ(json::parse(js.out), json({{"mode", "idle"}, {"previous", "teach"}}));
+  // Global options may also follow the subcommand.
+  Result get2 = Ctl({"mode", "get", "--addr", daemon_.address(), "-o", "json"});
+  ASSERT_EQ(get2.code, 0) << get2.err;
+  EXPECT_EQ(json::parse(get2.out), json({{"mode", "idle"}}));
+}
+
+TEST_F(AiboctlTest, UnknownModeIsRejectedByTheCommandLine) {
+  Result r = Ctl(With({"mode", "set", "flying"}));
+  EXPECT_EQ(r.code, 2);
+  EXPECT_THAT(r.err, HasSubstr("flying"));
+  EXPECT_EQ(r.out, "");
+  EXPECT_EQ(Ctl(With({"mode", "get"})).out, "idle\n");
+}
+
+TEST_F(AiboctlTest, PolicyForAGivenState) {
+  Result r = Ctl(With({"-o", "json", "policy", "--state", "Pink_Ball=1,Distance=400",
+                       "--memory", "sit_down"}));
+  ASSERT_EQ(r.code, 0) << r.err;
+  json j = json::parse(r.out);
+  ASSERT_EQ(j["actions"].size(), 5u);
+  double sum = 0;
+  for (const auto& a : j["actions"]) {
+    EXPECT_TRUE(a["name"].is_string());
+    EXPECT_TRUE(a["q"].is_number());
+    sum += a["probability"].get<double>();
+  }
+  EXPECT_NEAR(sum, 1.0, 1e-3);
+  EXPECT_EQ(j["actions"][1]["name"], "sit_down");
+  ASSERT_EQ(j["memory"].size(), 1u);
+  EXPECT_EQ(j["memory"][0]["name"], "sit_down");
+  EXPECT_EQ(j["memory"][0]["id"], j["actions"][1]["id"]);
+  EXPECT_TRUE(j["state"].is_string());
+  EXPECT_FALSE(j["visited"].get<bool>());
+  EXPECT_TRUE(j["greedy"]["name"].is_string());
+  EXPECT_EQ(j["bins"].size(), 2u);
+
+  Result text = Ctl(With({"policy", "--state", "Pink_Ball=0,Distance=800"}));
+  ASSERT_EQ(text.code, 0) << text.err;
+  EXPECT_THAT(text.out, HasSubstr("search_pink_ball"));
+  EXPECT_THAT(text.out, HasSubstr("greedy: "));
+  EXPECT_THAT(text.out, HasSubstr("* "));
+}
+
+TEST_F(AiboctlTest, PolicyArgumentErrors) {
+  Result syntax = Ctl(With({"policy", "--state", "Pink_Ball"}));
+  EXPECT_EQ(syntax.code, 2);
+  EXPECT_THAT(syntax.err, HasSubstr("NAME=VALUE"));
+  Result action = Ctl(
+      With({"policy", "--state", "Pink_Ball=1,Distance=400", "--memory", "fly_away"}));
+  EXPECT_EQ(action.code, 2);
+  EXPECT_THAT(action.err, HasSubstr("known actions: do_nothing"));
+  Result server = Ctl(With({"policy", "--state", "No_Such_Sensor=1"}));
+  EXPECT_EQ(server.code, 1);
+  EXPECT_THAT(server.err, HasSubstr("INVALID_ARGUMENT"));
+  EXPECT_EQ(server.out, "");
+}
+
+TEST_F(AiboctlTest, WhyPrintsTheExplanation) {
+  Result r = Ctl(With({"-o", "json", "why", "--state", "Pink_Ball=1,Distance=400"}));
+  ASSERT_EQ(r.code, 0) << r.err;
+  json j = json::parse(r.out);
+  EXPECT_TRUE(j["explanation"].is_string());
+  Result text = Ctl(With({"why", "--state", "Pink_Ball=1,Distance=400"}));
+  ASSERT_EQ(text.code, 0) << text.err;
+  EXPECT_EQ(text.out,
+            j["explanation"].get<std::string>() +
+                (j["explanation"].get<std::string>().ends_with('\n') ? "" : "\n"));
+}
+
+TEST_F(AiboctlTest, RewardsList) {
+  Result r = Ctl(With({"-o", "json", "rewards", "list"}));
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_EQ(json::parse(r.out), json({{"entries", json::array()}}));
+  Result text = Ctl(With({"rewards", "list"}));
+  EXPECT_EQ(text.code, 0);
+  EXPECT_EQ(text.out, "");
+  EXPECT_THAT(text.err, HasSubstr("no reward states"));
+  Result del = Ctl(With({"rewards", "delete", "12345"}));
+  EXPECT_EQ(del.code, 1);
+  EXPECT_THAT(del.err, HasSubstr("12345"));
+}
+
+TEST_F(AiboctlTest, ParamsGetAndSet) {
+  Result get = Ctl(With({"-o", "json", "params", "get"}));
+  ASSERT_EQ(get.code, 0) << get.err;
+  json j = json::parse(get.out);
+  EXPECT_DOUBLE_EQ(j["alpha"].get<double>(), 0.3);
+  EXPECT_EQ(j["memory_length"], 1);
+  EXPECT_EQ(j["sensors"].size(), 2u);
+  // With an experience store aibod refuses live changes and says why.
+  Result set = Ctl(With({"params", "set", "--alpha", "0.25"}));
+  EXPECT_EQ(set.code, 1);
+  EXPECT_THAT(set.err, HasSubstr("FAILED_PRECONDITION"));
+  EXPECT_EQ(set.out, "");
+  Result nothing = Ctl(With({"params", "set"}));
+  EXPECT_EQ(nothing.code, 2);
+  EXPECT_THAT(nothing.err, HasSubstr("--alpha"));
+}
+
+TEST_F(AiboctlTest, Snapshot) {
+  Result r = Ctl(With({"-o", "json", "snapshot"}));
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_TRUE(json::parse(r.out)["snapshot_id"].is_number());
+}
+
+// Whatever this aibod implements: an UNIMPLEMENTED answer is exit 1 with the
+// server's own message; an implemented one is exit 0.
+TEST_F(AiboctlTest, UnimplementedRpcsExitOneWithTheServersMessage) {
+  auto policy = aibo::v1::Policy::NewStub(daemon_.channel());
+  grpc::ClientContext ctx;
+  aibo::v1::ListEpisodesReply reply;
+  grpc::Status direct =
+      policy->ListEpisodes(&ctx, aibo::v1::ListEpisodesRequest(), &reply);
+  Result episodes = Ctl(With({"episodes", "list"}));
+  if (direct.error_code() == grpc::StatusCode::UNIMPLEMENTED) {
+    EXPECT_EQ(episodes.code, 1);
+    EXPECT_THAT(episodes.err, HasSubstr("UNIMPLEMENTED"));
+    EXPECT_THAT(episodes.err, HasSubstr(direct.error_message()));
+    EXPECT_EQ(episodes.out, "");
+  } else {
+    EXPECT_EQ(episodes.code, direct.ok() ? 0 : 1) << episodes.err;
+  }
+
+  auto control = aibo::v1::Control::NewStub(daemon_.channel());
+  grpc::ClientContext cctx;
+  aibo::v1::CancelDreamingReply creply;
+  grpc::Status cancel =
+      control->CancelDreaming(&cctx, aibo::v1::CancelDreamingRequest(), &creply);
+  if (cancel.error_code() == grpc::StatusCode::UNIMPLEMENTED) {
+    Result r = Ctl(With({"dream", "cancel"}));
+    EXPECT_EQ(r.code, 1);
+    EXPECT_THAT(r.err, HasSubstr(cancel.error_message()));
+  }
+
+  grpc::ClientContext ectx;
+  aibo::v1::ExportRequest ereq;
+  ereq.set_format("jsonl");
+  auto reader = control->Export(&ectx, ereq);
+  aibo::v1::ExportChunk chunk;
+  while (reader->Read(&chunk)) {
+  }
+  grpc::Status exported = reader->Finish();
+  Result ex = Ctl(With({"export", "--format", "jsonl"}));
+  if (exported.error_code() == grpc::StatusCode::UNIMPLEMENTED) {
+    EXPECT_EQ(ex.code, 1);
+    EXPECT_THAT(ex.err, HasSubstr(exported.error_message()));
+    EXPECT_EQ(ex.out, "");
+  } else {
+    EXPECT_EQ(ex.code, exported.ok() ? 0 : 1) << ex.err;
+  }
+}
+
+TEST(AiboctlNoServerTest, NamesTheAddressAndDeadline) {
+  Result r = Ctl({"--addr", kNoServer, "--timeout", "2", "status"});
+  EXPECT_EQ(r.code, 1);
+  EXPECT_THAT(r.err, HasSubstr(kNoServer));
+  EXPECT_THAT(r.err, HasSubstr("2 s deadline"));
+  EXPECT_THAT(r.err, HasSubstr("--addr"));
+  EXPECT_EQ(r.out, "");
+  Result stream = Ctl({"--addr", kNoServer, "--timeout", "1", "watch"});
+  EXPECT_EQ(stream.code, 1);
+  EXPECT_THAT(stream.err, HasSubstr(kNoServer));
+  // AIBO_ADDR is the fallback for --addr.
+  Result env = Ctl({"--timeout", "1", "mode", "get"}, {{"AIBO_ADDR", kNoServer}});
+  EXPECT_EQ(env.code, 1);
+  EXPECT_THAT(env.err, HasSubstr(kNoServer));
+}
+
+TEST(AiboctlUsageTest, UsageErrorsExitTwo) {
+  for (const std::vector<std::string>& args :
+       std::vector<std::vector<std::string>>{{},
+                                             {"frobnicate"},
+                                             {"--timeout", "-1", "status"},
+                                             {"--timeout", "soon", "status"},
+                                             {"-o", "yaml", "status"},
+                                             {"episodes", "show"},
+                                             {"episodes", "show", "seven"},
+                                             {"mode"},
+                                             {"export", "--format", "xml"},
+                                             {"status", "--no-such-flag"}}) {
+    Result r = Ctl(args);
+    EXPECT_EQ(r.code, 2) << ::testing::PrintToString(args);
+    EXPECT_NE(r.err, "") << ::testing::PrintToString(args);
+    EXPECT_EQ(r.out, "") << ::testing::PrintToString(args);
+  }
+  Result missing = Ctl({"--token-file", "/nonexistent/aiboctl-token", "status"});
+  EXPECT_EQ(missing.code, 2);
+  EXPECT_THAT(missing.err, HasSubstr("--token-file"));
+  Result help = Ctl({"--help"});
+  EXPECT_EQ(help.code, 0);
+  EXPECT_THAT(help.out, HasSubstr("status"));
+  EXPECT_EQ(help.err, "");
+}
+
+class AiboctlTokenTest : public ::testing::Test {
+ protected:
+  AiboctlTokenTest()
+      : server_tokens_(dir_.Write("tokens",
+                                  "viewer view-token-0123456789abcdef\n"
+                                  "operator op-token-0123456789abcdef\n")),
+        daemon_(WithTokens(server_tokens_)) {}
+  static DaemonOptions WithTokens(const std::string& path) {
+    DaemonOptions o;
+    o.extra_args = {"--token-file", path};
+    return o;
+  }
+  TempDir dir_;
+  std::string server_tokens_;
+  Daemon daemon_;
+};
+
+TEST_F(AiboctlTokenTest, WrongTokenSaysWhatToDo) {
+  ASSERT_TRUE(daemon_.ok());
+  const std::string wrong = dir_.Write("wrong", "wrong-token-0123456789abcdef\n");
+  Result r = Ctl({"--addr", daemon_.address(), "--token-file", wrong, "status"});
+  EXPECT_EQ(r.code, 1);
+  EXPECT_THAT(r.err, HasSubstr("UNAUTHENTICATED"));
+  EXPECT_THAT(r.err, HasSubstr("--token-file"));
+  Result none = Ctl({"--addr", daemon_.address(), "status"});
+  EXPECT_EQ(none.code, 1);
+  EXPECT_THAT(none.err, HasSubstr("AIBO_TOKEN_FILE"));
+}
+
+TEST_F(AiboctlTokenTest, RolesAndEnvFallback) {
+  ASSERT_TRUE(daemon_.ok());
+  const std::string viewer =
+      dir_.Write("viewer", "# mine\nview-token-0123456789abcdef\n");
+  const std::string op = dir_.Write("op", "operator op-token-0123456789abcdef\n");
+  Result get = Ctl({"mode", "get"},
+                   {{"AIBO_ADDR", daemon_.address()}, {"AIBO_TOKEN_FILE", viewer}});
+  EXPECT_EQ(get.code, 0) << get.err;
+  Result denied =
+      Ctl({"--addr", daemon_.address(), "--token-file", viewer, "mode", "set", "teach"});
+  EXPECT_EQ(denied.code, 1);
+  EXPECT_THAT(denied.err, HasSubstr("PERMISSION_DENIED"));
+  EXPECT_THAT(denied.err, HasSubstr("operator"));
+  Result allowed = Ctl({"--addr", daemon_.address(), "mode", "set", "teach"},
+                       {{"AIBO_TOKEN_FILE", op}});
+  EXPECT_EQ(allowed.code, 0) << allowed.err;
+}
+
+TEST_F(AiboctlTest, WatchTailsEvents) {
+  std::atomic<bool> done{false};
+  Result r;
+  std::thread watcher([&] {
+    r = Ctl(With({"-o", "json", "watch", "--count", "1", "--for", "30"}));
+    done = true;
+  });
+  // The subscription starts at some point; keep causing events until it has one.
+  const std::vector<std::string> modes = {"teach", "idle"};
+  for (int i = 0; !done && i < 600; ++i) {
+    Ctl(With({"mode", "set", modes[i % 2]}));
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  }
+  watcher.join();
+  ASSERT_EQ(r.code, 0) << r.err;
+  json j = json::parse(r.out);
+  EXPECT_TRUE(j.contains("mode")) << r.out;
+}
+
+TEST_F(AiboctlTest, BinarySeparatesStdoutStderrAndExitCodes) {
+  TempDir dir;
+  Result ok =
+      RunBinary({"--addr", daemon_.address(), "-o", "json", "status"}, dir.path());
+  EXPECT_EQ(ok.code, 0) << ok.err;
+  EXPECT_TRUE(json::parse(ok.out).contains("mode"));
+  EXPECT_EQ(ok.err, "");
+
+  Result usage = RunBinary({"mode", "set", "flying"}, dir.path());
+  EXPECT_EQ(usage.code, 2);
+  EXPECT_EQ(usage.out, "");
+  EXPECT_THAT(usage.err, HasSubstr("flying"));
+
+  Result down = RunBinary({"--addr", kNoServer, "--timeout", "1", "status"}, dir.path());
+  EXPECT_EQ(down.code, 1);
+  EXPECT_EQ(down.out, "");
+  EXPECT_THAT(down.err, HasSubstr(kNoServer));
+
+  Result completion = RunBinary({"completion", "bash"}, dir.path());
+  EXPECT_EQ(completion.code, 0);
+  EXPECT_THAT(completion.out, HasSubstr("complete -F _aiboctl aiboctl"));
+  EXPECT_EQ(completion.out, BashCompletion());
+}
+
+TEST(AiboctlCompletionTest, CoversSubcommandsAndIsCommitted) {
+  const std::string script = BashCompletion();
+  EXPECT_THAT(script,
+              HasSubstr("\"mode set\") words=\"idle teach online combined offline"));
+  EXPECT_THAT(script, HasSubstr("\"dream\") words=\"start cancel watch"));
+  EXPECT_THAT(script, HasSubstr("--token-file"));
+  EXPECT_EQ(ReadFile(std::string(AIBO_SOURCE_DIR) + "/deploy/aiboctl.bash-completion"),
+            script)
+      << "regenerate: aiboctl completion bash > deploy/aiboctl.bash-completion";
+}
+
+}  // namespace
+}  // namespace aibo::aiboctl
