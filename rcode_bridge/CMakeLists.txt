@@ -62,3 +62,18 @@ if(AIBO_BUILD_BENCH)
                                           benchmark::benchmark spdlog::spdlog)
   target_compile_options(sim_bench PRIVATE ${AIBO_WARNINGS})
 endif()
+
+# The bridge proper: RobotClient + ActionMap on one side, aibod's RobotLink
+# (gRPC client) on the other, and its executable.
+find_package(gRPC CONFIG REQUIRED)
+add_library(aibo_bridge_link bridge.cc)
+target_include_directories(aibo_bridge_link PUBLIC ${AIBO_RCODE_ROOT})
+target_link_libraries(aibo_bridge_link
+  PUBLIC aibo_bridge aibo_common aibo_proto
+  PRIVATE gRPC::grpc++ spdlog::spdlog Threads::Threads)
+target_compile_options(aibo_bridge_link PRIVATE ${AIBO_WARNINGS})
+
+add_executable(rcode-bridge bridge_main.cc)
+target_link_libraries(rcode-bridge
+  PRIVATE aibo_bridge_link CLI11::CLI11 spdlog::spdlog Threads::Threads)
+target_compile_options(rcode-bridge PRIVATE ${AIBO_WARNINGS})

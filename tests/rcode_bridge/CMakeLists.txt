@@ -1,4 +1,5 @@
 find_package(Boost 1.74 REQUIRED)
+find_package(gRPC CONFIG REQUIRED)
 aibo_add_test_binary(rcode_bridge_test
   SOURCES
     rcode_reader_test.cc
@@ -12,7 +13,9 @@ aibo_add_test_binary(rcode_bridge_test
     action_map_test.cc
     backoff_test.cc
     sim_world_service_test.cc
-  LIBS aibo_rcode aibo_sim aibo_sim_grpc aibo_proto aibo_bridge Boost::headers Threads::Threads)
+    bridge_test.cc
+  LIBS aibo_rcode aibo_sim aibo_sim_grpc aibo_proto aibo_bridge aibo_bridge_link gRPC::grpc++
+       Boost::headers Threads::Threads)
 target_compile_definitions(rcode_bridge_test PRIVATE AIBO_SIM_BIN="$<TARGET_FILE:aibo-sim>")
 add_dependencies(rcode_bridge_test aibo-sim)
 target_compile_definitions(rcode_bridge_test PRIVATE

@@ -1,0 +1,126 @@
+// rcode-bridge: the robot's side of aibod. Speaks R-CODE to a robot (a real
+// ERS-210 or aibo-sim) and RobotLink to aibod; see bridge.h. Logs go to
+// stderr; --dry-run prints the R-CODE it would send to stdout instead of
+// connecting to a robot. SIGINT/SIGTERM stop it with exit code 0.
+#include <signal.h>
+#include <spdlog/sinks/stdout_color_sinks.h>
+#include <spdlog/spdlog.h>
+
+#include <CLI/CLI.hpp>
+#include <charconv>
+#include <cstdio>
+#include <fstream>
+#include <iostream>
+#include <string>
+#include <thread>
+
+#include "rcode_bridge/action_map.h"
+#include "rcode_bridge/bridge.h"
+
+namespace {
+
+int Fail(const std::string& what) {
+  std::fprintf(stderr, "rcode-bridge: %s\n", what.c_str());
+  return 2;
+}
+
+// "host:port" -> host, port; false when malformed.
+bool SplitHostPort(const std::string& s, std::string* host, uint16_t* port) {
+  const size_t colon = s.rfind(':');
+  if (colon == std::string::npos || colon == 0) return false;
+  unsigned value = 0;
+  const char* begin = s.data() + colon + 1;
+  const char* end = s.data() + s.size();
+  auto [p, ec] = std::from_chars(begin, end, value);
+  if (ec != std::errc() || p != end || value > 65535) return false;
+  *host = s.substr(0, colon);
+  *port = static_cast<uint16_t>(value);
+  return true;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"rcode-bridge: R-CODE robot <-> aibod RobotLink"};
+  std::string robot = "127.0.0.1:21002", aibod = "127.0.0.1:50051", token_file;
+  std::string actions = "deploy/actions-ers210.toml";
+  double frame_rate = 10.0;
+  int action_timeout_ms = 10000;
+  bool dry_run = false, verbose = false;
+  app.add_option("--robot", robot, "the robot's R-CODE address HOST:PORT")
+      ->capture_default_str();
+  app.add_option("--aibod", aibod, "aibod's gRPC address HOST:PORT")
+      ->capture_default_str();
+  app.add_option("--token-file", token_file, "file holding the robot-role bearer token");
+  app.add_option("--actions", actions, "the action map (TOML)")->capture_default_str();
+  app.add_option("--frame-rate", frame_rate, "idle sensor frames per second")
+      ->capture_default_str()
+      ->check(CLI::PositiveNumber);
+  app.add_option("--action-timeout", action_timeout_ms,
+                 "upper bound for one action, ms (aibod's shorter timeout wins)")
+      ->capture_default_str()
+      ->check(CLI::PositiveNumber);
+  app.add_flag("--dry-run", dry_run, "print the R-CODE instead of connecting to a robot");
+  app.add_flag("-v,--verbose", verbose, "debug logging");
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e);
+  }
+
+  auto logger = spdlog::stderr_color_mt("rcode-bridge");
+  spdlog::set_default_logger(logger);
+  spdlog::set_level(verbose ? spdlog::level::debug : spdlog::level::info);
+
+  aibo::rcode::BridgeOptions options;
+  if (!SplitHostPort(robot, &options.robot.host, &options.robot.port)) {
+    return Fail("--robot: expected HOST:PORT, got '" + robot + "'");
+  }
+  std::string aibod_host;
+  uint16_t aibod_port = 0;
+  if (!SplitHostPort(aibod, &aibod_host, &aibod_port)) {
+    return Fail("--aibod: expected HOST:PORT, got '" + aibod + "'");
+  }
+  options.aibod_address = aibod;
+  if (!token_file.empty()) {
+    std::ifstream in(token_file);
+    if (!in) return Fail("--token-file: cannot read " + token_file);
+    std::getline(in, options.token);
+    while (!options.token.empty() &&
+           std::isspace(static_cast<unsigned char>(options.token.back())))
+      options.token.pop_back();
+  }
+  options.frame_rate = frame_rate;
+  options.action_timeout = std::chrono::milliseconds(action_timeout_ms);
+  options.dry_run = dry_run;
+  options.dry_run_out = &std::cout;
+
+  aibo::StatusOr<aibo::rcode::ActionMap> map = aibo::rcode::LoadActionMap(actions);
+  if (!map.ok()) return Fail(map.status().ToString());
+  auto bridge = aibo::rcode::Bridge::Create(std::move(options), std::move(*map));
+  if (!bridge.ok()) return Fail(bridge.status().ToString());
+
+  // Block the stop signals before any thread starts, so only sigwait sees them.
+  sigset_t stop_signals;
+  sigemptyset(&stop_signals);
+  sigaddset(&stop_signals, SIGINT);
+  sigaddset(&stop_signals, SIGTERM);
+  pthread_sigmask(SIG_BLOCK, &stop_signals, nullptr);
+  aibo::rcode::Bridge* b = bridge->get();
+  std::thread watcher([&stop_signals, b] {
+    int sig = 0;
+    sigwait(&stop_signals, &sig);
+    spdlog::info("signal {}: stopping", sig);
+    b->Shutdown();
+  });
+
+  spdlog::info("robot {}{}, aibod {}, {} frames/s", robot, dry_run ? " (dry run)" : "",
+               aibod, frame_rate);
+  const aibo::Status s = b->Run();
+  watcher.join();
+  const aibo::rcode::BridgeStats st = b->stats();
+  spdlog::info("stopped: {} frames, {} actions done, {} failed, robot lost {} times",
+               st.frames_sent, st.actions_done, st.actions_failed, st.robot_lost);
+  if (!s.ok()) return Fail(s.ToString());
+  return 0;
+}
