@@ -164,7 +164,38 @@ void Brain::DetachRobot(RobotChannel* channel) {
   PublishLink();
 }
 
-void Brain::Interrupt(const std::string& why) {
+DriverAck Brain::OnCommit(Committed then) {
+  auto strand = strand_;
+  return [this, strand, then = std::move(then)](const Status& s) {
+    boost::asio::post(strand, [this, then, s] {
+      if (!s.ok()) {
+        Fault("store_error",
+              "the experience store could not keep an event: " + s.message(), 0);
+      }
+      if (then) then(s);
+    });
+  };
+}
+
+DriverAck Brain::TeleopReply(std::shared_ptr<aibo::v1::TeleopUpdate> update,
+                             uint64_t seq) {
+  const uint64_t generation = teleop_generation_;
+  return OnCommit([this, update = std::move(update), seq, generation](const Status& s) {
+    if (teleop_ == nullptr || generation != teleop_generation_) return;
+    if (s.ok()) {
+      if (update->kind_case() != aibo::v1::TeleopUpdate::KIND_NOT_SET)
+        teleop_->Send(*update);
+      return;
+    }
+    aibo::v1::TeleopUpdate u;
+    u.set_seq(seq);
+    u.mutable_rejected()->set_code(static_cast<int>(s.code()));
+    u.mutable_rejected()->set_message("not recorded: " + s.message());
+    teleop_->Send(u);
+  });
+}
+
+void Brain::Interrupt(const std::string& why, Committed committed) {
   action_timer_.cancel();
   const bool had_action = in_flight_ != 0 || driver_->learner().action_pending();
   if (in_flight_ != 0 && robot_ != nullptr) {
@@ -173,9 +204,13 @@ void Brain::Interrupt(const std::string& why) {
     robot_->Send(stop);
   }
   in_flight_ = 0;
+  Status s;
   if (had_action) {
-    driver_->Interrupt();
+    s = driver_->Interrupt(OnCommit(committed));
+    if (s.ok()) return;
+    Fault("interrupt_not_recorded", s.message(), 0);
   }
+  if (committed) boost::asio::post(strand_, [committed, s] { committed(s); });
 }
 
 void Brain::OnBridgeMessage(RobotChannel* channel, const aibo::v1::BridgeMessage& m) {
@@ -191,9 +226,9 @@ void Brain::OnBridgeMessage(RobotChannel* channel, const aibo::v1::BridgeMessage
       if (!options_.touch_feedback) break;
       const auto sensor = m.touch().sensor();
       if (sensor == aibo::v1::TouchEvent::SENSOR_HEAD && TakesFeedback(mode_)) {
-        (void)Feedback(true, "head pat");
+        (void)Feedback(true, "head pat", 0);
       } else if (sensor == aibo::v1::TouchEvent::SENSOR_BACK && TakesFeedback(mode_)) {
-        (void)Feedback(false, "back press");
+        (void)Feedback(false, "back press", 0);
       }
       break;
     }
@@ -203,9 +238,9 @@ void Brain::OnBridgeMessage(RobotChannel* channel, const aibo::v1::BridgeMessage
         return std::find(v.begin(), v.end(), id) != v.end();
       };
       if (TakesFeedback(mode_) && has(options_.praise_voice_ids)) {
-        (void)Feedback(true, "voice " + std::to_string(id));
+        (void)Feedback(true, "voice " + std::to_string(id), 0);
       } else if (TakesFeedback(mode_) && has(options_.scold_voice_ids)) {
-        (void)Feedback(false, "voice " + std::to_string(id));
+        (void)Feedback(false, "voice " + std::to_string(id), 0);
       }
       break;
     }
@@ -237,8 +272,10 @@ void Brain::OnFrame(const aibo::v1::BridgeMessage& m) {
       ValuesFrom(driver_->learner().state_space(), frame.values(), "frame.values", &raw_);
   if (s.ok() && in_flight_ != 0)
     return;  // mid-action: its result comes after it finishes
+  // What the teleop client hears of this step, once its record commits.
+  auto update = std::make_shared<aibo::v1::TeleopUpdate>();
   StatusOr<learning::StepResult> r =
-      s.ok() ? driver_->learner().Observe(std::span<const double>(raw_))
+      s.ok() ? driver_->Observe(std::span<const double>(raw_), TeleopReply(update, 0))
              : StatusOr<learning::StepResult>(s);
   if (!r.ok()) {
     options_.metrics->rejected_frames.fetch_add(1);
@@ -283,9 +320,8 @@ void Brain::OnFrame(const aibo::v1::BridgeMessage& m) {
       rw->set_cause("transition");
       Publish(std::move(e));
     }
-    if (teleop_ != nullptr) {
-      aibo::v1::TeleopUpdate u;
-      auto* t = u.mutable_step();
+    {
+      auto* t = update->mutable_step();
       t->set_episode(step.episode);
       t->set_step(step.step);
       t->set_state(step.state);
@@ -293,7 +329,6 @@ void Brain::OnFrame(const aibo::v1::BridgeMessage& m) {
       t->set_reward_kind(ToProto(step.reward.kind));
       t->set_reward(step.reward.value);
       t->set_episode_ended(step.episode_ended);
-      teleop_->Send(u);
     }
     if (step.episode_ended) {
       if (step.outcome == Outcome::kSuccess)
@@ -319,7 +354,9 @@ void Brain::OnFinished(uint64_t command_id, bool ok, const std::string& error) {
   if (!ok) {
     Fault("action_failed",
           error.empty() ? "the robot could not perform the action" : error, command_id);
-    driver_->Interrupt();
+    if (Status s = driver_->Interrupt(OnCommit({})); !s.ok()) {
+      Fault("interrupt_not_recorded", s.message(), command_id);
+    }
   }
 }
 
@@ -331,20 +368,33 @@ void Brain::NextAction() {
   if (queued_command_.has_value() && TakesCommands(mode_)) {
     const ActionId a = *queued_command_;
     queued_command_.reset();
-    (void)SendAction(a, ActionSource::kPerson, {});
+    if (Status s = PersonAction(a, queued_seq_); !s.ok() && teleop_ != nullptr) {
+      aibo::v1::TeleopUpdate u;
+      u.set_seq(queued_seq_);
+      u.mutable_rejected()->set_code(static_cast<int>(s.code()));
+      u.mutable_rejected()->set_message(s.message());
+      teleop_->Send(u);
+    }
     return;
   }
   queued_command_.reset();
   if (!PolicyActs(mode_)) return;
-  if (!driver_->ChooseInto(&choice_).ok()) return;
-  SendAction(choice_.action, ActionSource::kPolicy, choice_.probabilities).ok();
+  auto update = std::make_shared<aibo::v1::TeleopUpdate>();
+  if (!driver_->ChooseInto(&choice_, TeleopReply(update, 0)).ok()) return;
+  Dispatch(choice_.action, ActionSource::kPolicy, choice_.probabilities, 0, update.get());
 }
 
-Status Brain::SendAction(ActionId action, ActionSource source,
-                         std::span<const float> probabilities) {
-  if (source != ActionSource::kPolicy) {
-    AIBO_RETURN_IF_ERROR(driver_->Act(action, source));
-  }
+Status Brain::PersonAction(ActionId action, uint64_t seq) {
+  auto update = std::make_shared<aibo::v1::TeleopUpdate>();
+  AIBO_RETURN_IF_ERROR(
+      driver_->Act(action, ActionSource::kPerson, TeleopReply(update, seq)));
+  Dispatch(action, ActionSource::kPerson, {}, seq, update.get());
+  return Status::Ok();
+}
+
+void Brain::Dispatch(ActionId action, ActionSource source,
+                     std::span<const float> probabilities, uint64_t seq,
+                     aibo::v1::TeleopUpdate* update) {
   const uint64_t id = next_command_id_++;
   in_flight_ = id;
   in_flight_source_ = source;
@@ -380,18 +430,15 @@ Status Brain::SendAction(ActionId action, ActionSource source,
   for (float p : probabilities) chosen->add_probabilities(p);
   chosen->set_state(driver_->learner().current_state());
   Publish(std::move(e));
-  if (teleop_ != nullptr) {
-    aibo::v1::TeleopUpdate u;
-    SetAction(action, u.mutable_action()->mutable_action());
-    u.mutable_action()->set_source(ToProto(source));
-    u.mutable_action()->set_command_id(id);
-    teleop_->Send(u);
-  }
-  return Status::Ok();
+  update->set_seq(seq);
+  SetAction(action, update->mutable_action()->mutable_action());
+  update->mutable_action()->set_source(ToProto(source));
+  update->mutable_action()->set_command_id(id);
 }
 
 StatusOr<learning::FeedbackResult> Brain::Feedback(bool positive,
-                                                   const std::string& cause) {
+                                                   const std::string& cause,
+                                                   uint64_t seq) {
   if (!TakesFeedback(mode_)) {
     return FailedPreconditionError("mode " + std::string(ModeName(mode_)) +
                                    " does not take " +
@@ -401,7 +448,9 @@ StatusOr<learning::FeedbackResult> Brain::Feedback(bool positive,
   action_timer_.cancel();
   in_flight_ = 0;
   queued_command_.reset();
-  StatusOr<learning::FeedbackResult> r = driver_->Feedback(positive);
+  auto update = std::make_shared<aibo::v1::TeleopUpdate>();
+  StatusOr<learning::FeedbackResult> r =
+      driver_->Feedback(positive, TeleopReply(update, seq));
   if (!r.ok()) return r;
   (positive ? options_.metrics->rewards_positive : options_.metrics->rewards_negative)
       .fetch_add(1);
@@ -424,22 +473,32 @@ StatusOr<learning::FeedbackResult> Brain::Feedback(bool positive,
                                                   : aibo::v1::OUTCOME_FAILURE);
     Publish(std::move(e));
   }
-  if (teleop_ != nullptr) {
-    aibo::v1::TeleopUpdate u;
-    u.mutable_feedback()->set_episode(r->episode);
-    u.mutable_feedback()->set_state(r->state);
-    u.mutable_feedback()->set_reward_entry(r->reward_entry);
-    u.mutable_feedback()->set_verdict(ToProto(r->reward.kind));
-    teleop_->Send(u);
-  }
+  update->set_seq(seq);
+  update->mutable_feedback()->set_episode(r->episode);
+  update->mutable_feedback()->set_state(r->state);
+  update->mutable_feedback()->set_reward_entry(r->reward_entry);
+  update->mutable_feedback()->set_verdict(ToProto(r->reward.kind));
   return r;
 }
 
-void Brain::EndEpisode(Outcome outcome) {
+void Brain::EndEpisode(Outcome outcome, uint64_t seq) {
   Interrupt("episode ended");
   const uint64_t episode = driver_->learner().episode();
   const uint32_t steps = driver_->learner().step();
-  driver_->EndEpisode(outcome);
+  // Nothing to send on success; a failure is rejected once known.
+  Status s = driver_->EndEpisode(
+      outcome, TeleopReply(std::make_shared<aibo::v1::TeleopUpdate>(), seq));
+  if (!s.ok()) {
+    Fault("episode_end_not_recorded", s.message(), 0);
+    if (teleop_ != nullptr) {
+      aibo::v1::TeleopUpdate u;
+      u.set_seq(seq);
+      u.mutable_rejected()->set_code(static_cast<int>(s.code()));
+      u.mutable_rejected()->set_message(s.message());
+      teleop_->Send(u);
+    }
+    return;
+  }
   if (outcome == Outcome::kAborted) options_.metrics->episodes_aborted.fetch_add(1);
   aibo::v1::Event e;
   e.mutable_episode_end()->set_episode(episode);
@@ -453,6 +512,7 @@ Status Brain::AttachTeleop(TeleopChannel* channel) {
     return FailedPreconditionError("teleop lease is held by " + teleop_->peer());
   }
   teleop_ = channel;
+  ++teleop_generation_;
   ArmLease();
   aibo::v1::TeleopUpdate u;
   u.mutable_accepted()->set_lease_timeout_ms(options_.lease_timeout.count());
@@ -463,6 +523,7 @@ Status Brain::AttachTeleop(TeleopChannel* channel) {
 void Brain::DetachTeleop(TeleopChannel* channel) {
   if (teleop_ != channel) return;
   teleop_ = nullptr;
+  ++teleop_generation_;
   ++lease_generation_;
   lease_timer_.cancel();
   // A person who lets go of the controls must not leave their command running.
@@ -485,6 +546,7 @@ void Brain::OnLeaseExpired() {
   if (teleop_ == nullptr) return;
   TeleopChannel* holder = teleop_;
   teleop_ = nullptr;
+  ++teleop_generation_;
   queued_command_.reset();
   Interrupt("teleop lease expired");
   const std::string why = "teleop lease expired after " +
@@ -526,22 +588,22 @@ void Brain::OnTeleopRequest(TeleopChannel* channel,
         SetAction(*a, u.mutable_queued()->mutable_action());
         channel->Send(u);
       } else {
-        s = SendAction(*a, ActionSource::kPerson, {});
+        s = PersonAction(*a, request.seq());
       }
       break;
     }
     case aibo::v1::TeleopRequest::kPraise:
-      s = Feedback(true, "teleop").status();
+      s = Feedback(true, "teleop", request.seq()).status();
       break;
     case aibo::v1::TeleopRequest::kScold:
-      s = Feedback(false, "teleop").status();
+      s = Feedback(false, "teleop", request.seq()).status();
       break;
     case aibo::v1::TeleopRequest::kEpisodeDone:
       if (!TakesFeedback(mode_)) {
         s = FailedPreconditionError("episode_done: mode " + std::string(ModeName(mode_)) +
                                     " has no running episode");
       } else {
-        EndEpisode(Outcome::kAborted);
+        EndEpisode(Outcome::kAborted, request.seq());
       }
       break;
     case aibo::v1::TeleopRequest::kHeartbeat:
@@ -561,14 +623,18 @@ void Brain::OnTeleopRequest(TeleopChannel* channel,
   }
 }
 
-StatusOr<Mode> Brain::SetMode(std::string_view name) {
+StatusOr<Mode> Brain::SetMode(std::string_view name, Committed committed) {
   AIBO_ASSIGN_OR_RETURN(Mode to, ModeFromName(name));
   AIBO_RETURN_IF_ERROR(CheckModeTransition(mode_, to, robot_ != nullptr, false));
   const Mode from = mode_;
-  if (from == to) return from;
   if (to == Mode::kIdle || to == Mode::kOffline) {
-    Interrupt(std::string("mode ") + std::string(ModeName(to)));
+    if (from != to)
+      Interrupt(std::string("mode ") + std::string(ModeName(to)), committed);
   }
+  if (committed && (from == to || !(to == Mode::kIdle || to == Mode::kOffline))) {
+    boost::asio::post(strand_, [committed] { committed(Status::Ok()); });
+  }
+  if (from == to) return from;
   if (!TakesCommands(to)) queued_command_.reset();
   mode_ = to;
   driver_->SetMode(ModeName(to));
@@ -713,10 +779,22 @@ void Brain::ListRewardEntries(aibo::v1::ListRewardEntriesReply* reply) const {
   }
 }
 
-Status Brain::DeleteRewardEntry(uint64_t id) {
-  Status s = driver_->RemoveRewardEntry(id);
+Status Brain::DeleteRewardEntry(uint64_t id, Committed committed) {
+  Status s = driver_->RemoveRewardEntry(id, OnCommit(std::move(committed)));
   if (!s.ok()) return Status(s.code(), "id: " + s.message());
   return Status::Ok();
+}
+
+StatusOr<std::vector<StoredEpisode>> Brain::Episodes() const {
+  return driver_->Episodes();
+}
+
+Status Brain::DeleteEpisode(uint64_t id) {
+  Status s = driver_->DeleteEpisode(id);
+  if (s.ok()) return s;
+  const std::string name = "episode " + std::to_string(id);
+  if (s.message().find(name) != std::string::npos) return s;
+  return Status(s.code(), "deleting " + name + ": " + s.message());
 }
 
 StatusOr<uint64_t> Brain::Snapshot() { return driver_->Snapshot(); }

@@ -11,6 +11,20 @@
 // does not finish within action_timeout is a fault: it is reported, the robot
 // stopped, and the learner interrupted so nothing is learnt across it. A lost
 // or dropped robot link interrupts likewise.
+//
+// Acknowledgement after commit (DESIGN.md, "the log is the truth"): whatever
+// tells a person or a client that something was learnt or changed - the teleop
+// updates for an action taken, a step, feedback, a rejection of an event the
+// store could not keep, and the replies to mode changes, reward and episode
+// deletions - goes out only once the driver's acknowledgement for its record
+// arrives (posted back to the strand from the store's writer thread). A failed
+// append answers with the store's error and leaves Status.store_health showing
+// it. The robot's commands do not wait: the next action (the policy's or a
+// person's) and stops are sent at once, so the robot loop never waits for an
+// fsync. That command is not an acknowledgement to a person; if aibod dies
+// before the record commits, the robot did something the log does not show, and
+// recovery starts the next episode from a fresh frame - nothing acknowledged is
+// lost, and nothing is learnt across the gap.
 #ifndef AIBO_SERVER_BRAIN_H_
 #define AIBO_SERVER_BRAIN_H_
 
@@ -20,6 +34,7 @@
 #include <boost/asio/strand.hpp>
 #include <chrono>
 #include <cstdint>
+#include <functional>
 #include <memory>
 #include <optional>
 #include <string>
@@ -111,9 +126,15 @@ class Brain {
   void DetachTeleop(TeleopChannel* channel);
   void OnTeleopRequest(TeleopChannel* channel, const aibo::v1::TeleopRequest& request);
 
+  // Runs later on the strand (never inside the call that takes it) with the
+  // commit result of the records a call made.
+  using Committed = std::function<void(const Status&)>;
+
   // Returns the previous mode. INVALID_ARGUMENT for an unknown name,
-  // FAILED_PRECONDITION with the reason for a refused transition.
-  StatusOr<Mode> SetMode(std::string_view name);
+  // FAILED_PRECONDITION with the reason for a refused transition. On success
+  // `committed` reports the commit of what the change recorded (an interrupted
+  // action), or OK when it recorded nothing.
+  StatusOr<Mode> SetMode(std::string_view name, Committed committed = {});
   Mode mode() const { return mode_; }
 
   void FillStatus(aibo::v1::StatusReply* reply) const;
@@ -124,8 +145,16 @@ class Brain {
   // INVALID_ARGUMENT naming the sensor for a bad query state.
   Status Query(const aibo::v1::PolicyQuery& query, aibo::v1::PolicyAnswer* answer);
   void ListRewardEntries(aibo::v1::ListRewardEntriesReply* reply) const;
-  // NOT_FOUND for an unknown id.
-  Status DeleteRewardEntry(uint64_t id);
+  // NOT_FOUND for an unknown id; on success `committed` reports the commit.
+  Status DeleteRewardEntry(uint64_t id, Committed committed = {});
+  // The stored episodes; FAILED_PRECONDITION without a store.
+  StatusOr<std::vector<StoredEpisode>> Episodes() const;
+  // Re-derives the learner without the episode (blocking; durable on return).
+  // NOT_FOUND, or FAILED_PRECONDITION for the episode in progress, naming it.
+  Status DeleteEpisode(uint64_t id);
+  // What writes the log for Control.Export; null without a store. The result
+  // may be used on any thread.
+  ExportFn Exporter() const { return driver_->Exporter(); }
   StatusOr<uint64_t> Snapshot();
   // Live-safe settings (SIGHUP).
   void SetTimeouts(std::chrono::milliseconds lease, std::chrono::milliseconds action);
@@ -144,12 +173,27 @@ class Brain {
   // Chooses (or takes the person's queued command) and sends it, if the mode
   // and the robot allow.
   void NextAction();
-  Status SendAction(learning::ActionId action, learning::ActionSource source,
-                    std::span<const float> probabilities);
+  // Records a person's command (answering request `seq` once committed) and
+  // sends it.
+  Status PersonAction(learning::ActionId action, uint64_t seq);
+  // Sends an action already recorded to the robot; fills `update` (sent to the
+  // teleop client once the record commits) with what was taken.
+  void Dispatch(learning::ActionId action, learning::ActionSource source,
+                std::span<const float> probabilities, uint64_t seq,
+                aibo::v1::TeleopUpdate* update);
   // Abandons the action in flight: stop the robot, no transition learnt.
-  void Interrupt(const std::string& why);
-  StatusOr<learning::FeedbackResult> Feedback(bool positive, const std::string& cause);
-  void EndEpisode(learning::Outcome outcome);
+  // `committed` (if set) gets the commit of the interrupt record, or OK when
+  // there was nothing to interrupt.
+  void Interrupt(const std::string& why, Committed committed = {});
+  StatusOr<learning::FeedbackResult> Feedback(bool positive, const std::string& cause,
+                                              uint64_t seq);
+  void EndEpisode(learning::Outcome outcome, uint64_t seq);
+  // The driver acknowledgement that runs `then` on the strand; a failure is
+  // also published as a store fault.
+  DriverAck OnCommit(Committed then);
+  // Sends `update` (when it has a kind) to the teleop client attached now, once
+  // committed; on failure the client gets a rejection of request `seq` instead.
+  DriverAck TeleopReply(std::shared_ptr<aibo::v1::TeleopUpdate> update, uint64_t seq);
   void ArmLease();
   void OnLeaseExpired();
   void Publish(aibo::v1::Event event);
@@ -169,6 +213,7 @@ class Brain {
   RobotChannel* robot_ = nullptr;
   bool robot_lost_ = false;
   TeleopChannel* teleop_ = nullptr;
+  uint64_t teleop_generation_ = 0;  // changes with every attach and detach
   boost::asio::steady_timer lease_timer_;
   uint64_t lease_generation_ = 0;
 

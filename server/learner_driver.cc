@@ -5,29 +5,55 @@
 namespace aibo::server {
 namespace {
 
+constexpr const char* kNoStore =
+    "episodes are kept by the experience store, and this aibod has none (set "
+    "state_dir in the config file)";
+
+// Nothing to wait for: a change is as durable as it gets once made.
+template <typename T>
+T Acked(T result, const DriverAck& done) {
+  if (result.ok() && done) done(Status::Ok());
+  return result;
+}
+
 class UnrecordedDriver final : public LearnerDriver {
  public:
   explicit UnrecordedDriver(std::unique_ptr<learning::Learner> learner)
       : learner_(std::move(learner)) {}
 
   learning::Learner& learner() override { return *learner_; }
-  StatusOr<learning::StepResult> Observe(std::span<const double> raw) override {
-    return learner_->Observe(raw);
+  StatusOr<learning::StepResult> Observe(std::span<const double> raw,
+                                         DriverAck done) override {
+    return Acked(learner_->Observe(raw), done);
   }
-  Status ChooseInto(learning::Choice* choice) override {
-    return learner_->ChooseInto(choice);
+  Status ChooseInto(learning::Choice* choice, DriverAck done) override {
+    return Acked(learner_->ChooseInto(choice), done);
   }
-  Status Act(learning::ActionId action, learning::ActionSource source) override {
-    return learner_->Act(action, source);
+  Status Act(learning::ActionId action, learning::ActionSource source,
+             DriverAck done) override {
+    return Acked(learner_->Act(action, source), done);
   }
-  StatusOr<learning::FeedbackResult> Feedback(bool positive) override {
-    return positive ? learner_->Praise() : learner_->Scold();
+  StatusOr<learning::FeedbackResult> Feedback(bool positive, DriverAck done) override {
+    return Acked(positive ? learner_->Praise() : learner_->Scold(), done);
   }
-  void EndEpisode(learning::Outcome outcome) override { learner_->EndEpisode(outcome); }
-  void Interrupt() override { learner_->Interrupt(); }
-  Status RemoveRewardEntry(uint64_t id) override {
-    return learner_->RemoveRewardEntry(id);
+  Status EndEpisode(learning::Outcome outcome, DriverAck done) override {
+    learner_->EndEpisode(outcome);
+    return Acked(Status::Ok(), done);
   }
+  Status Interrupt(DriverAck done) override {
+    learner_->Interrupt();
+    return Acked(Status::Ok(), done);
+  }
+  Status RemoveRewardEntry(uint64_t id, DriverAck done) override {
+    return Acked(learner_->RemoveRewardEntry(id), done);
+  }
+  StatusOr<std::vector<StoredEpisode>> Episodes() const override {
+    return FailedPreconditionError(kNoStore);
+  }
+  Status DeleteEpisode(uint64_t id) override {
+    return FailedPreconditionError("episode " + std::to_string(id) + ": " + kNoStore);
+  }
+  ExportFn Exporter() const override { return nullptr; }
   Status SetParams(const learning::LearnerConfig& next) override {
     auto* td = dynamic_cast<learning::TdLearner*>(learner_.get());
     if (td == nullptr) {
@@ -38,7 +64,8 @@ class UnrecordedDriver final : public LearnerDriver {
   }
   void SetMode(std::string_view) override {}
   StatusOr<uint64_t> Snapshot() override {
-    return FailedPreconditionError("no experience store is configured");
+    return FailedPreconditionError(
+        "no experience store is configured (set state_dir in the config file)");
   }
   Status Flush() override { return Status::Ok(); }
   std::string Health() const override { return "none"; }

@@ -3,20 +3,50 @@
 // experience store can log each one (the log is the truth); reads go straight
 // to learner().
 //
-// Not thread-safe: the brain's strand owns a driver.
+// Acknowledgements: each call that changes the learner takes `done`, which runs
+// once the event is durable (OK) or cannot be (the store's error) - on the
+// store's writer thread, or at once in the caller for a driver without a store.
+// When the call itself returns an error, nothing was changed and `done` is not
+// called. `done` may be empty.
+//
+// Not thread-safe: the brain's strand owns a driver (Exporter() is the
+// exception, see there).
 #ifndef AIBO_SERVER_LEARNER_DRIVER_H_
 #define AIBO_SERVER_LEARNER_DRIVER_H_
 
 #include <cstdint>
 #include <functional>
 #include <memory>
+#include <ostream>
 #include <span>
 #include <string>
+#include <string_view>
+#include <vector>
 
 #include "common/status.h"
 #include "server/learning/learner_config.h"
 
 namespace aibo::server {
+
+// Called once with the commit result; see the acknowledgements above.
+using DriverAck = std::function<void(const Status&)>;
+
+// An episode as the experience log keeps it (numbered by the log, which need
+// not match the learner's episode counter).
+struct StoredEpisode {
+  uint64_t id = 0;
+  uint64_t transitions = 0;
+  learning::Outcome outcome = learning::Outcome::kNone;
+  bool finished = false;
+  std::string mode;
+  int64_t start_micros = 0;
+  int64_t end_micros = 0;  // 0 while open
+};
+
+// Writes the log in `format` ("jsonl", "csv": one row per frame,
+// "episodes_csv": one row per episode); INVALID_ARGUMENT for another format.
+// May be called from any thread and keeps what it reads alive by itself.
+using ExportFn = std::function<Status(std::string_view format, std::ostream* out)>;
 
 class LearnerDriver {
  public:
@@ -27,13 +57,25 @@ class LearnerDriver {
   virtual learning::Learner& learner() = 0;
 
   // As the Learner methods of the same names (see learner.h).
-  virtual StatusOr<learning::StepResult> Observe(std::span<const double> raw) = 0;
-  virtual Status ChooseInto(learning::Choice* choice) = 0;
-  virtual Status Act(learning::ActionId action, learning::ActionSource source) = 0;
-  virtual StatusOr<learning::FeedbackResult> Feedback(bool positive) = 0;
-  virtual void EndEpisode(learning::Outcome outcome) = 0;
-  virtual void Interrupt() = 0;
-  virtual Status RemoveRewardEntry(uint64_t id) = 0;
+  virtual StatusOr<learning::StepResult> Observe(std::span<const double> raw,
+                                                 DriverAck done) = 0;
+  virtual Status ChooseInto(learning::Choice* choice, DriverAck done) = 0;
+  virtual Status Act(learning::ActionId action, learning::ActionSource source,
+                     DriverAck done) = 0;
+  virtual StatusOr<learning::FeedbackResult> Feedback(bool positive, DriverAck done) = 0;
+  virtual Status EndEpisode(learning::Outcome outcome, DriverAck done) = 0;
+  virtual Status Interrupt(DriverAck done) = 0;
+  virtual Status RemoveRewardEntry(uint64_t id, DriverAck done) = 0;
+
+  // The stored episodes, oldest first, without deleted ones. FAILED_PRECONDITION
+  // when nothing is stored.
+  virtual StatusOr<std::vector<StoredEpisode>> Episodes() const = 0;
+  // Strikes a finished episode from the log and re-derives the learner without
+  // it (blocking, durable on return). NOT_FOUND / FAILED_PRECONDITION (the
+  // episode in progress, or nothing is stored) naming the episode.
+  virtual Status DeleteEpisode(uint64_t id) = 0;
+  // Null when nothing is stored.
+  virtual ExportFn Exporter() const = 0;
   // Live parameter changes; FAILED_PRECONDITION where the driver cannot make
   // them (a logged learner whose log has no record for them).
   virtual Status SetParams(const learning::LearnerConfig& next) = 0;

@@ -3,9 +3,11 @@
 #include <spdlog/spdlog.h>
 
 #include <filesystem>
+#include <future>
 #include <mutex>
 
 #include "server/learning/td_learner.h"
+#include "storage/export.h"
 #include "storage/recorder.h"
 #include "storage/sqlite_store.h"
 
@@ -31,7 +33,7 @@ class StoreHealth {
 
 class RecordedDriver final : public LearnerDriver {
  public:
-  RecordedDriver(std::unique_ptr<storage::Store> store,
+  RecordedDriver(std::shared_ptr<storage::Store> store,
                  std::unique_ptr<storage::Recorder> recorder,
                  learning::LearnerConfig config)
       : store_(std::move(store)),
@@ -50,51 +52,99 @@ class RecordedDriver final : public LearnerDriver {
   learning::Learner& learner() override {
     return const_cast<learning::Learner&>(recorder_->learner());
   }
-  StatusOr<learning::StepResult> Observe(std::span<const double> raw) override {
-    return recorder_->Observe(raw, Ack());
+  StatusOr<learning::StepResult> Observe(std::span<const double> raw,
+                                         DriverAck done) override {
+    return recorder_->Observe(raw, Ack(std::move(done)));
   }
-  Status ChooseInto(learning::Choice* choice) override {
-    StatusOr<learning::Choice> c = recorder_->Choose(Ack());
+  Status ChooseInto(learning::Choice* choice, DriverAck done) override {
+    StatusOr<learning::Choice> c = recorder_->Choose(Ack(std::move(done)));
     if (!c.ok()) return c.status();
     *choice = *c;
     return Status::Ok();
   }
-  Status Act(learning::ActionId action, learning::ActionSource source) override {
-    return recorder_->Act(action, source, Ack());
+  Status Act(learning::ActionId action, learning::ActionSource source,
+             DriverAck done) override {
+    return recorder_->Act(action, source, Ack(std::move(done)));
   }
-  StatusOr<learning::FeedbackResult> Feedback(bool positive) override {
-    return positive ? recorder_->Praise(Ack()) : recorder_->Scold(Ack());
+  StatusOr<learning::FeedbackResult> Feedback(bool positive, DriverAck done) override {
+    return positive ? recorder_->Praise(Ack(std::move(done)))
+                    : recorder_->Scold(Ack(std::move(done)));
   }
-  void EndEpisode(learning::Outcome outcome) override {
-    if (Status s = recorder_->EndEpisode(outcome, Ack()); !s.ok()) {
-      spdlog::warn("end of episode not recorded: {}", s.ToString());
+  Status EndEpisode(learning::Outcome outcome, DriverAck done) override {
+    return recorder_->EndEpisode(outcome, Ack(std::move(done)));
+  }
+  Status Interrupt(DriverAck done) override {
+    return recorder_->Interrupt(Ack(std::move(done)));
+  }
+  Status RemoveRewardEntry(uint64_t id, DriverAck done) override {
+    return recorder_->RemoveRewardEntry(id, Ack(std::move(done)));
+  }
+  StatusOr<std::vector<StoredEpisode>> Episodes() const override {
+    AIBO_ASSIGN_OR_RETURN(std::vector<storage::EpisodeInfo> all, store_->Episodes());
+    std::vector<StoredEpisode> out;
+    for (const storage::EpisodeInfo& e : all) {
+      if (e.deleted) continue;
+      StoredEpisode s;
+      s.id = e.id;
+      s.transitions = e.transitions;
+      s.outcome = e.outcome;
+      s.finished = e.finished;
+      s.mode = e.mode;
+      s.start_micros = e.start_micros;
+      s.end_micros = e.end_micros;
+      out.push_back(std::move(s));
     }
+    return out;
   }
-  void Interrupt() override {
-    if (Status s = recorder_->Interrupt(Ack()); !s.ok()) {
-      spdlog::warn("interrupt not recorded: {}", s.ToString());
+  Status DeleteEpisode(uint64_t id) override {
+    Status s = recorder_->DeleteEpisode(id);
+    if (!s.ok()) {
+      if (s.code() != StatusCode::kNotFound &&
+          s.code() != StatusCode::kFailedPrecondition)
+        health_->Set(s);
+      return s;
     }
+    // The re-derived learner starts from the store's config; keep the live
+    // policy parameters (the only ones a stored learner may change live).
+    if (auto* td = dynamic_cast<learning::TdLearner*>(&learner()); td != nullptr) {
+      AIBO_RETURN_IF_ERROR(td->SetParams(config_.td, config_.policy, config_.reward));
+    }
+    return Status::Ok();
   }
-  Status RemoveRewardEntry(uint64_t id) override {
-    return recorder_->RemoveRewardEntry(id, Ack());
+  ExportFn Exporter() const override {
+    std::shared_ptr<storage::Store> store = store_;
+    return [store](std::string_view format, std::ostream* out) -> Status {
+      if (format == "jsonl") return storage::ExportJsonl(*store, out);
+      if (format == "csv") return storage::ExportTransitionsCsv(*store, out);
+      if (format == "episodes_csv") return storage::ExportEpisodesCsv(*store, out);
+      return InvalidArgumentError("format: '" + std::string(format) +
+                                  "' is not one of jsonl, csv, episodes_csv");
+    };
   }
   Status SetParams(const learning::LearnerConfig& next) override {
-    // The log has no record for parameter changes, so a replay would learn with
-    // the old ones. Only the policy's parameters are safe: replays use the
-    // actions as recorded, not the probabilities.
+    // The log records learner events, not parameter changes: a replay (after a
+    // crash, a restart or an episode deletion) runs under the store's
+    // configuration. Only the policy's parameters are safe to change live:
+    // replays use the actions as recorded, not the probabilities.
     const learning::LearnerConfig& now = config_;
-    const char* changed = nullptr;
-    if (next.td.alpha != now.td.alpha) changed = "alpha";
-    if (next.td.gamma != now.td.gamma) changed = "gamma";
-    if (next.td.lambda != now.td.lambda) changed = "lambda";
-    if (next.reward.remote_control_reward != now.reward.remote_control_reward)
-      changed = "r_rc";
-    if (changed != nullptr) {
+    std::string changed;
+    auto note = [&changed](bool differs, const char* name) {
+      if (differs) changed += (changed.empty() ? "" : ", ") + std::string(name);
+    };
+    note(next.td.alpha != now.td.alpha, "learner.alpha");
+    note(next.td.gamma != now.td.gamma, "learner.gamma");
+    note(next.td.lambda != now.td.lambda, "learner.lambda");
+    note(next.reward.remote_control_reward != now.reward.remote_control_reward,
+         "learner.r_rc");
+    if (!changed.empty()) {
       return FailedPreconditionError(
-          std::string("params.") + changed +
-          ": the experience log does not record parameter changes yet, so a live change "
-          "would "
-          "not survive recovery; set it in the config file and restart");
+          "params: " + changed +
+          " cannot change live with an experience store: the log records learner "
+          "events, not parameter changes, so recovery after a restart or crash would "
+          "replay it with the old value and silently undo the change. Set " +
+          changed +
+          " in the config file and restart aibod: the store sees the new "
+          "configuration and re-derives the Q-table from the whole log under it");
     }
     auto* td = dynamic_cast<learning::TdLearner*>(&learner());
     if (td == nullptr) {
@@ -125,14 +175,17 @@ class RecordedDriver final : public LearnerDriver {
   std::string Health() const override { return health_->Get(); }
 
  private:
-  storage::AckCallback Ack() {
+  // Health first, so a client answered with the error sees it in Status.
+  storage::AckCallback Ack(DriverAck done) {
     std::shared_ptr<StoreHealth> health = health_;
-    return [health](const Status& s) {
+    return [health, done = std::move(done)](const Status& s) {
       if (!s.ok()) health->Set(s);
+      if (done) done(s);
     };
   }
 
-  std::unique_ptr<storage::Store> store_;
+  // Shared with exports running on other threads.
+  std::shared_ptr<storage::Store> store_;
   std::unique_ptr<storage::Recorder> recorder_;
   learning::LearnerConfig config_;
   std::shared_ptr<StoreHealth> health_;

@@ -4,7 +4,8 @@
 // written periodically and on request.
 //
 // Not thread-safe (the brain's strand owns it); acknowledgements arrive on the
-// store's writer thread and only update the health string.
+// store's writer thread, record a failure in the health string, then run the
+// caller's `done` there (the brain posts it back to its strand).
 #ifndef AIBO_SERVER_RECORDED_DRIVER_H_
 #define AIBO_SERVER_RECORDED_DRIVER_H_
 

@@ -1,7 +1,12 @@
 #include "server/services.h"
 
+#include <algorithm>
+#include <functional>
+#include <future>
 #include <memory>
+#include <sstream>
 #include <string>
+#include <vector>
 
 #include "aibo/v1/control.grpc.pb.h"
 #include "aibo/v1/events.grpc.pb.h"
@@ -44,6 +49,65 @@ grpc::ServerUnaryReactor* OnStrand(const ServiceDeps& d, grpc::CallbackServerCon
       [reactor, body = std::move(body)]() mutable { reactor->Finish(ToGrpc(body())); });
   return reactor;
 }
+
+// Like OnStrand, but `body` gets the call's completion: it finishes the call
+// later (once the store committed what the call changed), exactly once.
+using Done = std::function<void(const Status&)>;
+template <typename Body>
+grpc::ServerUnaryReactor* OnStrandDeferred(const ServiceDeps& d,
+                                           grpc::CallbackServerContext* ctx, Role role,
+                                           Body body) {
+  grpc::ServerUnaryReactor* reactor = ctx->DefaultReactor();
+  Status auth = Authorize(d, ctx, role);
+  if (!auth.ok()) {
+    reactor->Finish(ToGrpc(auth));
+    return reactor;
+  }
+  d.brain->Post([reactor, body = std::move(body)]() mutable {
+    body(Done([reactor](const Status& s) { reactor->Finish(ToGrpc(s)); }));
+  });
+  return reactor;
+}
+
+void FillEpisode(const StoredEpisode& e, v1::EpisodeSummary* out) {
+  out->set_id(e.id);
+  out->set_steps(static_cast<uint32_t>(e.transitions));
+  out->set_outcome(static_cast<v1::Outcome>(e.outcome));
+  out->set_finished(e.finished);
+  out->set_mode(e.mode);
+  out->set_start_micros(e.start_micros);
+  out->set_end_micros(e.end_micros);
+}
+
+// Streams a finished export in chunks, one write in flight.
+class ExportWriter final : public grpc::ServerWriteReactor<v1::ExportChunk> {
+ public:
+  explicit ExportWriter(std::string data) : data_(std::move(data)) { WriteNext(); }
+  void OnWriteDone(bool ok) override {
+    if (!ok) {
+      Finish(grpc::Status(grpc::StatusCode::UNAVAILABLE, "export: write failed"));
+      return;
+    }
+    WriteNext();
+  }
+  void OnDone() override { delete this; }
+
+ private:
+  static constexpr size_t kChunk = 64 * 1024;
+  void WriteNext() {
+    if (offset_ >= data_.size()) {
+      Finish(grpc::Status::OK);
+      return;
+    }
+    const size_t n = std::min(kChunk, data_.size() - offset_);
+    chunk_.set_data(data_.substr(offset_, n));
+    offset_ += n;
+    StartWrite(&chunk_);
+  }
+  std::string data_;
+  size_t offset_ = 0;
+  v1::ExportChunk chunk_;
+};
 
 // --- RobotLink ---
 
@@ -187,12 +251,15 @@ class ControlService final : public v1::Control::CallbackService {
   grpc::ServerUnaryReactor* SetMode(grpc::CallbackServerContext* ctx,
                                     const v1::SetModeRequest* request,
                                     v1::ModeReply* reply) override {
-    return OnStrand(d_, ctx, Role::kOperator, [this, request, reply] {
-      StatusOr<Mode> previous = d_.brain->SetMode(request->mode());
-      if (!previous.ok()) return previous.status();
+    // Answered once what the change recorded (an interrupted action) is durable.
+    return OnStrandDeferred(d_, ctx, Role::kOperator, [this, request, reply](Done done) {
+      StatusOr<Mode> previous = d_.brain->SetMode(request->mode(), done);
+      if (!previous.ok()) {
+        done(previous.status());
+        return;
+      }
       reply->set_mode(std::string(ModeName(d_.brain->mode())));
       reply->set_previous(std::string(ModeName(*previous)));
-      return Status::Ok();
     });
   }
   grpc::ServerUnaryReactor* GetStatus(grpc::CallbackServerContext* ctx,
@@ -247,13 +314,27 @@ class ControlService final : public v1::Control::CallbackService {
       return Status::Ok();
     });
   }
-  grpc::ServerWriteReactor<v1::ExportChunk>* Export(grpc::CallbackServerContext* ctx,
-                                                    const v1::ExportRequest*) override {
+  grpc::ServerWriteReactor<v1::ExportChunk>* Export(
+      grpc::CallbackServerContext* ctx, const v1::ExportRequest* request) override {
     Status auth = Authorize(d_, ctx, Role::kViewer);
     if (!auth.ok()) return new detail::FinishedWriter<v1::ExportChunk>(ToGrpc(auth));
-    return new detail::FinishedWriter<v1::ExportChunk>(grpc::Status(
-        grpc::StatusCode::UNIMPLEMENTED,
-        "export reads the experience store, which aibod is not wired to yet"));
+    // The exporter is taken on the strand; the export itself reads committed data
+    // through the store's own connections, here, so the brain keeps running.
+    std::promise<ExportFn> taken;
+    std::future<ExportFn> exporter = taken.get_future();
+    d_.brain->Post([this, &taken] { taken.set_value(d_.brain->Exporter()); });
+    ExportFn fn = exporter.get();
+    if (!fn) {
+      return new detail::FinishedWriter<v1::ExportChunk>(grpc::Status(
+          grpc::StatusCode::FAILED_PRECONDITION,
+          "export: this aibod keeps no experience store (set state_dir in the config "
+          "file)"));
+    }
+    const std::string format = request->format().empty() ? "jsonl" : request->format();
+    std::ostringstream out;
+    Status s = fn(format, &out);
+    if (!s.ok()) return new detail::FinishedWriter<v1::ExportChunk>(ToGrpc(s));
+    return new ExportWriter(std::move(out).str());
   }
 
  private:
@@ -283,33 +364,46 @@ class PolicyService final : public v1::Policy::CallbackService {
   grpc::ServerUnaryReactor* DeleteRewardEntry(grpc::CallbackServerContext* ctx,
                                               const v1::DeleteRewardEntryRequest* request,
                                               v1::DeleteRewardEntryReply*) override {
-    return OnStrand(d_, ctx, Role::kOperator, [this, request] {
-      return d_.brain->DeleteRewardEntry(request->id());
+    return OnStrandDeferred(d_, ctx, Role::kOperator, [this, request](Done done) {
+      Status s = d_.brain->DeleteRewardEntry(request->id(), done);
+      if (!s.ok()) done(s);
     });
   }
   grpc::ServerUnaryReactor* ListEpisodes(grpc::CallbackServerContext* ctx,
                                          const v1::ListEpisodesRequest*,
-                                         v1::ListEpisodesReply*) override {
-    return NoStore(ctx, Role::kViewer);
+                                         v1::ListEpisodesReply* reply) override {
+    return OnStrand(d_, ctx, Role::kViewer, [this, reply] {
+      AIBO_ASSIGN_OR_RETURN(std::vector<StoredEpisode> all, d_.brain->Episodes());
+      for (const StoredEpisode& e : all) FillEpisode(e, reply->add_episodes());
+      return Status::Ok();
+    });
   }
   grpc::ServerUnaryReactor* GetEpisode(grpc::CallbackServerContext* ctx,
-                                       const v1::GetEpisodeRequest*,
-                                       v1::Episode*) override {
-    return NoStore(ctx, Role::kViewer);
+                                       const v1::GetEpisodeRequest* request,
+                                       v1::Episode* reply) override {
+    return OnStrand(d_, ctx, Role::kViewer, [this, request, reply] {
+      const std::string name = "id: episode " + std::to_string(request->id());
+      StatusOr<std::vector<StoredEpisode>> all = d_.brain->Episodes();
+      if (!all.ok())
+        return Status(all.status().code(), name + ": " + all.status().message());
+      for (const StoredEpisode& e : *all) {
+        if (e.id == request->id()) {
+          FillEpisode(e, reply->mutable_summary());
+          return Status::Ok();
+        }
+      }
+      return NotFoundError(name + " is not in the log");
+    });
   }
   grpc::ServerUnaryReactor* DeleteEpisode(grpc::CallbackServerContext* ctx,
-                                          const v1::DeleteEpisodeRequest*,
+                                          const v1::DeleteEpisodeRequest* request,
                                           v1::DeleteEpisodeReply*) override {
-    return NoStore(ctx, Role::kOperator);
+    // Blocks the strand while the learner is re-derived without the episode.
+    return OnStrand(d_, ctx, Role::kOperator,
+                    [this, request] { return d_.brain->DeleteEpisode(request->id()); });
   }
 
  private:
-  grpc::ServerUnaryReactor* NoStore(grpc::CallbackServerContext* ctx, Role role) {
-    return OnStrand(d_, ctx, role, [] {
-      return UnimplementedError(
-          "episodes are kept by the experience store, which aibod is not wired to yet");
-    });
-  }
   ServiceDeps d_;
 };
 

@@ -10,6 +10,7 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <csignal>
 #include <filesystem>
 #include <fstream>
@@ -344,7 +345,9 @@ TEST(DaemonIntegrationTest, BadInputIsRefusedAndTheDaemonKeepsRunning) {
   alpha.set_alpha(0.5);
   grpc::Status refused = client.SetParams(alpha);
   EXPECT_EQ(refused.error_code(), grpc::StatusCode::FAILED_PRECONDITION);
-  EXPECT_THAT(refused.error_message(), HasSubstr("params.alpha"));
+  EXPECT_THAT(refused.error_message(), HasSubstr("learner.alpha"));
+  EXPECT_THAT(refused.error_message(), HasSubstr("config file and restart"));
+  EXPECT_THAT(refused.error_message(), HasSubstr("re-derives"));
 
   // An unknown mode name.
   grpc::Status s = client.SetMode("sleepy");
@@ -670,6 +673,246 @@ TEST(DaemonIntegrationTest, MetricsCountStepsAndActions) {
 TEST(DaemonIntegrationTest, PrintConfigShowsTheEffectiveConfig) {
   // --print-config exits 0; its output parsing is covered by server_test.
   EXPECT_EQ(Daemon::RunToExit({"--print-config", "--lease-timeout-ms", "321"}), 0);
+}
+
+// --- Acknowledgement after commit, episodes, export ---
+
+std::string MakeStateDir() {
+  char tmpl[] = "/tmp/aibod-test-state-XXXXXX";
+  return mkdtemp(tmpl);
+}
+
+std::string RewardEntries(Client& client) {
+  grpc::ClientContext ctx;
+  v1::ListRewardEntriesReply reply;
+  EXPECT_TRUE(client.policy->ListRewardEntries(&ctx, {}, &reply).ok());
+  return reply.SerializeAsString();
+}
+
+std::string Answers(Client& client) {
+  std::string all;
+  for (int ball : {0, 1}) {
+    for (int distance : {200, 800}) {
+      v1::PolicyAnswer a;
+      EXPECT_TRUE(client.Query(ball, distance, {kSearchPinkBall}, &a).ok());
+      all += a.SerializeAsString();
+    }
+  }
+  return all;
+}
+
+// A person teaches `commands` then praises (or scolds); returns once every one
+// of them has been acknowledged on the teleop stream.
+// Each action leads to a frame with the ball at `distance` (keep the states of
+// separate calls apart, or an earlier judgement ends the episode early).
+void TeachAndJudge(FakeRobot& robot, FakeTeleop& teleop, FakeDashboard& dash,
+                   const std::vector<int>& commands, int distance, bool praise,
+                   uint64_t* seq) {
+  robot.Frame(0, 800);
+  // The episode's first frame (no transition) is in before the first command.
+  ASSERT_TRUE(dash.Next(
+      [](const v1::Event& e) { return e.has_state() && !e.state().transition(); }));
+  for (int action : commands) {
+    const uint64_t s = (*seq)++;
+    teleop.Command(action, s);
+    auto taken = teleop.Next([s](const v1::TeleopUpdate& u) {
+      return u.has_rejected() || u.has_queued() || (u.has_action() && u.seq() == s);
+    });
+    ASSERT_TRUE(taken);
+    ASSERT_TRUE(taken->has_action()) << taken->DebugString();
+    auto cmd = robot.NextAction();
+    ASSERT_TRUE(cmd);
+    robot.Finished(cmd->action().command_id());
+    robot.Frame(1, distance);
+    auto step = teleop.Next(
+        [](const v1::TeleopUpdate& u) { return u.has_rejected() || u.has_step(); });
+    ASSERT_TRUE(step);
+    ASSERT_FALSE(step->has_rejected()) << step->rejected().message();
+  }
+  const uint64_t s = (*seq)++;
+  praise ? teleop.Praise(s) : teleop.Scold(s);
+  auto feedback = teleop.Next([s](const v1::TeleopUpdate& u) {
+    return u.has_rejected() || (u.has_feedback() && u.seq() == s);
+  });
+  ASSERT_TRUE(feedback);
+  ASSERT_FALSE(feedback->has_rejected()) << feedback->rejected().message();
+}
+
+TEST(DaemonIntegrationTest, AcknowledgedEventsSurviveKillNine) {
+  const std::string state = MakeStateDir();
+  v1::StatusReply acknowledged;
+  std::string entries, answers;
+  for (int round = 0; round < 3; ++round) {
+    SCOPED_TRACE("round " + std::to_string(round));
+    Daemon daemon(WithStateDir(state));
+    ASSERT_TRUE(daemon.ok());
+    Client client(daemon.channel());
+    if (round > 0) {
+      // Recovered from the log alone: a kill leaves no shutdown snapshot.
+      v1::StatusReply recovered = client.Status();
+      EXPECT_EQ(recovered.store_health(), "ok");
+      EXPECT_EQ(recovered.fingerprint(), acknowledged.fingerprint());
+      EXPECT_EQ(recovered.table_states(), acknowledged.table_states());
+      EXPECT_EQ(recovered.remote_control_entries(),
+                acknowledged.remote_control_entries());
+      EXPECT_EQ(recovered.positive_final_entries(),
+                acknowledged.positive_final_entries());
+      EXPECT_EQ(recovered.negative_final_entries(),
+                acknowledged.negative_final_entries());
+      EXPECT_EQ(RewardEntries(client), entries);
+      EXPECT_EQ(Answers(client), answers);
+    }
+    FakeDashboard dash(daemon.channel());
+    FakeRobot robot(daemon.channel());
+    WaitLinked(client);
+    ASSERT_TRUE(client.SetMode("teach").ok());
+    FakeTeleop teleop(daemon.channel());
+    ASSERT_TRUE(teleop.Next([](const v1::TeleopUpdate& u) { return u.has_accepted(); }));
+    uint64_t seq = 1;
+    // A different batch each round, so each round adds experience.
+    const std::vector<int> batch = round % 2 == 0
+                                       ? std::vector<int>{kSearchPinkBall, kSitDown}
+                                       : std::vector<int>{kSitDown, kDoNothing, kSitDown};
+    TeachAndJudge(robot, teleop, dash, batch, 200 + 200 * round, /*praise=*/round != 1,
+                  &seq);
+    acknowledged = client.Status();
+    EXPECT_EQ(acknowledged.store_health(), "ok");
+    EXPECT_GE(acknowledged.remote_control_entries(), 1u);
+    entries = RewardEntries(client);
+    answers = Answers(client);
+    daemon.Kill();
+  }
+  std::error_code ec;
+  std::filesystem::remove_all(state, ec);
+}
+
+grpc::Status ListEpisodes(Client& client, v1::ListEpisodesReply* reply) {
+  grpc::ClientContext ctx;
+  return client.policy->ListEpisodes(&ctx, {}, reply);
+}
+grpc::Status DeleteEpisode(Client& client, uint64_t id) {
+  grpc::ClientContext ctx;
+  v1::DeleteEpisodeRequest req;
+  req.set_id(id);
+  v1::DeleteEpisodeReply reply;
+  return client.policy->DeleteEpisode(&ctx, req, &reply);
+}
+grpc::Status Export(Client& client, const std::string& format, std::string* data) {
+  grpc::ClientContext ctx;
+  v1::ExportRequest req;
+  req.set_format(format);
+  auto reader = client.control->Export(&ctx, req);
+  v1::ExportChunk chunk;
+  data->clear();
+  while (reader->Read(&chunk)) *data += chunk.data();
+  return reader->Finish();
+}
+
+TEST(DaemonIntegrationTest, EpisodesAreListedShownExportedAndDeleted) {
+  Daemon daemon;
+  ASSERT_TRUE(daemon.ok());
+  Client client(daemon.channel());
+  FakeDashboard dash(daemon.channel());
+  FakeRobot robot(daemon.channel());
+  WaitLinked(client);
+  ASSERT_TRUE(client.SetMode("teach").ok());
+  FakeTeleop teleop(daemon.channel());
+  ASSERT_TRUE(teleop.Next([](const v1::TeleopUpdate& u) { return u.has_accepted(); }));
+  uint64_t seq = 1;
+  TeachAndJudge(robot, teleop, dash, {kSearchPinkBall}, 200, /*praise=*/true, &seq);
+  TeachAndJudge(robot, teleop, dash, {kSitDown, kSitDown}, 400, /*praise=*/false, &seq);
+  robot.Frame(0, 800);  // opens a third episode
+  ASSERT_TRUE(dash.Next(
+      [](const v1::Event& e) { return e.has_state() && !e.state().transition(); }));
+  // Once the command is acknowledged, its episode is in the log (listings read
+  // committed data only).
+  const uint64_t command_seq = seq++;
+  teleop.Command(kSearchPinkBall, command_seq);
+  auto taken = teleop.Next([command_seq](const v1::TeleopUpdate& u) {
+    return u.has_rejected() || (u.has_action() && u.seq() == command_seq);
+  });
+  ASSERT_TRUE(taken);
+  ASSERT_TRUE(taken->has_action()) << taken->DebugString();
+  auto cmd = robot.NextAction();
+  ASSERT_TRUE(cmd);
+
+  v1::ListEpisodesReply list;
+  grpc::Status listed = ListEpisodes(client, &list);
+  ASSERT_TRUE(listed.ok()) << listed.error_message();
+  ASSERT_EQ(list.episodes_size(), 3) << list.DebugString();
+  const v1::EpisodeSummary first = list.episodes(0);
+  const v1::EpisodeSummary second = list.episodes(1);
+  const v1::EpisodeSummary open = list.episodes(2);
+  EXPECT_TRUE(first.finished());
+  EXPECT_EQ(first.outcome(), v1::OUTCOME_SUCCESS);
+  EXPECT_EQ(first.steps(), 1u);
+  EXPECT_EQ(first.mode(), "teach");
+  EXPECT_TRUE(second.finished());
+  EXPECT_EQ(second.outcome(), v1::OUTCOME_FAILURE);
+  EXPECT_EQ(second.steps(), 2u);
+  EXPECT_FALSE(open.finished());
+
+  {
+    grpc::ClientContext ctx;
+    v1::GetEpisodeRequest req;
+    req.set_id(second.id());
+    v1::Episode shown;
+    ASSERT_TRUE(client.policy->GetEpisode(&ctx, req, &shown).ok());
+    EXPECT_EQ(shown.summary().SerializeAsString(), second.SerializeAsString());
+  }
+  {
+    grpc::ClientContext ctx;
+    v1::GetEpisodeRequest req;
+    req.set_id(999);
+    v1::Episode shown;
+    grpc::Status s = client.policy->GetEpisode(&ctx, req, &shown);
+    EXPECT_EQ(s.error_code(), grpc::StatusCode::NOT_FOUND);
+    EXPECT_THAT(s.error_message(), HasSubstr("episode 999"));
+  }
+
+  std::string jsonl, csv, episodes_csv, none;
+  ASSERT_TRUE(Export(client, "jsonl", &jsonl).ok());
+  EXPECT_THAT(jsonl, HasSubstr("\"config\""));
+  EXPECT_THAT(jsonl, HasSubstr("\"record\""));
+  ASSERT_TRUE(Export(client, "csv", &csv).ok());
+  EXPECT_THAT(csv, HasSubstr("Pink_Ball"));
+  // A header and one row per observed frame: 2 + 3 + 1.
+  EXPECT_EQ(std::count(csv.begin(), csv.end(), '\n'), 7) << csv;
+  ASSERT_TRUE(Export(client, "episodes_csv", &episodes_csv).ok());
+  EXPECT_EQ(std::count(episodes_csv.begin(), episodes_csv.end(), '\n'), 4)
+      << episodes_csv;
+  grpc::Status bad = Export(client, "xml", &none);
+  EXPECT_EQ(bad.error_code(), grpc::StatusCode::INVALID_ARGUMENT);
+  EXPECT_THAT(bad.error_message(), HasSubstr("xml"));
+
+  grpc::Status busy = DeleteEpisode(client, open.id());
+  EXPECT_EQ(busy.error_code(), grpc::StatusCode::FAILED_PRECONDITION);
+  EXPECT_THAT(busy.error_message(), HasSubstr("episode " + std::to_string(open.id())));
+
+  // Deleting the praised episode re-derives the learner without its praise.
+  EXPECT_EQ(client.Status().positive_final_entries(), 1u);
+  ASSERT_TRUE(DeleteEpisode(client, first.id()).ok());
+  v1::StatusReply after = client.Status();
+  EXPECT_EQ(after.positive_final_entries(), 0u);
+  EXPECT_EQ(after.negative_final_entries(), 1u);
+  EXPECT_EQ(after.store_health(), "ok");
+  ASSERT_TRUE(ListEpisodes(client, &list).ok());
+  ASSERT_EQ(list.episodes_size(), 2);
+  EXPECT_EQ(list.episodes(0).id(), second.id());
+  grpc::Status gone = DeleteEpisode(client, first.id());
+  EXPECT_EQ(gone.error_code(), grpc::StatusCode::NOT_FOUND);
+  EXPECT_THAT(gone.error_message(), HasSubstr("episode " + std::to_string(first.id())));
+
+  // The episode in progress goes on in the re-derived learner.
+  robot.Finished(cmd->action().command_id());
+  robot.Frame(1, 600);
+  auto step = teleop.Next(
+      [](const v1::TeleopUpdate& u) { return u.has_rejected() || u.has_step(); });
+  ASSERT_TRUE(step);
+  ASSERT_TRUE(step->has_step()) << step->DebugString();
+  EXPECT_EQ(step->step().episode(), after.episode());
+  EXPECT_EQ(step->step().step(), 1u);
+  EXPECT_EQ(daemon.Stop(), 0);
 }
 
 }  // namespace
