@@ -62,6 +62,13 @@ int main(int argc, char** argv) {
       ->check(CLI::PositiveNumber);
   app.add_flag("--dry-run", dry_run, "print the R-CODE instead of connecting to a robot");
   app.add_flag("-v,--verbose", verbose, "debug logging");
+  // Block the stop signals before any thread starts (gRPC starts its own when
+  // the channel is created), so only sigwait sees them.
+  sigset_t stop_signals;
+  sigemptyset(&stop_signals);
+  sigaddset(&stop_signals, SIGINT);
+  sigaddset(&stop_signals, SIGTERM);
+  pthread_sigmask(SIG_BLOCK, &stop_signals, nullptr);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -100,12 +107,6 @@ int main(int argc, char** argv) {
   auto bridge = aibo::rcode::Bridge::Create(std::move(options), std::move(*map));
   if (!bridge.ok()) return Fail(bridge.status().ToString());
 
-  // Block the stop signals before any thread starts, so only sigwait sees them.
-  sigset_t stop_signals;
-  sigemptyset(&stop_signals);
-  sigaddset(&stop_signals, SIGINT);
-  sigaddset(&stop_signals, SIGTERM);
-  pthread_sigmask(SIG_BLOCK, &stop_signals, nullptr);
   aibo::rcode::Bridge* b = bridge->get();
   std::thread watcher([&stop_signals, b] {
     int sig = 0;
