@@ -4,6 +4,7 @@
 add_library(aibo_learning
   actions.cc
   discretizer.cc
+  dreamer.cc
   eligibility_traces.cc
   learner_config.cc
   policy.cc

@@ -66,6 +66,22 @@ Status TdLearner::SetParams(const TdParams& td, const PolicyParams& policy,
   return Status::Ok();
 }
 
+Status TdLearner::ReplaceTable(QTable table) {
+  if (table.num_actions() != q_.num_actions()) {
+    return InvalidArgumentError("table has " + std::to_string(table.num_actions()) +
+                                " actions; this learner has " +
+                                std::to_string(q_.num_actions()));
+  }
+  for (const RewardEntry& e : reward_.List()) {
+    QTable::SetMarks(table.FindOrInsert(e.key.state), 1);
+  }
+  q_ = std::move(table);
+  // The traces' row pointers point into the old table, and the new one's
+  // generation may happen to equal the one they were resolved under.
+  traces_.Restore(traces_.entries());
+  return Status::Ok();
+}
+
 double TdLearner::MaxQ(StateKey s) const {
   const float* row = q_.Find(s);
   if (row == nullptr) return q_.initial_value();

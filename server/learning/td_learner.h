@@ -63,6 +63,12 @@ class TdLearner final : public Learner {
   // space and action set cannot change on a live learner.
   Status SetParams(const TdParams& td, const PolicyParams& policy,
                    const RewardOptions& reward);
+  // Installs a Q-table learnt elsewhere (a dream's result) in place of the
+  // current one; everything else (reward model, episode, traces, memory, RNG)
+  // stays. Traces keep their keys and find their rows in the new table on next
+  // use. Reward-state marks are re-derived from the reward model.
+  // INVALID_ARGUMENT, with the learner unchanged, when the action count differs.
+  Status ReplaceTable(QTable table);
 
  private:
   struct Pending {  // an action committed and not yet observed
