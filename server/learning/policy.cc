@@ -56,17 +56,42 @@ StatusOr<PolicyKind> PolicyKindFromName(std::string_view name) {
                               "' (expected softmax, epsilon_greedy or greedy)");
 }
 
+namespace {
+
+// Maximum and sum over a row with eight independent accumulators: a single
+// running value makes every step wait for the previous one.
+float RowMax(const float* q, size_t n) {
+  float m[8];
+  for (float& x : m) x = -std::numeric_limits<float>::infinity();
+  size_t i = 0;
+  for (; i + 8 <= n; i += 8) {
+    for (int j = 0; j < 8; ++j) m[j] = m[j] > q[i + j] ? m[j] : q[i + j];
+  }
+  for (; i < n; ++i) m[0] = m[0] > q[i] ? m[0] : q[i];
+  for (int j = 1; j < 8; ++j) m[0] = m[0] > m[j] ? m[0] : m[j];
+  return m[0];
+}
+
+float RowSum(const float* p, size_t n) {
+  float s[8] = {0, 0, 0, 0, 0, 0, 0, 0};
+  size_t i = 0;
+  for (; i + 8 <= n; i += 8) {
+    for (int j = 0; j < 8; ++j) s[j] += p[i + j];
+  }
+  for (; i < n; ++i) s[0] += p[i];
+  return ((s[0] + s[1]) + (s[2] + s[3])) + ((s[4] + s[5]) + (s[6] + s[7]));
+}
+
+}  // namespace
+
 void Softmax(double beta, std::span<const float> q, std::span<float> probs) {
   const size_t n = q.size();
-  float max = -std::numeric_limits<float>::infinity();
-  for (size_t i = 0; i < n; ++i) max = std::max(max, q[i]);
+  const float max = RowMax(q.data(), n);
   const float b = static_cast<float>(beta);
   // beta * (Q_i - max) <= 0, so every term is in (0, 1] and the max term is 1.
   // Kept free of the reduction so that it vectorizes.
   for (size_t i = 0; i < n; ++i) probs[i] = ExpNonPositive(b * (q[i] - max));
-  float sum = 0.0f;
-  for (size_t i = 0; i < n; ++i) sum += probs[i];
-  const float inv = 1.0f / sum;
+  const float inv = 1.0f / RowSum(probs.data(), n);
   for (size_t i = 0; i < n; ++i) probs[i] *= inv;
 }
 
@@ -78,7 +103,9 @@ int ArgMax(std::span<const float> q) {
   return best;
 }
 
-bool IsGreedy(std::span<const float> q, int index) { return q[index] >= q[ArgMax(q)]; }
+bool IsGreedy(std::span<const float> q, int index) {
+  return q[index] >= RowMax(q.data(), q.size());
+}
 
 void ActionProbabilities(const PolicyParams& params, std::span<const float> q,
                          std::span<float> probs) {
