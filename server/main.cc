@@ -1,4 +1,5 @@
 // aibod: the learner daemon. See server/daemon.h and deploy/aibod.toml.
+#include <signal.h>
 #include <spdlog/sinks/stdout_color_sinks.h>
 #include <spdlog/spdlog.h>
 
@@ -9,6 +10,16 @@
 #include "server/daemon_config.h"
 
 int main(int argc, char** argv) {
+  // The daemon takes its stop and reload signals with sigwait. Block them
+  // before anything can start a thread (gRPC starts its own as soon as it is
+  // initialized), or a signal may land on a thread that still has the default
+  // action and kill the process.
+  sigset_t signals;
+  sigemptyset(&signals);
+  sigaddset(&signals, SIGTERM);
+  sigaddset(&signals, SIGINT);
+  sigaddset(&signals, SIGHUP);
+  pthread_sigmask(SIG_BLOCK, &signals, nullptr);
   CLI::App app{"aibod - the aibo-learn learner daemon"};
   std::string config_path;
   std::string listen, port_file, state_dir, log_level, mode, metrics_listen,
