@@ -271,51 +271,36 @@ TEST_F(AiboctlTest, Snapshot) {
   EXPECT_TRUE(json::parse(r.out)["snapshot_id"].is_number());
 }
 
-// Whatever this aibod implements: an UNIMPLEMENTED answer is exit 1 with the
-// server's own message; an implemented one is exit 0.
-TEST_F(AiboctlTest, UnimplementedRpcsExitOneWithTheServersMessage) {
-  auto policy = aibo::v1::Policy::NewStub(daemon_.channel());
-  grpc::ClientContext ctx;
-  aibo::v1::ListEpisodesReply reply;
-  grpc::Status direct =
-      policy->ListEpisodes(&ctx, aibo::v1::ListEpisodesRequest(), &reply);
-  Result episodes = Ctl(With({"episodes", "list"}));
-  if (direct.error_code() == grpc::StatusCode::UNIMPLEMENTED) {
-    EXPECT_EQ(episodes.code, 1);
-    EXPECT_THAT(episodes.err, HasSubstr("UNIMPLEMENTED"));
-    EXPECT_THAT(episodes.err, HasSubstr(direct.error_message()));
-    EXPECT_EQ(episodes.out, "");
-  } else {
-    EXPECT_EQ(episodes.code, direct.ok() ? 0 : 1) << episodes.err;
-  }
+// Episodes and export print what the server answers; dreaming is not served
+// yet, and its UNIMPLEMENTED answer is exit 1 with the server's own message.
+TEST_F(AiboctlTest, EpisodesExportAndAnUnimplementedRpc) {
+  Result episodes = Ctl(With({"-o", "json", "episodes", "list"}));
+  ASSERT_EQ(episodes.code, 0) << episodes.err;
+  const json listed = json::parse(episodes.out, nullptr, /*allow_exceptions=*/false);
+  EXPECT_FALSE(listed.is_discarded()) << episodes.out;
 
   auto control = aibo::v1::Control::NewStub(daemon_.channel());
-  grpc::ClientContext cctx;
-  aibo::v1::CancelDreamingReply creply;
-  grpc::Status cancel =
-      control->CancelDreaming(&cctx, aibo::v1::CancelDreamingRequest(), &creply);
-  if (cancel.error_code() == grpc::StatusCode::UNIMPLEMENTED) {
-    Result r = Ctl(With({"dream", "cancel"}));
-    EXPECT_EQ(r.code, 1);
-    EXPECT_THAT(r.err, HasSubstr(cancel.error_message()));
-  }
-
   grpc::ClientContext ectx;
   aibo::v1::ExportRequest ereq;
   ereq.set_format("jsonl");
   auto reader = control->Export(&ectx, ereq);
   aibo::v1::ExportChunk chunk;
-  while (reader->Read(&chunk)) {
-  }
-  grpc::Status exported = reader->Finish();
+  std::string direct;
+  while (reader->Read(&chunk)) direct += chunk.data();
+  ASSERT_TRUE(reader->Finish().ok());
   Result ex = Ctl(With({"export", "--format", "jsonl"}));
-  if (exported.error_code() == grpc::StatusCode::UNIMPLEMENTED) {
-    EXPECT_EQ(ex.code, 1);
-    EXPECT_THAT(ex.err, HasSubstr(exported.error_message()));
-    EXPECT_EQ(ex.out, "");
-  } else {
-    EXPECT_EQ(ex.code, exported.ok() ? 0 : 1) << ex.err;
-  }
+  ASSERT_EQ(ex.code, 0) << ex.err;
+  EXPECT_EQ(ex.out, direct);
+
+  grpc::ClientContext cctx;
+  aibo::v1::CancelDreamingReply creply;
+  grpc::Status cancel =
+      control->CancelDreaming(&cctx, aibo::v1::CancelDreamingRequest(), &creply);
+  ASSERT_EQ(cancel.error_code(), grpc::StatusCode::UNIMPLEMENTED);
+  Result r = Ctl(With({"dream", "cancel"}));
+  EXPECT_EQ(r.code, 1);
+  EXPECT_THAT(r.err, HasSubstr(cancel.error_message()));
+  EXPECT_EQ(r.out, "");
 }
 
 TEST(AiboctlNoServerTest, NamesTheAddressAndDeadline) {
