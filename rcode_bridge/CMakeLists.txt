@@ -61,6 +61,16 @@ if(AIBO_BUILD_BENCH)
   target_link_libraries(sim_bench PRIVATE aibo_sim aibo_rcode Boost::headers Threads::Threads
                                           benchmark::benchmark spdlog::spdlog)
   target_compile_options(sim_bench PRIVATE ${AIBO_WARNINGS})
+
+  # Loop latency through a real rcode-bridge and aibod against the in-process sim.
+  add_executable(bridge_bench ${AIBO_RCODE_ROOT}/bench/bridge_bench.cc)
+  target_link_libraries(bridge_bench PRIVATE aibo_sim aibo_proto Threads::Threads)
+  target_compile_options(bridge_bench PRIVATE ${AIBO_WARNINGS})
+  target_compile_definitions(bridge_bench PRIVATE
+    AIBOD_BIN="$<TARGET_FILE:aibod>"
+    RCODE_BRIDGE_BIN="$<TARGET_FILE:rcode-bridge>"
+    ACTIONS_FILE="${PROJECT_SOURCE_DIR}/deploy/actions-ers210.toml")
+  add_dependencies(bridge_bench aibod rcode-bridge)
 endif()
 
 # The bridge proper: RobotClient + ActionMap on one side, aibod's RobotLink

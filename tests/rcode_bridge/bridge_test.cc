@@ -123,6 +123,10 @@ class FakeRobotLink final : public v1::RobotLink::Service {
     std::lock_guard<std::mutex> lock(mu_);
     return stream_ != nullptr && stream_->Write(c);
   }
+  int links() {
+    std::lock_guard<std::mutex> lock(mu_);
+    return links_;
+  }
   Inbox<v1::BridgeMessage> inbox;
 
  private:
@@ -140,12 +144,8 @@ class BridgeSimTest : public ::testing::Test {
         std::make_unique<sim::SimControl>(wo, sim::SimControlOptions{.speed = 0.0});
     StartSim(0);
 
-    grpc::ServerBuilder builder;
-    int port = 0;
-    builder.AddListeningPort("127.0.0.1:0", grpc::InsecureServerCredentials(), &port);
-    builder.RegisterService(&link_);
-    server_ = builder.BuildAndStart();
-    ASSERT_TRUE(server_ != nullptr);
+    StartLink(0);
+    const int port = link_port_;
 
     BridgeOptions o;
     o.robot.port = sim_->port();
@@ -155,6 +155,8 @@ class BridgeSimTest : public ::testing::Test {
     o.frame_rate = 50;
     o.robot_backoff.initial_delay = milliseconds(20);
     o.robot_backoff.max_delay = milliseconds(200);
+    o.aibod_backoff.initial_delay = milliseconds(20);
+    o.aibod_backoff.max_delay = milliseconds(200);
     auto bridge = Bridge::Create(o, Map());
     ASSERT_TRUE(bridge.ok()) << bridge.status().ToString();
     bridge_ = std::move(*bridge);
@@ -165,6 +167,15 @@ class BridgeSimTest : public ::testing::Test {
     if (runner_.joinable()) runner_.join();
     if (server_) server_->Shutdown();
     if (sim_) sim_->Stop();
+  }
+  // aibod's side on `port` (0: a free one, remembered in link_port_).
+  void StartLink(int port) {
+    grpc::ServerBuilder builder;
+    builder.AddListeningPort("127.0.0.1:" + std::to_string(port),
+                             grpc::InsecureServerCredentials(), &link_port_);
+    builder.RegisterService(&link_);
+    server_ = builder.BuildAndStart();
+    ASSERT_TRUE(server_ != nullptr);
   }
   void StartSim(uint16_t port) {
     sim::RcodeServerOptions so;
@@ -184,6 +195,7 @@ class BridgeSimTest : public ::testing::Test {
   std::unique_ptr<sim::SimControl> control_;
   std::unique_ptr<sim::RcodeServer> sim_;
   FakeRobotLink link_;
+  int link_port_ = 0;
   std::unique_ptr<grpc::Server> server_;
   std::unique_ptr<Bridge> bridge_;
   std::thread runner_;
@@ -263,6 +275,25 @@ TEST_F(BridgeSimTest, RobotGoneIsLostAndBackAfterReconnect) {
       link_.inbox.WaitFor([](const v1::BridgeMessage& m) { return m.has_frame(); }));
   EXPECT_GE(bridge_->stats().robot_lost, 1u);
   EXPECT_GE(bridge_->stats().robot_back, 1u);
+}
+
+TEST_F(BridgeSimTest, AibodRestartIsReconnected) {
+  ASSERT_TRUE(
+      link_.inbox.WaitFor([](const v1::BridgeMessage& m) { return m.has_frame(); }));
+  ASSERT_EQ(link_.links(), 1);
+  const int port = link_port_;
+  // aibod goes away: a deadline makes Shutdown cancel the open link.
+  server_->Shutdown(std::chrono::system_clock::now() + milliseconds(100));
+  server_.reset();
+  StartLink(port);  // aibod back on the same address
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(10);
+  while (link_.links() < 2 && std::chrono::steady_clock::now() < deadline) {
+    std::this_thread::sleep_for(milliseconds(10));
+  }
+  ASSERT_EQ(link_.links(), 2);
+  // Frames flow again over the new link.
+  ASSERT_TRUE(
+      link_.inbox.WaitFor([](const v1::BridgeMessage& m) { return m.has_frame(); }));
 }
 
 TEST(BridgeDryRunTest, PrintsTheRcodeItWouldSend) {

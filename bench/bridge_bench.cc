@@ -1,0 +1,268 @@
+// bridge_bench: loop latency of the whole robot loop on loopback.
+//
+// A sensor change in the in-process simulator (aibo_sim's SimControl and
+// RcodeServer) to the R-CODE command for the chosen action arriving back at
+// it, through a real rcode-bridge process and a real aibod process in online
+// mode. The R-CODE server has no statement hook, so the arrival of a command is
+// detected by polling SimControl::GetGroundTruth() in a tight loop for a new
+// running action (or a new pending action, or a new song).
+//
+// Usage: bridge_bench [--iterations N]   (default 200; gives up after 60 s)
+#include <grpcpp/grpcpp.h>
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <memory>
+#include <sstream>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "aibo/v1/control.grpc.pb.h"
+#include "rcode_bridge/sim/rcode_server.h"
+#include "rcode_bridge/sim/sim_control.h"
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+constexpr double kSimSpeed = 50.0;
+
+constexpr char kConfig[] = R"(
+log_level = "warn"
+lease_timeout_ms = 500
+action_timeout_ms = 4000
+praise_voice_ids = [1]
+scold_voice_ids = [2]
+
+[learner]
+memory_length = 1
+alpha = 0.3
+beta = 9
+r_rc = 0.2
+actions = ["do_nothing", "sit_down", "walk_forward", "turn_left", "search_pink_ball"]
+
+[[learner.sensors]]
+name = "Pink_Ball"
+kind = "integer"
+min = 0
+max = 1
+
+[[learner.sensors]]
+name = "Distance"
+kind = "edges"
+min = 100
+max = 900
+edges = [300, 500, 700]
+)";
+
+pid_t Spawn(const std::vector<std::string>& args) {
+  std::vector<std::string> copy = args;
+  std::vector<char*> argv;
+  for (std::string& a : copy) argv.push_back(a.data());
+  argv.push_back(nullptr);
+  const pid_t pid = fork();
+  if (pid == 0) {
+    execv(argv[0], argv.data());
+    _exit(127);
+  }
+  return pid;
+}
+
+void StopChild(pid_t pid) {
+  if (pid <= 0) return;
+  kill(pid, SIGTERM);
+  const auto deadline = Clock::now() + std::chrono::seconds(5);
+  int status = 0;
+  while (waitpid(pid, &status, WNOHANG) == 0) {
+    if (Clock::now() >= deadline) {
+      kill(pid, SIGKILL);
+      waitpid(pid, &status, 0);
+      return;
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+}
+
+int ReadPort(const std::string& path, pid_t pid, Clock::time_point deadline) {
+  while (Clock::now() < deadline) {
+    if (std::filesystem::exists(path)) {
+      std::ifstream in(path);
+      int port = 0;
+      if (in >> port && port > 0) return port;
+    }
+    int status = 0;
+    if (waitpid(pid, &status, WNOHANG) == pid) return -1;
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  return -1;
+}
+
+// A fingerprint of "which commands have arrived": changes when a new action
+// starts running or is queued, or a song starts.
+struct Seen {
+  bool running = false;
+  int pending = 0;
+  int songs = 0;
+};
+
+Seen Look(aibo::sim::SimControl& sim) {
+  aibo::StatusOr<aibo::sim::GroundTruth> gt = sim.GetGroundTruth();
+  if (!gt.ok()) return {};
+  return {gt->running_action.has_value(), gt->pending_actions, gt->songs_started};
+}
+
+double Percentile(std::vector<double> v, double p) {
+  std::sort(v.begin(), v.end());
+  const size_t i = std::min(
+      v.size() - 1, static_cast<size_t>(p * static_cast<double>(v.size() - 1) + 0.5));
+  return v[i];
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  int iterations = 200;
+  for (int i = 1; i < argc; ++i) {
+    const std::string a = argv[i];
+    if (a == "--iterations" && i + 1 < argc) {
+      iterations = std::atoi(argv[++i]);
+    } else {
+      std::fprintf(stderr, "usage: %s [--iterations N]\n", argv[0]);
+      return 2;
+    }
+  }
+  if (iterations <= 0) iterations = 1;
+  const auto give_up = Clock::now() + std::chrono::seconds(60);
+
+  char tmpl[] = "/tmp/bridge-bench-XXXXXX";
+  if (mkdtemp(tmpl) == nullptr) {
+    std::perror("mkdtemp");
+    return 1;
+  }
+  const std::string dir = tmpl;
+  std::ofstream(dir + "/aibod.toml") << kConfig;
+
+  // The simulator, in process, 50x real time so the robot's own actions (walks
+  // take seconds) do not dominate the wait for an idle robot.
+  aibo::sim::SimControlOptions sim_options;
+  sim_options.speed = kSimSpeed;
+  aibo::sim::SimControl sim(aibo::sim::WorldOptions{}, sim_options);
+  aibo::sim::RcodeServerOptions so;
+  so.port = 0;
+  aibo::StatusOr<std::unique_ptr<aibo::sim::RcodeServer>> server =
+      aibo::sim::RcodeServer::Start(&sim, so);
+  if (!server.ok()) {
+    std::fprintf(stderr, "rcode server: %s\n", server.status().ToString().c_str());
+    return 1;
+  }
+  const int robot_port = (*server)->port();
+
+  int rc = 1;
+  pid_t aibod = Spawn({AIBOD_BIN, "--config", dir + "/aibod.toml", "--state-dir",
+                       dir + "/state", "--listen", "127.0.0.1:0", "--port-file",
+                       dir + "/port", "--metrics-listen", "off"});
+  pid_t bridge = -1;
+  std::vector<double> ms;
+  int missed = 0;
+  do {
+    const int aibod_port = ReadPort(dir + "/port", aibod, give_up);
+    if (aibod_port <= 0) {
+      std::fprintf(stderr, "aibod did not start\n");
+      break;
+    }
+    const std::string aibod_addr = "127.0.0.1:" + std::to_string(aibod_port);
+    bridge =
+        Spawn({RCODE_BRIDGE_BIN, "--robot", "127.0.0.1:" + std::to_string(robot_port),
+               "--aibod", aibod_addr, "--actions", ACTIONS_FILE, "--frame-rate", "50"});
+
+    // Online mode needs the robot linked; retry until the bridge is up.
+    auto control = aibo::v1::Control::NewStub(
+        grpc::CreateChannel(aibod_addr, grpc::InsecureChannelCredentials()));
+    bool online = false;
+    std::string last_error;
+    while (!online && Clock::now() < give_up) {
+      grpc::ClientContext ctx;
+      ctx.set_deadline(std::chrono::system_clock::now() + std::chrono::seconds(2));
+      aibo::v1::SetModeRequest req;
+      req.set_mode("online");
+      aibo::v1::ModeReply reply;
+      const grpc::Status s = control->SetMode(&ctx, req, &reply);
+      if (s.ok()) {
+        online = true;
+      } else {
+        last_error = s.error_message();
+        std::this_thread::sleep_for(std::chrono::milliseconds(50));
+      }
+    }
+    if (!online) {
+      std::fprintf(stderr, "could not set online mode: %s\n", last_error.c_str());
+      break;
+    }
+
+    bool ball = sim.GetGroundTruth().ok() && sim.GetGroundTruth()->ball_present;
+    for (int i = 0; i < iterations && Clock::now() < give_up; ++i) {
+      // Start from an idle robot so the next command is a new one.
+      Seen before = Look(sim);
+      while ((before.running || before.pending > 0) && Clock::now() < give_up) {
+        std::this_thread::sleep_for(std::chrono::microseconds(200));
+        before = Look(sim);
+      }
+      // Change the world: the ball in view at its start place, or gone.
+      const aibo::Status s = ball ? sim.RemoveBall() : sim.PlaceBall({1100.0, 1150.0});
+      ball = !ball;
+      const Clock::time_point t0 = Clock::now();
+      if (!s.ok()) {
+        std::fprintf(stderr, "world change failed: %s\n", s.ToString().c_str());
+        break;
+      }
+      const Clock::time_point limit = std::min(give_up, t0 + std::chrono::seconds(5));
+      bool arrived = false;
+      while (Clock::now() < limit) {
+        const Seen now = Look(sim);
+        if (now.running || now.pending > 0 || now.songs != before.songs) {
+          arrived = true;
+          break;
+        }
+      }
+      const Clock::time_point t1 = Clock::now();
+      if (!arrived) {
+        ++missed;
+        continue;
+      }
+      ms.push_back(std::chrono::duration<double, std::milli>(t1 - t0).count());
+    }
+    rc = ms.empty() ? 1 : 0;
+  } while (false);
+
+  StopChild(bridge);
+  StopChild(aibod);
+  (*server)->Stop();
+  std::error_code ec;
+  std::filesystem::remove_all(dir, ec);
+
+  std::printf(
+      "bridge_bench: loop latency = world change in the in-process simulator (ball "
+      "placed/"
+      "removed) -> next R-CODE action command arriving at it, via rcode-bridge (50 Hz "
+      "frames) and aibod (online); arrival detected by polling SimControl ground truth "
+      "(no statement hook); sim at 50x real time. When the bridge is idle-polling, its "
+      "frame period (20 ms) "
+      "bounds this from below; do_nothing choices send no command and add a loop.\n");
+  if (ms.empty()) {
+    std::printf("no samples (missed %d)\n", missed);
+    return 1;
+  }
+  std::printf(
+      "samples %zu (missed %d)  p50 %.3f ms  p90 %.3f ms  p99 %.3f ms  max %.3f ms\n",
+      ms.size(), missed, Percentile(ms, 0.50), Percentile(ms, 0.90), Percentile(ms, 0.99),
+      *std::max_element(ms.begin(), ms.end()));
+  return rc;
+}
