@@ -35,34 +35,6 @@ using Clock = std::chrono::steady_clock;
 
 constexpr double kSimSpeed = 50.0;
 
-constexpr char kConfig[] = R"(
-log_level = "warn"
-lease_timeout_ms = 500
-action_timeout_ms = 4000
-praise_voice_ids = [1]
-scold_voice_ids = [2]
-
-[learner]
-memory_length = 1
-alpha = 0.3
-beta = 9
-r_rc = 0.2
-actions = ["do_nothing", "sit_down", "walk_forward", "turn_left", "search_pink_ball"]
-
-[[learner.sensors]]
-name = "Pink_Ball"
-kind = "integer"
-min = 0
-max = 1
-
-[[learner.sensors]]
-name = "Distance"
-kind = "edges"
-min = 100
-max = 900
-edges = [300, 500, 700]
-)";
-
 pid_t Spawn(const std::vector<std::string>& args) {
   std::vector<std::string> copy = args;
   std::vector<char*> argv;
@@ -148,7 +120,6 @@ int main(int argc, char** argv) {
     return 1;
   }
   const std::string dir = tmpl;
-  std::ofstream(dir + "/aibod.toml") << kConfig;
 
   // The simulator, in process, 50x real time so the robot's own actions (walks
   // take seconds) do not dominate the wait for an idle robot.
@@ -166,9 +137,9 @@ int main(int argc, char** argv) {
   const int robot_port = (*server)->port();
 
   int rc = 1;
-  pid_t aibod = Spawn({AIBOD_BIN, "--config", dir + "/aibod.toml", "--state-dir",
-                       dir + "/state", "--listen", "127.0.0.1:0", "--port-file",
-                       dir + "/port", "--metrics-listen", "off"});
+  pid_t aibod = Spawn({AIBOD_BIN, "--config", AIBOD_CONFIG, "--log-level", "warn",
+                       "--state-dir", dir + "/state", "--listen", "127.0.0.1:0",
+                       "--port-file", dir + "/port", "--metrics-listen", "off"});
   pid_t bridge = -1;
   std::vector<double> ms;
   int missed = 0;

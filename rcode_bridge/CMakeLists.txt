@@ -69,7 +69,8 @@ if(AIBO_BUILD_BENCH)
   target_compile_definitions(bridge_bench PRIVATE
     AIBOD_BIN="$<TARGET_FILE:aibod>"
     RCODE_BRIDGE_BIN="$<TARGET_FILE:rcode-bridge>"
-    ACTIONS_FILE="${PROJECT_SOURCE_DIR}/deploy/actions-ers210.toml")
+    ACTIONS_FILE="${PROJECT_SOURCE_DIR}/deploy/actions-ers210.toml"
+    AIBOD_CONFIG="${PROJECT_SOURCE_DIR}/deploy/aibod.toml")
   add_dependencies(bridge_bench aibod rcode-bridge)
 endif()
 

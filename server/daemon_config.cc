@@ -38,8 +38,10 @@ Status Get(const toml::table& t, std::string_view key, std::string_view path, T*
   return InvalidArgumentError(std::string(path) + std::string(key) + ": wrong type");
 }
 
-Status GetIntList(const toml::table& t, std::string_view key, std::string_view path,
-                  std::vector<int>* out) {
+// A list of T under `key` (absent: *out unchanged); `what` names T in errors.
+template <typename T, typename Read>
+Status GetList(const toml::table& t, std::string_view key, std::string_view path,
+               const char* what, std::vector<T>* out) {
   const toml::node* n = t.get(key);
   if (n == nullptr) return Status::Ok();
   const toml::array* a = n->as_array();
@@ -47,30 +49,22 @@ Status GetIntList(const toml::table& t, std::string_view key, std::string_view p
     return InvalidArgumentError(std::string(path) + std::string(key) + ": not a list");
   out->clear();
   for (const auto& e : *a) {
-    auto v = e.value<int64_t>();
+    auto v = e.template value<Read>();
     if (!v)
-      return InvalidArgumentError(std::string(path) + std::string(key) +
-                                  ": not integers");
-    out->push_back(static_cast<int>(*v));
+      return InvalidArgumentError(std::string(path) + std::string(key) + ": not " + what);
+    out->push_back(static_cast<T>(*v));
   }
   return Status::Ok();
 }
 
+Status GetIntList(const toml::table& t, std::string_view key, std::string_view path,
+                  std::vector<int>* out) {
+  return GetList<int, int64_t>(t, key, path, "integers", out);
+}
+
 Status GetDoubleList(const toml::table& t, std::string_view key, std::string_view path,
                      std::vector<double>* out) {
-  const toml::node* n = t.get(key);
-  if (n == nullptr) return Status::Ok();
-  const toml::array* a = n->as_array();
-  if (a == nullptr)
-    return InvalidArgumentError(std::string(path) + std::string(key) + ": not a list");
-  out->clear();
-  for (const auto& e : *a) {
-    auto v = e.value<double>();
-    if (!v)
-      return InvalidArgumentError(std::string(path) + std::string(key) + ": not numbers");
-    out->push_back(*v);
-  }
-  return Status::Ok();
+  return GetList<double, double>(t, key, path, "numbers", out);
 }
 
 StatusOr<learning::SensorSpec> ParseSensor(const toml::table& t,
