@@ -1,2 +1,6 @@
-# Command-line and other clients of aibod; each links aibo_proto only.
-add_subdirectory(aiboctl)
+# The clients a person uses; each is a gRPC client of aibod (aibo_proto only).
+foreach(client aiboctl joy dash teacher)
+  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${client}/CMakeLists.txt)
+    add_subdirectory(${client})
+  endif()
+endforeach()

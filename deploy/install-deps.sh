@@ -14,6 +14,7 @@ packages=(
   libcli11-dev nlohmann-json3-dev libtomlplusplus-dev
   libsdl2-dev libsystemd-dev
   python3 python3-grpcio python3-protobuf
+  chromium nodejs npm librsvg2-bin
 )
 
 if [ "$(id -u)" -ne 0 ]; then

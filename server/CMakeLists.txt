@@ -13,6 +13,7 @@ add_library(aibo_server
   learner_driver.cc
   daemon.cc
   daemon_config.cc
+  dream_job.cc
   detail/metrics_http.cc
   event_hub.cc
   metrics.cc

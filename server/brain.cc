@@ -3,11 +3,14 @@
 #include <algorithm>
 #include <cmath>
 
+#include <spdlog/spdlog.h>
+
 #include "aibo/v1/control.pb.h"
 #include "aibo/v1/events.pb.h"
 #include "aibo/v1/policy.pb.h"
 #include "aibo/v1/robot_link.pb.h"
 #include "aibo/v1/teleop.pb.h"
+#include "server/dream_job.h"
 #include "server/event_hub.h"
 #include "server/metrics.h"
 
@@ -124,7 +127,7 @@ Brain::Brain(boost::asio::io_context& io, BrainOptions options,
       lease_timer_(strand_),
       action_timer_(strand_) {}
 
-Brain::~Brain() = default;
+Brain::~Brain() { dream_.reset(); }
 
 int64_t Brain::NowMicros() const { return clock_ != nullptr ? clock_->NowMicros() : 0; }
 
@@ -608,10 +611,27 @@ void Brain::OnTeleopRequest(TeleopChannel* channel,
       break;
     case aibo::v1::TeleopRequest::kHeartbeat:
       break;
+    case aibo::v1::TeleopRequest::kStop: {
+      aibo::v1::TeleopUpdate u;
+      u.set_seq(request.seq());
+      u.mutable_stopped()->set_command_id(in_flight_);
+      u.mutable_stopped()->set_dropped_queued(queued_command_.has_value());
+      queued_command_.reset();
+      const uint64_t generation = teleop_generation_;
+      Interrupt("teleop stop", [this, u, generation](const Status& c) mutable {
+        if (teleop_ == nullptr || teleop_generation_ != generation) return;
+        if (!c.ok()) {
+          u.mutable_rejected()->set_code(static_cast<int>(c.code()));
+          u.mutable_rejected()->set_message("stop: the robot stopped, but " + c.message());
+        }
+        teleop_->Send(u);
+      });
+      break;
+    }
     case aibo::v1::TeleopRequest::KIND_NOT_SET:
       s = InvalidArgumentError(
           "kind: the request sets none of command, praise, scold, "
-          "episode_done, heartbeat");
+          "episode_done, heartbeat, stop");
       break;
   }
   if (!s.ok()) {
@@ -625,7 +645,7 @@ void Brain::OnTeleopRequest(TeleopChannel* channel,
 
 StatusOr<Mode> Brain::SetMode(std::string_view name, Committed committed) {
   AIBO_ASSIGN_OR_RETURN(Mode to, ModeFromName(name));
-  AIBO_RETURN_IF_ERROR(CheckModeTransition(mode_, to, robot_ != nullptr, false));
+  AIBO_RETURN_IF_ERROR(CheckModeTransition(mode_, to, robot_ != nullptr, dreaming()));
   const Mode from = mode_;
   if (to == Mode::kIdle || to == Mode::kOffline) {
     if (from != to)
@@ -667,11 +687,16 @@ void Brain::FillStatus(aibo::v1::StatusReply* reply) const {
 }
 
 void Brain::FillParams(aibo::v1::LearnerParams* p) const {
-  p->set_alpha(config_.td.alpha);
-  p->set_gamma(config_.td.gamma);
-  p->set_lambda(config_.td.lambda);
-  p->set_beta(config_.policy.beta);
-  p->set_remote_control_reward(config_.reward.remote_control_reward);
+  // The learner's own values: after a restart they are what the log recorded.
+  if (std::optional<learning::LiveParams> live = driver_->learner().live_params()) {
+    p->set_alpha(live->alpha);
+    p->set_gamma(live->gamma);
+    p->set_lambda(live->lambda);
+    p->set_beta(live->beta);
+    p->set_remote_control_reward(live->remote_control_reward);
+  } else {
+    p->set_beta(config_.policy.beta);
+  }
   p->set_memory_length(config_.memory_length);
   static constexpr const char* kKinds[] = {"equal_width", "edges",     "log",
                                            "quantile",    "value_map", "integer"};
@@ -684,13 +709,22 @@ void Brain::FillParams(aibo::v1::LearnerParams* p) const {
   }
 }
 
-Status Brain::SetParams(const aibo::v1::SetParamsRequest& request) {
+Status Brain::SetParams(const aibo::v1::SetParamsRequest& request, Committed committed) {
+  AIBO_RETURN_IF_ERROR(RefuseWhileDreaming("params"));
   const aibo::v1::LearnerParams& p = request.params();
   if (p.sensors_size() > 0) {
     return InvalidArgumentError(
         "params.sensors: discretization is set in the config file, not live");
   }
   learning::LearnerConfig next = config_;
+  if (std::optional<learning::LiveParams> live = driver_->learner().live_params()) {
+    next.td.alpha = live->alpha;
+    next.td.gamma = live->gamma;
+    next.td.lambda = live->lambda;
+    next.policy.beta = live->beta;
+    next.policy.epsilon = live->epsilon;
+    next.reward.remote_control_reward = live->remote_control_reward;
+  }
   if (p.has_alpha()) next.td.alpha = p.alpha();
   if (p.has_gamma()) next.td.gamma = p.gamma();
   if (p.has_lambda()) next.td.lambda = p.lambda();
@@ -721,10 +755,24 @@ Status Brain::SetParams(const aibo::v1::SetParamsRequest& request) {
     Interrupt("learner reset");
     driver_ = std::move(fresh);
     config_ = next;
+    if (committed) boost::asio::post(strand_, [committed] { committed(Status::Ok()); });
     return Status::Ok();
   }
-  AIBO_RETURN_IF_ERROR(driver_->SetParams(next));
-  config_ = next;
+  learning::LiveParams live;
+  live.alpha = next.td.alpha;
+  live.gamma = next.td.gamma;
+  live.lambda = next.td.lambda;
+  live.beta = next.policy.beta;
+  live.epsilon = next.policy.epsilon;
+  live.remote_control_reward = next.reward.remote_control_reward;
+  if (driver_->learner().live_params() == live) {
+    if (committed) boost::asio::post(strand_, [committed] { committed(Status::Ok()); });
+    return Status::Ok();  // nothing changes, nothing to record
+  }
+  AIBO_RETURN_IF_ERROR(driver_->SetParams(live, OnCommit(std::move(committed))));
+  config_.td = next.td;
+  config_.policy = next.policy;
+  config_.reward = next.reward;
   return Status::Ok();
 }
 
@@ -780,6 +828,7 @@ void Brain::ListRewardEntries(aibo::v1::ListRewardEntriesReply* reply) const {
 }
 
 Status Brain::DeleteRewardEntry(uint64_t id, Committed committed) {
+  AIBO_RETURN_IF_ERROR(RefuseWhileDreaming("id: deleting reward entry " + std::to_string(id)));
   Status s = driver_->RemoveRewardEntry(id, OnCommit(std::move(committed)));
   if (!s.ok()) return Status(s.code(), "id: " + s.message());
   return Status::Ok();
@@ -790,6 +839,7 @@ StatusOr<std::vector<StoredEpisode>> Brain::Episodes() const {
 }
 
 Status Brain::DeleteEpisode(uint64_t id) {
+  AIBO_RETURN_IF_ERROR(RefuseWhileDreaming("id: deleting episode " + std::to_string(id)));
   Status s = driver_->DeleteEpisode(id);
   if (s.ok()) return s;
   const std::string name = "episode " + std::to_string(id);
@@ -806,6 +856,13 @@ void Brain::SetTimeouts(std::chrono::milliseconds lease,
 }
 
 void Brain::Quiesce() {
+  if (dream_ != nullptr) {
+    dream_.reset();  // cancels and waits for its thread
+    aibo::v1::DreamProgress last = DreamMessage();
+    last.set_phase("cancelled");
+    last.set_message("aibod is shutting down; the table is unchanged");
+    EndDream(std::move(last));
+  }
   Interrupt("aibod is shutting down");
   if (teleop_ != nullptr) {
     TeleopChannel* holder = teleop_;
@@ -813,6 +870,201 @@ void Brain::Quiesce() {
     holder->Close(UnavailableError("aibod is shutting down"));
   }
   (void)driver_->Flush();
+}
+
+// --- Dreaming ---
+
+Status Brain::RefuseWhileDreaming(const std::string& what) const {
+  if (dream_ == nullptr) return Status::Ok();
+  return FailedPreconditionError(what + ": dream " + std::to_string(dream_id_) +
+                                 " is running on the learner; wait for it to end or "
+                                 "cancel it (aiboctl dream cancel)");
+}
+
+Status Brain::StartDream(const aibo::v1::StartDreamingRequest& req,
+                         DreamObserver observer) {
+  if (mode_ != Mode::kOffline) {
+    return FailedPreconditionError("dreaming: aibod is in " + std::string(ModeName(mode_)) +
+                                   " mode; dreams run in offline mode (aiboctl mode set "
+                                   "offline)");
+  }
+  if (dream_ != nullptr) {
+    return FailedPreconditionError("dreaming: dream " + std::to_string(dream_id_) +
+                                   " is running; cancel it or wait for it to end");
+  }
+  learning::DreamOptions o = options_.dreaming;
+  o.progress = nullptr;
+  o.cancel = nullptr;
+  o.filter = learning::EpisodeFilter{};
+  if (req.sweeps() > 0) {
+    if (req.sweeps() > 1000000) {
+      return InvalidArgumentError("sweeps: at most 1000000, got " +
+                                  std::to_string(req.sweeps()));
+    }
+    o.max_passes = static_cast<int>(req.sweeps());
+  }
+  if (req.has_tolerance()) o.tolerance = req.tolerance();
+  if (req.since_us() != 0) o.filter.since_micros = req.since_us();
+  for (int oc : req.outcomes()) {
+    if (oc < 0 || oc > static_cast<int>(learning::Outcome::kAborted)) {
+      return InvalidArgumentError("outcomes: unknown outcome " + std::to_string(oc));
+    }
+    o.filter.outcomes.push_back(static_cast<learning::Outcome>(oc));
+  }
+  for (const std::string& m : req.modes()) {
+    StatusOr<Mode> mode = ModeFromName(m);
+    if (!mode.ok()) return InvalidArgumentError("modes: unknown mode '" + m + "'");
+    o.filter.modes.push_back(m);
+  }
+  if (req.has_rbf()) o.rbf = req.rbf();
+  if (req.rbf_width_size() > 0) o.rbf_width.assign(req.rbf_width().begin(), req.rbf_width().end());
+  if (req.has_fading_memory()) o.fading_memory = req.fading_memory();
+  if (req.has_model_replay()) o.model_replay = req.model_replay();
+  if (req.threads() > 0) o.threads = static_cast<int>(std::min<uint32_t>(req.threads(), 64));
+  learning::Learner& learner = driver_->learner();
+  Status valid = learning::ValidateDreamOptions(learner.state_space(), o);
+  if (!valid.ok()) return InvalidArgumentError(valid.message());
+  std::unique_ptr<learning::DreamInputs> inputs;
+  AIBO_RETURN_IF_ERROR(learner.CopyDreamInputs(&inputs));
+  AIBO_ASSIGN_OR_RETURN(DreamSource source, driver_->PrepareDream());
+
+  const uint64_t id = ++dream_id_;
+  dream_fingerprint_ = learner.Fingerprint();
+  dream_upto_ = source.upto_seq;
+  dream_options_ = o;
+  dream_observer_ = std::move(observer);
+  dream_progress_ = std::make_unique<DreamJobProgress>();
+  dream_started_ = std::chrono::steady_clock::now();
+  spdlog::info("dream {}: started over records 1..{} ({} passes at most{}{}{})", id,
+               dream_upto_, o.max_passes, o.rbf ? ", RBF" : "",
+               o.fading_memory ? ", fading memory" : "",
+               o.model_replay ? ", model replay" : "");
+  dream_ = std::make_unique<DreamJob>(
+      std::move(inputs), std::move(source), o,
+      [this, id](const DreamJobProgress& p) {
+        boost::asio::post(strand_, [this, id, p] { OnDreamProgress(id, p); });
+      },
+      [this, id](StatusOr<learning::DreamResult> r) {
+        auto shared = std::make_shared<StatusOr<learning::DreamResult>>(std::move(r));
+        boost::asio::post(strand_,
+                          [this, id, shared] { OnDreamDone(id, std::move(*shared)); });
+      });
+  return Status::Ok();
+}
+
+bool Brain::CancelDream() {
+  if (dream_ == nullptr) return false;
+  dream_->Cancel();
+  return true;
+}
+
+aibo::v1::DreamProgress Brain::DreamMessage() const {
+  aibo::v1::DreamProgress m;
+  m.set_dream_id(dream_id_);
+  if (dream_progress_ == nullptr) return m;
+  const DreamJobProgress& p = *dream_progress_;
+  const int limit = std::max(1, dream_options_.max_passes);
+  m.set_phase(p.loaded ? "dreaming" : "loading");
+  m.set_episodes(p.episodes);
+  m.set_transitions(p.transitions);
+  m.set_episodes_done(p.pass.episodes_done);
+  m.set_episodes_total(p.episodes * static_cast<uint64_t>(limit));
+  m.set_sweep(static_cast<uint32_t>(p.pass.pass));
+  m.set_fraction(std::min(1.0, static_cast<double>(p.pass.pass) / limit));
+  m.set_updates(p.pass.updates);
+  m.set_max_change(p.pass.max_change);
+  m.set_eta_s(p.pass.eta_seconds);
+  return m;
+}
+
+void Brain::OnDreamProgress(uint64_t id, const DreamJobProgress& p) {
+  if (id != dream_id_ || dream_ == nullptr) return;
+  *dream_progress_ = p;
+  aibo::v1::DreamProgress m = DreamMessage();
+  if (dream_observer_) dream_observer_(m);
+  aibo::v1::Event e;
+  auto* d = e.mutable_dreaming();
+  d->set_fraction(m.fraction());
+  d->set_sweep(m.sweep());
+  d->set_updates(m.updates());
+  d->set_max_change(m.max_change());
+  d->set_eta_s(m.eta_s());
+  d->set_phase(m.phase());
+  d->set_dream_id(id);
+  Publish(std::move(e));
+}
+
+void Brain::EndDream(aibo::v1::DreamProgress last) {
+  last.set_done(true);
+  spdlog::info("dream {}: {}{}{}", last.dream_id(), last.phase(),
+               last.message().empty() ? "" : ": ", last.message());
+  if (dream_observer_) dream_observer_(last);
+  dream_observer_ = nullptr;
+  aibo::v1::Event e;
+  auto* d = e.mutable_dreaming();
+  d->set_fraction(last.fraction());
+  d->set_sweep(last.sweep());
+  d->set_updates(last.updates());
+  d->set_max_change(last.max_change());
+  d->set_phase(last.phase());
+  d->set_done(true);
+  d->set_installed(last.installed());
+  d->set_dream_id(last.dream_id());
+  Publish(std::move(e));
+}
+
+void Brain::OnDreamDone(uint64_t id, StatusOr<learning::DreamResult> r) {
+  if (id != dream_id_ || dream_ == nullptr) return;
+  dream_.reset();  // its thread has delivered this and is ending
+  aibo::v1::DreamProgress last = DreamMessage();
+  if (!r.ok()) {
+    const bool cancelled = r.status().code() == StatusCode::kCancelled;
+    last.set_phase(cancelled ? "cancelled" : "failed");
+    last.set_message(cancelled ? "cancelled; the table is unchanged"
+                               : r.status().ToString() + "; the table is unchanged");
+    EndDream(std::move(last));
+    return;
+  }
+  last.set_sweep(static_cast<uint32_t>(r->passes));
+  last.set_updates(r->updates);
+  last.set_planning_updates(r->planning_updates);
+  last.set_max_change(r->max_change);
+  last.set_converged(r->converged);
+  last.set_episodes(r->episodes);
+  last.set_transitions(r->transitions);
+  last.set_eta_s(0);
+  last.set_fraction(1);
+  if (r->episodes == 0) {
+    last.set_phase("empty");
+    last.set_message("no stored episode matched, so there was nothing to dream over; "
+                     "the table is unchanged");
+    EndDream(std::move(last));
+    return;
+  }
+  if (driver_->learner().Fingerprint() != dream_fingerprint_) {
+    last.set_phase("failed");
+    last.set_message("the learner changed while dreaming; the dream's table was not "
+                     "installed");
+    EndDream(std::move(last));
+    return;
+  }
+  const uint64_t states = r->table.num_states();
+  Status s = driver_->InstallDream(
+      std::move(r->table), dream_options_, dream_upto_,
+      OnCommit([this, last, states](const Status& c) mutable {
+        last.set_installed(c.ok());
+        last.set_phase(c.ok() ? "installed" : "failed");
+        last.set_message(c.ok() ? "the table (" + std::to_string(states) +
+                                      " states) replaced the live one"
+                                : "installed, but the store could not record it: " +
+                                      c.ToString());
+        EndDream(std::move(last));
+      }));
+  if (!s.ok()) {
+    last.set_phase("failed");
+    last.set_message(s.ToString() + "; the table is unchanged");
+    EndDream(std::move(last));
+  }
 }
 
 }  // namespace aibo::server

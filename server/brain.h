@@ -57,10 +57,14 @@ class PolicyQuery;
 class PolicyAnswer;
 class ListRewardEntriesReply;
 class Event;
+class StartDreamingRequest;
+class DreamProgress;
 }  // namespace aibo::v1
 
 namespace aibo::server {
 
+class DreamJob;
+struct DreamJobProgress;
 class EventHub;
 struct Metrics;
 
@@ -93,6 +97,8 @@ struct BrainOptions {
   std::vector<int> scold_voice_ids;
   bool touch_feedback = true;  // head pat praises, back press scolds
   Mode initial_mode = Mode::kIdle;
+  // What a dream does unless Control.StartDreaming says otherwise.
+  learning::DreamOptions dreaming;
   // Builds the learner and what records it; null: MakeUnrecordedDriver.
   DriverFactory driver_factory;
   EventHub* hub = nullptr;     // not owned; required
@@ -141,7 +147,8 @@ class Brain {
   void FillParams(aibo::v1::LearnerParams* params) const;
   // INVALID_ARGUMENT naming the field; FAILED_PRECONDITION for a state-space
   // change without reset_table or on a learner without live parameters.
-  Status SetParams(const aibo::v1::SetParamsRequest& request);
+  // On success `committed` reports the commit of the change's record.
+  Status SetParams(const aibo::v1::SetParamsRequest& request, Committed committed = {});
   // INVALID_ARGUMENT naming the sensor for a bad query state.
   Status Query(const aibo::v1::PolicyQuery& query, aibo::v1::PolicyAnswer* answer);
   void ListRewardEntries(aibo::v1::ListRewardEntriesReply* reply) const;
@@ -156,6 +163,24 @@ class Brain {
   // may be used on any thread.
   ExportFn Exporter() const { return driver_->Exporter(); }
   StatusOr<uint64_t> Snapshot();
+
+  // Dreaming (offline mode). Starts a dream over the stored episodes on a copy
+  // of the learner (the request's unset fields take BrainOptions::dreaming);
+  // `observer` hears its progress on the strand, last a message with done set
+  // that says whether the table was installed. The dream goes on if the
+  // observer's client goes away. INVALID_ARGUMENT naming a bad field;
+  // FAILED_PRECONDITION outside offline mode, while a dream runs, without a
+  // store, or for a learner without a Q-table. While a dream runs, whatever
+  // would change the learner (parameters, reward-entry and episode deletions,
+  // leaving offline) is refused, and the table is installed only if the
+  // learner is still as the dream found it.
+  using DreamObserver = std::function<void(const aibo::v1::DreamProgress&)>;
+  Status StartDream(const aibo::v1::StartDreamingRequest& request, DreamObserver observer);
+  // Cancels the running dream (it ends with phase "cancelled", the table
+  // untouched); false when none runs.
+  bool CancelDream();
+  bool dreaming() const { return dream_ != nullptr; }
+
   // Live-safe settings (SIGHUP).
   void SetTimeouts(std::chrono::milliseconds lease, std::chrono::milliseconds action);
   // Stops the robot, ends the lease, flushes the sink. The learner stays.
@@ -187,6 +212,13 @@ class Brain {
   void Interrupt(const std::string& why, Committed committed = {});
   StatusOr<learning::FeedbackResult> Feedback(bool positive, const std::string& cause,
                                               uint64_t seq);
+  // FAILED_PRECONDITION naming `what` while a dream runs.
+  Status RefuseWhileDreaming(const std::string& what) const;
+  void OnDreamProgress(uint64_t id, const DreamJobProgress& progress);
+  void OnDreamDone(uint64_t id, StatusOr<learning::DreamResult> result);
+  // Sends the dream's last message and forgets its observer.
+  void EndDream(aibo::v1::DreamProgress last);
+  aibo::v1::DreamProgress DreamMessage() const;
   void EndEpisode(learning::Outcome outcome, uint64_t seq);
   // The driver acknowledgement that runs `then` on the strand; a failure is
   // also published as a store fault.
@@ -224,6 +256,16 @@ class Brain {
   boost::asio::steady_timer action_timer_;
   std::optional<learning::ActionId> queued_command_;  // a person's, waiting its turn
   uint64_t queued_seq_ = 0;
+
+  // The dream running, if any, and what it started from.
+  std::unique_ptr<DreamJob> dream_;
+  DreamObserver dream_observer_;
+  uint64_t dream_id_ = 0;
+  uint64_t dream_fingerprint_ = 0;
+  uint64_t dream_upto_ = 0;
+  learning::DreamOptions dream_options_;
+  std::unique_ptr<DreamJobProgress> dream_progress_;
+  std::chrono::steady_clock::time_point dream_started_;
 
   learning::Choice choice_;
   std::vector<double> raw_;

@@ -1,12 +1,14 @@
 #include "server/daemon.h"
 
 #include <grpcpp/ext/proto_server_reflection_plugin.h>
+#include <grpcpp/generic/async_generic_service.h>
 #include <grpcpp/grpcpp.h>
 #include <grpcpp/health_check_service_interface.h>
 #include <pthread.h>
 #include <signal.h>
 #include <spdlog/spdlog.h>
 
+#include <atomic>
 #include <filesystem>
 #include <fstream>
 #include <future>
@@ -70,6 +72,77 @@ void RunOnStrand(Brain* brain, F f) {
   done.get_future().wait();
 }
 
+// How far start-up has come, for the answers of the start-up server. Written
+// by the recovering thread, read by gRPC's.
+class StartupProgress {
+ public:
+  void Recovering(uint64_t done, uint64_t total) {
+    done_.store(done);
+    total_.store(total);
+  }
+  std::string Message() const {
+    const uint64_t total = total_.load();
+    if (total == 0) return "aibod is starting: opening the store";
+    return "aibod is starting: recovering the store (" + std::to_string(done_.load()) +
+           " of " + std::to_string(total) + " records)";
+  }
+
+ private:
+  std::atomic<uint64_t> done_{0};
+  std::atomic<uint64_t> total_{0};
+};
+
+// While the brain is being built, every call but grpc.health.v1 and reflection
+// (which the start-up server registers itself) is answered UNAVAILABLE with the
+// progress; clients retry, or wait for health to say SERVING.
+class StartingService final : public grpc::CallbackGenericService {
+ public:
+  explicit StartingService(const StartupProgress* progress) : progress_(progress) {}
+  grpc::ServerGenericBidiReactor* CreateReactor(
+      grpc::GenericCallbackServerContext*) override {
+    class Refused final : public grpc::ServerGenericBidiReactor {
+     public:
+      explicit Refused(const grpc::Status& s) { Finish(s); }
+      void OnDone() override { delete this; }
+    };
+    return new Refused(grpc::Status(grpc::StatusCode::UNAVAILABLE, progress_->Message()));
+  }
+
+ private:
+  const StartupProgress* progress_;
+};
+
+// `listen` with its port replaced by `port` ("0.0.0.0:0" -> "0.0.0.0:4711").
+std::string WithPort(const std::string& listen, int port) {
+  const size_t colon = listen.rfind(':');
+  if (colon == std::string::npos) return listen;
+  return listen.substr(0, colon + 1) + std::to_string(port);
+}
+
+// A server on `address` with `services` (or the start-up service); sets
+// *port to the bound port, 0 when it could not listen. Health starts
+// NOT_SERVING. SO_REUSEPORT lets the running server bind the start-up
+// server's port before that one closes, so the port never goes dark.
+std::unique_ptr<grpc::Server> StartServer(
+    const std::string& address, const std::shared_ptr<grpc::ServerCredentials>& creds,
+    int max_message_bytes, const std::vector<std::unique_ptr<grpc::Service>>& services,
+    grpc::CallbackGenericService* generic, int* port) {
+  grpc::ServerBuilder builder;
+  *port = 0;
+  builder.AddListeningPort(address, creds, port);
+  builder.AddChannelArgument(GRPC_ARG_ALLOW_REUSEPORT, 1);
+  builder.SetMaxReceiveMessageSize(max_message_bytes);
+  for (const auto& s : services) builder.RegisterService(s.get());
+  if (generic != nullptr) builder.RegisterCallbackGenericService(generic);
+  std::unique_ptr<grpc::Server> server = builder.BuildAndStart();
+  if (server == nullptr || *port == 0) {
+    *port = 0;
+    return nullptr;
+  }
+  server->GetHealthCheckService()->SetServingStatus(false);
+  return server;
+}
+
 }  // namespace
 
 int RunDaemon(const DaemonConfig& start_config, const std::string& config_path,
@@ -124,6 +197,38 @@ int RunDaemon(const DaemonConfig& start_config, const std::string& config_path,
   sigaddset(&signals, SIGHUP);
   pthread_sigmask(SIG_BLOCK, &signals, nullptr);
 
+  // Listen first: health says NOT_SERVING and the aibo.v1 services answer
+  // UNAVAILABLE while the store is recovered (which may take a while for a
+  // large log); the port file says the port is bound, not that aibod serves.
+  grpc::EnableDefaultHealthCheckService(true);
+  grpc::reflection::InitProtoReflectionServerBuilderPlugin();
+  StartupProgress progress;
+  StartingService starting_service(&progress);
+  int port = 0;
+  std::unique_ptr<grpc::Server> starting =
+      StartServer(config.listen, creds, config.max_message_bytes, {}, &starting_service,
+                  &port);
+  if (starting == nullptr) {
+    spdlog::critical("cannot listen on {}", config.listen);
+    return 1;
+  }
+  spdlog::info("aibod listening on {} (port {}), {}; starting", config.listen, port,
+               tls ? "TLS" : "plaintext");
+  if (!config.port_file.empty()) {
+    if (Status s = WriteFileAtomically(config.port_file, std::to_string(port) + "\n");
+        !s.ok()) {
+      spdlog::error("port_file: {}", s.ToString());
+    }
+  }
+  auto fail_start = [&](int code) {
+    starting->Shutdown(std::chrono::system_clock::now() + std::chrono::milliseconds(200));
+    if (!config.port_file.empty()) {
+      std::error_code ec;
+      std::filesystem::remove(config.port_file, ec);
+    }
+    return code;
+  };
+
   boost::asio::io_context io(1);
   auto work = boost::asio::make_work_guard(io);
   Metrics metrics;
@@ -142,16 +247,23 @@ int RunDaemon(const DaemonConfig& start_config, const std::string& config_path,
   StatusOr<Mode> initial = ModeFromName(config.mode);
   if (!initial.ok()) {
     spdlog::critical("refusing to start: {}", initial.status().ToString());
-    return 2;
+    return fail_start(2);
   }
   // Modes where the policy acts need a robot; start idle and let it link first.
   bo.initial_mode = PolicyActs(*initial) ? Mode::kIdle : *initial;
+  bo.dreaming = config.dreaming;
   bo.hub = &hub;
 #ifdef AIBO_HAVE_STORAGE
   if (!config.state_dir.empty()) {
     RecordedDriverOptions ro;
     ro.state_dir = config.state_dir;
     ro.snapshot_every = config.snapshot_every;
+    ro.max_pages = config.store_max_pages;
+    // `progress` outlives the brain, which may recover again (after a failed
+    // commit) long after start-up; the start-up server is gone by then.
+    ro.recovery_progress = [&progress](uint64_t done, uint64_t total) {
+      progress.Recovering(done, total);
+    };
     bo.driver_factory = [ro](const learning::LearnerConfig& c,
                              const learning::LearnerOptions& lo) {
       return OpenRecordedDriver(ro, c, lo);
@@ -164,32 +276,39 @@ int RunDaemon(const DaemonConfig& start_config, const std::string& config_path,
   StatusOr<std::unique_ptr<Brain>> made = Brain::Create(io, std::move(bo));
   if (!made.ok()) {
     spdlog::critical("refusing to start: {}", made.status().ToString());
-    return 2;
+    return fail_start(2);
   }
   std::unique_ptr<Brain> brain = std::move(*made);
   std::thread brain_thread([&io] { io.run(); });
 
-  grpc::EnableDefaultHealthCheckService(true);
-  grpc::reflection::InitProtoReflectionServerBuilderPlugin();
+  // The running server takes over the port; then the start-up server closes
+  // (its clients reconnect to this one) and health turns SERVING.
   ServiceDeps deps{brain.get(), &hub, &auth};
   std::vector<std::unique_ptr<grpc::Service>> services = MakeServices(deps);
-  grpc::ServerBuilder builder;
-  int port = 0;
-  builder.AddListeningPort(config.listen, creds, &port);
-  builder.SetMaxReceiveMessageSize(config.max_message_bytes);
-  for (auto& s : services) builder.RegisterService(s.get());
-  std::unique_ptr<grpc::Server> server = builder.BuildAndStart();
-  if (server == nullptr || port == 0) {
-    spdlog::critical("cannot listen on {}", config.listen);
+  const std::string address = WithPort(config.listen, port);
+  int bound = 0;
+  std::unique_ptr<grpc::Server> server = StartServer(
+      address, creds, config.max_message_bytes, services, nullptr, &bound);
+  starting->Shutdown(std::chrono::system_clock::now() + std::chrono::milliseconds(200));
+  starting.reset();
+  if (server == nullptr) {
+    // No SO_REUSEPORT (e.g. a unix socket): bind once the port is free.
+    server = StartServer(address, creds, config.max_message_bytes, services, nullptr,
+                         &bound);
+  }
+  if (server == nullptr || bound != port) {
+    spdlog::critical("cannot listen on {}", address);
+    if (server != nullptr) server->Shutdown();
+    if (!config.port_file.empty()) {
+      std::error_code ec;
+      std::filesystem::remove(config.port_file, ec);
+    }
     work.reset();
     io.stop();
     brain_thread.join();
     return 1;
   }
   grpc::HealthCheckServiceInterface* health = server->GetHealthCheckService();
-  health->SetServingStatus(false);
-  spdlog::info("aibod listening on {} (port {}), {}", config.listen, port,
-               tls ? "TLS" : "plaintext");
 
   detail::MetricsHttpServer metrics_http(
       [&metrics] { return metrics.RenderPrometheus(); });
@@ -207,12 +326,7 @@ int RunDaemon(const DaemonConfig& start_config, const std::string& config_path,
   }
 
   health->SetServingStatus(true);
-  if (!config.port_file.empty()) {
-    if (Status s = WriteFileAtomically(config.port_file, std::to_string(port) + "\n");
-        !s.ok()) {
-      spdlog::error("port_file: {}", s.ToString());
-    }
-  }
+  spdlog::info("aibod serving on {} (port {})", config.listen, port);
   Notify("READY=1");
 
   for (;;) {

@@ -238,6 +238,15 @@ Status ParseDaemonConfig(std::string_view text, DaemonConfig* c) {
   AIBO_RETURN_IF_ERROR(Get(root, "max_message_bytes", "", &c->max_message_bytes));
   AIBO_RETURN_IF_ERROR(Get(root, "seed", "", &c->seed));
   AIBO_RETURN_IF_ERROR(Get(root, "snapshot_every", "", &c->snapshot_every));
+  {
+    int64_t max_pages = static_cast<int64_t>(c->store_max_pages);
+    AIBO_RETURN_IF_ERROR(Get(root, "store_max_pages", "", &max_pages));
+    if (max_pages < 0) {
+      return InvalidArgumentError("store_max_pages must be >= 0 (0: no cap), got " +
+                                  std::to_string(max_pages));
+    }
+    c->store_max_pages = static_cast<uint64_t>(max_pages);
+  }
   AIBO_RETURN_IF_ERROR(Get(root, "touch_feedback", "", &c->touch_feedback));
   AIBO_RETURN_IF_ERROR(GetIntList(root, "praise_voice_ids", "", &c->praise_voice_ids));
   AIBO_RETURN_IF_ERROR(GetIntList(root, "scold_voice_ids", "", &c->scold_voice_ids));
@@ -250,6 +259,20 @@ Status ParseDaemonConfig(std::string_view text, DaemonConfig* c) {
   }
   if (const toml::table* l = root.get_as<toml::table>("learner")) {
     AIBO_RETURN_IF_ERROR(ParseLearner(*l, &c->learner));
+  }
+  if (const toml::table* d = root.get_as<toml::table>("dreaming")) {
+    learning::DreamOptions& o = c->dreaming;
+    const char* p = "dreaming.";
+    AIBO_RETURN_IF_ERROR(Get(*d, "max_passes", p, &o.max_passes));
+    AIBO_RETURN_IF_ERROR(Get(*d, "tolerance", p, &o.tolerance));
+    AIBO_RETURN_IF_ERROR(Get(*d, "rbf", p, &o.rbf));
+    AIBO_RETURN_IF_ERROR(GetDoubleList(*d, "rbf_width", p, &o.rbf_width));
+    AIBO_RETURN_IF_ERROR(Get(*d, "fading_memory", p, &o.fading_memory));
+    AIBO_RETURN_IF_ERROR(Get(*d, "fading_decay", p, &o.fading_decay));
+    AIBO_RETURN_IF_ERROR(Get(*d, "fading_slots", p, &o.fading_slots));
+    AIBO_RETURN_IF_ERROR(Get(*d, "model_replay", p, &o.model_replay));
+    AIBO_RETURN_IF_ERROR(Get(*d, "planning_updates", p, &o.planning_updates));
+    AIBO_RETURN_IF_ERROR(Get(*d, "threads", p, &o.threads));
   }
   return Status::Ok();
 }
@@ -272,6 +295,11 @@ Status ValidateDaemonConfig(const DaemonConfig& c) {
   AIBO_RETURN_IF_ERROR(range("action_timeout_ms", c.action_timeout_ms, 10, 600000));
   AIBO_RETURN_IF_ERROR(range("event_queue", c.event_queue, 1, 1 << 20));
   AIBO_RETURN_IF_ERROR(range("max_message_bytes", c.max_message_bytes, 1024, 64 << 20));
+  // SQLite's largest max_page_count.
+  if (c.store_max_pages > 4294967294ull) {
+    return InvalidArgumentError("store_max_pages must be at most 4294967294, got " +
+                                std::to_string(c.store_max_pages));
+  }
   static constexpr const char* kLevels[] = {"trace", "debug",    "info", "warn",
                                             "error", "critical", "off"};
   bool level_ok = false;
@@ -281,7 +309,14 @@ Status ValidateDaemonConfig(const DaemonConfig& c) {
   if (c.security.tls_cert.empty() != c.security.tls_key.empty()) {
     return InvalidArgumentError("security: tls_cert and tls_key go together");
   }
-  return learning::ValidateConfig(c.learner).WithContext("learner");
+  AIBO_RETURN_IF_ERROR(learning::ValidateConfig(c.learner).WithContext("learner"));
+  StatusOr<learning::StateSpace> space = learning::StateSpace::Create(
+      c.learner.sensors, c.learner.actions, c.learner.memory_length);
+  if (space.ok()) {
+    AIBO_RETURN_IF_ERROR(
+        learning::ValidateDreamOptions(*space, c.dreaming).WithContext("dreaming"));
+  }
+  return Status::Ok();
 }
 
 std::string DaemonConfigToToml(const DaemonConfig& c) {
@@ -300,6 +335,7 @@ std::string DaemonConfigToToml(const DaemonConfig& c) {
     << "max_message_bytes = " << c.max_message_bytes << "\n"
     << "seed = " << c.seed << "\n"
     << "snapshot_every = " << c.snapshot_every << "\n"
+    << "store_max_pages = " << c.store_max_pages << "\n"
     << "touch_feedback = " << (c.touch_feedback ? "true" : "false") << "\n"
     << "praise_voice_ids = " << List(c.praise_voice_ids) << "\n"
     << "scold_voice_ids = " << List(c.scold_voice_ids) << "\n\n"
@@ -308,6 +344,25 @@ std::string DaemonConfigToToml(const DaemonConfig& c) {
     << "tls_key = " << Quote(c.security.tls_key) << "\n"
     << "tls_client_ca = " << Quote(c.security.tls_client_ca) << "\n"
     << "token_file = " << Quote(c.security.token_file) << "\n\n";
+  {
+    const learning::DreamOptions& d = c.dreaming;
+    std::ostringstream w;
+    w.precision(17);
+    w << "[";
+    for (size_t i = 0; i < d.rbf_width.size(); ++i) w << (i ? ", " : "") << d.rbf_width[i];
+    w << "]";
+    o << "[dreaming]\n"
+      << "max_passes = " << d.max_passes << "\n"
+      << "tolerance = " << d.tolerance << "\n"
+      << "rbf = " << (d.rbf ? "true" : "false") << "\n"
+      << "rbf_width = " << w.str() << "\n"
+      << "fading_memory = " << (d.fading_memory ? "true" : "false") << "\n"
+      << "fading_decay = " << d.fading_decay << "\n"
+      << "fading_slots = " << d.fading_slots << "\n"
+      << "model_replay = " << (d.model_replay ? "true" : "false") << "\n"
+      << "planning_updates = " << d.planning_updates << "\n"
+      << "threads = " << d.threads << "\n\n";
+  }
   const learning::LearnerConfig& l = c.learner;
   // 15 digits print what people write (0.3, not 0.29999999999999999).
   o.precision(15);
@@ -382,6 +437,7 @@ std::vector<std::string> RestartChanges(const DaemonConfig& a, const DaemonConfi
   std::vector<std::string> out;
   if (a.listen != b.listen) out.push_back("listen");
   if (a.state_dir != b.state_dir) out.push_back("state_dir");
+  if (a.store_max_pages != b.store_max_pages) out.push_back("store_max_pages");
   if (a.metrics_listen != b.metrics_listen) out.push_back("metrics_listen");
   if (a.security.tls_cert != b.security.tls_cert ||
       a.security.tls_key != b.security.tls_key ||

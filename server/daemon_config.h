@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "common/status.h"
+#include "server/learning/dreamer.h"
 #include "server/learning/learner_config.h"
 
 namespace aibo::server {
@@ -35,11 +36,17 @@ struct DaemonConfig {
   int max_message_bytes = 1 << 20;
   uint64_t seed = 1;
   uint64_t snapshot_every = 50000;  // log records between automatic snapshots
+  // Caps the store's database file at this many pages (SQLite pages, 4 KiB
+  // each); appends beyond it are refused with RESOURCE_EXHAUSTED. 0: no cap.
+  uint64_t store_max_pages = 0;
   std::vector<int> praise_voice_ids;
   std::vector<int> scold_voice_ids;
   bool touch_feedback = true;
   SecurityConfig security;
   learning::LearnerConfig learner;
+  // [dreaming]: the defaults of a dream (Control.StartDreaming overrides them);
+  // the filter, progress and cancel fields are not configured here.
+  learning::DreamOptions dreaming;
 };
 
 // The defaults, with the thesis's behaviour-sequence learner (Pink_Ball, all 24

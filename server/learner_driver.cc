@@ -1,6 +1,5 @@
 #include "server/learner_driver.h"
 
-#include "server/learning/td_learner.h"
 
 namespace aibo::server {
 namespace {
@@ -54,13 +53,17 @@ class UnrecordedDriver final : public LearnerDriver {
     return FailedPreconditionError("episode " + std::to_string(id) + ": " + kNoStore);
   }
   ExportFn Exporter() const override { return nullptr; }
-  Status SetParams(const learning::LearnerConfig& next) override {
-    auto* td = dynamic_cast<learning::TdLearner*>(learner_.get());
-    if (td == nullptr) {
-      return FailedPreconditionError(
-          "params: the baseline learner has no live parameters");
-    }
-    return td->SetParams(next.td, next.policy, next.reward);
+  Status SetParams(const learning::LiveParams& next, DriverAck done) override {
+    return Acked(learner_->SetLiveParams(next), done);
+  }
+  StatusOr<DreamSource> PrepareDream() override {
+    return FailedPreconditionError(
+        "dreaming replays the stored episodes, and this aibod keeps no experience "
+        "store (set state_dir in the config file)");
+  }
+  Status InstallDream(learning::QTable, const learning::DreamOptions&, uint64_t,
+                      DriverAck) override {
+    return FailedPreconditionError("dreaming needs an experience store");
   }
   void SetMode(std::string_view) override {}
   StatusOr<uint64_t> Snapshot() override {

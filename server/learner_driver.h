@@ -24,6 +24,7 @@
 #include <vector>
 
 #include "common/status.h"
+#include "server/learning/dreamer.h"
 #include "server/learning/learner_config.h"
 
 namespace aibo::server {
@@ -41,6 +42,13 @@ struct StoredEpisode {
   std::string mode;
   int64_t start_micros = 0;
   int64_t end_micros = 0;  // 0 while open
+};
+
+// What a dream replays: the stored episodes of records 1..upto_seq. `load` may
+// be called on any thread and keeps what it reads alive by itself.
+struct DreamSource {
+  uint64_t upto_seq = 0;
+  std::function<StatusOr<std::vector<learning::DreamEpisode>>()> load;
 };
 
 // Writes the log in `format` ("jsonl", "csv": one row per frame,
@@ -76,9 +84,19 @@ class LearnerDriver {
   virtual Status DeleteEpisode(uint64_t id) = 0;
   // Null when nothing is stored.
   virtual ExportFn Exporter() const = 0;
-  // Live parameter changes; FAILED_PRECONDITION where the driver cannot make
-  // them (a logged learner whose log has no record for them).
-  virtual Status SetParams(const learning::LearnerConfig& next) = 0;
+  // Learner::SetLiveParams, recorded so recovery changes them at the same point.
+  virtual Status SetParams(const learning::LiveParams& next, DriverAck done) = 0;
+
+  // Dreaming. PrepareDream waits until every event so far is durable and says
+  // what a dream started now replays; FAILED_PRECONDITION when nothing is
+  // stored. InstallDream replaces the learner's table with a dream's (a dream
+  // of `options` over PrepareDream's upto_seq, from the learner as it was then
+  // and still is), records it so recovery reproduces it, and queues a snapshot
+  // so that a restart need not dream again.
+  virtual StatusOr<DreamSource> PrepareDream() = 0;
+  virtual Status InstallDream(learning::QTable table,
+                              const learning::DreamOptions& options, uint64_t upto_seq,
+                              DriverAck done) = 0;
   virtual void SetMode(std::string_view mode) = 0;
 
   // Writes a snapshot of the learner; returns its id.

@@ -2,11 +2,12 @@
 
 #include <spdlog/spdlog.h>
 
+#include <atomic>
 #include <filesystem>
 #include <future>
 #include <mutex>
 
-#include "server/learning/td_learner.h"
+#include "storage/dream_episodes.h"
 #include "storage/export.h"
 #include "storage/recorder.h"
 #include "storage/sqlite_store.h"
@@ -14,13 +15,34 @@
 namespace aibo::server {
 namespace {
 
-// The store's last error, shared with acknowledgement callbacks.
+// The store's last error, shared with acknowledgement callbacks (which run on
+// the store's writer thread), and whether the learner is ahead of the log.
 class StoreHealth {
  public:
+  // A commit failed: the learner holds what the log lost.
+  void Failed(const Status& s) {
+    std::lock_guard<std::mutex> lock(mu_);
+    error_ = s.ToString();
+    has_error_.store(true);
+    behind_.store(true);
+  }
+  // An error not from a commit (a flush, a rebuild): shown, nothing lost.
   void Set(const Status& s) {
     std::lock_guard<std::mutex> lock(mu_);
     error_ = s.ToString();
+    has_error_.store(true);
   }
+  // A commit succeeded: the store works again.
+  void Committed() {
+    if (!has_error_.load()) return;
+    std::lock_guard<std::mutex> lock(mu_);
+    if (behind_.load()) return;  // a commit queued before the failure
+    error_.clear();
+    has_error_.store(false);
+  }
+  // True once after a failed commit: the caller must rebuild the learner.
+  bool TakeBehind() { return behind_.exchange(false); }
+  void SetBehind() { behind_.store(true); }
   std::string Get() const {
     std::lock_guard<std::mutex> lock(mu_);
     return error_.empty() ? "ok" : error_;
@@ -28,17 +50,17 @@ class StoreHealth {
 
  private:
   mutable std::mutex mu_;
-  std::string error_;
+  std::string error_;  // GUARDED_BY(mu_)
+  std::atomic<bool> has_error_{false};
+  std::atomic<bool> behind_{false};
 };
 
 class RecordedDriver final : public LearnerDriver {
  public:
   RecordedDriver(std::shared_ptr<storage::Store> store,
-                 std::unique_ptr<storage::Recorder> recorder,
-                 learning::LearnerConfig config)
+                 std::unique_ptr<storage::Recorder> recorder)
       : store_(std::move(store)),
         recorder_(std::move(recorder)),
-        config_(std::move(config)),
         health_(std::make_shared<StoreHealth>()) {}
 
   ~RecordedDriver() override {
@@ -54,9 +76,11 @@ class RecordedDriver final : public LearnerDriver {
   }
   StatusOr<learning::StepResult> Observe(std::span<const double> raw,
                                          DriverAck done) override {
+    AIBO_RETURN_IF_ERROR(CatchUp());
     return recorder_->Observe(raw, Ack(std::move(done)));
   }
   Status ChooseInto(learning::Choice* choice, DriverAck done) override {
+    AIBO_RETURN_IF_ERROR(CatchUp());
     StatusOr<learning::Choice> c = recorder_->Choose(Ack(std::move(done)));
     if (!c.ok()) return c.status();
     *choice = *c;
@@ -64,19 +88,24 @@ class RecordedDriver final : public LearnerDriver {
   }
   Status Act(learning::ActionId action, learning::ActionSource source,
              DriverAck done) override {
+    AIBO_RETURN_IF_ERROR(CatchUp());
     return recorder_->Act(action, source, Ack(std::move(done)));
   }
   StatusOr<learning::FeedbackResult> Feedback(bool positive, DriverAck done) override {
+    AIBO_RETURN_IF_ERROR(CatchUp());
     return positive ? recorder_->Praise(Ack(std::move(done)))
                     : recorder_->Scold(Ack(std::move(done)));
   }
   Status EndEpisode(learning::Outcome outcome, DriverAck done) override {
+    AIBO_RETURN_IF_ERROR(CatchUp());
     return recorder_->EndEpisode(outcome, Ack(std::move(done)));
   }
   Status Interrupt(DriverAck done) override {
+    AIBO_RETURN_IF_ERROR(CatchUp());
     return recorder_->Interrupt(Ack(std::move(done)));
   }
   Status RemoveRewardEntry(uint64_t id, DriverAck done) override {
+    AIBO_RETURN_IF_ERROR(CatchUp());
     return recorder_->RemoveRewardEntry(id, Ack(std::move(done)));
   }
   StatusOr<std::vector<StoredEpisode>> Episodes() const override {
@@ -97,6 +126,7 @@ class RecordedDriver final : public LearnerDriver {
     return out;
   }
   Status DeleteEpisode(uint64_t id) override {
+    AIBO_RETURN_IF_ERROR(CatchUp());
     Status s = recorder_->DeleteEpisode(id);
     if (!s.ok()) {
       if (s.code() != StatusCode::kNotFound &&
@@ -104,11 +134,7 @@ class RecordedDriver final : public LearnerDriver {
         health_->Set(s);
       return s;
     }
-    // The re-derived learner starts from the store's config; keep the live
-    // policy parameters (the only ones a stored learner may change live).
-    if (auto* td = dynamic_cast<learning::TdLearner*>(&learner()); td != nullptr) {
-      AIBO_RETURN_IF_ERROR(td->SetParams(config_.td, config_.policy, config_.reward));
-    }
+    // The re-derived learner has the live parameters the log recorded.
     return Status::Ok();
   }
   ExportFn Exporter() const override {
@@ -121,43 +147,32 @@ class RecordedDriver final : public LearnerDriver {
                                   "' is not one of jsonl, csv, episodes_csv");
     };
   }
-  Status SetParams(const learning::LearnerConfig& next) override {
-    // The log records learner events, not parameter changes: a replay (after a
-    // crash, a restart or an episode deletion) runs under the store's
-    // configuration. Only the policy's parameters are safe to change live:
-    // replays use the actions as recorded, not the probabilities.
-    const learning::LearnerConfig& now = config_;
-    std::string changed;
-    auto note = [&changed](bool differs, const char* name) {
-      if (differs) changed += (changed.empty() ? "" : ", ") + std::string(name);
-    };
-    note(next.td.alpha != now.td.alpha, "learner.alpha");
-    note(next.td.gamma != now.td.gamma, "learner.gamma");
-    note(next.td.lambda != now.td.lambda, "learner.lambda");
-    note(next.reward.remote_control_reward != now.reward.remote_control_reward,
-         "learner.r_rc");
-    if (!changed.empty()) {
-      return FailedPreconditionError(
-          "params: " + changed +
-          " cannot change live with an experience store: the log records learner "
-          "events, not parameter changes, so recovery after a restart or crash would "
-          "replay it with the old value and silently undo the change. Set " +
-          changed +
-          " in the config file and restart aibod: the store sees the new "
-          "configuration and re-derives the Q-table from the whole log under it");
-    }
-    auto* td = dynamic_cast<learning::TdLearner*>(&learner());
-    if (td == nullptr) {
-      return FailedPreconditionError(
-          "params: the baseline learner has no live parameters");
-    }
-    AIBO_RETURN_IF_ERROR(td->SetParams(next.td, next.policy, next.reward));
-    config_ = next;
+  Status SetParams(const learning::LiveParams& next, DriverAck done) override {
+    AIBO_RETURN_IF_ERROR(CatchUp());
+    return recorder_->SetLiveParams(next, Ack(std::move(done)));
+  }
+  StatusOr<DreamSource> PrepareDream() override {
+    AIBO_RETURN_IF_ERROR(CatchUp());
+    AIBO_RETURN_IF_ERROR(Flush());
+    DreamSource source;
+    source.upto_seq = store_->committed_seq();
+    std::shared_ptr<storage::Store> store = store_;
+    const uint64_t upto = source.upto_seq;
+    source.load = [store, upto] { return storage::CollectDreamEpisodes(*store, upto); };
+    return source;
+  }
+  Status InstallDream(learning::QTable table, const learning::DreamOptions& options,
+                      uint64_t upto_seq, DriverAck done) override {
+    AIBO_RETURN_IF_ERROR(CatchUp());
+    AIBO_RETURN_IF_ERROR(
+        recorder_->InstallDream(std::move(table), options, upto_seq, Ack(std::move(done))));
+    recorder_->Snapshot();
     return Status::Ok();
   }
   void SetMode(std::string_view mode) override { recorder_->set_mode(std::string(mode)); }
 
   StatusOr<uint64_t> Snapshot() override {
+    AIBO_RETURN_IF_ERROR(CatchUp());
     auto done = std::make_shared<std::promise<Status>>();
     std::future<Status> written = done->get_future();
     recorder_->Snapshot([done](const Status& s) { done->set_value(s); });
@@ -175,11 +190,32 @@ class RecordedDriver final : public LearnerDriver {
   std::string Health() const override { return health_->Get(); }
 
  private:
+  // After a failed commit the learner is ahead of the log: rebuilds it from
+  // what the log holds before anything else changes it.
+  Status CatchUp() {
+    if (!health_->TakeBehind()) return Status::Ok();
+    Status s = recorder_->Resync();
+    if (!s.ok()) {
+      health_->Set(s);
+      health_->SetBehind();
+      return s.WithContext("the learner is ahead of the store after a failed commit "
+                           "and could not be rebuilt from it");
+    }
+    spdlog::warn("store: a commit failed ({}); the learner was rebuilt from the log "
+                 "({} records replayed)",
+                 health_->Get(), recorder_->recovery().replayed);
+    return Status::Ok();
+  }
+
   // Health first, so a client answered with the error sees it in Status.
   storage::AckCallback Ack(DriverAck done) {
     std::shared_ptr<StoreHealth> health = health_;
     return [health, done = std::move(done)](const Status& s) {
-      if (!s.ok()) health->Set(s);
+      if (s.ok()) {
+        health->Committed();
+      } else {
+        health->Failed(s);
+      }
       if (done) done(s);
     };
   }
@@ -187,7 +223,6 @@ class RecordedDriver final : public LearnerDriver {
   // Shared with exports running on other threads.
   std::shared_ptr<storage::Store> store_;
   std::unique_ptr<storage::Recorder> recorder_;
-  learning::LearnerConfig config_;
   std::shared_ptr<StoreHealth> health_;
 };
 
@@ -205,9 +240,12 @@ StatusOr<std::unique_ptr<LearnerDriver>> OpenRecordedDriver(
   std::filesystem::permissions(options.state_dir, std::filesystem::perms::owner_all,
                                std::filesystem::perm_options::replace, ec);
   const std::string path = options.state_dir + "/aibod.db";
+  storage::StoreOptions so;
+  so.page_limit = options.max_pages;
   AIBO_ASSIGN_OR_RETURN(std::unique_ptr<storage::Store> store,
-                        storage::SqliteStore::Open(path, config));
+                        storage::SqliteStore::Open(path, config, so));
   storage::RecorderOptions ro;
+  ro.recover.progress = options.recovery_progress;
   ro.writer.snapshot_every = options.snapshot_every;
   ro.writer.clock = lo.clock;
   AIBO_ASSIGN_OR_RETURN(std::unique_ptr<storage::Recorder> recorder,
@@ -217,7 +255,7 @@ StatusOr<std::unique_ptr<LearnerDriver>> OpenRecordedDriver(
                r.used_snapshot ? "a snapshot" : "the log alone", r.snapshot_seq,
                r.replayed, r.rederived ? ", re-derived under a changed config" : "");
   return std::unique_ptr<LearnerDriver>(
-      new RecordedDriver(std::move(store), std::move(recorder), config));
+      new RecordedDriver(std::move(store), std::move(recorder)));
 }
 
 }  // namespace aibo::server

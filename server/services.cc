@@ -4,6 +4,8 @@
 #include <functional>
 #include <future>
 #include <memory>
+#include <deque>
+#include <mutex>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -236,6 +238,95 @@ class TeleopService final : public v1::Teleop::CallbackService {
 
 // --- Control ---
 
+// A dream's progress stream: messages from the brain (any thread) are queued
+// and written one at a time; the stream ends after the message with done set.
+// The sink outlives the stream harmlessly: after the call ends it drops what it
+// is given.
+class DreamStream final : public grpc::ServerWriteReactor<v1::DreamProgress> {
+ public:
+  class Sink {
+   public:
+    void Send(const v1::DreamProgress& p) {
+      std::lock_guard<std::mutex> lock(mu_);
+      if (stream_ != nullptr) stream_->SendLocked(p);
+    }
+    void Fail(const grpc::Status& status) {
+      std::lock_guard<std::mutex> lock(mu_);
+      if (stream_ != nullptr) stream_->FailLocked(status);
+    }
+
+   private:
+    friend class DreamStream;
+    std::mutex mu_;
+    DreamStream* stream_ = nullptr;  // GUARDED_BY(mu_)
+  };
+
+  DreamStream() : sink_(std::make_shared<Sink>()) { sink_->stream_ = this; }
+  std::shared_ptr<Sink> sink() { return sink_; }
+
+  void OnWriteDone(bool ok) override {
+    std::lock_guard<std::mutex> lock(sink_->mu_);
+    writing_ = false;
+    if (!ok) {
+      queue_.clear();
+      FinishLocked(grpc::Status(grpc::StatusCode::UNAVAILABLE, "write failed"));
+      return;
+    }
+    PumpLocked();
+  }
+  void OnCancel() override {
+    std::lock_guard<std::mutex> lock(sink_->mu_);
+    queue_.clear();
+    ending_ = true;
+    if (!writing_) FinishLocked(grpc::Status::CANCELLED);
+  }
+  void OnDone() override {
+    {
+      std::lock_guard<std::mutex> lock(sink_->mu_);
+      sink_->stream_ = nullptr;
+    }
+    delete this;
+  }
+
+ private:
+  void SendLocked(const v1::DreamProgress& p) {
+    if (ending_) return;
+    queue_.push_back(p);
+    if (p.done()) ending_ = true;
+    PumpLocked();
+  }
+  void FailLocked(const grpc::Status& status) {
+    if (ending_) return;
+    ending_ = true;
+    if (!writing_) FinishLocked(status);
+    else pending_status_ = status;
+  }
+  void PumpLocked() {
+    if (writing_ || finished_) return;
+    if (!queue_.empty()) {
+      current_ = std::move(queue_.front());
+      queue_.pop_front();
+      writing_ = true;
+      StartWrite(&current_);
+      return;
+    }
+    if (ending_) FinishLocked(pending_status_);
+  }
+  void FinishLocked(const grpc::Status& status) {
+    if (finished_) return;
+    finished_ = true;
+    Finish(status);
+  }
+
+  std::shared_ptr<Sink> sink_;
+  std::deque<v1::DreamProgress> queue_;  // GUARDED_BY(sink_->mu_)
+  v1::DreamProgress current_;
+  bool writing_ = false;
+  bool ending_ = false;    // no more messages are taken
+  bool finished_ = false;  // Finish was called
+  grpc::Status pending_status_ = grpc::Status::OK;
+};
+
 class ControlService final : public v1::Control::CallbackService {
  public:
   explicit ControlService(ServiceDeps d) : d_(d) {}
@@ -281,27 +372,36 @@ class ControlService final : public v1::Control::CallbackService {
   grpc::ServerUnaryReactor* SetParams(grpc::CallbackServerContext* ctx,
                                       const v1::SetParamsRequest* request,
                                       v1::LearnerParams* reply) override {
-    return OnStrand(d_, ctx, Role::kOperator, [this, request, reply] {
-      AIBO_RETURN_IF_ERROR(d_.brain->SetParams(*request));
+    // Answered once the change's record is committed.
+    return OnStrandDeferred(d_, ctx, Role::kOperator, [this, request, reply](Done done) {
+      Status s = d_.brain->SetParams(*request, done);
+      if (!s.ok()) {
+        done(s);
+        return;
+      }
       d_.brain->FillParams(reply);
-      return Status::Ok();
     });
   }
   grpc::ServerWriteReactor<v1::DreamProgress>* StartDreaming(
-      grpc::CallbackServerContext* ctx, const v1::StartDreamingRequest*) override {
+      grpc::CallbackServerContext* ctx, const v1::StartDreamingRequest* request) override {
     Status auth = Authorize(d_, ctx, Role::kOperator);
     if (!auth.ok()) return new detail::FinishedWriter<v1::DreamProgress>(ToGrpc(auth));
-    return new detail::FinishedWriter<v1::DreamProgress>(
-        grpc::Status(grpc::StatusCode::UNIMPLEMENTED,
-                     "dreaming (offline SARSA(lambda) replay) is not implemented in this "
-                     "aibod yet; offline "
-                     "mode holds the robot still"));
+    auto* stream = new DreamStream();
+    std::shared_ptr<DreamStream::Sink> sink = stream->sink();
+    v1::StartDreamingRequest req = *request;
+    d_.brain->Post([this, req, sink] {
+      Status s = d_.brain->StartDream(
+          req, [sink](const v1::DreamProgress& p) { sink->Send(p); });
+      if (!s.ok()) sink->Fail(ToGrpc(s));
+    });
+    return stream;
   }
   grpc::ServerUnaryReactor* CancelDreaming(grpc::CallbackServerContext* ctx,
                                            const v1::CancelDreamingRequest*,
-                                           v1::CancelDreamingReply*) override {
-    return OnStrand(d_, ctx, Role::kOperator, [] {
-      return UnimplementedError("dreaming is not implemented in this aibod yet");
+                                           v1::CancelDreamingReply* reply) override {
+    return OnStrand(d_, ctx, Role::kOperator, [this, reply] {
+      reply->set_cancelled(d_.brain->CancelDream());
+      return Status::Ok();
     });
   }
   grpc::ServerUnaryReactor* Snapshot(grpc::CallbackServerContext* ctx,

@@ -5,11 +5,13 @@ find_package(nlohmann_json 3.2 REQUIRED)
 
 add_library(aibo_storage
   config_codec.cc
+  dream_episodes.cc
   detail/lock_file.cc
   detail/sqlite.cc
   export.cc
   log_record.cc
   log_writer.cc
+  record_payload.cc
   recorder.cc
   replay.cc
   sqlite_store.cc

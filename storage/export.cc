@@ -76,6 +76,13 @@ json RecordToJson(const LogRecord& r, const learning::LearnerConfig& config) {
       break;
     case RecordKind::kInterrupt:
       break;
+    case RecordKind::kSetParams:
+      j["params"] = r.payload;
+      break;
+    case RecordKind::kDream:
+      j["dream"] = r.payload;
+      j["dreamt_over_seq"] = r.target;
+      break;
   }
   return j;
 }
@@ -134,6 +141,9 @@ StatusOr<LogRecord> RecordFromJson(const json& j, const learning::LearnerConfig&
   if (j.contains("reward_entry")) r.target = j.at("reward_entry").get<uint64_t>();
   if (j.contains("deleted_episode")) r.target = j.at("deleted_episode").get<uint64_t>();
   if (j.contains("anchor_seq")) r.anchor_seq = j.at("anchor_seq").get<uint64_t>();
+  if (j.contains("params")) r.payload = j.at("params").get<std::string>();
+  if (j.contains("dream")) r.payload = j.at("dream").get<std::string>();
+  if (j.contains("dreamt_over_seq")) r.target = j.at("dreamt_over_seq").get<uint64_t>();
   return r;
 }
 
@@ -162,7 +172,7 @@ Status ExportJsonl(const Store& store, std::ostream* out, const ExportOptions& o
   }
   const learning::LearnerConfig& config = store.config();
   Status s = store.ReadLog(0, [&](const LogRecord& r) {
-    if (r.kind != RecordKind::kDeleteEpisode && deleted.count(r.episode) &&
+    if (r.in_episode() && deleted.count(r.episode) &&
         !options.include_deleted) {
       // The deletion record stays, so an import re-derives the same learner
       // whether or not the deleted records travel with it.

@@ -6,7 +6,7 @@
 namespace aibo::storage {
 namespace {
 
-constexpr std::array<std::pair<RecordKind, std::string_view>, 8> kNames = {{
+constexpr std::array<std::pair<RecordKind, std::string_view>, 10> kNames = {{
     {RecordKind::kFrame, "frame"},
     {RecordKind::kAct, "act"},
     {RecordKind::kPraise, "praise"},
@@ -15,6 +15,8 @@ constexpr std::array<std::pair<RecordKind, std::string_view>, 8> kNames = {{
     {RecordKind::kInterrupt, "interrupt"},
     {RecordKind::kRemoveRewardEntry, "remove_reward_entry"},
     {RecordKind::kDeleteEpisode, "delete_episode"},
+    {RecordKind::kSetParams, "set_params"},
+    {RecordKind::kDream, "dream"},
 }};
 
 }  // namespace

@@ -28,6 +28,9 @@ enum class RecordKind : uint8_t {
   kInterrupt = 6,          // Interrupt(): the robot was lost
   kRemoveRewardEntry = 7,  // RemoveRewardEntry(target)
   kDeleteEpisode = 8,      // the episode `target` is struck from the log
+  kSetParams = 9,          // SetLiveParams(payload): alpha, gamma, lambda, beta...
+  kDream = 10,             // a dream (options in payload) over records 1..target,
+                           // its table installed (ReplaceTable)
 };
 std::string_view RecordKindName(RecordKind kind);
 StatusOr<RecordKind> RecordKindFromName(std::string_view name);
@@ -63,6 +66,16 @@ struct LogRecord {
   // kRemoveRewardEntry: the record that created the entry, so a re-derivation
   // under another discretization removes the same experience (0: unknown).
   uint64_t anchor_seq = 0;
+
+  // kSetParams, kDream: the parameters / dream options (record_payload.h).
+  std::string payload;
+
+  // False for the records that change the learner outside any episode: they
+  // open no episode, and deleting the episode they were made during leaves them.
+  bool in_episode() const {
+    return kind != RecordKind::kDeleteEpisode && kind != RecordKind::kSetParams &&
+           kind != RecordKind::kDream;
+  }
 
   // True for the records that close their episode.
   bool ends_episode() const {

@@ -5,6 +5,8 @@
 #include <future>
 #include <utility>
 
+#include "storage/record_payload.h"
+
 namespace aibo::storage {
 
 StatusOr<std::unique_ptr<LogWriter>> LogWriter::Create(
@@ -134,6 +136,27 @@ Status LogWriter::EpisodeDeleted(uint64_t episode) {
   r.mode.clear();
   r.target = episode;
   return store_->Append(std::move(r)).get();
+}
+
+void LogWriter::AppendOutside(LogRecord record, AckCallback done) {
+  record.mode.clear();
+  store_->Append(std::move(record), std::move(done));
+  if (options_.snapshot_every > 0 && ++since_snapshot_ >= options_.snapshot_every)
+    Snapshot();
+}
+
+void LogWriter::ParamsChanged(const learning::LiveParams& params, AckCallback done) {
+  LogRecord r = Base(RecordKind::kSetParams);
+  r.payload = EncodeLiveParams(params);
+  AppendOutside(std::move(r), std::move(done));
+}
+
+void LogWriter::DreamInstalled(const learning::DreamOptions& options, uint64_t upto_seq,
+                               AckCallback done) {
+  LogRecord r = Base(RecordKind::kDream);
+  r.payload = EncodeDreamOptions(options);
+  r.target = upto_seq;
+  AppendOutside(std::move(r), std::move(done));
 }
 
 void LogWriter::Snapshot(AckCallback done) {

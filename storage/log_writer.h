@@ -20,6 +20,7 @@
 
 #include "common/status.h"
 #include "server/learning/clock.h"
+#include "server/learning/dreamer.h"
 #include "server/learning/learner.h"
 #include "storage/replay.h"
 #include "storage/store.h"
@@ -61,6 +62,11 @@ class LogWriter {
   // caller then re-derives its learner (Recover into a fresh one). NOT_FOUND for
   // an unknown episode, FAILED_PRECONDITION for the one in progress.
   Status EpisodeDeleted(uint64_t episode);
+  // A change of the learner's live parameters (already made).
+  void ParamsChanged(const learning::LiveParams& params, AckCallback done = {});
+  // A dream over records 1..upto_seq whose table the learner now has.
+  void DreamInstalled(const learning::DreamOptions& options, uint64_t upto_seq,
+                      AckCallback done = {});
 
   // Queues a snapshot of the learner as of the last record; SaveState() is the
   // only work done on the caller's thread.
@@ -71,6 +77,8 @@ class LogWriter {
       : store_(store), learner_(learner), options_(options) {}
   LogRecord Base(RecordKind kind) const;
   void Append(LogRecord record, uint64_t feedback_entry, AckCallback done);
+  // Appends a record outside any episode (see LogRecord::in_episode).
+  void AppendOutside(LogRecord record, AckCallback done);
   int64_t Now() const;
 
   Store* store_;

@@ -23,6 +23,8 @@ StatusOr<RecoveryStats> Recover(Store* store, learning::Learner* learner,
   }
   RecoveryStats stats;
   Replayer replayer(learner, std::move(deleted));
+  replayer.set_dream_source(
+      [store](uint64_t upto) { return CollectDreamEpisodes(*store, upto); });
   std::optional<Snapshot> snap;
   if (!options.ignore_snapshots) {
     AIBO_ASSIGN_OR_RETURN(snap, store->LatestSnapshot(store->config_hash(), min_seq));
@@ -126,6 +128,20 @@ Status Recorder::Interrupt(AckCallback done) {
 Status Recorder::RemoveRewardEntry(uint64_t id, AckCallback done) {
   AIBO_RETURN_IF_ERROR(learner_->RemoveRewardEntry(id));
   writer_->RewardEntryRemoved(id, std::move(done));
+  return Status::Ok();
+}
+
+Status Recorder::SetLiveParams(const learning::LiveParams& params, AckCallback done) {
+  AIBO_RETURN_IF_ERROR(learner_->SetLiveParams(params));
+  writer_->ParamsChanged(params, std::move(done));
+  return Status::Ok();
+}
+
+Status Recorder::InstallDream(learning::QTable table,
+                              const learning::DreamOptions& options, uint64_t upto_seq,
+                              AckCallback done) {
+  AIBO_RETURN_IF_ERROR(learner_->ReplaceTable(std::move(table)));
+  writer_->DreamInstalled(options, upto_seq, std::move(done));
   return Status::Ok();
 }
 

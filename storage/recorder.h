@@ -96,6 +96,16 @@ class Recorder {
   Status EndEpisode(learning::Outcome outcome, AckCallback done = {});
   Status Interrupt(AckCallback done = {});
   Status RemoveRewardEntry(uint64_t id, AckCallback done = {});
+  // Learner::SetLiveParams, recorded so that a replay changes them at the same
+  // point. An error (INVALID_ARGUMENT naming the field) changes nothing.
+  Status SetLiveParams(const learning::LiveParams& params, AckCallback done = {});
+  // Installs a dream's table (Learner::ReplaceTable) and records the dream:
+  // `options` over records 1..upto_seq, from the learner as it is now. A replay
+  // dreams again over the same records to the same table, so REQUIRES: the
+  // learner has not changed since the dream copied its inputs, and upto_seq was
+  // the last record then.
+  Status InstallDream(learning::QTable table, const learning::DreamOptions& options,
+                      uint64_t upto_seq, AckCallback done = {});
 
   // Strikes a finished episode from the log and re-derives the learner without
   // it (blocking). NOT_FOUND for an unknown episode, FAILED_PRECONDITION for the

@@ -3,6 +3,9 @@
 #include <algorithm>
 #include <utility>
 
+#include "server/learning/dreamer.h"
+#include "storage/record_payload.h"
+
 namespace aibo::storage {
 
 using learning::ActionSource;
@@ -95,13 +98,30 @@ Status Replayer::Call(const LogRecord& r) {
       // Deletions act before the replay starts: the caller passes the deleted
       // episodes to the constructor.
       return Status::Ok();
+    case RecordKind::kSetParams: {
+      AIBO_ASSIGN_OR_RETURN(learning::LiveParams p, DecodeLiveParams(r.payload));
+      return learner_->SetLiveParams(p);
+    }
+    case RecordKind::kDream: {
+      AIBO_ASSIGN_OR_RETURN(learning::DreamOptions options, DecodeDreamOptions(r.payload));
+      if (!dream_source_) {
+        return FailedPreconditionError("a dream record needs the stored episodes");
+      }
+      AIBO_ASSIGN_OR_RETURN(std::vector<learning::DreamEpisode> episodes,
+                            dream_source_(r.target));
+      std::unique_ptr<learning::DreamInputs> inputs;
+      AIBO_RETURN_IF_ERROR(learner_->CopyDreamInputs(&inputs));
+      AIBO_ASSIGN_OR_RETURN(learning::DreamResult result,
+                            learning::Dream(*inputs, episodes, options));
+      return learner_->ReplaceTable(std::move(result.table));
+    }
   }
   return InvalidArgumentError("unknown log record kind " +
                               std::to_string(static_cast<int>(r.kind)));
 }
 
 Status Replayer::Apply(const LogRecord& record, bool strict) {
-  if (record.kind != RecordKind::kDeleteEpisode && deleted_.count(record.episode)) {
+  if (record.in_episode() && deleted_.count(record.episode)) {
     ++stats_.deleted;
     return Status::Ok();
   }
@@ -132,7 +152,17 @@ Status ReplayInto(learning::Learner* learner, std::span<const LogRecord> records
   for (const LogRecord& r : records) {
     if (r.kind == RecordKind::kDeleteEpisode) deleted.insert(r.target);
   }
+  std::unordered_set<uint64_t> dream_deleted = deleted;
   Replayer replayer(learner, std::move(deleted));
+  replayer.set_dream_source(
+      [records, dream_deleted](
+          uint64_t upto) -> StatusOr<std::vector<learning::DreamEpisode>> {
+        DreamEpisodeBuilder builder(dream_deleted);
+        for (const LogRecord& r : records) {
+          if (r.seq <= upto) builder.Add(r);
+        }
+        return builder.Finish();
+      });
   return replayer.ApplyAll(records, /*strict=*/true);
 }
 

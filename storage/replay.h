@@ -1,7 +1,9 @@
 // Replay: feeding logged events back through a learner, the one path that both
 // recovery and tests use.
 //
-// Replay calls the Learner method each record names, in the order given. Under
+// Replay calls the Learner method each record names, in the order given: a
+// parameter record calls SetLiveParams, a dream record runs the same dream
+// again (a dream is deterministic) and installs its table. Under
 // the configuration the records were made with, every call succeeds and the
 // learner ends bit for bit where the recording learner was. Under another
 // configuration (a re-derivation) a call may be refused - e.g. an action after
@@ -19,6 +21,7 @@
 
 #include "common/status.h"
 #include "server/learning/learner.h"
+#include "storage/dream_episodes.h"
 #include "storage/log_record.h"
 
 namespace aibo::storage {
@@ -43,6 +46,10 @@ class Replayer {
   Status Apply(const LogRecord& record, bool strict);
   Status ApplyAll(std::span<const LogRecord> records, bool strict);
 
+  // Where a dream record finds the episodes it dreamt over (records 1..target);
+  // without one a dream record is refused (FAILED_PRECONDITION).
+  void set_dream_source(DreamEpisodeSource source) { dream_source_ = std::move(source); }
+
   const ReplayStats& stats() const { return stats_; }
   // Reward entry id -> seq of the record that created it, for entries created
   // during this replay or seeded by SetAnchors. Key 0 holds the next entry id
@@ -66,11 +73,13 @@ class Replayer {
   std::unordered_map<uint64_t, uint64_t> anchors_;    // entry id -> creating seq
   std::unordered_map<uint64_t, uint64_t> by_anchor_;  // creating seq -> entry id
   uint64_t next_id_ = 1;  // mirrors the reward model's id counter
+  DreamEpisodeSource dream_source_;
   ReplayStats stats_;
 };
 
 // A fresh Replayer over `records`, strict; episodes deleted by any of the
-// records are skipped (as recovery does).
+// records are skipped (as recovery does), and dream records dream over the
+// episodes among `records`.
 Status ReplayInto(learning::Learner* learner, std::span<const LogRecord> records);
 
 }  // namespace aibo::storage

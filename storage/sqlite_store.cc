@@ -87,19 +87,23 @@ CREATE VIEW transitions AS
          reward_kind, final
   FROM log WHERE kind = 1 AND transition = 1;
 )sql",
+    // 2: parameter changes and dreams carry their settings as text.
+    R"sql(
+ALTER TABLE log ADD COLUMN payload TEXT;
+)sql",
 };
 
 constexpr const char* kInsertLog =
     "INSERT INTO log(seq, kind, episode, step, time_us, raw, transition, previous, "
     "state, "
     "reward, reward_kind, final, action, source, probabilities, outcome, target, "
-    "anchor_seq) "
+    "anchor_seq, payload) "
     "VALUES(?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?12, ?13, ?14, ?15, ?16, ?17, "
-    "?18)";
+    "?18, ?19)";
 constexpr const char* kSelectLog =
     "SELECT seq, kind, episode, step, time_us, raw, transition, previous, state, reward, "
-    "reward_kind, final, action, source, probabilities, outcome, target, anchor_seq "
-    "FROM log WHERE seq > ?1 ORDER BY seq";
+    "reward_kind, final, action, source, probabilities, outcome, target, anchor_seq, "
+    "payload FROM log WHERE seq > ?1 ORDER BY seq";
 
 int64_t SystemMicros() {
   return std::chrono::duration_cast<std::chrono::microseconds>(
@@ -415,6 +419,7 @@ class SqliteStoreImpl final : public Store {
       r.outcome = static_cast<learning::Outcome>(q.Int(15));
       r.target = q.UInt(16);
       r.anchor_seq = q.UInt(17);
+      r.payload = q.Text(18);
       AIBO_RETURN_IF_ERROR(fn(r));
     }
     return Status::Ok();
@@ -726,7 +731,7 @@ class SqliteStoreImpl final : public Store {
     for (const Item& item : batch) {
       const LogRecord& r = item.record;
       *last = r.seq;
-      if (r.kind != RecordKind::kDeleteEpisode && r.episode != pending_open_episode_) {
+      if (r.in_episode() && r.episode != pending_open_episode_) {
         Stmt& open = stmts_->open_episode;
         open.BindU(1, r.episode);
         open.Bind(2, r.time_micros);
@@ -761,6 +766,7 @@ class SqliteStoreImpl final : public Store {
         ins.Bind(16, static_cast<int64_t>(r.outcome));
       if (r.target != 0) ins.BindU(17, r.target);
       if (r.anchor_seq != 0) ins.BindU(18, r.anchor_seq);
+      if (!r.payload.empty()) ins.Bind(19, std::string_view(r.payload));
       AIBO_RETURN_IF_ERROR(ins.Run());
 
       if (r.kind == RecordKind::kDeleteEpisode) {
@@ -770,6 +776,7 @@ class SqliteStoreImpl final : public Store {
         AIBO_RETURN_IF_ERROR(del.Run());
         continue;
       }
+      if (!r.in_episode()) continue;
       EpisodeTouch& t = touched[r.episode];
       t.last_seq = r.seq;
       if (r.kind == RecordKind::kFrame && r.transition) ++t.transitions;

@@ -23,7 +23,7 @@
 namespace aibo::storage {
 
 // The schema this build writes; PRAGMA user_version of a current database.
-inline constexpr int kSchemaVersion = 1;
+inline constexpr int kSchemaVersion = 2;
 
 struct StoreOptions {
   size_t max_batch_records = 256;

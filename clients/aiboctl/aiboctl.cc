@@ -49,7 +49,11 @@ struct Settings {
   std::string state;
   std::string memory;
   uint64_t id = 0;
-  uint32_t sweeps = 1;
+  uint32_t sweeps = 0;  // 0: aibod's configured pass limit
+  double tolerance = -1;  // < 0: configured
+  std::string rbf, fading, model_replay;  // "on" | "off" | "" (configured)
+  std::vector<std::string> dream_outcomes, dream_modes;
+  int64_t dream_since_us = 0;
   double max_time_s = 0;
   std::string format = "jsonl";
   std::string file;
@@ -833,38 +837,72 @@ void DrawProgress(std::ostream& err, double fraction, const std::string& detail)
       << std::flush;
 }
 
+nlohmann::json DreamJson(const v1::DreamProgress& p) {
+  return {{"dream_id", p.dream_id()},       {"phase", p.phase()},
+          {"done", p.done()},               {"installed", p.installed()},
+          {"sweep", p.sweep()},             {"fraction", p.fraction()},
+          {"episodes", p.episodes()},       {"transitions", p.transitions()},
+          {"episodes_done", p.episodes_done()},
+          {"episodes_total", p.episodes_total()},
+          {"updates", p.updates()},         {"planning_updates", p.planning_updates()},
+          {"max_change", p.max_change()},   {"eta_s", p.eta_s()},
+          {"converged", p.converged()},     {"message", p.message()}};
+}
+
 int CmdDreamStart(Session& s) {
   if (!s.Connect()) return kExitServerError;
   auto stub = v1::Control::NewStub(s.channel());
   grpc::ClientContext ctx;
   s.Prepare(&ctx, s.settings().max_time_s);
+  const Settings& o = s.settings();
   v1::StartDreamingRequest req;
-  req.set_sweeps(s.settings().sweeps);
+  req.set_sweeps(o.sweeps);
+  if (o.tolerance >= 0) req.set_tolerance(o.tolerance);
+  if (!o.rbf.empty()) req.set_rbf(o.rbf == "on");
+  if (!o.fading.empty()) req.set_fading_memory(o.fading == "on");
+  if (!o.model_replay.empty()) req.set_model_replay(o.model_replay == "on");
+  req.set_since_us(o.dream_since_us);
+  for (const std::string& m : o.dream_modes) req.add_modes(m);
+  for (const std::string& oc : o.dream_outcomes) {
+    req.add_outcomes(oc == "success"   ? v1::OUTCOME_SUCCESS
+                     : oc == "failure" ? v1::OUTCOME_FAILURE
+                     : oc == "aborted" ? v1::OUTCOME_ABORTED
+                                       : v1::OUTCOME_NONE);
+  }
   auto reader = stub->StartDreaming(&ctx, req);
   v1::DreamProgress p;
   bool drew = false;
   while (reader->Read(&p)) {
     if (s.is_json()) {
-      s.Emit({{"episodes_done", p.episodes_done()},
-              {"episodes_total", p.episodes_total()},
-              {"sweep", p.sweep()},
-              {"fraction", p.fraction()}});
-    } else {
-      DrawProgress(s.err(), p.fraction(),
-                   " sweep " + std::to_string(p.sweep()) + ", episode " +
-                       std::to_string(p.episodes_done()) + "/" +
-                       std::to_string(p.episodes_total()));
+      s.Emit(DreamJson(p));
+    } else if (!p.done()) {
+      std::ostringstream detail;
+      detail << " pass " << p.sweep() << ", " << p.episodes() << " episodes, "
+             << p.updates() << " updates, max change " << p.max_change();
+      if (p.eta_s() > 0) detail << ", ETA " << static_cast<int>(p.eta_s() + 0.5) << " s";
+      DrawProgress(s.err(), p.fraction(), detail.str());
       drew = true;
     }
   }
   if (drew) s.err() << '\n';
   grpc::Status st = reader->Finish();
   if (!st.ok()) return s.Fail(st, s.settings().max_time_s);
-  if (!s.is_json()) {
-    s.out() << "dreaming finished: " << p.episodes_done() << " episodes, sweep "
-            << p.sweep() << '\n';
+  if (!p.done()) {
+    return s.Fail(grpc::Status(grpc::StatusCode::UNAVAILABLE,
+                               "the progress stream ended before the dream did"));
   }
-  return kExitOk;
+  if (!s.is_json()) {
+    s.out() << "dream " << p.dream_id() << " " << p.phase() << ": " << p.episodes()
+            << " episodes, " << p.transitions() << " transitions, " << p.sweep()
+            << " passes" << (p.converged() ? " (converged)" : "") << ", " << p.updates()
+            << " updates";
+    if (p.planning_updates() > 0) s.out() << " + " << p.planning_updates() << " planning";
+    s.out() << '\n';
+    if (!p.message().empty()) s.out() << "  " << p.message() << '\n';
+  }
+  const bool ok = p.phase() == "installed" || p.phase() == "empty";
+  if (!ok && !s.is_json()) s.err() << "aiboctl: dream " << p.phase() << '\n';
+  return ok ? kExitOk : kExitServerError;
 }
 
 int CmdDreamCancel(Session& s) {
@@ -875,15 +913,15 @@ int CmdDreamCancel(Session& s) {
   grpc::Status st = stub->CancelDreaming(&ctx, v1::CancelDreamingRequest(), &r);
   if (!st.ok()) return s.Fail(st);
   if (s.is_json()) {
-    s.Emit({{"cancelled", true}});
+    s.Emit({{"cancelled", r.cancelled()}});
   } else {
-    s.out() << "dreaming cancelled\n";
+    s.out() << (r.cancelled() ? "dreaming cancelled\n" : "no dream was running\n");
   }
   return kExitOk;
 }
 
-// Follows the Events stream until dreaming reaches 100% or the mode leaves
-// offline (a cancel, or another client switching).
+// Follows the Events stream until the dream ends (installed, empty, cancelled
+// or failed) or the mode leaves offline.
 int CmdDreamWatch(Session& s) {
   if (!s.Connect()) return kExitServerError;
   auto stub = v1::Events::NewStub(s.channel());
@@ -898,14 +936,19 @@ int CmdDreamWatch(Session& s) {
   std::string ended = "finished";
   while (!finished && reader->Read(&e)) {
     if (e.has_dreaming()) {
-      const double f = e.dreaming().fraction();
+      const v1::DreamingProgress& d = e.dreaming();
       if (s.is_json()) {
-        s.Emit({{"fraction", f}});
-      } else {
-        DrawProgress(s.err(), f, "");
+        s.Emit({{"dream_id", d.dream_id()}, {"phase", d.phase()},   {"done", d.done()},
+                {"installed", d.installed()}, {"sweep", d.sweep()},  {"fraction", d.fraction()},
+                {"updates", d.updates()},    {"max_change", d.max_change()}});
+      } else if (!d.done()) {
+        DrawProgress(s.err(), d.fraction(), " pass " + std::to_string(d.sweep()));
         drew = true;
       }
-      finished = f >= 1.0;
+      if (d.done()) {
+        ended = d.phase();
+        finished = true;
+      }
     } else if (e.has_mode() && e.mode().previous() == "offline") {
       ended = "stopped (mode is now " + e.mode().mode() + ")";
       finished = true;
@@ -1110,9 +1153,26 @@ class Cli {
     CLI::App* dream = app_.add_subcommand("dream", "Offline replay (dreaming)");
     dream->require_subcommand(1);
     CLI::App* start = dream->add_subcommand("start", "Dream, showing progress");
-    start->add_option("--sweeps", s.sweeps, "Replays of all episodes")
-        ->check(CLI::PositiveNumber)
-        ->capture_default_str();
+    start->add_option("--sweeps", s.sweeps, "Pass limit (default: aibod's [dreaming])")
+        ->check(CLI::PositiveNumber);
+    start->add_option("--tolerance", s.tolerance,
+                      "Stop when no Q-value changed more in a pass")
+        ->check(CLI::NonNegativeNumber);
+    start->add_option("--rbf", s.rbf, "RBF generalization over continuous sensors")
+        ->check(CLI::IsMember({"on", "off"}));
+    start->add_option("--fading", s.fading, "Fading short-term memory")
+        ->check(CLI::IsMember({"on", "off"}));
+    start->add_option("--model-replay", s.model_replay,
+                      "Prioritized sweeping over the learnt model")
+        ->check(CLI::IsMember({"on", "off"}));
+    start->add_option("--outcome", s.dream_outcomes, "Only episodes with this outcome")
+        ->check(CLI::IsMember({"success", "failure", "aborted", "none"}));
+    start->add_option("--recorded-in", s.dream_modes,
+                      "Only episodes recorded in this mode")
+        ->check(CLI::IsMember({"teach", "online", "combined", "idle", "offline"}));
+    start->add_option("--since-us", s.dream_since_us,
+                      "Only episodes that ended at/after this time (microseconds since "
+                      "the epoch)");
     MaxTime(start, 3600);
     Add(start, "dream start", CmdDreamStart);
     Add(dream->add_subcommand("cancel", "Stop dreaming"), "dream cancel", CmdDreamCancel);
@@ -1237,10 +1297,17 @@ std::string BashCompletion() {
        "  case \"$prev\" in\n"
        "    -o|--output) COMPREPLY=($(compgen -W \"text json\" -- \"$cur\")); return ;;\n"
        "    --format) COMPREPLY=($(compgen -W \"jsonl csv\" -- \"$cur\")); return ;;\n"
+       "    --rbf|--fading|--model-replay) COMPREPLY=($(compgen -W \"on off\" -- "
+       "\"$cur\")); return ;;\n"
+       "    --outcome) COMPREPLY=($(compgen -W \"success failure aborted none\" -- "
+       "\"$cur\")); return ;;\n"
+       "    --recorded-in) COMPREPLY=($(compgen -W \"teach online combined idle offline\" "
+       "-- \"$cur\")); return ;;\n"
        "    --token-file|--ca-file|-f|--file) COMPREPLY=($(compgen -f -- \"$cur\")); "
        "return ;;\n"
        "    --addr|--timeout|--state|--memory|--max-time|--for|--count|--sweeps|"
-       "--service|--alpha|--gamma|--lambda|--beta|--r-rc|--memory-length) return ;;\n"
+       "--service|--alpha|--gamma|--lambda|--beta|--r-rc|--memory-length|--tolerance|"
+       "--since-us) return ;;\n"
        "  esac\n"
        "  path=\"\"\n"
        "  for ((i = 1; i < COMP_CWORD; i++)); do\n"

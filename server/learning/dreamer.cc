@@ -111,6 +111,12 @@ Status CheckOptions(const StateSpace& space, const TdParams& p, const QTable& st
   if (!(p.gamma >= 0 && p.gamma <= 1) || !(p.lambda >= 0 && p.lambda <= 1)) {
     return InvalidArgumentError("td.gamma and td.lambda must be in [0, 1]");
   }
+  return ValidateDreamOptions(space, o);
+}
+
+}  // namespace
+
+Status ValidateDreamOptions(const StateSpace& space, const DreamOptions& o) {
   if (o.max_passes < 0) return InvalidArgumentError("max_passes must be >= 0");
   if (!(o.tolerance >= 0)) return InvalidArgumentError("tolerance must be >= 0");
   if (o.threads < 0) return InvalidArgumentError("threads must be >= 0");
@@ -137,6 +143,8 @@ Status CheckOptions(const StateSpace& space, const TdParams& p, const QTable& st
   }
   return Status::Ok();
 }
+
+namespace {
 
 class Encoder {
  public:
@@ -772,6 +780,13 @@ StatusOr<DreamResult> Dream(const StateSpace& space, const RewardModel& reward,
   result.states = states;
   result.seconds = seconds_since(began);
   return result;
+}
+
+StatusOr<DreamResult> Dream(const DreamInputs& inputs,
+                            std::span<const DreamEpisode> episodes,
+                            const DreamOptions& options) {
+  return Dream(inputs.space, inputs.reward, inputs.params, inputs.table, episodes,
+               options);
 }
 
 }  // namespace aibo::learning

@@ -107,6 +107,14 @@ struct DreamOptions {
   const std::atomic<bool>* cancel = nullptr;           // not owned
 };
 
+// What a dream starts from, copied out of a learner (Learner::CopyDreamInputs).
+struct DreamInputs {
+  StateSpace space;
+  RewardModel reward;
+  TdParams params;
+  QTable table;
+};
+
 struct DreamResult {
   QTable table;
   size_t episodes = 0;       // episodes that passed the filter
@@ -119,6 +127,9 @@ struct DreamResult {
   size_t states = 0;      // states the dream worked on (visited + neighbours)
   double seconds = 0;
 };
+
+// INVALID_ARGUMENT naming the option that is out of range for `space`.
+Status ValidateDreamOptions(const StateSpace& space, const DreamOptions& options);
 
 // Dreams over `episodes` starting from `start` (typically the live learner's
 // table). `space` encodes the frames (it is copied: encoding updates counters);
@@ -134,6 +145,10 @@ struct DreamResult {
 // set; `start` is unchanged in every case.
 StatusOr<DreamResult> Dream(const StateSpace& space, const RewardModel& reward,
                             const TdParams& params, const QTable& start,
+                            std::span<const DreamEpisode> episodes,
+                            const DreamOptions& options);
+// The same over inputs copied from a learner.
+StatusOr<DreamResult> Dream(const DreamInputs& inputs,
                             std::span<const DreamEpisode> episodes,
                             const DreamOptions& options);
 

@@ -19,6 +19,7 @@
 #include <cstdint>
 #include <functional>
 #include <memory>
+#include <optional>
 #include <span>
 #include <string>
 #include <vector>
@@ -34,6 +35,22 @@
 #include "server/learning/state_space.h"
 
 namespace aibo::learning {
+
+struct TdParams;
+struct DreamInputs;  // dreamer.h
+
+// The parameters a live learner may change (Control.SetParams): they change how
+// it learns from now on, not what it has learnt, so a log replay applies them at
+// the position they were changed.
+struct LiveParams {
+  double alpha = 0.3;                  // learning rate, (0, 1]
+  double gamma = 0.95;                 // discount, [0, 1]
+  double lambda = 0.9;                 // trace decay, [0, 1]
+  double beta = 50.0;                  // softmax sharpness, >= 0
+  double epsilon = 0.1;                // epsilon-greedy exploration, [0, 1]
+  double remote_control_reward = 0.2;  // r_rc
+  bool operator==(const LiveParams&) const = default;
+};
 
 // Who chose an action. kReplay marks instant-learning replays in the log.
 enum class ActionSource : uint8_t { kPolicy = 0, kPerson = 1, kReplay = 2 };
@@ -154,6 +171,20 @@ class Learner {
   virtual uint64_t Fingerprint() const = 0;
   // The Q-table, or null for learners without one.
   virtual const QTable* q_table() const = 0;
+
+  // Live parameters. Learners without them (the preference baseline) answer
+  // nullopt / FAILED_PRECONDITION. SetLiveParams validates every field
+  // (INVALID_ARGUMENT naming it) and changes nothing on an error.
+  virtual std::optional<LiveParams> live_params() const = 0;
+  virtual Status SetLiveParams(const LiveParams& params) = 0;
+
+  // Dreaming (dreamer.h). CopyDreamInputs copies what a dream starts from (the
+  // state space, reward model, parameters and Q-table) so the dream can run on
+  // another thread while this learner keeps serving; ReplaceTable installs the
+  // dream's table (everything else stays). Learners without a Q-table answer
+  // FAILED_PRECONDITION.
+  virtual Status CopyDreamInputs(std::unique_ptr<DreamInputs>* out) const = 0;
+  virtual Status ReplaceTable(QTable table) = 0;
 
   virtual bool has_state() const = 0;
   virtual StateKey current_state() const = 0;

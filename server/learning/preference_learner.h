@@ -47,6 +47,18 @@ class PreferenceLearner final : public Learner {
   Status LoadState(std::string_view bytes) override;
   uint64_t Fingerprint() const override;
   const QTable* q_table() const override { return nullptr; }
+  std::optional<LiveParams> live_params() const override { return std::nullopt; }
+  Status SetLiveParams(const LiveParams&) override {
+    return FailedPreconditionError(
+        "params: the preference baseline has no alpha, gamma, lambda, beta or r_rc");
+  }
+  Status CopyDreamInputs(std::unique_ptr<DreamInputs>*) const override {
+    return FailedPreconditionError(
+        "dreaming: the preference baseline has no Q-table to dream over");
+  }
+  Status ReplaceTable(QTable) override {
+    return FailedPreconditionError("the preference baseline has no Q-table");
+  }
   bool has_state() const override { return has_state_; }
   StateKey current_state() const override { return current_; }
   bool action_pending() const override { return pending_; }

@@ -5,11 +5,13 @@
 #include <sstream>
 
 #include "server/learning/detail/bytes.h"
+#include "server/learning/dreamer.h"
 
 namespace aibo::learning {
 namespace {
 
 constexpr char kStateMagic[8] = {'A', 'I', 'B', 'O', 'T', 'D', 'L', '1'};
+constexpr uint8_t kParamsTag = 'P';
 
 void PutMemory(detail::ByteWriter* w, const ShortTermMemory& m) {
   for (int i = 0; i < ShortTermMemory::kMaxLength; ++i) {
@@ -63,6 +65,49 @@ Status TdLearner::SetParams(const TdParams& td, const PolicyParams& policy,
   params_ = td;
   policy_ = policy;
   reward_.set_options(reward);
+  return Status::Ok();
+}
+
+std::optional<LiveParams> TdLearner::live_params() const {
+  LiveParams p;
+  p.alpha = params_.alpha;
+  p.gamma = params_.gamma;
+  p.lambda = params_.lambda;
+  p.beta = policy_.beta;
+  p.epsilon = policy_.epsilon;
+  p.remote_control_reward = reward_.options().remote_control_reward;
+  return p;
+}
+
+Status TdLearner::WithLive(const LiveParams& p, TdParams* td, PolicyParams* policy,
+                           RewardOptions* reward) const {
+  *td = params_;
+  td->alpha = p.alpha;
+  td->gamma = p.gamma;
+  td->lambda = p.lambda;
+  *policy = policy_;
+  policy->beta = p.beta;
+  policy->epsilon = p.epsilon;
+  *reward = reward_.options();
+  reward->remote_control_reward = p.remote_control_reward;
+  LearnerConfig check;
+  check.td = *td;
+  check.policy = *policy;
+  check.reward = *reward;
+  check.memory_length = space_.memory_length();
+  return ValidateConfig(check);
+}
+
+Status TdLearner::SetLiveParams(const LiveParams& p) {
+  TdParams td;
+  PolicyParams policy;
+  RewardOptions reward;
+  AIBO_RETURN_IF_ERROR(WithLive(p, &td, &policy, &reward));
+  return SetParams(td, policy, reward);
+}
+
+Status TdLearner::CopyDreamInputs(std::unique_ptr<DreamInputs>* out) const {
+  *out = std::make_unique<DreamInputs>(DreamInputs{space_, reward_, params_, q_});
   return Status::Ok();
 }
 
@@ -478,6 +523,11 @@ std::string TdLearner::SaveState() const {
     w.Put<uint64_t>(key);
     w.PutBytes(row, q_.num_actions() * sizeof(float));
   });
+  // The live parameters last (states saved before they were kept end here).
+  const LiveParams p = *live_params();
+  w.Put<uint8_t>(kParamsTag);
+  for (double v : {p.alpha, p.gamma, p.lambda, p.beta, p.epsilon, p.remote_control_reward})
+    w.Put<double>(v);
   return out;
 }
 
@@ -555,18 +605,41 @@ Status TdLearner::LoadState(std::string_view bytes) {
     if (!r.Get(&key) || !r.GetBytes(row.data(), n * sizeof(float))) return truncated();
     q.Put(key, row.data());
   }
+  std::optional<LiveParams> live;
+  if (r.remaining() != 0) {
+    uint8_t tag = 0;
+    LiveParams p;
+    if (!r.Get(&tag) || tag != kParamsTag || !r.Get(&p.alpha) || !r.Get(&p.gamma) ||
+        !r.Get(&p.lambda) || !r.Get(&p.beta) || !r.Get(&p.epsilon) ||
+        !r.Get(&p.remote_control_reward)) {
+      return DataLossError("learner state has a malformed parameter block");
+    }
+    live = p;
+  }
   if (r.remaining() != 0) return DataLossError("learner state has trailing bytes");
   for (const EligibilityTraces::Entry& e : traces) {
     if (q.Find(e.key) == nullptr)
       return DataLossError("a saved trace names an unknown state");
   }
 
+  TdParams live_td;
+  PolicyParams live_policy;
+  RewardOptions live_reward;
+  if (live) {
+    Status valid = WithLive(*live, &live_td, &live_policy, &live_reward);
+    if (!valid.ok()) return DataLossError("learner state: " + valid.message());
+  }
   // Everything parsed: commit. Marks are derived from the reward model.
   for (const RewardEntry& e : reward.List())
     QTable::SetMarks(q.FindOrInsert(e.key.state), 1);
   q_ = std::move(q);
   traces_.Restore(std::move(traces));
   reward_ = std::move(reward);
+  if (live) {
+    params_ = live_td;
+    policy_ = live_policy;
+    reward_.set_options(live_reward);
+  }
   rng_.SetState(rng);
   episode_ = episode;
   step_ = step;

@@ -57,18 +57,22 @@ class TdLearner final : public Learner {
   uint64_t episode() const override { return episode_; }
   uint32_t step() const override { return step_; }
 
-  const EligibilityTraces& traces() const { return traces_; }
-  const TdParams& params() const { return params_; }
-  // Live parameter changes (alpha, gamma, lambda, beta, r_rc...); the state
-  // space and action set cannot change on a live learner.
-  Status SetParams(const TdParams& td, const PolicyParams& policy,
-                   const RewardOptions& reward);
+  std::optional<LiveParams> live_params() const override;
+  Status SetLiveParams(const LiveParams& params) override;
+  Status CopyDreamInputs(std::unique_ptr<DreamInputs>* out) const override;
   // Installs a Q-table learnt elsewhere (a dream's result) in place of the
   // current one; everything else (reward model, episode, traces, memory, RNG)
   // stays. Traces keep their keys and find their rows in the new table on next
   // use. Reward-state marks are re-derived from the reward model.
   // INVALID_ARGUMENT, with the learner unchanged, when the action count differs.
-  Status ReplaceTable(QTable table);
+  Status ReplaceTable(QTable table) override;
+
+  const EligibilityTraces& traces() const { return traces_; }
+  const TdParams& params() const { return params_; }
+  // Parameter changes beyond LiveParams (the algorithm, trace options); the
+  // state space, action set and final_key cannot change on a live learner.
+  Status SetParams(const TdParams& td, const PolicyParams& policy,
+                   const RewardOptions& reward);
 
  private:
   struct Pending {  // an action committed and not yet observed
@@ -91,6 +95,9 @@ class TdLearner final : public Learner {
   };
 
   StatusOr<FeedbackResult> Feedback(bool positive);
+  // This learner's parameters with `p` applied, validated (nothing changes).
+  Status WithLive(const LiveParams& p, TdParams* td, PolicyParams* policy,
+                  RewardOptions* reward) const;
   Status CheckCanAct() const;
   void Commit(int index, ActionSource source, bool greedy);
   // Flags the row of a state that has reward entries (see QTable::Marks).

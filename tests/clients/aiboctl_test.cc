@@ -255,11 +255,18 @@ TEST_F(AiboctlTest, ParamsGetAndSet) {
   EXPECT_DOUBLE_EQ(j["alpha"].get<double>(), 0.3);
   EXPECT_EQ(j["memory_length"], 1);
   EXPECT_EQ(j["sensors"].size(), 2u);
-  // With an experience store aibod refuses live changes and says why.
-  Result set = Ctl(With({"params", "set", "--alpha", "0.25"}));
-  EXPECT_EQ(set.code, 1);
-  EXPECT_THAT(set.err, HasSubstr("FAILED_PRECONDITION"));
-  EXPECT_EQ(set.out, "");
+  // A live change is applied (and logged), and shows in what aibod answers.
+  Result set = Ctl(With({"-o", "json", "params", "set", "--alpha", "0.25"}));
+  ASSERT_EQ(set.code, 0) << set.err;
+  EXPECT_DOUBLE_EQ(json::parse(set.out)["alpha"].get<double>(), 0.25);
+  Result again = Ctl(With({"-o", "json", "params", "get"}));
+  ASSERT_EQ(again.code, 0) << again.err;
+  EXPECT_DOUBLE_EQ(json::parse(again.out)["alpha"].get<double>(), 0.25);
+  // Out of range: the server's message names the field; exit 1, nothing printed.
+  Result bad = Ctl(With({"params", "set", "--gamma", "3"}));
+  EXPECT_EQ(bad.code, 1);
+  EXPECT_THAT(bad.err, HasSubstr("gamma"));
+  EXPECT_EQ(bad.out, "");
   Result nothing = Ctl(With({"params", "set"}));
   EXPECT_EQ(nothing.code, 2);
   EXPECT_THAT(nothing.err, HasSubstr("--alpha"));
@@ -271,9 +278,10 @@ TEST_F(AiboctlTest, Snapshot) {
   EXPECT_TRUE(json::parse(r.out)["snapshot_id"].is_number());
 }
 
-// Episodes and export print what the server answers; dreaming is not served
-// yet, and its UNIMPLEMENTED answer is exit 1 with the server's own message.
-TEST_F(AiboctlTest, EpisodesExportAndAnUnimplementedRpc) {
+// Episodes and export print what the server answers; dreaming outside offline
+// mode is refused (exit 1 with the server's message), and in offline mode over
+// a store with no episodes it is a clear no-op.
+TEST_F(AiboctlTest, EpisodesExportAndDreaming) {
   Result episodes = Ctl(With({"-o", "json", "episodes", "list"}));
   ASSERT_EQ(episodes.code, 0) << episodes.err;
   const json listed = json::parse(episodes.out, nullptr, /*allow_exceptions=*/false);
@@ -292,15 +300,21 @@ TEST_F(AiboctlTest, EpisodesExportAndAnUnimplementedRpc) {
   ASSERT_EQ(ex.code, 0) << ex.err;
   EXPECT_EQ(ex.out, direct);
 
-  grpc::ClientContext cctx;
-  aibo::v1::CancelDreamingReply creply;
-  grpc::Status cancel =
-      control->CancelDreaming(&cctx, aibo::v1::CancelDreamingRequest(), &creply);
-  ASSERT_EQ(cancel.error_code(), grpc::StatusCode::UNIMPLEMENTED);
-  Result r = Ctl(With({"dream", "cancel"}));
-  EXPECT_EQ(r.code, 1);
-  EXPECT_THAT(r.err, HasSubstr(cancel.error_message()));
-  EXPECT_EQ(r.out, "");
+  Result refused = Ctl(With({"dream", "start"}));
+  EXPECT_EQ(refused.code, 1);
+  EXPECT_THAT(refused.err, HasSubstr("offline"));
+  EXPECT_EQ(refused.out, "");
+  Result cancel = Ctl(With({"-o", "json", "dream", "cancel"}));
+  ASSERT_EQ(cancel.code, 0) << cancel.err;
+  EXPECT_EQ(json::parse(cancel.out)["cancelled"], false);
+
+  ASSERT_EQ(Ctl(With({"mode", "set", "offline"})).code, 0);
+  Result empty = Ctl(With({"dream", "start", "--sweeps", "5", "--rbf", "on"}));
+  ASSERT_EQ(empty.code, 0) << empty.err;
+  EXPECT_THAT(empty.out, HasSubstr("empty"));
+  EXPECT_THAT(empty.out, HasSubstr("nothing to dream over"));
+  Result usage = Ctl(With({"dream", "start", "--rbf", "maybe"}));
+  EXPECT_EQ(usage.code, 2);
 }
 
 TEST(AiboctlNoServerTest, NamesTheAddressAndDeadline) {

@@ -257,6 +257,13 @@ void FakeTeleop::Scold(uint64_t seq) {
   r.mutable_scold();
   Send(r);
 }
+void FakeTeleop::Stop(uint64_t seq) {
+  aibo::v1::TeleopRequest r;
+  r.set_seq(seq);
+  r.mutable_stop();
+  Send(r);
+}
+
 void FakeTeleop::Heartbeat() {
   aibo::v1::TeleopRequest r;
   r.mutable_heartbeat();

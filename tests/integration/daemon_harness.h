@@ -140,6 +140,7 @@ class FakeTeleop {
   void Praise(uint64_t seq);
   void Scold(uint64_t seq);
   void Heartbeat();
+  void Stop(uint64_t seq);
   std::optional<aibo::v1::TeleopUpdate> Next(
       const std::function<bool(const aibo::v1::TeleopUpdate&)>& pred);
   // Waits for the server to end the stream; returns its status.

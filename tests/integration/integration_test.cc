@@ -56,6 +56,20 @@ class Client {
     SetToken(&ctx, token_);
     return control->GetStatus(&ctx, {}, reply);
   }
+  // Runs a dream and returns every progress message (the last has done set);
+  // *status gets the call's status.
+  std::vector<v1::DreamProgress> Dream(const v1::StartDreamingRequest& request,
+                                       grpc::Status* status = nullptr) {
+    grpc::ClientContext ctx;
+    ctx.set_deadline(std::chrono::system_clock::now() + std::chrono::seconds(120));
+    auto reader = control->StartDreaming(&ctx, request);
+    std::vector<v1::DreamProgress> out;
+    v1::DreamProgress p;
+    while (reader->Read(&p)) out.push_back(p);
+    grpc::Status s = reader->Finish();
+    if (status != nullptr) *status = s;
+    return out;
+  }
   grpc::Status SetParams(const v1::LearnerParams& p, v1::LearnerParams* out = nullptr) {
     grpc::ClientContext ctx;
     SetToken(&ctx, token_);
@@ -225,7 +239,7 @@ TEST(DaemonIntegrationTest, TeachPraiseOnlineCombinedOffline) {
   auto after_override = robot.NextAction();  // the policy acts again
   ASSERT_TRUE(after_override);
 
-  // offline: the robot is stopped and holds still; dreaming is not there yet.
+  // offline: the robot is stopped and holds still, and dreams.
   ASSERT_TRUE(client.SetMode("offline").ok());
   ASSERT_TRUE(robot.Next([](const v1::RobotCommand& c) { return c.has_stop(); }));
   ASSERT_TRUE(dash.Next([](const v1::Event& e) { return e.has_mode(); }));
@@ -238,13 +252,21 @@ TEST(DaemonIntegrationTest, TeachPraiseOnlineCombinedOffline) {
   EXPECT_TRUE(next->has_mode()) << next->DebugString();
   {
     ASSERT_TRUE(client.SetMode("offline").ok());
-    grpc::ClientContext ctx;
-    auto reader = client.control->StartDreaming(&ctx, {});
-    v1::DreamProgress progress;
-    EXPECT_FALSE(reader->Read(&progress));
-    grpc::Status s = reader->Finish();
-    EXPECT_EQ(s.error_code(), grpc::StatusCode::UNIMPLEMENTED);
-    EXPECT_THAT(s.error_message(), HasSubstr("dreaming"));
+    const uint64_t before = client.Status().fingerprint();
+    std::vector<v1::DreamProgress> progress = client.Dream({});
+    ASSERT_FALSE(progress.empty());
+    const v1::DreamProgress& last = progress.back();
+    EXPECT_TRUE(last.done());
+    EXPECT_EQ(last.phase(), "installed") << last.DebugString();
+    EXPECT_TRUE(last.installed());
+    EXPECT_GE(last.episodes(), 1u);
+    EXPECT_GT(last.updates(), 0u);
+    EXPECT_NE(client.Status().fingerprint(), before);
+    // Dashboards saw it end.
+    auto dreamt =
+        dash.Next([](const v1::Event& e) { return e.has_dreaming() && e.dreaming().done(); });
+    ASSERT_TRUE(dreamt);
+    EXPECT_TRUE(dreamt->dreaming().installed());
   }
   teleop.Command(kSitDown, 14);
   rejected = teleop.Next(IsRejected);
@@ -333,21 +355,29 @@ TEST(DaemonIntegrationTest, BadInputIsRefusedAndTheDaemonKeepsRunning) {
     EXPECT_EQ(s.error_code(), grpc::StatusCode::INVALID_ARGUMENT) << c.field;
     EXPECT_THAT(s.error_message(), HasSubstr(c.field));
   }
-  // The policy's beta may change live; alpha would not survive recovery (the
-  // log has no record of it), so it is refused, naming the field.
+  // Good values change live (and are logged: see LiveParamsSurviveRestarts); a
+  // refused request changed nothing.
   v1::LearnerParams good;
   good.set_beta(20);
+  good.set_alpha(0.5);
   v1::LearnerParams applied;
   ASSERT_TRUE(client.SetParams(good, &applied).ok());
   EXPECT_DOUBLE_EQ(applied.beta(), 20);
+  EXPECT_DOUBLE_EQ(applied.alpha(), 0.5);
   EXPECT_EQ(applied.memory_length(), 1);
-  v1::LearnerParams alpha;
-  alpha.set_alpha(0.5);
-  grpc::Status refused = client.SetParams(alpha);
-  EXPECT_EQ(refused.error_code(), grpc::StatusCode::FAILED_PRECONDITION);
-  EXPECT_THAT(refused.error_message(), HasSubstr("learner.alpha"));
-  EXPECT_THAT(refused.error_message(), HasSubstr("config file and restart"));
-  EXPECT_THAT(refused.error_message(), HasSubstr("re-derives"));
+  v1::LearnerParams half;
+  half.set_alpha(0.7);
+  half.set_gamma(2);
+  grpc::Status refused = client.SetParams(half);
+  EXPECT_EQ(refused.error_code(), grpc::StatusCode::INVALID_ARGUMENT);
+  EXPECT_THAT(refused.error_message(), HasSubstr("gamma"));
+  {
+    grpc::ClientContext ctx;
+    v1::LearnerParams now;
+    ASSERT_TRUE(client.control->GetParams(&ctx, {}, &now).ok());
+    EXPECT_DOUBLE_EQ(now.alpha(), 0.5);
+    EXPECT_DOUBLE_EQ(now.gamma(), applied.gamma());
+  }
 
   // An unknown mode name.
   grpc::Status s = client.SetMode("sleepy");
@@ -912,6 +942,248 @@ TEST(DaemonIntegrationTest, EpisodesAreListedShownExportedAndDeleted) {
   ASSERT_TRUE(step->has_step()) << step->DebugString();
   EXPECT_EQ(step->step().episode(), after.episode());
   EXPECT_EQ(step->step().step(), 1u);
+  EXPECT_EQ(daemon.Stop(), 0);
+}
+
+
+v1::LearnerParams GetParams(Client& client) {
+  grpc::ClientContext ctx;
+  v1::LearnerParams p;
+  EXPECT_TRUE(client.control->GetParams(&ctx, {}, &p).ok());
+  return p;
+}
+
+// Live parameter changes are log records: a restart after kill -9 replays them,
+// and one after SIGTERM loads them with the snapshot.
+TEST(DaemonIntegrationTest, LiveParamsSurviveRestarts) {
+  const std::string state = MakeStateDir();
+  {
+    Daemon daemon(WithStateDir(state));
+    ASSERT_TRUE(daemon.ok());
+    Client client(daemon.channel());
+    v1::LearnerParams p;
+    p.set_alpha(0.5);
+    p.set_gamma(0.9);
+    p.set_remote_control_reward(0.25);
+    ASSERT_TRUE(client.SetParams(p).ok());
+    daemon.Kill();
+  }
+  {
+    Daemon daemon(WithStateDir(state));
+    ASSERT_TRUE(daemon.ok());
+    Client client(daemon.channel());
+    v1::LearnerParams now = GetParams(client);
+    EXPECT_DOUBLE_EQ(now.alpha(), 0.5);
+    EXPECT_DOUBLE_EQ(now.gamma(), 0.9);
+    EXPECT_DOUBLE_EQ(now.remote_control_reward(), 0.25);
+    v1::LearnerParams p;
+    p.set_lambda(0.5);
+    ASSERT_TRUE(client.SetParams(p).ok());
+    EXPECT_EQ(daemon.Stop(), 0);
+  }
+  {
+    Daemon daemon(WithStateDir(state));
+    ASSERT_TRUE(daemon.ok());
+    Client client(daemon.channel());
+    v1::LearnerParams now = GetParams(client);
+    EXPECT_DOUBLE_EQ(now.alpha(), 0.5);
+    EXPECT_DOUBLE_EQ(now.lambda(), 0.5);
+    EXPECT_DOUBLE_EQ(now.remote_control_reward(), 0.25);
+    EXPECT_EQ(daemon.Stop(), 0);
+  }
+  std::error_code ec;
+  std::filesystem::remove_all(state, ec);
+}
+
+// Dreaming is refused outside offline mode, is a clear no-op over no episodes,
+// and over taught episodes installs a table that a restart after kill -9
+// reproduces.
+TEST(DaemonIntegrationTest, ADreamIsInstalledAndSurvivesKillNine) {
+  const std::string state = MakeStateDir();
+  uint64_t dreamt = 0;
+  std::string answers;
+  {
+    Daemon daemon(WithStateDir(state));
+    ASSERT_TRUE(daemon.ok());
+    Client client(daemon.channel());
+    grpc::Status s;
+    EXPECT_TRUE(client.Dream({}, &s).empty());
+    EXPECT_EQ(s.error_code(), grpc::StatusCode::FAILED_PRECONDITION);
+    EXPECT_THAT(s.error_message(), HasSubstr("offline"));
+
+    ASSERT_TRUE(client.SetMode("offline").ok());
+    std::vector<v1::DreamProgress> empty = client.Dream({}, &s);
+    ASSERT_TRUE(s.ok()) << s.error_message();
+    ASSERT_FALSE(empty.empty());
+    EXPECT_EQ(empty.back().phase(), "empty");
+    EXPECT_FALSE(empty.back().installed());
+    EXPECT_THAT(empty.back().message(), HasSubstr("nothing to dream over"));
+
+    FakeDashboard dash(daemon.channel());
+    FakeRobot robot(daemon.channel());
+    WaitLinked(client);
+    ASSERT_TRUE(client.SetMode("teach").ok());
+    FakeTeleop teleop(daemon.channel());
+    ASSERT_TRUE(teleop.Next([](const v1::TeleopUpdate& u) { return u.has_accepted(); }));
+    uint64_t seq = 1;
+    TeachAndJudge(robot, teleop, dash, {kSearchPinkBall, kSitDown}, 200, true, &seq);
+    TeachAndJudge(robot, teleop, dash, {kSitDown, kSearchPinkBall}, 800, false, &seq);
+    ASSERT_TRUE(client.SetMode("offline").ok());
+    const uint64_t before = client.Status().fingerprint();
+
+    v1::StartDreamingRequest req;
+    req.set_sweeps(30);
+    req.set_model_replay(true);
+    std::vector<v1::DreamProgress> progress = client.Dream(req, &s);
+    ASSERT_TRUE(s.ok()) << s.error_message();
+    ASSERT_GE(progress.size(), 2u);  // progress, then the end
+    EXPECT_FALSE(progress.front().done());
+    const v1::DreamProgress& last = progress.back();
+    EXPECT_TRUE(last.done());
+    EXPECT_EQ(last.phase(), "installed") << last.DebugString();
+    EXPECT_TRUE(last.installed());
+    EXPECT_EQ(last.episodes(), 2u);
+    EXPECT_EQ(last.transitions(), 4u);
+    EXPECT_GT(last.updates(), 0u);
+    EXPECT_GT(last.planning_updates(), 0u);
+    dreamt = client.Status().fingerprint();
+    EXPECT_NE(dreamt, before);
+    answers = Answers(client);
+    daemon.Kill();
+  }
+  {
+    Daemon daemon(WithStateDir(state));
+    ASSERT_TRUE(daemon.ok());
+    Client client(daemon.channel());
+    EXPECT_EQ(client.Status().fingerprint(), dreamt);
+    EXPECT_EQ(Answers(client), answers);
+    EXPECT_EQ(daemon.Stop(), 0);
+  }
+  std::error_code ec;
+  std::filesystem::remove_all(state, ec);
+}
+
+// While a dream runs, whatever would change the learner is refused; a cancel
+// leaves the table as it was; SIGTERM during a dream still exits 0.
+TEST(DaemonIntegrationTest, ACancelledDreamLeavesTheTable) {
+  Daemon daemon;
+  ASSERT_TRUE(daemon.ok());
+  Client client(daemon.channel());
+  FakeDashboard dash(daemon.channel());
+  FakeRobot robot(daemon.channel());
+  WaitLinked(client);
+  ASSERT_TRUE(client.SetMode("teach").ok());
+  uint64_t seq = 1;
+  {
+    FakeTeleop teleop(daemon.channel());
+    ASSERT_TRUE(teleop.Next([](const v1::TeleopUpdate& u) { return u.has_accepted(); }));
+    TeachAndJudge(robot, teleop, dash, {kSearchPinkBall, kSitDown}, 200, true, &seq);
+  }
+  ASSERT_TRUE(client.SetMode("offline").ok());
+  const uint64_t before = client.Status().fingerprint();
+
+  // Tolerance 0 never converges: the pass limit is far away.
+  v1::StartDreamingRequest endless;
+  endless.set_sweeps(1000000);
+  endless.set_tolerance(0);
+  endless.set_rbf(true);
+  {
+    grpc::ClientContext ctx;
+    auto reader = client.control->StartDreaming(&ctx, endless);
+    v1::DreamProgress p;
+    ASSERT_TRUE(reader->Read(&p));
+    EXPECT_FALSE(p.done());
+
+    grpc::Status s = client.SetMode("teach");
+    EXPECT_EQ(s.error_code(), grpc::StatusCode::FAILED_PRECONDITION);
+    EXPECT_THAT(s.error_message(), HasSubstr("dreaming"));
+    v1::LearnerParams alpha;
+    alpha.set_alpha(0.4);
+    s = client.SetParams(alpha);
+    EXPECT_EQ(s.error_code(), grpc::StatusCode::FAILED_PRECONDITION);
+    EXPECT_THAT(s.error_message(), HasSubstr("dream"));
+    grpc::Status second;
+    EXPECT_TRUE(client.Dream({}, &second).empty());
+    EXPECT_EQ(second.error_code(), grpc::StatusCode::FAILED_PRECONDITION);
+    EXPECT_THAT(second.error_message(), HasSubstr("running"));
+
+    grpc::ClientContext cctx;
+    v1::CancelDreamingReply reply;
+    ASSERT_TRUE(client.control->CancelDreaming(&cctx, {}, &reply).ok());
+    EXPECT_TRUE(reply.cancelled());
+    while (reader->Read(&p)) {
+    }
+    EXPECT_TRUE(reader->Finish().ok());
+    EXPECT_TRUE(p.done());
+    EXPECT_EQ(p.phase(), "cancelled");
+    EXPECT_FALSE(p.installed());
+  }
+  EXPECT_EQ(client.Status().fingerprint(), before);
+  ASSERT_TRUE(client.SetMode("teach").ok());
+
+  // A bad request names the field.
+  ASSERT_TRUE(client.SetMode("offline").ok());
+  v1::StartDreamingRequest bad;
+  bad.add_rbf_width(1);
+  bad.add_rbf_width(-1);
+  grpc::Status s;
+  EXPECT_TRUE(client.Dream(bad, &s).empty());
+  EXPECT_EQ(s.error_code(), grpc::StatusCode::INVALID_ARGUMENT);
+  EXPECT_THAT(s.error_message(), HasSubstr("rbf_width"));
+
+  // SIGTERM mid-dream: the dream is cancelled and aibod exits 0.
+  grpc::ClientContext ctx;
+  auto reader = client.control->StartDreaming(&ctx, endless);
+  v1::DreamProgress p;
+  ASSERT_TRUE(reader->Read(&p));
+  EXPECT_EQ(daemon.Stop(), 0);
+}
+
+// A person's stop halts the action in flight at once, learns nothing across it
+// and drops a queued command; with nothing in flight it is answered all the same.
+TEST(DaemonIntegrationTest, ATeleopStopHaltsTheRobotAndLearnsNothing) {
+  Daemon daemon;
+  ASSERT_TRUE(daemon.ok());
+  Client client(daemon.channel());
+  FakeRobot robot(daemon.channel());
+  WaitLinked(client);
+  ASSERT_TRUE(client.SetMode("teach").ok());
+  FakeTeleop teleop(daemon.channel());
+  ASSERT_TRUE(teleop.Next([](const v1::TeleopUpdate& u) { return u.has_accepted(); }));
+  robot.Frame(0, 800);
+  WaitForState(client);
+  const uint64_t before = client.Status().fingerprint();
+
+  teleop.Command(kSearchPinkBall, 1);
+  auto cmd = robot.NextAction();
+  ASSERT_TRUE(cmd);
+  teleop.Command(kSitDown, 2);  // queued behind the running action
+  ASSERT_TRUE(teleop.Next([](const v1::TeleopUpdate& u) { return u.has_queued(); }));
+  teleop.Stop(3);
+  auto stop = robot.Next([](const v1::RobotCommand& c) { return c.has_stop(); });
+  ASSERT_TRUE(stop);
+  EXPECT_THAT(stop->stop().reason(), HasSubstr("teleop stop"));
+  auto stopped = teleop.Next([](const v1::TeleopUpdate& u) { return u.has_stopped(); });
+  ASSERT_TRUE(stopped);
+  EXPECT_EQ(stopped->seq(), 3u);
+  EXPECT_EQ(stopped->stopped().command_id(), cmd->action().command_id());
+  EXPECT_TRUE(stopped->stopped().dropped_queued());
+  // The robot reports the abandoned action and a new frame: no transition is
+  // learnt, and the dropped command never runs.
+  robot.Finished(cmd->action().command_id());
+  robot.Frame(1, 200);
+  teleop.Stop(4);
+  auto idle = teleop.Next([](const v1::TeleopUpdate& u) { return u.has_stopped(); });
+  ASSERT_TRUE(idle);
+  EXPECT_EQ(idle->stopped().command_id(), 0u);
+  EXPECT_FALSE(idle->stopped().dropped_queued());
+  EXPECT_FALSE(robot.inbox.WaitFor(
+      [](const v1::RobotCommand& c) { return c.has_action(); },
+      std::chrono::milliseconds(300)));
+  v1::StatusReply now = client.Status();
+  EXPECT_EQ(now.step(), 0u);
+  EXPECT_EQ(now.remote_control_entries(), 0u);
+  EXPECT_EQ(now.fingerprint(), before);
   EXPECT_EQ(daemon.Stop(), 0);
 }
 
