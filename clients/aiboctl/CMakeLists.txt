@@ -8,7 +8,7 @@ add_library(aibo_aiboctl STATIC aiboctl.cc)
 target_include_directories(aibo_aiboctl PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(aibo_aiboctl
   PUBLIC aibo_proto
-  PRIVATE CLI11::CLI11 nlohmann_json::nlohmann_json gRPC::grpc++)
+  PRIVATE aibo_client_common CLI11::CLI11 nlohmann_json::nlohmann_json gRPC::grpc++)
 target_compile_options(aibo_aiboctl PRIVATE ${AIBO_WARNINGS})
 
 add_executable(aiboctl main.cc)

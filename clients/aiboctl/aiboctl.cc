@@ -24,6 +24,7 @@
 #include "aibo/v1/control.grpc.pb.h"
 #include "aibo/v1/events.grpc.pb.h"
 #include "aibo/v1/policy.grpc.pb.h"
+#include "clients/common/token_file.h"
 
 namespace aibo::aiboctl {
 namespace {
@@ -120,28 +121,11 @@ std::string Seconds(double s) {
   return o.str();
 }
 
-// The token from a token file: the first line that is not blank or a comment,
-// either "<token>" or aibod's own "<role> <token>" form.
+// The token from a token file (clients/common/token_file.h).
 std::string ReadToken(const std::string& path) {
-  std::ifstream in(path);
-  if (!in) {
-    throw UsageError{"cannot read token file '" + path +
-                     "'; pass --token-file FILE (or set AIBO_TOKEN_FILE) naming a "
-                     "readable file that holds your token"};
-  }
-  std::string line;
-  while (std::getline(in, line)) {
-    std::istringstream words(line);
-    std::vector<std::string> w;
-    for (std::string x; words >> x;) w.push_back(x);
-    if (w.empty() || w[0][0] == '#') continue;
-    if (w.size() == 1) return w[0];
-    if (w.size() == 2) return w[1];
-    break;
-  }
-  throw UsageError{"token file '" + path +
-                   "' holds no token; put the token (or \"<role> <token>\") on its "
-                   "first line"};
+  StatusOr<std::string> token = clients::ReadTokenFile(path);
+  if (!token.ok()) throw UsageError{token.status().message()};
+  return *token;
 }
 
 // One invocation: where to connect, how to authenticate, where output goes.
