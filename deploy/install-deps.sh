@@ -15,6 +15,7 @@ packages=(
   libsdl2-dev libsystemd-dev
   python3 python3-grpcio python3-protobuf
   chromium nodejs npm librsvg2-bin
+  openssl
 )
 
 if [ "$(id -u)" -ne 0 ]; then

@@ -406,7 +406,8 @@ void Brain::Dispatch(ActionId action, ActionSource source,
   ac->set_command_id(id);
   SetAction(action, ac->mutable_action());
   ac->set_timeout_ms(static_cast<uint32_t>(options_.action_timeout.count()));
-  robot_->Send(cmd);
+  // Counted before the command leaves, so whoever sees the command sees it
+  // counted (the send only queues the write).
   if (in_frame_) {
     options_.metrics->step_latency.Observe(
         std::chrono::duration<double>(std::chrono::steady_clock::now() - frame_arrived_)
@@ -415,6 +416,7 @@ void Brain::Dispatch(ActionId action, ActionSource source,
   (source == ActionSource::kPolicy ? options_.metrics->actions_policy
                                    : options_.metrics->actions_person)
       .fetch_add(1);
+  robot_->Send(cmd);
   action_timer_.expires_after(options_.action_timeout);
   action_timer_.async_wait([this, id](const boost::system::error_code& ec) {
     if (ec || in_flight_ != id) return;

@@ -112,6 +112,9 @@ class StartingService final : public grpc::CallbackGenericService {
   const StartupProgress* progress_;
 };
 
+// A start-up shorter than this never listens before the brain exists.
+constexpr std::chrono::milliseconds kQuickStart{250};
+
 // `listen` with its port replaced by `port` ("0.0.0.0:0" -> "0.0.0.0:4711").
 std::string WithPort(const std::string& listen, int port) {
   const size_t colon = listen.rfind(':');
@@ -197,34 +200,31 @@ int RunDaemon(const DaemonConfig& start_config, const std::string& config_path,
   sigaddset(&signals, SIGHUP);
   pthread_sigmask(SIG_BLOCK, &signals, nullptr);
 
-  // Listen first: health says NOT_SERVING and the aibo.v1 services answer
-  // UNAVAILABLE while the store is recovered (which may take a while for a
-  // large log); the port file says the port is bound, not that aibod serves.
+  // A start-up that takes a while (recovering a large store) listens first:
+  // health says NOT_SERVING and the aibo.v1 services answer UNAVAILABLE until
+  // the brain exists. The port file is written once a server listens, so it
+  // says the port is bound, not that aibod serves: clients wait for SERVING.
   grpc::EnableDefaultHealthCheckService(true);
   grpc::reflection::InitProtoReflectionServerBuilderPlugin();
   StartupProgress progress;
   StartingService starting_service(&progress);
+  std::unique_ptr<grpc::Server> starting;
   int port = 0;
-  std::unique_ptr<grpc::Server> starting =
-      StartServer(config.listen, creds, config.max_message_bytes, {}, &starting_service,
-                  &port);
-  if (starting == nullptr) {
-    spdlog::critical("cannot listen on {}", config.listen);
-    return 1;
-  }
-  spdlog::info("aibod listening on {} (port {}), {}; starting", config.listen, port,
-               tls ? "TLS" : "plaintext");
-  if (!config.port_file.empty()) {
+  auto write_port_file = [&] {
+    if (config.port_file.empty()) return;
     if (Status s = WriteFileAtomically(config.port_file, std::to_string(port) + "\n");
         !s.ok()) {
       spdlog::error("port_file: {}", s.ToString());
     }
-  }
+  };
   auto fail_start = [&](int code) {
-    starting->Shutdown(std::chrono::system_clock::now() + std::chrono::milliseconds(200));
-    if (!config.port_file.empty()) {
-      std::error_code ec;
-      std::filesystem::remove(config.port_file, ec);
+    if (starting != nullptr) {
+      starting->Shutdown(std::chrono::system_clock::now() +
+                         std::chrono::milliseconds(200));
+      if (!config.port_file.empty()) {
+        std::error_code ec;
+        std::filesystem::remove(config.port_file, ec);
+      }
     }
     return code;
   };
@@ -273,7 +273,23 @@ int RunDaemon(const DaemonConfig& start_config, const std::string& config_path,
   spdlog::warn("built without the experience store: nothing learnt is kept");
 #endif
   bo.metrics = &metrics;
-  StatusOr<std::unique_ptr<Brain>> made = Brain::Create(io, std::move(bo));
+  // Built on its own thread (signals stay blocked there too); a quick start
+  // never shows the start-up server, a slow one is answered by it meanwhile.
+  std::future<StatusOr<std::unique_ptr<Brain>>> making =
+      std::async(std::launch::async, [&io, &bo] { return Brain::Create(io, std::move(bo)); });
+  if (making.wait_for(kQuickStart) != std::future_status::ready) {
+    starting = StartServer(config.listen, creds, config.max_message_bytes, {},
+                           &starting_service, &port);
+    if (starting == nullptr) {
+      spdlog::critical("cannot listen on {}", config.listen);
+      (void)making.get();
+      return 1;
+    }
+    spdlog::info("aibod listening on {} (port {}), {}; starting", config.listen, port,
+                 tls ? "TLS" : "plaintext");
+    write_port_file();
+  }
+  StatusOr<std::unique_ptr<Brain>> made = making.get();
   if (!made.ok()) {
     spdlog::critical("refusing to start: {}", made.status().ToString());
     return fail_start(2);
@@ -281,25 +297,29 @@ int RunDaemon(const DaemonConfig& start_config, const std::string& config_path,
   std::unique_ptr<Brain> brain = std::move(*made);
   std::thread brain_thread([&io] { io.run(); });
 
-  // The running server takes over the port; then the start-up server closes
-  // (its clients reconnect to this one) and health turns SERVING.
+  // The running server binds the start-up server's port beside it (or the
+  // configured address); then the start-up server closes, its clients
+  // reconnect to this one, and health turns SERVING.
   ServiceDeps deps{brain.get(), &hub, &auth};
   std::vector<std::unique_ptr<grpc::Service>> services = MakeServices(deps);
-  const std::string address = WithPort(config.listen, port);
+  const std::string address = starting != nullptr ? WithPort(config.listen, port)
+                                                  : config.listen;
   int bound = 0;
   std::unique_ptr<grpc::Server> server = StartServer(
       address, creds, config.max_message_bytes, services, nullptr, &bound);
-  starting->Shutdown(std::chrono::system_clock::now() + std::chrono::milliseconds(200));
-  starting.reset();
-  if (server == nullptr) {
-    // No SO_REUSEPORT (e.g. a unix socket): bind once the port is free.
-    server = StartServer(address, creds, config.max_message_bytes, services, nullptr,
-                         &bound);
+  if (starting != nullptr) {
+    starting->Shutdown(std::chrono::system_clock::now() + std::chrono::milliseconds(200));
+    starting.reset();
+    if (server == nullptr) {
+      // No SO_REUSEPORT (e.g. a unix socket): bind once the port is free.
+      server = StartServer(address, creds, config.max_message_bytes, services, nullptr,
+                           &bound);
+    }
   }
-  if (server == nullptr || bound != port) {
+  if (server == nullptr || (port != 0 && bound != port)) {
     spdlog::critical("cannot listen on {}", address);
     if (server != nullptr) server->Shutdown();
-    if (!config.port_file.empty()) {
+    if (port != 0 && !config.port_file.empty()) {
       std::error_code ec;
       std::filesystem::remove(config.port_file, ec);
     }
@@ -307,6 +327,13 @@ int RunDaemon(const DaemonConfig& start_config, const std::string& config_path,
     io.stop();
     brain_thread.join();
     return 1;
+  }
+  // A quick start writes the port file once it serves, as before.
+  const bool port_file_due = port == 0;
+  if (port_file_due) {
+    port = bound;
+    spdlog::info("aibod listening on {} (port {}), {}", config.listen, port,
+                 tls ? "TLS" : "plaintext");
   }
   grpc::HealthCheckServiceInterface* health = server->GetHealthCheckService();
 
@@ -326,6 +353,7 @@ int RunDaemon(const DaemonConfig& start_config, const std::string& config_path,
   }
 
   health->SetServingStatus(true);
+  if (port_file_due) write_port_file();
   spdlog::info("aibod serving on {} (port {})", config.listen, port);
   Notify("READY=1");
 

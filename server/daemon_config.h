@@ -24,7 +24,7 @@ struct SecurityConfig {
 
 struct DaemonConfig {
   std::string listen = "127.0.0.1:50051";
-  std::string port_file;  // when set, the bound port is written here after start
+  std::string port_file;  // when set, the bound port is written here once listening
   std::string state_dir = "/var/lib/aibod";
   std::string log_level = "info";
   std::string mode = "idle";                      // the mode at start-up

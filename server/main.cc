@@ -26,6 +26,7 @@ int main(int argc, char** argv) {
       metrics_port_file;
   std::string token_file;
   int lease_timeout_ms = 0, action_timeout_ms = 0;
+  int64_t store_max_pages = -1;
   bool print_config = false;
   app.add_option("--config", config_path, "TOML config file");
   app.add_option("--listen", listen, "gRPC address host:port (port 0 picks one)");
@@ -40,6 +41,9 @@ int main(int argc, char** argv) {
   app.add_option("--token-file", token_file, "bearer tokens with roles");
   app.add_option("--lease-timeout-ms", lease_timeout_ms, "teleop lease timeout");
   app.add_option("--action-timeout-ms", action_timeout_ms, "action command timeout");
+  app.add_option("--store-max-pages", store_max_pages,
+                 "cap the store at this many database pages (0: no cap)")
+      ->check(CLI::Range(int64_t{0}, int64_t{4294967294}));
   app.add_flag("--print-config", print_config, "print the effective config and exit");
   try {
     app.parse(argc, argv);
@@ -73,6 +77,7 @@ int main(int argc, char** argv) {
     if (!token_file.empty()) c->security.token_file = token_file;
     if (lease_timeout_ms > 0) c->lease_timeout_ms = lease_timeout_ms;
     if (action_timeout_ms > 0) c->action_timeout_ms = action_timeout_ms;
+    if (store_max_pages >= 0) c->store_max_pages = static_cast<uint64_t>(store_max_pages);
   };
   apply_flags(&config);
   aibo::Status valid = aibo::server::ValidateDaemonConfig(config);

@@ -2,13 +2,15 @@
 find_package(gRPC CONFIG REQUIRED)
 aibo_add_test_binary(integration_test
   SOURCES integration_test.cc bridge_e2e_test.cc daemon_harness.cc
-  LIBS aibo_proto gRPC::grpc++)
+          tls_test.cc startup_test.cc store_full_test.cc
+  LIBS aibo_proto gRPC::grpc++ aibo_server)
 target_compile_definitions(integration_test PRIVATE
   AIBOD_BIN="$<TARGET_FILE:aibod>"
+  AIBOCTL_BIN="$<TARGET_FILE:aiboctl>"
   AIBO_SIM_BIN="$<TARGET_FILE:aibo-sim>"
   RCODE_BRIDGE_BIN="$<TARGET_FILE:rcode-bridge>"
   AIBO_ACTIONS_TOML="${PROJECT_SOURCE_DIR}/deploy/actions-ers210.toml")
-add_dependencies(integration_test aibod aibo-sim rcode-bridge)
+add_dependencies(integration_test aibod aiboctl aibo-sim rcode-bridge)
 
 # The same daemon through Python's grpcio (Debian's python3-grpcio): health,
 # reflection, aibo.v1 calls. The first python3 that can import grpc runs it

@@ -5,6 +5,11 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <grpcpp/generic/generic_stub.h>
+#include <grpcpp/impl/codegen/client_unary_call.h>
+#include <grpcpp/impl/codegen/rpc_method.h>
+#include <grpcpp/impl/codegen/sync_stream.h>
+
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -84,7 +89,7 @@ Daemon::Daemon(DaemonOptions options) {
       "--config",
       config,
       "--listen",
-      "127.0.0.1:0",
+      options.listen,
       "--port-file",
       dir_ + "/port",
       "--metrics-listen",
@@ -111,14 +116,100 @@ Daemon::Daemon(DaemonOptions options) {
     }
     std::this_thread::sleep_for(std::chrono::milliseconds(20));
   }
-  if (port_ > 0)
-    channel_ = grpc::CreateChannel(address(), grpc::InsecureChannelCredentials());
+  if (port_ <= 0) return;
+  grpc::ChannelArguments args_for_channel;
+  if (!options.tls_target.empty())
+    args_for_channel.SetSslTargetNameOverride(options.tls_target);
+  channel_ = grpc::CreateCustomChannel(
+      address(),
+      options.credentials ? options.credentials : grpc::InsecureChannelCredentials(),
+      args_for_channel);
+  if (!options.wait_until_serving) return;
+  // The port is bound before the store is recovered; aibod serves once health
+  // says so.
+  while (std::chrono::steady_clock::now() < deadline) {
+    if (CheckHealth(channel_, nullptr, std::chrono::seconds(1)) == Health::kServing) return;
+    if (!running()) break;
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  port_ = 0;  // never served: ok() is false
+}
+
+bool Daemon::running() {
+  if (pid_ <= 0) return false;
+  int status = 0;
+  if (waitpid(pid_, &status, WNOHANG) == pid_) {
+    pid_ = -1;
+    return false;
+  }
+  return true;
 }
 
 Daemon::~Daemon() {
   if (pid_ > 0) Kill();
   std::error_code ec;
   std::filesystem::remove_all(dir_, ec);
+}
+
+namespace {
+
+// An empty grpc.health.v1.HealthCheckRequest (service "": the whole server).
+grpc::ByteBuffer EmptyRequest() {
+  grpc::Slice empty(std::string{});
+  return grpc::ByteBuffer(&empty, 1);
+}
+
+// A HealthCheckResponse: field 1 (status), a varint; absent means UNKNOWN.
+std::optional<Health> ParseHealth(const grpc::ByteBuffer& reply) {
+  std::vector<grpc::Slice> slices;
+  if (!reply.Dump(&slices).ok()) return std::nullopt;
+  std::string bytes;
+  for (const grpc::Slice& s : slices)
+    bytes.append(reinterpret_cast<const char*>(s.begin()), s.size());
+  if (bytes.empty()) return Health::kUnknown;
+  if (bytes.size() == 2 && bytes[0] == 0x08 && bytes[1] >= 0 && bytes[1] <= 3)
+    return static_cast<Health>(bytes[1]);
+  return std::nullopt;
+}
+
+}  // namespace
+
+std::optional<Health> CheckHealth(const std::shared_ptr<grpc::Channel>& channel,
+                                  grpc::Status* call, std::chrono::milliseconds timeout) {
+  grpc::ClientContext ctx;
+  ctx.set_deadline(std::chrono::system_clock::now() + timeout);
+  const grpc::internal::RpcMethod method("/grpc.health.v1.Health/Check",
+                                         grpc::internal::RpcMethod::NORMAL_RPC);
+  grpc::ByteBuffer reply;
+  grpc::Status s = grpc::internal::BlockingUnaryCall<grpc::ByteBuffer, grpc::ByteBuffer>(
+      channel.get(), method, &ctx, EmptyRequest(), &reply);
+  if (call != nullptr) *call = s;
+  if (!s.ok()) return std::nullopt;
+  return ParseHealth(reply);
+}
+
+HealthWatch::HealthWatch(const std::shared_ptr<grpc::Channel>& channel) {
+  reader_ = std::thread([this, channel] {
+    const grpc::internal::RpcMethod method("/grpc.health.v1.Health/Watch",
+                                           grpc::internal::RpcMethod::SERVER_STREAMING);
+    std::unique_ptr<grpc::ClientReader<grpc::ByteBuffer>> stream(
+        grpc::internal::ClientReaderFactory<grpc::ByteBuffer>::Create(
+            channel.get(), method, &ctx_, EmptyRequest()));
+    grpc::ByteBuffer reply;
+    while (stream->Read(&reply)) {
+      if (std::optional<Health> h = ParseHealth(reply)) inbox.Push(*h);
+    }
+    ended.Push(stream->Finish());
+  });
+}
+
+HealthWatch::~HealthWatch() {
+  ctx_.TryCancel();
+  reader_.join();
+}
+
+std::optional<Health> HealthWatch::WaitFor(Health want, std::chrono::milliseconds timeout) {
+  return inbox.WaitFor([want](const Health& h) { return h == want; }, timeout);
 }
 
 int Daemon::Stop() {
@@ -134,6 +225,7 @@ void Daemon::Signal(int sig) {
 }
 
 void Daemon::Kill() {
+  if (pid_ <= 0) return;
   kill(pid_, SIGKILL);
   WaitExit(pid_);
   pid_ = -1;

@@ -65,6 +65,44 @@ struct DaemonOptions {
   // The store's directory; empty: a fresh one inside the temporary directory.
   // A given one is kept, so a second Daemon can recover from it.
   std::string state_dir;
+  // How channel() connects (and the start-up wait checks health); null:
+  // plaintext. `tls_target` overrides the name the server's certificate is
+  // checked against (empty: the address).
+  std::shared_ptr<grpc::ChannelCredentials> credentials;
+  std::string tls_target;
+  // Waits (bounded) for grpc.health.v1 to say SERVING after the port file
+  // appears; false returns as soon as the port is bound (start-up tests).
+  bool wait_until_serving = true;
+  // --listen; clients connect to 127.0.0.1 on its port.
+  std::string listen = "127.0.0.1:0";
+};
+
+// grpc.health.v1 ServingStatus values.
+enum class Health { kUnknown = 0, kServing = 1, kNotServing = 2, kServiceUnknown = 3 };
+
+// One grpc.health.v1.Health/Check of the whole server; the call's status in
+// *call (its deadline: `timeout`).
+std::optional<Health> CheckHealth(const std::shared_ptr<grpc::Channel>& channel,
+                                  grpc::Status* call = nullptr,
+                                  std::chrono::milliseconds timeout = std::chrono::seconds(5));
+
+// A grpc.health.v1.Health/Watch of the whole server: each status it hears is
+// pushed into `inbox`; `ended` is pushed the stream's final status.
+class HealthWatch {
+ public:
+  explicit HealthWatch(const std::shared_ptr<grpc::Channel>& channel);
+  ~HealthWatch();
+  // The first status matching `want` (dropping others); nullopt on timeout.
+  std::optional<Health> WaitFor(Health want,
+                                std::chrono::milliseconds timeout = std::chrono::seconds(10));
+
+ private:
+  grpc::ClientContext ctx_;
+  std::thread reader_;
+
+ public:
+  Inbox<Health> inbox;
+  Inbox<grpc::Status> ended;
 };
 
 class Daemon {
@@ -88,6 +126,8 @@ class Daemon {
 
   // Runs aibod with args and returns its exit code (for start-up refusals).
   static int RunToExit(const std::vector<std::string>& args);
+  // True while the process has not exited (reaps it when it has).
+  bool running();
 
  private:
   std::string dir_;

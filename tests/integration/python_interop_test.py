@@ -65,7 +65,19 @@ def main():
                 "/grpc.health.v1.Health/Check",
                 request_serializer=health_pb2.HealthCheckRequest.SerializeToString,
                 response_deserializer=health_pb2.HealthCheckResponse.FromString)
-            reply = check(health_pb2.HealthCheckRequest(service=""), timeout=10)
+            # A slow start answers NOT_SERVING (or UNAVAILABLE) until recovered.
+            while True:
+                try:
+                    reply = check(health_pb2.HealthCheckRequest(service=""), timeout=10)
+                except grpc.RpcError as e:
+                    if e.code() != grpc.StatusCode.UNAVAILABLE or time.time() > deadline:
+                        raise
+                    reply = None
+                if reply is not None and (
+                        reply.status == health_pb2.HealthCheckResponse.SERVING
+                        or time.time() > deadline):
+                    break
+                time.sleep(0.02)
             if reply.status != health_pb2.HealthCheckResponse.SERVING:
                 raise SystemExit("health: expected SERVING, got %s" % reply.status)
 
