@@ -1,0 +1,103 @@
+// aibo-joy: joystick and keyboard teleop for aibod. See README.md.
+#include <pthread.h>
+#include <signal.h>
+#include <unistd.h>
+
+#include <CLI/CLI.hpp>
+#include <atomic>
+#include <cstdlib>
+#include <iostream>
+#include <mutex>
+#include <thread>
+
+#include "clients/common/token_file.h"
+#include "clients/joy/joy_app.h"
+
+namespace {
+
+std::string Env(const char* name) {
+  const char* v = std::getenv(name);
+  return v != nullptr ? v : "";
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  // SIGINT/SIGTERM are taken with sigwait. Block them before anything starts a
+  // thread (gRPC and SDL do), so none of those threads dies of them.
+  sigset_t signals;
+  sigemptyset(&signals);
+  sigaddset(&signals, SIGINT);
+  sigaddset(&signals, SIGTERM);
+  pthread_sigmask(SIG_BLOCK, &signals, nullptr);
+
+  CLI::App app{
+      "aibo-joy - drive the robot through aibod with a game controller or the "
+      "keyboard"};
+  std::string addr, token_file, config;
+  bool keyboard = false, list = false;
+  app.add_option(
+      "--addr", addr,
+      "aibod's gRPC address host:port (env AIBO_ADDR; default 127.0.0.1:50051)");
+  app.add_option("--token-file", token_file,
+                 "file holding an operator bearer token (env AIBO_TOKEN_FILE)");
+  app.add_option("--config", config,
+                 "mapping file (see deploy/joy-default.toml; default: its built-in "
+                 "copy)");
+  app.add_flag("--keyboard", keyboard, "drive with the terminal's keys instead of a pad");
+  app.add_flag("--list", list, "list the joysticks and game controllers SDL sees");
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e);
+  }
+
+  std::mutex out_mu;
+  auto print = [&out_mu](const std::string& line) {
+    std::lock_guard<std::mutex> lock(out_mu);
+    std::cout << line << std::endl;
+  };
+  auto fail = [&out_mu](const aibo::Status& s) {
+    std::lock_guard<std::mutex> lock(out_mu);
+    std::cerr << "aibo-joy: " << s.message() << std::endl;
+    return s.code() == aibo::StatusCode::kInvalidArgument ||
+                   s.code() == aibo::StatusCode::kNotFound
+               ? 2
+               : 1;
+  };
+
+  if (list) {
+    aibo::Status s = aibo::joy::ListPads(print);
+    return s.ok() ? 0 : fail(s);
+  }
+
+  aibo::joy::JoyOptions options;
+  options.print = print;
+  options.address = !addr.empty() ? addr : Env("AIBO_ADDR");
+  if (options.address.empty()) options.address = "127.0.0.1:50051";
+  if (token_file.empty()) token_file = Env("AIBO_TOKEN_FILE");
+  if (!token_file.empty()) {
+    aibo::StatusOr<std::string> token = aibo::clients::ReadTokenFile(token_file);
+    if (!token.ok()) return fail(token.status());
+    options.token = *token;
+  }
+  if (!config.empty()) {
+    aibo::StatusOr<aibo::joy::JoyMapping> mapping = aibo::joy::LoadJoyMappingFile(config);
+    if (!mapping.ok()) return fail(mapping.status());
+    options.mapping = *std::move(mapping);
+  }
+
+  std::atomic<bool> stop{false};
+  options.stop = &stop;
+  std::thread waiter([&] {
+    int sig = 0;
+    sigwait(&signals, &sig);
+    stop = true;
+  });
+
+  const aibo::Status s = keyboard ? aibo::joy::RunKeyboardTeleop(options, STDIN_FILENO)
+                                  : aibo::joy::RunPadTeleop(options);
+  if (!stop.load()) pthread_kill(waiter.native_handle(), SIGTERM);  // wake sigwait
+  waiter.join();
+  return s.ok() ? 0 : fail(s);
+}
