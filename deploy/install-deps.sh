@@ -24,6 +24,16 @@ if [ "$(id -u)" -ne 0 ]; then
   exit 1
 fi
 
+# Node.js from another source (e.g. nodesource, which bundles npm) satisfies the
+# browser tests; Debian's npm would conflict with it.
+if command -v node >/dev/null 2>&1 && command -v npm >/dev/null 2>&1; then
+  kept=()
+  for p in "${packages[@]}"; do
+    [ "$p" = nodejs ] || [ "$p" = npm ] || kept+=("$p")
+  done
+  packages=("${kept[@]}")
+fi
+
 missing=()
 for p in "${packages[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")

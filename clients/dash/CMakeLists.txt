@@ -1,0 +1,30 @@
+# aibo-dash: the web dashboard (Boost.Beast HTTP + WebSocket, a gRPC client of
+# aibod). The page in web/ is built into the binary as byte arrays.
+find_package(CLI11 CONFIG REQUIRED)
+find_package(nlohmann_json CONFIG REQUIRED)
+find_package(gRPC CONFIG REQUIRED)
+find_package(Boost REQUIRED)
+
+file(GLOB AIBO_DASH_WEB CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/web/*)
+set(AIBO_DASH_ASSETS_CC ${CMAKE_CURRENT_BINARY_DIR}/web_assets.cc)
+add_custom_command(
+  OUTPUT ${AIBO_DASH_ASSETS_CC}
+  COMMAND ${CMAKE_COMMAND} -DWEB_DIR=${CMAKE_CURRENT_SOURCE_DIR}/web
+          -DOUT=${AIBO_DASH_ASSETS_CC} -P ${CMAKE_CURRENT_SOURCE_DIR}/embed_assets.cmake
+  DEPENDS ${AIBO_DASH_WEB} ${CMAKE_CURRENT_SOURCE_DIR}/embed_assets.cmake
+  COMMENT "Embedding the dashboard's web assets"
+  VERBATIM)
+
+add_library(aibo_dash STATIC
+  fan_out.cc dash_model.cc dash_server.cc aibod_link.cc ${AIBO_DASH_ASSETS_CC})
+target_include_directories(aibo_dash PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(aibo_dash
+  PUBLIC aibo_common
+  PRIVATE aibo_proto gRPC::grpc++ Boost::headers nlohmann_json::nlohmann_json
+          Threads::Threads)
+target_compile_options(aibo_dash PRIVATE ${AIBO_WARNINGS})
+
+add_executable(aibo-dash main.cc)
+target_link_libraries(aibo-dash PRIVATE aibo_dash aibo_client_common CLI11::CLI11)
+target_compile_options(aibo-dash PRIVATE ${AIBO_WARNINGS})
+install(TARGETS aibo-dash RUNTIME DESTINATION bin)

@@ -1,0 +1,469 @@
+#include "clients/dash/dash_server.h"
+
+#include <boost/asio.hpp>
+#include <boost/beast/core.hpp>
+#include <boost/beast/http.hpp>
+#include <boost/beast/websocket.hpp>
+#include <charconv>
+#include <chrono>
+#include <nlohmann/json.hpp>
+#include <optional>
+#include <thread>
+
+#include "clients/dash/dash_model.h"
+#include "clients/dash/web_assets.h"
+
+namespace aibo::dash {
+namespace {
+
+namespace asio = boost::asio;
+namespace beast = boost::beast;
+namespace http = beast::http;
+namespace websocket = beast::websocket;
+using tcp = asio::ip::tcp;
+using Request = http::request<http::string_body>;
+using Response = http::response<http::string_body>;
+
+constexpr size_t kBodyLimit = 64 * 1024;
+constexpr char kModes[] = "idle, teach, online, combined or offline";
+
+http::status HttpStatusFor(StatusCode code) {
+  switch (code) {
+    case StatusCode::kInvalidArgument:
+    case StatusCode::kOutOfRange:
+      return http::status::bad_request;
+    case StatusCode::kUnauthenticated:
+      return http::status::unauthorized;
+    case StatusCode::kPermissionDenied:
+      return http::status::forbidden;
+    case StatusCode::kNotFound:
+      return http::status::not_found;
+    case StatusCode::kFailedPrecondition:
+    case StatusCode::kAborted:
+    case StatusCode::kAlreadyExists:
+      return http::status::conflict;
+    case StatusCode::kUnavailable:
+    case StatusCode::kDeadlineExceeded:
+      return http::status::service_unavailable;
+    default:
+      return http::status::internal_server_error;
+  }
+}
+
+std::string ErrorJson(std::string_view message, std::string_view code = "") {
+  nlohmann::json j = {{"error", std::string(message)}};
+  if (!code.empty()) j["code"] = std::string(code);
+  return j.dump();
+}
+
+std::string_view View(beast::string_view s) { return {s.data(), s.size()}; }
+
+// The host part of a Host header ("127.0.0.1:8080", "[::1]:80", "localhost").
+std::string_view HostOf(std::string_view header) {
+  if (!header.empty() && header.front() == '[') {
+    const auto close = header.find(']');
+    return close == std::string_view::npos ? header : header.substr(1, close - 1);
+  }
+  return header.substr(0, header.find(':'));
+}
+
+// A browser's Origin ("http://127.0.0.1:8080") names the Host it was sent to
+// when the request comes from the dashboard's own page.
+bool SameOrigin(std::string_view origin, std::string_view host) {
+  for (std::string_view scheme : {"http://", "https://"}) {
+    if (origin.substr(0, scheme.size()) == scheme) {
+      origin.remove_prefix(scheme.size());
+      return !host.empty() &&
+             beast::iequals(beast::string_view(origin.data(), origin.size()),
+                            beast::string_view(host.data(), host.size()));
+    }
+  }
+  return false;
+}
+
+struct Shared {
+  DashServerOptions options;
+  asio::io_context io{1};
+  asio::thread_pool blocking{1};  // aibod calls that may take a while
+};
+
+class WsSession : public std::enable_shared_from_this<WsSession> {
+ public:
+  WsSession(tcp::socket socket, Shared* shared)
+      : ws_(std::move(socket)), shared_(shared) {}
+  ~WsSession() {
+    if (subscriber_) shared_->options.fan_out->Unsubscribe(subscriber_);
+  }
+
+  void Run(Request request) {
+    ws_.set_option(websocket::stream_base::timeout::suggested(beast::role_type::server));
+    ws_.text(true);
+    ws_.async_accept(request, [self = shared_from_this()](beast::error_code ec) {
+      if (!ec) self->OnAccept();
+    });
+  }
+
+ private:
+  void OnAccept() {
+    // Subscribe before taking the snapshot, so nothing between them is lost.
+    std::weak_ptr<WsSession> weak = shared_from_this();
+    auto executor = ws_.get_executor();
+    subscriber_ = shared_->options.fan_out->Subscribe(shared_->options.client_queue,
+                                                      [weak, executor] {
+                                                        asio::post(executor, [weak] {
+                                                          if (auto self = weak.lock())
+                                                            self->Pump();
+                                                        });
+                                                      });
+    pending_ = std::make_shared<const std::string>(
+        DashModel::Envelope("snapshot", shared_->options.snapshot()));
+    Pump();
+    ReadLoop();
+  }
+
+  // Writes the next message unless a write is in flight.
+  void Pump() {
+    if (writing_ || closed_) return;
+    if (!pending_) {
+      FanOut::Message next;
+      uint64_t dropped = 0;
+      if (!subscriber_->Pop(&next, &dropped)) return;
+      if (dropped > 0) {
+        after_ = std::move(next);
+        pending_ = std::make_shared<const std::string>(DashModel::Envelope(
+            "dropped", "{\"count\":" + std::to_string(dropped) + "}"));
+      } else {
+        pending_ = std::move(next);
+      }
+    }
+    current_ = std::move(pending_);
+    pending_ = std::move(after_);
+    after_.reset();
+    writing_ = true;
+    ws_.async_write(asio::buffer(*current_),
+                    [self = shared_from_this()](beast::error_code ec, size_t) {
+                      self->writing_ = false;
+                      self->current_.reset();
+                      if (ec) {
+                        self->Close();
+                        return;
+                      }
+                      self->Pump();
+                    });
+  }
+
+  // The page sends nothing we need; reading notices when it goes away.
+  void ReadLoop() {
+    ws_.async_read(in_, [self = shared_from_this()](beast::error_code ec, size_t) {
+      if (ec) {
+        self->Close();
+        return;
+      }
+      self->in_.consume(self->in_.size());
+      self->ReadLoop();
+    });
+  }
+
+  void Close() {
+    if (closed_) return;
+    closed_ = true;
+    if (subscriber_) {
+      shared_->options.fan_out->Unsubscribe(subscriber_);
+      subscriber_.reset();
+    }
+    beast::error_code ignored;
+    beast::get_lowest_layer(ws_).socket().close(ignored);
+  }
+
+  websocket::stream<beast::tcp_stream> ws_;
+  Shared* shared_;
+  std::shared_ptr<FanOut::Subscriber> subscriber_;
+  FanOut::Message current_, pending_, after_;
+  beast::flat_buffer in_;
+  bool writing_ = false;
+  bool closed_ = false;
+};
+
+class HttpSession : public std::enable_shared_from_this<HttpSession> {
+ public:
+  HttpSession(tcp::socket socket, Shared* shared)
+      : stream_(std::move(socket)), shared_(shared) {}
+
+  void Read() {
+    parser_.emplace();
+    parser_->body_limit(kBodyLimit);
+    stream_.expires_after(std::chrono::seconds(60));
+    http::async_read(
+        stream_, buffer_, *parser_,
+        [self = shared_from_this()](beast::error_code ec, size_t) { self->OnRead(ec); });
+  }
+
+ private:
+  void OnRead(beast::error_code ec) {
+    if (ec == http::error::end_of_stream || ec == asio::error::eof ||
+        ec == beast::error::timeout || ec == asio::error::operation_aborted) {
+      Shutdown();
+      return;
+    }
+    if (ec) {
+      // Not HTTP we understand: say why and close.
+      keep_alive_ = false;
+      Send(Make(ec == http::error::body_limit ? http::status::payload_too_large
+                                              : http::status::bad_request,
+                ErrorJson("bad request: " + ec.message())));
+      return;
+    }
+    Request request = parser_->release();
+    keep_alive_ = request.keep_alive();
+    version_ = request.version();
+    if (!shared_->options.allow_remote) {
+      const std::string_view host = HostOf(View(request[http::field::host]));
+      if (!IsLoopbackHost(host)) {
+        Send(Make(http::status::forbidden,
+                  ErrorJson("Host '" + std::string(host) +
+                            "' is not a loopback name; this dashboard serves "
+                            "127.0.0.1/localhost only (aibo-dash --allow-remote "
+                            "serves others)")));
+        return;
+      }
+    }
+    // Another site's page may not drive the dashboard through the user's
+    // browser: WebSockets and POSTs from pages of other origins are refused.
+    const bool from_page =
+        websocket::is_upgrade(request) || request.method() == http::verb::post;
+    if (from_page && request.find(http::field::origin) != request.end() &&
+        !SameOrigin(View(request[http::field::origin]),
+                    View(request[http::field::host]))) {
+      Send(Make(http::status::forbidden,
+                ErrorJson("Origin '" + std::string(View(request[http::field::origin])) +
+                          "' is not this dashboard's page")));
+      return;
+    }
+    const std::string_view target = View(request.target());
+    const std::string_view path = target.substr(0, target.find('?'));
+    if (websocket::is_upgrade(request)) {
+      if (path != "/ws") {
+        Send(Make(http::status::not_found, ErrorJson("WebSocket is at /ws")));
+        return;
+      }
+      std::make_shared<WsSession>(stream_.release_socket(), shared_)
+          ->Run(std::move(request));
+      return;
+    }
+    if (path == "/ws") {
+      Send(Make(http::status::bad_request,
+                ErrorJson("/ws takes a WebSocket upgrade request")));
+      return;
+    }
+    if (path == "/api/mode") {
+      if (request.method() != http::verb::post) {
+        Send(Make(http::status::method_not_allowed,
+                  ErrorJson("/api/mode takes POST {\"mode\": ...}"), "POST"));
+        return;
+      }
+      SetMode(request);
+      return;
+    }
+    if (request.method() != http::verb::get && request.method() != http::verb::head) {
+      Send(Make(http::status::method_not_allowed,
+                ErrorJson(std::string(path) + " takes GET"), "GET, HEAD"));
+      return;
+    }
+    if (path == "/api/snapshot") {
+      Send(Make(http::status::ok, shared_->options.snapshot()));
+      return;
+    }
+    if (const WebAsset* asset = FindWebAsset(path)) {
+      Response r = Make(http::status::ok, std::string(asset->body));
+      r.set(http::field::content_type, std::string(asset->content_type));
+      if (request.method() == http::verb::head) {
+        r.prepare_payload();
+        r.body().clear();
+        r.keep_alive(keep_alive_);
+        Send(std::move(r), /*prepared=*/true);
+        return;
+      }
+      Send(std::move(r));
+      return;
+    }
+    Send(Make(http::status::not_found,
+              ErrorJson("no such page '" + std::string(path) +
+                        "'; try /, /api/snapshot, /api/mode or /ws")));
+  }
+
+  void SetMode(const Request& request) {
+    nlohmann::json body;
+    try {
+      body = nlohmann::json::parse(request.body());
+    } catch (const nlohmann::json::exception& e) {
+      Send(Make(http::status::bad_request,
+                ErrorJson(std::string("body is not JSON (") + e.what() +
+                          "); send {\"mode\": \"teach\"}")));
+      return;
+    }
+    if (!body.is_object() || !body.contains("mode") || !body["mode"].is_string() ||
+        body["mode"].get<std::string>().empty()) {
+      Send(Make(http::status::bad_request,
+                ErrorJson(std::string("body must be {\"mode\": NAME} with NAME one of ") +
+                          kModes)));
+      return;
+    }
+    std::string mode = body["mode"].get<std::string>();
+    std::string authorization(View(request[http::field::authorization]));
+    asio::post(shared_->blocking, [self = shared_from_this(), mode = std::move(mode),
+                                   authorization = std::move(authorization)] {
+      StatusOr<std::string> reply = self->shared_->options.set_mode(mode, authorization);
+      asio::post(self->stream_.get_executor(), [self, reply = std::move(reply)] {
+        if (reply.ok()) {
+          self->Send(self->Make(http::status::ok, *reply));
+        } else {
+          self->Send(self->Make(HttpStatusFor(reply.status().code()),
+                                ErrorJson(reply.status().message(),
+                                          StatusCodeName(reply.status().code()))));
+        }
+      });
+    });
+  }
+
+  Response Make(http::status status, std::string body, std::string_view allow = "") {
+    Response r{status, version_};
+    r.set(http::field::server, "aibo-dash");
+    r.set(http::field::content_type, "application/json");
+    r.set(http::field::cache_control, "no-store");
+    if (!allow.empty()) r.set(http::field::allow, std::string(allow));
+    r.body() = std::move(body);
+    return r;
+  }
+
+  void Send(Response response, bool prepared = false) {
+    if (!prepared) {
+      response.keep_alive(keep_alive_);
+      response.prepare_payload();
+    }
+    response_ = std::make_shared<Response>(std::move(response));
+    http::async_write(stream_, *response_,
+                      [self = shared_from_this()](beast::error_code ec, size_t) {
+                        self->response_.reset();
+                        if (ec) return;
+                        if (!self->keep_alive_) {
+                          self->Shutdown();
+                          return;
+                        }
+                        self->Read();
+                      });
+  }
+
+  void Shutdown() {
+    beast::error_code ignored;
+    stream_.socket().shutdown(tcp::socket::shutdown_send, ignored);
+  }
+
+  beast::tcp_stream stream_;
+  Shared* shared_;
+  beast::flat_buffer buffer_;
+  std::optional<http::request_parser<http::string_body>> parser_;
+  std::shared_ptr<Response> response_;
+  bool keep_alive_ = false;
+  unsigned version_ = 11;
+};
+
+}  // namespace
+
+struct DashServer::Impl {
+  Shared shared;
+  tcp::acceptor acceptor{shared.io};
+  std::thread thread;
+  bool stopped = false;
+
+  void Accept() {
+    acceptor.async_accept([this](beast::error_code ec, tcp::socket socket) {
+      if (ec) return;
+      // Small messages go out at once, not after the page's delayed ACK.
+      beast::error_code ignored;
+      socket.set_option(tcp::no_delay(true), ignored);
+      std::make_shared<HttpSession>(std::move(socket), &shared)->Read();
+      Accept();
+    });
+  }
+};
+
+DashServer::DashServer(DashServerOptions options) : impl_(std::make_unique<Impl>()) {
+  impl_->shared.options = std::move(options);
+}
+
+DashServer::~DashServer() { Stop(); }
+
+StatusOr<int> DashServer::Start() {
+  const DashServerOptions& o = impl_->shared.options;
+  if (!o.fan_out || !o.snapshot || !o.set_mode) {
+    return InvalidArgumentError(
+        "DashServer: fan_out, snapshot and set_mode are required");
+  }
+  StatusOr<HostPort> hp = ParseHostPort(o.listen, "--listen");
+  if (!hp.ok()) return hp.status();
+  if (!o.allow_remote && !IsLoopbackHost(hp->host)) {
+    return InvalidArgumentError(
+        "--listen " + o.listen +
+        " is not a loopback address; the dashboard has no login of its own, so it "
+        "listens on 127.0.0.1 unless you pass --allow-remote");
+  }
+  beast::error_code ec;
+  const std::string host = hp->host == "localhost" ? "127.0.0.1" : hp->host;
+  const auto ip = asio::ip::make_address(host, ec);
+  if (ec) {
+    return InvalidArgumentError("--listen: '" + hp->host +
+                                "' is not an IP address (e.g. 127.0.0.1 or [::1])");
+  }
+  tcp::endpoint endpoint(ip, static_cast<unsigned short>(hp->port));
+  impl_->acceptor.open(endpoint.protocol(), ec);
+  if (!ec) impl_->acceptor.set_option(asio::socket_base::reuse_address(true), ec);
+  if (!ec) impl_->acceptor.bind(endpoint, ec);
+  if (!ec) impl_->acceptor.listen(asio::socket_base::max_listen_connections, ec);
+  if (ec)
+    return UnavailableError("--listen: cannot listen on " + o.listen + ": " +
+                            ec.message());
+  const int bound = impl_->acceptor.local_endpoint().port();
+  impl_->Accept();
+  impl_->thread = std::thread([this] { impl_->shared.io.run(); });
+  return bound;
+}
+
+void DashServer::Stop() {
+  if (!impl_ || impl_->stopped) return;
+  impl_->stopped = true;
+  impl_->shared.io.stop();
+  if (impl_->thread.joinable()) impl_->thread.join();
+  impl_->shared.blocking.join();
+}
+
+StatusOr<HostPort> ParseHostPort(std::string_view text, std::string_view flag) {
+  const std::string f(flag);
+  const auto colon = text.rfind(':');
+  if (colon == std::string_view::npos || colon == 0) {
+    return InvalidArgumentError(f + ": expected HOST:PORT (e.g. 127.0.0.1:8080), got '" +
+                                std::string(text) + "'");
+  }
+  HostPort hp;
+  std::string_view host = text.substr(0, colon);
+  if (host.size() >= 2 && host.front() == '[' && host.back() == ']') {
+    host = host.substr(1, host.size() - 2);
+  }
+  hp.host = std::string(host);
+  const std::string_view port = text.substr(colon + 1);
+  const auto [end, ec] = std::from_chars(port.data(), port.data() + port.size(), hp.port);
+  if (ec != std::errc() || end != port.data() + port.size() || hp.port < 0 ||
+      hp.port > 65535) {
+    return InvalidArgumentError(f + ": port '" + std::string(port) + "' in '" +
+                                std::string(text) + "' is not a number 0..65535");
+  }
+  return hp;
+}
+
+bool IsLoopbackHost(std::string_view host) {
+  if (host == "localhost") return true;
+  beast::error_code ec;
+  const auto ip = asio::ip::make_address(std::string(host), ec);
+  return !ec && ip.is_loopback();
+}
+
+}  // namespace aibo::dash
