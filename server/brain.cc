@@ -899,8 +899,8 @@ Status Brain::StartDream(const aibo::v1::StartDreamingRequest& req,
   o.cancel = nullptr;
   o.filter = learning::EpisodeFilter{};
   if (req.sweeps() > 0) {
-    if (req.sweeps() > 1000000) {
-      return InvalidArgumentError("sweeps: at most 1000000, got " +
+    if (req.sweeps() > 100000000) {
+      return InvalidArgumentError("sweeps: at most 100000000, got " +
                                   std::to_string(req.sweeps()));
     }
     o.max_passes = static_cast<int>(req.sweeps());

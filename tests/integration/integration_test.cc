@@ -1082,9 +1082,9 @@ TEST(DaemonIntegrationTest, ACancelledDreamLeavesTheTable) {
   ASSERT_TRUE(client.SetMode("offline").ok());
   const uint64_t before = client.Status().fingerprint();
 
-  // Tolerance 0 never converges: the pass limit is far away.
+  // Tolerance 0 never converges: the pass limit is hours away.
   v1::StartDreamingRequest endless;
-  endless.set_sweeps(1000000);
+  endless.set_sweeps(100000000);
   endless.set_tolerance(0);
   endless.set_rbf(true);
   {
