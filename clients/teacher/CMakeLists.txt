@@ -1,0 +1,35 @@
+# aibo-teacher: the scripted person who runs the thesis's experiments from
+# scenario files. The logic is a library so tests can use it; the executable is
+# a thin main(). It starts aibod, aibo-sim and rcode-bridge, found relative to
+# itself in the build tree unless given on the command line.
+find_package(CLI11 CONFIG REQUIRED)
+find_package(gRPC CONFIG REQUIRED)
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(TOMLPP REQUIRED IMPORTED_TARGET tomlplusplus)
+
+add_library(aibo_teacher STATIC
+  actions.cc condition.cc scenario.cc judge.cc report.cc process.cc session.cc runner.cc)
+target_include_directories(aibo_teacher PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(aibo_teacher
+  PUBLIC aibo_common
+  PRIVATE aibo_proto gRPC::grpc++ PkgConfig::TOMLPP Threads::Threads)
+target_compile_options(aibo_teacher PRIVATE ${AIBO_WARNINGS})
+
+# Paths of the processes it starts, relative to this executable's directory.
+file(RELATIVE_PATH aibod_rel ${CMAKE_CURRENT_BINARY_DIR} ${CMAKE_BINARY_DIR}/server/aibod)
+file(RELATIVE_PATH sim_rel ${CMAKE_CURRENT_BINARY_DIR} ${CMAKE_BINARY_DIR}/rcode_bridge/aibo-sim)
+file(RELATIVE_PATH bridge_rel ${CMAKE_CURRENT_BINARY_DIR}
+     ${CMAKE_BINARY_DIR}/rcode_bridge/rcode-bridge)
+file(RELATIVE_PATH actions_rel ${CMAKE_CURRENT_BINARY_DIR}
+     ${PROJECT_SOURCE_DIR}/deploy/actions-ers210.toml)
+
+add_executable(aibo-teacher main.cc)
+target_link_libraries(aibo-teacher PRIVATE aibo_teacher CLI11::CLI11)
+target_compile_options(aibo-teacher PRIVATE ${AIBO_WARNINGS})
+target_compile_definitions(aibo-teacher PRIVATE
+  AIBO_TEACHER_AIBOD_REL="${aibod_rel}"
+  AIBO_TEACHER_SIM_REL="${sim_rel}"
+  AIBO_TEACHER_BRIDGE_REL="${bridge_rel}"
+  AIBO_TEACHER_ACTIONS_REL="${actions_rel}")
+add_dependencies(aibo-teacher aibod aibo-sim rcode-bridge)
+install(TARGETS aibo-teacher RUNTIME DESTINATION bin)

@@ -1,0 +1,185 @@
+#include "clients/teacher/runner.h"
+
+#include <stdlib.h>
+#include <sys/stat.h>
+
+#include <atomic>
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <mutex>
+#include <thread>
+#include <vector>
+
+#include "clients/teacher/report.h"
+
+namespace aibo::teacher {
+namespace {
+
+std::string Duration(double s) {
+  char buf[32];
+  const int t = static_cast<int>(s);
+  std::snprintf(buf, sizeof buf, "%dm%02ds", t / 60, t % 60);
+  return buf;
+}
+
+}  // namespace
+
+std::string DefaultResultName(const Scenario& s) {
+  return s.learner_kind == "baseline" ? s.name + "-baseline" : s.name;
+}
+
+Status WriteReports(const Scenario& s, const std::string& out_dir,
+                    const std::string& name) {
+  const std::string base = out_dir + "/" + name;
+  AIBO_ASSIGN_OR_RETURN(std::string csv, ReadFile(base + ".csv"));
+  AIBO_ASSIGN_OR_RETURN(std::vector<RoundRow> rows, ParseCsv(csv, base + ".csv"));
+  ReportInput in;
+  const std::string baseline_name = s.name + "-baseline";
+  in.title = s.title;
+  if (name != s.name && name != baseline_name) in.title += " [" + name + "]";
+  in.name = name;
+  in.k = s.protocol.evaluation_episodes();
+  in.ours = Summarize(rows);
+  if (name == baseline_name) {
+    in.ours_label = "baseline";
+  } else if (std::filesystem::exists(out_dir + "/" + baseline_name + ".csv")) {
+    AIBO_ASSIGN_OR_RETURN(std::string b,
+                          ReadFile(out_dir + "/" + baseline_name + ".csv"));
+    AIBO_ASSIGN_OR_RETURN(std::vector<RoundRow> brows,
+                          ParseCsv(b, out_dir + "/" + baseline_name + ".csv"));
+    in.baseline = Summarize(brows);
+  }
+  in.thesis = s.thesis.ours;
+  in.explorer = s.thesis.explorer;
+  in.thesis_out_of = s.thesis.out_of;
+  int feedback = 0, wrong = 0, commands = 0;
+  for (const RoundRow& r : rows) {
+    feedback += r.feedback_given;
+    wrong += r.wrong_feedback;
+    commands += r.teaching_commands;
+  }
+  char note[512];
+  std::snprintf(
+      note, sizeof note,
+      "Learner: %s. Teacher: %.0f%% wrong final feedback configured (%d of %d "
+      "given were reversed), %d teaching commands over all seeds. Data: `%s.csv`.",
+      name == baseline_name ? "preference baseline (AIBO Explorer stand-in)"
+                            : "Q(lambda) with short-term memory",
+      100 * s.teacher.wrong_feedback, wrong, feedback, commands, name.c_str());
+  in.note = note;
+  AIBO_RETURN_IF_ERROR(WriteFile(base + ".md", MarkdownReport(in)));
+  AIBO_RETURN_IF_ERROR(WriteFile(base + ".svg", SvgPlot(in)));
+  return RenderPng(base + ".svg", base + ".png");
+}
+
+Status RunScenario(const Scenario& s, const RunOptions& o) {
+  if (o.seeds < 1) return InvalidArgumentError("--seeds must be >= 1");
+  std::error_code ec;
+  std::filesystem::create_directories(o.out_dir, ec);
+  if (ec) return InternalError("cannot create '" + o.out_dir + "': " + ec.message());
+  const std::string name = o.name.empty() ? DefaultResultName(s) : o.name;
+  const char* tmp = getenv("TMPDIR");
+  std::string root =
+      std::string(tmp != nullptr && *tmp ? tmp : "/tmp") + "/aibo-teacher-XXXXXX";
+  if (mkdtemp(root.data()) == nullptr) return InternalError("mkdtemp failed for " + root);
+
+  const int per_seed = EpisodesPerSeed(s);
+  const int total = per_seed * o.seeds;
+  std::atomic<int> episodes{0}, seeds_done{0}, next{0};
+  std::atomic<bool> cancel{false};
+  std::mutex mu;
+  Status first_error;
+  std::vector<SeedResult> results(o.seeds);
+  const auto started = std::chrono::steady_clock::now();
+
+  std::atomic<bool> finished{false};
+  // A stop request reaches the seeds through their own cancel flag.
+  std::thread watcher([&] {
+    while (!finished.load()) {
+      if (o.stop != nullptr && o.stop->load()) cancel = true;
+      std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    }
+  });
+  auto worker = [&] {
+    for (int i = next++; i < o.seeds && !cancel.load(); i = next++) {
+      SeedOptions so;
+      so.scenario = &s;
+      so.seed = o.first_seed + i;
+      so.binaries = o.binaries;
+      so.work_dir = root + "/seed-" + std::to_string(so.seed);
+      so.on_episode = [&] { ++episodes; };
+      so.cancel = &cancel;
+      StatusOr<SeedResult> r = RunSeed(so);
+      if (!r.ok()) {
+        std::lock_guard<std::mutex> lock(mu);
+        if (first_error.ok() && r.status().code() != StatusCode::kCancelled) {
+          first_error = r.status().WithContext("logs in " + so.work_dir);
+        }
+        cancel = true;
+        return;
+      }
+      results[i] = std::move(*r);
+      if (!o.keep_logs) std::filesystem::remove_all(so.work_dir, ec);
+      ++seeds_done;
+    }
+  };
+  std::vector<std::thread> threads;
+  for (int j = 0; j < std::max(1, std::min(o.jobs, o.seeds)); ++j)
+    threads.emplace_back(worker);
+  std::thread bar([&] {
+    if (!o.progress) return;
+    while (!finished.load()) {
+      const int e = episodes.load();
+      const double elapsed =
+          std::chrono::duration<double>(std::chrono::steady_clock::now() - started)
+              .count();
+      const int width = 30;
+      const int filled = total > 0 ? width * e / total : width;
+      std::string b(filled, '#');
+      b += std::string(width - filled, '.');
+      const double eta = e > 0 ? elapsed * (total - e) / e : 0;
+      std::fprintf(stderr, "\r%s [%s] %d/%d episodes, %d/%d seeds, %s elapsed, eta %s ",
+                   name.c_str(), b.c_str(), e, total, seeds_done.load(), o.seeds,
+                   Duration(elapsed).c_str(), Duration(eta).c_str());
+      std::fflush(stderr);
+      for (int t = 0; t < 10 && !finished.load(); ++t) {
+        std::this_thread::sleep_for(std::chrono::milliseconds(100));
+      }
+    }
+    std::fprintf(stderr, "\n");
+  });
+  for (auto& t : threads) t.join();
+  finished = true;
+  bar.join();
+  watcher.join();
+  if (!first_error.ok()) return first_error;
+  if (o.stop != nullptr && o.stop->load()) {
+    return CancelledError("stopped before all seeds ran (logs in " + root + ")");
+  }
+  if (!o.keep_logs) std::filesystem::remove_all(root, ec);
+
+  std::vector<RoundRow> rows;
+  int late = 0;
+  for (const SeedResult& r : results) {
+    rows.insert(rows.end(), r.rows.begin(), r.rows.end());
+    late += r.late_feedback;
+  }
+  if (late > 0) {
+    std::fprintf(
+        stderr,
+        "%s: %d praise/scold reached a later step than the one judged (the robot "
+        "had moved on)\n",
+        name.c_str(), late);
+  }
+  AIBO_RETURN_IF_ERROR(WriteFile(o.out_dir + "/" + name + ".csv", ToCsv(rows)));
+  AIBO_RETURN_IF_ERROR(WriteReports(s, o.out_dir, name));
+  // A baseline run also completes the table of the run it is compared with.
+  if (name == s.name + "-baseline" &&
+      std::filesystem::exists(o.out_dir + "/" + s.name + ".csv")) {
+    AIBO_RETURN_IF_ERROR(WriteReports(s, o.out_dir, s.name));
+  }
+  return Status::Ok();
+}
+
+}  // namespace aibo::teacher

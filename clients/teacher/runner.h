@@ -1,0 +1,45 @@
+// Runner: a scenario over many seeds, in parallel where the cores allow, with
+// a progress bar on stderr; then the results written as
+// <out>/<name>.csv, .md, .svg and .png (see report.h).
+#ifndef AIBO_CLIENTS_TEACHER_RUNNER_H_
+#define AIBO_CLIENTS_TEACHER_RUNNER_H_
+
+#include <atomic>
+#include <cstdint>
+#include <string>
+
+#include "clients/teacher/scenario.h"
+#include "clients/teacher/session.h"
+#include "common/status.h"
+
+namespace aibo::teacher {
+
+struct RunOptions {
+  int seeds = 20;
+  uint64_t first_seed = 1;
+  int jobs = 1;
+  std::string out_dir = "experiments/results";
+  std::string name;  // results file name; empty: the scenario's (+"-baseline")
+  Binaries binaries;
+  bool keep_logs = false;
+  bool progress = true;
+  // Set from another thread (a signal) to stop: the seeds running stop their
+  // processes and the run returns CANCELLED. Not owned; may be null.
+  const std::atomic<bool>* stop = nullptr;
+};
+
+// Runs every seed, then writes the CSV and the reports. The first failing
+// seed stops the others; its error names the seed and where its logs are.
+Status RunScenario(const Scenario& scenario, const RunOptions& options);
+
+// (Re)writes <out>/<name>.md, .svg and .png from <name>.csv and, when present,
+// <scenario>-baseline.csv.
+Status WriteReports(const Scenario& scenario, const std::string& out_dir,
+                    const std::string& name);
+
+// The file name a run of `scenario` writes by default.
+std::string DefaultResultName(const Scenario& scenario);
+
+}  // namespace aibo::teacher
+
+#endif  // AIBO_CLIENTS_TEACHER_RUNNER_H_

@@ -1,0 +1,60 @@
+// Session: one seed of a scenario on the real processes. Starts aibo-sim
+// (SimWorld control on), aibod (a fresh state directory, the scenario's
+// [learner]) and rcode-bridge between them on free loopback ports, then plays
+// the person through the protocol's rounds: teaching by Teleop commands,
+// online and combined episodes with final feedback, dreaming, and evaluation
+// episodes that it only judges (it ends them with "episode done", which
+// teaches nothing). Stops the processes by pid when done.
+//
+// RunSeed blocks; several may run at once on different threads (each has its
+// own processes and ports).
+#ifndef AIBO_CLIENTS_TEACHER_SESSION_H_
+#define AIBO_CLIENTS_TEACHER_SESSION_H_
+
+#include <atomic>
+#include <cstdint>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "clients/teacher/report.h"
+#include "clients/teacher/scenario.h"
+#include "common/status.h"
+
+namespace aibo::teacher {
+
+struct Binaries {
+  std::string aibod;
+  std::string sim;
+  std::string bridge;
+  std::string actions;  // the bridge's action map (deploy/actions-ers210.toml)
+};
+
+struct SeedOptions {
+  const Scenario* scenario = nullptr;  // not owned
+  uint64_t seed = 1;
+  Binaries binaries;
+  // Created if missing; holds the aibod config, its store and the logs.
+  std::string work_dir;
+  // Called after every episode (from the seed's thread).
+  std::function<void()> on_episode;
+  const std::atomic<bool>* cancel = nullptr;  // not owned; may be null
+};
+
+struct SeedResult {
+  std::vector<RoundRow> rows;  // one per round
+  // Praise or scolding that reached a later step than the one judged.
+  int late_feedback = 0;
+};
+
+// Episodes one seed runs (for progress bars).
+int EpisodesPerSeed(const Scenario& scenario);
+
+// UNAVAILABLE / DEADLINE_EXCEEDED when a process does not come up (naming its
+// log), FAILED_PRECONDITION when aibod refuses a phase (e.g. dreaming),
+// CANCELLED when cancelled.
+StatusOr<SeedResult> RunSeed(const SeedOptions& options);
+
+}  // namespace aibo::teacher
+
+#endif  // AIBO_CLIENTS_TEACHER_SESSION_H_

@@ -1,0 +1,192 @@
+#include "clients/teacher/scenario.h"
+
+#include <gtest/gtest.h>
+
+#include <string>
+
+#include "clients/teacher/actions.h"
+
+namespace aibo::teacher {
+namespace {
+
+// A small valid scenario; tests break one thing at a time.
+const char* kValid = R"(name = "small"
+title = "A small test"
+
+[learner]
+kind = "td"
+memory_length = 2
+actions = ["stand_up", "turn_left", "sit_down", "do_nothing"]
+
+[[learner.sensors]]
+name = "Pink_Ball"
+kind = "integer"
+min = 0
+max = 1
+
+[world]
+yard_width_mm = 3000
+
+[[world.ball]]
+name = "none"
+place = "none"
+
+[behaviour]
+max_steps = 6
+
+[[behaviour.rule]]
+name = "greet"
+when = "Pink_Ball == 0"
+do = ["stand_up", "turn_left", "sit_down"]
+
+[protocol]
+rounds = 3
+repeat_from = 2
+
+[[protocol.phase]]
+kind = "teach"
+episodes = 2
+
+[[protocol.phase]]
+kind = "evaluate"
+episodes = 3
+)";
+
+std::string Replace(std::string text, const std::string& from, const std::string& to) {
+  const size_t at = text.find(from);
+  EXPECT_NE(at, std::string::npos) << from;
+  if (at != std::string::npos) text.replace(at, from.size(), to);
+  return text;
+}
+
+TEST(ScenarioTest, ParsesAValidScenario) {
+  auto s = ParseScenario(kValid, "small.toml");
+  ASSERT_TRUE(s.ok()) << s.status().ToString();
+  EXPECT_EQ(s->name, "small");
+  EXPECT_EQ(s->learner_kind, "td");
+  EXPECT_EQ(s->actions.size(), 4u);
+  ASSERT_EQ(s->behaviour.rules.size(), 1u);
+  EXPECT_EQ(s->behaviour.rules[0].sequence,
+            (std::vector<int>{*ActionByName("stand_up"), *ActionByName("turn_left"),
+                              *ActionByName("sit_down")}));
+  EXPECT_EQ(s->world.yard_width_mm, 3000);
+  EXPECT_EQ(s->protocol.evaluation_episodes(), 3);
+  EXPECT_EQ(s->protocol.StartOf(1), 0);
+  EXPECT_EQ(s->protocol.StartOf(2), 1);
+  EXPECT_NE(s->learner_toml.find("[learner]"), std::string::npos);
+  EXPECT_NE(s->learner_toml.find("Pink_Ball"), std::string::npos);
+}
+
+TEST(ScenarioTest, UnknownKeyNamesTheFieldAndLine) {
+  auto s = ParseScenario(Replace(kValid, "max_steps = 6", "max_step = 6"), "small.toml");
+  ASSERT_FALSE(s.ok());
+  EXPECT_EQ(s.status().code(), StatusCode::kInvalidArgument);
+  EXPECT_NE(s.status().message().find("small.toml:23: behaviour.max_step: unknown key"),
+            std::string::npos)
+      << s.status().message();
+  auto learner =
+      ParseScenario(Replace(kValid, "memory_length = 2", "memory = 2"), "x.toml");
+  ASSERT_FALSE(learner.ok());
+  EXPECT_NE(learner.status().message().find("learner.memory: unknown key"),
+            std::string::npos)
+      << learner.status().message();
+  auto sensor = ParseScenario(Replace(kValid, "min = 0", "minimum = 0"), "x.toml");
+  ASSERT_FALSE(sensor.ok());
+  EXPECT_NE(sensor.status().message().find("learner.sensors[0].minimum"),
+            std::string::npos)
+      << sensor.status().message();
+}
+
+TEST(ScenarioTest, BadRulesAreRefusedNamingTheRule) {
+  auto action = ParseScenario(
+      Replace(kValid, "\"sit_down\"]\n\n[protocol]", "\"sit_dwn\"]\n\n[protocol]"),
+      "x.toml");
+  ASSERT_FALSE(action.ok());
+  EXPECT_NE(
+      action.status().message().find("behaviour.rule[0].do: unknown action 'sit_dwn'"),
+      std::string::npos)
+      << action.status().message();
+  auto when = ParseScenario(
+      Replace(kValid, "when = \"Pink_Ball == 0\"", "when = \"Pink == 0\""), "x.toml");
+  ASSERT_FALSE(when.ok());
+  EXPECT_NE(when.status().message().find("behaviour.rule[0].when"), std::string::npos);
+  EXPECT_NE(when.status().message().find("unknown variable 'Pink'"), std::string::npos);
+  auto disabled =
+      ParseScenario(Replace(kValid, "do = [\"stand_up\", \"turn_left\", \"sit_down\"]",
+                            "do = [\"lie_down\"]"),
+                    "x.toml");
+  ASSERT_FALSE(disabled.ok());
+  EXPECT_NE(disabled.status().message().find("'lie_down' is not in learner.actions"),
+            std::string::npos)
+      << disabled.status().message();
+  auto hold = ParseScenario(Replace(kValid, "do = [\"stand_up\",",
+                                    "until = \"AU_Voice_ID == 37\"\ndo = [\"stand_up\","),
+                            "x.toml");
+  ASSERT_FALSE(hold.ok());
+  EXPECT_NE(hold.status().message().find("until and hold go together"), std::string::npos)
+      << hold.status().message();
+}
+
+TEST(ScenarioTest, MissingSectionsAndBadValuesAreNamed) {
+  const std::string text = kValid;
+  auto no_protocol = ParseScenario(text.substr(0, text.find("[protocol]")), "x.toml");
+  ASSERT_FALSE(no_protocol.ok());
+  EXPECT_NE(no_protocol.status().message().find("protocol: required section [protocol]"),
+            std::string::npos)
+      << no_protocol.status().message();
+  auto no_eval = ParseScenario(
+      Replace(kValid, "kind = \"evaluate\"", "kind = \"online\""), "x.toml");
+  ASSERT_FALSE(no_eval.ok());
+  EXPECT_NE(no_eval.status().message().find("exactly one evaluate phase"),
+            std::string::npos);
+  auto phase =
+      ParseScenario(Replace(kValid, "kind = \"teach\"", "kind = \"teching\""), "x.toml");
+  ASSERT_FALSE(phase.ok());
+  EXPECT_NE(
+      phase.status().message().find("protocol.phase[0].kind: unknown phase 'teching'"),
+      std::string::npos)
+      << phase.status().message();
+  auto type =
+      ParseScenario(Replace(kValid, "rounds = 3", "rounds = \"three\""), "x.toml");
+  ASSERT_FALSE(type.ok());
+  EXPECT_NE(type.status().message().find("protocol.rounds: expected an integer"),
+            std::string::npos);
+  auto syntax = ParseScenario(Replace(kValid, "rounds = 3", "rounds = = 3"), "x.toml");
+  ASSERT_FALSE(syntax.ok());
+  EXPECT_NE(syntax.status().message().find("x.toml:"), std::string::npos);
+}
+
+TEST(ScenarioTest, OverridesApplyBeforeValidation) {
+  auto s = ParseScenario(
+      kValid, "x.toml",
+      {"protocol.rounds=2", "learner.kind=baseline", "teacher.wrong_feedback=0.1"});
+  ASSERT_TRUE(s.ok()) << s.status().ToString();
+  EXPECT_EQ(s->protocol.rounds, 2);
+  EXPECT_EQ(s->learner_kind, "baseline");
+  EXPECT_DOUBLE_EQ(s->teacher.wrong_feedback, 0.1);
+  EXPECT_NE(s->learner_toml.find("baseline"), std::string::npos);
+  auto bad = ParseScenario(kValid, "x.toml", {"teacher.wrong_feedback=2"});
+  ASSERT_FALSE(bad.ok());
+  EXPECT_NE(bad.status().message().find("teacher.wrong_feedback: must be in 0..1"),
+            std::string::npos);
+  EXPECT_FALSE(ParseScenario(kValid, "x.toml", {"no-equals-sign"}).ok());
+}
+
+TEST(ScenarioTest, TheShippedExperimentsParse) {
+  for (const char* name :
+       {"learning_test", "behavior_sequence", "andys_test", "andys_test_improved"}) {
+    const std::string path =
+        std::string(AIBO_SOURCE_DIR) + "/experiments/" + name + ".toml";
+    auto s = LoadScenario(path);
+    ASSERT_TRUE(s.ok()) << s.status().ToString();
+    EXPECT_EQ(s->name, name);
+    EXPECT_EQ(s->protocol.evaluation_episodes(), 5);
+    EXPECT_FALSE(s->thesis.ours.empty());
+    auto baseline = LoadScenario(path, {"learner.kind=baseline"});
+    ASSERT_TRUE(baseline.ok()) << baseline.status().ToString();
+  }
+  EXPECT_EQ(LoadScenario("no/such/file.toml").status().code(), StatusCode::kNotFound);
+}
+
+}  // namespace
+}  // namespace aibo::teacher
