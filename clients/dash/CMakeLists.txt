@@ -28,3 +28,14 @@ add_executable(aibo-dash main.cc)
 target_link_libraries(aibo-dash PRIVATE aibo_dash aibo_client_common CLI11::CLI11)
 target_compile_options(aibo-dash PRIVATE ${AIBO_WARNINGS})
 install(TARGETS aibo-dash RUNTIME DESTINATION bin)
+
+if(AIBO_BUILD_BENCH)
+  # Event -> page latency through the real aibod and aibo-dash (bench/).
+  add_executable(dash_bench ${PROJECT_SOURCE_DIR}/bench/dash_bench.cc)
+  target_link_libraries(dash_bench PRIVATE aibo_proto gRPC::grpc++ Boost::headers
+                        nlohmann_json::nlohmann_json Threads::Threads)
+  target_compile_options(dash_bench PRIVATE ${AIBO_WARNINGS})
+  target_compile_definitions(dash_bench PRIVATE AIBOD_BIN="$<TARGET_FILE:aibod>"
+                             AIBO_DASH_BIN="$<TARGET_FILE:aibo-dash>")
+  add_dependencies(dash_bench aibod aibo-dash)
+endif()
