@@ -75,8 +75,11 @@ TEST(DaemonStartupTest, HealthIsNotServingWhileALargeStoreIsRecovered) {
     learner = config.learner;
     ASSERT_EQ(first.Stop(), 0);
   }
-  const uint64_t records = RecordSteps(state, learner, 150000);
-  ASSERT_GE(records, 300000u);
+  // A million records take about a second to replay here, well past the 250 ms
+  // after which aibod listens before its brain exists (300,000 came close to it
+  // on a quiet machine).
+  const uint64_t records = RecordSteps(state, learner, 500000);
+  ASSERT_GE(records, 1000000u);
 
   DaemonOptions o;
   o.state_dir = state;
