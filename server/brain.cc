@@ -936,7 +936,6 @@ Status Brain::StartDream(const aibo::v1::StartDreamingRequest& req,
   dream_options_ = o;
   dream_observer_ = std::move(observer);
   dream_progress_ = std::make_unique<DreamJobProgress>();
-  dream_started_ = std::chrono::steady_clock::now();
   spdlog::info("dream {}: started over records 1..{} ({} passes at most{}{}{})", id,
                dream_upto_, o.max_passes, o.rbf ? ", RBF" : "",
                o.fading_memory ? ", fading memory" : "",

@@ -265,7 +265,6 @@ class Brain {
   uint64_t dream_upto_ = 0;
   learning::DreamOptions dream_options_;
   std::unique_ptr<DreamJobProgress> dream_progress_;
-  std::chrono::steady_clock::time_point dream_started_;
 
   learning::Choice choice_;
   std::vector<double> raw_;

@@ -141,19 +141,10 @@ class BridgeEndToEndTest : public ::testing::Test {
                               false));
   }
   void SetMode(const std::string& mode) {
-    grpc::ClientContext ctx;
-    v1::SetModeRequest req;
-    req.set_mode(mode);
-    v1::ModeReply reply;
-    const grpc::Status s = control_->SetMode(&ctx, req, &reply);
+    const grpc::Status s = SetModeOn(control_.get(), mode);
     ASSERT_TRUE(s.ok()) << s.error_message();
   }
-  v1::StatusReply Status() {
-    grpc::ClientContext ctx;
-    v1::StatusReply reply;
-    EXPECT_TRUE(control_->GetStatus(&ctx, {}, &reply).ok());
-    return reply;
-  }
+  v1::StatusReply Status() { return StatusOf(control_.get()); }
   void ResetWorld() {
     grpc::ClientContext ctx;
     v1::ResetRequest req;  // back to the start pose; the seed stays the one given

@@ -6,6 +6,7 @@
 #include <unistd.h>
 
 #include <grpcpp/generic/generic_stub.h>
+#include <gtest/gtest.h>
 #include <grpcpp/impl/codegen/client_unary_call.h>
 #include <grpcpp/impl/codegen/rpc_method.h>
 #include <grpcpp/impl/codegen/sync_stream.h>
@@ -237,6 +238,25 @@ int Daemon::RunToExit(const std::vector<std::string>& args) {
 
 void SetToken(grpc::ClientContext* ctx, const std::string& token) {
   if (!token.empty()) ctx->AddMetadata("authorization", "Bearer " + token);
+}
+
+grpc::Status SetModeOn(aibo::v1::Control::Stub* control, const std::string& mode,
+                       const std::string& token, aibo::v1::ModeReply* reply) {
+  grpc::ClientContext ctx;
+  SetToken(&ctx, token);
+  aibo::v1::SetModeRequest req;
+  req.set_mode(mode);
+  aibo::v1::ModeReply local;
+  return control->SetMode(&ctx, req, reply != nullptr ? reply : &local);
+}
+
+aibo::v1::StatusReply StatusOf(aibo::v1::Control::Stub* control, const std::string& token) {
+  grpc::ClientContext ctx;
+  SetToken(&ctx, token);
+  aibo::v1::StatusReply reply;
+  const grpc::Status s = control->GetStatus(&ctx, {}, &reply);
+  EXPECT_TRUE(s.ok()) << s.error_message();
+  return reply;
 }
 
 // --- FakeRobot ---

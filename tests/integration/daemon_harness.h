@@ -141,6 +141,13 @@ class Daemon {
 // Adds `authorization: Bearer token` when token is non-empty.
 void SetToken(grpc::ClientContext* ctx, const std::string& token);
 
+// The Control calls every test makes, with `token` when given.
+grpc::Status SetModeOn(aibo::v1::Control::Stub* control, const std::string& mode,
+                       const std::string& token = "", aibo::v1::ModeReply* reply = nullptr);
+// EXPECTs the call to succeed.
+aibo::v1::StatusReply StatusOf(aibo::v1::Control::Stub* control,
+                               const std::string& token = "");
+
 class FakeRobot {
  public:
   explicit FakeRobot(const std::shared_ptr<grpc::Channel>& channel,

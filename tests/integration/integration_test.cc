@@ -37,20 +37,9 @@ class Client {
         token_(std::move(token)) {}
 
   grpc::Status SetMode(const std::string& mode, v1::ModeReply* reply = nullptr) {
-    grpc::ClientContext ctx;
-    SetToken(&ctx, token_);
-    v1::SetModeRequest req;
-    req.set_mode(mode);
-    v1::ModeReply local;
-    return control->SetMode(&ctx, req, reply ? reply : &local);
+    return SetModeOn(control.get(), mode, token_, reply);
   }
-  v1::StatusReply Status() {
-    grpc::ClientContext ctx;
-    SetToken(&ctx, token_);
-    v1::StatusReply reply;
-    EXPECT_TRUE(control->GetStatus(&ctx, {}, &reply).ok());
-    return reply;
-  }
+  v1::StatusReply Status() { return StatusOf(control.get(), token_); }
   grpc::Status StatusCall(v1::StatusReply* reply) {
     grpc::ClientContext ctx;
     SetToken(&ctx, token_);

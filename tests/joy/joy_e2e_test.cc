@@ -307,20 +307,11 @@ class JoyEndToEndTest : public ::testing::Test {
   }
 
   void SetMode(const std::string& mode) {
-    grpc::ClientContext ctx;
-    v1::SetModeRequest req;
-    req.set_mode(mode);
-    v1::ModeReply reply;
-    const grpc::Status s = control_->SetMode(&ctx, req, &reply);
+    const grpc::Status s = SetModeOn(control_.get(), mode);
     ASSERT_TRUE(s.ok()) << s.error_message();
   }
 
-  v1::StatusReply Status() {
-    grpc::ClientContext ctx;
-    v1::StatusReply reply;
-    EXPECT_TRUE(control_->GetStatus(&ctx, {}, &reply).ok());
-    return reply;
-  }
+  v1::StatusReply Status() { return StatusOf(control_.get()); }
 
   // Runs the pad loop in-process; its lines go to lines_.
   void StartJoy() {
