@@ -468,7 +468,10 @@ StatusOr<learning::FeedbackResult> Brain::Feedback(bool positive,
     rw->set_state(r->state);
     rw->set_kind(ToProto(r->reward.kind));
     rw->set_value(r->reward.value);
-    rw->set_cause(positive ? "praise: " + cause : "scold: " + cause);
+    rw->set_cause((positive ? "praise: " : "scold: ") + cause +
+                  (r->revisited ? " (reached earlier in this episode: not stored as a "
+                                  "final state)"
+                                : ""));
     Publish(std::move(e));
   }
   {

@@ -161,6 +161,8 @@ Status ParseLearner(const toml::table& t, learning::LearnerConfig* c) {
                                 "' (state or transition)");
   }
   AIBO_RETURN_IF_ERROR(Get(t, "resolve_by_evidence", p, &c->reward.resolve_by_evidence));
+  AIBO_RETURN_IF_ERROR(
+      Get(t, "skip_revisited_finals", p, &c->reward.skip_revisited_finals));
   if (const toml::array* a = t.get_as<toml::array>("actions")) {
     std::vector<std::string> names;
     for (const auto& e : *a) {
@@ -381,6 +383,7 @@ std::string DaemonConfigToToml(const DaemonConfig& c) {
     << "final_key = "
     << (l.reward.final_key == learning::FinalKey::kState ? "\"state\"" : "\"transition\"")
     << "\nresolve_by_evidence = " << (l.reward.resolve_by_evidence ? "true" : "false")
+    << "\nskip_revisited_finals = " << (l.reward.skip_revisited_finals ? "true" : "false")
     << "\n"
     << "actions = [";
   for (int i = 0; i < l.actions.size(); ++i) {

@@ -98,6 +98,8 @@ std::vector<std::pair<std::string, std::string>> Fields(const LearnerConfig& c) 
                                          ? "state"
                                          : "transition");
   f.emplace_back("reward.resolve_by_evidence", c.reward.resolve_by_evidence ? "1" : "0");
+  // Written only when on, so configs stored before the option existed read the same.
+  if (c.reward.skip_revisited_finals) f.emplace_back("reward.skip_revisited_finals", "1");
   f.emplace_back("preference.step", D(c.preference.step));
   return f;
 }
@@ -316,6 +318,10 @@ StatusOr<LearnerConfig> ParseConfig(std::string_view text) {
       final_key == "state" ? learning::FinalKey::kState : learning::FinalKey::kTransition;
   AIBO_ASSIGN_OR_RETURN(std::string resolve, get("reward.resolve_by_evidence"));
   c.reward.resolve_by_evidence = resolve == "1";
+  if (auto it = kv.find("reward.skip_revisited_finals"); it != kv.end()) {
+    if (it->second != "1") return Bad("reward.skip_revisited_finals", it->second);
+    c.reward.skip_revisited_finals = true;
+  }
   AIBO_RETURN_IF_ERROR(get_double("preference.step", &c.preference.step));
   return c;
 }

@@ -184,6 +184,7 @@ const char* const kLearnerKeys[] = {"kind",
                                     "r_rc",
                                     "final_key",
                                     "resolve_by_evidence",
+                                    "skip_revisited_finals",
                                     "actions",
                                     "sensors"};
 const char* const kSensorKeys[] = {"name",          "kind",    "min",     "max",

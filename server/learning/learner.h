@@ -87,7 +87,10 @@ struct StepResult {
 struct FeedbackResult {
   uint64_t episode = 0;
   StateKey state = 0;              // the state judged (the current state)
-  uint64_t reward_entry = 0;       // id of the final entry recorded
+  uint64_t reward_entry = 0;       // id of the final entry recorded (0: none)
+  // No entry was recorded: the judged state (or transition) had been reached
+  // earlier in the episode (RewardOptions::skip_revisited_finals).
+  bool revisited = false;
   Reward reward;                   // the model's verdict after recording
   bool learnt_transition = false;  // false when no action preceded in this episode
   double td_error = 0.0;

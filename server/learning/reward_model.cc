@@ -79,6 +79,11 @@ uint64_t RewardModel::RecordRemoteControl(StateKey state) {
   return it->second.id;
 }
 
+uint64_t RewardModel::FinalKeyHash(const TransitionKey& t) const {
+  if (options_.final_key == FinalKey::kTransition) return FinalHash(t);
+  return FinalHash(TransitionKey{false, 0, -1, t.state});
+}
+
 uint64_t RewardModel::RecordFinal(const TransitionKey& t, bool positive) {
   const bool transition = options_.final_key == FinalKey::kTransition;
   TransitionKey key = t;

@@ -11,7 +11,13 @@
 //  - every entry counts its positive and negative evidence, and with
 //    `resolve_by_evidence` a state recorded both ways is decided by the counts
 //    (ties go to negative) instead of by negative precedence alone;
-//  - every entry has a stable id and can be listed and removed.
+//  - every entry has a stable id and can be listed and removed;
+//  - with `skip_revisited_finals`, feedback given at a state (or transition)
+//    the episode had already passed through without ending is not stored as a
+//    final state: the episode itself shows that reaching it does not end the
+//    behaviour (a scolding for taking too long, given wherever the robot happens
+//    to be). The learner still learns the feedback as the last step's reward.
+//    The learner keeps the episode's path; see TdLearner.
 // Ids are assigned in recording order, so replaying the same events rebuilds the
 // same model. Not thread-safe: owned by one learner.
 #ifndef AIBO_SERVER_LEARNING_REWARD_MODEL_H_
@@ -45,6 +51,7 @@ struct RewardOptions {
   double negative_reward = -1.0;
   FinalKey final_key = FinalKey::kState;
   bool resolve_by_evidence = false;
+  bool skip_revisited_finals = false;
 };
 
 struct Reward {
@@ -91,6 +98,10 @@ class RewardModel {
   uint64_t RecordRemoteControl(StateKey state);
   // Records praise (positive) or scolding (negative) of t. Returns the entry id.
   uint64_t RecordFinal(const TransitionKey& t, bool positive);
+  // The hash a final entry for t would be filed under (by state alone unless
+  // final feedback is keyed on the transition): equal for keys RecordFinal
+  // treats as one entry.
+  uint64_t FinalKeyHash(const TransitionKey& t) const;
 
   // NOT_FOUND when no entry has the id.
   Status Remove(uint64_t id);

@@ -12,6 +12,7 @@ namespace {
 
 constexpr char kStateMagic[8] = {'A', 'I', 'B', 'O', 'T', 'D', 'L', '1'};
 constexpr uint8_t kParamsTag = 'P';
+constexpr uint8_t kPathTag = 'E';
 
 void PutMemory(detail::ByteWriter* w, const ShortTermMemory& m) {
   for (int i = 0; i < ShortTermMemory::kMaxLength; ++i) {
@@ -179,6 +180,7 @@ StatusOr<StepResult> TdLearner::Observe(std::span<const double> raw) {
     // changing while the robot waits. The state moves; nothing is learnt.
     result.previous = has_state_ ? current_ : next;
     result.step = step_;
+    if (!has_state_) NotePath(TransitionKey{false, 0, -1, next});
     current_ = next;
     has_state_ = true;
     return result;
@@ -197,6 +199,7 @@ StatusOr<StepResult> TdLearner::Observe(std::span<const double> raw) {
                             ? reward_.Lookup(TransitionKey{true, p.from, p.action, next})
                             : Reward{};
   const bool final = reward.final();
+  NotePath(TransitionKey{true, p.from, p.action, next});
   const double max_next = next_row == nullptr
                               ? q_.initial_value()
                               : *std::max_element(next_row, next_row + q_.num_actions());
@@ -296,6 +299,20 @@ void TdLearner::Commit(int index, ActionSource source, bool greedy) {
   memory_.Push(index);
 }
 
+void TdLearner::NotePath(const TransitionKey& t) {
+  if (!reward_.options().skip_revisited_finals || path_.size() >= kMaxPath) return;
+  path_.push_back(reward_.FinalKeyHash(t));
+}
+
+bool TdLearner::Revisited(const TransitionKey& t) const {
+  if (!reward_.options().skip_revisited_finals || path_.empty()) return false;
+  const uint64_t h = reward_.FinalKeyHash(t);
+  // The last step is the one judged (unless frames without an action came
+  // after it, when the key judged is not on the path yet).
+  const auto end = path_.back() == h ? path_.end() - 1 : path_.end();
+  return std::find(path_.begin(), end, h) != end;
+}
+
 void TdLearner::MarkRewardState(StateKey state) {
   QTable::SetMarks(q_.FindOrInsert(state), 1);
 }
@@ -321,9 +338,16 @@ StatusOr<FeedbackResult> TdLearner::Feedback(bool positive) {
   FeedbackResult result;
   result.episode = episode_;
   result.state = current_;
-  result.reward_entry = reward_.RecordFinal(key, positive);
-  MarkRewardState(current_);
-  result.reward = reward_.Lookup(key);
+  result.revisited = Revisited(key);
+  if (result.revisited) {
+    const RewardOptions& o = reward_.options();
+    result.reward = positive ? Reward{o.positive_reward, RewardKind::kPositiveFinal}
+                             : Reward{o.negative_reward, RewardKind::kNegativeFinal};
+  } else {
+    result.reward_entry = reward_.RecordFinal(key, positive);
+    MarkRewardState(current_);
+    result.reward = reward_.Lookup(key);
+  }
   if (last_.valid) {
     result.learnt_transition = true;
     if (!last_.applied) {
@@ -352,6 +376,7 @@ void TdLearner::EndEpisode(Outcome) {
   has_state_ = false;
   pending_.active = false;
   last_ = Last{};
+  path_.clear();
   ++episode_;
   step_ = 0;
 }
@@ -528,6 +553,12 @@ std::string TdLearner::SaveState() const {
   w.Put<uint8_t>(kParamsTag);
   for (double v : {p.alpha, p.gamma, p.lambda, p.beta, p.epsilon, p.remote_control_reward})
     w.Put<double>(v);
+  // The episode's path, when kept (states saved before it was kept end above).
+  if (!path_.empty()) {
+    w.Put<uint8_t>(kPathTag);
+    w.Put<uint64_t>(path_.size());
+    for (uint64_t h : path_) w.Put<uint64_t>(h);
+  }
   return out;
 }
 
@@ -616,6 +647,19 @@ Status TdLearner::LoadState(std::string_view bytes) {
     }
     live = p;
   }
+  std::vector<uint64_t> path;
+  if (r.remaining() != 0) {
+    uint8_t tag = 0;
+    uint64_t steps = 0;
+    if (!r.Get(&tag) || tag != kPathTag || !r.Get(&steps) || steps > kMaxPath ||
+        steps * sizeof(uint64_t) > r.remaining()) {
+      return DataLossError("learner state has a malformed episode path block");
+    }
+    path.resize(steps);
+    for (uint64_t& h : path) {
+      if (!r.Get(&h)) return truncated();
+    }
+  }
   if (r.remaining() != 0) return DataLossError("learner state has trailing bytes");
   for (const EligibilityTraces::Entry& e : traces) {
     if (q.Find(e.key) == nullptr)
@@ -641,6 +685,7 @@ Status TdLearner::LoadState(std::string_view bytes) {
     reward_.set_options(live_reward);
   }
   rng_.SetState(rng);
+  path_ = std::move(path);
   episode_ = episode;
   step_ = step;
   has_state_ = has_state != 0;

@@ -7,6 +7,12 @@
 // the next action, so its update for a transition waits until that action is
 // committed (or the episode ends). Instant learning replays a person-caused
 // transition `instant_replays` times as one-step updates right after learning it.
+// With RewardOptions::skip_revisited_finals the learner keeps the episode's path
+// (its first state and every transition, as final-entry hashes; the first
+// kMaxPath steps) and stores praise or scolding as a final entry only when the
+// judged key is not on the path before the last step; otherwise the feedback
+// still ends the episode and is learnt as the last transition's reward, and
+// FeedbackResult::revisited says why no entry was recorded.
 // See learner.h for the event contract. Not thread-safe.
 #ifndef AIBO_SERVER_LEARNING_TD_LEARNER_H_
 #define AIBO_SERVER_LEARNING_TD_LEARNER_H_
@@ -20,6 +26,8 @@ namespace aibo::learning {
 
 class TdLearner final : public Learner {
  public:
+  static constexpr size_t kMaxPath = 65536;
+
   // REQUIRES: config passed ValidateConfig; space built from it.
   TdLearner(StateSpace space, const LearnerConfig& config, const LearnerOptions& options);
 
@@ -99,6 +107,9 @@ class TdLearner final : public Learner {
   Status WithLive(const LiveParams& p, TdParams* td, PolicyParams* policy,
                   RewardOptions* reward) const;
   Status CheckCanAct() const;
+  void NotePath(const TransitionKey& t);
+  // True when the key judged now was reached earlier in this episode.
+  bool Revisited(const TransitionKey& t) const;
   void Commit(int index, ActionSource source, bool greedy);
   // Flags the row of a state that has reward entries (see QTable::Marks).
   void MarkRewardState(StateKey state);
@@ -132,6 +143,9 @@ class TdLearner final : public Learner {
   ShortTermMemory memory_;
   Pending pending_;
   Last last_;
+  // The episode's steps so far as final-entry hashes (FinalKeyHash): its first
+  // state, then every transition. Kept only with skip_revisited_finals.
+  std::vector<uint64_t> path_;
 };
 
 }  // namespace aibo::learning

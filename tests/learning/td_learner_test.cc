@@ -278,6 +278,103 @@ TEST(TdLearnerTest, SavedStateContinuesBitForBit) {
   EXPECT_EQ(b->Fingerprint(), fp);
 }
 
+// s0 -sit-> s1 -stand-> s0 -sit-> s1 by the policy, then scolding: s1 was
+// passed at step 1 without the episode ending.
+void WalkBackToAKnownState(Learner& l) {
+  ASSERT_TRUE(l.Observe(kNoBall).ok());
+  for (int i = 0; i < 3; ++i) {
+    ASSERT_TRUE(l.Act(i % 2 == 0 ? kSit : kStand, ActionSource::kPolicy).ok());
+    ASSERT_TRUE(l.Observe(i % 2 == 0 ? kBall : kNoBall).ok());
+  }
+}
+
+TEST(TdLearnerTest, FeedbackAtAStatePassedEarlierIsNoFinalStateWhenSkipped) {
+  for (FinalKey key : {FinalKey::kState, FinalKey::kTransition}) {
+    SCOPED_TRACE(key == FinalKey::kState ? "state keys" : "transition keys");
+    LearnerConfig c = TinyConfig(Algorithm::kWatkinsQ);
+    c.reward.final_key = key;
+    c.reward.skip_revisited_finals = true;
+    auto l = Make(c);
+    WalkBackToAKnownState(*l);
+    const float before = Q(*l, kNoBall, kSit);
+    auto fb = l->Scold();
+    ASSERT_TRUE(fb.ok());
+    // Learnt as the last step's reward and the episode ended, but no entry.
+    EXPECT_TRUE(fb->revisited);
+    EXPECT_EQ(fb->reward_entry, 0u);
+    EXPECT_EQ(fb->reward.kind, RewardKind::kNegativeFinal);
+    EXPECT_DOUBLE_EQ(fb->reward.value, -1.0);
+    EXPECT_TRUE(fb->learnt_transition);
+    EXPECT_LT(Q(*l, kNoBall, kSit), before);
+    EXPECT_FALSE(l->has_state());
+    EXPECT_EQ(l->reward_model().num_negative(), 0u);
+    // Reaching s1 again does not end the next episode.
+    ASSERT_TRUE(l->Observe(kNoBall).ok());
+    ASSERT_TRUE(l->Act(kSit, ActionSource::kPolicy).ok());
+    auto r = l->Observe(kBall);
+    ASSERT_TRUE(r.ok());
+    EXPECT_FALSE(r->episode_ended);
+    // Scolded on its first visit in this episode, s1 is a final state.
+    auto first = l->Scold();
+    ASSERT_TRUE(first.ok());
+    EXPECT_FALSE(first->revisited);
+    EXPECT_NE(first->reward_entry, 0u);
+    EXPECT_EQ(l->reward_model().num_negative(), 1u);
+  }
+}
+
+TEST(TdLearnerTest, TransitionKeysCountOnlyTheSameTransitionAsARevisit) {
+  LearnerConfig c = TinyConfig(Algorithm::kWatkinsQ);
+  c.reward.final_key = FinalKey::kTransition;
+  c.reward.skip_revisited_finals = true;
+  auto l = Make(c);
+  // s0 -sit-> s1 -sit-> s1: s1 reached again, but by another transition.
+  ASSERT_TRUE(l->Observe(kNoBall).ok());
+  ASSERT_TRUE(l->Act(kSit, ActionSource::kPolicy).ok());
+  ASSERT_TRUE(l->Observe(kBall).ok());
+  ASSERT_TRUE(l->Act(kSit, ActionSource::kPolicy).ok());
+  ASSERT_TRUE(l->Observe(kBall).ok());
+  auto fb = l->Praise();
+  ASSERT_TRUE(fb.ok());
+  EXPECT_FALSE(fb->revisited);
+  EXPECT_EQ(l->reward_model().num_positive(), 1u);
+}
+
+TEST(TdLearnerTest, WithoutTheOptionRevisitedStatesBecomeFinalAsInTheThesis) {
+  auto l = Make(TinyConfig(Algorithm::kWatkinsQ));
+  WalkBackToAKnownState(*l);
+  auto fb = l->Scold();
+  ASSERT_TRUE(fb.ok());
+  EXPECT_FALSE(fb->revisited);
+  EXPECT_NE(fb->reward_entry, 0u);
+  EXPECT_EQ(l->reward_model().num_negative(), 1u);
+}
+
+TEST(TdLearnerTest, TheEpisodePathSurvivesSaveAndLoad) {
+  LearnerConfig c = TinyConfig(Algorithm::kWatkinsQ);
+  c.reward.skip_revisited_finals = true;
+  auto a = Make(c);
+  WalkBackToAKnownState(*a);
+  const std::string saved = a->SaveState();
+  auto b = Make(c);
+  ASSERT_TRUE(b->LoadState(saved).ok());
+  auto fb = b->Scold();
+  ASSERT_TRUE(fb.ok());
+  EXPECT_TRUE(fb->revisited);
+  EXPECT_EQ(b->reward_model().num_negative(), 0u);
+  // A damaged path block is refused, naming it, and changes nothing.
+  auto d = Make(c);
+  const uint64_t fp = d->Fingerprint();
+  std::string bad = saved;
+  // The block ends the state: tag, step count, 4 hashes (start + 3 steps).
+  bad[bad.size() - 4 * 8 - 8 - 1] = 'X';
+  Status s = d->LoadState(bad);
+  EXPECT_EQ(s.code(), StatusCode::kDataLoss);
+  EXPECT_NE(s.message().find("episode path"), std::string::npos) << s.message();
+  EXPECT_EQ(d->Fingerprint(), fp);
+  EXPECT_FALSE(d->has_state());
+}
+
 TEST(TdLearnerTest, ParametersAreValidatedNamingTheField) {
   LearnerConfig c = TinyConfig(Algorithm::kWatkinsQ);
   c.td.alpha = 1.5;

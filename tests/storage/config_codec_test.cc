@@ -20,6 +20,7 @@ TEST(storage_ConfigCodecTest, RoundTripsExactly) {
   c.policy.kind = learning::PolicyKind::kEpsilonGreedy;
   c.reward.final_key = learning::FinalKey::kTransition;
   c.reward.resolve_by_evidence = true;
+  c.reward.skip_revisited_finals = true;
   const std::string text = EncodeConfig(c);
   auto parsed = ParseConfig(text);
   ASSERT_TRUE(parsed.ok()) << parsed.status().ToString();
@@ -27,6 +28,30 @@ TEST(storage_ConfigCodecTest, RoundTripsExactly) {
   EXPECT_EQ(parsed->td.alpha, c.td.alpha);
   EXPECT_EQ(parsed->sensors[3].discretizer, c.sensors[3].discretizer);
   EXPECT_EQ(ConfigHash(*parsed), ConfigHash(c));
+  EXPECT_TRUE(parsed->reward.skip_revisited_finals);
+}
+
+TEST(storage_ConfigCodecTest, ConfigsStoredBeforeSkipRevisitedFinalsReadTheSame) {
+  // Off, the option writes no line: a config stored before it existed is
+  // byte-identical, so opening such a store sees no change.
+  LearnerConfig c = testing::TestConfig();
+  const std::string text = EncodeConfig(c);
+  EXPECT_EQ(text.find("skip_revisited_finals"), std::string::npos);
+  auto parsed = ParseConfig(text);
+  ASSERT_TRUE(parsed.ok());
+  EXPECT_FALSE(parsed->reward.skip_revisited_finals);
+  c.reward.skip_revisited_finals = true;
+  ConfigDiff d = DiffConfigs(text, EncodeConfig(c));
+  EXPECT_FALSE(d.equal);
+  EXPECT_TRUE(d.rederivable);
+  EXPECT_EQ(d.field, "reward.skip_revisited_finals");
+  std::string bad = EncodeConfig(c);
+  bad.replace(bad.find("reward.skip_revisited_finals=1"), 30,
+              "reward.skip_revisited_finals=yes");
+  auto refused = ParseConfig(bad);
+  ASSERT_FALSE(refused.ok());
+  EXPECT_NE(refused.status().message().find("reward.skip_revisited_finals"),
+            std::string::npos);
 }
 
 TEST(storage_ConfigCodecTest, HashChangesWithAnyField) {

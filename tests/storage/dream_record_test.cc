@@ -146,7 +146,9 @@ TEST_F(storage_DreamRecordTest, DeletingAnEpisodeDreamsAgainWithoutIt) {
   Drive(rec->get(), &world, 50);
   ASSERT_TRUE(store->Flush().ok());
   uint64_t victim = 0;
-  for (const EpisodeInfo& e : *store->Episodes()) {
+  auto episodes = store->Episodes();
+  ASSERT_TRUE(episodes.ok());
+  for (const EpisodeInfo& e : *episodes) {
     if (e.finished && e.transitions > 2 && e.outcome == learning::Outcome::kSuccess) {
       victim = e.id;
       break;

@@ -132,6 +132,39 @@ TEST_F(storage_StoreTest, RecoveryFromSnapshotEqualsCleanReplayAndTheLiveLearner
   ExpectSameLearning((*rec)->learner(), *CleanReplay(*store, TestConfig()));
 }
 
+TEST_F(storage_StoreTest, RecoveryKeepsTheEpisodePathOfSkippedRevisitedFinals) {
+  // A snapshot taken mid-episode must carry the episode's path: scolding after
+  // recovery, at a state passed before the snapshot, is no final state.
+  learning::LearnerConfig c = TestConfig(0);
+  c.reward.skip_revisited_finals = true;
+  const std::vector<double> a = {0, 150}, b = {1, 850};
+  {
+    auto store = Open(c);
+    auto rec = Recorder::Create(store.get(), {});
+    ASSERT_TRUE(rec.ok());
+    ASSERT_TRUE((*rec)->Observe(a).ok());
+    ASSERT_TRUE((*rec)->Act(learning::ActionId::kSitDown, learning::ActionSource::kPolicy).ok());
+    ASSERT_TRUE((*rec)->Observe(b).ok());
+    (*rec)->Snapshot();
+    ASSERT_TRUE(store->Flush().ok());
+  }
+  auto store = Open(c);
+  auto rec = Recorder::Create(store.get(), {});
+  ASSERT_TRUE(rec.ok()) << rec.status().ToString();
+  EXPECT_TRUE((*rec)->recovery().used_snapshot);
+  EXPECT_EQ((*rec)->recovery().replayed, 0u);
+  const size_t negatives = (*rec)->learner().reward_model().num_negative();
+  Status act = (*rec)->Act(learning::ActionId::kStandUp, learning::ActionSource::kPolicy);
+  ASSERT_TRUE(act.ok()) << act.ToString();
+  ASSERT_TRUE((*rec)->Observe(a).ok());
+  auto fb = (*rec)->Scold();
+  ASSERT_TRUE(fb.ok());
+  EXPECT_TRUE(fb->revisited);
+  EXPECT_EQ((*rec)->learner().reward_model().num_negative(), negatives);
+  ASSERT_TRUE((*rec)->Close().ok());
+  ExpectSameLearning((*rec)->learner(), *CleanReplay(*store, c));
+}
+
 TEST_F(storage_StoreTest, RecoveryContinuesTheOpenEpisode) {
   uint64_t episode = 0;
   {
