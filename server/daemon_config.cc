@@ -163,6 +163,14 @@ Status ParseLearner(const toml::table& t, learning::LearnerConfig* c) {
   AIBO_RETURN_IF_ERROR(Get(t, "resolve_by_evidence", p, &c->reward.resolve_by_evidence));
   AIBO_RETURN_IF_ERROR(
       Get(t, "skip_revisited_finals", p, &c->reward.skip_revisited_finals));
+  std::string rc_key =
+      c->reward.rc_key == learning::FinalKey::kState ? "state" : "transition";
+  AIBO_RETURN_IF_ERROR(Get(t, "rc_key", p, &rc_key));
+  if (rc_key != "state" && rc_key != "transition") {
+    return InvalidArgumentError("learner.rc_key: '" + rc_key + "' (state or transition)");
+  }
+  c->reward.rc_key =
+      rc_key == "state" ? learning::FinalKey::kState : learning::FinalKey::kTransition;
   if (const toml::array* a = t.get_as<toml::array>("actions")) {
     std::vector<std::string> names;
     for (const auto& e : *a) {
@@ -384,6 +392,8 @@ std::string DaemonConfigToToml(const DaemonConfig& c) {
     << (l.reward.final_key == learning::FinalKey::kState ? "\"state\"" : "\"transition\"")
     << "\nresolve_by_evidence = " << (l.reward.resolve_by_evidence ? "true" : "false")
     << "\nskip_revisited_finals = " << (l.reward.skip_revisited_finals ? "true" : "false")
+    << "\nrc_key = "
+    << (l.reward.rc_key == learning::FinalKey::kState ? "\"state\"" : "\"transition\"")
     << "\n"
     << "actions = [";
   for (int i = 0; i < l.actions.size(); ++i) {

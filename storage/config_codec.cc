@@ -100,6 +100,8 @@ std::vector<std::pair<std::string, std::string>> Fields(const LearnerConfig& c) 
   f.emplace_back("reward.resolve_by_evidence", c.reward.resolve_by_evidence ? "1" : "0");
   // Written only when on, so configs stored before the option existed read the same.
   if (c.reward.skip_revisited_finals) f.emplace_back("reward.skip_revisited_finals", "1");
+  if (c.reward.rc_key == learning::FinalKey::kTransition)
+    f.emplace_back("reward.rc_key", "transition");
   f.emplace_back("preference.step", D(c.preference.step));
   return f;
 }
@@ -321,6 +323,10 @@ StatusOr<LearnerConfig> ParseConfig(std::string_view text) {
   if (auto it = kv.find("reward.skip_revisited_finals"); it != kv.end()) {
     if (it->second != "1") return Bad("reward.skip_revisited_finals", it->second);
     c.reward.skip_revisited_finals = true;
+  }
+  if (auto it = kv.find("reward.rc_key"); it != kv.end()) {
+    if (it->second != "transition") return Bad("reward.rc_key", it->second);
+    c.reward.rc_key = learning::FinalKey::kTransition;
   }
   AIBO_RETURN_IF_ERROR(get_double("preference.step", &c.preference.step));
   return c;

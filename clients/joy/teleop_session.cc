@@ -209,9 +209,16 @@ struct TeleopSession::Impl {
       }
       case v1::TeleopUpdate::kFeedback: {
         const auto& f = u.feedback();
-        Print("feedback recorded: state " + std::to_string(f.state()) + " of episode " +
-              std::to_string(f.episode()) + " is a " + RewardKindName(f.verdict()) +
-              " (reward entry " + std::to_string(f.reward_entry()) + ")");
+        if (f.reward_entry() == 0) {
+          // skip_revisited_finals: the episode had passed this state before.
+          Print("feedback learnt: episode " + std::to_string(f.episode()) +
+                " ended; state " + std::to_string(f.state()) +
+                " was reached earlier in it, so it is not stored as a final state");
+        } else {
+          Print("feedback recorded: state " + std::to_string(f.state()) + " of episode " +
+                std::to_string(f.episode()) + " is a " + RewardKindName(f.verdict()) +
+                " (reward entry " + std::to_string(f.reward_entry()) + ")");
+        }
         break;
       }
       case v1::TeleopUpdate::kRejected:

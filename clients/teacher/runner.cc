@@ -157,7 +157,12 @@ Status RunScenario(const Scenario& s, const RunOptions& o) {
   if (o.stop != nullptr && o.stop->load()) {
     return CancelledError("stopped before all seeds ran (logs in " + root + ")");
   }
-  if (!o.keep_logs) std::filesystem::remove_all(root, ec);
+  if (o.keep_logs) {
+    std::fprintf(stderr, "%s: every seed's logs and store kept in %s\n", name.c_str(),
+                 root.c_str());
+  } else {
+    std::filesystem::remove_all(root, ec);
+  }
 
   std::vector<RoundRow> rows;
   int late = 0;

@@ -185,6 +185,7 @@ const char* const kLearnerKeys[] = {"kind",
                                     "final_key",
                                     "resolve_by_evidence",
                                     "skip_revisited_finals",
+                                    "rc_key",
                                     "actions",
                                     "sensors"};
 const char* const kSensorKeys[] = {"name",          "kind",    "min",     "max",

@@ -37,13 +37,35 @@ std::string_view RewardKindName(RewardKind kind) {
   return "none";
 }
 
-uint64_t RewardModel::FinalHash(const TransitionKey& t) const {
+uint64_t TransitionHash(const TransitionKey& t, bool transition) {
   uint64_t h = Mix(t.state);
-  if (options_.final_key == FinalKey::kTransition) {
+  if (transition) {
     h = Mix(h ^ (t.has_previous ? Mix(t.previous + 0x9E37) : 0x51ED));
     h = Mix(h ^ static_cast<uint64_t>(t.action + 1));
   }
   return h;
+}
+
+uint64_t RewardModel::FinalHash(const TransitionKey& t) const {
+  return TransitionHash(t, options_.final_key == FinalKey::kTransition);
+}
+
+uint64_t RewardModel::RcHash(const TransitionKey& t) const {
+  return TransitionHash(t, options_.rc_key == FinalKey::kTransition);
+}
+
+TransitionKey RewardModel::RcKey(const TransitionKey& t) const {
+  if (options_.rc_key == FinalKey::kTransition) return t;
+  return TransitionKey{false, 0, -1, t.state};
+}
+
+const RewardModel::RcCounts* RewardModel::FindRc(const TransitionKey& t) const {
+  const bool transition = options_.rc_key == FinalKey::kTransition;
+  auto [begin, end] = rc_.equal_range(RcHash(t));
+  for (auto it = begin; it != end; ++it) {
+    if (SameKey(it->second.key, t, transition)) return &it->second;
+  }
+  return nullptr;
 }
 
 RewardKind RewardModel::Verdict(const FinalCounts& c) const {
@@ -67,16 +89,17 @@ Reward RewardModel::Lookup(const TransitionKey& t) const {
     if (verdict == RewardKind::kNegativeFinal) return {options_.negative_reward, verdict};
     if (verdict == RewardKind::kPositiveFinal) return {options_.positive_reward, verdict};
   }
-  if (rc_.count(t.state))
+  if (FindRc(t) != nullptr)
     return {options_.remote_control_reward, RewardKind::kRemoteControl};
   return {};
 }
 
-uint64_t RewardModel::RecordRemoteControl(StateKey state) {
-  auto [it, inserted] = rc_.try_emplace(state, RcCounts{next_id_, 0});
-  if (inserted) ++next_id_;
-  ++it->second.count;
-  return it->second.id;
+uint64_t RewardModel::RecordRemoteControl(const TransitionKey& t) {
+  const TransitionKey key = RcKey(t);
+  RcCounts* c = const_cast<RcCounts*>(FindRc(key));
+  if (c == nullptr) c = &rc_.emplace(RcHash(key), RcCounts{next_id_++, key, 0})->second;
+  ++c->count;
+  return c->id;
 }
 
 uint64_t RewardModel::FinalKeyHash(const TransitionKey& t) const {
@@ -118,7 +141,13 @@ Status RewardModel::Remove(uint64_t id) {
 }
 
 bool RewardModel::Rewards(StateKey state) const {
-  if (rc_.count(state)) return true;
+  if (options_.rc_key == FinalKey::kState) {
+    if (FindRc(TransitionKey{false, 0, -1, state}) != nullptr) return true;
+  } else {
+    for (const auto& [h, c] : rc_) {
+      if (c.key.state == state) return true;
+    }
+  }
   for (const auto& [h, c] : finals_) {
     if (c.key.state == state) return true;
   }
@@ -126,13 +155,23 @@ bool RewardModel::Rewards(StateKey state) const {
 }
 
 StatusOr<StateKey> RewardModel::StateOf(uint64_t id) const {
-  for (const auto& [state, c] : rc_) {
-    if (c.id == id) return state;
+  for (const auto& [h, c] : rc_) {
+    if (c.id == id) return c.key.state;
   }
   for (const auto& [h, c] : finals_) {
     if (c.id == id) return c.key.state;
   }
   return NotFoundError("no reward entry has id " + std::to_string(id));
+}
+
+RewardEntry RewardModel::ToEntry(const RcCounts& c) const {
+  RewardEntry e;
+  e.id = c.id;
+  e.kind = RewardKind::kRemoteControl;
+  e.keyed_on_transition = options_.rc_key == FinalKey::kTransition;
+  e.key = c.key;
+  e.remote_control = c.count;
+  return e;
 }
 
 RewardEntry RewardModel::ToEntry(const FinalCounts& c) const {
@@ -149,14 +188,7 @@ RewardEntry RewardModel::ToEntry(const FinalCounts& c) const {
 std::vector<RewardEntry> RewardModel::List() const {
   std::vector<RewardEntry> out;
   out.reserve(size());
-  for (const auto& [state, c] : rc_) {
-    RewardEntry e;
-    e.id = c.id;
-    e.kind = RewardKind::kRemoteControl;
-    e.key.state = state;
-    e.remote_control = c.count;
-    out.push_back(e);
-  }
+  for (const auto& [h, c] : rc_) out.push_back(ToEntry(c));
   for (const auto& [h, c] : finals_) out.push_back(ToEntry(c));
   std::sort(out.begin(), out.end(),
             [](const RewardEntry& a, const RewardEntry& b) { return a.id < b.id; });
@@ -166,13 +198,16 @@ std::vector<RewardEntry> RewardModel::List() const {
 std::vector<RewardEntry> RewardModel::EntriesFor(StateKey state) const {
   // Explain calls this per question: touch only the entries of this state.
   std::vector<RewardEntry> out;
-  if (auto it = rc_.find(state); it != rc_.end()) {
-    RewardEntry e;
-    e.id = it->second.id;
-    e.kind = RewardKind::kRemoteControl;
-    e.key.state = state;
-    e.remote_control = it->second.count;
-    out.push_back(e);
+  if (options_.rc_key == FinalKey::kState) {
+    if (const RcCounts* c = FindRc(TransitionKey{false, 0, -1, state})) {
+      out.push_back(ToEntry(*c));
+    }
+  } else {
+    for (const auto& [h, c] : rc_) {
+      if (c.key.state == state || (c.key.has_previous && c.key.previous == state)) {
+        out.push_back(ToEntry(c));
+      }
+    }
   }
   for (const auto& [h, c] : finals_) {
     if (c.key.state == state || (c.key.has_previous && c.key.previous == state)) {
@@ -204,6 +239,12 @@ void RewardModel::Save(detail::ByteWriter* out) const {
     out->Put<uint64_t>(e.id);
     out->Put<uint64_t>(e.key.state);
     out->Put<uint32_t>(e.remote_control);
+    if (options_.rc_key == FinalKey::kTransition) {
+      // Models keyed on the state keep the thesis's layout.
+      out->Put<uint8_t>(e.key.has_previous);
+      out->Put<uint64_t>(e.key.previous);
+      out->Put<int32_t>(e.key.action);
+    }
   }
   out->Put<uint64_t>(finals_.size());
   for (const RewardEntry& e : List()) {
@@ -227,12 +268,21 @@ bool RewardModel::Load(detail::ByteReader* in) {
   }
   for (uint64_t i = 0; i < n; ++i) {
     RcCounts c;
-    StateKey state;
-    if (!in->Get(&c.id) || !in->Get(&state) || !in->Get(&c.count)) {
+    if (!in->Get(&c.id) || !in->Get(&c.key.state) || !in->Get(&c.count)) {
       Clear();
       return false;
     }
-    rc_[state] = c;
+    if (options_.rc_key == FinalKey::kTransition) {
+      uint8_t has_previous = 0;
+      int32_t action = 0;
+      if (!in->Get(&has_previous) || !in->Get(&c.key.previous) || !in->Get(&action)) {
+        Clear();
+        return false;
+      }
+      c.key.has_previous = has_previous != 0;
+      c.key.action = action;
+    }
+    rc_.emplace(RcHash(c.key), c);
   }
   if (!in->Get(&n) || n > in->remaining()) {
     Clear();
@@ -257,7 +307,10 @@ bool RewardModel::Load(detail::ByteReader* in) {
 
 uint64_t RewardModel::Fingerprint() const {
   uint64_t sum = Mix(next_id_);
-  for (const auto& [state, c] : rc_) sum += Mix(Mix(state ^ c.id) + c.count);
+  const bool transition = options_.rc_key == FinalKey::kTransition;
+  for (const auto& [h, c] : rc_) {
+    sum += Mix(Mix((transition ? h : c.key.state) ^ c.id) + c.count);
+  }
   for (const auto& [h, c] : finals_) {
     sum += Mix(Mix(h ^ c.id) + (static_cast<uint64_t>(c.positive) << 32) + c.negative);
   }

@@ -11,6 +11,7 @@
 //  - every entry counts its positive and negative evidence, and with
 //    `resolve_by_evidence` a state recorded both ways is decided by the counts
 //    (ties go to negative) instead of by negative precedence alone;
+//  - remote-control rewards can be keyed on the transition too (`rc_key`);
 //  - every entry has a stable id and can be listed and removed;
 //  - with `skip_revisited_finals`, feedback given at a state (or transition)
 //    the episode had already passed through without ending is not stored as a
@@ -52,6 +53,10 @@ struct RewardOptions {
   FinalKey final_key = FinalKey::kState;
   bool resolve_by_evidence = false;
   bool skip_revisited_finals = false;
+  // What a person's command rewards: reaching the state (the thesis), or the
+  // transition (previous state, action, state), so an action the person did
+  // not choose earns nothing by landing where a command once led.
+  FinalKey rc_key = FinalKey::kState;
 };
 
 struct Reward {
@@ -94,8 +99,13 @@ class RewardModel {
   // The reward for reaching t.state by t.action from t.previous.
   Reward Lookup(const TransitionKey& t) const;
 
-  // Records that a person's command led to t.state. Returns the entry id.
-  uint64_t RecordRemoteControl(StateKey state);
+  // Records that a person's command led to t.state (from t.previous by
+  // t.action when rc_key is kTransition). Returns the entry id.
+  uint64_t RecordRemoteControl(const TransitionKey& t);
+  // The same for a state reached with no transition behind it (or rc_key kState).
+  uint64_t RecordRemoteControl(StateKey state) {
+    return RecordRemoteControl(TransitionKey{false, 0, -1, state});
+  }
   // Records praise (positive) or scolding (negative) of t. Returns the entry id.
   uint64_t RecordFinal(const TransitionKey& t, bool positive);
   // The hash a final entry for t would be filed under (by state alone unless
@@ -136,15 +146,21 @@ class RewardModel {
   };
   struct RcCounts {
     uint64_t id;
+    TransitionKey key;  // only .state unless rc_key is kTransition
     uint32_t count = 0;
   };
   RewardKind Verdict(const FinalCounts& c) const;
   uint64_t FinalHash(const TransitionKey& t) const;
+  uint64_t RcHash(const TransitionKey& t) const;
+  TransitionKey RcKey(const TransitionKey& t) const;
+  RewardEntry ToEntry(const RcCounts& c) const;
+  const RcCounts* FindRc(const TransitionKey& t) const;
   RewardEntry ToEntry(const FinalCounts& c) const;
 
   RewardOptions options_;
   uint64_t next_id_ = 1;
-  std::unordered_map<StateKey, RcCounts> rc_;
+  // Keyed by a hash of the (state or transition) key; the stored key is compared.
+  std::unordered_multimap<uint64_t, RcCounts> rc_;
   // Keyed by a hash of the (state or transition) key; the stored key is compared.
   std::unordered_multimap<uint64_t, FinalCounts> finals_;
 };

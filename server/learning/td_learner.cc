@@ -63,6 +63,11 @@ Status TdLearner::SetParams(const TdParams& td, const PolicyParams& policy,
         "reward.final_key cannot change on a live learner; re-derive from the log "
         "instead");
   }
+  if (reward.rc_key != reward_.options().rc_key) {
+    return FailedPreconditionError(
+        "reward.rc_key cannot change on a live learner; re-derive from the log "
+        "instead");
+  }
   params_ = td;
   policy_ = policy;
   reward_.set_options(reward);
@@ -190,7 +195,7 @@ StatusOr<StepResult> TdLearner::Observe(std::span<const double> raw) {
   pending_.active = false;
   ++step_;
   if (p.source == ActionSource::kPerson) {
-    reward_.RecordRemoteControl(next);
+    reward_.RecordRemoteControl(TransitionKey{true, p.from, p.action, next});
     MarkRewardState(next);
   }
   // One look-up of the next state's row serves the reward check and max Q.

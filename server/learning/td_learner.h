@@ -78,7 +78,8 @@ class TdLearner final : public Learner {
   const EligibilityTraces& traces() const { return traces_; }
   const TdParams& params() const { return params_; }
   // Parameter changes beyond LiveParams (the algorithm, trace options); the
-  // state space, action set and final_key cannot change on a live learner.
+  // state space, action set, final_key and rc_key cannot change on a live
+  // learner.
   Status SetParams(const TdParams& td, const PolicyParams& policy,
                    const RewardOptions& reward);
 

@@ -81,6 +81,41 @@ TEST(RewardModelTest, EntriesCanBeListedAndRemoved) {
   EXPECT_EQ(m.EntriesFor(2).size(), 1u);
 }
 
+TEST(RewardModelTest, TransitionKeyedRemoteControlRewardsOnlyTheCommandedStep) {
+  RewardModel m({.remote_control_reward = 0.2, .rc_key = FinalKey::kTransition});
+  const uint64_t id = m.RecordRemoteControl(T(1, 4, 2));  // sat down where near
+  EXPECT_EQ(m.Lookup(T(1, 4, 2)).kind, RewardKind::kRemoteControl);
+  // Sitting down where far lands in the same state, but nobody commanded it.
+  EXPECT_EQ(m.Lookup(T(3, 4, 2)).kind, RewardKind::kNone);
+  EXPECT_EQ(m.Lookup(T(1, 5, 2)).kind, RewardKind::kNone);
+  EXPECT_EQ(m.RecordRemoteControl(T(1, 4, 2)), id);
+  EXPECT_NE(m.RecordRemoteControl(T(3, 4, 2)), id);
+  EXPECT_EQ(m.num_remote_control(), 2u);
+  EXPECT_TRUE(m.Rewards(2));
+  EXPECT_FALSE(m.Rewards(1));
+  const auto entries = m.EntriesFor(2);
+  ASSERT_EQ(entries.size(), 2u);
+  EXPECT_TRUE(entries[0].keyed_on_transition);
+  EXPECT_EQ(entries[0].key.previous, 1u);
+  EXPECT_EQ(entries[0].key.action, 4);
+  EXPECT_EQ(entries[0].remote_control, 2u);
+  EXPECT_EQ(m.EntriesFor(1).size(), 1u);  // as the previous state
+  ASSERT_TRUE(m.Remove(id).ok());
+  EXPECT_EQ(m.Lookup(T(1, 4, 2)).kind, RewardKind::kNone);
+  EXPECT_TRUE(m.Rewards(2));  // the other entry still rewards reaching 2
+
+  // Saved and loaded with their transitions.
+  std::string bytes;
+  detail::ByteWriter w(&bytes);
+  m.Save(&w);
+  RewardModel copy({.rc_key = FinalKey::kTransition});
+  detail::ByteReader r(bytes);
+  ASSERT_TRUE(copy.Load(&r));
+  EXPECT_EQ(copy.Fingerprint(), m.Fingerprint());
+  EXPECT_EQ(copy.Lookup(T(3, 4, 2)).kind, RewardKind::kRemoteControl);
+  EXPECT_EQ(copy.Lookup(T(1, 4, 2)).kind, RewardKind::kNone);
+}
+
 TEST(RewardModelTest, SaveAndLoadKeepIdsAndCounts) {
   RewardModel m({.final_key = FinalKey::kTransition});
   m.RecordRemoteControl(2);

@@ -375,6 +375,36 @@ TEST(TdLearnerTest, TheEpisodePathSurvivesSaveAndLoad) {
   EXPECT_FALSE(d->has_state());
 }
 
+TEST(TdLearnerTest, TransitionKeyedCommandsRewardOnlyTheCommandedAction) {
+  LearnerConfig c = TinyConfig(Algorithm::kWatkinsQ);
+  c.reward.rc_key = FinalKey::kTransition;
+  auto l = Make(c);
+  ASSERT_TRUE(l->Observe(kNoBall).ok());
+  ASSERT_TRUE(l->Command(kSit).ok());
+  auto taught = l->Observe(kBall);
+  ASSERT_TRUE(taught.ok());
+  EXPECT_EQ(taught->reward.kind, RewardKind::kRemoteControl);
+  // The policy reaches the same state by standing up: no reward for it.
+  ASSERT_TRUE(l->Act(kStand, ActionSource::kPolicy).ok());
+  ASSERT_TRUE(l->Observe(kNoBall).ok());
+  ASSERT_TRUE(l->Act(kStand, ActionSource::kPolicy).ok());
+  auto own = l->Observe(kBall);
+  ASSERT_TRUE(own.ok());
+  EXPECT_EQ(own->reward.kind, RewardKind::kNone);
+  // The commanded step again is rewarded, as in the thesis.
+  ASSERT_TRUE(l->Act(kStand, ActionSource::kPolicy).ok());
+  ASSERT_TRUE(l->Observe(kNoBall).ok());
+  ASSERT_TRUE(l->Act(kSit, ActionSource::kPolicy).ok());
+  auto again = l->Observe(kBall);
+  ASSERT_TRUE(again.ok());
+  EXPECT_EQ(again->reward.kind, RewardKind::kRemoteControl);
+  // rc_key cannot change on a live learner.
+  RewardOptions other = c.reward;
+  other.rc_key = FinalKey::kState;
+  EXPECT_EQ(dynamic_cast<TdLearner*>(l.get())->SetParams(c.td, c.policy, other).code(),
+            StatusCode::kFailedPrecondition);
+}
+
 TEST(TdLearnerTest, ParametersAreValidatedNamingTheField) {
   LearnerConfig c = TinyConfig(Algorithm::kWatkinsQ);
   c.td.alpha = 1.5;

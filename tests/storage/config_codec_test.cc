@@ -21,6 +21,7 @@ TEST(storage_ConfigCodecTest, RoundTripsExactly) {
   c.reward.final_key = learning::FinalKey::kTransition;
   c.reward.resolve_by_evidence = true;
   c.reward.skip_revisited_finals = true;
+  c.reward.rc_key = learning::FinalKey::kTransition;
   const std::string text = EncodeConfig(c);
   auto parsed = ParseConfig(text);
   ASSERT_TRUE(parsed.ok()) << parsed.status().ToString();
@@ -29,6 +30,7 @@ TEST(storage_ConfigCodecTest, RoundTripsExactly) {
   EXPECT_EQ(parsed->sensors[3].discretizer, c.sensors[3].discretizer);
   EXPECT_EQ(ConfigHash(*parsed), ConfigHash(c));
   EXPECT_TRUE(parsed->reward.skip_revisited_finals);
+  EXPECT_EQ(parsed->reward.rc_key, learning::FinalKey::kTransition);
 }
 
 TEST(storage_ConfigCodecTest, ConfigsStoredBeforeSkipRevisitedFinalsReadTheSame) {
