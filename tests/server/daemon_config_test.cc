@@ -15,6 +15,7 @@ TEST(ServerDaemonConfigTest, TheDeployExampleParsesAndValidates) {
   EXPECT_EQ(c.learner.reward.final_key, learning::FinalKey::kTransition);
   EXPECT_TRUE(c.learner.reward.resolve_by_evidence);
   EXPECT_TRUE(c.learner.reward.skip_revisited_finals);
+  EXPECT_EQ(c.learner.reward.rc_key, learning::FinalKey::kTransition);
   ASSERT_TRUE(c.learner.sensors[1].mask.has_value());
   EXPECT_EQ(c.learner.sensors[1].mask->gate, "Pink_Ball");
   EXPECT_EQ(c.learner.sensors[4].discretizer.radix(), 4);
