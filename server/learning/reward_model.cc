@@ -21,6 +21,26 @@ bool SameKey(const TransitionKey& a, const TransitionKey& b, bool transition) {
          (!a.has_previous || (a.previous == b.previous && a.action == b.action));
 }
 
+uint64_t TransitionHash(const TransitionKey& t, bool transition) {
+  uint64_t h = Mix(t.state);
+  if (transition) {
+    h = Mix(h ^ (t.has_previous ? Mix(t.previous + 0x9E37) : 0x51ED));
+    h = Mix(h ^ static_cast<uint64_t>(t.action + 1));
+  }
+  return h;
+}
+
+// The entry of a hashed multimap whose stored key is t, or nullptr.
+template <typename Map>
+auto FindKeyed(Map& map, uint64_t hash, const TransitionKey& t, bool transition)
+    -> decltype(&map.begin()->second) {
+  auto [begin, end] = map.equal_range(hash);
+  for (auto it = begin; it != end; ++it) {
+    if (SameKey(it->second.key, t, transition)) return &it->second;
+  }
+  return nullptr;
+}
+
 }  // namespace
 
 std::string_view RewardKindName(RewardKind kind) {
@@ -37,15 +57,6 @@ std::string_view RewardKindName(RewardKind kind) {
   return "none";
 }
 
-uint64_t TransitionHash(const TransitionKey& t, bool transition) {
-  uint64_t h = Mix(t.state);
-  if (transition) {
-    h = Mix(h ^ (t.has_previous ? Mix(t.previous + 0x9E37) : 0x51ED));
-    h = Mix(h ^ static_cast<uint64_t>(t.action + 1));
-  }
-  return h;
-}
-
 uint64_t RewardModel::FinalHash(const TransitionKey& t) const {
   return TransitionHash(t, options_.final_key == FinalKey::kTransition);
 }
@@ -60,12 +71,7 @@ TransitionKey RewardModel::RcKey(const TransitionKey& t) const {
 }
 
 const RewardModel::RcCounts* RewardModel::FindRc(const TransitionKey& t) const {
-  const bool transition = options_.rc_key == FinalKey::kTransition;
-  auto [begin, end] = rc_.equal_range(RcHash(t));
-  for (auto it = begin; it != end; ++it) {
-    if (SameKey(it->second.key, t, transition)) return &it->second;
-  }
-  return nullptr;
+  return FindKeyed(rc_, RcHash(t), t, options_.rc_key == FinalKey::kTransition);
 }
 
 RewardKind RewardModel::Verdict(const FinalCounts& c) const {
@@ -96,7 +102,8 @@ Reward RewardModel::Lookup(const TransitionKey& t) const {
 
 uint64_t RewardModel::RecordRemoteControl(const TransitionKey& t) {
   const TransitionKey key = RcKey(t);
-  RcCounts* c = const_cast<RcCounts*>(FindRc(key));
+  RcCounts* c =
+      FindKeyed(rc_, RcHash(key), key, options_.rc_key == FinalKey::kTransition);
   if (c == nullptr) c = &rc_.emplace(RcHash(key), RcCounts{next_id_++, key, 0})->second;
   ++c->count;
   return c->id;
