@@ -472,7 +472,9 @@ Status ParseThesis(Table& t, ThesisResults* r) {
   return Status::Ok();
 }
 
-// Sets root[dotted path] = value for one "path=value" override.
+// Sets root[dotted path] = value for one "path=value" override. A numeric
+// part after an array of tables picks its element, counting from 0
+// ("protocol.phase.2.rbf=false", "world.ball.0.distance_mm=[400, 1400]").
 Status ApplyOverride(toml::table* root, const std::string& spec) {
   const size_t eq = spec.find('=');
   if (eq == std::string::npos || eq == 0) {
@@ -503,6 +505,27 @@ Status ApplyOverride(toml::table* root, const std::string& spec) {
     if (next == nullptr) {
       at->insert(key, toml::table{});
       next = at->get(key);
+    }
+    if (toml::array* list = next->as_array()) {
+      // An array of tables: the next part is the element's index.
+      start = dot + 1;
+      const size_t end = path.find('.', start);
+      const std::string index =
+          path.substr(start, end == std::string::npos ? end : end - start);
+      size_t i = 0;
+      const bool numeric =
+          !index.empty() && index.find_first_not_of("0123456789") == std::string::npos;
+      if (numeric) i = std::stoul(index);
+      if (!numeric || end == std::string::npos || i >= list->size() ||
+          !list->get(i)->is_table()) {
+        return InvalidArgumentError("--set '" + spec + "': '" + key + "' has " +
+                                    std::to_string(list->size()) +
+                                    " tables; expected " + key + ".<0.." +
+                                    std::to_string(list->size()) + ">.<key>");
+      }
+      at = list->get(i)->as_table();
+      start = end + 1;
+      continue;
     }
     if (!next->is_table()) {
       return InvalidArgumentError("--set '" + spec + "': '" + key + "' is not a table");

@@ -172,6 +172,24 @@ TEST(ScenarioTest, OverridesApplyBeforeValidation) {
   EXPECT_FALSE(ParseScenario(kValid, "x.toml", {"no-equals-sign"}).ok());
 }
 
+TEST(ScenarioTest, OverridesReachIntoArraysOfTablesByIndex) {
+  auto s = ParseScenario(kValid, "x.toml",
+                         {"protocol.phase.1.episodes=4", "world.ball.0.name=\"empty\""});
+  ASSERT_TRUE(s.ok()) << s.status().ToString();
+  ASSERT_EQ(s->protocol.phases.size(), 2u);
+  EXPECT_EQ(s->protocol.phases[0].episodes, 2);
+  EXPECT_EQ(s->protocol.phases[1].episodes, 4);
+  ASSERT_EQ(s->world.balls.size(), 1u);
+  EXPECT_EQ(s->world.balls[0].name, "empty");
+  for (const char* bad : {"protocol.phase.2.episodes=4", "protocol.phase.x.episodes=4",
+                          "protocol.phase.1=4"}) {
+    auto r = ParseScenario(kValid, "x.toml", {bad});
+    ASSERT_FALSE(r.ok()) << bad;
+    EXPECT_NE(r.status().message().find("'phase' has 2 tables"), std::string::npos)
+        << r.status().message();
+  }
+}
+
 TEST(ScenarioTest, TheShippedExperimentsParse) {
   for (const char* name :
        {"learning_test", "behavior_sequence", "andys_test", "andys_test_improved"}) {
