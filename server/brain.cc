@@ -58,6 +58,7 @@ void FillEntry(const learning::RewardEntry& e, const learning::ActionSet& action
   out->set_remote_control(e.remote_control);
   out->set_positive(e.positive);
   out->set_negative(e.negative);
+  out->set_reward(e.reward);
 }
 
 // Raw values in sensor order from named proto values; INVALID_ARGUMENT names

@@ -171,6 +171,16 @@ Status ParseLearner(const toml::table& t, learning::LearnerConfig* c) {
   }
   c->reward.rc_key =
       rc_key == "state" ? learning::FinalKey::kState : learning::FinalKey::kTransition;
+  std::string final_value =
+      c->reward.final_value == learning::FinalValue::kMean ? "mean" : "verdict";
+  AIBO_RETURN_IF_ERROR(Get(t, "final_value", p, &final_value));
+  if (final_value != "verdict" && final_value != "mean") {
+    return InvalidArgumentError("learner.final_value: '" + final_value +
+                                "' (verdict or mean)");
+  }
+  c->reward.final_value = final_value == "mean" ? learning::FinalValue::kMean
+                                                : learning::FinalValue::kVerdict;
+  AIBO_RETURN_IF_ERROR(Get(t, "final_prior", p, &c->reward.final_prior));
   if (const toml::array* a = t.get_as<toml::array>("actions")) {
     std::vector<std::string> names;
     for (const auto& e : *a) {
@@ -394,7 +404,9 @@ std::string DaemonConfigToToml(const DaemonConfig& c) {
     << "\nskip_revisited_finals = " << (l.reward.skip_revisited_finals ? "true" : "false")
     << "\nrc_key = "
     << (l.reward.rc_key == learning::FinalKey::kState ? "\"state\"" : "\"transition\"")
-    << "\n"
+    << "\nfinal_value = "
+    << (l.reward.final_value == learning::FinalValue::kMean ? "\"mean\"" : "\"verdict\"")
+    << "\nfinal_prior = " << l.reward.final_prior << "\n"
     << "actions = [";
   for (int i = 0; i < l.actions.size(); ++i) {
     o << (i ? ", " : "") << Quote(std::string(learning::ActionName(l.actions.at(i))));

@@ -102,6 +102,10 @@ std::vector<std::pair<std::string, std::string>> Fields(const LearnerConfig& c) 
   if (c.reward.skip_revisited_finals) f.emplace_back("reward.skip_revisited_finals", "1");
   if (c.reward.rc_key == learning::FinalKey::kTransition)
     f.emplace_back("reward.rc_key", "transition");
+  if (c.reward.final_value == learning::FinalValue::kMean) {
+    f.emplace_back("reward.final_value", "mean");
+    f.emplace_back("reward.final_prior", D(c.reward.final_prior));
+  }
   f.emplace_back("preference.step", D(c.preference.step));
   return f;
 }
@@ -327,6 +331,11 @@ StatusOr<LearnerConfig> ParseConfig(std::string_view text) {
   if (auto it = kv.find("reward.rc_key"); it != kv.end()) {
     if (it->second != "transition") return Bad("reward.rc_key", it->second);
     c.reward.rc_key = learning::FinalKey::kTransition;
+  }
+  if (auto it = kv.find("reward.final_value"); it != kv.end()) {
+    if (it->second != "mean") return Bad("reward.final_value", it->second);
+    c.reward.final_value = learning::FinalValue::kMean;
+    AIBO_RETURN_IF_ERROR(get_double("reward.final_prior", &c.reward.final_prior));
   }
   AIBO_RETURN_IF_ERROR(get_double("preference.step", &c.preference.step));
   return c;

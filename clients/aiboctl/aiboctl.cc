@@ -283,7 +283,8 @@ json EntryJson(const v1::RewardEntry& e) {
             {"counts",
              {{"remote_control", e.remote_control()},
               {"positive", e.positive()},
-              {"negative", e.negative()}}}};
+              {"negative", e.negative()}}},
+            {"reward", e.reward()}};
   if (e.keyed_on_transition()) {
     j["previous_state"] = Key(e.previous_state());
     j["action_id"] = e.action_id();
@@ -297,8 +298,8 @@ void PrintEntryText(std::ostream& o, const v1::RewardEntry& e) {
   if (e.keyed_on_transition()) {
     o << " after state " << e.previous_state() << " action " << e.action_id();
   }
-  o << "  (rc " << e.remote_control() << ", +" << e.positive() << ", -" << e.negative()
-    << ")\n";
+  o << "  worth " << e.reward() << " (rc " << e.remote_control() << ", +" << e.positive()
+    << ", -" << e.negative() << ")\n";
 }
 
 json EpisodeJson(const v1::EpisodeSummary& e) {

@@ -186,6 +186,8 @@ const char* const kLearnerKeys[] = {"kind",
                                     "resolve_by_evidence",
                                     "skip_revisited_finals",
                                     "rc_key",
+                                    "final_value",
+                                    "final_prior",
                                     "actions",
                                     "sensors"};
 const char* const kSensorKeys[] = {"name",          "kind",    "min",     "max",

@@ -91,6 +91,12 @@ Status ValidateConfig(const LearnerConfig& c) {
   AIBO_RETURN_IF_ERROR(
       Range("reward.negative_reward", c.reward.negative_reward, -1e3, 1e3, false));
   AIBO_RETURN_IF_ERROR(Range("preference.step", c.preference.step, 0, 1e3, true));
+  AIBO_RETURN_IF_ERROR(Range("reward.final_prior", c.reward.final_prior, 0, 1e3, false));
+  if (c.reward.final_value == FinalValue::kMean && !c.reward.resolve_by_evidence) {
+    return InvalidArgumentError(
+        "reward.final_value = mean values final entries by their evidence counts; it "
+        "needs reward.resolve_by_evidence = true");
+  }
   if (c.memory_length < 0 || c.memory_length > ShortTermMemory::kMaxLength) {
     return InvalidArgumentError("memory_length must be in 0..10, got " +
                                 std::to_string(c.memory_length));

@@ -75,7 +75,7 @@ const RewardModel::RcCounts* RewardModel::FindRc(const TransitionKey& t) const {
 }
 
 RewardKind RewardModel::Verdict(const FinalCounts& c) const {
-  if (options_.resolve_by_evidence) {
+  if (options_.resolve_by_evidence || options_.final_value == FinalValue::kMean) {
     if (c.positive > c.negative) return RewardKind::kPositiveFinal;
     if (c.negative > 0) return RewardKind::kNegativeFinal;
     return RewardKind::kNone;
@@ -86,14 +86,28 @@ RewardKind RewardModel::Verdict(const FinalCounts& c) const {
   return RewardKind::kNone;
 }
 
+double RewardModel::Value(const FinalCounts& c, RewardKind verdict) const {
+  if (options_.final_value == FinalValue::kMean) {
+    return (c.positive * options_.positive_reward + c.negative * options_.negative_reward) /
+           (c.positive + c.negative + options_.final_prior);
+  }
+  return verdict == RewardKind::kPositiveFinal ? options_.positive_reward
+                                               : options_.negative_reward;
+}
+
+Reward RewardModel::SingleJudgement(bool positive) const {
+  FinalCounts c{0, {}, positive ? 1u : 0u, positive ? 0u : 1u};
+  const RewardKind kind = positive ? RewardKind::kPositiveFinal : RewardKind::kNegativeFinal;
+  return {Value(c, kind), kind};
+}
+
 Reward RewardModel::Lookup(const TransitionKey& t) const {
   const bool transition = options_.final_key == FinalKey::kTransition;
   auto [begin, end] = finals_.equal_range(FinalHash(t));
   for (auto it = begin; it != end; ++it) {
     if (!SameKey(it->second.key, t, transition)) continue;
     const RewardKind verdict = Verdict(it->second);
-    if (verdict == RewardKind::kNegativeFinal) return {options_.negative_reward, verdict};
-    if (verdict == RewardKind::kPositiveFinal) return {options_.positive_reward, verdict};
+    if (verdict != RewardKind::kNone) return {Value(it->second, verdict), verdict};
   }
   if (FindRc(t) != nullptr)
     return {options_.remote_control_reward, RewardKind::kRemoteControl};
@@ -178,6 +192,7 @@ RewardEntry RewardModel::ToEntry(const RcCounts& c) const {
   e.keyed_on_transition = options_.rc_key == FinalKey::kTransition;
   e.key = c.key;
   e.remote_control = c.count;
+  e.reward = options_.remote_control_reward;
   return e;
 }
 
@@ -189,6 +204,7 @@ RewardEntry RewardModel::ToEntry(const FinalCounts& c) const {
   e.key = c.key;
   e.positive = c.positive;
   e.negative = c.negative;
+  if (e.kind != RewardKind::kNone) e.reward = Value(c, e.kind);
   return e;
 }
 

@@ -18,7 +18,14 @@
 //    final state: the episode itself shows that reaching it does not end the
 //    behaviour (a scolding for taking too long, given wherever the robot happens
 //    to be). The learner still learns the feedback as the last step's reward.
-//    The learner keeps the episode's path; see TdLearner.
+//    The learner keeps the episode's path; see TdLearner;
+//  - with `final_value = kMean` a final entry is worth the mean of the feedback
+//    given at it, shrunk towards 0 by `final_prior` imagined neutral
+//    judgements, instead of the full reward of its verdict: feedback heard once
+//    weighs less than feedback confirmed, so one mistaken praise of a wrong
+//    action does not outweigh a behaviour praised many times. The verdict
+//    (the entry's kind) is then decided by the counts, as with
+//    `resolve_by_evidence`, which the configuration must also turn on.
 // Ids are assigned in recording order, so replaying the same events rebuilds the
 // same model. Not thread-safe: owned by one learner.
 #ifndef AIBO_SERVER_LEARNING_REWARD_MODEL_H_
@@ -46,6 +53,10 @@ std::string_view RewardKindName(RewardKind kind);
 
 enum class FinalKey : uint8_t { kState = 0, kTransition = 1 };
 
+// What a final entry is worth: its verdict's reward (the thesis: +1 or -1), or
+// (positive * r+ + negative * r-) / (positive + negative + final_prior).
+enum class FinalValue : uint8_t { kVerdict = 0, kMean = 1 };
+
 struct RewardOptions {
   double remote_control_reward = 0.2;  // r_rc; the thesis used 0.1, then 0.2
   double positive_reward = 1.0;
@@ -57,6 +68,8 @@ struct RewardOptions {
   // transition (previous state, action, state), so an action the person did
   // not choose earns nothing by landing where a command once led.
   FinalKey rc_key = FinalKey::kState;
+  FinalValue final_value = FinalValue::kVerdict;
+  double final_prior = 1.0;  // neutral pseudo-judgements; only with kMean
 };
 
 struct Reward {
@@ -85,6 +98,7 @@ struct RewardEntry {
   uint32_t remote_control = 0;  // times reached by a person's command
   uint32_t positive = 0;        // praise evidence
   uint32_t negative = 0;        // scolding evidence
+  double reward = 0.0;          // what reaching it is worth now (Lookup's value)
 };
 
 class RewardModel {
@@ -108,6 +122,9 @@ class RewardModel {
   }
   // Records praise (positive) or scolding (negative) of t. Returns the entry id.
   uint64_t RecordFinal(const TransitionKey& t, bool positive);
+  // The reward of one praise or scolding heard once (what a new final entry is
+  // worth): +-1 with verdict values, +-1 / (1 + final_prior) with mean values.
+  Reward SingleJudgement(bool positive) const;
   // The hash a final entry for t would be filed under (by state alone unless
   // final feedback is keyed on the transition): equal for keys RecordFinal
   // treats as one entry.
@@ -150,6 +167,7 @@ class RewardModel {
     uint32_t count = 0;
   };
   RewardKind Verdict(const FinalCounts& c) const;
+  double Value(const FinalCounts& c, RewardKind verdict) const;
   uint64_t FinalHash(const TransitionKey& t) const;
   uint64_t RcHash(const TransitionKey& t) const;
   TransitionKey RcKey(const TransitionKey& t) const;

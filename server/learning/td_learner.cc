@@ -345,9 +345,7 @@ StatusOr<FeedbackResult> TdLearner::Feedback(bool positive) {
   result.state = current_;
   result.revisited = Revisited(key);
   if (result.revisited) {
-    const RewardOptions& o = reward_.options();
-    result.reward = positive ? Reward{o.positive_reward, RewardKind::kPositiveFinal}
-                             : Reward{o.negative_reward, RewardKind::kNegativeFinal};
+    result.reward = reward_.SingleJudgement(positive);
   } else {
     result.reward_entry = reward_.RecordFinal(key, positive);
     MarkRewardState(current_);
@@ -481,7 +479,8 @@ Explanation TdLearner::MakeExplanation(StateKey key, std::span<const int> bins,
   }
   if (e.rewards.empty()) t << "\n  no reward entries involve this state";
   for (const RewardEntry& r : e.rewards) {
-    t << "\n  reward entry #" << r.id << " " << RewardKindName(r.kind);
+    t << "\n  reward entry #" << r.id << " " << RewardKindName(r.kind) << " worth "
+      << r.reward;
     if (r.kind == RewardKind::kRemoteControl) {
       t << " (reached by " << r.remote_control << " command(s))";
     } else {

@@ -798,6 +798,22 @@ TEST(DaemonIntegrationTest, AcknowledgedEventsSurviveKillNine) {
     EXPECT_EQ(acknowledged.store_health(), "ok");
     EXPECT_GE(acknowledged.remote_control_entries(), 1u);
     entries = RewardEntries(client);
+    // Each entry says what reaching it is worth: r_rc, or its verdict's +-1.
+    v1::ListRewardEntriesReply listed;
+    ASSERT_TRUE(listed.ParseFromString(entries));
+    int finals = 0;
+    for (const v1::RewardEntry& e : listed.entries()) {
+      SCOPED_TRACE(e.DebugString());
+      if (e.kind() == v1::REWARD_KIND_REMOTE_CONTROL) {
+        EXPECT_DOUBLE_EQ(e.reward(), 0.2);
+      } else {
+        ++finals;
+        EXPECT_DOUBLE_EQ(e.reward(), e.kind() == v1::REWARD_KIND_POSITIVE_FINAL ? 1.0 : -1.0);
+      }
+    }
+    EXPECT_GE(finals, 1);
+    EXPECT_EQ(finals, acknowledged.positive_final_entries() +
+                          acknowledged.negative_final_entries());
     answers = Answers(client);
     daemon.Kill();
   }

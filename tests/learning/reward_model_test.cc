@@ -48,6 +48,63 @@ TEST(RewardModelTest, EvidenceCountsDecideConflicts) {
   EXPECT_EQ(entries[0].negative, 1u);
 }
 
+TEST(RewardModelTest, MeanValuesWeighFeedbackHeardOnceLessThanFeedbackConfirmed) {
+  RewardModel m({.resolve_by_evidence = true,
+                 .final_value = FinalValue::kMean,
+                 .final_prior = 1.0});
+  // One (perhaps mistaken) praise: half a reward, not a whole one.
+  m.RecordFinal(T(1, 0, 5), true);
+  EXPECT_DOUBLE_EQ(m.Lookup(T(1, 0, 5)).value, 0.5);
+  EXPECT_EQ(m.Lookup(T(1, 0, 5)).kind, RewardKind::kPositiveFinal);
+  // Nine praises and one scolding: (9 - 1) / (10 + 1).
+  for (int i = 0; i < 8; ++i) m.RecordFinal(T(2, 0, 6), true);
+  m.RecordFinal(T(2, 0, 6), false);
+  m.RecordFinal(T(2, 0, 6), true);
+  EXPECT_NEAR(m.Lookup(T(2, 0, 6)).value, 8.0 / 11.0, 1e-12);
+  EXPECT_GT(m.Lookup(T(2, 0, 6)).value, m.Lookup(T(1, 0, 5)).value);
+  // A tie is worth nothing and, as with evidence counts, is negative: it still
+  // ends the episode.
+  m.RecordFinal(T(1, 0, 5), false);
+  EXPECT_DOUBLE_EQ(m.Lookup(T(1, 0, 5)).value, 0.0);
+  EXPECT_EQ(m.Lookup(T(1, 0, 5)).kind, RewardKind::kNegativeFinal);
+  m.RecordFinal(T(1, 0, 5), false);
+  EXPECT_NEAR(m.Lookup(T(1, 0, 5)).value, -1.0 / 4.0, 1e-12);
+  // The listing says what each entry is worth now.
+  m.RecordRemoteControl(T(0, 0, 7));
+  const auto entries = m.List();
+  ASSERT_EQ(entries.size(), 3u);
+  EXPECT_NEAR(entries[0].reward, -1.0 / 4.0, 1e-12);
+  EXPECT_NEAR(entries[1].reward, 8.0 / 11.0, 1e-12);
+  EXPECT_EQ(entries[2].kind, RewardKind::kRemoteControl);
+  EXPECT_DOUBLE_EQ(entries[2].reward, 0.2);
+  // The rewards scale with r+ and r-.
+  RewardModel scaled({.positive_reward = 2.0,
+                      .negative_reward = -4.0,
+                      .resolve_by_evidence = true,
+                      .final_value = FinalValue::kMean,
+                      .final_prior = 0.0});
+  scaled.RecordFinal(T(1, 0, 5), true);
+  EXPECT_DOUBLE_EQ(scaled.Lookup(T(1, 0, 5)).value, 2.0);
+  scaled.RecordFinal(T(1, 0, 5), true);
+  scaled.RecordFinal(T(1, 0, 5), false);
+  EXPECT_DOUBLE_EQ(scaled.Lookup(T(1, 0, 5)).value, 0.0);
+  EXPECT_EQ(scaled.Lookup(T(1, 0, 5)).kind, RewardKind::kPositiveFinal);
+}
+
+TEST(RewardModelTest, ASingleJudgementIsWorthWhatANewEntryIsWorth) {
+  RewardModel verdict;
+  EXPECT_DOUBLE_EQ(verdict.SingleJudgement(true).value, 1.0);
+  EXPECT_DOUBLE_EQ(verdict.SingleJudgement(false).value, -1.0);
+  EXPECT_EQ(verdict.SingleJudgement(false).kind, RewardKind::kNegativeFinal);
+  RewardModel mean({.resolve_by_evidence = true,
+                    .final_value = FinalValue::kMean,
+                    .final_prior = 3.0});
+  EXPECT_DOUBLE_EQ(mean.SingleJudgement(true).value, 0.25);
+  EXPECT_EQ(mean.SingleJudgement(true).kind, RewardKind::kPositiveFinal);
+  mean.RecordFinal(T(1, 0, 5), false);
+  EXPECT_DOUBLE_EQ(mean.Lookup(T(1, 0, 5)).value, mean.SingleJudgement(false).value);
+}
+
 TEST(RewardModelTest, TransitionKeyedFinalsSeparateHowAStateWasReached) {
   // Andy sat down (state 9) without the ball (from 3) and with it (from 4).
   RewardModel state_keyed;

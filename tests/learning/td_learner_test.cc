@@ -231,6 +231,8 @@ TEST(TdLearnerTest, ExplainNamesActionsMemoryAndRewards) {
   EXPECT_EQ(e->rewards[0].kind, RewardKind::kRemoteControl);
   EXPECT_NE(e->text.find("walk_backward"), std::string::npos);
   EXPECT_NE(e->text.find("remote_control"), std::string::npos);
+  EXPECT_DOUBLE_EQ(e->rewards[0].reward, c.reward.remote_control_reward);
+  EXPECT_NE(e->text.find("remote_control worth 0.1"), std::string::npos) << e->text;
   auto before = l->Explain(kBall, {});
   ASSERT_TRUE(before.ok());
   EXPECT_EQ(before->greedy, ActionId::kWalkBackward);
@@ -405,6 +407,40 @@ TEST(TdLearnerTest, TransitionKeyedCommandsRewardOnlyTheCommandedAction) {
             StatusCode::kFailedPrecondition);
 }
 
+TEST(TdLearnerTest, MeanFinalValuesLearnOnePraiseAsHalfAReward) {
+  LearnerConfig c = TinyConfig(Algorithm::kWatkinsQ);
+  c.reward.resolve_by_evidence = true;
+  c.reward.final_value = FinalValue::kMean;
+  c.reward.final_prior = 1.0;
+  auto l = Make(c);
+  // s1 --sit--> s0, praised once: the final entry is worth 1 / (1 + 1).
+  ASSERT_TRUE(l->Observe(kBall).ok());
+  ASSERT_TRUE(l->Act(kSit, ActionSource::kPolicy).ok());
+  ASSERT_TRUE(l->Observe(kNoBall).ok());
+  auto fb = l->Praise();
+  ASSERT_TRUE(fb.ok());
+  EXPECT_EQ(fb->reward.kind, RewardKind::kPositiveFinal);
+  EXPECT_DOUBLE_EQ(fb->reward.value, 0.5);
+  EXPECT_NEAR(Q(*l, kBall, kSit), 0.3 * 0.5, 1e-7);
+  // Reaching it again ends the episode with the same half reward.
+  ASSERT_TRUE(l->Observe(kBall).ok());
+  ASSERT_TRUE(l->Act(kSit, ActionSource::kPolicy).ok());
+  auto reached = l->Observe(kNoBall);
+  ASSERT_TRUE(reached.ok());
+  EXPECT_TRUE(reached->episode_ended);
+  EXPECT_EQ(reached->reward.kind, RewardKind::kPositiveFinal);
+  EXPECT_DOUBLE_EQ(reached->reward.value, 0.5);
+
+  // Feedback at a revisited state is one judgement heard once, too.
+  c.reward.skip_revisited_finals = true;
+  auto r = Make(c);
+  WalkBackToAKnownState(*r);
+  auto revisited = r->Scold();
+  ASSERT_TRUE(revisited.ok());
+  EXPECT_TRUE(revisited->revisited);
+  EXPECT_DOUBLE_EQ(revisited->reward.value, -0.5);
+}
+
 TEST(TdLearnerTest, ParametersAreValidatedNamingTheField) {
   LearnerConfig c = TinyConfig(Algorithm::kWatkinsQ);
   c.td.alpha = 1.5;
@@ -417,6 +453,18 @@ TEST(TdLearnerTest, ParametersAreValidatedNamingTheField) {
   c = TinyConfig(Algorithm::kWatkinsQ);
   c.memory_length = 11;
   EXPECT_NE(MakeLearner(c, {}).status().message().find("memory_length"),
+            std::string::npos);
+  // Mean final values weigh the evidence counts, so they need them.
+  c = TinyConfig(Algorithm::kWatkinsQ);
+  c.reward.final_value = FinalValue::kMean;
+  Status mean = MakeLearner(c, {}).status();
+  EXPECT_EQ(mean.code(), StatusCode::kInvalidArgument);
+  EXPECT_NE(mean.message().find("reward.resolve_by_evidence"), std::string::npos)
+      << mean.message();
+  c.reward.resolve_by_evidence = true;
+  EXPECT_TRUE(MakeLearner(c, {}).ok());
+  c.reward.final_prior = -1;
+  EXPECT_NE(MakeLearner(c, {}).status().message().find("reward.final_prior"),
             std::string::npos);
 }
 

@@ -47,6 +47,8 @@ TEST(ServerDaemonConfigTest, BadFieldsAreNamed) {
       {"[learner]\nbeta = -1.0\n", "beta"},
       {"[learner]\nmemory_length = 11\n", "memory_length"},
       {"[learner]\nfinal_key = \"maybe\"\n", "final_key"},
+      {"[learner]\nfinal_value = \"median\"\n", "final_value"},
+      {"[learner]\nfinal_prior = \"one\"\n", "final_prior"},
       {"[learner]\nactions = [\"fly\"]\n", "learner.actions"},
       {"[[learner.sensors]]\nname = \"D\"\nkind = \"edges\"\nmin = 0\nmax = 10\nedges = "
        "[5, 3]\n",

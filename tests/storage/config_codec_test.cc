@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include <tuple>
+
 #include "tests/storage/world.h"
 
 namespace aibo::storage {
@@ -22,6 +24,8 @@ TEST(storage_ConfigCodecTest, RoundTripsExactly) {
   c.reward.resolve_by_evidence = true;
   c.reward.skip_revisited_finals = true;
   c.reward.rc_key = learning::FinalKey::kTransition;
+  c.reward.final_value = learning::FinalValue::kMean;
+  c.reward.final_prior = 0.1 + 0.2;
   const std::string text = EncodeConfig(c);
   auto parsed = ParseConfig(text);
   ASSERT_TRUE(parsed.ok()) << parsed.status().ToString();
@@ -31,6 +35,8 @@ TEST(storage_ConfigCodecTest, RoundTripsExactly) {
   EXPECT_EQ(ConfigHash(*parsed), ConfigHash(c));
   EXPECT_TRUE(parsed->reward.skip_revisited_finals);
   EXPECT_EQ(parsed->reward.rc_key, learning::FinalKey::kTransition);
+  EXPECT_EQ(parsed->reward.final_value, learning::FinalValue::kMean);
+  EXPECT_EQ(parsed->reward.final_prior, c.reward.final_prior);
 }
 
 TEST(storage_ConfigCodecTest, ConfigsStoredBeforeSkipRevisitedFinalsReadTheSame) {
@@ -54,6 +60,41 @@ TEST(storage_ConfigCodecTest, ConfigsStoredBeforeSkipRevisitedFinalsReadTheSame)
   ASSERT_FALSE(refused.ok());
   EXPECT_NE(refused.status().message().find("reward.skip_revisited_finals"),
             std::string::npos);
+}
+
+TEST(storage_ConfigCodecTest, VerdictFinalValuesWriteNoLineAndMeanOnesAreChecked) {
+  LearnerConfig c = testing::TestConfig();
+  const std::string text = EncodeConfig(c);
+  EXPECT_EQ(text.find("final_value"), std::string::npos);
+  EXPECT_EQ(text.find("final_prior"), std::string::npos);
+  auto parsed = ParseConfig(text);
+  ASSERT_TRUE(parsed.ok());
+  EXPECT_EQ(parsed->reward.final_value, learning::FinalValue::kVerdict);
+  c.reward.resolve_by_evidence = true;
+  c.reward.final_value = learning::FinalValue::kMean;
+  c.reward.final_prior = 2;
+  const std::string mean = EncodeConfig(c);
+  ConfigDiff d = DiffConfigs(EncodeConfig(testing::TestConfig()), mean);
+  EXPECT_FALSE(d.equal);
+  EXPECT_TRUE(d.rederivable);
+  for (auto [from, to, field] :
+       {std::tuple{"reward.final_value=mean", "reward.final_value=median",
+                   "reward.final_value"},
+        std::tuple{"reward.final_prior=2", "reward.final_prior=lots",
+                   "reward.final_prior"}}) {
+    std::string bad = mean;
+    const size_t at = bad.find(from);
+    ASSERT_NE(at, std::string::npos) << from << " in\n" << mean;
+    bad.replace(at, std::string(from).size(), to);
+    auto refused = ParseConfig(bad);
+    ASSERT_FALSE(refused.ok()) << to;
+    EXPECT_NE(refused.status().message().find(field), std::string::npos)
+        << refused.status().message();
+  }
+  // Mean values without their prior line are refused too, not read as a default.
+  std::string no_prior = mean;
+  no_prior.erase(no_prior.find("reward.final_prior=2"), 21);
+  EXPECT_FALSE(ParseConfig(no_prior).ok());
 }
 
 TEST(storage_ConfigCodecTest, HashChangesWithAnyField) {
