@@ -1,5 +1,7 @@
 #include "clients/teacher/actions.h"
 
+#include <algorithm>
+
 namespace aibo::teacher {
 namespace {
 
@@ -31,6 +33,12 @@ StatusOr<int> ActionByName(std::string_view name) {
   }
   return InvalidArgumentError("unknown action '" + std::string(name) +
                               "' (Table 3 names, e.g. sit_down, turn_left)");
+}
+
+bool NoPreference(std::span<const float> probabilities) {
+  if (probabilities.empty()) return false;
+  const auto [lo, hi] = std::minmax_element(probabilities.begin(), probabilities.end());
+  return *hi - *lo < 1e-6f;
 }
 
 }  // namespace aibo::teacher

@@ -4,6 +4,7 @@
 #ifndef AIBO_CLIENTS_TEACHER_ACTIONS_H_
 #define AIBO_CLIENTS_TEACHER_ACTIONS_H_
 
+#include <span>
 #include <string>
 #include <string_view>
 
@@ -17,6 +18,9 @@ inline constexpr int kNumActions = 24;
 std::string ActionName(int id);
 // The id of a snake_case name; INVALID_ARGUMENT naming it when unknown.
 StatusOr<int> ActionByName(std::string_view name);
+// True when a policy chose with every action equally likely (its values were
+// all equal, typically in a state never visited); false for no probabilities.
+bool NoPreference(std::span<const float> probabilities);
 
 }  // namespace aibo::teacher
 

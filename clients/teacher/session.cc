@@ -3,6 +3,7 @@
 #include <grpcpp/grpcpp.h>
 #include <sys/stat.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <condition_variable>
@@ -572,6 +573,7 @@ StatusOr<EpisodeOutcome> SeedRun::RunEpisode(PhaseKind kind, const BallPlacement
     const Senses before = SensesAt(episode, k).value_or(latest_frame_);
     int action = -1;
     bool by_person = teach;
+    bool undecided = false;  // the policy had no preference among the actions
     bool learner_ended = false;
     if (teach) {
       const int want = judge_.Wanted(before);
@@ -623,6 +625,10 @@ StatusOr<EpisodeOutcome> SeedRun::RunEpisode(PhaseKind kind, const BallPlacement
       action = chosen_.empty() ? -1 : chosen_.front().action().id();
       by_person =
           !chosen_.empty() && chosen_.front().source() == v1::ACTION_SOURCE_PERSON;
+      undecided =
+          !by_person && !chosen_.empty() &&
+          NoPreference(std::span<const float>(chosen_.front().probabilities().data(),
+                                              chosen_.front().probabilities().size()));
       chosen_.clear();
       // Right behind the state: the episode's end, or the next action.
       Pump([&] { return ended_.count(episode) > 0 || !chosen_.empty(); },
@@ -636,6 +642,7 @@ StatusOr<EpisodeOutcome> SeedRun::RunEpisode(PhaseKind kind, const BallPlacement
         judge_.Step(before, action, after, FactsOf(truth), correcting && !by_person);
     if (by_person) correcting = false;
     performed += (performed.empty() ? "" : " ") + ActionName(action) +
+                 (undecided ? "?" : "") +
                  (after.count("Pink_Ball") && after.at("Pink_Ball") > 0 ? "*" : "");
     ++k;
     if (learner_ended && !v.done()) {

@@ -2,12 +2,24 @@
 
 #include <gtest/gtest.h>
 
+#include <vector>
+
 #include "clients/teacher/actions.h"
 
 namespace aibo::teacher {
 namespace {
 
 int A(const char* name) { return *ActionByName(name); }
+
+TEST(TeacherActionsTest, NoPreferenceMeansEveryActionEquallyLikely) {
+  const std::vector<float> flat(24, 1.0f / 24);
+  EXPECT_TRUE(NoPreference(flat));
+  std::vector<float> leaning = flat;
+  leaning[3] += 0.01f;
+  leaning[4] -= 0.01f;
+  EXPECT_FALSE(NoPreference(leaning));
+  EXPECT_FALSE(NoPreference({}));  // a person's command carries none
+}
 
 Condition C(const char* text) { return *Condition::Parse(text); }
 
