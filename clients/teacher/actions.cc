@@ -35,10 +35,13 @@ StatusOr<int> ActionByName(std::string_view name) {
                               "' (Table 3 names, e.g. sit_down, turn_left)");
 }
 
-bool NoPreference(std::span<const float> probabilities) {
-  if (probabilities.empty()) return false;
+PolicyChoice ClassifyChoice(std::span<const float> probabilities, int chosen) {
+  if (chosen < 0 || chosen >= static_cast<int>(probabilities.size()))
+    return PolicyChoice::kUnknown;
   const auto [lo, hi] = std::minmax_element(probabilities.begin(), probabilities.end());
-  return *hi - *lo < 1e-6f;
+  if (*hi - *lo < 1e-6f) return PolicyChoice::kNoPreference;
+  return probabilities[chosen] < *hi - 1e-6f ? PolicyChoice::kExploring
+                                             : PolicyChoice::kBest;
 }
 
 }  // namespace aibo::teacher

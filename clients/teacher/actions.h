@@ -18,9 +18,14 @@ inline constexpr int kNumActions = 24;
 std::string ActionName(int id);
 // The id of a snake_case name; INVALID_ARGUMENT naming it when unknown.
 StatusOr<int> ActionByName(std::string_view name);
-// True when a policy chose with every action equally likely (its values were
-// all equal, typically in a state never visited); false for no probabilities.
-bool NoPreference(std::span<const float> probabilities);
+// How a policy's choice of the action at `chosen` (an index into
+// `probabilities`, one per enabled action) relates to what it preferred:
+// kNoPreference when every action was equally likely (its values were all
+// equal, typically in a state never visited), kExploring when another action
+// was more likely, kBest when none was; kUnknown without probabilities (a
+// person's command) or with an index out of range.
+enum class PolicyChoice { kUnknown, kNoPreference, kExploring, kBest };
+PolicyChoice ClassifyChoice(std::span<const float> probabilities, int chosen);
 
 }  // namespace aibo::teacher
 

@@ -573,7 +573,7 @@ StatusOr<EpisodeOutcome> SeedRun::RunEpisode(PhaseKind kind, const BallPlacement
     const Senses before = SensesAt(episode, k).value_or(latest_frame_);
     int action = -1;
     bool by_person = teach;
-    bool undecided = false;  // the policy had no preference among the actions
+    PolicyChoice choice = PolicyChoice::kUnknown;  // how the policy chose
     bool learner_ended = false;
     if (teach) {
       const int want = judge_.Wanted(before);
@@ -625,10 +625,12 @@ StatusOr<EpisodeOutcome> SeedRun::RunEpisode(PhaseKind kind, const BallPlacement
       action = chosen_.empty() ? -1 : chosen_.front().action().id();
       by_person =
           !chosen_.empty() && chosen_.front().source() == v1::ACTION_SOURCE_PERSON;
-      undecided =
-          !by_person && !chosen_.empty() &&
-          NoPreference(std::span<const float>(chosen_.front().probabilities().data(),
-                                              chosen_.front().probabilities().size()));
+      if (!by_person && !chosen_.empty()) {
+        const auto& p = chosen_.front().probabilities();
+        const auto at = std::find(s_.actions.begin(), s_.actions.end(), action);
+        choice = ClassifyChoice(std::span<const float>(p.data(), p.size()),
+                                static_cast<int>(at - s_.actions.begin()));
+      }
       chosen_.clear();
       // Right behind the state: the episode's end, or the next action.
       Pump([&] { return ended_.count(episode) > 0 || !chosen_.empty(); },
@@ -642,7 +644,9 @@ StatusOr<EpisodeOutcome> SeedRun::RunEpisode(PhaseKind kind, const BallPlacement
         judge_.Step(before, action, after, FactsOf(truth), correcting && !by_person);
     if (by_person) correcting = false;
     performed += (performed.empty() ? "" : " ") + ActionName(action) +
-                 (undecided ? "?" : "") +
+                 (choice == PolicyChoice::kNoPreference ? "?"
+                  : choice == PolicyChoice::kExploring  ? "~"
+                                                        : "") +
                  (after.count("Pink_Ball") && after.at("Pink_Ball") > 0 ? "*" : "");
     ++k;
     if (learner_ended && !v.done()) {

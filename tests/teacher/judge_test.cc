@@ -11,14 +11,21 @@ namespace {
 
 int A(const char* name) { return *ActionByName(name); }
 
-TEST(TeacherActionsTest, NoPreferenceMeansEveryActionEquallyLikely) {
+TEST(TeacherActionsTest, ChoicesAreClassifiedByTheProbabilities) {
   const std::vector<float> flat(24, 1.0f / 24);
-  EXPECT_TRUE(NoPreference(flat));
+  EXPECT_EQ(ClassifyChoice(flat, 5), PolicyChoice::kNoPreference);
   std::vector<float> leaning = flat;
   leaning[3] += 0.01f;
   leaning[4] -= 0.01f;
-  EXPECT_FALSE(NoPreference(leaning));
-  EXPECT_FALSE(NoPreference({}));  // a person's command carries none
+  EXPECT_EQ(ClassifyChoice(leaning, 3), PolicyChoice::kBest);
+  EXPECT_EQ(ClassifyChoice(leaning, 4), PolicyChoice::kExploring);
+  EXPECT_EQ(ClassifyChoice(leaning, 0), PolicyChoice::kExploring);
+  // Two best actions: either is a best choice.
+  const std::vector<float> tie = {0.45f, 0.45f, 0.1f};
+  EXPECT_EQ(ClassifyChoice(tie, 1), PolicyChoice::kBest);
+  EXPECT_EQ(ClassifyChoice({}, 0), PolicyChoice::kUnknown);  // a person's command
+  EXPECT_EQ(ClassifyChoice(tie, 3), PolicyChoice::kUnknown);
+  EXPECT_EQ(ClassifyChoice(tie, -1), PolicyChoice::kUnknown);
 }
 
 Condition C(const char* text) { return *Condition::Parse(text); }
