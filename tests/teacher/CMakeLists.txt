@@ -8,3 +8,7 @@ target_compile_definitions(teacher_test PRIVATE
   AIBO_TEACHER_BIN="$<TARGET_FILE:aibo-teacher>"
   AIBO_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 add_dependencies(teacher_test aibo-teacher aibod aibo-sim rcode-bridge)
+# experiments/failures, the tally of a kept run's failed evaluations.
+add_test(NAME teacher_FailuresTalliesAKeptRun
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/failures_test.sh
+          ${PROJECT_SOURCE_DIR}/experiments/failures)
