@@ -665,6 +665,10 @@ StatusOr<DreamResult> Dream(const StateSpace& space, const RewardModel& reward,
   auto visits = [&](size_t entry) {
     return static_cast<double>(w.entry_begin[entry + 1] - w.entry_begin[entry]);
   };
+  // Pairs of states past the visited ones have no entries at all.
+  auto visited_pair = [&](size_t entry) {
+    return entry < w.visited * n && w.entry_begin[entry + 1] > w.entry_begin[entry];
+  };
   // Which pairs an episode updates is fixed, so the generalization's weighted
   // visit counts (the denominators of its averages) are too.
   std::vector<double> den(generalize ? states * n : 0);
@@ -730,9 +734,40 @@ StatusOr<DreamResult> Dream(const StateSpace& space, const RewardModel& reward,
             for (int a = 0; a < n; ++a) num[a] += weight * source[a];
           }
           for (int a = 0; a < n; ++a) {
-            if (den[t * n + a] <= 0) continue;
+            // Pairs the episodes never visit take their sources' values below.
+            if (den[t * n + a] <= 0 || !visited_pair(t * n + a)) continue;
             const float before = v[t * n + a];
             v[t * n + a] = static_cast<float>(before + num[a] / den[t * n + a]);
+            largest =
+                std::max(largest, std::abs(static_cast<double>(v[t * n + a]) - before));
+          }
+        }
+        chunk_max[c] = largest;
+      });
+      // A pair no episode visits has no value of its own to correct: it takes
+      // the weighted average of its sources' values. (Blending their changes
+      // instead would move it by however far the sources moved from their own
+      // start, e.g. below zero when an over-estimated source comes down.)
+      // Sources are visited pairs, all updated above, so this reads settled
+      // values and the result does not depend on the thread count.
+      ParallelFor(threads, state_chunks, [&](int, size_t c) {
+        double largest = chunk_max[c];
+        const size_t end = std::min(states, (c + 1) * kStatesPerChunk);
+        for (size_t t = c * kStatesPerChunk; t < end; ++t) {
+          double num[64] = {};
+          bool any = false;
+          for (int a = 0; a < n; ++a) any |= den[t * n + a] > 0 && !visited_pair(t * n + a);
+          if (!any) continue;
+          for (uint32_t k = w.in_begin[t]; k < w.in_begin[t + 1]; ++k) {
+            const size_t source = static_cast<size_t>(w.in[k].state) * n;
+            for (int a = 0; a < n; ++a) {
+              num[a] += w.in[k].weight * visits(source + a) * v[source + a];
+            }
+          }
+          for (int a = 0; a < n; ++a) {
+            if (den[t * n + a] <= 0 || visited_pair(t * n + a)) continue;
+            const float before = v[t * n + a];
+            v[t * n + a] = static_cast<float>(num[a] / den[t * n + a]);
             largest =
                 std::max(largest, std::abs(static_cast<double>(v[t * n + a]) - before));
           }

@@ -24,6 +24,10 @@
 //    the oldest `fading_slots` slots (over the actions seen in the episodes, or
 //    empty), weighted by fading_decay^(M - slot) so that older differences count
 //    less.
+// A visited (state, action) pair moves by the weighted average of its own and
+// its neighbours' changes; a pair no episode visits takes the weighted average
+// of its visited neighbours' values (their visits times the kernel weight), so
+// it follows what they are worth rather than how far they moved.
 // After the passes, optional model-based replay: a count-based model of
 // (state, action) -> (next state, reward) built from the recorded transitions is
 // swept in order of the size of the change (prioritized sweeping), so a reward

@@ -92,6 +92,12 @@ class Recorder {
     return e->greedy;
   }
 
+  StateKey Key(const std::vector<double>& raw) const {
+    StateSpace space = td_->state_space();
+    auto key = space.Encode(raw, ShortTermMemory(space.memory_length()));
+    EXPECT_TRUE(key.ok());
+    return *key;
+  }
   TdLearner& learner() { return *td_; }
   std::vector<DreamEpisode>& episodes() { return episodes_; }
   const LearnerConfig& config() const { return config_; }
@@ -210,6 +216,31 @@ TEST(DreamerTest, RbfGeneralizesToNeighbouringBinsOfContinuousSensorsOnly) {
   auto narrow = r.Dream(o);
   ASSERT_TRUE(narrow.ok());
   EXPECT_NE(r.Greedy(narrow->table, near, {}), kA);
+}
+
+TEST(DreamerTest, AnUnvisitedNeighbourTakesItsSourcesValueNotTheirChange) {
+  Recorder r(LearningTestConfig());
+  r.Start(LearningFrame());
+  r.Step(kA, LearningFrame());
+  r.End(Outcome::kSuccess);
+  // Online learning had over-estimated the step (2 where the praise gives 1),
+  // and the neighbouring Distance bin had never been tried.
+  QTable start = *r.learner().q_table();
+  start.FindOrInsert(r.Key(LearningFrame()))[r.learner().actions().IndexOf(kA)] = 2.0f;
+  const std::vector<double> near = LearningFrame(500);
+  ASSERT_EQ(r.Q(start, near, {}, kA), 0.0f);
+  DreamOptions o;
+  o.rbf = true;
+  o.max_passes = 300;
+  o.tolerance = 1e-7;
+  auto d = r.Dream(o, nullptr, &start);
+  ASSERT_TRUE(d.ok()) << d.status().ToString();
+  const float source = r.Q(d->table, LearningFrame(), {}, kA);
+  EXPECT_NEAR(source, 1.0f, 1e-3);
+  // The neighbour is worth what its only source is worth; had it taken the
+  // source's change it would stand at 0 + (1 - 2) = -1.
+  EXPECT_NEAR(r.Q(d->table, near, {}, kA), source, 1e-5);
+  EXPECT_EQ(r.Greedy(d->table, near, {}), kA);
 }
 
 TEST(DreamerTest, FadingMemoryCarriesASequenceOverToAnOlderDifference) {
