@@ -98,7 +98,9 @@ struct RewardEntry {
   uint32_t remote_control = 0;  // times reached by a person's command
   uint32_t positive = 0;        // praise evidence
   uint32_t negative = 0;        // scolding evidence
-  double reward = 0.0;          // what reaching it is worth now (Lookup's value)
+  // What the entry gives now: r_rc, or the final entry's value. (Lookup checks
+  // finals first, so a final entry on the same key overrides an r_rc one.)
+  double reward = 0.0;
 };
 
 class RewardModel {
