@@ -32,6 +32,7 @@ using Clock = std::chrono::steady_clock;
 
 constexpr double kPi = 3.14159265358979323846;
 constexpr auto kStepTimeout = std::chrono::seconds(30);
+constexpr auto kStartTimeout = std::chrono::seconds(60);
 
 Status FromGrpc(const grpc::Status& s, const std::string& what) {
   if (s.ok()) return Status::Ok();
@@ -232,6 +233,27 @@ Status SeedRun::Connect() {
   events_stub_ = v1::Events::NewStub(channel);
   world_ = v1::SimWorld::NewStub(
       grpc::CreateChannel(control_addr_, grpc::InsecureChannelCredentials()));
+  // aibod writes its port before it has built the learner; until it serves,
+  // every call is UNAVAILABLE ("aibod is starting"), streams included. With
+  // many seeds starting at once on a loaded machine that takes a while.
+  const auto serving_deadline = Clock::now() + kStartTimeout;
+  for (;;) {
+    grpc::ClientContext ctx;
+    ctx.set_deadline(std::chrono::system_clock::now() + std::chrono::seconds(2));
+    v1::StatusReply st;
+    const grpc::Status s = control_->GetStatus(&ctx, {}, &st);
+    if (s.ok()) break;
+    if (s.error_code() != grpc::StatusCode::UNAVAILABLE &&
+        s.error_code() != grpc::StatusCode::DEADLINE_EXCEEDED) {
+      return FromGrpc(s, "GetStatus");
+    }
+    if (Clock::now() > serving_deadline) {
+      return UnavailableError("aibod did not start serving within " +
+                              std::to_string(kStartTimeout.count()) + " s (" +
+                              s.error_message() + "; logs in " + dir_ + ")");
+    }
+    std::this_thread::sleep_for(milliseconds(50));
+  }
   v1::SubscribeRequest sub;
   events_ = events_stub_->Subscribe(&events_ctx_, sub);
   events_reader_ = std::thread([this] {
