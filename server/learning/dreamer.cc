@@ -761,7 +761,9 @@ StatusOr<DreamResult> Dream(const StateSpace& space, const RewardModel& reward,
           for (uint32_t k = w.in_begin[t]; k < w.in_begin[t + 1]; ++k) {
             const size_t source = static_cast<size_t>(w.in[k].state) * n;
             for (int a = 0; a < n; ++a) {
-              num[a] += w.in[k].weight * visits(source + a) * v[source + a];
+              // Only visited pairs are read: unvisited ones are being written.
+              const double seen = visits(source + a);
+              if (seen > 0) num[a] += w.in[k].weight * seen * v[source + a];
             }
           }
           for (int a = 0; a < n; ++a) {
