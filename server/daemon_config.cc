@@ -475,6 +475,18 @@ std::vector<std::string> RestartChanges(const DaemonConfig& a, const DaemonConfi
   if (a.learner.reward.remote_control_reward != b.learner.reward.remote_control_reward) {
     out.push_back("learner.r_rc");
   }
+  const learning::RewardOptions& ra = a.learner.reward;
+  const learning::RewardOptions& rb = b.learner.reward;
+  if (ra.final_key != rb.final_key) out.push_back("learner.final_key");
+  if (ra.resolve_by_evidence != rb.resolve_by_evidence) {
+    out.push_back("learner.resolve_by_evidence");
+  }
+  if (ra.skip_revisited_finals != rb.skip_revisited_finals) {
+    out.push_back("learner.skip_revisited_finals");
+  }
+  if (ra.rc_key != rb.rc_key) out.push_back("learner.rc_key");
+  if (ra.final_value != rb.final_value) out.push_back("learner.final_value");
+  if (ra.final_prior != rb.final_prior) out.push_back("learner.final_prior");
   if (a.learner.memory_length != b.learner.memory_length) {
     out.push_back("learner.memory_length");
   }

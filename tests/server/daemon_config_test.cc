@@ -78,6 +78,16 @@ TEST(ServerDaemonConfigTest, LiveChangesAreListed) {
   b.listen = "127.0.0.1:1";
   EXPECT_EQ(LiveChanges(a, b), (std::vector<std::string>{"log_level", "learner.beta"}));
   EXPECT_EQ(RestartChanges(a, b), (std::vector<std::string>{"listen", "learner.alpha"}));
+  // The reward model's options are read when the learner is built: a reload
+  // says they need a restart rather than dropping them silently.
+  DaemonConfig c = a;
+  c.learner.reward.rc_key = learning::FinalKey::kTransition;
+  c.learner.reward.final_value = learning::FinalValue::kMean;
+  c.learner.reward.final_prior = 2;
+  EXPECT_EQ(RestartChanges(a, c),
+            (std::vector<std::string>{"learner.rc_key", "learner.final_value",
+                                      "learner.final_prior"}));
+  EXPECT_TRUE(LiveChanges(a, c).empty());
 }
 
 }  // namespace
