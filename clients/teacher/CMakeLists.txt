@@ -8,7 +8,8 @@ find_package(PkgConfig REQUIRED)
 pkg_check_modules(TOMLPP REQUIRED IMPORTED_TARGET tomlplusplus)
 
 add_library(aibo_teacher STATIC
-  actions.cc condition.cc scenario.cc judge.cc report.cc process.cc session.cc runner.cc)
+  actions.cc condition.cc scenario.cc judge.cc endings.cc report.cc process.cc session.cc
+  runner.cc)
 target_include_directories(aibo_teacher PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(aibo_teacher
   PUBLIC aibo_common

@@ -165,10 +165,22 @@ Status RunScenario(const Scenario& s, const RunOptions& o) {
   }
 
   std::vector<RoundRow> rows;
-  int late = 0;
+  int late = 0, removed = 0, unmatched = 0;
   for (const SeedResult& r : results) {
     rows.insert(rows.end(), r.rows.begin(), r.rows.end());
     late += r.late_feedback;
+    removed += r.endings_removed;
+    unmatched += r.endings_unmatched;
+  }
+  if (s.teacher.remove_wrong_endings) {
+    const std::string missed =
+        unmatched > 0 ? " (" + std::to_string(unmatched) +
+                            " more not found in the reward listing)"
+                      : "";
+    std::fprintf(stderr,
+                 "%s: the person deleted %d final entries the robot had wrongly ended "
+                 "episodes at%s\n",
+                 name.c_str(), removed, missed.c_str());
   }
   if (late > 0) {
     std::fprintf(

@@ -100,6 +100,10 @@ struct TeacherSettings {
   int feedback_delay_ms = 0;        // between the judged step and the feedback
   std::string feedback = "teleop";  // teleop | touch | voice
   int praise_voice = 20, scold_voice = 22;
+  // When the robot ends an episode itself at a final entry and the person
+  // disagrees, they delete that entry (endings.h); the thesis did so by hand.
+  // Not in evaluation episodes, which only judge.
+  bool remove_wrong_endings = false;
 };
 
 enum class PhaseKind { kTeach, kOnline, kCombined, kDream, kEvaluate };

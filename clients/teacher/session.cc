@@ -16,9 +16,11 @@
 
 #include "aibo/v1/control.grpc.pb.h"
 #include "aibo/v1/events.grpc.pb.h"
+#include "aibo/v1/policy.grpc.pb.h"
 #include "aibo/v1/sim.grpc.pb.h"
 #include "aibo/v1/teleop.grpc.pb.h"
 #include "clients/teacher/actions.h"
+#include "clients/teacher/endings.h"
 #include "clients/teacher/judge.h"
 #include "clients/teacher/process.h"
 #include "common/rng.h"
@@ -88,6 +90,7 @@ struct EpisodeOutcome {
   int commands = 0;
   bool feedback = false;
   bool wrong = false;
+  bool removed = false;  // the person deleted the final entry the robot ended at
 };
 
 class SeedRun {
@@ -112,6 +115,10 @@ class SeedRun {
   // Gives final feedback to the episode's judged step.
   StatusOr<bool> GiveFeedback(bool positive, uint64_t episode, uint64_t judged_state,
                               EpisodeOutcome* out);
+  // Deletes the final entry the robot ended `episode` at after `steps` actions,
+  // the last being `action` (teacher.remove_wrong_endings).
+  Status RemoveEnding(uint64_t episode, uint32_t steps, int action, bool robot_positive,
+                      EpisodeOutcome* out);
   Status Dream(const DreamSettings& d);
   void SendTeleop(v1::TeleopRequest r);
   // Processes events until `done` or the timeout; false on timeout.
@@ -132,6 +139,7 @@ class SeedRun {
   std::unique_ptr<v1::SimWorld::Stub> world_;
   std::unique_ptr<v1::Teleop::Stub> teleop_stub_;
   std::unique_ptr<v1::Events::Stub> events_stub_;
+  std::unique_ptr<v1::Policy::Stub> policy_;
 
   // Events: read on their own thread, handled on the seed's thread.
   grpc::ClientContext events_ctx_;
@@ -231,6 +239,7 @@ Status SeedRun::Connect() {
   control_ = v1::Control::NewStub(channel);
   teleop_stub_ = v1::Teleop::NewStub(channel);
   events_stub_ = v1::Events::NewStub(channel);
+  policy_ = v1::Policy::NewStub(channel);
   world_ = v1::SimWorld::NewStub(
       grpc::CreateChannel(control_addr_, grpc::InsecureChannelCredentials()));
   // aibod writes its port before it has built the learner; until it serves,
@@ -575,6 +584,39 @@ StatusOr<bool> SeedRun::GiveFeedback(bool positive, uint64_t episode,
   return positive;
 }
 
+Status SeedRun::RemoveEnding(uint64_t episode, uint32_t steps, int action,
+                             bool robot_positive, EpisodeOutcome* out) {
+  const auto from = steps > 0 ? senses_at_.find({episode, steps - 1}) : senses_at_.end();
+  const auto to = senses_at_.find({episode, steps});
+  if (from == senses_at_.end() || to == senses_at_.end()) {
+    ++result_.endings_unmatched;
+    return Status::Ok();
+  }
+  const EndingKey key{from->second.second, action, to->second.second};
+  v1::ListRewardEntriesReply entries;
+  {
+    grpc::ClientContext ctx;
+    ctx.set_deadline(std::chrono::system_clock::now() + std::chrono::seconds(30));
+    AIBO_RETURN_IF_ERROR(FromGrpc(policy_->ListRewardEntries(&ctx, {}, &entries),
+                                  "ListRewardEntries"));
+  }
+  const std::optional<uint64_t> id = FindEndingEntry(entries, key, robot_positive);
+  if (!id) {
+    ++result_.endings_unmatched;
+    return Status::Ok();
+  }
+  grpc::ClientContext ctx;
+  ctx.set_deadline(std::chrono::system_clock::now() + std::chrono::seconds(30));
+  v1::DeleteRewardEntryRequest req;
+  req.set_id(*id);
+  v1::DeleteRewardEntryReply reply;
+  AIBO_RETURN_IF_ERROR(
+      FromGrpc(policy_->DeleteRewardEntry(&ctx, req, &reply), "DeleteRewardEntry"));
+  ++result_.endings_removed;
+  out->removed = true;
+  return Status::Ok();
+}
+
 StatusOr<EpisodeOutcome> SeedRun::RunEpisode(PhaseKind kind, const BallPlacement* ball) {
   AIBO_RETURN_IF_ERROR(PrepareWorld(ball));
   const uint64_t episode = last_episode_;
@@ -627,6 +669,12 @@ StatusOr<EpisodeOutcome> SeedRun::RunEpisode(PhaseKind kind, const BallPlacement
         return DeadlineExceededError("taught step did not finish (logs in " + dir_ + ")");
       action = step->step().action().id();
       learner_ended = step->step().episode_ended();
+      // The step's reply can overtake the event that says how the episode ended.
+      if (learner_ended &&
+          !Pump([&] { return ended_.count(episode) > 0; }, milliseconds(5000))) {
+        return UnavailableError("no end event for episode " + std::to_string(episode) +
+                                " after a taught step ended it");
+      }
       if (!Pump([&] { return SensesAt(episode, k + 1).has_value(); },
                 milliseconds(5000))) {
         return UnavailableError("no state event for a taught step");
@@ -662,8 +710,9 @@ StatusOr<EpisodeOutcome> SeedRun::RunEpisode(PhaseKind kind, const BallPlacement
     const Senses after = *SensesAt(episode, k + 1);
     AIBO_ASSIGN_OR_RETURN(v1::GroundTruth truth, Truth());
     // Until the correction runs, the robot's own choices are not held against it.
-    Verdict v =
-        judge_.Step(before, action, after, FactsOf(truth), correcting && !by_person);
+    const bool tolerated = correcting && !by_person;
+    Verdict v = judge_.Step(before, action, after, FactsOf(truth), tolerated);
+    const Verdict::Kind step_verdict = v.kind;
     if (by_person) correcting = false;
     performed += (performed.empty() ? "" : " ") + ActionName(action) +
                  (choice == PolicyChoice::kNoPreference ? "?"
@@ -679,6 +728,13 @@ StatusOr<EpisodeOutcome> SeedRun::RunEpisode(PhaseKind kind, const BallPlacement
     }
     if (v.done()) {
       out.verdict = v;
+      const v1::Outcome robot = learner_ended ? ended_[episode] : v1::OUTCOME_NONE;
+      if (learner_ended && s_.teacher.remove_wrong_endings && !evaluate &&
+          (robot == v1::OUTCOME_SUCCESS || robot == v1::OUTCOME_FAILURE) &&
+          WrongEnding(robot == v1::OUTCOME_SUCCESS, step_verdict, tolerated)) {
+        AIBO_RETURN_IF_ERROR(
+            RemoveEnding(episode, k, action, robot == v1::OUTCOME_SUCCESS, &out));
+      }
       if (!learner_ended) {
         const uint64_t judged = senses_at_[{episode, k}].second;
         // Evaluation only judges; a failed demonstration is the person's own,
@@ -725,7 +781,8 @@ StatusOr<EpisodeOutcome> SeedRun::RunEpisode(PhaseKind kind, const BallPlacement
                << (ball != nullptr ? ball->name : std::string("-")) << "] "
                << (out.verdict.kind == Verdict::Kind::kSuccess ? "SUCCESS" : "FAILURE")
                << " (" << out.verdict.reason << ")"
-               << (out.feedback ? (out.wrong ? " fb-wrong" : " fb") : "") << ": "
+               << (out.feedback ? (out.wrong ? " fb-wrong" : " fb") : "")
+               << (out.removed ? " removed" : "") << ": "
                << performed << "\n";
   episode_log_.flush();
   ++row_.episodes;

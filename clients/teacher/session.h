@@ -45,6 +45,11 @@ struct SeedResult {
   std::vector<RoundRow> rows;  // one per round
   // Praise or scolding that reached a later step than the one judged.
   int late_feedback = 0;
+  // Final entries the person deleted after disagreeing with the robot's own
+  // ending (teacher.remove_wrong_endings), and wrong endings whose entry was
+  // not listed (the robot's last transition was not seen whole).
+  int endings_removed = 0;
+  int endings_unmatched = 0;
 };
 
 // Episodes one seed runs (for progress bars).

@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # experiments/failures on a kept log directory written by hand: only evaluation
-# episodes count, reasons with parentheses survive, and the markers are read.
+# episodes count as evaluations, reasons with parentheses survive, the markers
+# are read, and failed demonstrations and deleted entries are counted.
 set -euo pipefail
 failures="$1"
 dir="$(mktemp -d)"
@@ -9,6 +10,8 @@ mkdir -p "$dir/seed-1" "$dir/seed-2"
 cat > "$dir/seed-1/episodes.log" <<'LOG'
 round 1 teach [ball near] SUCCESS (completed 'ball near') fb: sit_down* sing_happy_song*
 round 1 online [ball far] FAILURE (sit_down is wrong while 'ball far') fb-wrong: sit_down*
+round 1 teach [ball far] FAILURE (out of the yard for 4 actions): walk_forward walk_forward
+round 1 combined [ball near] FAILURE (look_up where 'ball near' wants sing_happy_song) removed: sit_down* look_up*
 round 1 evaluate [ball far] FAILURE (sit_down is wrong while 'ball far'): walk_forward* sit_down*
 round 1 evaluate [ball near] SUCCESS (completed 'ball near'): sit_down* sing_happy_song*
 round 2 evaluate [ball out of view] FAILURE (look_up where 'ball near' wants sit_down): turn_left turn_left* look_up?*
@@ -25,7 +28,9 @@ the failing action was chosen:
 reasons:
       2  sit_down is wrong while 'ball far'
       1  look_up where 'ball near' wants sit_down
-      1  the robot ended the episode itself (a negative final state) before the behaviour was complete"
+      1  the robot ended the episode itself (a negative final state) before the behaviour was complete
+the person's demonstrations failed: 1 of 2
+final entries the person deleted: 1"
 got="$(bash "$failures" "$dir")"
 if [ "$got" != "$expected" ]; then
   echo "unexpected tally:"; echo "$got"; exit 1

@@ -172,6 +172,20 @@ TEST(ScenarioTest, OverridesApplyBeforeValidation) {
   EXPECT_FALSE(ParseScenario(kValid, "x.toml", {"no-equals-sign"}).ok());
 }
 
+TEST(ScenarioTest, TheTeacherMayRemoveWrongEndings) {
+  auto plain = ParseScenario(kValid, "x.toml");
+  ASSERT_TRUE(plain.ok()) << plain.status().ToString();
+  EXPECT_FALSE(plain->teacher.remove_wrong_endings);
+  auto on = ParseScenario(kValid, "x.toml", {"teacher.remove_wrong_endings=true"});
+  ASSERT_TRUE(on.ok()) << on.status().ToString();
+  EXPECT_TRUE(on->teacher.remove_wrong_endings);
+  auto bad = ParseScenario(kValid, "x.toml", {"teacher.remove_wrong_endings=\"yes\""});
+  ASSERT_FALSE(bad.ok());
+  EXPECT_NE(bad.status().message().find("teacher.remove_wrong_endings: expected true or false"),
+            std::string::npos)
+      << bad.status().message();
+}
+
 TEST(ScenarioTest, OverridesReachIntoArraysOfTablesByIndex) {
   auto s = ParseScenario(kValid, "x.toml",
                          {"protocol.phase.1.episodes=4", "world.ball.0.name=\"empty\""});

@@ -2,12 +2,14 @@
 // real aibo-sim, rcode-bridge and aibod, and writes the CSV, the Markdown
 // table and the plot; the robot must have learnt (last round above the first).
 #include <gtest/gtest.h>
+#include <fcntl.h>
 #include <spawn.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
 #include <cstdlib>
 #include <filesystem>
+#include <sstream>
 #include <string>
 #include <vector>
 
@@ -18,18 +20,35 @@ extern char** environ;
 namespace aibo::teacher {
 namespace {
 
-int RunTeacher(std::vector<std::string> args) {
+// Runs aibo-teacher; its standard error goes to `stderr_path` when given.
+int RunTeacher(std::vector<std::string> args, const std::string& stderr_path = "") {
   args.insert(args.begin(), AIBO_TEACHER_BIN);
   std::vector<char*> argv;
   for (std::string& a : args) argv.push_back(a.data());
   argv.push_back(nullptr);
-  pid_t pid = -1;
-  if (posix_spawn(&pid, AIBO_TEACHER_BIN, nullptr, nullptr, argv.data(), environ) != 0) {
-    return -1;
+  posix_spawn_file_actions_t actions;
+  posix_spawn_file_actions_init(&actions);
+  if (!stderr_path.empty()) {
+    posix_spawn_file_actions_addopen(&actions, 2, stderr_path.c_str(),
+                                     O_WRONLY | O_CREAT | O_TRUNC, 0644);
   }
+  pid_t pid = -1;
+  const int spawned =
+      posix_spawn(&pid, AIBO_TEACHER_BIN, &actions, nullptr, argv.data(), environ);
+  posix_spawn_file_actions_destroy(&actions);
+  if (spawned != 0) return -1;
   int status = 0;
   if (waitpid(pid, &status, 0) != pid || !WIFEXITED(status)) return -1;
   return WEXITSTATUS(status);
+}
+
+// The directory a --keep-logs run names on standard error ("... kept in DIR").
+std::string KeptDir(const std::string& err) {
+  const std::string mark = "kept in ";
+  const size_t at = err.find(mark);
+  if (at == std::string::npos) return "";
+  const size_t end = err.find('\n', at);
+  return err.substr(at + mark.size(), end - at - mark.size());
 }
 
 TEST(TeacherRunTest, SmallScenarioLearnsAndWritesTableAndPlot) {
@@ -64,6 +83,55 @@ TEST(TeacherRunTest, SmallScenarioLearnsAndWritesTableAndPlot) {
 
   // A scenario the teacher cannot read is refused before anything starts.
   EXPECT_EQ(RunTeacher({"run", scenario, "--set", "protocol.rounds=0", "--out", out}), 2);
+  std::filesystem::remove_all(out);
+}
+
+// A teacher who reverses every praise and scolding stores a negative final
+// entry at the end of the first demonstration; the second demonstration ends
+// there by itself, and the person, who disagrees, deletes the entry.
+TEST(TeacherRunTest, ThePersonDeletesTheEntriesTheRobotWronglyEndsAt) {
+  char dir[] = "/tmp/teacher-run-XXXXXX";
+  ASSERT_NE(mkdtemp(dir), nullptr);
+  const std::string out(dir);
+  const std::string scenario =
+      std::string(AIBO_SOURCE_DIR) + "/tests/teacher/small_sequence.toml";
+  const std::string err_path = out + "/stderr";
+  ASSERT_EQ(RunTeacher({"run", scenario, "--seeds", "1", "--out", out, "--no-progress",
+                        "--keep-logs", "--set", "teacher.wrong_feedback=1.0", "--set",
+                        "teacher.remove_wrong_endings=true"},
+                       err_path),
+            0);
+  auto err = ReadFile(err_path);
+  ASSERT_TRUE(err.ok());
+  const std::string kept = KeptDir(*err);
+  ASSERT_FALSE(kept.empty()) << *err;
+  auto log = ReadFile(kept + "/seed-1/episodes.log");
+  ASSERT_TRUE(log.ok()) << log.status().ToString();
+  // Round 1 only evaluates; rounds 2 and 3 each teach twice.
+  EXPECT_NE(log->find("round 2 teach [no ball] SUCCESS (completed 'greet') removed:"),
+            std::string::npos)
+      << *log;
+  EXPECT_NE(log->find("round 3 teach [no ball] SUCCESS (completed 'greet') removed:"),
+            std::string::npos)
+      << *log;
+  std::istringstream lines(*log);
+  for (std::string line; std::getline(lines, line);) {
+    if (line.find(" evaluate ") != std::string::npos) {
+      EXPECT_EQ(line.find(" removed:"), std::string::npos) << "evaluation only judges";
+    }
+  }
+  EXPECT_NE(err->find("the person deleted "), std::string::npos) << *err;
+  EXPECT_EQ(err->find("the person deleted 0 "), std::string::npos) << *err;
+  std::filesystem::remove_all(kept);
+
+  // Without the option the same teacher deletes nothing.
+  ASSERT_EQ(RunTeacher({"run", scenario, "--seeds", "1", "--out", out, "--no-progress",
+                        "--set", "teacher.wrong_feedback=1.0"},
+                       err_path),
+            0);
+  err = ReadFile(err_path);
+  ASSERT_TRUE(err.ok());
+  EXPECT_EQ(err->find("deleted"), std::string::npos) << *err;
   std::filesystem::remove_all(out);
 }
 

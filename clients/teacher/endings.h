@@ -1,0 +1,47 @@
+// Endings: the person's view of an episode the robot ended itself, by reaching
+// a final entry it had learnt. The robot then ends the episode before the
+// person can praise or scold it, so feedback never reaches that entry again:
+// a final entry stored by mistake (a reversed praise or scolding, a timeout)
+// stays. The thesis deleted such wrong final states by hand; with
+// `teacher.remove_wrong_endings` the scripted person does the same through
+// Policy.DeleteRewardEntry whenever they disagree with the robot's verdict.
+#ifndef AIBO_CLIENTS_TEACHER_ENDINGS_H_
+#define AIBO_CLIENTS_TEACHER_ENDINGS_H_
+
+#include <cstdint>
+#include <optional>
+
+#include "clients/teacher/judge.h"
+
+namespace aibo::v1 {
+class ListRewardEntriesReply;
+}
+
+namespace aibo::teacher {
+
+// Whether the person disagrees with the robot ending an episode itself:
+// `robot_positive` is the robot's verdict (it reached a positive final entry),
+// `step` the judge's verdict of the action that reached it. A positive ending
+// is wrong unless that action completed the behaviour; a negative one is
+// wrong unless the action was itself a failure. `tolerated`: the action was
+// the robot's own while a person's correction was on its way (combined mode),
+// so the judge did not rate it: a positive ending is still wrong (the action
+// completed nothing), a negative one is left alone.
+bool WrongEnding(bool robot_positive, Verdict::Kind step, bool tolerated);
+
+// The last transition of an episode, as the learner keyed it.
+struct EndingKey {
+  uint64_t previous = 0;  // state before the last action
+  int action_id = -1;     // aibo.v1 action id of the last action
+  uint64_t state = 0;     // the state it reached
+};
+
+// The id of the final entry of the robot's verdict (positive or negative) that
+// `key` reaches: an entry keyed on this transition, else one keyed on the
+// reached state alone. nullopt when none is listed.
+std::optional<uint64_t> FindEndingEntry(const v1::ListRewardEntriesReply& entries,
+                                        const EndingKey& key, bool robot_positive);
+
+}  // namespace aibo::teacher
+
+#endif  // AIBO_CLIENTS_TEACHER_ENDINGS_H_
