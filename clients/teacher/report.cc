@@ -51,9 +51,14 @@ Interval Wilson(int successes, int trials, double z) {
   return {std::max(0.0, centre - half), std::min(1.0, centre + half)};
 }
 
+namespace {
+constexpr const char* kCsvColumns =
+    "seed,round,successes,evaluations,episodes,teaching_commands,feedback_given,"
+    "wrong_feedback,remote_control_entries,positive_entries,negative_entries";
+}  // namespace
+
 std::string CsvHeader() {
-  return "seed,round,successes,evaluations,episodes,teaching_commands,feedback_given,"
-         "wrong_feedback,remote_control_entries,positive_entries,negative_entries";
+  return std::string(kCsvColumns) + ",demonstrations,demonstrations_succeeded";
 }
 
 std::string ToCsv(const std::vector<RoundRow>& rows) {
@@ -63,7 +68,8 @@ std::string ToCsv(const std::vector<RoundRow>& rows) {
     o << r.seed << "," << r.round << "," << r.successes << "," << r.evaluations << ","
       << r.episodes << "," << r.teaching_commands << "," << r.feedback_given << ","
       << r.wrong_feedback << "," << r.remote_control_entries << "," << r.positive_entries
-      << "," << r.negative_entries << "\n";
+      << "," << r.negative_entries << "," << r.demonstrations << ","
+      << r.demonstrations_succeeded << "\n";
   }
   return o.str();
 }
@@ -72,9 +78,10 @@ StatusOr<std::vector<RoundRow>> ParseCsv(const std::string& text,
                                          const std::string& origin) {
   std::istringstream in(text);
   std::string line;
-  if (!std::getline(in, line) || line != CsvHeader()) {
+  if (!std::getline(in, line) || (line != CsvHeader() && line != kCsvColumns)) {
     return InvalidArgumentError(origin + ":1: expected the header '" + CsvHeader() + "'");
   }
+  const size_t columns = line == CsvHeader() ? 13 : 11;
   std::vector<RoundRow> rows;
   int n = 1;
   while (std::getline(in, line)) {
@@ -92,9 +99,9 @@ StatusOr<std::vector<RoundRow>> ParseCsv(const std::string& text,
       }
       v.push_back(x);
     }
-    if (v.size() != 11) {
-      return InvalidArgumentError(origin + ":" + std::to_string(n) +
-                                  ": expected 11 fields, got " +
+    if (v.size() != columns) {
+      return InvalidArgumentError(origin + ":" + std::to_string(n) + ": expected " +
+                                  std::to_string(columns) + " fields, got " +
                                   std::to_string(v.size()));
     }
     RoundRow r;
@@ -109,9 +116,17 @@ StatusOr<std::vector<RoundRow>> ParseCsv(const std::string& text,
     r.remote_control_entries = v[8];
     r.positive_entries = v[9];
     r.negative_entries = v[10];
+    if (columns == 13) {
+      r.demonstrations = static_cast<int>(v[11]);
+      r.demonstrations_succeeded = static_cast<int>(v[12]);
+    }
     if (r.successes > r.evaluations) {
       return InvalidArgumentError(origin + ":" + std::to_string(n) +
                                   ": more successes than evaluations");
+    }
+    if (r.demonstrations_succeeded > r.demonstrations) {
+      return InvalidArgumentError(origin + ":" + std::to_string(n) +
+                                  ": more demonstrations succeeded than given");
     }
     rows.push_back(r);
   }

@@ -28,6 +28,11 @@ struct RoundRow {
   uint64_t remote_control_entries = 0;
   uint64_t positive_entries = 0;
   uint64_t negative_entries = 0;
+  // Teaching episodes (the person drives) and those the judge counted a
+  // success: how far imitating the person's own way would get. 0 in results
+  // written before they were counted.
+  int demonstrations = 0;
+  int demonstrations_succeeded = 0;
 };
 
 // Wilson score interval for x successes in n trials (z = 1.96). n = 0 gives
@@ -39,6 +44,8 @@ Interval Wilson(int successes, int trials, double z = 1.96);
 
 std::string CsvHeader();
 std::string ToCsv(const std::vector<RoundRow>& rows);
+// Reads CsvHeader()'s columns, or the first eleven alone (results written
+// before the demonstrations were counted; those read as 0).
 // INVALID_ARGUMENT naming the line for a malformed row or header.
 StatusOr<std::vector<RoundRow>> ParseCsv(const std::string& text,
                                          const std::string& origin);

@@ -53,11 +53,13 @@ Status WriteReports(const Scenario& s, const std::string& out_dir,
   in.thesis = s.thesis.ours;
   in.explorer = s.thesis.explorer;
   in.thesis_out_of = s.thesis.out_of;
-  int feedback = 0, wrong = 0, commands = 0;
+  int feedback = 0, wrong = 0, commands = 0, shown = 0, shown_ok = 0;
   for (const RoundRow& r : rows) {
     feedback += r.feedback_given;
     wrong += r.wrong_feedback;
     commands += r.teaching_commands;
+    shown += r.demonstrations;
+    shown_ok += r.demonstrations_succeeded;
   }
   char note[512];
   std::snprintf(
@@ -68,6 +70,15 @@ Status WriteReports(const Scenario& s, const std::string& out_dir,
                             : "Q(lambda) with short-term memory",
       100 * s.teacher.wrong_feedback, wrong, feedback, commands, name.c_str());
   in.note = note;
+  if (shown > 0) {
+    // What imitating the person perfectly would reach.
+    const Interval ci = Wilson(shown_ok, shown);
+    std::snprintf(note, sizeof note,
+                  " The person's own demonstrations succeeded in %.0f%% [%.0f%%, %.0f%%] "
+                  "(%d of %d teaching episodes).",
+                  100.0 * shown_ok / shown, 100 * ci.low, 100 * ci.high, shown_ok, shown);
+    in.note += note;
+  }
   AIBO_RETURN_IF_ERROR(WriteFile(base + ".md", MarkdownReport(in)));
   AIBO_RETURN_IF_ERROR(WriteFile(base + ".svg", SvgPlot(in)));
   return RenderPng(base + ".svg", base + ".png");

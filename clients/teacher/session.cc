@@ -786,6 +786,10 @@ StatusOr<EpisodeOutcome> SeedRun::RunEpisode(PhaseKind kind, const BallPlacement
                << performed << "\n";
   episode_log_.flush();
   ++row_.episodes;
+  if (kind == PhaseKind::kTeach) {
+    ++row_.demonstrations;
+    if (out.verdict.kind == Verdict::Kind::kSuccess) ++row_.demonstrations_succeeded;
+  }
   if (o_.on_episode) o_.on_episode();
   return out;
 }

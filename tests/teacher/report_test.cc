@@ -39,6 +39,8 @@ std::vector<RoundRow> Rows() {
       r.remote_control_entries = 7;
       r.positive_entries = 2;
       r.negative_entries = 1;
+      r.demonstrations = 3;
+      r.demonstrations_succeeded = round == 1 ? 3 : 2;
       rows.push_back(r);
     }
   }
@@ -54,6 +56,8 @@ TEST(CsvTest, RoundTripsAndRefusesBadRows) {
   EXPECT_EQ((*back)[3].seed, 2u);
   EXPECT_EQ((*back)[3].successes, 5);
   EXPECT_EQ((*back)[0].remote_control_entries, 7u);
+  EXPECT_EQ((*back)[3].demonstrations, 3);
+  EXPECT_EQ((*back)[3].demonstrations_succeeded, 2);
 
   auto bad_header = ParseCsv("seed,round\n1,1\n", "r.csv");
   ASSERT_FALSE(bad_header.ok());
@@ -63,9 +67,28 @@ TEST(CsvTest, RoundTripsAndRefusesBadRows) {
   EXPECT_NE(bad_field.status().message().find("r.csv:2: 'x'"), std::string::npos);
   auto short_row = ParseCsv(CsvHeader() + "\n1,1,1\n", "r.csv");
   ASSERT_FALSE(short_row.ok());
-  EXPECT_NE(short_row.status().message().find("expected 11 fields"), std::string::npos);
-  auto impossible = ParseCsv(CsvHeader() + "\n1,1,6,5,1,1,1,0,1,1,1\n", "r.csv");
+  EXPECT_NE(short_row.status().message().find("expected 13 fields"), std::string::npos);
+  auto impossible = ParseCsv(CsvHeader() + "\n1,1,6,5,1,1,1,0,1,1,1,0,0\n", "r.csv");
   EXPECT_FALSE(impossible.ok());
+  auto more_shown = ParseCsv(CsvHeader() + "\n1,1,1,5,1,1,1,0,1,1,1,2,3\n", "r.csv");
+  ASSERT_FALSE(more_shown.ok());
+  EXPECT_NE(more_shown.status().message().find("r.csv:2: more demonstrations succeeded"),
+            std::string::npos)
+      << more_shown.status().message();
+}
+
+TEST(CsvTest, ReadsResultsWrittenBeforeDemonstrationsWereCounted) {
+  const std::string old_header = CsvHeader().substr(0, CsvHeader().find(",demonstrations"));
+  auto old = ParseCsv(old_header + "\n3,2,4,5,40,12,30,1,7,2,1\n", "old.csv");
+  ASSERT_TRUE(old.ok()) << old.status().ToString();
+  ASSERT_EQ(old->size(), 1u);
+  EXPECT_EQ((*old)[0].successes, 4);
+  EXPECT_EQ((*old)[0].negative_entries, 1u);
+  EXPECT_EQ((*old)[0].demonstrations, 0);
+  // The old header takes old rows only.
+  auto mixed = ParseCsv(old_header + "\n3,2,4,5,40,12,30,1,7,2,1,3,3\n", "old.csv");
+  ASSERT_FALSE(mixed.ok());
+  EXPECT_NE(mixed.status().message().find("expected 11 fields"), std::string::npos);
 }
 
 ReportInput Input() {

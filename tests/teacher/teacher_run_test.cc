@@ -74,12 +74,22 @@ TEST(TeacherRunTest, SmallScenarioLearnsAndWritesTableAndPlot) {
   EXPECT_GT(summary.back().rate, summary.front().rate)
       << "first round " << summary.front().successes << "/" << summary.front().trials
       << ", last " << summary.back().successes << "/" << summary.back().trials;
-  int commands = 0;
-  for (const RoundRow& r : *rows) commands += r.teaching_commands;
+  int commands = 0, shown = 0, shown_ok = 0;
+  for (const RoundRow& r : *rows) {
+    commands += r.teaching_commands;
+    shown += r.demonstrations;
+    shown_ok += r.demonstrations_succeeded;
+  }
   EXPECT_GT(commands, 0);
+  EXPECT_EQ(shown, 8);  // 2 seeds x rounds 2 and 3 x 2 taught episodes
+  EXPECT_EQ(shown_ok, 8) << "the person's own pattern always completes";
   auto md = ReadFile(out + "/small_sequence.md");
   ASSERT_TRUE(md.ok());
   EXPECT_NE(md->find("| 3 |"), std::string::npos) << *md;
+  EXPECT_NE(md->find("The person's own demonstrations succeeded in 100% [68%, 100%] "
+                     "(8 of 8 teaching episodes)."),
+            std::string::npos)
+      << *md;
 
   // A scenario the teacher cannot read is refused before anything starts.
   EXPECT_EQ(RunTeacher({"run", scenario, "--set", "protocol.rounds=0", "--out", out}), 2);
