@@ -29,7 +29,8 @@ struct RoundRow {
   uint64_t positive_entries = 0;
   uint64_t negative_entries = 0;
   // Teaching episodes (the person drives) and those the judge counted a
-  // success: how far imitating the person's own way would get. 0 in results
+  // success: how far imitating the person's own way would get (less where the
+  // robot ended one itself at a final state it had learnt). 0 in results
   // written before they were counted.
   int demonstrations = 0;
   int demonstrations_succeeded = 0;

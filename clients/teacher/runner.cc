@@ -71,11 +71,13 @@ Status WriteReports(const Scenario& s, const std::string& out_dir,
       100 * s.teacher.wrong_feedback, wrong, feedback, commands, name.c_str());
   in.note = note;
   if (shown > 0) {
-    // What imitating the person perfectly would reach.
+    // What imitating the person perfectly would reach, unless the robot cut
+    // some demonstrations short by ending them at a final state it had learnt.
     const Interval ci = Wilson(shown_ok, shown);
     std::snprintf(note, sizeof note,
-                  " The person's own demonstrations succeeded in %.0f%% [%.0f%%, %.0f%%] "
-                  "(%d of %d teaching episodes).",
+                  " Teaching episodes succeeded in %.0f%% [%.0f%%, %.0f%%] (%d of %d; the "
+                  "person drives, though the robot may end one itself at a final state "
+                  "it learnt).",
                   100.0 * shown_ok / shown, 100 * ci.low, 100 * ci.high, shown_ok, shown);
     in.note += note;
   }

@@ -86,8 +86,7 @@ TEST(TeacherRunTest, SmallScenarioLearnsAndWritesTableAndPlot) {
   auto md = ReadFile(out + "/small_sequence.md");
   ASSERT_TRUE(md.ok());
   EXPECT_NE(md->find("| 3 |"), std::string::npos) << *md;
-  EXPECT_NE(md->find("The person's own demonstrations succeeded in 100% [68%, 100%] "
-                     "(8 of 8 teaching episodes)."),
+  EXPECT_NE(md->find("Teaching episodes succeeded in 100% [68%, 100%] (8 of 8; "),
             std::string::npos)
       << *md;
 
