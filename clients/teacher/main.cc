@@ -4,7 +4,7 @@
 //
 //   aibo-teacher run SCENARIO [--seeds 20] [--jobs N] [--learner baseline]
 //                             [--set key=value ...] [--name NAME] [--out DIR]
-//   aibo-teacher report SCENARIO [--name NAME] [--out DIR]
+//   aibo-teacher report SCENARIO [--name NAME] [--out DIR] [--baseline NAME]
 //   aibo-teacher check SCENARIO [--set key=value ...]
 #include <limits.h>
 #include <pthread.h>
@@ -44,7 +44,7 @@ int Fail(const aibo::Status& s) {
 int main(int argc, char** argv) {
   CLI::App app{"aibo-teacher: a scripted person running the thesis's experiments"};
   app.require_subcommand(1);
-  std::string scenario_path, name, out_dir = "experiments/results", learner;
+  std::string scenario_path, name, out_dir = "experiments/results", learner, baseline;
   std::vector<std::string> overrides;
   RunOptions run;
   run.jobs = std::max(1u, std::thread::hardware_concurrency() / 2);
@@ -59,6 +59,8 @@ int main(int argc, char** argv) {
         ->required();
     c->add_option("--name", name, "results file name (default: the scenario's name)");
     c->add_option("--out", out_dir, "results directory")->capture_default_str();
+    c->add_option("--baseline", baseline,
+                  "baseline results to compare with (default: SCENARIO-baseline)");
     if (with_overrides) {
       c->add_option("--set", overrides, "override a scenario value: dotted.key=value");
       c->add_option("--learner", learner, "td or baseline (sets learner.kind)");
@@ -101,7 +103,7 @@ int main(int argc, char** argv) {
     return 0;
   }
   if (report_cmd->parsed()) {
-    aibo::Status s = WriteReports(*scenario, out_dir, name);
+    aibo::Status s = WriteReports(*scenario, out_dir, name, baseline);
     if (!s.ok()) return Fail(s);
     std::printf("wrote %s/%s.md, .svg, .png\n", out_dir.c_str(), name.c_str());
     return 0;
@@ -122,6 +124,7 @@ int main(int argc, char** argv) {
   run.stop = &stop;
   run.out_dir = out_dir;
   run.name = name;
+  run.baseline = baseline;
   run.progress = !no_progress;
   aibo::Status s = RunScenario(*scenario, run);
   if (!s.ok()) return Fail(s);

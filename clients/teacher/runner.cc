@@ -30,18 +30,19 @@ std::string DefaultResultName(const Scenario& s) {
 }
 
 Status WriteReports(const Scenario& s, const std::string& out_dir,
-                    const std::string& name) {
+                    const std::string& name, const std::string& baseline) {
   const std::string base = out_dir + "/" + name;
   AIBO_ASSIGN_OR_RETURN(std::string csv, ReadFile(base + ".csv"));
   AIBO_ASSIGN_OR_RETURN(std::vector<RoundRow> rows, ParseCsv(csv, base + ".csv"));
   ReportInput in;
-  const std::string baseline_name = s.name + "-baseline";
+  const std::string baseline_name = baseline.empty() ? s.name + "-baseline" : baseline;
+  const bool is_baseline = s.learner_kind == "baseline" || name == s.name + "-baseline";
   in.title = s.title;
-  if (name != s.name && name != baseline_name) in.title += " [" + name + "]";
+  if (name != s.name && name != s.name + "-baseline") in.title += " [" + name + "]";
   in.name = name;
   in.k = s.protocol.evaluation_episodes();
   in.ours = Summarize(rows);
-  if (name == baseline_name) {
+  if (is_baseline) {
     in.ours_label = "baseline";
   } else if (std::filesystem::exists(out_dir + "/" + baseline_name + ".csv")) {
     AIBO_ASSIGN_OR_RETURN(std::string b,
@@ -66,7 +67,7 @@ Status WriteReports(const Scenario& s, const std::string& out_dir,
       note, sizeof note,
       "Learner: %s. Teacher: %.0f%% wrong final feedback configured (%d of %d "
       "given were reversed), %d teaching commands over all seeds. Data: `%s.csv`.",
-      name == baseline_name ? "preference baseline (AIBO Explorer stand-in)"
+      is_baseline ? "preference baseline (AIBO Explorer stand-in)"
                             : "Q(lambda) with short-term memory",
       100 * s.teacher.wrong_feedback, wrong, feedback, commands, name.c_str());
   in.note = note;
@@ -203,11 +204,13 @@ Status RunScenario(const Scenario& s, const RunOptions& o) {
         name.c_str(), late);
   }
   AIBO_RETURN_IF_ERROR(WriteFile(o.out_dir + "/" + name + ".csv", ToCsv(rows)));
-  AIBO_RETURN_IF_ERROR(WriteReports(s, o.out_dir, name));
+  AIBO_RETURN_IF_ERROR(WriteReports(s, o.out_dir, name, o.baseline));
   // A baseline run also completes the table of the run it is compared with.
   if (name == s.name + "-baseline" &&
       std::filesystem::exists(o.out_dir + "/" + s.name + ".csv")) {
-    AIBO_RETURN_IF_ERROR(WriteReports(s, o.out_dir, s.name));
+    Scenario ours = s;  // that run was our learner's
+    ours.learner_kind = "td";
+    AIBO_RETURN_IF_ERROR(WriteReports(ours, o.out_dir, s.name));
   }
   return Status::Ok();
 }

@@ -20,6 +20,7 @@ struct RunOptions {
   int jobs = 1;
   std::string out_dir = "experiments/results";
   std::string name;  // results file name; empty: the scenario's (+"-baseline")
+  std::string baseline;  // baseline results to compare with; empty: <scenario>-baseline
   Binaries binaries;
   bool keep_logs = false;
   bool progress = true;
@@ -33,9 +34,11 @@ struct RunOptions {
 Status RunScenario(const Scenario& scenario, const RunOptions& options);
 
 // (Re)writes <out>/<name>.md, .svg and .png from <name>.csv and, when present,
-// <scenario>-baseline.csv.
+// the baseline's <baseline>.csv (empty `baseline`: <scenario>-baseline), so a
+// variant (e.g. another ball placement) is shown beside the baseline run under
+// the same conditions. A scenario whose learner is the baseline is labelled so.
 Status WriteReports(const Scenario& scenario, const std::string& out_dir,
-                    const std::string& name);
+                    const std::string& name, const std::string& baseline = "");
 
 // The file name a run of `scenario` writes by default.
 std::string DefaultResultName(const Scenario& scenario);

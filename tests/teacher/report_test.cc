@@ -1,9 +1,13 @@
 #include "clients/teacher/report.h"
 
+#include "clients/teacher/runner.h"
+#include "clients/teacher/scenario.h"
+
 #include <gtest/gtest.h>
 #include <unistd.h>
 
 #include <cstdlib>
+#include <filesystem>
 #include <fstream>
 
 namespace aibo::teacher {
@@ -156,6 +160,50 @@ TEST(PngTest, RendersTheSvg) {
   const Status missing = RenderPng(std::string(dir) + "/none.svg", png);
   EXPECT_FALSE(missing.ok());
   std::system(("rm -rf " + std::string(dir)).c_str());
+}
+
+// Rows of one seed and round, `successes` of 4 evaluations.
+std::string OneRoundCsv(int successes) {
+  RoundRow r;
+  r.seed = 1;
+  r.round = 1;
+  r.successes = successes;
+  r.evaluations = 4;
+  return ToCsv({r});
+}
+
+TEST(WriteReportsTest, ComparesWithTheNamedBaseline) {
+  char dir[] = "/tmp/teacher-report-XXXXXX";
+  ASSERT_NE(mkdtemp(dir), nullptr);
+  const std::string out(dir);
+  const std::string path = std::string(AIBO_SOURCE_DIR) + "/tests/teacher/small_sequence.toml";
+  ASSERT_TRUE(WriteFile(out + "/small_sequence-far.csv", OneRoundCsv(1)).ok());
+  ASSERT_TRUE(WriteFile(out + "/small_sequence-baseline.csv", OneRoundCsv(4)).ok());
+  ASSERT_TRUE(WriteFile(out + "/small_sequence-baseline-far.csv", OneRoundCsv(2)).ok());
+  auto ours = LoadScenario(path, {});
+  ASSERT_TRUE(ours.ok()) << ours.status().ToString();
+
+  ASSERT_TRUE(WriteReports(*ours, out, "small_sequence-far", "small_sequence-baseline-far").ok());
+  auto md = ReadFile(out + "/small_sequence-far.md");
+  ASSERT_TRUE(md.ok());
+  EXPECT_NE(md->find("| 1 | 1.00 | 25% "), std::string::npos) << *md;
+  EXPECT_NE(md->find("| 2.00 | 50% "), std::string::npos) << "the far baseline:\n" << *md;
+  EXPECT_EQ(md->find("| 4.00 | 100% "), std::string::npos) << *md;
+
+  // Without a name, the scenario's own baseline.
+  ASSERT_TRUE(WriteReports(*ours, out, "small_sequence-far").ok());
+  md = ReadFile(out + "/small_sequence-far.md");
+  ASSERT_TRUE(md.ok());
+  EXPECT_NE(md->find("| 4.00 | 100% "), std::string::npos) << *md;
+
+  // A baseline learner's run is labelled as the baseline, whatever its name.
+  auto baseline = LoadScenario(path, {"learner.kind=\"baseline\""});
+  ASSERT_TRUE(baseline.ok()) << baseline.status().ToString();
+  ASSERT_TRUE(WriteReports(*baseline, out, "small_sequence-baseline-far").ok());
+  md = ReadFile(out + "/small_sequence-baseline-far.md");
+  ASSERT_TRUE(md.ok());
+  EXPECT_NE(md->find("Learner: preference baseline"), std::string::npos) << *md;
+  std::filesystem::remove_all(out);
 }
 
 }  // namespace
