@@ -20,7 +20,8 @@ std::optional<uint64_t> FindEndingEntry(const v1::ListRewardEntriesReply& entrie
       if (!by_state) by_state = e.id();
       continue;
     }
-    if (e.previous_state() == key.previous && e.action_id() == key.action_id) return e.id();
+    if (e.previous_state() == key.previous && e.action_id() == key.action_id)
+      return e.id();
   }
   return by_state;
 }

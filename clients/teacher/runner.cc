@@ -68,18 +68,19 @@ Status WriteReports(const Scenario& s, const std::string& out_dir,
       "Learner: %s. Teacher: %.0f%% wrong final feedback configured (%d of %d "
       "given were reversed), %d teaching commands over all seeds. Data: `%s.csv`.",
       is_baseline ? "preference baseline (AIBO Explorer stand-in)"
-                            : "Q(lambda) with short-term memory",
+                  : "Q(lambda) with short-term memory",
       100 * s.teacher.wrong_feedback, wrong, feedback, commands, name.c_str());
   in.note = note;
   if (shown > 0) {
     // What imitating the person perfectly would reach, unless the robot cut
     // some demonstrations short by ending them at a final state it had learnt.
     const Interval ci = Wilson(shown_ok, shown);
-    std::snprintf(note, sizeof note,
-                  " Teaching episodes succeeded in %.0f%% [%.0f%%, %.0f%%] (%d of %d; the "
-                  "person drives, though the robot may end one itself at a final state "
-                  "it learnt).",
-                  100.0 * shown_ok / shown, 100 * ci.low, 100 * ci.high, shown_ok, shown);
+    std::snprintf(
+        note, sizeof note,
+        " Teaching episodes succeeded in %.0f%% [%.0f%%, %.0f%%] (%d of %d; the "
+        "person drives, though the robot may end one itself at a final state "
+        "it learnt).",
+        100.0 * shown_ok / shown, 100 * ci.low, 100 * ci.high, shown_ok, shown);
     in.note += note;
   }
   AIBO_RETURN_IF_ERROR(WriteFile(base + ".md", MarkdownReport(in)));
@@ -188,9 +189,9 @@ Status RunScenario(const Scenario& s, const RunOptions& o) {
   }
   if (s.teacher.remove_wrong_endings) {
     const std::string missed =
-        unmatched > 0 ? " (" + std::to_string(unmatched) +
-                            " more not found in the reward listing)"
-                      : "";
+        unmatched > 0
+            ? " (" + std::to_string(unmatched) + " more not found in the reward listing)"
+            : "";
     std::fprintf(stderr,
                  "%s: the person deleted %d final entries the robot had wrongly ended "
                  "episodes at%s\n",

@@ -597,8 +597,8 @@ Status SeedRun::RemoveEnding(uint64_t episode, uint32_t steps, int action,
   {
     grpc::ClientContext ctx;
     ctx.set_deadline(std::chrono::system_clock::now() + std::chrono::seconds(30));
-    AIBO_RETURN_IF_ERROR(FromGrpc(policy_->ListRewardEntries(&ctx, {}, &entries),
-                                  "ListRewardEntries"));
+    AIBO_RETURN_IF_ERROR(
+        FromGrpc(policy_->ListRewardEntries(&ctx, {}, &entries), "ListRewardEntries"));
   }
   const std::optional<uint64_t> id = FindEndingEntry(entries, key, robot_positive);
   if (!id) {
@@ -782,8 +782,7 @@ StatusOr<EpisodeOutcome> SeedRun::RunEpisode(PhaseKind kind, const BallPlacement
                << (out.verdict.kind == Verdict::Kind::kSuccess ? "SUCCESS" : "FAILURE")
                << " (" << out.verdict.reason << ")"
                << (out.feedback ? (out.wrong ? " fb-wrong" : " fb") : "")
-               << (out.removed ? " removed" : "") << ": "
-               << performed << "\n";
+               << (out.removed ? " removed" : "") << ": " << performed << "\n";
   episode_log_.flush();
   ++row_.episodes;
   if (kind == PhaseKind::kTeach) {

@@ -1,14 +1,14 @@
 #include "clients/teacher/report.h"
 
-#include "clients/teacher/runner.h"
-#include "clients/teacher/scenario.h"
-
 #include <gtest/gtest.h>
 #include <unistd.h>
 
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+
+#include "clients/teacher/runner.h"
+#include "clients/teacher/scenario.h"
 
 namespace aibo::teacher {
 namespace {
@@ -82,7 +82,8 @@ TEST(CsvTest, RoundTripsAndRefusesBadRows) {
 }
 
 TEST(CsvTest, ReadsResultsWrittenBeforeDemonstrationsWereCounted) {
-  const std::string old_header = CsvHeader().substr(0, CsvHeader().find(",demonstrations"));
+  const std::string old_header =
+      CsvHeader().substr(0, CsvHeader().find(",demonstrations"));
   auto old = ParseCsv(old_header + "\n3,2,4,5,40,12,30,1,7,2,1\n", "old.csv");
   ASSERT_TRUE(old.ok()) << old.status().ToString();
   ASSERT_EQ(old->size(), 1u);
@@ -176,14 +177,16 @@ TEST(WriteReportsTest, ComparesWithTheNamedBaseline) {
   char dir[] = "/tmp/teacher-report-XXXXXX";
   ASSERT_NE(mkdtemp(dir), nullptr);
   const std::string out(dir);
-  const std::string path = std::string(AIBO_SOURCE_DIR) + "/tests/teacher/small_sequence.toml";
+  const std::string path =
+      std::string(AIBO_SOURCE_DIR) + "/tests/teacher/small_sequence.toml";
   ASSERT_TRUE(WriteFile(out + "/small_sequence-far.csv", OneRoundCsv(1)).ok());
   ASSERT_TRUE(WriteFile(out + "/small_sequence-baseline.csv", OneRoundCsv(4)).ok());
   ASSERT_TRUE(WriteFile(out + "/small_sequence-baseline-far.csv", OneRoundCsv(2)).ok());
   auto ours = LoadScenario(path, {});
   ASSERT_TRUE(ours.ok()) << ours.status().ToString();
 
-  ASSERT_TRUE(WriteReports(*ours, out, "small_sequence-far", "small_sequence-baseline-far").ok());
+  ASSERT_TRUE(
+      WriteReports(*ours, out, "small_sequence-far", "small_sequence-baseline-far").ok());
   auto md = ReadFile(out + "/small_sequence-far.md");
   ASSERT_TRUE(md.ok());
   EXPECT_NE(md->find("| 1 | 1.00 | 25% "), std::string::npos) << *md;

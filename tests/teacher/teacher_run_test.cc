@@ -1,8 +1,8 @@
 // End to end: aibo-teacher runs a small scenario with two seeds through the
 // real aibo-sim, rcode-bridge and aibod, and writes the CSV, the Markdown
 // table and the plot; the robot must have learnt (last round above the first).
-#include <gtest/gtest.h>
 #include <fcntl.h>
+#include <gtest/gtest.h>
 #include <spawn.h>
 #include <sys/wait.h>
 #include <unistd.h>
