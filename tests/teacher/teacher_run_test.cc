@@ -42,6 +42,16 @@ int RunTeacher(std::vector<std::string> args, const std::string& stderr_path = "
   return WEXITSTATUS(status);
 }
 
+// A fresh directory for a run's results; "" when none could be made.
+std::string MakeTempDir() {
+  char dir[] = "/tmp/teacher-run-XXXXXX";
+  return mkdtemp(dir) != nullptr ? std::string(dir) : std::string();
+}
+
+std::string SmallScenario() {
+  return std::string(AIBO_SOURCE_DIR) + "/tests/teacher/small_sequence.toml";
+}
+
 // The directory a --keep-logs run names on standard error ("... kept in DIR").
 std::string KeptDir(const std::string& err) {
   const std::string mark = "kept in ";
@@ -52,11 +62,9 @@ std::string KeptDir(const std::string& err) {
 }
 
 TEST(TeacherRunTest, SmallScenarioLearnsAndWritesTableAndPlot) {
-  char dir[] = "/tmp/teacher-run-XXXXXX";
-  ASSERT_NE(mkdtemp(dir), nullptr);
-  const std::string out(dir);
-  const std::string scenario =
-      std::string(AIBO_SOURCE_DIR) + "/tests/teacher/small_sequence.toml";
+  const std::string out = MakeTempDir();
+  ASSERT_FALSE(out.empty());
+  const std::string scenario = SmallScenario();
   ASSERT_EQ(RunTeacher({"run", scenario, "--seeds", "2", "--jobs", "1", "--out", out,
                         "--no-progress"}),
             0);
@@ -99,11 +107,9 @@ TEST(TeacherRunTest, SmallScenarioLearnsAndWritesTableAndPlot) {
 // entry at the end of the first demonstration; the second demonstration ends
 // there by itself, and the person, who disagrees, deletes the entry.
 TEST(TeacherRunTest, ThePersonDeletesTheEntriesTheRobotWronglyEndsAt) {
-  char dir[] = "/tmp/teacher-run-XXXXXX";
-  ASSERT_NE(mkdtemp(dir), nullptr);
-  const std::string out(dir);
-  const std::string scenario =
-      std::string(AIBO_SOURCE_DIR) + "/tests/teacher/small_sequence.toml";
+  const std::string out = MakeTempDir();
+  ASSERT_FALSE(out.empty());
+  const std::string scenario = SmallScenario();
   const std::string err_path = out + "/stderr";
   ASSERT_EQ(RunTeacher({"run", scenario, "--seeds", "1", "--out", out, "--no-progress",
                         "--keep-logs", "--set", "teacher.wrong_feedback=1.0", "--set",
