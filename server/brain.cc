@@ -335,6 +335,7 @@ void Brain::OnFrame(const aibo::v1::BridgeMessage& m) {
       t->set_episode_ended(step.episode_ended);
     }
     if (step.episode_ended) {
+      self_ending_ = SelfEnding{step.episode, NowMicros(), false};
       if (step.outcome == Outcome::kSuccess)
         options_.metrics->episodes_success.fetch_add(1);
       if (step.outcome == Outcome::kFailure)
@@ -450,6 +451,25 @@ StatusOr<learning::FeedbackResult> Brain::Feedback(bool positive,
                                    " does not take " +
                                    (positive ? "praise" : "scolding"));
   }
+  // Feedback soon after the robot ended an episode itself, before the episode
+  // begun since has completed a step, is about that ending.
+  const int64_t window =
+      std::chrono::duration_cast<std::chrono::microseconds>(options_.ending_feedback)
+          .count();
+  if (self_ending_ && window > 0 && NowMicros() - self_ending_->at_micros <= window &&
+      driver_->learner().step() == 0) {
+    if (!self_ending_->judged &&
+        driver_->learner().judgeable_ending() == self_ending_->episode) {
+      return JudgeEnding(positive, cause, seq);
+    }
+    if (self_ending_->judged) {
+      return FailedPreconditionError(
+          "episode " + std::to_string(self_ending_->episode) +
+          ", which the robot ended itself, was judged already; feedback for the "
+          "running episode is taken once it has made a step, or " +
+          std::to_string(options_.ending_feedback.count()) + " ms after that ending");
+    }
+  }
   // The judged state is the current one; an action still running is abandoned.
   action_timer_.cancel();
   in_flight_ = 0;
@@ -487,6 +507,37 @@ StatusOr<learning::FeedbackResult> Brain::Feedback(bool positive,
   update->mutable_feedback()->set_state(r->state);
   update->mutable_feedback()->set_reward_entry(r->reward_entry);
   update->mutable_feedback()->set_verdict(ToProto(r->reward.kind));
+  return r;
+}
+
+StatusOr<learning::FeedbackResult> Brain::JudgeEnding(bool positive,
+                                                      const std::string& cause,
+                                                      uint64_t seq) {
+  auto update = std::make_shared<aibo::v1::TeleopUpdate>();
+  StatusOr<learning::FeedbackResult> r =
+      driver_->JudgeEnding(positive, TeleopReply(update, seq));
+  if (!r.ok()) return r;
+  self_ending_->judged = true;
+  (positive ? options_.metrics->rewards_positive : options_.metrics->rewards_negative)
+      .fetch_add(1);
+  {
+    aibo::v1::Event e;
+    auto* rw = e.mutable_reward();
+    rw->set_episode(r->episode);
+    rw->set_state(r->state);
+    rw->set_kind(ToProto(r->reward.kind));
+    rw->set_value(r->reward.value);
+    rw->set_cause((positive ? "praise: " : "scold: ") + cause +
+                  " (judges episode " + std::to_string(r->episode) +
+                  ", which the robot ended itself)");
+    Publish(std::move(e));
+  }
+  update->set_seq(seq);
+  update->mutable_feedback()->set_episode(r->episode);
+  update->mutable_feedback()->set_state(r->state);
+  update->mutable_feedback()->set_reward_entry(r->reward_entry);
+  update->mutable_feedback()->set_verdict(ToProto(r->reward.kind));
+  update->mutable_feedback()->set_ending(true);
   return r;
 }
 

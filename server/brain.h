@@ -96,6 +96,10 @@ struct BrainOptions {
   std::vector<int> praise_voice_ids;
   std::vector<int> scold_voice_ids;
   bool touch_feedback = true;  // head pat praises, back press scolds
+  // Feedback this soon after the robot ended an episode itself, before the
+  // episode begun since has completed a step, judges that ending
+  // (Learner::JudgeEnding); 0: never.
+  std::chrono::milliseconds ending_feedback{1500};
   Mode initial_mode = Mode::kIdle;
   // What a dream does unless Control.StartDreaming says otherwise.
   learning::DreamOptions dreaming;
@@ -212,6 +216,10 @@ class Brain {
   void Interrupt(const std::string& why, Committed committed = {});
   StatusOr<learning::FeedbackResult> Feedback(bool positive, const std::string& cause,
                                               uint64_t seq);
+  // Feedback soon after the robot ended an episode itself (see
+  // BrainOptions::ending_feedback): judges that ending; the running episode goes on.
+  StatusOr<learning::FeedbackResult> JudgeEnding(bool positive, const std::string& cause,
+                                                 uint64_t seq);
   // FAILED_PRECONDITION naming `what` while a dream runs.
   Status RefuseWhileDreaming(const std::string& what) const;
   void OnDreamProgress(uint64_t id, const DreamJobProgress& progress);
@@ -270,6 +278,13 @@ class Brain {
   std::vector<double> raw_;
   uint64_t steps_total_ = 0;
   std::chrono::steady_clock::time_point frame_arrived_;
+  // The last episode the robot ended itself, and when (the clock's micros).
+  struct SelfEnding {
+    uint64_t episode = 0;
+    int64_t at_micros = 0;
+    bool judged = false;
+  };
+  std::optional<SelfEnding> self_ending_;
   bool in_frame_ = false;  // NextAction runs in answer to a frame (latency metric)
 };
 

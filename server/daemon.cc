@@ -244,6 +244,7 @@ int RunDaemon(const DaemonConfig& start_config, const std::string& config_path,
   bo.praise_voice_ids = config.praise_voice_ids;
   bo.scold_voice_ids = config.scold_voice_ids;
   bo.touch_feedback = config.touch_feedback;
+  bo.ending_feedback = std::chrono::milliseconds(config.ending_feedback_ms);
   StatusOr<Mode> initial = ModeFromName(config.mode);
   if (!initial.ok()) {
     spdlog::critical("refusing to start: {}", initial.status().ToString());

@@ -268,6 +268,7 @@ Status ParseDaemonConfig(std::string_view text, DaemonConfig* c) {
     c->store_max_pages = static_cast<uint64_t>(max_pages);
   }
   AIBO_RETURN_IF_ERROR(Get(root, "touch_feedback", "", &c->touch_feedback));
+  AIBO_RETURN_IF_ERROR(Get(root, "ending_feedback_ms", "", &c->ending_feedback_ms));
   AIBO_RETURN_IF_ERROR(GetIntList(root, "praise_voice_ids", "", &c->praise_voice_ids));
   AIBO_RETURN_IF_ERROR(GetIntList(root, "scold_voice_ids", "", &c->scold_voice_ids));
   if (const toml::table* s = root.get_as<toml::table>("security")) {
@@ -314,6 +315,7 @@ Status ValidateDaemonConfig(const DaemonConfig& c) {
   AIBO_RETURN_IF_ERROR(range("lease_timeout_ms", c.lease_timeout_ms, 10, 600000));
   AIBO_RETURN_IF_ERROR(range("action_timeout_ms", c.action_timeout_ms, 10, 600000));
   AIBO_RETURN_IF_ERROR(range("event_queue", c.event_queue, 1, 1 << 20));
+  AIBO_RETURN_IF_ERROR(range("ending_feedback_ms", c.ending_feedback_ms, 0, 600000));
   AIBO_RETURN_IF_ERROR(range("max_message_bytes", c.max_message_bytes, 1024, 64 << 20));
   // SQLite's largest max_page_count.
   if (c.store_max_pages > 4294967294ull) {
@@ -357,6 +359,7 @@ std::string DaemonConfigToToml(const DaemonConfig& c) {
     << "snapshot_every = " << c.snapshot_every << "\n"
     << "store_max_pages = " << c.store_max_pages << "\n"
     << "touch_feedback = " << (c.touch_feedback ? "true" : "false") << "\n"
+    << "ending_feedback_ms = " << c.ending_feedback_ms << "\n"
     << "praise_voice_ids = " << List(c.praise_voice_ids) << "\n"
     << "scold_voice_ids = " << List(c.scold_voice_ids) << "\n\n"
     << "[security]\n"
@@ -463,6 +466,7 @@ std::vector<std::string> RestartChanges(const DaemonConfig& a, const DaemonConfi
   if (a.listen != b.listen) out.push_back("listen");
   if (a.state_dir != b.state_dir) out.push_back("state_dir");
   if (a.store_max_pages != b.store_max_pages) out.push_back("store_max_pages");
+  if (a.ending_feedback_ms != b.ending_feedback_ms) out.push_back("ending_feedback_ms");
   if (a.metrics_listen != b.metrics_listen) out.push_back("metrics_listen");
   if (a.security.tls_cert != b.security.tls_cert ||
       a.security.tls_key != b.security.tls_key ||

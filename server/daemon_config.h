@@ -42,6 +42,10 @@ struct DaemonConfig {
   std::vector<int> praise_voice_ids;
   std::vector<int> scold_voice_ids;
   bool touch_feedback = true;
+  // Praise or scolding this soon after the robot ended an episode itself, and
+  // before the episode begun since has completed a step, judges that ending
+  // (Learner::JudgeEnding), not the running episode; 0: never.
+  int ending_feedback_ms = 1500;
   SecurityConfig security;
   learning::LearnerConfig learner;
   // [dreaming]: the defaults of a dream (Control.StartDreaming overrides them);

@@ -35,6 +35,9 @@ class UnrecordedDriver final : public LearnerDriver {
   StatusOr<learning::FeedbackResult> Feedback(bool positive, DriverAck done) override {
     return Acked(positive ? learner_->Praise() : learner_->Scold(), done);
   }
+  StatusOr<learning::FeedbackResult> JudgeEnding(bool positive, DriverAck done) override {
+    return Acked(learner_->JudgeEnding(positive), done);
+  }
   Status EndEpisode(learning::Outcome outcome, DriverAck done) override {
     learner_->EndEpisode(outcome);
     return Acked(Status::Ok(), done);

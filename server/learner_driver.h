@@ -71,6 +71,8 @@ class LearnerDriver {
   virtual Status Act(learning::ActionId action, learning::ActionSource source,
                      DriverAck done) = 0;
   virtual StatusOr<learning::FeedbackResult> Feedback(bool positive, DriverAck done) = 0;
+  virtual StatusOr<learning::FeedbackResult> JudgeEnding(bool positive,
+                                                         DriverAck done) = 0;
   virtual Status EndEpisode(learning::Outcome outcome, DriverAck done) = 0;
   virtual Status Interrupt(DriverAck done) = 0;
   virtual Status RemoveRewardEntry(uint64_t id, DriverAck done) = 0;

@@ -96,6 +96,10 @@ class RecordedDriver final : public LearnerDriver {
     return positive ? recorder_->Praise(Ack(std::move(done)))
                     : recorder_->Scold(Ack(std::move(done)));
   }
+  StatusOr<learning::FeedbackResult> JudgeEnding(bool positive, DriverAck done) override {
+    AIBO_RETURN_IF_ERROR(CatchUp());
+    return recorder_->JudgeEnding(positive, Ack(std::move(done)));
+  }
   Status EndEpisode(learning::Outcome outcome, DriverAck done) override {
     AIBO_RETURN_IF_ERROR(CatchUp());
     return recorder_->EndEpisode(outcome, Ack(std::move(done)));

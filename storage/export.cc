@@ -67,6 +67,10 @@ json RecordToJson(const LogRecord& r, const learning::LearnerConfig& config) {
       j["outcome"] = learning::OutcomeName(r.outcome);
       if (r.target != 0) j["reward_entry"] = r.target;
       break;
+    case RecordKind::kJudgeEnding:
+      j["outcome"] = learning::OutcomeName(r.outcome);
+      j["judged_episode"] = r.target;
+      break;
     case RecordKind::kRemoveRewardEntry:
       j["reward_entry"] = r.target;
       j["anchor_seq"] = r.anchor_seq;
@@ -144,6 +148,7 @@ StatusOr<LogRecord> RecordFromJson(const json& j, const learning::LearnerConfig&
   if (j.contains("params")) r.payload = j.at("params").get<std::string>();
   if (j.contains("dream")) r.payload = j.at("dream").get<std::string>();
   if (j.contains("dreamt_over_seq")) r.target = j.at("dreamt_over_seq").get<uint64_t>();
+  if (j.contains("judged_episode")) r.target = j.at("judged_episode").get<uint64_t>();
   return r;
 }
 
@@ -172,8 +177,10 @@ Status ExportJsonl(const Store& store, std::ostream* out, const ExportOptions& o
   }
   const learning::LearnerConfig& config = store.config();
   Status s = store.ReadLog(0, [&](const LogRecord& r) {
-    if (r.in_episode() && deleted.count(r.episode) &&
-        !options.include_deleted) {
+    const bool of_deleted =
+        (r.in_episode() && deleted.count(r.episode)) ||
+        (r.kind == RecordKind::kJudgeEnding && deleted.count(r.target));
+    if (of_deleted && !options.include_deleted) {
       // The deletion record stays, so an import re-derives the same learner
       // whether or not the deleted records travel with it.
       return Status::Ok();

@@ -6,7 +6,7 @@
 namespace aibo::storage {
 namespace {
 
-constexpr std::array<std::pair<RecordKind, std::string_view>, 10> kNames = {{
+constexpr std::array<std::pair<RecordKind, std::string_view>, 11> kNames = {{
     {RecordKind::kFrame, "frame"},
     {RecordKind::kAct, "act"},
     {RecordKind::kPraise, "praise"},
@@ -17,6 +17,7 @@ constexpr std::array<std::pair<RecordKind, std::string_view>, 10> kNames = {{
     {RecordKind::kDeleteEpisode, "delete_episode"},
     {RecordKind::kSetParams, "set_params"},
     {RecordKind::kDream, "dream"},
+    {RecordKind::kJudgeEnding, "judge_ending"},
 }};
 
 }  // namespace

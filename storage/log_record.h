@@ -31,6 +31,8 @@ enum class RecordKind : uint8_t {
   kSetParams = 9,          // SetLiveParams(payload): alpha, gamma, lambda, beta...
   kDream = 10,             // a dream (options in payload) over records 1..target,
                            // its table installed (ReplaceTable)
+  kJudgeEnding = 11,       // JudgeEnding(outcome == kSuccess) of the log episode
+                           // `target`, which the robot ended itself
 };
 std::string_view RecordKindName(RecordKind kind);
 StatusOr<RecordKind> RecordKindFromName(std::string_view name);
@@ -61,7 +63,7 @@ struct LogRecord {
   learning::Outcome outcome = learning::Outcome::kNone;
 
   // kRemoveRewardEntry: the entry id; kDeleteEpisode: the episode; kPraise and
-  // kScold: the entry the feedback recorded.
+  // kScold: the entry the feedback recorded; kJudgeEnding: the episode judged.
   uint64_t target = 0;
   // kRemoveRewardEntry: the record that created the entry, so a re-derivation
   // under another discretization removes the same experience (0: unknown).
@@ -72,9 +74,11 @@ struct LogRecord {
 
   // False for the records that change the learner outside any episode: they
   // open no episode, and deleting the episode they were made during leaves them.
+  // A judgement of an ending is made during the next episode but belongs to the
+  // one it judges (`target`): deleting that one strikes it too (see replay.h).
   bool in_episode() const {
     return kind != RecordKind::kDeleteEpisode && kind != RecordKind::kSetParams &&
-           kind != RecordKind::kDream;
+           kind != RecordKind::kDream && kind != RecordKind::kJudgeEnding;
   }
 
   // True for the records that close their episode.

@@ -17,6 +17,9 @@ StatusOr<std::unique_ptr<LogWriter>> LogWriter::Create(
   w->anchors_.SetAnchors(std::move(anchors));
   w->reward_size_ = learner->reward_model().size();
   w->max_episode_ = episodes.empty() ? 0 : episodes.back().id;
+  for (const EpisodeInfo& e : episodes) {
+    if (e.finished && !e.deleted) w->last_ended_ = std::max(w->last_ended_, e.id);
+  }
   // An episode the log left open continues; the recovered learner is in it too.
   if (!episodes.empty() && !episodes.back().finished && !episodes.back().deleted) {
     w->episode_ = episodes.back().id;
@@ -46,6 +49,7 @@ LogRecord LogWriter::Base(RecordKind kind) const {
 
 void LogWriter::Append(LogRecord record, uint64_t feedback_entry, AckCallback done) {
   const bool ends = record.ends_episode();
+  const bool inside = record.in_episode();
   LogRecord noted;
   noted.kind = record.kind;
   noted.target = record.target;
@@ -56,9 +60,12 @@ void LogWriter::Append(LogRecord record, uint64_t feedback_entry, AckCallback do
   const size_t created = size > reward_size_ ? size - reward_size_ : 0;
   reward_size_ = size;
   anchors_.NoteApplied(noted, created, feedback_entry);
-  episode_started_ = true;
-  max_episode_ = std::max(max_episode_, episode_);
+  if (inside) {
+    episode_started_ = true;
+    max_episode_ = std::max(max_episode_, episode_);
+  }
   if (ends) {
+    last_ended_ = episode_;
     episode_ = max_episode_ + 1;
     episode_started_ = false;
   }
@@ -108,6 +115,16 @@ void LogWriter::EpisodeEnd(learning::Outcome outcome, AckCallback done) {
   LogRecord r = Base(RecordKind::kEndEpisode);
   r.outcome = outcome;
   Append(std::move(r), 0, std::move(done));
+}
+
+void LogWriter::EndingJudged(bool positive, const learning::FeedbackResult& f,
+                             AckCallback done) {
+  LogRecord r = Base(RecordKind::kJudgeEnding);
+  r.mode.clear();
+  r.outcome = positive ? learning::Outcome::kSuccess : learning::Outcome::kFailure;
+  r.target = last_ended_;
+  r.state = f.state;
+  Append(std::move(r), f.reward_entry, std::move(done));
 }
 
 void LogWriter::Interrupt(AckCallback done) {

@@ -56,6 +56,11 @@ class LogWriter {
   void Feedback(bool positive, const learning::FeedbackResult& result,
                 AckCallback done = {});
   void EpisodeEnd(learning::Outcome outcome, AckCallback done = {});
+  // A judgement of the ending the robot reached itself (Learner::JudgeEnding):
+  // a record outside the running episode that names the log episode judged,
+  // the last one that ended.
+  void EndingJudged(bool positive, const learning::FeedbackResult& result,
+                    AckCallback done = {});
   void Interrupt(AckCallback done = {});
   void RewardEntryRemoved(uint64_t id, AckCallback done = {});
   // Appends the deletion of a finished episode and waits for its commit; the
@@ -88,6 +93,7 @@ class LogWriter {
   size_t reward_size_ = 0;     // the reward model's size after the last event
   uint64_t episode_ = 1;
   uint64_t max_episode_ = 0;
+  uint64_t last_ended_ = 0;  // the log episode that ended last (0: none)
   bool episode_started_ = false;
   std::string mode_;
   uint64_t since_snapshot_ = 0;

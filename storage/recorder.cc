@@ -113,6 +113,13 @@ StatusOr<learning::FeedbackResult> Recorder::Scold(AckCallback done) {
   return f;
 }
 
+StatusOr<learning::FeedbackResult> Recorder::JudgeEnding(bool positive,
+                                                         AckCallback done) {
+  AIBO_ASSIGN_OR_RETURN(learning::FeedbackResult f, learner_->JudgeEnding(positive));
+  writer_->EndingJudged(positive, f, std::move(done));
+  return f;
+}
+
 Status Recorder::EndEpisode(learning::Outcome outcome, AckCallback done) {
   learner_->EndEpisode(outcome);
   writer_->EpisodeEnd(outcome, std::move(done));

@@ -93,6 +93,7 @@ class Recorder {
              AckCallback done = {});
   StatusOr<learning::FeedbackResult> Praise(AckCallback done = {});
   StatusOr<learning::FeedbackResult> Scold(AckCallback done = {});
+  StatusOr<learning::FeedbackResult> JudgeEnding(bool positive, AckCallback done = {});
   Status EndEpisode(learning::Outcome outcome, AckCallback done = {});
   Status Interrupt(AckCallback done = {});
   Status RemoveRewardEntry(uint64_t id, AckCallback done = {});

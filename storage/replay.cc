@@ -74,6 +74,13 @@ Status Replayer::Call(const LogRecord& r) {
       NoteApplied(r, learner_->reward_model().size() - before, result->reward_entry);
       return Status::Ok();
     }
+    case RecordKind::kJudgeEnding: {
+      const size_t before = learner_->reward_model().size();
+      auto result = learner_->JudgeEnding(r.outcome == learning::Outcome::kSuccess);
+      if (!result.ok()) return result.status();
+      NoteApplied(r, learner_->reward_model().size() - before, result->reward_entry);
+      return Status::Ok();
+    }
     case RecordKind::kEndEpisode:
       learner_->EndEpisode(r.outcome);
       return Status::Ok();
@@ -121,7 +128,8 @@ Status Replayer::Call(const LogRecord& r) {
 }
 
 Status Replayer::Apply(const LogRecord& record, bool strict) {
-  if (record.in_episode() && deleted_.count(record.episode)) {
+  if ((record.in_episode() && deleted_.count(record.episode)) ||
+      (record.kind == RecordKind::kJudgeEnding && deleted_.count(record.target))) {
     ++stats_.deleted;
     return Status::Ok();
   }

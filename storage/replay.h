@@ -37,7 +37,8 @@ struct ReplayStats {
 // can be mapped onto the entries of a learner with another state space.
 class Replayer {
  public:
-  // REQUIRES: learner outlives the Replayer. `deleted_episodes` are skipped.
+  // REQUIRES: learner outlives the Replayer. `deleted_episodes` are skipped,
+  // and so are the judgements of their endings (kJudgeEnding naming one).
   Replayer(learning::Learner* learner,
            std::unordered_set<uint64_t> deleted_episodes = {});
 

@@ -209,7 +209,13 @@ struct TeleopSession::Impl {
       }
       case v1::TeleopUpdate::kFeedback: {
         const auto& f = u.feedback();
-        if (f.reward_entry() == 0) {
+        if (f.ending()) {
+          // It came right after the robot ended an episode itself.
+          Print("feedback judged the ending of episode " + std::to_string(f.episode()) +
+                ", which the robot ended itself: state " + std::to_string(f.state()) +
+                " is now a " + RewardKindName(f.verdict()) + " (reward entry " +
+                std::to_string(f.reward_entry()) + "); the running episode goes on");
+        } else if (f.reward_entry() == 0) {
           // skip_revisited_finals: the episode had passed this state before.
           Print("feedback learnt: episode " + std::to_string(f.episode()) +
                 " ended; state " + std::to_string(f.state()) +

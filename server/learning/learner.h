@@ -142,6 +142,22 @@ class Learner {
   virtual StatusOr<FeedbackResult> Scold() = 0;
   // Ends the episode without feedback (traces and memory cleared).
   virtual void EndEpisode(Outcome outcome = Outcome::kAborted) = 0;
+
+  // Feedback on an ending the robot reached itself. When a step reaches a final
+  // entry, the episode ends at once and the next one begins, before a person
+  // who saw it can react. The last episode that ended so (StepResult::
+  // episode_ended) stays open to one judgement until a later episode ends,
+  // whatever is happening in the episode now running:
+  // JudgeEnding records the praise (positive) or scolding as evidence for the
+  // transition the episode ended at - the same entry Praise()/Scold() would
+  // have recorded there - and moves that transition's value towards the
+  // entry's new reward, without traces; the current episode, its memory and
+  // traces are untouched. The result's `episode` is the judged one.
+  // FAILED_PRECONDITION when no such ending is open (none, already judged, or
+  // a later episode has ended); nothing changes then.
+  virtual StatusOr<FeedbackResult> JudgeEnding(bool positive) = 0;
+  // The learner's number of the episode JudgeEnding would judge, if any.
+  virtual std::optional<uint64_t> judgeable_ending() const = 0;
   // The robot was lost: the action in flight is forgotten so that no transition
   // is learnt across the gap; the episode continues from the next frame.
   virtual void Interrupt() = 0;

@@ -28,6 +28,13 @@ class PreferenceLearner final : public Learner {
   StatusOr<FeedbackResult> Praise() override { return Feedback(true); }
   StatusOr<FeedbackResult> Scold() override { return Feedback(false); }
   void EndEpisode(Outcome outcome = Outcome::kAborted) override;
+  // The baseline keeps no final states, so the robot never ends an episode itself.
+  StatusOr<FeedbackResult> JudgeEnding(bool) override {
+    return FailedPreconditionError(
+        "the preference baseline never ends an episode itself; there is no ending "
+        "to judge");
+  }
+  std::optional<uint64_t> judgeable_ending() const override { return std::nullopt; }
   void Interrupt() override { pending_ = false; }
   Status RemoveRewardEntry(uint64_t id) override { return reward_.Remove(id); }
   const RewardModel& reward_model() const override { return reward_; }

@@ -13,6 +13,7 @@ namespace {
 constexpr char kStateMagic[8] = {'A', 'I', 'B', 'O', 'T', 'D', 'L', '1'};
 constexpr uint8_t kParamsTag = 'P';
 constexpr uint8_t kPathTag = 'E';
+constexpr uint8_t kEndingTag = 'J';
 
 void PutMemory(detail::ByteWriter* w, const ShortTermMemory& m) {
   for (int i = 0; i < ShortTermMemory::kMaxLength; ++i) {
@@ -236,6 +237,7 @@ StatusOr<StepResult> TdLearner::Observe(std::span<const double> raw) {
     result.outcome =
         reward.kind == RewardKind::kPositiveFinal ? Outcome::kSuccess : Outcome::kFailure;
     EndEpisode(result.outcome);
+    ending_ = Ending{true, result.episode, TransitionKey{true, p.from, p.action, next}};
   }
   return result;
 }
@@ -380,8 +382,35 @@ void TdLearner::EndEpisode(Outcome) {
   pending_.active = false;
   last_ = Last{};
   path_.clear();
+  ending_ = Ending{};
   ++episode_;
   step_ = 0;
+}
+
+StatusOr<FeedbackResult> TdLearner::JudgeEnding(bool positive) {
+  if (!ending_.open) {
+    return FailedPreconditionError(
+        std::string("no episode the robot ended itself is open to ") +
+        (positive ? "praise" : "scolding") +
+        ": none ended so, it was judged already, or a later episode has ended");
+  }
+  const TransitionKey& key = ending_.key;
+  FeedbackResult result;
+  result.episode = ending_.episode;
+  result.state = key.state;
+  // The episode ended the first time it reached this key, so it is never a
+  // revisit.
+  result.reward_entry = reward_.RecordFinal(key, positive);
+  MarkRewardState(key.state);
+  result.reward = reward_.Lookup(key);
+  // Its traces are gone (and the running episode's are not its own): one
+  // update of the transition it ended at, towards the entry's new reward.
+  float* row = q_.FindOrInsert(key.previous);
+  result.td_error = result.reward.value - row[key.action];
+  row[key.action] += static_cast<float>(params_.alpha * result.td_error);
+  result.learnt_transition = true;
+  ending_ = Ending{};
+  return result;
 }
 
 void TdLearner::Interrupt() {
@@ -563,6 +592,14 @@ std::string TdLearner::SaveState() const {
     w.Put<uint64_t>(path_.size());
     for (uint64_t h : path_) w.Put<uint64_t>(h);
   }
+  // An ending open to judgement, when there is one.
+  if (ending_.open) {
+    w.Put<uint8_t>(kEndingTag);
+    w.Put<uint64_t>(ending_.episode);
+    w.Put<uint64_t>(ending_.key.previous);
+    w.Put<int32_t>(ending_.key.action);
+    w.Put<uint64_t>(ending_.key.state);
+  }
   return out;
 }
 
@@ -651,18 +688,38 @@ Status TdLearner::LoadState(std::string_view bytes) {
     }
     live = p;
   }
+  // Optional blocks, each at most once and in this order: the path, the ending.
   std::vector<uint64_t> path;
-  if (r.remaining() != 0) {
-    uint8_t tag = 0;
+  Ending ending;
+  uint8_t tag = 0;
+  if (r.remaining() != 0 && !r.Get(&tag)) return truncated();
+  if (tag == kPathTag) {
     uint64_t steps = 0;
-    if (!r.Get(&tag) || tag != kPathTag || !r.Get(&steps) || steps > kMaxPath ||
-        steps * sizeof(uint64_t) > r.remaining()) {
+    if (!r.Get(&steps) || steps > kMaxPath || steps * sizeof(uint64_t) > r.remaining()) {
       return DataLossError("learner state has a malformed episode path block");
     }
     path.resize(steps);
     for (uint64_t& h : path) {
       if (!r.Get(&h)) return truncated();
     }
+    tag = 0;
+    if (r.remaining() != 0 && !r.Get(&tag)) return truncated();
+  }
+  if (tag == kEndingTag) {
+    int32_t action = -1;
+    if (!r.Get(&ending.episode) || !r.Get(&ending.key.previous) || !r.Get(&action) ||
+        !r.Get(&ending.key.state) || action < 0 || action >= n) {
+      return DataLossError("learner state has a malformed ending block");
+    }
+    ending.open = true;
+    ending.key.has_previous = true;
+    ending.key.action = action;
+    tag = 0;
+  }
+  if (tag != 0) {
+    return DataLossError("learner state has a malformed episode path or ending block "
+                         "(unknown tag " +
+                         std::to_string(tag) + ")");
   }
   if (r.remaining() != 0) return DataLossError("learner state has trailing bytes");
   for (const EligibilityTraces::Entry& e : traces) {
@@ -690,6 +747,7 @@ Status TdLearner::LoadState(std::string_view bytes) {
   }
   rng_.SetState(rng);
   path_ = std::move(path);
+  ending_ = ending;
   episode_ = episode;
   step_ = step;
   has_state_ = has_state != 0;

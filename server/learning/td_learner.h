@@ -40,6 +40,10 @@ class TdLearner final : public Learner {
   StatusOr<FeedbackResult> Praise() override { return Feedback(true); }
   StatusOr<FeedbackResult> Scold() override { return Feedback(false); }
   void EndEpisode(Outcome outcome = Outcome::kAborted) override;
+  StatusOr<FeedbackResult> JudgeEnding(bool positive) override;
+  std::optional<uint64_t> judgeable_ending() const override {
+    return ending_.open ? std::optional<uint64_t>(ending_.episode) : std::nullopt;
+  }
   void Interrupt() override;
   Status RemoveRewardEntry(uint64_t id) override;
   const RewardModel& reward_model() const override { return reward_; }
@@ -103,6 +107,12 @@ class TdLearner final : public Learner {
     float decay = 0;  // trace decay its (deferred) update applies
   };
 
+  struct Ending {  // the last episode the robot ended itself (JudgeEnding)
+    bool open = false;
+    uint64_t episode = 0;
+    TransitionKey key;  // the transition it ended at (has_previous always)
+  };
+
   StatusOr<FeedbackResult> Feedback(bool positive);
   // This learner's parameters with `p` applied, validated (nothing changes).
   Status WithLive(const LiveParams& p, TdParams* td, PolicyParams* policy,
@@ -147,6 +157,7 @@ class TdLearner final : public Learner {
   // The episode's steps so far as final-entry hashes (FinalKeyHash): its first
   // state, then every transition. Kept only with skip_revisited_finals.
   std::vector<uint64_t> path_;
+  Ending ending_;
 };
 
 }  // namespace aibo::learning

@@ -85,7 +85,7 @@ Daemon::Daemon(DaemonOptions options) {
   dir_ = mkdtemp(tmpl);
   config_ = dir_ + "/aibod.toml";
   const std::string& config = config_;
-  std::ofstream(config) << kConfig << options.extra_toml;
+  std::ofstream(config) << options.root_toml << "\n" << kConfig << options.extra_toml;
   std::vector<std::string> args = {
       "--config",
       config,

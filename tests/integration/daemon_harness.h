@@ -61,6 +61,7 @@ class Inbox {
 
 struct DaemonOptions {
   std::string extra_toml;  // appended to the test config
+  std::string root_toml;   // top-level keys, put before the test config's tables
   std::vector<std::string> extra_args;
   // The store's directory; empty: a fresh one inside the temporary directory.
   // A given one is kept, so a second Daemon can recover from it.

@@ -265,6 +265,138 @@ TEST(DaemonIntegrationTest, TeachPraiseOnlineCombinedOffline) {
   EXPECT_EQ(daemon.Stop(), 0);
 }
 
+// Teach mode: sit from (no ball, 800 mm) to (ball, 400 mm), praised; then the
+// same again, where the robot ends the episode itself; then the next episode's
+// first frame.
+void TeachAnEndingTheRobotThenReachesItself(FakeRobot& robot, FakeTeleop& teleop,
+                                            FakeDashboard& dash) {
+  for (uint64_t i = 0; i < 2; ++i) {
+    robot.Frame(0, 800, 10 * i + 1);
+    ASSERT_TRUE(dash.Next([](const v1::Event& e) { return e.has_state(); }));
+    teleop.Command(kSitDown, 10 * i + 2);
+    auto cmd = robot.NextAction();
+    ASSERT_TRUE(cmd);
+    robot.Finished(cmd->action().command_id());
+    robot.Frame(1, 400, 10 * i + 3);
+    auto step = teleop.Next([](const v1::TeleopUpdate& u) { return u.has_step(); });
+    ASSERT_TRUE(step);
+    if (i == 0) {
+      EXPECT_FALSE(step->step().episode_ended());
+      teleop.Praise(10 * i + 4);
+      ASSERT_TRUE(
+          teleop.Next([](const v1::TeleopUpdate& u) { return u.has_feedback(); }));
+    } else {
+      EXPECT_TRUE(step->step().episode_ended());
+    }
+    ASSERT_TRUE(dash.Next([](const v1::Event& e) { return e.has_episode_end(); }));
+  }
+  robot.Frame(0, 800, 30);
+  ASSERT_TRUE(dash.Next([](const v1::Event& e) { return e.has_state(); }));
+}
+
+TEST(DaemonIntegrationTest,
+     FeedbackRightAfterTheRobotEndedAnEpisodeItselfJudgesThatEnding) {
+  char tmpl[] = "/tmp/aibod-test-state-XXXXXX";
+  const std::string state = mkdtemp(tmpl);
+  uint64_t fingerprint = 0;
+  // A window no loaded machine can overrun: the step rule is what is tested.
+  DaemonOptions o = WithStateDir(state);
+  o.root_toml = "ending_feedback_ms = 600000";
+  {
+    Daemon daemon(o);
+    ASSERT_TRUE(daemon.ok());
+    Client client(daemon.channel());
+    FakeDashboard dash(daemon.channel(), /*skip_frames=*/true);
+    FakeRobot robot(daemon.channel());
+    WaitLinked(client);
+    ASSERT_TRUE(client.SetMode("teach").ok());
+    FakeTeleop teleop(daemon.channel());
+    ASSERT_TRUE(teleop.Next([](const v1::TeleopUpdate& u) { return u.has_accepted(); }));
+    TeachAnEndingTheRobotThenReachesItself(robot, teleop, dash);
+    const uint64_t running = client.Status().episode();
+
+    // The person did not want that ending: the scolding judges it, and the
+    // episode begun since goes on.
+    teleop.Scold(40);
+    auto judged = teleop.Next(
+        [](const v1::TeleopUpdate& u) { return u.has_feedback() || u.has_rejected(); });
+    ASSERT_TRUE(judged);
+    ASSERT_TRUE(judged->has_feedback()) << judged->DebugString();
+    EXPECT_TRUE(judged->feedback().ending());
+    EXPECT_EQ(judged->feedback().episode(), running - 1);
+    EXPECT_EQ(judged->feedback().verdict(), v1::REWARD_KIND_NEGATIVE_FINAL);
+    auto reward = dash.Next([](const v1::Event& e) { return e.has_reward(); });
+    ASSERT_TRUE(reward);
+    EXPECT_THAT(reward->reward().cause(), HasSubstr("which the robot ended itself"));
+    v1::StatusReply status = client.Status();
+    EXPECT_EQ(status.episode(), running);
+    EXPECT_EQ(status.positive_final_entries(), 0u);  // the same entry, now negative
+    EXPECT_EQ(status.negative_final_entries(), 1u);
+
+    // A second judgement of the same ending is refused, naming it.
+    teleop.Praise(41);
+    auto again = teleop.Next(IsRejected);
+    ASSERT_TRUE(again);
+    EXPECT_THAT(again->rejected().message(), HasSubstr("judged already"));
+
+    // Once the running episode has made a step, feedback is about it.
+    teleop.Command(kDoNothing, 42);
+    auto cmd = robot.NextAction();
+    ASSERT_TRUE(cmd);
+    robot.Finished(cmd->action().command_id());
+    robot.Frame(0, 700, 43);
+    ASSERT_TRUE(teleop.Next([](const v1::TeleopUpdate& u) { return u.has_step(); }));
+    teleop.Praise(44);
+    auto own = teleop.Next([](const v1::TeleopUpdate& u) { return u.has_feedback(); });
+    ASSERT_TRUE(own);
+    EXPECT_FALSE(own->feedback().ending());
+    EXPECT_EQ(own->feedback().episode(), running);
+    ASSERT_TRUE(dash.Next([](const v1::Event& e) {
+      return e.has_episode_end() && e.episode_end().outcome() == v1::OUTCOME_SUCCESS;
+    }));
+
+    fingerprint = client.Status().fingerprint();
+    EXPECT_EQ(daemon.Stop(), 0);
+  }
+  // The judgement is in the log: a restarted daemon has the same table.
+  {
+    Daemon daemon(o);
+    ASSERT_TRUE(daemon.ok());
+    Client client(daemon.channel());
+    EXPECT_EQ(client.Status().fingerprint(), fingerprint);
+    EXPECT_EQ(client.Status().negative_final_entries(), 1u);
+    EXPECT_EQ(daemon.Stop(), 0);
+  }
+  std::filesystem::remove_all(state);
+}
+
+TEST(DaemonIntegrationTest, WithoutTheEndingWindowFeedbackEndsTheRunningEpisode) {
+  DaemonOptions o;
+  o.root_toml = "ending_feedback_ms = 0";
+  Daemon daemon(o);
+  ASSERT_TRUE(daemon.ok());
+  Client client(daemon.channel());
+  FakeDashboard dash(daemon.channel(), /*skip_frames=*/true);
+  FakeRobot robot(daemon.channel());
+  WaitLinked(client);
+  ASSERT_TRUE(client.SetMode("teach").ok());
+  FakeTeleop teleop(daemon.channel());
+  ASSERT_TRUE(teleop.Next([](const v1::TeleopUpdate& u) { return u.has_accepted(); }));
+  TeachAnEndingTheRobotThenReachesItself(robot, teleop, dash);
+  const uint64_t running = client.Status().episode();
+  // As in the thesis: the scolding lands on the episode begun since, at its
+  // first state, and ends it.
+  teleop.Scold(40);
+  auto fb = teleop.Next([](const v1::TeleopUpdate& u) { return u.has_feedback(); });
+  ASSERT_TRUE(fb);
+  EXPECT_FALSE(fb->feedback().ending());
+  EXPECT_EQ(fb->feedback().episode(), running);
+  v1::StatusReply status = client.Status();
+  EXPECT_EQ(status.positive_final_entries(), 1u);
+  EXPECT_EQ(status.negative_final_entries(), 1u);
+  EXPECT_EQ(daemon.Stop(), 0);
+}
+
 TEST(DaemonIntegrationTest, BadInputIsRefusedAndTheDaemonKeepsRunning) {
   Daemon daemon;
   ASSERT_TRUE(daemon.ok());

@@ -441,6 +441,108 @@ TEST(TdLearnerTest, MeanFinalValuesLearnOnePraiseAsHalfAReward) {
   EXPECT_DOUBLE_EQ(revisited->reward.value, -0.5);
 }
 
+// s1 --sit--> s0 praised; then s1 --sit--> s0 again by the policy, where the
+// episode ends by itself; then the next episode's first frame.
+std::unique_ptr<Learner> EndItselfAtAPraisedState(const LearnerConfig& c) {
+  auto l = Make(c);
+  EXPECT_TRUE(l->Observe(kBall).ok());
+  EXPECT_TRUE(l->Act(kSit, ActionSource::kPolicy).ok());
+  EXPECT_TRUE(l->Observe(kNoBall).ok());
+  EXPECT_TRUE(l->Praise().ok());
+  EXPECT_EQ(l->judgeable_ending(), std::nullopt);  // ended by the person
+  EXPECT_TRUE(l->Observe(kBall).ok());
+  EXPECT_TRUE(l->Act(kSit, ActionSource::kPolicy).ok());
+  auto reached = l->Observe(kNoBall);
+  EXPECT_TRUE(reached.ok() && reached->episode_ended);
+  EXPECT_EQ(l->judgeable_ending(), std::optional<uint64_t>(2));
+  EXPECT_TRUE(l->Observe(kBall).ok());  // episode 3 begins
+  return l;
+}
+
+TEST(TdLearnerTest, AScoldingOfAnEndingTheRobotReachedItselfIsEvidenceForItsEntry) {
+  LearnerConfig c = TinyConfig(Algorithm::kWatkinsQ);
+  c.reward.resolve_by_evidence = true;
+  c.reward.final_value = FinalValue::kMean;
+  auto l = EndItselfAtAPraisedState(c);
+  const float before = Q(*l, kBall, kSit);
+  const uint64_t entry = l->reward_model().List().front().id;
+  auto judged = l->JudgeEnding(false);
+  ASSERT_TRUE(judged.ok()) << judged.status().ToString();
+  EXPECT_EQ(judged->episode, 2u);
+  EXPECT_EQ(judged->reward_entry, entry);  // the same entry, one more judgement
+  ASSERT_EQ(l->reward_model().List().size(), 1u);
+  const RewardEntry e = l->reward_model().List().front();
+  EXPECT_EQ(e.positive, 1u);
+  EXPECT_EQ(e.negative, 1u);
+  // One praise, one scolding: a tie, which goes to negative, worth
+  // (1 - 1) / (2 + 1) = 0; the transition moves towards it without traces.
+  EXPECT_EQ(judged->reward.kind, RewardKind::kNegativeFinal);
+  EXPECT_DOUBLE_EQ(judged->reward.value, 0.0);
+  EXPECT_NEAR(Q(*l, kBall, kSit), before + 0.3 * (0.0 - before), 1e-6);
+  // The running episode is untouched, and the ending is judged once.
+  EXPECT_TRUE(l->has_state());
+  EXPECT_EQ(l->episode(), 3u);
+  EXPECT_EQ(l->judgeable_ending(), std::nullopt);
+  EXPECT_EQ(l->JudgeEnding(true).status().code(), StatusCode::kFailedPrecondition);
+  EXPECT_TRUE(l->Choose().ok());
+}
+
+TEST(TdLearnerTest, AnEndingStaysOpenToJudgementUntilALaterEpisodeEnds) {
+  LearnerConfig c = TinyConfig(Algorithm::kWatkinsQ);
+  auto fresh = Make(c);
+  EXPECT_EQ(fresh->JudgeEnding(true).status().code(), StatusCode::kFailedPrecondition);
+  auto l = EndItselfAtAPraisedState(c);
+  l->EndEpisode(Outcome::kAborted);  // episode 3 ends
+  EXPECT_EQ(l->judgeable_ending(), std::nullopt);
+  const uint64_t fp = l->Fingerprint();
+  auto refused = l->JudgeEnding(false);
+  EXPECT_EQ(refused.status().code(), StatusCode::kFailedPrecondition);
+  EXPECT_NE(refused.status().message().find("no episode the robot ended itself"),
+            std::string::npos)
+      << refused.status().message();
+  EXPECT_EQ(l->Fingerprint(), fp);
+  // In the thesis's verdicts (no evidence counts) a scolding makes the state
+  // negative: negative precedence.
+  auto t = EndItselfAtAPraisedState(c);
+  auto judged = t->JudgeEnding(false);
+  ASSERT_TRUE(judged.ok());
+  EXPECT_EQ(judged->reward.kind, RewardKind::kNegativeFinal);
+  EXPECT_DOUBLE_EQ(judged->reward.value, -1.0);
+}
+
+TEST(TdLearnerTest, AnOpenEndingSurvivesSaveAndLoad) {
+  LearnerConfig c = TinyConfig(Algorithm::kWatkinsQ);
+  c.reward.skip_revisited_finals = true;  // a path block before the ending block
+  auto a = EndItselfAtAPraisedState(c);
+  auto b = Make(c);
+  ASSERT_TRUE(b->LoadState(a->SaveState()).ok());
+  EXPECT_EQ(b->judgeable_ending(), std::optional<uint64_t>(2));
+  auto ja = a->JudgeEnding(false);
+  auto jb = b->JudgeEnding(false);
+  ASSERT_TRUE(ja.ok() && jb.ok());
+  EXPECT_EQ(a->Fingerprint(), b->Fingerprint());
+  EXPECT_EQ(a->SaveState(), b->SaveState());
+  // A state saved with no ending open has no ending block.
+  auto d = Make(c);
+  ASSERT_TRUE(d->LoadState(a->SaveState()).ok());
+  EXPECT_EQ(d->judgeable_ending(), std::nullopt);
+  // A damaged ending block is refused.
+  auto e = EndItselfAtAPraisedState(c);
+  const std::string saved = e->SaveState();
+  EXPECT_EQ(d->LoadState(saved.substr(0, saved.size() - 3)).code(),
+            StatusCode::kDataLoss);
+  EXPECT_EQ(d->LoadState(saved + "x").code(), StatusCode::kDataLoss);
+  EXPECT_EQ(d->judgeable_ending(), std::nullopt);
+}
+
+TEST(PreferenceLearnerTest, HasNoEndingToJudge) {
+  LearnerConfig c = TinyConfig(Algorithm::kWatkinsQ);
+  c.kind = LearnerKind::kPreference;
+  auto l = Make(c);
+  EXPECT_EQ(l->judgeable_ending(), std::nullopt);
+  EXPECT_EQ(l->JudgeEnding(true).status().code(), StatusCode::kFailedPrecondition);
+}
+
 TEST(TdLearnerTest, ParametersAreValidatedNamingTheField) {
   LearnerConfig c = TinyConfig(Algorithm::kWatkinsQ);
   c.td.alpha = 1.5;

@@ -27,12 +27,14 @@ TEST(ServerDaemonConfigTest, PrintedConfigReadsBackTheSame) {
   DaemonConfig c = DefaultDaemonConfig();
   ASSERT_TRUE(LoadDaemonConfigFile(AIBO_DEPLOY_CONFIG, &c).ok());
   c.lease_timeout_ms = 321;
+  c.ending_feedback_ms = 2500;
   const std::string text = DaemonConfigToToml(c);
   DaemonConfig back = DefaultDaemonConfig();
   Status s = ParseDaemonConfig(text, &back);
   ASSERT_TRUE(s.ok()) << s.ToString() << "\n" << text;
   EXPECT_EQ(DaemonConfigToToml(back), text);
   EXPECT_EQ(back.lease_timeout_ms, 321);
+  EXPECT_EQ(back.ending_feedback_ms, 2500);
   EXPECT_TRUE(LiveChanges(c, back).empty());
   EXPECT_TRUE(RestartChanges(c, back).empty());
 }
@@ -56,6 +58,8 @@ TEST(ServerDaemonConfigTest, BadFieldsAreNamed) {
       {"[[learner.sensors]]\nname = \"D\"\nkind = \"cubic\"\n",
        "learner.sensors[0].kind"},
       {"lease_timeout_ms = 1\n", "lease_timeout_ms"},
+      {"ending_feedback_ms = -1\n", "ending_feedback_ms"},
+      {"ending_feedback_ms = \"soon\"\n", "ending_feedback_ms"},
       {"log_level = \"loud\"\n", "log_level"},
       {"listen = 5\n", "listen"},
       {"this is not toml", "config"},

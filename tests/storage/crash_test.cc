@@ -110,7 +110,7 @@ TEST_F(storage_CrashTest, KillNineWhileAppendingLosesNothingAcknowledged) {
     // Finished exactly when the log holds the record that closes the episode.
     std::map<uint64_t, bool> closed;
     for (const LogRecord& r : log) {
-      if (r.kind == RecordKind::kDeleteEpisode) continue;
+      if (!r.in_episode()) continue;  // deletions, judgements of endings: no episode
       closed[r.episode] = closed[r.episode] || r.ends_episode();
     }
     auto episodes = (*store)->Episodes();

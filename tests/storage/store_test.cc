@@ -405,6 +405,77 @@ TEST_F(storage_StoreTest, DeletedEpisodeIsReDerivedAwayAndRecoveryReproducesIt) 
   EXPECT_TRUE(marked);
 }
 
+// Drives until the robot ends an episode itself; returns that log episode.
+uint64_t DriveToASelfEnding(Recorder* rec, World* world) {
+  for (int i = 0; i < 5000; ++i) {
+    const uint64_t episode = rec->episode();
+    auto s = rec->Observe(world->Frame());
+    EXPECT_TRUE(s.ok()) << s.status().ToString();
+    if (!s.ok()) return 0;
+    if (s->episode_ended) return episode;
+    EXPECT_TRUE(rec->Choose().ok());
+  }
+  ADD_FAILURE() << "the robot never ended an episode itself";
+  return 0;
+}
+
+TEST_F(storage_StoreTest, AJudgedEndingIsReplayedAndStruckWithItsEpisode) {
+  uint64_t judged = 0;
+  uint64_t fingerprint = 0;
+  {
+    auto store = Open();
+    auto rec = Recorder::Create(store.get(), {});
+    ASSERT_TRUE(rec.ok());
+    World world(41);
+    Drive(rec->get(), &world, 600);
+    judged = DriveToASelfEnding(rec->get(), &world);
+    ASSERT_NE(judged, 0u);
+    // The next episode begins and moves on; a snapshot falls in between.
+    ASSERT_TRUE((*rec)->Observe(world.Frame()).ok());
+    ASSERT_TRUE((*rec)->Choose().ok());
+    (*rec)->Snapshot();
+    ASSERT_TRUE((*rec)->Observe(world.Frame()).ok());
+    const uint64_t before = (*rec)->learner().Fingerprint();
+    auto j = (*rec)->JudgeEnding(false);
+    ASSERT_TRUE(j.ok()) << j.status().ToString();
+    EXPECT_NE((*rec)->learner().Fingerprint(), before);
+    EXPECT_EQ((*rec)->JudgeEnding(true).status().code(), StatusCode::kFailedPrecondition);
+    Drive(rec->get(), &world, 50);
+    ASSERT_TRUE(store->Flush().ok());
+    ExpectSameLearning((*rec)->learner(), *CleanReplay(*store, TestConfig()));
+    bool found = false;
+    for (const LogRecord& r : ReadAll(*store)) {
+      if (r.kind != RecordKind::kJudgeEnding || r.target != judged) continue;
+      found = true;
+      EXPECT_EQ(r.outcome, learning::Outcome::kFailure);
+    }
+    EXPECT_TRUE(found);
+    std::ostringstream jsonl;
+    ASSERT_TRUE(ExportJsonl(*store, &jsonl).ok());
+    EXPECT_THAT(jsonl.str(), HasSubstr("\"judged_episode\":" + std::to_string(judged)));
+    // The judged episode is still listed as it ended, and the next one is open.
+    auto episodes = store->Episodes();
+    ASSERT_TRUE(episodes.ok());
+    for (const EpisodeInfo& e : *episodes) {
+      if (e.id == judged) EXPECT_TRUE(e.finished);
+    }
+    fingerprint = (*rec)->learner().Fingerprint();
+    ASSERT_TRUE((*rec)->Close().ok());
+  }
+  {
+    // Recovery (snapshot plus the log after it) reproduces the judgement.
+    auto store = Open();
+    auto rec = Recorder::Create(store.get(), {});
+    ASSERT_TRUE(rec.ok());
+    EXPECT_EQ((*rec)->learner().Fingerprint(), fingerprint);
+    // Deleting the judged episode strikes its judgement too: a strict replay
+    // of what is left has nothing to refuse.
+    ASSERT_TRUE((*rec)->DeleteEpisode(judged).ok());
+    ExpectSameLearning((*rec)->learner(), *CleanReplay(*store, TestConfig()));
+    EXPECT_NE((*rec)->learner().Fingerprint(), fingerprint);
+  }
+}
+
 TEST_F(storage_StoreTest, RemovedRewardEntryStaysRemovedAfterRecovery) {
   uint64_t removed = 0;
   {

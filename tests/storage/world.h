@@ -1,7 +1,8 @@
 // A seeded synthetic world and a learner config for the storage tests and the
 // crash driver: a pink-ball flag and a distance reading, driven through a
-// Recorder with policy choices, person commands, praise, scolding, episode
-// ends, interrupts and reward-entry removals.
+// Recorder with policy choices, person commands, praise, scolding, judgements
+// of endings the robot reached itself, episode ends, interrupts and
+// reward-entry removals.
 #ifndef AIBO_TESTS_STORAGE_WORLD_H_
 #define AIBO_TESTS_STORAGE_WORLD_H_
 
@@ -38,7 +39,12 @@ class World {
   Status Step(Recorder* rec, const AckCallback& done) {
     std::vector<double> raw = Frame();
     AIBO_ASSIGN_OR_RETURN(learning::StepResult s, rec->Observe(raw, done));
-    if (s.episode_ended) return Status::Ok();
+    if (s.episode_ended) {
+      // The robot ended the episode itself; a person who saw it may judge it.
+      const uint64_t judge = rng_.Next() % 4;
+      if (judge < 2) return rec->JudgeEnding(judge == 0, done).status();
+      return Status::Ok();
+    }
     const uint64_t roll = rng_.Next() % 1000;
     if (roll < 30) return rec->Praise(done).status();
     if (roll < 60) return rec->Scold(done).status();
