@@ -527,9 +527,8 @@ StatusOr<learning::FeedbackResult> Brain::JudgeEnding(bool positive,
     rw->set_state(r->state);
     rw->set_kind(ToProto(r->reward.kind));
     rw->set_value(r->reward.value);
-    rw->set_cause((positive ? "praise: " : "scold: ") + cause +
-                  " (judges episode " + std::to_string(r->episode) +
-                  ", which the robot ended itself)");
+    rw->set_cause((positive ? "praise: " : "scold: ") + cause + " (judges episode " +
+                  std::to_string(r->episode) + ", which the robot ended itself)");
     Publish(std::move(e));
   }
   update->set_seq(seq);

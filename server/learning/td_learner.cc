@@ -717,9 +717,10 @@ Status TdLearner::LoadState(std::string_view bytes) {
     tag = 0;
   }
   if (tag != 0) {
-    return DataLossError("learner state has a malformed episode path or ending block "
-                         "(unknown tag " +
-                         std::to_string(tag) + ")");
+    return DataLossError(
+        "learner state has a malformed episode path or ending block "
+        "(unknown tag " +
+        std::to_string(tag) + ")");
   }
   if (r.remaining() != 0) return DataLossError("learner state has trailing bytes");
   for (const EligibilityTraces::Entry& e : traces) {
