@@ -384,6 +384,7 @@ Status ParseTeacher(Table& t, TeacherSettings* s) {
   AIBO_RETURN_IF_ERROR(t.Get("praise_voice", &s->praise_voice));
   AIBO_RETURN_IF_ERROR(t.Get("scold_voice", &s->scold_voice));
   AIBO_RETURN_IF_ERROR(t.Get("remove_wrong_endings", &s->remove_wrong_endings));
+  AIBO_RETURN_IF_ERROR(t.Get("judge_endings", &s->judge_endings));
   if (s->wrong_feedback < 0 || s->wrong_feedback > 1) {
     return t.Error(t.raw().get("wrong_feedback"), "wrong_feedback", "must be in 0..1");
   }

@@ -91,6 +91,7 @@ struct EpisodeOutcome {
   bool feedback = false;
   bool wrong = false;
   bool removed = false;  // the person deleted the final entry the robot ended at
+  bool judged = false;   // the person judged the ending the robot reached itself
 };
 
 class SeedRun {
@@ -117,6 +118,9 @@ class SeedRun {
                               EpisodeOutcome* out);
   // Deletes the final entry the robot ended `episode` at after `steps` actions,
   // the last being `action` (teacher.remove_wrong_endings).
+  // Praises or scolds the ending the robot reached itself in `episode`
+  // (teacher.judge_endings).
+  Status JudgeEnding(bool positive, uint64_t episode, EpisodeOutcome* out);
   Status RemoveEnding(uint64_t episode, uint32_t steps, int action, bool robot_positive,
                       EpisodeOutcome* out);
   Status Dream(const DreamSettings& d);
@@ -203,7 +207,12 @@ Status SeedRun::StartProcesses() {
       "action_timeout_ms = 30000\nseed = " +
       std::to_string(o_.seed) +
       "\ntouch_feedback = true\npraise_voice_ids = [20, 21]\nscold_voice_ids = [22, "
-      "23]\n\n" +
+      "23]\n" +
+      // The thesis's person cannot judge an ending the robot reached itself;
+      // one who does holds the robot still until the judgement is in, so
+      // aibod's step rule alone decides and no time limit is needed.
+      (s_.teacher.judge_endings ? "ending_feedback_ms = 600000\n\n"
+                                : "ending_feedback_ms = 0\n\n") +
       s_.learner_toml;
   const std::string config_path = dir_ + "/aibod.toml";
   AIBO_RETURN_IF_ERROR(WriteFile(config_path, config));
@@ -584,6 +593,45 @@ StatusOr<bool> SeedRun::GiveFeedback(bool positive, uint64_t episode,
   return positive;
 }
 
+Status SeedRun::JudgeEnding(bool positive, uint64_t episode, EpisodeOutcome* out) {
+  if (s_.teacher.wrong_feedback > 0 && rng_.Uniform() < s_.teacher.wrong_feedback) {
+    positive = !positive;
+    out->wrong = true;
+  }
+  // The robot has begun the next episode; stop its first action (idle
+  // abandons it) and hold it still in a mode that takes feedback, so the
+  // judgement reaches aibod before that episode has made a step.
+  AIBO_RETURN_IF_ERROR(SetMode("idle"));
+  AIBO_RETURN_IF_ERROR(SetMode("teach"));
+  v1::TeleopRequest r;
+  if (positive)
+    r.mutable_praise();
+  else
+    r.mutable_scold();
+  SendTeleop(r);
+  const auto deadline = Clock::now() + std::chrono::seconds(10);
+  while (Clock::now() < deadline) {
+    std::optional<v1::TeleopUpdate> u = teleop_inbox_.Pop(milliseconds(500));
+    if (!u) continue;
+    if (u->has_feedback() && u->feedback().ending() &&
+        u->feedback().episode() == episode) {
+      out->feedback = true;
+      ++row_.feedback_given;
+      if (out->wrong) ++row_.wrong_feedback;
+      ++result_.endings_judged;
+      out->judged = true;
+      return Status::Ok();
+    }
+    if (u->has_rejected() || u->has_feedback()) {
+      return FailedPreconditionError("aibod did not take the judgement of episode " +
+                                     std::to_string(episode) +
+                                     " as one of its ending: " + u->DebugString());
+    }
+  }
+  return DeadlineExceededError("no answer to the judgement of episode " +
+                               std::to_string(episode));
+}
+
 Status SeedRun::RemoveEnding(uint64_t episode, uint32_t steps, int action,
                              bool robot_positive, EpisodeOutcome* out) {
   const auto from = steps > 0 ? senses_at_.find({episode, steps - 1}) : senses_at_.end();
@@ -729,6 +777,11 @@ StatusOr<EpisodeOutcome> SeedRun::RunEpisode(PhaseKind kind, const BallPlacement
     if (v.done()) {
       out.verdict = v;
       const v1::Outcome robot = learner_ended ? ended_[episode] : v1::OUTCOME_NONE;
+      if (learner_ended && s_.teacher.judge_endings && !evaluate &&
+          (robot == v1::OUTCOME_SUCCESS || robot == v1::OUTCOME_FAILURE)) {
+        AIBO_RETURN_IF_ERROR(
+            JudgeEnding(v.kind == Verdict::Kind::kSuccess, episode, &out));
+      }
       if (learner_ended && s_.teacher.remove_wrong_endings && !evaluate &&
           (robot == v1::OUTCOME_SUCCESS || robot == v1::OUTCOME_FAILURE) &&
           WrongEnding(robot == v1::OUTCOME_SUCCESS, step_verdict, tolerated)) {
@@ -782,7 +835,8 @@ StatusOr<EpisodeOutcome> SeedRun::RunEpisode(PhaseKind kind, const BallPlacement
                << (out.verdict.kind == Verdict::Kind::kSuccess ? "SUCCESS" : "FAILURE")
                << " (" << out.verdict.reason << ")"
                << (out.feedback ? (out.wrong ? " fb-wrong" : " fb") : "")
-               << (out.removed ? " removed" : "") << ": " << performed << "\n";
+               << (out.judged ? " judged" : "") << (out.removed ? " removed" : "") << ": "
+               << performed << "\n";
   episode_log_.flush();
   ++row_.episodes;
   if (kind == PhaseKind::kTeach) {

@@ -50,6 +50,9 @@ struct SeedResult {
   // not listed (the robot's last transition was not seen whole).
   int endings_removed = 0;
   int endings_unmatched = 0;
+  // Endings the person judged after the robot reached them itself
+  // (teacher.judge_endings).
+  int endings_judged = 0;
 };
 
 // Episodes one seed runs (for progress bars).

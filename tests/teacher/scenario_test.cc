@@ -186,6 +186,19 @@ TEST(ScenarioTest, TheTeacherMayRemoveWrongEndings) {
       << bad.status().message();
 }
 
+TEST(ScenarioTest, TheTeacherMayJudgeEndings) {
+  auto plain = ParseScenario(kValid, "x.toml");
+  ASSERT_TRUE(plain.ok()) << plain.status().ToString();
+  EXPECT_FALSE(plain->teacher.judge_endings);
+  auto on = ParseScenario(kValid, "x.toml", {"teacher.judge_endings=true"});
+  ASSERT_TRUE(on.ok()) << on.status().ToString();
+  EXPECT_TRUE(on->teacher.judge_endings);
+  auto bad = ParseScenario(kValid, "x.toml", {"teacher.judge_endings=1"});
+  ASSERT_FALSE(bad.ok());
+  EXPECT_NE(bad.status().message().find("teacher.judge_endings"), std::string::npos)
+      << bad.status().message();
+}
+
 TEST(ScenarioTest, OverridesReachIntoArraysOfTablesByIndex) {
   auto s = ParseScenario(kValid, "x.toml",
                          {"protocol.phase.1.episodes=4", "world.ball.0.name=\"empty\""});

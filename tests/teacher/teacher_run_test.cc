@@ -150,5 +150,43 @@ TEST(TeacherRunTest, ThePersonDeletesTheEntriesTheRobotWronglyEndsAt) {
   std::filesystem::remove_all(out);
 }
 
+TEST(TeacherRunTest, ThePersonJudgesTheEndingsTheRobotReachesItself) {
+  const std::string out = MakeTempDir();
+  ASSERT_FALSE(out.empty());
+  const std::string scenario = SmallScenario();
+  const std::string err_path = out + "/stderr";
+  ASSERT_EQ(RunTeacher({"run", scenario, "--seeds", "1", "--out", out, "--no-progress",
+                        "--keep-logs", "--set", "teacher.wrong_feedback=1.0", "--set",
+                        "teacher.judge_endings=true"},
+                       err_path),
+            0);
+  auto err = ReadFile(err_path);
+  ASSERT_TRUE(err.ok());
+  const std::string kept = KeptDir(*err);
+  ASSERT_FALSE(kept.empty()) << *err;
+  auto log = ReadFile(kept + "/seed-1/episodes.log");
+  ASSERT_TRUE(log.ok()) << log.status().ToString();
+  // The second demonstration ends at the negative entry the reversed praise of
+  // the first stored; the person judges that ending (reversed too: fb-wrong).
+  EXPECT_NE(
+      log->find("round 2 teach [no ball] SUCCESS (completed 'greet') fb-wrong judged:"),
+      std::string::npos)
+      << *log;
+  std::istringstream lines(*log);
+  for (std::string line; std::getline(lines, line);) {
+    if (line.find(" evaluate ") != std::string::npos) {
+      EXPECT_EQ(line.find(" judged:"), std::string::npos) << "evaluation only judges";
+    }
+  }
+  EXPECT_NE(err->find("the person judged "), std::string::npos) << *err;
+  EXPECT_EQ(err->find("the person judged 0 "), std::string::npos) << *err;
+  // aibod took each as a judgement of the ending, and it is in its log.
+  auto aibod_log = ReadFile(kept + "/seed-1/aibod.log");
+  ASSERT_TRUE(aibod_log.ok());
+  EXPECT_EQ(aibod_log->find("error"), std::string::npos) << *aibod_log;
+  std::filesystem::remove_all(kept);
+  std::filesystem::remove_all(out);
+}
+
 }  // namespace
 }  // namespace aibo::teacher
