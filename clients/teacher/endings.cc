@@ -9,6 +9,13 @@ bool WrongEnding(bool robot_positive, Verdict::Kind step, bool tolerated) {
   return !tolerated && step != Verdict::Kind::kFailure;
 }
 
+EndingJudgement JudgeEndingOf(bool robot_positive, Verdict::Kind step, bool tolerated) {
+  if (step == Verdict::Kind::kSuccess) return EndingJudgement::kPraise;
+  if (robot_positive) return EndingJudgement::kScold;
+  return !tolerated && step == Verdict::Kind::kFailure ? EndingJudgement::kScold
+                                                       : EndingJudgement::kNone;
+}
+
 std::optional<uint64_t> FindEndingEntry(const v1::ListRewardEntriesReply& entries,
                                         const EndingKey& key, bool robot_positive) {
   const v1::RewardKind kind =

@@ -29,6 +29,16 @@ namespace aibo::teacher {
 // completed nothing), a negative one is left alone.
 bool WrongEnding(bool robot_positive, Verdict::Kind step, bool tolerated);
 
+// What the person says right after the robot ended an episode itself
+// (`teacher.judge_endings`; aibod takes it as a judgement of that ending):
+// praise when the action completed the behaviour, whatever the robot made of
+// it; scolding when the robot claimed a success it had not reached, or ended
+// with a failure after an action that was one; nothing after a negative
+// ending at an action that was right (or tolerated), since praise would make
+// an unfinished behaviour a success and scolding would confirm the mistake.
+enum class EndingJudgement { kPraise, kScold, kNone };
+EndingJudgement JudgeEndingOf(bool robot_positive, Verdict::Kind step, bool tolerated);
+
 // The last transition of an episode, as the learner keyed it.
 struct EndingKey {
   uint64_t previous = 0;  // state before the last action

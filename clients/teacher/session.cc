@@ -116,11 +116,11 @@ class SeedRun {
   // Gives final feedback to the episode's judged step.
   StatusOr<bool> GiveFeedback(bool positive, uint64_t episode, uint64_t judged_state,
                               EpisodeOutcome* out);
-  // Deletes the final entry the robot ended `episode` at after `steps` actions,
-  // the last being `action` (teacher.remove_wrong_endings).
   // Praises or scolds the ending the robot reached itself in `episode`
   // (teacher.judge_endings).
   Status JudgeEnding(bool positive, uint64_t episode, EpisodeOutcome* out);
+  // Deletes the final entry the robot ended `episode` at after `steps` actions,
+  // the last being `action` (teacher.remove_wrong_endings).
   Status RemoveEnding(uint64_t episode, uint32_t steps, int action, bool robot_positive,
                       EpisodeOutcome* out);
   Status Dream(const DreamSettings& d);
@@ -779,8 +779,11 @@ StatusOr<EpisodeOutcome> SeedRun::RunEpisode(PhaseKind kind, const BallPlacement
       const v1::Outcome robot = learner_ended ? ended_[episode] : v1::OUTCOME_NONE;
       if (learner_ended && s_.teacher.judge_endings && !evaluate &&
           (robot == v1::OUTCOME_SUCCESS || robot == v1::OUTCOME_FAILURE)) {
-        AIBO_RETURN_IF_ERROR(
-            JudgeEnding(v.kind == Verdict::Kind::kSuccess, episode, &out));
+        const EndingJudgement say =
+            JudgeEndingOf(robot == v1::OUTCOME_SUCCESS, step_verdict, tolerated);
+        if (say != EndingJudgement::kNone) {
+          AIBO_RETURN_IF_ERROR(JudgeEnding(say == EndingJudgement::kPraise, episode, &out));
+        }
       }
       if (learner_ended && s_.teacher.remove_wrong_endings && !evaluate &&
           (robot == v1::OUTCOME_SUCCESS || robot == v1::OUTCOME_FAILURE) &&

@@ -29,6 +29,22 @@ TEST(EndingsTest, AnActionAboutToBeCorrectedEndsWronglyOnlyAsASuccess) {
   EXPECT_FALSE(WrongEnding(false, Kind::kContinue, true));
 }
 
+TEST(EndingsTest, ThePersonJudgesAnEndingByWhatTheActionDid) {
+  using J = EndingJudgement;
+  // The behaviour was complete: praise, also when the robot called it a failure
+  // (a reversed praise had stored that entry as negative).
+  EXPECT_EQ(JudgeEndingOf(true, Kind::kSuccess, false), J::kPraise);
+  EXPECT_EQ(JudgeEndingOf(false, Kind::kSuccess, false), J::kPraise);
+  // A success claimed too early, or a failed action: scolding.
+  EXPECT_EQ(JudgeEndingOf(true, Kind::kContinue, false), J::kScold);
+  EXPECT_EQ(JudgeEndingOf(true, Kind::kContinue, true), J::kScold);
+  EXPECT_EQ(JudgeEndingOf(true, Kind::kFailure, false), J::kScold);
+  EXPECT_EQ(JudgeEndingOf(false, Kind::kFailure, false), J::kScold);
+  // A negative ending at a right (or tolerated) action: nothing fits.
+  EXPECT_EQ(JudgeEndingOf(false, Kind::kContinue, false), J::kNone);
+  EXPECT_EQ(JudgeEndingOf(false, Kind::kContinue, true), J::kNone);
+}
+
 void Add(v1::ListRewardEntriesReply* r, uint64_t id, v1::RewardKind kind, bool transition,
          uint64_t previous, int action, uint64_t state) {
   v1::RewardEntry* e = r->add_entries();
