@@ -782,7 +782,8 @@ StatusOr<EpisodeOutcome> SeedRun::RunEpisode(PhaseKind kind, const BallPlacement
         const EndingJudgement say =
             JudgeEndingOf(robot == v1::OUTCOME_SUCCESS, step_verdict, tolerated);
         if (say != EndingJudgement::kNone) {
-          AIBO_RETURN_IF_ERROR(JudgeEnding(say == EndingJudgement::kPraise, episode, &out));
+          AIBO_RETURN_IF_ERROR(
+              JudgeEnding(say == EndingJudgement::kPraise, episode, &out));
         }
       }
       if (learner_ended && s_.teacher.remove_wrong_endings && !evaluate &&
