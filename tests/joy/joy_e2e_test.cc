@@ -437,6 +437,32 @@ TEST_F(JoyEndToEndTest, TheStickDrivesWithTheDeadmanAndLettingGoStopsOnce) {
   StopJoy();
 }
 
+TEST_F(JoyEndToEndTest, PraiseRightAfterTheRobotEndedAnEpisodeItselfIsShownAsJudgingIt) {
+  StartJoy();
+  ASSERT_TRUE(SawLine("holding the teleop lease"));
+  auto pad = PlugIn();
+  // One step forward: the stick let go before the autorepeat sends another,
+  // the dead-man once the step is done (letting go of it stops the robot).
+  auto step_forward = [&](const std::string& then) {
+    pad->Button(kDeadman, true);
+    pad->Axis(SDL_CONTROLLER_AXIS_LEFTY, -32768);
+    ASSERT_EQ(robot_->NextAction(), kWalkForward);
+    pad->Axis(SDL_CONTROLLER_AXIS_LEFTY, 0);
+    ASSERT_TRUE(SawLine(then));
+    pad->Button(kDeadman, false);
+  };
+  auto praise = [&](const std::string& then) {
+    pad->Button(kPraiseButton, true);
+    EXPECT_TRUE(SawLine(then));
+    pad->Button(kPraiseButton, false);
+  };
+  step_forward("step 1 of episode");
+  praise("feedback recorded");
+  // The same step again reaches the praised state: the robot ends it itself.
+  step_forward("the episode ended");
+  praise("feedback judged the ending of episode 2, which the robot ended itself");
+}
+
 TEST_F(JoyEndToEndTest, TheStopButtonStopsAtOnce) {
   robot_->SetActionTime(kLongAction);
   StartJoy();
