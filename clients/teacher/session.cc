@@ -599,10 +599,24 @@ Status SeedRun::JudgeEnding(bool positive, uint64_t episode, EpisodeOutcome* out
     out->wrong = true;
   }
   // The robot has begun the next episode; stop its first action (idle
-  // abandons it) and hold it still in a mode that takes feedback, so the
-  // judgement reaches aibod before that episode has made a step.
+  // abandons it and drops a queued correction) and hold it still in a mode
+  // that takes feedback, so the judgement reaches aibod before that episode
+  // has made a step.
   AIBO_RETURN_IF_ERROR(SetMode("idle"));
   AIBO_RETURN_IF_ERROR(SetMode("teach"));
+  {
+    // A step may have completed before the robot was stopped (a correction
+    // queued in combined mode runs first): then the moment has passed, as it
+    // would for a person, and aibod would take the feedback as the running
+    // episode's.
+    grpc::ClientContext ctx;
+    v1::StatusReply st;
+    AIBO_RETURN_IF_ERROR(FromGrpc(control_->GetStatus(&ctx, {}, &st), "GetStatus"));
+    if (st.step() != 0) {
+      ++result_.endings_missed;
+      return Status::Ok();
+    }
+  }
   v1::TeleopRequest r;
   if (positive)
     r.mutable_praise();

@@ -51,8 +51,10 @@ struct SeedResult {
   int endings_removed = 0;
   int endings_unmatched = 0;
   // Endings the person judged after the robot reached them itself
-  // (teacher.judge_endings).
+  // (teacher.judge_endings), and endings not judged because the next episode
+  // had already made a step when the person got to it.
   int endings_judged = 0;
+  int endings_missed = 0;
 };
 
 // Episodes one seed runs (for progress bars).
