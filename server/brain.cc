@@ -315,14 +315,7 @@ void Brain::OnFrame(const aibo::v1::BridgeMessage& m) {
       } else {
         options_.metrics->rewards_negative.fetch_add(1);
       }
-      aibo::v1::Event e;
-      auto* rw = e.mutable_reward();
-      rw->set_episode(step.episode);
-      rw->set_state(step.state);
-      rw->set_kind(ToProto(step.reward.kind));
-      rw->set_value(step.reward.value);
-      rw->set_cause("transition");
-      Publish(std::move(e));
+      PublishReward(step.episode, step.state, step.reward, "transition");
     }
     {
       auto* t = update->mutable_step();
@@ -478,23 +471,13 @@ StatusOr<learning::FeedbackResult> Brain::Feedback(bool positive,
   StatusOr<learning::FeedbackResult> r =
       driver_->Feedback(positive, TeleopReply(update, seq));
   if (!r.ok()) return r;
-  (positive ? options_.metrics->rewards_positive : options_.metrics->rewards_negative)
-      .fetch_add(1);
   (positive ? options_.metrics->episodes_success : options_.metrics->episodes_failure)
       .fetch_add(1);
-  {
-    aibo::v1::Event e;
-    auto* rw = e.mutable_reward();
-    rw->set_episode(r->episode);
-    rw->set_state(r->state);
-    rw->set_kind(ToProto(r->reward.kind));
-    rw->set_value(r->reward.value);
-    rw->set_cause((positive ? "praise: " : "scold: ") + cause +
-                  (r->revisited ? " (reached earlier in this episode: not stored as a "
-                                  "final state)"
-                                : ""));
-    Publish(std::move(e));
-  }
+  AnnounceFeedback(*r, positive,
+                   cause + (r->revisited ? " (reached earlier in this episode: not "
+                                           "stored as a final state)"
+                                         : ""),
+                   seq, update.get());
   {
     aibo::v1::Event e;
     e.mutable_episode_end()->set_episode(r->episode);
@@ -502,12 +485,33 @@ StatusOr<learning::FeedbackResult> Brain::Feedback(bool positive,
                                                   : aibo::v1::OUTCOME_FAILURE);
     Publish(std::move(e));
   }
-  update->set_seq(seq);
-  update->mutable_feedback()->set_episode(r->episode);
-  update->mutable_feedback()->set_state(r->state);
-  update->mutable_feedback()->set_reward_entry(r->reward_entry);
-  update->mutable_feedback()->set_verdict(ToProto(r->reward.kind));
   return r;
+}
+
+void Brain::PublishReward(uint64_t episode, uint64_t state,
+                          const learning::Reward& reward, const std::string& cause) {
+  aibo::v1::Event e;
+  auto* rw = e.mutable_reward();
+  rw->set_episode(episode);
+  rw->set_state(state);
+  rw->set_kind(ToProto(reward.kind));
+  rw->set_value(reward.value);
+  rw->set_cause(cause);
+  Publish(std::move(e));
+}
+
+void Brain::AnnounceFeedback(const learning::FeedbackResult& r, bool positive,
+                             const std::string& cause, uint64_t seq,
+                             aibo::v1::TeleopUpdate* update) {
+  (positive ? options_.metrics->rewards_positive : options_.metrics->rewards_negative)
+      .fetch_add(1);
+  PublishReward(r.episode, r.state, r.reward,
+                (positive ? "praise: " : "scold: ") + cause);
+  update->set_seq(seq);
+  update->mutable_feedback()->set_episode(r.episode);
+  update->mutable_feedback()->set_state(r.state);
+  update->mutable_feedback()->set_reward_entry(r.reward_entry);
+  update->mutable_feedback()->set_verdict(ToProto(r.reward.kind));
 }
 
 StatusOr<learning::FeedbackResult> Brain::JudgeEnding(bool positive,
@@ -518,24 +522,10 @@ StatusOr<learning::FeedbackResult> Brain::JudgeEnding(bool positive,
       driver_->JudgeEnding(positive, TeleopReply(update, seq));
   if (!r.ok()) return r;
   self_ending_->judged = true;
-  (positive ? options_.metrics->rewards_positive : options_.metrics->rewards_negative)
-      .fetch_add(1);
-  {
-    aibo::v1::Event e;
-    auto* rw = e.mutable_reward();
-    rw->set_episode(r->episode);
-    rw->set_state(r->state);
-    rw->set_kind(ToProto(r->reward.kind));
-    rw->set_value(r->reward.value);
-    rw->set_cause((positive ? "praise: " : "scold: ") + cause + " (judges episode " +
-                  std::to_string(r->episode) + ", which the robot ended itself)");
-    Publish(std::move(e));
-  }
-  update->set_seq(seq);
-  update->mutable_feedback()->set_episode(r->episode);
-  update->mutable_feedback()->set_state(r->state);
-  update->mutable_feedback()->set_reward_entry(r->reward_entry);
-  update->mutable_feedback()->set_verdict(ToProto(r->reward.kind));
+  AnnounceFeedback(*r, positive,
+                   cause + " (judges episode " + std::to_string(r->episode) +
+                       ", which the robot ended itself)",
+                   seq, update.get());
   update->mutable_feedback()->set_ending(true);
   return r;
 }

@@ -220,6 +220,14 @@ class Brain {
   // BrainOptions::ending_feedback): judges that ending; the running episode goes on.
   StatusOr<learning::FeedbackResult> JudgeEnding(bool positive, const std::string& cause,
                                                  uint64_t seq);
+  // The Reward event: a reward earned in `episode` at `state`, and why.
+  void PublishReward(uint64_t episode, uint64_t state, const learning::Reward& reward,
+                     const std::string& cause);
+  // Counts feedback that was learnt, publishes its reward event (its cause:
+  // "praise: " or "scold: " + `cause`) and fills `update`'s answer to `seq`.
+  void AnnounceFeedback(const learning::FeedbackResult& r, bool positive,
+                        const std::string& cause, uint64_t seq,
+                        aibo::v1::TeleopUpdate* update);
   // FAILED_PRECONDITION naming `what` while a dream runs.
   Status RefuseWhileDreaming(const std::string& what) const;
   void OnDreamProgress(uint64_t id, const DreamJobProgress& progress);

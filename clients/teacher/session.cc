@@ -116,6 +116,10 @@ class SeedRun {
   // Gives final feedback to the episode's judged step.
   StatusOr<bool> GiveFeedback(bool positive, uint64_t episode, uint64_t judged_state,
                               EpisodeOutcome* out);
+  // The person's feedback as given: reversed at teacher.wrong_feedback (and
+  // marked so in `out`).
+  bool AsGiven(bool positive, EpisodeOutcome* out);
+  void SendPraiseOrScold(bool positive);
   // Praises or scolds the ending the robot reached itself in `episode`
   // (teacher.judge_endings).
   Status JudgeEnding(bool positive, uint64_t episode, EpisodeOutcome* out);
@@ -528,23 +532,32 @@ const BallPlacement* SeedRun::ChooseBall(PhaseKind kind, int index) {
   return &balls.back();
 }
 
+bool SeedRun::AsGiven(bool positive, EpisodeOutcome* out) {
+  if (s_.teacher.wrong_feedback > 0 && rng_.Uniform() < s_.teacher.wrong_feedback) {
+    out->wrong = true;
+    return !positive;
+  }
+  return positive;
+}
+
+void SeedRun::SendPraiseOrScold(bool positive) {
+  v1::TeleopRequest r;
+  if (positive)
+    r.mutable_praise();
+  else
+    r.mutable_scold();
+  SendTeleop(r);
+}
+
 StatusOr<bool> SeedRun::GiveFeedback(bool positive, uint64_t episode,
                                      uint64_t judged_state, EpisodeOutcome* out) {
-  if (s_.teacher.wrong_feedback > 0 && rng_.Uniform() < s_.teacher.wrong_feedback) {
-    positive = !positive;
-    out->wrong = true;
-  }
+  positive = AsGiven(positive, out);
   if (s_.teacher.feedback_delay_ms > 0) {
     std::this_thread::sleep_for(milliseconds(s_.teacher.feedback_delay_ms));
   }
   const std::string& channel = s_.teacher.feedback;
   if (channel == "teleop") {
-    v1::TeleopRequest r;
-    if (positive)
-      r.mutable_praise();
-    else
-      r.mutable_scold();
-    SendTeleop(r);
+    SendPraiseOrScold(positive);
   } else if (channel == "touch") {
     grpc::ClientContext ctx;
     v1::TouchRequest req;
@@ -594,10 +607,6 @@ StatusOr<bool> SeedRun::GiveFeedback(bool positive, uint64_t episode,
 }
 
 Status SeedRun::JudgeEnding(bool positive, uint64_t episode, EpisodeOutcome* out) {
-  if (s_.teacher.wrong_feedback > 0 && rng_.Uniform() < s_.teacher.wrong_feedback) {
-    positive = !positive;
-    out->wrong = true;
-  }
   // The robot has begun the next episode; stop its first action (idle
   // abandons it and drops a queued correction) and hold it still in a mode
   // that takes feedback, so the judgement reaches aibod before that episode
@@ -617,12 +626,7 @@ Status SeedRun::JudgeEnding(bool positive, uint64_t episode, EpisodeOutcome* out
       return Status::Ok();
     }
   }
-  v1::TeleopRequest r;
-  if (positive)
-    r.mutable_praise();
-  else
-    r.mutable_scold();
-  SendTeleop(r);
+  SendPraiseOrScold(AsGiven(positive, out));
   const auto deadline = Clock::now() + std::chrono::seconds(10);
   while (Clock::now() < deadline) {
     std::optional<v1::TeleopUpdate> u = teleop_inbox_.Pop(milliseconds(500));

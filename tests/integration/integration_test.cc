@@ -265,6 +265,29 @@ TEST(DaemonIntegrationTest, TeachPraiseOnlineCombinedOffline) {
   EXPECT_EQ(daemon.Stop(), 0);
 }
 
+// A person at the remote control in teach mode, with a dashboard and the
+// robot linked; `ready` says whether it got there.
+struct Teaching {
+  explicit Teaching(const Daemon& daemon)
+      : client(daemon.channel()),
+        dash(daemon.channel(), /*skip_frames=*/true),
+        robot(daemon.channel()),
+        ready(Teach()),
+        teleop(daemon.channel()) {
+    ready =
+        ready && teleop.Next([](const v1::TeleopUpdate& u) { return u.has_accepted(); });
+  }
+  bool Teach() {
+    WaitLinked(client);
+    return client.Status().robot_linked() && client.SetMode("teach").ok();
+  }
+  Client client;
+  FakeDashboard dash;
+  FakeRobot robot;
+  bool ready;
+  FakeTeleop teleop;
+};
+
 // Teach mode: sit from (no ball, 800 mm) to (ball, 400 mm), praised; then the
 // same again, where the robot ends the episode itself; then the next episode's
 // first frame.
@@ -305,14 +328,13 @@ TEST(DaemonIntegrationTest,
   {
     Daemon daemon(o);
     ASSERT_TRUE(daemon.ok());
-    Client client(daemon.channel());
-    FakeDashboard dash(daemon.channel(), /*skip_frames=*/true);
-    FakeRobot robot(daemon.channel());
-    WaitLinked(client);
-    ASSERT_TRUE(client.SetMode("teach").ok());
-    FakeTeleop teleop(daemon.channel());
-    ASSERT_TRUE(teleop.Next([](const v1::TeleopUpdate& u) { return u.has_accepted(); }));
-    TeachAnEndingTheRobotThenReachesItself(robot, teleop, dash);
+    Teaching t(daemon);
+    ASSERT_TRUE(t.ready);
+    TeachAnEndingTheRobotThenReachesItself(t.robot, t.teleop, t.dash);
+    Client& client = t.client;
+    FakeDashboard& dash = t.dash;
+    FakeRobot& robot = t.robot;
+    FakeTeleop& teleop = t.teleop;
     const uint64_t running = client.Status().episode();
 
     // The person did not want that ending: the scolding judges it, and the
@@ -375,14 +397,11 @@ TEST(DaemonIntegrationTest, WithoutTheEndingWindowFeedbackEndsTheRunningEpisode)
   o.root_toml = "ending_feedback_ms = 0";
   Daemon daemon(o);
   ASSERT_TRUE(daemon.ok());
-  Client client(daemon.channel());
-  FakeDashboard dash(daemon.channel(), /*skip_frames=*/true);
-  FakeRobot robot(daemon.channel());
-  WaitLinked(client);
-  ASSERT_TRUE(client.SetMode("teach").ok());
-  FakeTeleop teleop(daemon.channel());
-  ASSERT_TRUE(teleop.Next([](const v1::TeleopUpdate& u) { return u.has_accepted(); }));
-  TeachAnEndingTheRobotThenReachesItself(robot, teleop, dash);
+  Teaching t(daemon);
+  ASSERT_TRUE(t.ready);
+  TeachAnEndingTheRobotThenReachesItself(t.robot, t.teleop, t.dash);
+  Client& client = t.client;
+  FakeTeleop& teleop = t.teleop;
   const uint64_t running = client.Status().episode();
   // As in the thesis: the scolding lands on the episode begun since, at its
   // first state, and ends it.

@@ -106,86 +106,84 @@ TEST(TeacherRunTest, SmallScenarioLearnsAndWritesTableAndPlot) {
 // A teacher who reverses every praise and scolding stores a negative final
 // entry at the end of the first demonstration; the second demonstration ends
 // there by itself, and the person, who disagrees, deletes the entry.
-TEST(TeacherRunTest, ThePersonDeletesTheEntriesTheRobotWronglyEndsAt) {
-  const std::string out = MakeTempDir();
-  ASSERT_FALSE(out.empty());
-  const std::string scenario = SmallScenario();
-  const std::string err_path = out + "/stderr";
-  ASSERT_EQ(RunTeacher({"run", scenario, "--seeds", "1", "--out", out, "--no-progress",
-                        "--keep-logs", "--set", "teacher.wrong_feedback=1.0", "--set",
-                        "teacher.remove_wrong_endings=true"},
-                       err_path),
+// One seed of the small scenario with every praise and scolding reversed and
+// `option` set, its logs kept: the run's stderr and the seed's episode log.
+struct KeptRun {
+  std::string out, err_path, err, kept, log;
+};
+void RunReversedAndKept(const std::string& option, KeptRun* run) {
+  run->out = MakeTempDir();
+  ASSERT_FALSE(run->out.empty());
+  run->err_path = run->out + "/stderr";
+  ASSERT_EQ(RunTeacher({"run", SmallScenario(), "--seeds", "1", "--out", run->out,
+                        "--no-progress", "--keep-logs", "--set",
+                        "teacher.wrong_feedback=1.0", "--set", option},
+                       run->err_path),
             0);
-  auto err = ReadFile(err_path);
+  auto err = ReadFile(run->err_path);
   ASSERT_TRUE(err.ok());
-  const std::string kept = KeptDir(*err);
-  ASSERT_FALSE(kept.empty()) << *err;
-  auto log = ReadFile(kept + "/seed-1/episodes.log");
+  run->err = *err;
+  run->kept = KeptDir(run->err);
+  ASSERT_FALSE(run->kept.empty()) << run->err;
+  auto log = ReadFile(run->kept + "/seed-1/episodes.log");
   ASSERT_TRUE(log.ok()) << log.status().ToString();
-  // Round 1 only evaluates; rounds 2 and 3 each teach twice.
-  EXPECT_NE(log->find("round 2 teach [no ball] SUCCESS (completed 'greet') removed:"),
-            std::string::npos)
-      << *log;
-  EXPECT_NE(log->find("round 3 teach [no ball] SUCCESS (completed 'greet') removed:"),
-            std::string::npos)
-      << *log;
-  std::istringstream lines(*log);
+  run->log = *log;
+}
+
+// Every line of `log` for an evaluation episode lacks `mark`.
+void ExpectNoEvaluationMarked(const std::string& log, const std::string& mark) {
+  std::istringstream lines(log);
   for (std::string line; std::getline(lines, line);) {
     if (line.find(" evaluate ") != std::string::npos) {
-      EXPECT_EQ(line.find(" removed:"), std::string::npos) << "evaluation only judges";
+      EXPECT_EQ(line.find(mark), std::string::npos) << "evaluation only judges: " << line;
     }
   }
-  EXPECT_NE(err->find("the person deleted "), std::string::npos) << *err;
-  EXPECT_EQ(err->find("the person deleted 0 "), std::string::npos) << *err;
-  std::filesystem::remove_all(kept);
+}
+
+TEST(TeacherRunTest, ThePersonDeletesTheEntriesTheRobotWronglyEndsAt) {
+  KeptRun run;
+  RunReversedAndKept("teacher.remove_wrong_endings=true", &run);
+  // Round 1 only evaluates; rounds 2 and 3 each teach twice.
+  EXPECT_NE(run.log.find("round 2 teach [no ball] SUCCESS (completed 'greet') removed:"),
+            std::string::npos)
+      << run.log;
+  EXPECT_NE(run.log.find("round 3 teach [no ball] SUCCESS (completed 'greet') removed:"),
+            std::string::npos)
+      << run.log;
+  ExpectNoEvaluationMarked(run.log, " removed:");
+  EXPECT_NE(run.err.find("the person deleted "), std::string::npos) << run.err;
+  EXPECT_EQ(run.err.find("the person deleted 0 "), std::string::npos) << run.err;
+  std::filesystem::remove_all(run.kept);
 
   // Without the option the same teacher deletes nothing.
-  ASSERT_EQ(RunTeacher({"run", scenario, "--seeds", "1", "--out", out, "--no-progress",
-                        "--set", "teacher.wrong_feedback=1.0"},
-                       err_path),
+  ASSERT_EQ(RunTeacher({"run", SmallScenario(), "--seeds", "1", "--out", run.out,
+                        "--no-progress", "--set", "teacher.wrong_feedback=1.0"},
+                       run.err_path),
             0);
-  err = ReadFile(err_path);
+  auto err = ReadFile(run.err_path);
   ASSERT_TRUE(err.ok());
   EXPECT_EQ(err->find("deleted"), std::string::npos) << *err;
-  std::filesystem::remove_all(out);
+  std::filesystem::remove_all(run.out);
 }
 
 TEST(TeacherRunTest, ThePersonJudgesTheEndingsTheRobotReachesItself) {
-  const std::string out = MakeTempDir();
-  ASSERT_FALSE(out.empty());
-  const std::string scenario = SmallScenario();
-  const std::string err_path = out + "/stderr";
-  ASSERT_EQ(RunTeacher({"run", scenario, "--seeds", "1", "--out", out, "--no-progress",
-                        "--keep-logs", "--set", "teacher.wrong_feedback=1.0", "--set",
-                        "teacher.judge_endings=true"},
-                       err_path),
-            0);
-  auto err = ReadFile(err_path);
-  ASSERT_TRUE(err.ok());
-  const std::string kept = KeptDir(*err);
-  ASSERT_FALSE(kept.empty()) << *err;
-  auto log = ReadFile(kept + "/seed-1/episodes.log");
-  ASSERT_TRUE(log.ok()) << log.status().ToString();
+  KeptRun run;
+  RunReversedAndKept("teacher.judge_endings=true", &run);
   // The second demonstration ends at the negative entry the reversed praise of
   // the first stored; the person judges that ending (reversed too: fb-wrong).
-  EXPECT_NE(
-      log->find("round 2 teach [no ball] SUCCESS (completed 'greet') fb-wrong judged:"),
-      std::string::npos)
-      << *log;
-  std::istringstream lines(*log);
-  for (std::string line; std::getline(lines, line);) {
-    if (line.find(" evaluate ") != std::string::npos) {
-      EXPECT_EQ(line.find(" judged:"), std::string::npos) << "evaluation only judges";
-    }
-  }
-  EXPECT_NE(err->find("the person judged "), std::string::npos) << *err;
-  EXPECT_EQ(err->find("the person judged 0 "), std::string::npos) << *err;
-  // aibod took each as a judgement of the ending, and it is in its log.
-  auto aibod_log = ReadFile(kept + "/seed-1/aibod.log");
+  EXPECT_NE(run.log.find(
+                "round 2 teach [no ball] SUCCESS (completed 'greet') fb-wrong judged:"),
+            std::string::npos)
+      << run.log;
+  ExpectNoEvaluationMarked(run.log, " judged:");
+  EXPECT_NE(run.err.find("the person judged "), std::string::npos) << run.err;
+  EXPECT_EQ(run.err.find("the person judged 0 "), std::string::npos) << run.err;
+  // aibod took each as a judgement of the ending, and logged no error.
+  auto aibod_log = ReadFile(run.kept + "/seed-1/aibod.log");
   ASSERT_TRUE(aibod_log.ok());
   EXPECT_EQ(aibod_log->find("error"), std::string::npos) << *aibod_log;
-  std::filesystem::remove_all(kept);
-  std::filesystem::remove_all(out);
+  std::filesystem::remove_all(run.kept);
+  std::filesystem::remove_all(run.out);
 }
 
 }  // namespace
