@@ -9,11 +9,11 @@ bool WrongEnding(bool robot_positive, Verdict::Kind step, bool tolerated) {
   return !tolerated && step != Verdict::Kind::kFailure;
 }
 
-EndingJudgement JudgeEndingOf(bool robot_positive, Verdict::Kind step, bool tolerated) {
+EndingJudgement JudgeEndingOf(bool robot_positive, Verdict::Kind step, bool right) {
   if (step == Verdict::Kind::kSuccess) return EndingJudgement::kPraise;
   if (robot_positive) return EndingJudgement::kScold;
-  return !tolerated && step == Verdict::Kind::kFailure ? EndingJudgement::kScold
-                                                       : EndingJudgement::kNone;
+  return right && step != Verdict::Kind::kFailure ? EndingJudgement::kNone
+                                                  : EndingJudgement::kScold;
 }
 
 std::optional<uint64_t> FindEndingEntry(const v1::ListRewardEntriesReply& entries,

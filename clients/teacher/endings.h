@@ -30,14 +30,15 @@ namespace aibo::teacher {
 bool WrongEnding(bool robot_positive, Verdict::Kind step, bool tolerated);
 
 // What the person says right after the robot ended an episode itself
-// (`teacher.judge_endings`; aibod takes it as a judgement of that ending):
-// praise when the action completed the behaviour, whatever the robot made of
-// it; scolding when the robot claimed a success it had not reached, or ended
-// with a failure after an action that was one; nothing after a negative
-// ending at an action that was right (or tolerated), since praise would make
-// an unfinished behaviour a success and scolding would confirm the mistake.
+// (`teacher.judge_endings`; aibod takes it as a judgement of that ending), as
+// they judge any episode: praise when the action completed the behaviour,
+// whatever the robot made of it; otherwise scolding - unless the ending was
+// negative and the action was just the one they wanted (`right`: or one they
+// were about to correct, so not held against the robot). Then nothing fits:
+// praise would make an unfinished behaviour a success, and scolding would
+// confirm the mistaken entry.
 enum class EndingJudgement { kPraise, kScold, kNone };
-EndingJudgement JudgeEndingOf(bool robot_positive, Verdict::Kind step, bool tolerated);
+EndingJudgement JudgeEndingOf(bool robot_positive, Verdict::Kind step, bool right);
 
 // The last transition of an episode, as the learner keyed it.
 struct EndingKey {

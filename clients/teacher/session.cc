@@ -777,6 +777,8 @@ StatusOr<EpisodeOutcome> SeedRun::RunEpisode(PhaseKind kind, const BallPlacement
     AIBO_ASSIGN_OR_RETURN(v1::GroundTruth truth, Truth());
     // Until the correction runs, the robot's own choices are not held against it.
     const bool tolerated = correcting && !by_person;
+    // What the person wanted here (asked only when they judge endings by it).
+    const int wanted = s_.teacher.judge_endings ? judge_.Wanted(before) : -1;
     Verdict v = judge_.Step(before, action, after, FactsOf(truth), tolerated);
     const Verdict::Kind step_verdict = v.kind;
     if (by_person) correcting = false;
@@ -798,7 +800,8 @@ StatusOr<EpisodeOutcome> SeedRun::RunEpisode(PhaseKind kind, const BallPlacement
       if (learner_ended && s_.teacher.judge_endings && !evaluate &&
           (robot == v1::OUTCOME_SUCCESS || robot == v1::OUTCOME_FAILURE)) {
         const EndingJudgement say =
-            JudgeEndingOf(robot == v1::OUTCOME_SUCCESS, step_verdict, tolerated);
+            JudgeEndingOf(robot == v1::OUTCOME_SUCCESS, step_verdict,
+                          tolerated || (wanted >= 0 && action == wanted));
         if (say != EndingJudgement::kNone) {
           AIBO_RETURN_IF_ERROR(
               JudgeEnding(say == EndingJudgement::kPraise, episode, &out));

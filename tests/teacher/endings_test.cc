@@ -40,8 +40,10 @@ TEST(EndingsTest, ThePersonJudgesAnEndingByWhatTheActionDid) {
   EXPECT_EQ(JudgeEndingOf(true, Kind::kContinue, true), J::kScold);
   EXPECT_EQ(JudgeEndingOf(true, Kind::kFailure, false), J::kScold);
   EXPECT_EQ(JudgeEndingOf(false, Kind::kFailure, false), J::kScold);
-  // A negative ending at a right (or tolerated) action: nothing fits.
-  EXPECT_EQ(JudgeEndingOf(false, Kind::kContinue, false), J::kNone);
+  // An unfinished episode ended at an action the person did not want, though
+  // no rule made it a failure: scolding, as for any unfinished episode.
+  EXPECT_EQ(JudgeEndingOf(false, Kind::kContinue, false), J::kScold);
+  // A negative ending at just the action the person wanted: nothing fits.
   EXPECT_EQ(JudgeEndingOf(false, Kind::kContinue, true), J::kNone);
 }
 
