@@ -180,20 +180,20 @@ Status RunScenario(const Scenario& s, const RunOptions& o) {
   }
 
   std::vector<RoundRow> rows;
-  int late = 0, removed = 0, unmatched = 0, judged = 0, missed = 0;
+  int late = 0, removed = 0, unmatched = 0, judged = 0, past = 0;
   for (const SeedResult& r : results) {
     rows.insert(rows.end(), r.rows.begin(), r.rows.end());
     late += r.late_feedback;
     removed += r.endings_removed;
     unmatched += r.endings_unmatched;
     judged += r.endings_judged;
-    missed += r.endings_missed;
+    past += r.endings_missed;
   }
   if (s.teacher.judge_endings) {
     std::fprintf(stderr,
                  "%s: the person judged %d endings the robot had reached itself (%d "
                  "more were past: the next episode had made a step)\n",
-                 name.c_str(), judged, missed);
+                 name.c_str(), judged, past);
   }
   if (s.teacher.remove_wrong_endings) {
     const std::string missed =

@@ -105,8 +105,8 @@ struct TeacherSettings {
   // Not in evaluation episodes, which only judge.
   bool remove_wrong_endings = false;
   // When the robot ends an episode itself at a final entry, the person judges
-  // that ending at once by remote control - praise when the behaviour was
-  // complete, scolding otherwise, reversed at `wrong_feedback` - and aibod
+  // that ending at once by remote control - as JudgeEndingOf (endings.h)
+  // says, reversed at `wrong_feedback` - and aibod
   // takes it as evidence for that entry (its ending_feedback_ms window). Not
   // in evaluation episodes.
   bool judge_endings = false;
