@@ -125,11 +125,15 @@ Status RunScenario(const Scenario& s, const RunOptions& o) {
       so.work_dir = root + "/seed-" + std::to_string(so.seed);
       so.on_episode = [&] { ++episodes; };
       so.cancel = &cancel;
-      StatusOr<SeedResult> r = RunSeed(so);
+      StatusOr<SeedResult> r = o.run_seed ? o.run_seed(so) : RunSeed(so);
       if (!r.ok()) {
         std::lock_guard<std::mutex> lock(mu);
-        if (first_error.ok() && r.status().code() != StatusCode::kCancelled) {
-          first_error = r.status().WithContext("logs in " + so.work_dir);
+        // CANCELLED is this seed obeying the run's cancel flag only when the
+        // flag was up: a stop request, or another seed failed first.
+        const bool stopped = r.status().code() == StatusCode::kCancelled && cancel.load();
+        if (first_error.ok() && !stopped) {
+          first_error = r.status().WithContext("seed " + std::to_string(so.seed) +
+                                               ", logs in " + so.work_dir);
         }
         cancel = true;
         return;
@@ -171,6 +175,11 @@ Status RunScenario(const Scenario& s, const RunOptions& o) {
   if (!first_error.ok()) return first_error;
   if (o.stop != nullptr && o.stop->load()) {
     return CancelledError("stopped before all seeds ran (logs in " + root + ")");
+  }
+  if (seeds_done.load() != o.seeds) {
+    return InternalError(std::to_string(seeds_done.load()) + " of " +
+                         std::to_string(o.seeds) + " seeds completed (logs in " + root +
+                         ")");
   }
   if (o.keep_logs) {
     std::fprintf(stderr, "%s: every seed's logs and store kept in %s\n", name.c_str(),

@@ -6,6 +6,7 @@
 
 #include <atomic>
 #include <cstdint>
+#include <functional>
 #include <string>
 
 #include "clients/teacher/scenario.h"
@@ -27,10 +28,15 @@ struct RunOptions {
   // Set from another thread (a signal) to stop: the seeds running stop their
   // processes and the run returns CANCELLED. Not owned; may be null.
   const std::atomic<bool>* stop = nullptr;
+  // Runs one seed; empty: RunSeed (session.h). Tests swap it.
+  std::function<StatusOr<SeedResult>(const SeedOptions&)> run_seed;
 };
 
 // Runs every seed, then writes the CSV and the reports. The first failing
-// seed stops the others; its error names the seed and where its logs are.
+// seed stops the others; its error names the seed and where its logs are
+// (kept then). A seed that returns CANCELLED while the run was not stopping
+// it (a call cancelled under it) has failed too. Nothing is written unless
+// every seed completed.
 Status RunScenario(const Scenario& scenario, const RunOptions& options);
 
 // (Re)writes <out>/<name>.md, .svg and .png from <name>.csv and, when present,

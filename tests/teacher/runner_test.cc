@@ -1,0 +1,132 @@
+// The runner over many seeds, with the seeds supplied by the test
+// (RunOptions::run_seed): every seed's rows are pooled into the results; a
+// failing seed, or one whose calls were cancelled under it, fails the run and
+// nothing is written; a stop request returns CANCELLED. The real seeds are
+// run end to end in teacher_run_test.cc.
+#include "clients/teacher/runner.h"
+
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <atomic>
+#include <chrono>
+#include <filesystem>
+#include <string>
+#include <thread>
+
+#include "clients/teacher/report.h"
+#include "clients/teacher/scenario.h"
+
+namespace aibo::teacher {
+namespace {
+
+Scenario Small() {
+  auto s = LoadScenario(std::string(AIBO_SOURCE_DIR) + "/tests/teacher/small_sequence.toml",
+                        {});
+  EXPECT_TRUE(s.ok()) << s.status().ToString();
+  return s.ok() ? *s : Scenario{};
+}
+
+SeedResult Rows(const Scenario& s, uint64_t seed) {
+  SeedResult r;
+  for (int round = 1; round <= s.protocol.rounds; ++round) {
+    RoundRow row;
+    row.seed = seed;
+    row.round = round;
+    row.evaluations = 5;
+    row.successes = round == 1 ? 1 : 4;
+    row.episodes = 10;
+    r.rows.push_back(row);
+  }
+  return r;
+}
+
+// Waits (bounded) for the run to cancel this seed, then obeys as RunSeed does.
+StatusOr<SeedResult> WaitForCancel(const SeedOptions& so) {
+  for (int i = 0; i < 200 && !so.cancel->load(); ++i) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  if (so.cancel->load()) return CancelledError("run cancelled");
+  return InternalError("seed " + std::to_string(so.seed) + " was never cancelled");
+}
+
+class RunnerTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    char dir[] = "/tmp/teacher-runner-XXXXXX";
+    ASSERT_NE(mkdtemp(dir), nullptr);
+    out_ = dir;
+    options_.seeds = 4;
+    options_.jobs = 2;
+    options_.out_dir = out_;
+    options_.progress = false;
+  }
+  void TearDown() override { std::filesystem::remove_all(out_); }
+
+  bool Wrote() const { return std::filesystem::exists(out_ + "/small_sequence.csv"); }
+
+  Scenario scenario_ = Small();
+  std::string out_;
+  RunOptions options_;
+};
+
+TEST_F(RunnerTest, EverySeedsRowsArePooledIntoTheResults) {
+  options_.run_seed = [&](const SeedOptions& so) -> StatusOr<SeedResult> {
+    return Rows(scenario_, so.seed);
+  };
+  const Status st = RunScenario(scenario_, options_);
+  ASSERT_TRUE(st.ok()) << st.ToString();
+  auto csv = ReadFile(out_ + "/small_sequence.csv");
+  ASSERT_TRUE(csv.ok()) << csv.status().ToString();
+  auto rows = ParseCsv(*csv, "small_sequence.csv");
+  ASSERT_TRUE(rows.ok()) << rows.status().ToString();
+  ASSERT_EQ(rows->size(), 4u * scenario_.protocol.rounds);
+  for (uint64_t seed = 1; seed <= 4; ++seed) {
+    EXPECT_EQ(std::count_if(rows->begin(), rows->end(),
+                            [&](const RoundRow& r) { return r.seed == seed; }),
+              scenario_.protocol.rounds)
+        << "seed " << seed;
+  }
+  EXPECT_TRUE(std::filesystem::exists(out_ + "/small_sequence.md"));
+}
+
+TEST_F(RunnerTest, ASeedWhoseCallsWereCancelledUnderItFailsTheRun) {
+  // A gRPC call cancelled by a dying peer comes back CANCELLED although
+  // nobody stopped the run: that seed failed, it did not obey a stop.
+  options_.run_seed = [&](const SeedOptions& so) -> StatusOr<SeedResult> {
+    if (so.seed == 3) return CancelledError("GetStatus: Cancelled");
+    if (so.seed > 3) return WaitForCancel(so);
+    return Rows(scenario_, so.seed);
+  };
+  const Status st = RunScenario(scenario_, options_);
+  ASSERT_FALSE(st.ok()) << "a seed's results are missing, yet the run succeeded";
+  EXPECT_NE(st.message().find("seed 3, logs in "), std::string::npos) << st.ToString();
+  EXPECT_NE(st.message().find("GetStatus: Cancelled"), std::string::npos) << st.ToString();
+  EXPECT_FALSE(Wrote()) << "results written without every seed";
+}
+
+TEST_F(RunnerTest, TheFirstFailingSeedStopsTheOthersAndNamesItself) {
+  options_.run_seed = [&](const SeedOptions& so) -> StatusOr<SeedResult> {
+    if (so.seed == 1) return UnavailableError("aibod exited");
+    return WaitForCancel(so);
+  };
+  const Status st = RunScenario(scenario_, options_);
+  EXPECT_EQ(st.code(), StatusCode::kUnavailable) << st.ToString();
+  EXPECT_NE(st.message().find("seed 1, logs in "), std::string::npos) << st.ToString();
+  EXPECT_NE(st.message().find("aibod exited"), std::string::npos) << st.ToString();
+  EXPECT_FALSE(Wrote());
+}
+
+TEST_F(RunnerTest, AStopRequestReturnsCancelledAndWritesNothing) {
+  std::atomic<bool> stop{true};
+  options_.stop = &stop;
+  options_.run_seed = WaitForCancel;
+  const Status st = RunScenario(scenario_, options_);
+  EXPECT_EQ(st.code(), StatusCode::kCancelled) << st.ToString();
+  EXPECT_NE(st.message().find("stopped before all seeds ran"), std::string::npos)
+      << st.ToString();
+  EXPECT_FALSE(Wrote());
+}
+
+}  // namespace
+}  // namespace aibo::teacher
