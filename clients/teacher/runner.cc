@@ -172,10 +172,11 @@ Status RunScenario(const Scenario& s, const RunOptions& o) {
   finished = true;
   bar.join();
   watcher.join();
-  if (!first_error.ok()) return first_error;
+  // A stop (Ctrl-C reaches the seeds' processes too) explains any failure.
   if (o.stop != nullptr && o.stop->load()) {
     return CancelledError("stopped before all seeds ran (logs in " + root + ")");
   }
+  if (!first_error.ok()) return first_error;
   if (seeds_done.load() != o.seeds) {
     return InternalError(std::to_string(seeds_done.load()) + " of " +
                          std::to_string(o.seeds) + " seeds completed (logs in " + root +

@@ -8,6 +8,7 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <filesystem>
@@ -125,6 +126,19 @@ TEST_F(RunnerTest, AStopRequestReturnsCancelledAndWritesNothing) {
   EXPECT_EQ(st.code(), StatusCode::kCancelled) << st.ToString();
   EXPECT_NE(st.message().find("stopped before all seeds ran"), std::string::npos)
       << st.ToString();
+  EXPECT_FALSE(Wrote());
+}
+
+TEST_F(RunnerTest, AStopExplainsTheSeedsThatFailedBecauseOfIt) {
+  // Ctrl-C reaches aibod and the simulator too, so a seed may fail before
+  // it sees the run's cancel flag: the run was still stopped, not broken.
+  std::atomic<bool> stop{true};
+  options_.stop = &stop;
+  options_.run_seed = [](const SeedOptions&) -> StatusOr<SeedResult> {
+    return UnavailableError("aibod exited (signal 2)");
+  };
+  const Status st = RunScenario(scenario_, options_);
+  EXPECT_EQ(st.code(), StatusCode::kCancelled) << st.ToString();
   EXPECT_FALSE(Wrote());
 }
 
