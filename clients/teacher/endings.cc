@@ -16,6 +16,10 @@ EndingJudgement JudgeEndingOf(bool robot_positive, Verdict::Kind step, bool righ
                                                   : EndingJudgement::kScold;
 }
 
+bool EndingStillOpen(uint64_t ended, uint64_t episode, uint32_t step) {
+  return episode == ended + 1 && step == 0;
+}
+
 std::optional<uint64_t> FindEndingEntry(const v1::ListRewardEntriesReply& entries,
                                         const EndingKey& key, bool robot_positive) {
   const v1::RewardKind kind =

@@ -40,6 +40,15 @@ bool WrongEnding(bool robot_positive, Verdict::Kind step, bool tolerated);
 enum class EndingJudgement { kPraise, kScold, kNone };
 EndingJudgement JudgeEndingOf(bool robot_positive, Verdict::Kind step, bool right);
 
+// Whether the ending of episode `ended`, which the robot reached itself, is
+// still the one feedback would judge once the person holds the robot still,
+// from aibod's status: the running `episode` and the steps it has completed.
+// Only while the episode begun since (ended + 1) has made no step. A step, or
+// a later episode ended as well (the robot ended the next one at its first
+// step before it was stopped), means the moment has passed: aibod would take
+// the feedback as the running episode's, or judge the later ending.
+bool EndingStillOpen(uint64_t ended, uint64_t episode, uint32_t step);
+
 // The last transition of an episode, as the learner keyed it.
 struct EndingKey {
   uint64_t previous = 0;  // state before the last action

@@ -615,13 +615,12 @@ Status SeedRun::JudgeEnding(bool positive, uint64_t episode, EpisodeOutcome* out
   AIBO_RETURN_IF_ERROR(SetMode("teach"));
   {
     // A step may have completed before the robot was stopped (a correction
-    // queued in combined mode runs first): then the moment has passed, as it
-    // would for a person, and aibod would take the feedback as the running
-    // episode's.
+    // queued in combined mode runs first, or the next episode ended at its
+    // first step): then the moment has passed, as it would for a person.
     grpc::ClientContext ctx;
     v1::StatusReply st;
     AIBO_RETURN_IF_ERROR(FromGrpc(control_->GetStatus(&ctx, {}, &st), "GetStatus"));
-    if (st.step() != 0) {
+    if (!EndingStillOpen(episode, st.episode(), st.step())) {
       ++result_.endings_missed;
       return Status::Ok();
     }

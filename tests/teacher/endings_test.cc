@@ -47,6 +47,15 @@ TEST(EndingsTest, ThePersonJudgesAnEndingByWhatTheActionDid) {
   EXPECT_EQ(JudgeEndingOf(false, Kind::kContinue, true), J::kNone);
 }
 
+TEST(EndingsTest, AnEndingStaysOpenUntilTheNextEpisodeMakesAStep) {
+  // Episode 72 ended; aibod's status once the robot is held still:
+  EXPECT_TRUE(EndingStillOpen(72, 73, 0));   // episode 73 has not stepped
+  EXPECT_FALSE(EndingStillOpen(72, 73, 1));  // it has: feedback would be 73's
+  // Episode 73 ended at its first step before the robot was stopped: aibod
+  // would judge 73's ending, not 72's.
+  EXPECT_FALSE(EndingStillOpen(72, 74, 0));
+}
+
 void Add(v1::ListRewardEntriesReply* r, uint64_t id, v1::RewardKind kind, bool transition,
          uint64_t previous, int action, uint64_t state) {
   v1::RewardEntry* e = r->add_entries();
