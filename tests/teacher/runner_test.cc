@@ -22,8 +22,8 @@ namespace aibo::teacher {
 namespace {
 
 Scenario Small() {
-  auto s = LoadScenario(std::string(AIBO_SOURCE_DIR) + "/tests/teacher/small_sequence.toml",
-                        {});
+  auto s = LoadScenario(
+      std::string(AIBO_SOURCE_DIR) + "/tests/teacher/small_sequence.toml", {});
   EXPECT_TRUE(s.ok()) << s.status().ToString();
   return s.ok() ? *s : Scenario{};
 }
@@ -102,7 +102,8 @@ TEST_F(RunnerTest, ASeedWhoseCallsWereCancelledUnderItFailsTheRun) {
   const Status st = RunScenario(scenario_, options_);
   ASSERT_FALSE(st.ok()) << "a seed's results are missing, yet the run succeeded";
   EXPECT_NE(st.message().find("seed 3, logs in "), std::string::npos) << st.ToString();
-  EXPECT_NE(st.message().find("GetStatus: Cancelled"), std::string::npos) << st.ToString();
+  EXPECT_NE(st.message().find("GetStatus: Cancelled"), std::string::npos)
+      << st.ToString();
   EXPECT_FALSE(Wrote()) << "results written without every seed";
 }
 
