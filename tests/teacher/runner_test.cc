@@ -31,13 +31,11 @@ Scenario Small() {
 SeedResult Rows(const Scenario& s, uint64_t seed) {
   SeedResult r;
   for (int round = 1; round <= s.protocol.rounds; ++round) {
-    RoundRow row;
-    row.seed = seed;
-    row.round = round;
-    row.evaluations = 5;
-    row.successes = round == 1 ? 1 : 4;
-    row.episodes = 10;
-    r.rows.push_back(row);
+    r.rows.push_back({.seed = seed,
+                      .round = round,
+                      .successes = round == 1 ? 1 : 4,
+                      .evaluations = 5,
+                      .episodes = 10});
   }
   return r;
 }
