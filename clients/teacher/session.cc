@@ -928,8 +928,8 @@ StatusOr<SeedResult> SeedRun::Run() {
             ChooseBall(ph.kind, ph.kind == PhaseKind::kTeach ? teach_index++ : e);
         StatusOr<EpisodeOutcome> r = RunEpisode(ph.kind, ball);
         if (!r.ok()) {
-          return r.status().WithContext("seed " + std::to_string(o_.seed) + ", round " +
-                                        std::to_string(round) + ", " +
+          // The runner names the seed and its logs.
+          return r.status().WithContext("round " + std::to_string(round) + ", " +
                                         std::string(PhaseKindName(ph.kind)) +
                                         " episode " + std::to_string(e + 1));
         }
