@@ -423,7 +423,8 @@ class DashUnderTest {
     json snap;
     for (int i = 0; i < 200; ++i) {
       snap = Http(port_, http::verb::get, "/api/snapshot").Json();
-      if (pred(snap)) break;
+      // A failed request (no answer, not JSON) is no snapshot: ask again.
+      if (snap.is_object() && pred(snap)) break;
       std::this_thread::sleep_for(milliseconds(50));
     }
     return snap;
@@ -437,7 +438,15 @@ class DashUnderTest {
   int port_ = 0;
 };
 
-bool Connected(const json& s) { return s["link"]["connected"] == true; }
+// The value at a JSON pointer ("/link/connected"), null where the snapshot
+// has none yet: a snapshot holds only what the link has reported so far, and
+// a const operator[] on a missing key is undefined.
+json At(const json& s, const std::string& pointer) {
+  const json::json_pointer p(pointer);
+  return s.is_object() && s.contains(p) ? s.at(p) : json();
+}
+
+bool Connected(const json& s) { return At(s, "/link/connected") == true; }
 
 class DashWithAibodTest : public ::testing::Test {
  protected:
@@ -479,7 +488,7 @@ class DashWithAibodTest : public ::testing::Test {
 
 TEST_F(DashWithAibodTest, SnapshotShowsTheLinkStatusAndParams) {
   const json snap = WaitForSnapshot([](const json& s) {
-    return s.contains("status") && s.contains("params") && s["link"]["connected"] == true;
+    return s.contains("status") && s.contains("params") && Connected(s);
   });
   EXPECT_EQ(snap["link"]["connected"], true) << snap.dump();
   EXPECT_EQ(snap["link"]["address"], daemon_.address());
@@ -492,7 +501,7 @@ TEST_F(DashWithAibodTest, SnapshotShowsTheLinkStatusAndParams) {
 }
 
 TEST_F(DashWithAibodTest, ModeChangeNeedsTheOperatorToken) {
-  WaitForSnapshot([](const json& s) { return s["link"]["connected"] == true; });
+  WaitForSnapshot(Connected);
   Reply r = Http(port_, http::verb::post, "/api/mode", R"({"mode":"teach"})");
   EXPECT_EQ(r.status, 401) << r.body;
   EXPECT_EQ(r.Json()["code"], "UNAUTHENTICATED");
@@ -516,12 +525,12 @@ TEST_F(DashWithAibodTest, ModeChangeNeedsTheOperatorToken) {
   EXPECT_EQ(r.Json()["previous"], "idle");
   EXPECT_EQ(AibodMode(), "teach");
   const json snap =
-      WaitForSnapshot([](const json& s) { return s["status"]["mode"] == "teach"; });
-  EXPECT_EQ(snap["status"]["mode"], "teach");
+      WaitForSnapshot([](const json& s) { return At(s, "/status/mode") == "teach"; });
+  EXPECT_EQ(At(snap, "/status/mode"), "teach");
 }
 
 TEST_F(DashWithAibodTest, EventsReachEveryPageWithThePolicyForTheNewState) {
-  WaitForSnapshot([](const json& s) { return s["link"]["connected"] == true; });
+  WaitForSnapshot(Connected);
   WsClient a(port_), b(port_);
   ASSERT_TRUE(a.Next("snapshot"));
   ASSERT_TRUE(b.Next("snapshot"));
@@ -558,7 +567,7 @@ TEST_F(DashWithAibodTest, EventsReachEveryPageWithThePolicyForTheNewState) {
 }
 
 TEST_F(DashWithAibodTest, ShowsWhenAibodGoesAway) {
-  WaitForSnapshot([](const json& s) { return s["link"]["connected"] == true; });
+  WaitForSnapshot(Connected);
   WsClient page(port_);
   ASSERT_TRUE(page.Next("snapshot"));
   EXPECT_EQ(daemon_.Stop(), 0);
@@ -647,7 +656,7 @@ TEST(DashReconnectTest, ReconnectsWhenAibodComesBack) {
   relay.SetTarget(first->port());
   DashUnderTest dash(relay.address());
   json snap = dash.WaitForSnapshot(
-      [](const json& s) { return Connected(s) && s["status"]["mode"] == "idle"; });
+      [](const json& s) { return Connected(s) && At(s, "/status/mode") == "idle"; });
   ASSERT_TRUE(Connected(snap)) << snap.dump();
 
   EXPECT_EQ(first->Stop(), 0);
@@ -663,9 +672,9 @@ TEST(DashReconnectTest, ReconnectsWhenAibodComesBack) {
   ASSERT_TRUE(second.ok());
   relay.SetTarget(second.port());
   snap = dash.WaitForSnapshot(
-      [](const json& s) { return Connected(s) && s["status"]["mode"] == "teach"; });
+      [](const json& s) { return Connected(s) && At(s, "/status/mode") == "teach"; });
   EXPECT_TRUE(Connected(snap)) << snap.dump();
-  EXPECT_EQ(snap["status"]["mode"], "teach") << snap.dump();
+  EXPECT_EQ(At(snap, "/status/mode"), "teach") << snap.dump();
   std::filesystem::remove_all(dir);
 }
 
@@ -731,11 +740,13 @@ TEST(DashBinaryTest, ServesOnAFreePortAndStopsOnSigterm) {
   json snap;
   for (int i = 0; i < 100; ++i) {
     snap = Http(port, http::verb::get, "/api/snapshot").Json();
-    if (snap["link"]["error"] != "connecting") break;
+    const json error = At(snap, "/link/error");
+    if (error.is_string() && error != "connecting") break;
     std::this_thread::sleep_for(milliseconds(50));
   }
-  EXPECT_EQ(snap["link"]["connected"], false) << snap.dump();
-  EXPECT_NE(snap["link"]["error"], "connecting") << snap.dump();
+  EXPECT_EQ(At(snap, "/link/connected"), false) << snap.dump();
+  EXPECT_TRUE(At(snap, "/link/error").is_string()) << snap.dump();
+  EXPECT_NE(At(snap, "/link/error"), "connecting") << snap.dump();
   kill(pid, SIGTERM);
   int status = 0;
   ASSERT_EQ(waitpid(pid, &status, 0), pid);
