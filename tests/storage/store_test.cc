@@ -457,7 +457,9 @@ TEST_F(storage_StoreTest, AJudgedEndingIsReplayedAndStruckWithItsEpisode) {
     auto episodes = store->Episodes();
     ASSERT_TRUE(episodes.ok());
     for (const EpisodeInfo& e : *episodes) {
-      if (e.id == judged) EXPECT_TRUE(e.finished);
+      if (e.id == judged) {
+        EXPECT_TRUE(e.finished);
+      }
     }
     fingerprint = (*rec)->learner().Fingerprint();
     ASSERT_TRUE((*rec)->Close().ok());
