@@ -490,14 +490,14 @@ TEST_F(DashWithAibodTest, SnapshotShowsTheLinkStatusAndParams) {
   const json snap = WaitForSnapshot([](const json& s) {
     return s.contains("status") && s.contains("params") && Connected(s);
   });
-  EXPECT_EQ(snap["link"]["connected"], true) << snap.dump();
-  EXPECT_EQ(snap["link"]["address"], daemon_.address());
-  EXPECT_EQ(snap["status"]["mode"], "idle");
-  EXPECT_EQ(snap["status"]["robot_linked"], false);
-  EXPECT_TRUE(snap["status"].contains("remote_control_entries"));
-  EXPECT_TRUE(snap["status"].contains("positive_final_entries"));
-  EXPECT_TRUE(snap["status"].contains("negative_final_entries"));
-  EXPECT_EQ(snap["params"]["memory_length"], 1);
+  EXPECT_EQ(At(snap, "/link/connected"), true) << snap.dump();
+  EXPECT_EQ(At(snap, "/link/address"), daemon_.address());
+  EXPECT_EQ(At(snap, "/status/mode"), "idle");
+  EXPECT_EQ(At(snap, "/status/robot_linked"), false);
+  EXPECT_FALSE(At(snap, "/status/remote_control_entries").is_null());
+  EXPECT_FALSE(At(snap, "/status/positive_final_entries").is_null());
+  EXPECT_FALSE(At(snap, "/status/negative_final_entries").is_null());
+  EXPECT_EQ(At(snap, "/params/memory_length"), 1);
 }
 
 TEST_F(DashWithAibodTest, ModeChangeNeedsTheOperatorToken) {
@@ -547,7 +547,7 @@ TEST_F(DashWithAibodTest, EventsReachEveryPageWithThePolicyForTheNewState) {
   };
   for (WsClient* c : {&a, &b}) {
     EXPECT_TRUE(
-        c->Next("robot_link", [](const json& e) { return e["link"]["linked"] == true; }));
+        c->Next("robot_link", [](const json& e) { return At(e, "/link/linked") == true; }));
     EXPECT_TRUE(c->Next("frame", distance_is(650)));
     // The policy for the robot's state: every enabled action with Q and p.
     auto policy = c->Next("policy", [](const json& p) { return p.contains("actions"); });
@@ -561,8 +561,8 @@ TEST_F(DashWithAibodTest, EventsReachEveryPageWithThePolicyForTheNewState) {
   ASSERT_EQ(r.status, 200) << r.body;
   for (WsClient* c : {&a, &b}) {
     EXPECT_TRUE(c->Next("mode_change",
-                        [](const json& e) { return e["mode"]["mode"] == "teach"; }));
-    EXPECT_TRUE(c->Next("status", [](const json& s) { return s["mode"] == "teach"; }));
+                        [](const json& e) { return At(e, "/mode/mode") == "teach"; }));
+    EXPECT_TRUE(c->Next("status", [](const json& s) { return At(s, "/mode") == "teach"; }));
   }
 }
 
@@ -571,7 +571,7 @@ TEST_F(DashWithAibodTest, ShowsWhenAibodGoesAway) {
   WsClient page(port_);
   ASSERT_TRUE(page.Next("snapshot"));
   EXPECT_EQ(daemon_.Stop(), 0);
-  auto down = page.Next("link", [](const json& l) { return l["connected"] == false; });
+  auto down = page.Next("link", [](const json& l) { return At(l, "/connected") == false; });
   ASSERT_TRUE(down);
   EXPECT_FALSE((*down)["data"]["error"].get<std::string>().empty());
   // It keeps retrying, with backoff, and says when the next try is.
