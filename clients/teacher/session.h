@@ -52,7 +52,7 @@ struct SeedResult {
   int endings_unmatched = 0;
   // Endings the person judged after the robot reached them itself
   // (teacher.judge_endings), and endings not judged because the next episode
-  // had already made a step when the person got to it (EndingStillOpen).
+  // had moved on when the person got to it (EndingStillOpen).
   int endings_judged = 0;
   int endings_missed = 0;
 };
