@@ -546,8 +546,8 @@ TEST_F(DashWithAibodTest, EventsReachEveryPageWithThePolicyForTheNewState) {
     };
   };
   for (WsClient* c : {&a, &b}) {
-    EXPECT_TRUE(
-        c->Next("robot_link", [](const json& e) { return At(e, "/link/linked") == true; }));
+    EXPECT_TRUE(c->Next("robot_link",
+                        [](const json& e) { return At(e, "/link/linked") == true; }));
     EXPECT_TRUE(c->Next("frame", distance_is(650)));
     // The policy for the robot's state: every enabled action with Q and p.
     auto policy = c->Next("policy", [](const json& p) { return p.contains("actions"); });
@@ -562,7 +562,8 @@ TEST_F(DashWithAibodTest, EventsReachEveryPageWithThePolicyForTheNewState) {
   for (WsClient* c : {&a, &b}) {
     EXPECT_TRUE(c->Next("mode_change",
                         [](const json& e) { return At(e, "/mode/mode") == "teach"; }));
-    EXPECT_TRUE(c->Next("status", [](const json& s) { return At(s, "/mode") == "teach"; }));
+    EXPECT_TRUE(
+        c->Next("status", [](const json& s) { return At(s, "/mode") == "teach"; }));
   }
 }
 
@@ -571,7 +572,8 @@ TEST_F(DashWithAibodTest, ShowsWhenAibodGoesAway) {
   WsClient page(port_);
   ASSERT_TRUE(page.Next("snapshot"));
   EXPECT_EQ(daemon_.Stop(), 0);
-  auto down = page.Next("link", [](const json& l) { return At(l, "/connected") == false; });
+  auto down =
+      page.Next("link", [](const json& l) { return At(l, "/connected") == false; });
   ASSERT_TRUE(down);
   EXPECT_FALSE((*down)["data"]["error"].get<std::string>().empty());
   // It keeps retrying, with backoff, and says when the next try is.
