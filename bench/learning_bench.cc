@@ -1,6 +1,7 @@
 // Online step cost of the learning core: observe + choose + update with traces,
 // memory 3 over 24 actions, on tables of 10^5 .. 10^8 stored values, for Watkins
-// Q(lambda) and SARSA(lambda); and the same work done by a reference learner
+// Q(lambda) and SARSA(lambda) (Q(lambda) also with fill_unvisited along both
+// walk sensors); and the same work done by a reference learner
 // written the straightforward way (std::unordered_map rows, a std::vector of
 // trace entries, softmax with std::exp), for the ratio.
 //
@@ -53,7 +54,8 @@ struct World {
   int bins;
 };
 
-LearnerConfig BenchConfig(Algorithm algorithm, int bins) {
+// fill: states that learnt nothing borrow their neighbours' values along X and Y.
+LearnerConfig BenchConfig(Algorithm algorithm, int bins, bool fill) {
   LearnerConfig c;
   c.sensors = {{"X", *Discretizer::EqualWidth(0, 1, bins), {}},
                {"Y", *Discretizer::EqualWidth(0, 1, bins), {}},
@@ -63,6 +65,7 @@ LearnerConfig BenchConfig(Algorithm algorithm, int bins) {
   c.td.algorithm = algorithm;
   c.policy.beta = 50;
   c.td.instant_replays = 1;
+  if (fill) c.fill_unvisited = {"X", "Y"};
   return c;
 }
 
@@ -270,9 +273,10 @@ void Live(World& world, long steps, StepFn step, FeedbackFn feedback,
   }
 }
 
-Figures RunOurs(Algorithm algorithm, int bins, long warmup, long steps, double overhead) {
+Figures RunOurs(Algorithm algorithm, int bins, bool fill, long warmup, long steps,
+                double overhead) {
   const size_t heap0 = HeapInUse();
-  auto made = MakeLearner(BenchConfig(algorithm, bins), {.seed = 42});
+  auto made = MakeLearner(BenchConfig(algorithm, bins, fill), {.seed = 42});
   Learner& l = **made;
   World world(7, bins);
   Choice choice;
@@ -379,7 +383,7 @@ int main(int argc, char** argv) {
     const long warmup =
         static_cast<long>(possible * -std::log(1 - std::min(0.9, states / possible)));
     for (Algorithm algo : {Algorithm::kWatkinsQ, Algorithm::kSarsa}) {
-      const Figures ours = RunOurs(algo, bins, warmup, steps, overhead);
+      const Figures ours = RunOurs(algo, bins, false, warmup, steps, overhead);
       const Figures ref =
           with_reference ? RunReference(algo, bins, warmup, steps, overhead) : Figures{};
       const char* name = algo == Algorithm::kWatkinsQ ? "Q(l)" : "SARSA(l)";
@@ -390,6 +394,15 @@ int main(int argc, char** argv) {
       std::printf("%-7s %-6.0e %-9s %12zu %7.0fns %7.0fns %12.0f %7.1f %9.2f\n", name,
                   target, "reference", ref.values, ref.median_ns, ref.p99_ns,
                   ref.steps_per_s, ref.live_traces, ref.bytes_per_value);
+      if (algo == Algorithm::kWatkinsQ) {
+        // The same life with fill_unvisited along X and Y: a new state's row is
+        // read from up to four neighbours first.
+        const Figures fill = RunOurs(algo, bins, true, warmup, steps, overhead);
+        std::printf("%-7s %-6.0e %-9s %12zu %7.0fns %7.0fns %12.0f %7.1f %9.2f %7.2fx\n",
+                    name, target, "ours+fill", fill.values, fill.median_ns, fill.p99_ns,
+                    fill.steps_per_s, fill.live_traces, fill.bytes_per_value,
+                    ref.median_ns / fill.median_ns);
+      }
       std::fflush(stdout);
     }
   }

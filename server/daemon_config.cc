@@ -192,6 +192,20 @@ Status ParseLearner(const toml::table& t, learning::LearnerConfig* c) {
     if (!set.ok()) return set.status().WithContext("learner.actions");
     c->actions = *set;
   }
+  if (const toml::node* n = t.get("fill_unvisited")) {
+    const toml::array* a = n->as_array();
+    if (a == nullptr) {
+      return InvalidArgumentError(
+          "learner.fill_unvisited: expected a list of sensor names");
+    }
+    c->fill_unvisited.clear();
+    for (const auto& e : *a) {
+      auto v = e.value<std::string>();
+      if (!v)
+        return InvalidArgumentError("learner.fill_unvisited: expected sensor names");
+      c->fill_unvisited.push_back(*v);
+    }
+  }
   if (const toml::array* a = t.get_as<toml::array>("sensors")) {
     c->sensors.clear();
     int i = 0;
@@ -410,6 +424,11 @@ std::string DaemonConfigToToml(const DaemonConfig& c) {
     << "\nfinal_value = "
     << (l.reward.final_value == learning::FinalValue::kMean ? "\"mean\"" : "\"verdict\"")
     << "\nfinal_prior = " << l.reward.final_prior << "\n"
+    << "fill_unvisited = [";
+  for (size_t i = 0; i < l.fill_unvisited.size(); ++i) {
+    o << (i ? ", " : "") << Quote(l.fill_unvisited[i]);
+  }
+  o << "]\n"
     << "actions = [";
   for (int i = 0; i < l.actions.size(); ++i) {
     o << (i ? ", " : "") << Quote(std::string(learning::ActionName(l.actions.at(i))));
@@ -491,6 +510,9 @@ std::vector<std::string> RestartChanges(const DaemonConfig& a, const DaemonConfi
   if (ra.rc_key != rb.rc_key) out.push_back("learner.rc_key");
   if (ra.final_value != rb.final_value) out.push_back("learner.final_value");
   if (ra.final_prior != rb.final_prior) out.push_back("learner.final_prior");
+  if (a.learner.fill_unvisited != b.learner.fill_unvisited) {
+    out.push_back("learner.fill_unvisited");
+  }
   if (a.learner.memory_length != b.learner.memory_length) {
     out.push_back("learner.memory_length");
   }

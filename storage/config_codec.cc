@@ -107,6 +107,16 @@ std::vector<std::pair<std::string, std::string>> Fields(const LearnerConfig& c) 
     f.emplace_back("reward.final_prior", D(c.reward.final_prior));
   }
   f.emplace_back("preference.step", D(c.preference.step));
+  // Written only when on; as sensor indices, in the order given.
+  if (!c.fill_unvisited.empty()) {
+    std::string indices;
+    for (const std::string& name : c.fill_unvisited) {
+      size_t i = 0;
+      while (i < c.sensors.size() && c.sensors[i].name != name) ++i;
+      indices += (indices.empty() ? "" : " ") + std::to_string(i);
+    }
+    f.emplace_back("fill_unvisited", indices);
+  }
   return f;
 }
 
@@ -338,6 +348,17 @@ StatusOr<LearnerConfig> ParseConfig(std::string_view text) {
     AIBO_RETURN_IF_ERROR(get_double("reward.final_prior", &c.reward.final_prior));
   }
   AIBO_RETURN_IF_ERROR(get_double("preference.step", &c.preference.step));
+  if (auto it = kv.find("fill_unvisited"); it != kv.end()) {
+    const std::vector<std::string> w = Words(it->second);
+    if (w.empty()) return Bad("fill_unvisited", it->second);
+    for (const std::string& index : w) {
+      int i = -1;
+      if (!ToInt(index, &i) || i < 0 || i >= static_cast<int>(c.sensors.size())) {
+        return Bad("fill_unvisited", it->second);
+      }
+      c.fill_unvisited.push_back(c.sensors[i].name);
+    }
+  }
   return c;
 }
 

@@ -188,6 +188,7 @@ const char* const kLearnerKeys[] = {"kind",
                                     "rc_key",
                                     "final_value",
                                     "final_prior",
+                                    "fill_unvisited",
                                     "actions",
                                     "sensors"};
 const char* const kSensorKeys[] = {"name",          "kind",    "min",     "max",

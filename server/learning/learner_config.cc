@@ -1,5 +1,6 @@
 #include "server/learning/learner_config.h"
 
+#include <algorithm>
 #include <cmath>
 #include <sstream>
 
@@ -101,6 +102,19 @@ Status ValidateConfig(const LearnerConfig& c) {
     return InvalidArgumentError("memory_length must be in 0..10, got " +
                                 std::to_string(c.memory_length));
   }
+  for (size_t i = 0; i < c.fill_unvisited.size(); ++i) {
+    const std::string& name = c.fill_unvisited[i];
+    const bool known = std::any_of(c.sensors.begin(), c.sensors.end(),
+                                   [&](const SensorSpec& s) { return s.name == name; });
+    if (!known) {
+      return InvalidArgumentError("fill_unvisited names '" + name +
+                                  "', which is not one of the learner's sensors");
+    }
+    if (std::find(c.fill_unvisited.begin(), c.fill_unvisited.begin() + i, name) !=
+        c.fill_unvisited.begin() + i) {
+      return InvalidArgumentError("fill_unvisited names '" + name + "' twice");
+    }
+  }
   return Status::Ok();
 }
 
@@ -110,6 +124,13 @@ StatusOr<std::unique_ptr<Learner>> MakeLearner(const LearnerConfig& config,
   AIBO_ASSIGN_OR_RETURN(
       StateSpace space,
       StateSpace::Create(config.sensors, config.actions, config.memory_length));
+  if (config.kind == LearnerKind::kTd && !config.fill_unvisited.empty() &&
+      space.hashed()) {
+    return InvalidArgumentError(
+        "fill_unvisited needs state keys that fit 64 bits (the product of the sensors' "
+        "bins and the memory's symbols); this state space hashes its keys, so a "
+        "state's neighbours cannot be found");
+  }
   std::unique_ptr<Learner> learner;
   if (config.kind == LearnerKind::kPreference) {
     learner = std::make_unique<PreferenceLearner>(std::move(space), config, options);

@@ -7,6 +7,7 @@
 
 #include <cstdint>
 #include <memory>
+#include <string>
 #include <string_view>
 #include <vector>
 
@@ -52,6 +53,15 @@ struct LearnerConfig {
   PolicyParams policy;
   RewardOptions reward;
   PreferenceParams preference;
+  // Sensors along which a state that has learnt nothing borrows its neighbours'
+  // values (the td learner only; empty: it keeps the initial value). Such a
+  // state - no row, or a row still all at the initial value - is valued, for
+  // choosing, explaining and bootstrapping, as the mean of the learnt rows of
+  // the states one bin away along one of these sensors, with every other bin and
+  // the memory the same; the row the learner creates there starts from that
+  // mean. A learnt state is never changed by its neighbours. Needs mixed-radix
+  // keys (StateSpace::hashed() false).
+  std::vector<std::string> fill_unvisited;
 };
 
 // OK, or INVALID_ARGUMENT naming the field: "td.alpha must be in (0, 1], got 1.5".

@@ -214,4 +214,13 @@ Status StateSpace::Decode(StateKey key, std::span<int> bins,
   return Status::Ok();
 }
 
+std::optional<StateKey> StateSpace::Neighbour(StateKey key, int i, int delta) const {
+  const uint64_t radix = sensors_[i].discretizer.radix();
+  const int64_t bin = static_cast<int64_t>((key / place_[i]) % radix);
+  const int64_t moved = bin + delta;
+  if (moved < 0 || moved >= static_cast<int64_t>(radix)) return std::nullopt;
+  return key + place_[i] * static_cast<uint64_t>(moved) -
+         place_[i] * static_cast<uint64_t>(bin);
+}
+
 }  // namespace aibo::learning

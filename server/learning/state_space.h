@@ -85,6 +85,11 @@ class StateSpace {
   // Inverse of Key in mixed-radix mode: fills bins and memory. FAILED_PRECONDITION
   // when hashed.
   Status Decode(StateKey key, std::span<int> bins, ShortTermMemory* memory) const;
+  // The key of the state that differs from `key` only in sensor i's bin, moved by
+  // delta; nullopt when that bin would leave the sensor's range. Masks are not
+  // applied: the neighbour of a masked state may be one no frame can produce.
+  // REQUIRES: !hashed(), 0 <= i < num_sensors().
+  std::optional<StateKey> Neighbour(StateKey key, int i, int delta) const;
 
   // How many values of sensor i were clamped so far.
   uint64_t clamped(int i) const { return clamped_[i]; }

@@ -49,6 +49,11 @@ TdLearner::TdLearner(StateSpace space, const LearnerConfig& config,
       bins_(space_.num_sensors(), 0),
       memory_(space_.memory_length()) {
   pending_.memory_before = memory_;
+  // MakeLearner refuses fill_unvisited over hashed keys, which have no neighbours.
+  for (const std::string& name : config.fill_unvisited) {
+    const int i = space_.SensorIndex(name);
+    if (i >= 0 && !space_.hashed()) fill_.push_back(i);
+  }
 }
 
 Status TdLearner::SetParams(const TdParams& td, const PolicyParams& policy,
@@ -136,26 +141,79 @@ Status TdLearner::ReplaceTable(QTable table) {
 
 double TdLearner::MaxQ(StateKey s) const {
   const float* row = q_.Find(s);
+  if (!fill_.empty() && !Learnt(row)) {
+    float q[64];
+    const std::span<float> out(q, q_.num_actions());
+    RowOrInitial(s, out);
+    return *std::max_element(out.begin(), out.end());
+  }
   if (row == nullptr) return q_.initial_value();
   return *std::max_element(row, row + q_.num_actions());
 }
 
 double TdLearner::QAt(StateKey s, int action) const {
   const float* row = q_.Find(s);
+  if (!fill_.empty() && !Learnt(row)) {
+    float q[64];
+    RowOrInitial(s, std::span<float>(q, q_.num_actions()));
+    return q[action];
+  }
   return row == nullptr ? q_.initial_value() : row[action];
+}
+
+bool TdLearner::Learnt(const float* row) const {
+  if (row == nullptr) return false;
+  const float initial = q_.initial_value();
+  return std::any_of(row, row + q_.num_actions(), [&](float v) { return v != initial; });
+}
+
+bool TdLearner::FillFromNeighbours(StateKey s, std::span<float> out) const {
+  int count = 0;
+  std::fill(out.begin(), out.end(), 0.0f);
+  for (int sensor : fill_) {
+    for (int delta : {-1, 1}) {
+      const std::optional<StateKey> n = space_.Neighbour(s, sensor, delta);
+      if (!n) continue;
+      const float* row = q_.Find(*n);
+      if (!Learnt(row)) continue;
+      for (size_t a = 0; a < out.size(); ++a) out[a] += row[a];
+      ++count;
+    }
+  }
+  if (count == 0) {
+    std::fill(out.begin(), out.end(), q_.initial_value());
+    return false;
+  }
+  for (float& v : out) v /= static_cast<float>(count);
+  return true;
 }
 
 void TdLearner::RowOrInitial(StateKey s, std::span<float> out) const {
   const float* row = q_.Find(s);
-  if (row == nullptr) {
+  if (!fill_.empty() && !Learnt(row)) {
+    FillFromNeighbours(s, out);
+  } else if (row == nullptr) {
     std::fill(out.begin(), out.end(), q_.initial_value());
   } else {
     std::copy(row, row + out.size(), out.begin());
   }
 }
 
+float* TdLearner::RowToLearn(StateKey s) {
+  if (fill_.empty()) return q_.FindOrInsert(s);
+  float* row = q_.FindMutable(s);
+  if (Learnt(row)) return row;
+  // The neighbours are read before inserting: an insertion may move every row.
+  float q[64];
+  const std::span<float> values(q, q_.num_actions());
+  const bool filled = FillFromNeighbours(s, values);
+  row = q_.FindOrInsert(s);
+  if (filled) std::copy(values.begin(), values.end(), row);
+  return row;
+}
+
 double TdLearner::Update(StateKey s, int action, double target, float decay) {
-  float* row = q_.FindOrInsert(s);
+  float* row = RowToLearn(s);
   const double delta = target - row[action];
   traces_.Step(&q_, s, row, action, decay, static_cast<float>(params_.alpha * delta));
   return delta;
@@ -165,7 +223,7 @@ void TdLearner::Replay(StateKey s, int action, const Reward& reward, StateKey ne
   for (int k = 0; k < params_.instant_replays; ++k) {
     const double target =
         reward.value + (reward.final() ? 0.0 : params_.gamma * MaxQ(next));
-    float* row = q_.FindOrInsert(s);
+    float* row = RowToLearn(s);
     row[action] += static_cast<float>(params_.alpha * (target - row[action]));
   }
 }
@@ -206,9 +264,9 @@ StatusOr<StepResult> TdLearner::Observe(std::span<const double> raw) {
                             : Reward{};
   const bool final = reward.final();
   NotePath(TransitionKey{true, p.from, p.action, next});
-  const double max_next = next_row == nullptr
-                              ? q_.initial_value()
-                              : *std::max_element(next_row, next_row + q_.num_actions());
+  const double max_next = next_row != nullptr && (fill_.empty() || Learnt(next_row))
+                              ? *std::max_element(next_row, next_row + q_.num_actions())
+                              : MaxQ(next);
   const float gl = static_cast<float>(params_.gamma * params_.lambda);
   const float decay = params_.algorithm == Algorithm::kWatkinsQ && !p.greedy ? 0.0f : gl;
 
@@ -282,6 +340,13 @@ Status TdLearner::Act(ActionId action, ActionSource source) {
                                 "' is not enabled in this learner");
   }
   AIBO_RETURN_IF_ERROR(CheckCanAct());
+  if (!fill_.empty()) {
+    float q[64];
+    const std::span<float> values(q, q_.num_actions());
+    RowOrInitial(current_, values);
+    Commit(index, source, IsGreedy(values, index));
+    return Status::Ok();
+  }
   const float* row = q_.Find(current_);
   Commit(
       index, source,
@@ -405,7 +470,7 @@ StatusOr<FeedbackResult> TdLearner::JudgeEnding(bool positive) {
   result.reward = reward_.Lookup(key);
   // Its traces are gone (and the running episode's are not its own): one
   // update of the transition it ended at, towards the entry's new reward.
-  float* row = q_.FindOrInsert(key.previous);
+  float* row = RowToLearn(key.previous);
   result.td_error = result.reward.value - row[key.action];
   row[key.action] += static_cast<float>(params_.alpha * result.td_error);
   result.learnt_transition = true;
@@ -478,7 +543,10 @@ Explanation TdLearner::MakeExplanation(StateKey key, std::span<const int> bins,
   }
   const int n = q_.num_actions();
   e.q.resize(n);
-  RowOrInitial(key, e.q);
+  // Borrowed: a state that has learnt nothing, valued by its neighbours.
+  const bool borrowed =
+      !fill_.empty() && !Learnt(q_.Find(key)) && FillFromNeighbours(key, e.q);
+  if (!borrowed) RowOrInitial(key, e.q);
   e.probabilities.resize(n);
   ActionProbabilities(policy_, e.q, e.probabilities);
   const int best = ArgMax(e.q);
@@ -486,9 +554,15 @@ Explanation TdLearner::MakeExplanation(StateKey key, std::span<const int> bins,
   e.rewards = reward_.EntriesFor(key);
 
   std::ostringstream t;
-  t << "state " << key
-    << (e.visited ? " (visited)" : " (never visited: all values initial)")
-    << "\n  sensors:";
+  t << "state " << key;
+  if (borrowed) {
+    t << " (nothing learnt: values borrowed from its neighbours along";
+    for (int i : fill_) t << " " << space_.sensor(i).name;
+    t << ")";
+  } else {
+    t << (e.visited ? " (visited)" : " (never visited: all values initial)");
+  }
+  t << "\n  sensors:";
   for (int i = 0; i < space_.num_sensors(); ++i) {
     t << " " << space_.sensor(i).name << "=bin " << bins[i];
   }

@@ -13,6 +13,10 @@
 // judged key is not on the path before the last step; otherwise the feedback
 // still ends the episode and is learnt as the last transition's reward, and
 // FeedbackResult::revisited says why no entry was recorded.
+// With LearnerConfig::fill_unvisited a state that has learnt nothing is valued
+// by its learnt neighbours along the named sensors, wherever the learner reads a
+// state's values (choosing, Act's greediness, targets, QValues, Explain), and a
+// row it creates starts from those values.
 // See learner.h for the event contract. Not thread-safe.
 #ifndef AIBO_SERVER_LEARNING_TD_LEARNER_H_
 #define AIBO_SERVER_LEARNING_TD_LEARNER_H_
@@ -28,7 +32,8 @@ class TdLearner final : public Learner {
  public:
   static constexpr size_t kMaxPath = 65536;
 
-  // REQUIRES: config passed ValidateConfig; space built from it.
+  // REQUIRES: config passed ValidateConfig; space built from it. Build it with
+  // MakeLearner, which also refuses fill_unvisited over hashed keys.
   TdLearner(StateSpace space, const LearnerConfig& config, const LearnerOptions& options);
 
   const StateSpace& state_space() const override { return space_; }
@@ -126,10 +131,20 @@ class TdLearner final : public Learner {
   void MarkRewardState(StateKey state);
   double MaxQ(StateKey s) const;
   double QAt(StateKey s, int action) const;
+  // True when the row exists and holds a value other than the initial one.
+  bool Learnt(const float* row) const;
+  // The mean of the learnt rows one bin away along a fill_unvisited sensor, and
+  // true; or the initial value and false when none has learnt anything.
+  bool FillFromNeighbours(StateKey s, std::span<float> out) const;
+  // The row an update of s writes to: created (from its neighbours, with
+  // fill_unvisited) when s has none.
+  float* RowToLearn(StateKey s);
   // One TD update of (s, a) towards target through the traces.
   double Update(StateKey s, int action, double target, float decay);
   // Instant learning: one-step replays of (s, a) -> target.
   void Replay(StateKey s, int action, const Reward& reward, StateKey next);
+  // The values the learner reads for s: its row, its neighbours' (fill_unvisited,
+  // when s has learnt nothing), or the initial value.
   void RowOrInitial(StateKey s, std::span<float> out) const;
   StatusOr<StateKey> KeyFor(std::span<const double> raw, std::span<const ActionId> memory,
                             std::vector<int>* bins);
@@ -158,6 +173,7 @@ class TdLearner final : public Learner {
   // state, then every transition. Kept only with skip_revisited_finals.
   std::vector<uint64_t> path_;
   Ending ending_;
+  std::vector<int> fill_;  // sensor indices of LearnerConfig::fill_unvisited
 };
 
 }  // namespace aibo::learning

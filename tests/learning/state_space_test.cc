@@ -69,6 +69,34 @@ TEST(StateSpaceTest, EveryDistinctStateHasADistinctKey) {
   EXPECT_EQ(keys.size(), 2u * 2 * 4 * (n + 1));
 }
 
+TEST(StateSpaceTest, ANeighbourDiffersInOneSensorsBinOnly) {
+  StateSpace space = SpaceOf(AndysTestConfig());
+  ShortTermMemory m(3);
+  m.Push(space.actions().IndexOf(ActionId::kSitDown));
+  std::vector<int> bins(space.num_sensors(), 1);
+  const StateKey key = space.Key(bins, m);
+  for (int i = 0; i < space.num_sensors(); ++i) {
+    const int radix = space.sensor(i).discretizer.radix();
+    for (int delta : {-1, 1}) {
+      std::optional<StateKey> n = space.Neighbour(key, i, delta);
+      if (1 + delta >= radix) {
+        EXPECT_FALSE(n.has_value()) << space.sensor(i).name;
+        continue;
+      }
+      ASSERT_TRUE(n.has_value()) << space.sensor(i).name;
+      std::vector<int> got(space.num_sensors());
+      ShortTermMemory memory(3);
+      ASSERT_TRUE(space.Decode(*n, got, &memory).ok());
+      std::vector<int> want = bins;
+      want[i] += delta;
+      EXPECT_EQ(got, want) << space.sensor(i).name;
+      EXPECT_EQ(memory.at(0), m.at(0));
+    }
+  }
+  bins.assign(space.num_sensors(), 0);
+  EXPECT_FALSE(space.Neighbour(space.Key(bins, m), 0, -1).has_value());
+}
+
 TEST(StateSpaceTest, BallSensorsAreMaskedWhileNoBallIsSeen) {
   StateSpace space = SpaceOf(AndysTestConfig());
   std::vector<int> bins(5);

@@ -535,6 +535,126 @@ TEST(TdLearnerTest, AnOpenEndingSurvivesSaveAndLoad) {
   EXPECT_EQ(d->judgeable_ending(), std::nullopt);
 }
 
+// A distance in three bins and a voice flag, memory 1, three actions: the
+// states along the distance are neighbours for fill_unvisited.
+LearnerConfig FillConfig(std::vector<std::string> fill) {
+  LearnerConfig c;
+  c.sensors = {{"Pink_Ball_D", *Discretizer::EqualWidth(0, 3, 3), {}},
+               {"AU_Voice_ID", *Discretizer::Integer(0, 1), {}}};
+  c.actions = *ActionSet::Create({kSit, kStand, ActionId::kWalkForward});
+  c.memory_length = 1;
+  c.td.instant_replays = 0;
+  c.policy.beta = 50;
+  c.reward.remote_control_reward = 0.2;
+  c.fill_unvisited = std::move(fill);
+  return c;
+}
+
+// One taught episode from distance bin `bin` (voice 0, empty memory): the
+// person commands `action` and praises the state it reaches.
+void TeachAt(Learner& l, double distance, ActionId action) {
+  const double at[] = {distance, 0};
+  ASSERT_TRUE(l.Observe(at).ok());
+  ASSERT_TRUE(l.Command(action).ok());
+  const double after[] = {distance, 0};
+  ASSERT_TRUE(l.Observe(after).ok());
+  ASSERT_TRUE(l.Praise().ok());
+}
+
+std::vector<float> Values(Learner& l, double distance, double voice,
+                          std::vector<ActionId> memory = {}) {
+  const double raw[] = {distance, voice};
+  auto q = l.QValues(raw, memory);
+  EXPECT_TRUE(q.ok()) << q.status().ToString();
+  return q.ok() ? *q : std::vector<float>{};
+}
+
+TEST(TdLearnerTest, AStateThatLearntNothingBorrowsItsNeighboursValues) {
+  auto filled = Make(FillConfig({"Pink_Ball_D"}));
+  auto plain = Make(FillConfig({}));
+  for (Learner* l : {filled.get(), plain.get()}) TeachAt(*l, 1.5, kSit);  // bin 1
+  const std::vector<float> taught = Values(*filled, 1.5, 0);
+  ASSERT_GT(taught[0], 0.0f);  // sit
+  EXPECT_EQ(Values(*plain, 1.5, 0), taught);
+  // Bin 0 and bin 2 were never visited: they take bin 1's row, only with the option.
+  EXPECT_EQ(Values(*filled, 0.5, 0), taught);
+  EXPECT_EQ(Values(*filled, 2.5, 0), taught);
+  EXPECT_EQ(Values(*plain, 0.5, 0), std::vector<float>(3, 0.0f));
+  // Neighbours share every other bin and the memory.
+  EXPECT_EQ(Values(*filled, 0.5, 1), std::vector<float>(3, 0.0f));
+  EXPECT_EQ(Values(*filled, 0.5, 0, {kStand}), std::vector<float>(3, 0.0f));
+  // Choosing and explaining read the borrowed values.
+  const double hole[] = {0.5, 0};
+  auto e = filled->Explain(hole, {});
+  ASSERT_TRUE(e.ok());
+  EXPECT_EQ(e->greedy, kSit);
+  EXPECT_FALSE(e->visited);
+  EXPECT_NE(e->text.find("borrowed from its neighbours along Pink_Ball_D"),
+            std::string::npos)
+      << e->text;
+  ASSERT_TRUE(filled->Observe(hole).ok());
+  auto choice = filled->Choose();
+  ASSERT_TRUE(choice.ok());
+  EXPECT_EQ(choice->action, kSit);
+  EXPECT_GT(choice->probabilities[0], 0.9f);
+}
+
+TEST(TdLearnerTest, AStateBetweenTwoLearntNeighboursTakesTheirMean) {
+  auto l = Make(FillConfig({"Pink_Ball_D"}));
+  TeachAt(*l, 0.5, kSit);
+  TeachAt(*l, 2.5, kStand);
+  const std::vector<float> low = Values(*l, 0.5, 0);
+  const std::vector<float> high = Values(*l, 2.5, 0);
+  const std::vector<float> middle = Values(*l, 1.5, 0);
+  ASSERT_EQ(middle.size(), 3u);
+  for (int a = 0; a < 3; ++a) EXPECT_FLOAT_EQ(middle[a], (low[a] + high[a]) / 2);
+  // A learnt state keeps its own values: bin 0 is not pulled towards bin 1's.
+  EXPECT_EQ(low[1], 0.0f);
+  EXPECT_GT(low[0], 0.0f);
+}
+
+TEST(TdLearnerTest, TheRowALearnerCreatesInAHoleStartsFromTheBorrowedValues) {
+  auto l = Make(FillConfig({"Pink_Ball_D"}));
+  TeachAt(*l, 1.5, kSit);
+  const std::vector<float> borrowed = Values(*l, 0.5, 0);
+  const double hole[] = {0.5, 0};
+  ASSERT_TRUE(l->Observe(hole).ok());
+  ASSERT_TRUE(l->Command(ActionId::kWalkForward).ok());
+  ASSERT_TRUE(l->Observe(hole).ok());
+  const std::vector<float> learnt = Values(*l, 0.5, 0);
+  // Only the action taken moved; sit and stand keep what the row started from.
+  EXPECT_EQ(learnt[0], borrowed[0]);
+  EXPECT_EQ(learnt[1], borrowed[1]);
+  EXPECT_GT(learnt[2], borrowed[2]);
+  // Bin 0 has learnt now: its values are its own row's.
+  auto e = l->Explain(hole, {});
+  ASSERT_TRUE(e.ok());
+  EXPECT_TRUE(e->visited);
+  EXPECT_EQ(e->text.find("borrowed"), std::string::npos) << e->text;
+}
+
+TEST(TdLearnerTest, FillUnvisitedIsValidatedNamingTheSensor) {
+  LearnerConfig c = FillConfig({"Pink_Ball_H"});
+  Status unknown = MakeLearner(c, {}).status();
+  EXPECT_EQ(unknown.code(), StatusCode::kInvalidArgument);
+  EXPECT_NE(unknown.message().find("'Pink_Ball_H'"), std::string::npos)
+      << unknown.message();
+  c = FillConfig({"Pink_Ball_D", "Pink_Ball_D"});
+  EXPECT_NE(MakeLearner(c, {}).status().message().find("twice"), std::string::npos);
+  // Twenty sensors of 100 bins do not fit a 64-bit key: no neighbours to find.
+  c = FillConfig({"s0"});
+  c.sensors.clear();
+  for (int i = 0; i < 20; ++i) {
+    c.sensors.push_back(
+        {"s" + std::to_string(i), *Discretizer::EqualWidth(0, 1, 100), {}});
+  }
+  Status hashed = MakeLearner(c, {}).status();
+  EXPECT_EQ(hashed.code(), StatusCode::kInvalidArgument);
+  EXPECT_NE(hashed.message().find("64 bits"), std::string::npos) << hashed.message();
+  c.fill_unvisited.clear();
+  EXPECT_TRUE(MakeLearner(c, {}).ok());
+}
+
 TEST(PreferenceLearnerTest, HasNoEndingToJudge) {
   LearnerConfig c = TinyConfig(Algorithm::kWatkinsQ);
   c.kind = LearnerKind::kPreference;

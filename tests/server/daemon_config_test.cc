@@ -16,6 +16,8 @@ TEST(ServerDaemonConfigTest, TheDeployExampleParsesAndValidates) {
   EXPECT_TRUE(c.learner.reward.resolve_by_evidence);
   EXPECT_TRUE(c.learner.reward.skip_revisited_finals);
   EXPECT_EQ(c.learner.reward.rc_key, learning::FinalKey::kTransition);
+  EXPECT_EQ(c.learner.fill_unvisited,
+            (std::vector<std::string>{"Pink_Ball_D", "Pink_Ball_H", "Distance"}));
   ASSERT_TRUE(c.learner.sensors[1].mask.has_value());
   EXPECT_EQ(c.learner.sensors[1].mask->gate, "Pink_Ball");
   EXPECT_EQ(c.learner.sensors[4].discretizer.radix(), 4);
@@ -28,6 +30,7 @@ TEST(ServerDaemonConfigTest, PrintedConfigReadsBackTheSame) {
   ASSERT_TRUE(LoadDaemonConfigFile(AIBO_DEPLOY_CONFIG, &c).ok());
   c.lease_timeout_ms = 321;
   c.ending_feedback_ms = 2500;
+  c.learner.fill_unvisited = {"Pink_Ball_D", "Distance"};
   const std::string text = DaemonConfigToToml(c);
   DaemonConfig back = DefaultDaemonConfig();
   Status s = ParseDaemonConfig(text, &back);
@@ -35,8 +38,11 @@ TEST(ServerDaemonConfigTest, PrintedConfigReadsBackTheSame) {
   EXPECT_EQ(DaemonConfigToToml(back), text);
   EXPECT_EQ(back.lease_timeout_ms, 321);
   EXPECT_EQ(back.ending_feedback_ms, 2500);
+  EXPECT_EQ(back.learner.fill_unvisited, c.learner.fill_unvisited);
   EXPECT_TRUE(LiveChanges(c, back).empty());
   EXPECT_TRUE(RestartChanges(c, back).empty());
+  back.learner.fill_unvisited.pop_back();
+  EXPECT_EQ(RestartChanges(c, back), std::vector<std::string>{"learner.fill_unvisited"});
 }
 
 TEST(ServerDaemonConfigTest, BadFieldsAreNamed) {
@@ -52,6 +58,9 @@ TEST(ServerDaemonConfigTest, BadFieldsAreNamed) {
       {"[learner]\nfinal_value = \"median\"\n", "final_value"},
       {"[learner]\nfinal_prior = \"one\"\n", "final_prior"},
       {"[learner]\nactions = [\"fly\"]\n", "learner.actions"},
+      {"[learner]\nfill_unvisited = \"Pink_Ball\"\n", "learner.fill_unvisited"},
+      {"[learner]\nfill_unvisited = [1]\n", "learner.fill_unvisited"},
+      {"[learner]\nfill_unvisited = [\"Pink_Ball_D\"]\n", "'Pink_Ball_D'"},
       {"[[learner.sensors]]\nname = \"D\"\nkind = \"edges\"\nmin = 0\nmax = 10\nedges = "
        "[5, 3]\n",
        "learner.sensors[0]"},

@@ -62,6 +62,30 @@ TEST(storage_ConfigCodecTest, ConfigsStoredBeforeSkipRevisitedFinalsReadTheSame)
             std::string::npos);
 }
 
+TEST(storage_ConfigCodecTest, FillUnvisitedWritesSensorIndicesOnlyWhenOn) {
+  LearnerConfig c = testing::TestConfig();
+  const std::string off = EncodeConfig(c);
+  EXPECT_EQ(off.find("fill_unvisited"), std::string::npos);
+  c.fill_unvisited = {"Distance", "Pink_Ball"};
+  const std::string on = EncodeConfig(c);
+  const std::string line =
+      "fill_unvisited=" + std::to_string(c.sensors.size() - 1) + " 0";
+  EXPECT_NE(on.find(line), std::string::npos) << on;
+  auto parsed = ParseConfig(on);
+  ASSERT_TRUE(parsed.ok()) << parsed.status().ToString();
+  EXPECT_EQ(parsed->fill_unvisited, c.fill_unvisited);
+  ConfigDiff d = DiffConfigs(off, on);
+  EXPECT_FALSE(d.equal);
+  EXPECT_TRUE(d.rederivable);
+  EXPECT_EQ(d.field, "fill_unvisited");
+  std::string bad = on;
+  bad.replace(bad.find(line), line.size(), "fill_unvisited=9");
+  auto refused = ParseConfig(bad);
+  ASSERT_FALSE(refused.ok());
+  EXPECT_NE(refused.status().message().find("fill_unvisited=9"), std::string::npos)
+      << refused.status().message();
+}
+
 TEST(storage_ConfigCodecTest, VerdictFinalValuesWriteNoLineAndMeanOnesAreChecked) {
   LearnerConfig c = testing::TestConfig();
   const std::string text = EncodeConfig(c);
