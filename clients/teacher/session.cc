@@ -119,7 +119,8 @@ class SeedRun {
   // The person's feedback as given: reversed at teacher.wrong_feedback (and
   // marked so in `out`).
   bool AsGiven(bool positive, EpisodeOutcome* out);
-  void SendPraiseOrScold(bool positive);
+  // Returns the request's seq: aibod's answer to it carries the same one.
+  uint64_t SendPraiseOrScold(bool positive);
   // Praises or scolds the ending the robot reached itself in `episode`
   // (teacher.judge_endings).
   Status JudgeEnding(bool positive, uint64_t episode, EpisodeOutcome* out);
@@ -128,7 +129,8 @@ class SeedRun {
   Status RemoveEnding(uint64_t episode, uint32_t steps, int action, bool robot_positive,
                       EpisodeOutcome* out);
   Status Dream(const DreamSettings& d);
-  void SendTeleop(v1::TeleopRequest r);
+  // Returns the seq the request was sent with.
+  uint64_t SendTeleop(v1::TeleopRequest r);
   // Processes events until `done` or the timeout; false on timeout.
   bool Pump(const std::function<bool()>& done, milliseconds timeout);
   void Handle(const v1::Event& e);
@@ -333,10 +335,12 @@ void SeedRun::Shutdown() {
   if (sim_) sim_->Stop();
 }
 
-void SeedRun::SendTeleop(v1::TeleopRequest r) {
+uint64_t SeedRun::SendTeleop(v1::TeleopRequest r) {
   std::lock_guard<std::mutex> lock(teleop_mu_);
-  r.set_seq(seq_++);
+  const uint64_t seq = seq_++;
+  r.set_seq(seq);
   teleop_->Write(r);
+  return seq;
 }
 
 void SeedRun::Handle(const v1::Event& e) {
@@ -540,13 +544,13 @@ bool SeedRun::AsGiven(bool positive, EpisodeOutcome* out) {
   return positive;
 }
 
-void SeedRun::SendPraiseOrScold(bool positive) {
+uint64_t SeedRun::SendPraiseOrScold(bool positive) {
   v1::TeleopRequest r;
   if (positive)
     r.mutable_praise();
   else
     r.mutable_scold();
-  SendTeleop(r);
+  return SendTeleop(r);
 }
 
 StatusOr<bool> SeedRun::GiveFeedback(bool positive, uint64_t episode,
@@ -556,8 +560,9 @@ StatusOr<bool> SeedRun::GiveFeedback(bool positive, uint64_t episode,
     std::this_thread::sleep_for(milliseconds(s_.teacher.feedback_delay_ms));
   }
   const std::string& channel = s_.teacher.feedback;
+  uint64_t seq = 0;
   if (channel == "teleop") {
-    SendPraiseOrScold(positive);
+    seq = SendPraiseOrScold(positive);
   } else if (channel == "touch") {
     grpc::ClientContext ctx;
     v1::TouchRequest req;
@@ -580,7 +585,9 @@ StatusOr<bool> SeedRun::GiveFeedback(bool positive, uint64_t episode,
     const auto deadline = Clock::now() + std::chrono::seconds(10);
     while (Clock::now() < deadline) {
       std::optional<v1::TeleopUpdate> u = teleop_inbox_.Pop(milliseconds(500));
-      if (!u) continue;
+      // Only aibod's answer to this praise or scolding: a late refusal of an
+      // earlier command (one the episode's end overtook) is not about it.
+      if (!u || u->seq() != seq) continue;
       if (u->has_rejected()) {
         // The robot ended the episode itself just before the feedback came:
         // there is nothing left to judge, and nothing was learnt from it.
@@ -625,11 +632,13 @@ Status SeedRun::JudgeEnding(bool positive, uint64_t episode, EpisodeOutcome* out
       return Status::Ok();
     }
   }
-  SendPraiseOrScold(AsGiven(positive, out));
+  const uint64_t seq = SendPraiseOrScold(AsGiven(positive, out));
   const auto deadline = Clock::now() + std::chrono::seconds(10);
   while (Clock::now() < deadline) {
     std::optional<v1::TeleopUpdate> u = teleop_inbox_.Pop(milliseconds(500));
-    if (!u) continue;
+    // A correction sent as the robot ended the episode is refused (no frame
+    // yet in the next one); that refusal is not the judgement's answer.
+    if (!u || u->seq() != seq) continue;
     if (u->has_feedback() && u->feedback().ending() &&
         u->feedback().episode() == episode) {
       out->feedback = true;
