@@ -136,8 +136,9 @@ class TdLearner final : public Learner {
   // The mean of the learnt rows one bin away along a fill_unvisited sensor, and
   // true; or the initial value and false when none has learnt anything.
   bool FillFromNeighbours(StateKey s, std::span<float> out) const;
-  // The row an update of s writes to: created (from its neighbours, with
-  // fill_unvisited) when s has none.
+  // The row an update of s writes to, created when s has none. With
+  // fill_unvisited, a row that has learnt nothing first takes its neighbours'
+  // values.
   float* RowToLearn(StateKey s);
   // One TD update of (s, a) towards target through the traces.
   double Update(StateKey s, int action, double target, float decay);
