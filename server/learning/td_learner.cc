@@ -144,7 +144,7 @@ double TdLearner::MaxQ(StateKey s) const {
   if (!fill_.empty() && !Learnt(row)) {
     float q[64];
     const std::span<float> out(q, q_.num_actions());
-    RowOrInitial(s, out);
+    FillFromNeighbours(s, out);
     return *std::max_element(out.begin(), out.end());
   }
   if (row == nullptr) return q_.initial_value();
@@ -155,7 +155,7 @@ double TdLearner::QAt(StateKey s, int action) const {
   const float* row = q_.Find(s);
   if (!fill_.empty() && !Learnt(row)) {
     float q[64];
-    RowOrInitial(s, std::span<float>(q, q_.num_actions()));
+    FillFromNeighbours(s, std::span<float>(q, q_.num_actions()));
     return q[action];
   }
   return row == nullptr ? q_.initial_value() : row[action];
