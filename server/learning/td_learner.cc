@@ -188,15 +188,15 @@ bool TdLearner::FillFromNeighbours(StateKey s, std::span<float> out) const {
   return true;
 }
 
-void TdLearner::RowOrInitial(StateKey s, std::span<float> out) const {
+bool TdLearner::RowOrInitial(StateKey s, std::span<float> out) const {
   const float* row = q_.Find(s);
-  if (!fill_.empty() && !Learnt(row)) {
-    FillFromNeighbours(s, out);
-  } else if (row == nullptr) {
+  if (!fill_.empty() && !Learnt(row)) return FillFromNeighbours(s, out);
+  if (row == nullptr) {
     std::fill(out.begin(), out.end(), q_.initial_value());
   } else {
     std::copy(row, row + out.size(), out.begin());
   }
+  return false;
 }
 
 float* TdLearner::RowToLearn(StateKey s) {
@@ -340,17 +340,11 @@ Status TdLearner::Act(ActionId action, ActionSource source) {
                                 "' is not enabled in this learner");
   }
   AIBO_RETURN_IF_ERROR(CheckCanAct());
-  if (!fill_.empty()) {
-    float q[64];
-    const std::span<float> values(q, q_.num_actions());
-    RowOrInitial(current_, values);
-    Commit(index, source, IsGreedy(values, index));
-    return Status::Ok();
-  }
-  const float* row = q_.Find(current_);
-  Commit(
-      index, source,
-      row == nullptr || IsGreedy(std::span<const float>(row, q_.num_actions()), index));
+  // Greedy in the values the learner reads for the state, a missing row included.
+  float q[64];
+  const std::span<float> values(q, q_.num_actions());
+  RowOrInitial(current_, values);
+  Commit(index, source, IsGreedy(values, index));
   return Status::Ok();
 }
 
@@ -544,9 +538,7 @@ Explanation TdLearner::MakeExplanation(StateKey key, std::span<const int> bins,
   const int n = q_.num_actions();
   e.q.resize(n);
   // Borrowed: a state that has learnt nothing, valued by its neighbours.
-  const bool borrowed =
-      !fill_.empty() && !Learnt(q_.Find(key)) && FillFromNeighbours(key, e.q);
-  if (!borrowed) RowOrInitial(key, e.q);
+  const bool borrowed = RowOrInitial(key, e.q);
   e.probabilities.resize(n);
   ActionProbabilities(policy_, e.q, e.probabilities);
   const int best = ArgMax(e.q);

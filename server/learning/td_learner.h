@@ -145,8 +145,8 @@ class TdLearner final : public Learner {
   // Instant learning: one-step replays of (s, a) -> target.
   void Replay(StateKey s, int action, const Reward& reward, StateKey next);
   // The values the learner reads for s: its row, its neighbours' (fill_unvisited,
-  // when s has learnt nothing), or the initial value.
-  void RowOrInitial(StateKey s, std::span<float> out) const;
+  // when s has learnt nothing; then true), or the initial value.
+  bool RowOrInitial(StateKey s, std::span<float> out) const;
   StatusOr<StateKey> KeyFor(std::span<const double> raw, std::span<const ActionId> memory,
                             std::vector<int>* bins);
   Explanation MakeExplanation(StateKey key, std::span<const int> bins,
