@@ -5,7 +5,7 @@
 //   aibo-teacher run SCENARIO [--seeds 20] [--jobs N] [--learner baseline]
 //                             [--set key=value ...] [--name NAME] [--out DIR]
 //   aibo-teacher report SCENARIO [--name NAME] [--out DIR] [--baseline NAME]
-//   aibo-teacher check SCENARIO [--set key=value ...]
+//   aibo-teacher check SCENARIO [--set key=value ...] [--aibod PATH]
 #include <limits.h>
 #include <pthread.h>
 #include <signal.h>
@@ -20,6 +20,7 @@
 
 #include "clients/teacher/runner.h"
 #include "clients/teacher/scenario.h"
+#include "clients/teacher/session.h"
 
 namespace {
 
@@ -84,6 +85,8 @@ int main(int argc, char** argv) {
   CLI::App* check_cmd =
       app.add_subcommand("check", "parse the scenario and print a summary");
   add_common(check_cmd, true);
+  check_cmd->add_option("--aibod", run.binaries.aibod,
+                        "aibod executable that checks the [learner]");
   CLI11_PARSE(app, argc, argv);
 
   if (!learner.empty()) overrides.push_back("learner.kind=" + learner);
@@ -91,6 +94,12 @@ int main(int argc, char** argv) {
   if (!scenario.ok()) return Fail(scenario.status());
   if (name.empty()) name = DefaultResultName(*scenario);
 
+  // aibod itself reads the [learner]: a value it refuses stops here, before
+  // any seed starts a process.
+  if (check_cmd->parsed() || run_cmd->parsed()) {
+    aibo::Status s = CheckAibodConfig(*scenario, run.binaries.aibod);
+    if (!s.ok()) return Fail(s);
+  }
   if (check_cmd->parsed()) {
     std::printf(
         "%s: %s\n  learner %s, %zu actions, %zu rules, %d rounds, K = %d, %d episodes "

@@ -7,7 +7,9 @@
 #include <chrono>
 #include <cmath>
 #include <condition_variable>
+#include <cstdlib>
 #include <deque>
+#include <filesystem>
 #include <fstream>
 #include <map>
 #include <mutex>
@@ -208,18 +210,7 @@ Status SeedRun::StartProcesses() {
       return line.status().WithContext("aibo-sim (log " + dir_ + "/aibo-sim.log)");
     *addr = line->substr(line->rfind(' ') + 1);
   }
-  std::string config =
-      "log_level = \"warn\"\nmetrics_listen = \"\"\nlease_timeout_ms = 5000\n"
-      "action_timeout_ms = 30000\nseed = " +
-      std::to_string(o_.seed) +
-      "\ntouch_feedback = true\npraise_voice_ids = [20, 21]\nscold_voice_ids = [22, "
-      "23]\n" +
-      // The thesis's person cannot judge an ending the robot reached itself;
-      // one who does holds the robot still until the judgement is in, so
-      // aibod's step rule alone decides and no time limit is needed.
-      (s_.teacher.judge_endings ? "ending_feedback_ms = 600000\n\n"
-                                : "ending_feedback_ms = 0\n\n") +
-      s_.learner_toml;
+  const std::string config = AibodConfig(s_, o_.seed);
   const std::string config_path = dir_ + "/aibod.toml";
   AIBO_RETURN_IF_ERROR(WriteFile(config_path, config));
   const std::string port_file = dir_ + "/aibod.port";
@@ -961,6 +952,62 @@ StatusOr<SeedResult> SeedRun::Run() {
 }
 
 }  // namespace
+
+std::string AibodConfig(const Scenario& s, uint64_t seed) {
+  return "log_level = \"warn\"\nmetrics_listen = \"\"\nlease_timeout_ms = 5000\n"
+         "action_timeout_ms = 30000\nseed = " +
+         std::to_string(seed) +
+         "\ntouch_feedback = true\npraise_voice_ids = [20, 21]\nscold_voice_ids = [22, "
+         "23]\n" +
+         // The thesis's person cannot judge an ending the robot reached itself;
+         // one who does holds the robot still until the judgement is in, so
+         // aibod's step rule alone decides and no time limit is needed.
+         (s.teacher.judge_endings ? "ending_feedback_ms = 600000\n\n"
+                                  : "ending_feedback_ms = 0\n\n") +
+         s.learner_toml;
+}
+
+Status CheckAibodConfig(const Scenario& s, const std::string& aibod) {
+  const char* tmp = getenv("TMPDIR");
+  std::string dir =
+      std::string(tmp != nullptr && *tmp ? tmp : "/tmp") + "/aibo-teacher-check-XXXXXX";
+  if (mkdtemp(dir.data()) == nullptr) return InternalError("mkdtemp failed for " + dir);
+  struct RemoveDir {
+    std::string path;
+    ~RemoveDir() {
+      std::error_code ec;
+      std::filesystem::remove_all(path, ec);
+    }
+  } remove_dir{dir};
+  const std::string config_path = dir + "/aibod.toml", log_path = dir + "/aibod.log";
+  AIBO_RETURN_IF_ERROR(WriteFile(config_path, AibodConfig(s, 1)));
+  // The printed config goes to the pipe, which is never read: it fits in it.
+  AIBO_ASSIGN_OR_RETURN(
+      std::unique_ptr<Process> p,
+      Process::Start(aibod, {"--config", config_path, "--print-config"}, true, log_path));
+  const auto deadline = Clock::now() + std::chrono::seconds(30);
+  while (p->Running() && Clock::now() < deadline) {
+    std::this_thread::sleep_for(milliseconds(10));
+  }
+  if (p->Running()) {
+    p->Stop();
+    return DeadlineExceededError(aibod + " --print-config did not exit within 30 s");
+  }
+  const int code = p->Stop();
+  if (code == 0) return Status::Ok();
+  StatusOr<std::string> log = ReadFile(log_path);
+  std::string why = log.ok() ? *log : std::string();
+  while (!why.empty() && why.back() == '\n') why.pop_back();
+  why = why.substr(why.rfind('\n') + 1);  // npos + 1 == 0: the whole text
+  for (const char* prefix : {"critical: ", "INVALID_ARGUMENT: "}) {
+    if (why.rfind(prefix, 0) == 0) why = why.substr(std::string(prefix).size());
+  }
+  if (why.empty()) why = "exit code " + std::to_string(code);
+  // aibod exits 2 on a config it refuses.
+  if (code == 2)
+    return InvalidArgumentError("aibod refuses the scenario's config: " + why);
+  return InternalError(aibod + " --print-config failed: " + why);
+}
 
 int EpisodesPerSeed(const Scenario& s) {
   int n = 0;

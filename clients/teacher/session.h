@@ -60,6 +60,18 @@ struct SeedResult {
 // Episodes one seed runs (for progress bars).
 int EpisodesPerSeed(const Scenario& scenario);
 
+// The config file aibod runs with for `seed`: the daemon settings the
+// scripted person needs (touch and voice feedback, the seed, how long an
+// ending waits for judgement) followed by the scenario's [learner].
+std::string AibodConfig(const Scenario& scenario, uint64_t seed);
+
+// Asks aibod itself (`aibod --print-config`) whether it takes the config a
+// seed would run with, so a [learner] it refuses (a sensor name misspelt in
+// fill_unvisited, alpha out of range) is reported before any process starts.
+// INVALID_ARGUMENT with aibod's own message; NOT_FOUND when `aibod` does not
+// exist; INTERNAL when it fails otherwise.
+Status CheckAibodConfig(const Scenario& scenario, const std::string& aibod);
+
 // UNAVAILABLE / DEADLINE_EXCEEDED when a process does not come up (naming its
 // log), FAILED_PRECONDITION when aibod refuses a phase (e.g. dreaming),
 // CANCELLED when cancelled.

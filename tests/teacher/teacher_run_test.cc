@@ -103,6 +103,45 @@ TEST(TeacherRunTest, SmallScenarioLearnsAndWritesTableAndPlot) {
   std::filesystem::remove_all(out);
 }
 
+// A [learner] aibod refuses is reported in aibod's words by `check` and by
+// `run`, before any seed starts a process or a result is written.
+TEST(TeacherRunTest, ALearnerAibodRefusesIsReportedBeforeAnythingStarts) {
+  const std::string out = MakeTempDir();
+  ASSERT_FALSE(out.empty());
+  const std::string err_path = out + "/stderr";
+  ASSERT_EQ(RunTeacher({"check", SmallScenario()}, err_path), 0);
+
+  ASSERT_EQ(RunTeacher({"check", SmallScenario(), "--set", "learner.alpha=7"}, err_path),
+            2);
+  auto err = ReadFile(err_path);
+  ASSERT_TRUE(err.ok());
+  EXPECT_NE(err->find("aibod refuses the scenario's config: learner: td.alpha must be in "
+                      "(0, 1], got 7"),
+            std::string::npos)
+      << *err;
+
+  ASSERT_EQ(RunTeacher({"run", SmallScenario(), "--seeds", "1", "--out", out,
+                        "--no-progress", "--set", "learner.fill_unvisited=[\"Nope\"]"},
+                       err_path),
+            2);
+  err = ReadFile(err_path);
+  ASSERT_TRUE(err.ok());
+  EXPECT_NE(err->find("fill_unvisited names 'Nope', which is not one of the learner's "
+                      "sensors"),
+            std::string::npos)
+      << *err;
+  EXPECT_EQ(err->find("seed 1"), std::string::npos) << "no seed started: " << *err;
+  EXPECT_FALSE(std::filesystem::exists(out + "/small_sequence.csv"));
+
+  ASSERT_EQ(
+      RunTeacher({"check", SmallScenario(), "--aibod", out + "/no-such-aibod"}, err_path),
+      1);
+  err = ReadFile(err_path);
+  ASSERT_TRUE(err.ok());
+  EXPECT_NE(err->find("no-such-aibod"), std::string::npos) << *err;
+  std::filesystem::remove_all(out);
+}
+
 // A teacher who reverses every praise and scolding stores a negative final
 // entry at the end of the first demonstration; the second demonstration ends
 // there by itself, and the person, who disagrees, deletes the entry.
