@@ -1,5 +1,7 @@
-# What every client of aibod shares.
-add_library(aibo_client_common STATIC token_file.cc)
+# What every client of aibod shares: token files, and the channel a long-lived
+# client keeps (the bridge, the dashboard and the joystick use it).
+find_package(gRPC CONFIG REQUIRED)
+add_library(aibo_client_common STATIC token_file.cc aibod_channel.cc)
 target_include_directories(aibo_client_common PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(aibo_client_common PUBLIC aibo_common)
+target_link_libraries(aibo_client_common PUBLIC aibo_common gRPC::grpc++)
 target_compile_options(aibo_client_common PRIVATE ${AIBO_WARNINGS})

@@ -20,7 +20,7 @@ add_library(aibo_dash STATIC
 target_include_directories(aibo_dash PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(aibo_dash
   PUBLIC aibo_common
-  PRIVATE aibo_proto gRPC::grpc++ Boost::headers nlohmann_json::nlohmann_json
+  PRIVATE aibo_client_common aibo_proto gRPC::grpc++ Boost::headers nlohmann_json::nlohmann_json
           Threads::Threads)
 target_compile_options(aibo_dash PRIVATE ${AIBO_WARNINGS})
 

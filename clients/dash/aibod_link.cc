@@ -13,6 +13,7 @@
 #include "aibo/v1/events.grpc.pb.h"
 #include "aibo/v1/policy.grpc.pb.h"
 #include "aibo/v1/sim.grpc.pb.h"
+#include "clients/common/aibod_channel.h"
 
 namespace aibo::dash {
 namespace {
@@ -35,13 +36,10 @@ Status FromGrpc(const grpc::Status& s) {
   return Status(static_cast<StatusCode>(s.error_code()), s.error_message());
 }
 
+// Come back quickly when aibod or aibo-sim restarts: gRPC's own backoff
+// would grow to 2 min (clients/common/aibod_channel.h).
 std::shared_ptr<grpc::Channel> MakeChannel(const std::string& address) {
-  grpc::ChannelArguments args;
-  // Come back quickly when aibod restarts (gRPC's own backoff grows to 2 min).
-  args.SetInt(GRPC_ARG_INITIAL_RECONNECT_BACKOFF_MS, 200);
-  args.SetInt(GRPC_ARG_MIN_RECONNECT_BACKOFF_MS, 200);
-  args.SetInt(GRPC_ARG_MAX_RECONNECT_BACKOFF_MS, 2000);
-  return grpc::CreateCustomChannel(address, grpc::InsecureChannelCredentials(), args);
+  return clients::MakeAibodChannel(address, milliseconds(200), milliseconds(2000));
 }
 
 int64_t NowMicros() {
@@ -186,7 +184,8 @@ struct AibodLink::Impl {
       std::string error = s.ok() ? "aibod ended the event stream" : s.error_message();
       if (connected) error = "lost aibod: " + error;
       SetLink(false, error, backoff, attempt);
-      if (!Sleep(backoff)) return;
+      // Waiting on the channel, not sleeping, lets the reconnection finish.
+      if (!clients::WaitToRetry(*channel, backoff, [this] { return Stopping(); })) return;
       backoff = std::min(backoff * 2, options.backoff_max);
     }
   }
