@@ -77,11 +77,15 @@ endif()
 # The bridge proper: RobotClient + ActionMap on one side, aibod's RobotLink
 # (gRPC client) on the other, and its executable.
 find_package(gRPC CONFIG REQUIRED)
+# The bridge is a long-lived client of aibod: it keeps the clients' channel.
+if(NOT TARGET aibo_client_common)
+  add_subdirectory(${PROJECT_SOURCE_DIR}/clients/common ${CMAKE_BINARY_DIR}/clients/common)
+endif()
 add_library(aibo_bridge_link bridge.cc)
 target_include_directories(aibo_bridge_link PUBLIC ${AIBO_RCODE_ROOT})
 target_link_libraries(aibo_bridge_link
   PUBLIC aibo_bridge aibo_common aibo_proto
-  PRIVATE gRPC::grpc++ spdlog::spdlog Threads::Threads)
+  PRIVATE aibo_client_common gRPC::grpc++ spdlog::spdlog Threads::Threads)
 target_compile_options(aibo_bridge_link PRIVATE ${AIBO_WARNINGS})
 
 add_executable(rcode-bridge bridge_main.cc)

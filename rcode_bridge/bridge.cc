@@ -12,6 +12,7 @@
 #include <thread>
 
 #include "aibo/v1/robot_link.grpc.pb.h"
+#include "clients/common/aibod_channel.h"
 
 namespace aibo::rcode {
 namespace {
@@ -168,8 +169,11 @@ class Bridge::Impl {
     for (const char* v : {kVoiceFlag, kVoiceId}) {
       if (!Contains(names_, v)) names_.push_back(v);
     }
-    channel_ =
-        grpc::CreateChannel(options_.aibod_address, grpc::InsecureChannelCredentials());
+    // gRPC's own reconnect backoff would grow to 2 min; held to the
+    // bridge's, an aibod that is back is linked within max_delay.
+    channel_ = clients::MakeAibodChannel(options_.aibod_address,
+                                         options_.aibod_backoff.initial_delay,
+                                         options_.aibod_backoff.max_delay);
     stub_ = v1::RobotLink::NewStub(channel_);
   }
   ~Impl() { CloseLink(); }
@@ -490,7 +494,9 @@ Status Bridge::Impl::Run() {
       const milliseconds d = aibod_backoff_.NextDelay();
       spdlog::warn("aibod link down; retrying in {} ms", d.count());
       CloseLink();
-      if (!Sleep(d)) break;
+      // Waiting on the channel, not sleeping, lets the reconnection finish
+      // (clients/common/aibod_channel.h).
+      if (!clients::WaitToRetry(*channel_, d, [this] { return stopping(); })) break;
       continue;
     }
     if (c.has_value() && c->has_action()) {

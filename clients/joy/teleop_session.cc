@@ -10,6 +10,7 @@
 #include <thread>
 
 #include "aibo/v1/teleop.grpc.pb.h"
+#include "clients/common/aibod_channel.h"
 
 namespace aibo::joy {
 namespace {
@@ -61,8 +62,13 @@ std::string StoppedLine(const v1::TeleopUpdate::Stopped& s) {
 struct TeleopSession::Impl {
   explicit Impl(TeleopSessionOptions o)
       : options(std::move(o)),
-        stub(v1::Teleop::NewStub(
-            grpc::CreateChannel(options.address, grpc::InsecureChannelCredentials()))) {}
+        // gRPC's own reconnect backoff would grow to 2 min; held to
+        // retry_interval, a lease is taken again soon after aibod is back.
+        channel(clients::MakeAibodChannel(
+            options.address,
+            std::min(options.retry_interval, std::chrono::milliseconds(100)),
+            options.retry_interval)),
+        stub(v1::Teleop::NewStub(channel)) {}
 
   // `every_time`: print even a repeat (each stop is news to the person).
   void Print(const std::string& line, bool every_time = false) {
@@ -139,11 +145,14 @@ struct TeleopSession::Impl {
         std::lock_guard<std::mutex> lock(mu);
         stream.reset();
       }
-      const bool more = Report(s, &last_problem);
-      std::unique_lock<std::mutex> lock(mu);
-      if (!more) break;
-      cv.wait_for(lock, options.retry_interval, [this] { return closing; });
-      if (closing) break;
+      if (!Report(s, &last_problem)) break;
+      // Waiting on the channel, not sleeping, lets the reconnection finish.
+      if (!clients::WaitToRetry(*channel, options.retry_interval, [this] {
+            std::lock_guard<std::mutex> lock(mu);
+            return closing;
+          })) {
+        break;
+      }
     }
     std::lock_guard<std::mutex> lock(mu);
     finished = true;
@@ -288,6 +297,7 @@ struct TeleopSession::Impl {
   }
 
   const TeleopSessionOptions options;
+  std::shared_ptr<grpc::Channel> channel;
   std::unique_ptr<v1::Teleop::Stub> stub;
 
   mutable std::mutex mu;

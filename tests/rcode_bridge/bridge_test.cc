@@ -296,6 +296,31 @@ TEST_F(BridgeSimTest, AibodRestartIsReconnected) {
       link_.inbox.WaitFor([](const v1::BridgeMessage& m) { return m.has_frame(); }));
 }
 
+// After a long outage gRPC's own reconnect backoff has grown far past the
+// bridge's (its next try comes 6 to 20 s after a 30 s outage; the backoff
+// stops at 2 min): held to the bridge's, an aibod that is back is linked
+// within its max_delay (200 ms here), not when gRPC next happens to try.
+TEST_F(BridgeSimTest, AibodBackAfterALongOutageIsRelinkedWithinTheBridgesBackoff) {
+  ASSERT_TRUE(
+      link_.inbox.WaitFor([](const v1::BridgeMessage& m) { return m.has_frame(); }));
+  const int port = link_port_;
+  server_->Shutdown(std::chrono::system_clock::now() + milliseconds(100));
+  server_.reset();
+  std::this_thread::sleep_for(std::chrono::seconds(30));
+  StartLink(port);
+  const auto back = std::chrono::steady_clock::now();
+  while (link_.links() < 2 &&
+         std::chrono::steady_clock::now() - back < std::chrono::seconds(30)) {
+    std::this_thread::sleep_for(milliseconds(10));
+  }
+  const auto took =
+      std::chrono::duration_cast<milliseconds>(std::chrono::steady_clock::now() - back);
+  ASSERT_EQ(link_.links(), 2);
+  EXPECT_LT(took, std::chrono::seconds(2)) << took.count() << " ms";
+  ASSERT_TRUE(
+      link_.inbox.WaitFor([](const v1::BridgeMessage& m) { return m.has_frame(); }));
+}
+
 TEST(BridgeDryRunTest, PrintsTheRcodeItWouldSend) {
   FakeRobotLink link;
   grpc::ServerBuilder builder;
