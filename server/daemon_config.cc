@@ -346,13 +346,14 @@ Status ValidateDaemonConfig(const DaemonConfig& c) {
     return InvalidArgumentError("security: tls_cert and tls_key go together");
   }
   AIBO_RETURN_IF_ERROR(learning::ValidateConfig(c.learner).WithContext("learner"));
+  // Everything aibod's learner will refuse at start, so --print-config (and
+  // aibo-teacher check) reports it too.
   StatusOr<learning::StateSpace> space = learning::StateSpace::Create(
       c.learner.sensors, c.learner.actions, c.learner.memory_length);
-  if (space.ok()) {
-    AIBO_RETURN_IF_ERROR(
-        learning::ValidateDreamOptions(*space, c.dreaming).WithContext("dreaming"));
-  }
-  return Status::Ok();
+  if (!space.ok()) return space.status().WithContext("learner");
+  AIBO_RETURN_IF_ERROR(
+      learning::ValidateConfigForSpace(c.learner, *space).WithContext("learner"));
+  return learning::ValidateDreamOptions(*space, c.dreaming).WithContext("dreaming");
 }
 
 std::string DaemonConfigToToml(const DaemonConfig& c) {

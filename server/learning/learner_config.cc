@@ -118,12 +118,7 @@ Status ValidateConfig(const LearnerConfig& c) {
   return Status::Ok();
 }
 
-StatusOr<std::unique_ptr<Learner>> MakeLearner(const LearnerConfig& config,
-                                               const LearnerOptions& options) {
-  AIBO_RETURN_IF_ERROR(ValidateConfig(config));
-  AIBO_ASSIGN_OR_RETURN(
-      StateSpace space,
-      StateSpace::Create(config.sensors, config.actions, config.memory_length));
+Status ValidateConfigForSpace(const LearnerConfig& config, const StateSpace& space) {
   if (config.kind == LearnerKind::kTd && !config.fill_unvisited.empty() &&
       space.hashed()) {
     return InvalidArgumentError(
@@ -131,6 +126,16 @@ StatusOr<std::unique_ptr<Learner>> MakeLearner(const LearnerConfig& config,
         "bins and the memory's symbols); this state space hashes its keys, so a "
         "state's neighbours cannot be found");
   }
+  return Status::Ok();
+}
+
+StatusOr<std::unique_ptr<Learner>> MakeLearner(const LearnerConfig& config,
+                                               const LearnerOptions& options) {
+  AIBO_RETURN_IF_ERROR(ValidateConfig(config));
+  AIBO_ASSIGN_OR_RETURN(
+      StateSpace space,
+      StateSpace::Create(config.sensors, config.actions, config.memory_length));
+  AIBO_RETURN_IF_ERROR(ValidateConfigForSpace(config, space));
   std::unique_ptr<Learner> learner;
   if (config.kind == LearnerKind::kPreference) {
     learner = std::make_unique<PreferenceLearner>(std::move(space), config, options);

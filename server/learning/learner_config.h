@@ -67,6 +67,11 @@ struct LearnerConfig {
 // OK, or INVALID_ARGUMENT naming the field: "td.alpha must be in (0, 1], got 1.5".
 Status ValidateConfig(const LearnerConfig& config);
 
+// What ValidateConfig cannot check without the state space built from
+// config.sensors, config.actions and config.memory_length: fill_unvisited
+// needs mixed-radix keys. OK or INVALID_ARGUMENT. MakeLearner checks both.
+Status ValidateConfigForSpace(const LearnerConfig& config, const StateSpace& space);
+
 struct LearnerOptions {
   uint64_t seed = 1;
   const Clock* clock = nullptr;  // not owned; null stamps transitions with 0

@@ -66,6 +66,10 @@ TEST(ServerDaemonConfigTest, BadFieldsAreNamed) {
        "learner.sensors[0]"},
       {"[[learner.sensors]]\nname = \"D\"\nkind = \"cubic\"\n",
        "learner.sensors[0].kind"},
+      // Refused by the state space, which the learner builds at start.
+      {"[[learner.sensors]]\nname = \"D\"\nkind = \"integer\"\nmin = 0\nmax = 1\n"
+       "[[learner.sensors]]\nname = \"D\"\nkind = \"integer\"\nmin = 0\nmax = 1\n",
+       "learner: sensor 'D' is listed twice"},
       {"lease_timeout_ms = 1\n", "lease_timeout_ms"},
       {"ending_feedback_ms = -1\n", "ending_feedback_ms"},
       {"ending_feedback_ms = \"soon\"\n", "ending_feedback_ms"},
@@ -80,6 +84,26 @@ TEST(ServerDaemonConfigTest, BadFieldsAreNamed) {
     EXPECT_FALSE(s.ok()) << c.toml;
     EXPECT_NE(s.message().find(c.field), std::string::npos) << s.ToString();
   }
+}
+
+// fill_unvisited over keys too large for 64 bits is refused when the config
+// is validated (aibod --print-config), not only when the learner is built.
+TEST(ServerDaemonConfigTest, FillingOverHashedKeysIsRefusedByValidation) {
+  DaemonConfig c = DefaultDaemonConfig();
+  c.learner.sensors.clear();
+  for (int i = 0; i < 20; ++i) {
+    c.learner.sensors.push_back(
+        {"s" + std::to_string(i), *learning::Discretizer::EqualWidth(0, 1, 100), {}});
+  }
+  c.dreaming.rbf_width.clear();
+  c.learner.fill_unvisited = {"s0"};
+  Status s = ValidateDaemonConfig(c);
+  EXPECT_EQ(s.code(), StatusCode::kInvalidArgument);
+  EXPECT_NE(s.message().find("learner: fill_unvisited needs state keys that fit 64 bits"),
+            std::string::npos)
+      << s.ToString();
+  c.learner.fill_unvisited.clear();
+  EXPECT_TRUE(ValidateDaemonConfig(c).ok()) << ValidateDaemonConfig(c).ToString();
 }
 
 TEST(ServerDaemonConfigTest, LiveChangesAreListed) {
