@@ -24,6 +24,7 @@
 
 #include "clients/common/token_file.h"
 #include "clients/joy/joy_app.h"
+#include "clients/joy/teleop_session.h"
 #include "tests/integration/daemon_harness.h"
 
 namespace aibo::testing {
@@ -701,6 +702,56 @@ std::pair<aibo::Status, std::string> DriveWithToken(const Daemon& daemon,
   stop = true;
   loop.join();
   return {result, said};
+}
+
+// aibod goes away and comes back on the same address (a restart): the session
+// says it lost the lease, keeps trying, and holds it again once aibod serves.
+TEST(JoyReconnectTest, TakesTheLeaseAgainWhenAibodComesBack) {
+  auto first = std::make_unique<Daemon>();
+  ASSERT_TRUE(first->ok());
+  const int port = first->port();
+  Inbox<std::string> lines;
+  joy::TeleopSessionOptions o;
+  o.address = first->address();
+  o.retry_interval = milliseconds(200);
+  o.print = [&](const std::string& line) {
+    std::fprintf(stderr, "  aibo-joy| %s\n", line.c_str());
+    lines.Push(line);
+  };
+  joy::TeleopSession session(o);
+  session.Start();
+  // As the input loop does, so the lease does not lapse meanwhile.
+  std::atomic<bool> done{false};
+  std::thread keep_alive([&] {
+    while (!done) {
+      session.KeepAlive();
+      std::this_thread::sleep_for(milliseconds(20));
+    }
+  });
+  auto saw = [&](const std::string& text, milliseconds timeout) {
+    return lines
+        .WaitFor([&](const std::string& l) { return l.find(text) != std::string::npos; },
+                 timeout)
+        .has_value();
+  };
+  ASSERT_TRUE(saw("holding the teleop lease", milliseconds(10000)));
+  EXPECT_EQ(first->Stop(), 0);
+  first.reset();
+  ASSERT_TRUE(saw("is unavailable", milliseconds(10000)));
+  EXPECT_FALSE(session.holding());
+  std::this_thread::sleep_for(std::chrono::seconds(3));
+
+  DaemonOptions back;
+  back.listen = "127.0.0.1:" + std::to_string(port);
+  Daemon second(back);
+  ASSERT_TRUE(second.ok());
+  ASSERT_TRUE(saw("holding the teleop lease", milliseconds(10000)));
+  EXPECT_TRUE(session.holding());
+  EXPECT_TRUE(session.fatal().ok()) << session.fatal().ToString();
+  EXPECT_FALSE(saw("lost the teleop lease", milliseconds(1000)));
+  done = true;
+  keep_alive.join();
+  session.Close(/*stop=*/false);
 }
 
 TEST(JoyTokenTest, AnOperatorTokenDrivesAndOthersAreToldWhatToPass) {
