@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <fstream>
 #include <map>
 #include <sstream>
@@ -286,6 +287,14 @@ std::string SvgPlot(const ReportInput& in) {
   published(in.explorer, "AIBO Explorer", "#7f7f7f", "2 3");
   o << "</svg>\n";
   return o.str();
+}
+
+StatusOr<std::string> MakeTempDir(const std::string& prefix) {
+  const char* tmp = getenv("TMPDIR");
+  std::string dir =
+      std::string(tmp != nullptr && *tmp ? tmp : "/tmp") + "/" + prefix + "XXXXXX";
+  if (mkdtemp(dir.data()) == nullptr) return InternalError("mkdtemp failed for " + dir);
+  return dir;
 }
 
 Status WriteFile(const std::string& path, const std::string& text) {

@@ -79,6 +79,9 @@ struct ReportInput {
 std::string MarkdownReport(const ReportInput& in);
 std::string SvgPlot(const ReportInput& in);
 
+// A new directory $TMPDIR/<prefix>XXXXXX (/tmp without TMPDIR); INTERNAL
+// naming it when it cannot be made.
+StatusOr<std::string> MakeTempDir(const std::string& prefix);
 // Writes text to path (replacing it). INTERNAL with the path on failure.
 Status WriteFile(const std::string& path, const std::string& text);
 StatusOr<std::string> ReadFile(const std::string& path);

@@ -94,10 +94,7 @@ Status RunScenario(const Scenario& s, const RunOptions& o) {
   std::filesystem::create_directories(o.out_dir, ec);
   if (ec) return InternalError("cannot create '" + o.out_dir + "': " + ec.message());
   const std::string name = o.name.empty() ? DefaultResultName(s) : o.name;
-  const char* tmp = getenv("TMPDIR");
-  std::string root =
-      std::string(tmp != nullptr && *tmp ? tmp : "/tmp") + "/aibo-teacher-XXXXXX";
-  if (mkdtemp(root.data()) == nullptr) return InternalError("mkdtemp failed for " + root);
+  AIBO_ASSIGN_OR_RETURN(const std::string root, MakeTempDir("aibo-teacher-"));
 
   const int per_seed = EpisodesPerSeed(s);
   const int total = per_seed * o.seeds;

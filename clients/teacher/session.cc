@@ -7,7 +7,6 @@
 #include <chrono>
 #include <cmath>
 #include <condition_variable>
-#include <cstdlib>
 #include <deque>
 #include <filesystem>
 #include <fstream>
@@ -968,10 +967,7 @@ std::string AibodConfig(const Scenario& s, uint64_t seed) {
 }
 
 Status CheckAibodConfig(const Scenario& s, const std::string& aibod) {
-  const char* tmp = getenv("TMPDIR");
-  std::string dir =
-      std::string(tmp != nullptr && *tmp ? tmp : "/tmp") + "/aibo-teacher-check-XXXXXX";
-  if (mkdtemp(dir.data()) == nullptr) return InternalError("mkdtemp failed for " + dir);
+  AIBO_ASSIGN_OR_RETURN(const std::string dir, MakeTempDir("aibo-teacher-check-"));
   struct RemoveDir {
     std::string path;
     ~RemoveDir() {
