@@ -192,20 +192,8 @@ Status ParseLearner(const toml::table& t, learning::LearnerConfig* c) {
     if (!set.ok()) return set.status().WithContext("learner.actions");
     c->actions = *set;
   }
-  if (const toml::node* n = t.get("fill_unvisited")) {
-    const toml::array* a = n->as_array();
-    if (a == nullptr) {
-      return InvalidArgumentError(
-          "learner.fill_unvisited: expected a list of sensor names");
-    }
-    c->fill_unvisited.clear();
-    for (const auto& e : *a) {
-      auto v = e.value<std::string>();
-      if (!v)
-        return InvalidArgumentError("learner.fill_unvisited: expected sensor names");
-      c->fill_unvisited.push_back(*v);
-    }
-  }
+  AIBO_RETURN_IF_ERROR((GetList<std::string, std::string>(
+      t, "fill_unvisited", "learner.", "sensor names", &c->fill_unvisited)));
   if (const toml::array* a = t.get_as<toml::array>("sensors")) {
     c->sensors.clear();
     int i = 0;
