@@ -188,9 +188,11 @@ Status RunScenario(const Scenario& s, const RunOptions& o) {
 
   std::vector<RoundRow> rows;
   int late = 0, removed = 0, unmatched = 0, judged = 0, past = 0;
+  uint64_t held = 0;
   for (const SeedResult& r : results) {
     rows.insert(rows.end(), r.rows.begin(), r.rows.end());
     late += r.late_feedback;
+    held += r.held_actions;
     removed += r.endings_removed;
     unmatched += r.endings_unmatched;
     judged += r.endings_judged;
@@ -211,6 +213,12 @@ Status RunScenario(const Scenario& s, const RunOptions& o) {
                  "%s: the person deleted %d final entries the robot had wrongly ended "
                  "episodes at%s\n",
                  name.c_str(), removed, missed.c_str());
+  }
+  if (s.world.speed == 0) {
+    std::fprintf(stderr,
+                 "%s: lockstep: %llu of the robot's actions waited for the person to "
+                 "judge the step before\n",
+                 name.c_str(), static_cast<unsigned long long>(held));
   }
   if (late > 0) {
     std::fprintf(

@@ -84,10 +84,10 @@ struct World {
   double yard_width_mm = 1500, yard_depth_mm = 1500;
   double noise = 1.0;
   bool busy_lab = false;
-  // Simulated seconds per real second (0: as fast as possible). Finite by
-  // default: at full speed the robot finishes actions faster than a person's
-  // praise can reach the step it judges.
-  double speed = 10.0;
+  // Simulated seconds per real second; 0 ("max", the default): as fast as
+  // the processes go, in lockstep with the person, who judges each step before
+  // the world lets the robot finish its next action.
+  double speed = 0.0;
   std::vector<BallPlacement> balls;  // the episode kinds; none: no ball
   // Said at every reset so the voice recogniser's last id is not carried
   // into the next episode; -1: nothing said.

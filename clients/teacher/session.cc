@@ -93,6 +93,7 @@ struct EpisodeOutcome {
   bool wrong = false;
   bool removed = false;  // the person deleted the final entry the robot ended at
   bool judged = false;   // the person judged the ending the robot reached itself
+  bool late = false;     // the praise or scolding reached a later step than judged
 };
 
 class SeedRun {
@@ -134,12 +135,20 @@ class SeedRun {
   uint64_t SendTeleop(v1::TeleopRequest r);
   // Processes events until `done` or the timeout; false on timeout.
   bool Pump(const std::function<bool()>& done, milliseconds timeout);
+  // As Pump, for a wait on the robot's step: in lockstep it also releases the
+  // action the world holds (once), which is the step's. A step that does not
+  // move the robot is never held, and is not released.
+  StatusOr<bool> PumpStep(const std::function<bool()>& done, milliseconds timeout);
+  // Lockstep (world.speed = "max"): turns it on, or releases the held action.
+  StatusOr<v1::LockstepReply> Lockstep(bool release);
   void Handle(const v1::Event& e);
   std::optional<Senses> SensesAt(uint64_t episode, uint32_t step) const;
   Status Cancelled() const;
 
   const SeedOptions& o_;
   const Scenario& s_;
+  // At max speed the world waits for the person to judge each step.
+  const bool lockstep_ = s_.world.speed == 0;
   Judge judge_;
   Rng rng_;
   std::string dir_;
@@ -231,11 +240,13 @@ Status SeedRun::StartProcesses() {
                                      ")");
   }
   aibod_addr_ = "127.0.0.1:" + std::to_string(*port);
-  AIBO_ASSIGN_OR_RETURN(
-      bridge_, Process::Start(o_.binaries.bridge,
-                              {"--robot", robot_addr_, "--aibod", aibod_addr_,
-                               "--actions", o_.binaries.actions, "--frame-rate", "20"},
-                              false, dir_ + "/rcode-bridge.log"));
+  std::vector<std::string> bridge_args = {
+      "--robot",   robot_addr_,         "--aibod",      aibod_addr_,
+      "--actions", o_.binaries.actions, "--frame-rate", "20"};
+  // A held action waits for the person; give it aibod's time, not the bridge's.
+  if (lockstep_) bridge_args.insert(bridge_args.end(), {"--action-timeout", "30000"});
+  AIBO_ASSIGN_OR_RETURN(bridge_, Process::Start(o_.binaries.bridge, bridge_args, false,
+                                                dir_ + "/rcode-bridge.log"));
   return Status::Ok();
 }
 
@@ -247,6 +258,7 @@ Status SeedRun::Connect() {
   policy_ = v1::Policy::NewStub(channel);
   world_ = v1::SimWorld::NewStub(
       grpc::CreateChannel(control_addr_, grpc::InsecureChannelCredentials()));
+  if (lockstep_) AIBO_RETURN_IF_ERROR(Lockstep(false).status());
   // aibod writes its port before it has built the learner; until it serves,
   // every call is UNAVAILABLE ("aibod is starting"), streams included. With
   // many seeds starting at once on a loaded machine that takes a while.
@@ -367,6 +379,34 @@ bool SeedRun::Pump(const std::function<bool()>& done, milliseconds timeout) {
     Handle(*e);
   }
   return true;
+}
+
+StatusOr<bool> SeedRun::PumpStep(const std::function<bool()>& done,
+                                 milliseconds timeout) {
+  if (!lockstep_) return Pump(done, timeout);
+  const auto deadline = Clock::now() + timeout;
+  // Until aibod has sent the step's action there is nothing to release: look
+  // again every few milliseconds.
+  while (!Pump(done, milliseconds(2))) {
+    if (Clock::now() >= deadline) return false;
+    AIBO_ASSIGN_OR_RETURN(const v1::LockstepReply r, Lockstep(true));
+    if (r.released()) {
+      return Pump(done,
+                  std::chrono::duration_cast<milliseconds>(deadline - Clock::now()));
+    }
+  }
+  return true;
+}
+
+StatusOr<v1::LockstepReply> SeedRun::Lockstep(bool release) {
+  grpc::ClientContext ctx;
+  ctx.set_deadline(std::chrono::system_clock::now() + std::chrono::seconds(10));
+  v1::LockstepRequest req;
+  req.set_enabled(true);
+  req.set_release(release);
+  v1::LockstepReply reply;
+  AIBO_RETURN_IF_ERROR(FromGrpc(world_->Lockstep(&ctx, req, &reply), "Lockstep"));
+  return reply;
 }
 
 std::optional<Senses> SeedRun::SensesAt(uint64_t episode, uint32_t step) const {
@@ -592,12 +632,25 @@ StatusOr<bool> SeedRun::GiveFeedback(bool positive, uint64_t episode,
                                        u->rejected().message());
       }
       if (u->has_feedback()) {
-        if (u->feedback().state() != judged_state) ++result_.late_feedback;
+        if (u->feedback().state() != judged_state) {
+          ++result_.late_feedback;
+          out->late = true;
+        }
         break;
       }
     }
   }
-  if (!Pump([&] { return ended_.count(episode) > 0; }, milliseconds(10000))) {
+  // A touch or a word is read with the robot's next frame, which in lockstep
+  // comes once the held action is released (and so one step late, as it does
+  // at any speed when the robot is acting).
+  const auto episode_ended = [&] { return ended_.count(episode) > 0; };
+  bool ended = false;
+  if (channel == "teleop") {
+    ended = Pump(episode_ended, milliseconds(10000));
+  } else {
+    AIBO_ASSIGN_OR_RETURN(ended, PumpStep(episode_ended, milliseconds(10000)));
+  }
+  if (!ended) {
     return UnavailableError("feedback did not end episode " + std::to_string(episode));
   }
   return positive;
@@ -716,8 +769,14 @@ StatusOr<EpisodeOutcome> SeedRun::RunEpisode(PhaseKind kind, const BallPlacement
       ++row_.teaching_commands;
       std::optional<v1::TeleopUpdate> step;
       const auto deadline = Clock::now() + kStepTimeout;
+      bool released = !lockstep_;  // in lockstep: the command's action, once held
       while (Clock::now() < deadline) {
-        std::optional<v1::TeleopUpdate> u = teleop_inbox_.Pop(milliseconds(500));
+        std::optional<v1::TeleopUpdate> u =
+            teleop_inbox_.Pop(milliseconds(released ? 500 : 2));
+        if (!u && !released) {
+          AIBO_ASSIGN_OR_RETURN(const v1::LockstepReply l, Lockstep(true));
+          released = l.released();
+        }
         if (!u) continue;
         if (u->has_rejected()) {
           return FailedPreconditionError("aibod refused the command " + ActionName(want) +
@@ -745,9 +804,13 @@ StatusOr<EpisodeOutcome> SeedRun::RunEpisode(PhaseKind kind, const BallPlacement
       }
     } else {
       // The robot acts; follow its steps on the event stream.
-      bool ok = Pump(
-          [&] { return SensesAt(episode, k + 1).has_value() || ended_.count(episode); },
-          kStepTimeout);
+      AIBO_ASSIGN_OR_RETURN(const bool ok,
+                            PumpStep(
+                                [&] {
+                                  return SensesAt(episode, k + 1).has_value() ||
+                                         ended_.count(episode);
+                                },
+                                kStepTimeout));
       if (!ok) return DeadlineExceededError("the robot stalled (logs in " + dir_ + ")");
       if (!SensesAt(episode, k + 1)) {
         // Ended without a step (cannot happen in online mode; be safe).
@@ -858,8 +921,8 @@ StatusOr<EpisodeOutcome> SeedRun::RunEpisode(PhaseKind kind, const BallPlacement
                << (out.verdict.kind == Verdict::Kind::kSuccess ? "SUCCESS" : "FAILURE")
                << " (" << out.verdict.reason << ")"
                << (out.feedback ? (out.wrong ? " fb-wrong" : " fb") : "")
-               << (out.judged ? " judged" : "") << (out.removed ? " removed" : "") << ": "
-               << performed << "\n";
+               << (out.late ? " late" : "") << (out.judged ? " judged" : "")
+               << (out.removed ? " removed" : "") << ": " << performed << "\n";
   episode_log_.flush();
   ++row_.episodes;
   if (kind == PhaseKind::kTeach) {
@@ -945,6 +1008,10 @@ StatusOr<SeedResult> SeedRun::Run() {
     row_.positive_entries = st.positive_final_entries();
     row_.negative_entries = st.negative_final_entries();
     result_.rows.push_back(row_);
+  }
+  if (lockstep_) {
+    AIBO_ASSIGN_OR_RETURN(const v1::LockstepReply l, Lockstep(false));
+    result_.held_actions = l.completions();
   }
   Shutdown();
   return result_;

@@ -55,6 +55,9 @@ struct SeedResult {
   // had moved on when the person got to it (EndingStillOpen).
   int endings_judged = 0;
   int endings_missed = 0;
+  // Lockstep (world.speed = "max"): the robot's actions the world held until
+  // the person had judged the step before, then finished.
+  uint64_t held_actions = 0;
 };
 
 // Episodes one seed runs (for progress bars).

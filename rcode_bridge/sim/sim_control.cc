@@ -1,6 +1,7 @@
 #include "rcode_bridge/sim/sim_control.h"
 
 #include <cmath>
+#include <sstream>
 #include <utility>
 
 namespace aibo::sim {
@@ -26,6 +27,11 @@ void SimControl::SyncLocked() {
 
 void SimControl::CatchUpLocked() {
   if (world_.pending_actions() > 0) {
+    if (lockstep_) {
+      if (!released_) return;  // held: the person has not judged yet
+      released_ = false;
+      ++completions_;
+    }
     world_.RunUntilIdle();
   } else {
     world_.Advance(options_.idle_read_ms);
@@ -82,6 +88,7 @@ Status SimControl::Reset(const ResetRequest& request) {
     }
     world_.ResetYard();
   }
+  const DropStaleRelease drop{this};
   return world_.ResetRobot(request.robot_pose);
 }
 
@@ -111,7 +118,33 @@ Status SimControl::SetBusyLab(const BusyLabOptions& b) {
 StatusOr<GroundTruth> SimControl::GetGroundTruth() {
   std::lock_guard lock(mu_);
   SyncLocked();
-  return world_.GetGroundTruth();
+  GroundTruth g = world_.GetGroundTruth();
+  g.action_held = LockstepLocked().action_held;
+  return g;
+}
+
+StatusOr<LockstepState> SimControl::Lockstep(bool enabled, bool release) {
+  if (!max_speed()) {
+    std::ostringstream speed;
+    speed << options_.speed;
+    return FailedPreconditionError(
+        "lockstep needs max speed (aibo-sim --speed max); this one runs at speed " +
+        speed.str());
+  }
+  std::lock_guard lock(mu_);
+  if (enabled && !lockstep_) completions_ = 0;
+  lockstep_ = enabled;
+  if (!enabled) released_ = false;
+  if (enabled && release && world_.pending_actions() > 0) released_ = true;
+  return LockstepLocked();
+}
+
+LockstepState SimControl::LockstepLocked() const {
+  return {.enabled = lockstep_,
+          .action_held = lockstep_ && !released_ && world_.pending_actions() > 0,
+          .released = released_,
+          .completions = completions_,
+          .sim_time_ms = world_.now_ms()};
 }
 
 }  // namespace aibo::sim

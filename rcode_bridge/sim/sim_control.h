@@ -7,6 +7,13 @@
 // when the client reads something, and then at once to the end of the pending
 // actions, so an action completes as soon as the client polls.
 //
+// Lockstep (max speed only) is for a scripted person who judges each step
+// before the robot takes the next: while it is on, the pending actions are
+// held (reads see them unfinished, Wait stays above 0, time stands still)
+// until Lockstep releases them; the next read then finishes them. A read with
+// nothing pending idles as usual. A release is for the actions pending when it
+// was given: when they go without finishing (STOP, Reset) it goes with them.
+//
 // The control methods map one to one onto a SimWorld service (Say, Touch,
 // PlaceBall, RemoveBall, Reset, SetNoise, SetBusyLab, GetGroundTruth): plain
 // request values in, Status or StatusOr out.
@@ -16,6 +23,7 @@
 #define AIBO_RCODE_BRIDGE_SIM_SIM_CONTROL_H_
 
 #include <chrono>
+#include <cstdint>
 #include <functional>
 #include <mutex>
 #include <optional>
@@ -38,6 +46,14 @@ struct SimControlOptions {
 };
 
 enum class TouchKind { kHeadPat, kHeadHit, kBackPress };
+
+struct LockstepState {
+  bool enabled = false;
+  bool action_held = false;  // actions are pending and not released
+  bool released = false;     // actions are released, to finish at the next read
+  uint64_t completions = 0;  // released actions finished since lockstep began
+  SimMillis sim_time_ms = 0;
+};
 
 struct ResetRequest {
   std::optional<Pose> robot_pose = std::nullopt;  // default: the start pose
@@ -66,7 +82,12 @@ class SimControl {
   Status SetNoise(const NoiseOptions& noise);
   // Errors: INVALID_ARGUMENT for a negative or non-finite rate.
   Status SetBusyLab(const BusyLabOptions& busy_lab);
+  // GroundTruth::action_held tells whether lockstep holds an action.
   StatusOr<GroundTruth> GetGroundTruth();
+  // Turns lockstep on, releasing the actions held now when `release`, or off
+  // (actions finish freely again). Errors: FAILED_PRECONDITION unless at max
+  // speed.
+  StatusOr<LockstepState> Lockstep(bool enabled, bool release);
 
   // --- For the R-CODE server ---
 
@@ -75,6 +96,7 @@ class SimControl {
   auto WithWorld(F&& fn) {
     std::lock_guard lock(mu_);
     SyncLocked();
+    const DropStaleRelease drop{this};
     return fn(world_);
   }
 
@@ -85,6 +107,7 @@ class SimControl {
     std::lock_guard lock(mu_);
     SyncLocked();
     if (max_speed()) CatchUpLocked();
+    const DropStaleRelease drop{this};
     return fn(world_);
   }
 
@@ -93,11 +116,22 @@ class SimControl {
  private:
   void SyncLocked();
   void CatchUpLocked();
+  LockstepState LockstepLocked() const;
+  // A release whose actions went unfinished (STOP, Reset) is void.
+  struct DropStaleRelease {
+    SimControl* c;
+    ~DropStaleRelease() {
+      if (c->world_.pending_actions() == 0) c->released_ = false;
+    }
+  };
 
   const SimControlOptions options_;
   const std::chrono::steady_clock::time_point start_;
   std::mutex mu_;
   World world_;  // GUARDED_BY(mu_)
+  bool lockstep_ = false;     // GUARDED_BY(mu_)
+  bool released_ = false;     // GUARDED_BY(mu_)
+  uint64_t completions_ = 0;  // GUARDED_BY(mu_)
 };
 
 }  // namespace aibo::sim

@@ -262,6 +262,21 @@ grpc::ServerUnaryReactor* SimWorldService::GetGroundTruth(
     reply->mutable_ball()->set_y_m(g.ball.y_mm / kMmPerM);
   }
   reply->set_sim_time_s(static_cast<double>(g.sim_time_ms) / 1000.0);
+  reply->set_action_held(g.action_held);
+  return Finish(context, Status::Ok());
+}
+
+grpc::ServerUnaryReactor* SimWorldService::Lockstep(
+    grpc::CallbackServerContext* context, const aibo::v1::LockstepRequest* request,
+    aibo::v1::LockstepReply* reply) {
+  const StatusOr<LockstepState> state =
+      control_->Lockstep(request->enabled(), request->release());
+  if (!state.ok()) return Finish(context, state.status());
+  reply->set_sim_time_s(static_cast<double>(state->sim_time_ms) / 1000.0);
+  reply->set_enabled(state->enabled);
+  reply->set_action_held(state->action_held);
+  reply->set_released(state->released);
+  reply->set_completions(state->completions);
   return Finish(context, Status::Ok());
 }
 

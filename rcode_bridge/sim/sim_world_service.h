@@ -58,6 +58,9 @@ class SimWorldService final : public aibo::v1::SimWorld::CallbackService {
   grpc::ServerUnaryReactor* GetGroundTruth(grpc::CallbackServerContext* context,
                                            const aibo::v1::GroundTruthRequest* request,
                                            aibo::v1::GroundTruth* reply) override;
+  grpc::ServerUnaryReactor* Lockstep(grpc::CallbackServerContext* context,
+                                     const aibo::v1::LockstepRequest* request,
+                                     aibo::v1::LockstepReply* reply) override;
 
  private:
   // Fills reply->sim_time_s after a successful call.

@@ -200,6 +200,7 @@ struct GroundTruth {
   std::optional<Action::Kind> running_action;  // nullopt = idle
   int songs_started = 0;
   int last_song_id = -1;  // -1 = none yet
+  bool action_held = false;  // set by SimControl: lockstep holds the pending actions
 };
 
 class World {

@@ -63,6 +63,85 @@ TEST(SimControlTest, MaxSpeedFinishesActionsWhenTheClientReads) {
   EXPECT_EQ(c.GetGroundTruth()->sim_time_ms, 3200 + 100);
 }
 
+int ReadWait(SimControl& c) {
+  return c.WithWorldForRead([](World& w) { return w.ReadSensor(Sensor::kWait); });
+}
+
+TEST(SimControlTest, LockstepHoldsEachActionUntilItIsReleased) {
+  FakeClock clock;
+  SimControl c(Quiet(), clock.Options(0.0));
+  auto on = c.Lockstep(true, false);
+  ASSERT_TRUE(on.ok()) << on.status().ToString();
+  EXPECT_TRUE(on->enabled);
+  EXPECT_FALSE(on->action_held);  // nothing pending yet
+  // A release with nothing pending is nothing, and a read still idles.
+  EXPECT_FALSE(c.Lockstep(true, true)->released);
+  c.WithWorldForRead([](World& w) { return w.ReadSensor(Sensor::kDistance); });
+  EXPECT_EQ(c.GetGroundTruth()->sim_time_ms, 100);
+
+  ASSERT_TRUE(c.WithWorld([](World& w) { return w.Enqueue(Action::Walk(0, 100)); }).ok());
+  for (int i = 0; i < 3; ++i) EXPECT_EQ(ReadWait(c), 1) << "read " << i;
+  auto truth = c.GetGroundTruth();
+  EXPECT_EQ(truth->sim_time_ms, 100) << "held: time stands still";
+  EXPECT_EQ(truth->pose.y_mm, Quiet().robot.start_pose.y_mm);
+  EXPECT_TRUE(truth->action_held);
+
+  auto released = c.Lockstep(true, true);
+  ASSERT_TRUE(released.ok());
+  EXPECT_TRUE(released->released);
+  EXPECT_FALSE(released->action_held);
+  EXPECT_EQ(released->sim_time_ms, 100);
+  EXPECT_EQ(ReadWait(c), 0);
+  EXPECT_EQ(c.GetGroundTruth()->sim_time_ms, 100 + 1200);
+  EXPECT_FALSE(c.GetGroundTruth()->action_held);
+
+  // A release is for the actions pending then: the next action is held again.
+  ASSERT_TRUE(c.WithWorld([](World& w) { return w.Enqueue(Action::Sit()); }).ok());
+  EXPECT_EQ(ReadWait(c), 1);
+  EXPECT_EQ(c.GetGroundTruth()->posture, Posture::kStanding);
+  auto state = c.Lockstep(true, true);
+  EXPECT_EQ(state->completions, 1u);
+  EXPECT_EQ(ReadWait(c), 0);
+  EXPECT_EQ(c.GetGroundTruth()->posture, Posture::kSitting);
+  EXPECT_EQ(c.Lockstep(true, false)->completions, 2u);
+
+  // STOP drops a released action, and its release with it.
+  ASSERT_TRUE(c.WithWorld([](World& w) { return w.Enqueue(Action::Stand()); }).ok());
+  EXPECT_TRUE(c.Lockstep(true, true)->released);
+  c.WithWorld([](World& w) { w.ClearActions(); });
+  EXPECT_FALSE(c.Lockstep(true, false)->released);
+  ASSERT_TRUE(c.WithWorld([](World& w) { return w.Enqueue(Action::Stand()); }).ok());
+  EXPECT_EQ(ReadWait(c), 1) << "the stopped action's release let a later one through";
+  // So does a Reset.
+  EXPECT_TRUE(c.Lockstep(true, true)->released);
+  ASSERT_TRUE(c.Reset({}).ok());
+  ASSERT_TRUE(c.WithWorld([](World& w) { return w.Enqueue(Action::Sit()); }).ok());
+  EXPECT_EQ(ReadWait(c), 1);
+  EXPECT_EQ(c.Lockstep(true, false)->completions, 2u);
+
+  // Off: actions finish at the next read again.
+  auto off = c.Lockstep(false, false);
+  ASSERT_TRUE(off.ok());
+  EXPECT_FALSE(off->enabled);
+  EXPECT_EQ(ReadWait(c), 0);
+  EXPECT_FALSE(c.GetGroundTruth()->action_held);
+}
+
+TEST(SimControlTest, LockstepNeedsMaxSpeed) {
+  FakeClock clock;
+  SimControl c(Quiet(), clock.Options(2.5));
+  auto s = c.Lockstep(true, false);
+  ASSERT_FALSE(s.ok());
+  EXPECT_EQ(s.status().code(), StatusCode::kFailedPrecondition);
+  EXPECT_EQ(
+      s.status().message(),
+      "lockstep needs max speed (aibo-sim --speed max); this one runs at speed 2.5");
+  // Nothing changed: actions follow the clock as before.
+  ASSERT_TRUE(c.WithWorld([](World& w) { return w.Enqueue(Action::Walk(0, 100)); }).ok());
+  clock.t += std::chrono::milliseconds(480);
+  EXPECT_EQ(ReadWait(c), 0);
+}
+
 TEST(SimControlTest, ControlCallsReachTheWorld) {
   SimControl c(Quiet(), SimControlOptions{.speed = 0.0});
   ASSERT_TRUE(c.Say(37).ok());

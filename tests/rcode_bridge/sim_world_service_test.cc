@@ -298,6 +298,63 @@ TEST_F(SimWorldServiceTest, BadInputIsInvalidArgumentNamingTheField) {
   EXPECT_EQ(c->Query("PRINT:\"%d %d\":AU_Voice:Head_Pat"), "0 0");
 }
 
+// What a scripted person does at max speed: the robot's action is held until
+// the person has looked at the world and allows it.
+TEST_F(SimWorldServiceTest, LockstepHoldsTheRobotsActionUntilReleased) {
+  auto lockstep = [&](bool enabled, bool release) {
+    v1::LockstepRequest r;
+    r.set_enabled(enabled);
+    r.set_release(release);
+    v1::LockstepReply reply;
+    const grpc::Status s = stub_->Lockstep(Ctx().get(), r, &reply);
+    EXPECT_TRUE(s.ok()) << s.error_message();
+    return reply;
+  };
+  EXPECT_TRUE(lockstep(true, false).enabled());
+  auto c = Rcode();
+  EXPECT_EQ(c->Command("PLAY:ACTION:SIT"), "");
+  EXPECT_EQ(c->Query("GET:Wait"), "1");
+  EXPECT_EQ(c->Query("GET:Wait"), "1");
+  v1::GroundTruth held = Truth();
+  EXPECT_TRUE(held.action_held());
+  EXPECT_EQ(held.posture(), "standing");
+  EXPECT_EQ(held.running_action(), "sit");
+
+  const v1::LockstepReply released = lockstep(true, true);
+  EXPECT_TRUE(released.released());
+  EXPECT_FALSE(released.action_held());
+  EXPECT_DOUBLE_EQ(released.sim_time_s(), held.sim_time_s());
+  EXPECT_EQ(c->Query("GET:Wait"), "0");
+  const v1::GroundTruth done = Truth();
+  EXPECT_FALSE(done.action_held());
+  EXPECT_EQ(done.posture(), "sitting");
+  EXPECT_GT(done.sim_time_s(), held.sim_time_s());
+  EXPECT_EQ(lockstep(true, false).completions(), 1u);
+
+  EXPECT_FALSE(lockstep(false, false).enabled());
+  EXPECT_EQ(c->Command("PLAY:ACTION:STAND"), "");
+  EXPECT_EQ(c->Query("GET:Wait"), "0");
+}
+
+TEST(SimWorldServiceLockstepTest, RefusedUnlessAtMaxSpeed) {
+  SimControl control(WorldOptions{}, SimControlOptions{.speed = 10.0});
+  auto listen = ParseControlListen("127.0.0.1:0");
+  ASSERT_TRUE(listen.ok());
+  auto server = SimWorldServer::Start(&control, *listen);
+  ASSERT_TRUE(server.ok()) << server.status().ToString();
+  auto stub = v1::SimWorld::NewStub(
+      grpc::CreateChannel((*server)->address(), grpc::InsecureChannelCredentials()));
+  grpc::ClientContext ctx;
+  ctx.set_deadline(std::chrono::system_clock::now() + std::chrono::seconds(5));
+  v1::LockstepRequest r;
+  r.set_enabled(true);
+  v1::LockstepReply reply;
+  const grpc::Status s = stub->Lockstep(&ctx, r, &reply);
+  EXPECT_EQ(s.error_code(), grpc::StatusCode::FAILED_PRECONDITION);
+  EXPECT_EQ(s.error_message(),
+            "lockstep needs max speed (aibo-sim --speed max); this one runs at speed 10");
+}
+
 TEST_F(SimWorldServiceTest, HealthServiceAnswersServing) {
   auto channel =
       grpc::CreateChannel(server_->address(), grpc::InsecureChannelCredentials());

@@ -186,6 +186,27 @@ TEST(ScenarioTest, TheTeacherMayRemoveWrongEndings) {
       << bad.status().message();
 }
 
+// At "max" the world waits for each judgement (lockstep), so a feedback delay
+// could not make praise late: such a scenario is refused, naming the field.
+TEST(ScenarioTest, AFeedbackDelayNeedsAFiniteSpeed) {
+  auto max = ParseScenario(kValid, "x.toml", {"world.speed=\"max\""});
+  ASSERT_TRUE(max.ok()) << max.status().ToString();
+  EXPECT_EQ(max->world.speed, 0.0);
+  auto delayed = ParseScenario(kValid, "x.toml", {"teacher.feedback_delay_ms=300"});
+  ASSERT_TRUE(delayed.ok()) << delayed.status().ToString();
+  auto both = ParseScenario(kValid, "x.toml",
+                            {"world.speed=\"max\"", "teacher.feedback_delay_ms=300"});
+  ASSERT_FALSE(both.ok());
+  EXPECT_EQ(both.status().code(), StatusCode::kInvalidArgument);
+  EXPECT_NE(both.status().message().find(
+                "teacher.feedback_delay_ms: a delay needs a finite world.speed"),
+            std::string::npos)
+      << both.status().message();
+  EXPECT_TRUE(ParseScenario(kValid, "x.toml",
+                            {"world.speed=\"max\"", "teacher.feedback_delay_ms=0"})
+                  .ok());
+}
+
 TEST(ScenarioTest, TheTeacherMayJudgeEndings) {
   auto plain = ParseScenario(kValid, "x.toml");
   ASSERT_TRUE(plain.ok()) << plain.status().ToString();

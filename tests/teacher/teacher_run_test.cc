@@ -103,6 +103,36 @@ TEST(TeacherRunTest, SmallScenarioLearnsAndWritesTableAndPlot) {
   std::filesystem::remove_all(out);
 }
 
+// At world.speed = "max" the world holds each action of the robot until the
+// person has judged the step before (lockstep): the run is as fast as the
+// processes allow, and yet no praise reaches a later step than it judged.
+TEST(TeacherRunTest, AtMaxSpeedTheWorldWaitsForEveryJudgement) {
+  const std::string out = MakeTempDir();
+  ASSERT_FALSE(out.empty());
+  const std::string err_path = out + "/stderr.txt";
+  ASSERT_EQ(RunTeacher({"run", SmallScenario(), "--seeds", "2", "--jobs", "2", "--out",
+                        out, "--no-progress", "--set", "world.speed=\"max\""},
+                       err_path),
+            0);
+  auto err = ReadFile(err_path);
+  ASSERT_TRUE(err.ok());
+  EXPECT_EQ(err->find("reached a later step"), std::string::npos) << *err;
+  // Every step moves the robot in this scenario's pattern, so many were held.
+  const std::string mark = "lockstep: ";
+  const size_t at = err->find(mark);
+  ASSERT_NE(at, std::string::npos) << *err;
+  const int held = std::atoi(err->c_str() + at + mark.size());
+  EXPECT_GT(held, 40) << *err;
+  auto csv = ReadFile(out + "/small_sequence.csv");
+  ASSERT_TRUE(csv.ok());
+  auto rows = ParseCsv(*csv, "small_sequence.csv");
+  ASSERT_TRUE(rows.ok()) << rows.status().ToString();
+  const auto summary = Summarize(*rows);
+  ASSERT_EQ(summary.size(), 3u);
+  EXPECT_GT(summary.back().rate, summary.front().rate);
+  std::filesystem::remove_all(out);
+}
+
 // A [learner] aibod refuses is reported in aibod's words by `check` and by
 // `run`, before any seed starts a process or a result is written.
 TEST(TeacherRunTest, ALearnerAibodRefusesIsReportedBeforeAnythingStarts) {
