@@ -46,6 +46,7 @@ int main(int argc, char** argv) {
   std::string actions = "deploy/actions-ers210.toml";
   double frame_rate = 10.0;
   int action_timeout_ms = 10000;
+  int wait_poll_ms = 50;
   bool dry_run = false, verbose = false;
   app.add_option("--robot", robot, "the robot's R-CODE address HOST:PORT")
       ->capture_default_str();
@@ -58,6 +59,11 @@ int main(int argc, char** argv) {
       ->check(CLI::PositiveNumber);
   app.add_option("--action-timeout", action_timeout_ms,
                  "upper bound for one action, ms (aibod's shorter timeout wins)")
+      ->capture_default_str()
+      ->check(CLI::PositiveNumber);
+  app.add_option("--wait-poll", wait_poll_ms,
+                 "how often a running action's Wait is read, ms (a simulator in "
+                 "lockstep finishes an action at the first read after its release)")
       ->capture_default_str()
       ->check(CLI::PositiveNumber);
   app.add_flag("--dry-run", dry_run, "print the R-CODE instead of connecting to a robot");
@@ -99,6 +105,7 @@ int main(int argc, char** argv) {
   }
   options.frame_rate = frame_rate;
   options.action_timeout = std::chrono::milliseconds(action_timeout_ms);
+  options.robot.wait_poll_interval = std::chrono::milliseconds(wait_poll_ms);
   options.dry_run = dry_run;
   options.dry_run_out = &std::cout;
 

@@ -187,11 +187,12 @@ Status RunScenario(const Scenario& s, const RunOptions& o) {
   }
 
   std::vector<RoundRow> rows;
-  int late = 0, removed = 0, unmatched = 0, judged = 0, past = 0;
+  int late = 0, restated = 0, removed = 0, unmatched = 0, judged = 0, past = 0;
   uint64_t held = 0;
   for (const SeedResult& r : results) {
     rows.insert(rows.end(), r.rows.begin(), r.rows.end());
     late += r.late_feedback;
+    restated += r.restated_feedback;
     held += r.held_actions;
     removed += r.endings_removed;
     unmatched += r.endings_unmatched;
@@ -226,6 +227,12 @@ Status RunScenario(const Scenario& s, const RunOptions& o) {
         "%s: %d praise/scold reached a later step than the one judged (the robot "
         "had moved on)\n",
         name.c_str(), late);
+  }
+  if (restated > 0) {
+    std::fprintf(stderr,
+                 "%s: %d praise/scold reached the judged step in another state (a frame "
+                 "after the step had changed what the robot sensed)\n",
+                 name.c_str(), restated);
   }
   AIBO_RETURN_IF_ERROR(WriteFile(o.out_dir + "/" + name + ".csv", ToCsv(rows)));
   AIBO_RETURN_IF_ERROR(WriteReports(s, o.out_dir, name, o.baseline));

@@ -94,6 +94,7 @@ struct EpisodeOutcome {
   bool removed = false;  // the person deleted the final entry the robot ended at
   bool judged = false;   // the person judged the ending the robot reached itself
   bool late = false;     // the praise or scolding reached a later step than judged
+  bool restated = false;  // it reached the judged step, in another state
 };
 
 class SeedRun {
@@ -116,8 +117,9 @@ class SeedRun {
   const BallPlacement* ChooseBall(PhaseKind kind, int index);
   StatusOr<EpisodeOutcome> RunEpisode(PhaseKind kind, const BallPlacement* ball);
   // Gives final feedback to the episode's judged step.
-  StatusOr<bool> GiveFeedback(bool positive, uint64_t episode, uint64_t judged_state,
-                              EpisodeOutcome* out);
+  // judged_step: the step whose state (judged_state) the person judged.
+  StatusOr<bool> GiveFeedback(bool positive, uint64_t episode, uint32_t judged_step,
+                              uint64_t judged_state, EpisodeOutcome* out);
   // The person's feedback as given: reversed at teacher.wrong_feedback (and
   // marked so in `out`).
   bool AsGiven(bool positive, EpisodeOutcome* out);
@@ -243,8 +245,12 @@ Status SeedRun::StartProcesses() {
   std::vector<std::string> bridge_args = {
       "--robot",   robot_addr_,         "--aibod",      aibod_addr_,
       "--actions", o_.binaries.actions, "--frame-rate", "20"};
-  // A held action waits for the person; give it aibod's time, not the bridge's.
-  if (lockstep_) bridge_args.insert(bridge_args.end(), {"--action-timeout", "30000"});
+  // A held action waits for the person: give it aibod's time, not the bridge's,
+  // and poll it often, since it finishes at the first poll after its release.
+  if (lockstep_) {
+    bridge_args.insert(bridge_args.end(),
+                       {"--action-timeout", "30000", "--wait-poll", "5"});
+  }
   AIBO_ASSIGN_OR_RETURN(bridge_, Process::Start(o_.binaries.bridge, bridge_args, false,
                                                 dir_ + "/rcode-bridge.log"));
   return Status::Ok();
@@ -584,13 +590,15 @@ uint64_t SeedRun::SendPraiseOrScold(bool positive) {
 }
 
 StatusOr<bool> SeedRun::GiveFeedback(bool positive, uint64_t episode,
-                                     uint64_t judged_state, EpisodeOutcome* out) {
+                                     uint32_t judged_step, uint64_t judged_state,
+                                     EpisodeOutcome* out) {
   positive = AsGiven(positive, out);
   if (s_.teacher.feedback_delay_ms > 0) {
     std::this_thread::sleep_for(milliseconds(s_.teacher.feedback_delay_ms));
   }
   const std::string& channel = s_.teacher.feedback;
   uint64_t seq = 0;
+  bool elsewhere = false;  // aibod applied it to another state than the judged one
   if (channel == "teleop") {
     seq = SendPraiseOrScold(positive);
   } else if (channel == "touch") {
@@ -632,10 +640,7 @@ StatusOr<bool> SeedRun::GiveFeedback(bool positive, uint64_t episode,
                                        u->rejected().message());
       }
       if (u->has_feedback()) {
-        if (u->feedback().state() != judged_state) {
-          ++result_.late_feedback;
-          out->late = true;
-        }
+        elsewhere = u->feedback().state() != judged_state;
         break;
       }
     }
@@ -652,6 +657,14 @@ StatusOr<bool> SeedRun::GiveFeedback(bool positive, uint64_t episode,
   }
   if (!ended) {
     return UnavailableError("feedback did not end episode " + std::to_string(episode));
+  }
+  // Every state of the episode has come in with its end: a later step means
+  // the robot had moved on; else a frame within the judged step changed the
+  // state the praise reached (a sensor read differently as the robot stood).
+  if (elsewhere) {
+    out->late = steps_in_[episode] > judged_step;
+    out->restated = !out->late;
+    ++(out->late ? result_.late_feedback : result_.restated_feedback);
   }
   return positive;
 }
@@ -885,7 +898,7 @@ StatusOr<EpisodeOutcome> SeedRun::RunEpisode(PhaseKind kind, const BallPlacement
           Pump([&] { return ended_.count(episode) > 0; }, milliseconds(5000));
         } else {
           AIBO_RETURN_IF_ERROR(
-              GiveFeedback(v.kind == Verdict::Kind::kSuccess, episode, judged, &out)
+              GiveFeedback(v.kind == Verdict::Kind::kSuccess, episode, k, judged, &out)
                   .status());
         }
       }
@@ -921,8 +934,9 @@ StatusOr<EpisodeOutcome> SeedRun::RunEpisode(PhaseKind kind, const BallPlacement
                << (out.verdict.kind == Verdict::Kind::kSuccess ? "SUCCESS" : "FAILURE")
                << " (" << out.verdict.reason << ")"
                << (out.feedback ? (out.wrong ? " fb-wrong" : " fb") : "")
-               << (out.late ? " late" : "") << (out.judged ? " judged" : "")
-               << (out.removed ? " removed" : "") << ": " << performed << "\n";
+               << (out.late ? " late" : "") << (out.restated ? " restated" : "")
+               << (out.judged ? " judged" : "") << (out.removed ? " removed" : "") << ": "
+               << performed << "\n";
   episode_log_.flush();
   ++row_.episodes;
   if (kind == PhaseKind::kTeach) {

@@ -43,8 +43,11 @@ struct SeedOptions {
 
 struct SeedResult {
   std::vector<RoundRow> rows;  // one per round
-  // Praise or scolding that reached a later step than the one judged.
+  // Praise or scolding that reached a later step than the one judged, and
+  // that reached the judged step in another state (a frame within the step,
+  // as the robot stood, had changed what the learner sensed).
   int late_feedback = 0;
+  int restated_feedback = 0;
   // Final entries the person deleted after disagreeing with the robot's own
   // ending (teacher.remove_wrong_endings), and wrong endings whose entry was
   // not listed (the robot's last transition was not seen whole).

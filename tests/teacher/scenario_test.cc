@@ -192,8 +192,11 @@ TEST(ScenarioTest, AFeedbackDelayNeedsAFiniteSpeed) {
   auto max = ParseScenario(kValid, "x.toml", {"world.speed=\"max\""});
   ASSERT_TRUE(max.ok()) << max.status().ToString();
   EXPECT_EQ(max->world.speed, 0.0);
-  auto delayed = ParseScenario(kValid, "x.toml", {"teacher.feedback_delay_ms=300"});
+  auto delayed = ParseScenario(kValid, "x.toml",
+                               {"world.speed=10", "teacher.feedback_delay_ms=300"});
   ASSERT_TRUE(delayed.ok()) << delayed.status().ToString();
+  // "max" is the default.
+  EXPECT_FALSE(ParseScenario(kValid, "x.toml", {"teacher.feedback_delay_ms=300"}).ok());
   auto both = ParseScenario(kValid, "x.toml",
                             {"world.speed=\"max\"", "teacher.feedback_delay_ms=300"});
   ASSERT_FALSE(both.ok());
