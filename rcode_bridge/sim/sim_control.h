@@ -15,8 +15,8 @@
 // was given: when they go without finishing (STOP, Reset) it goes with them.
 //
 // The control methods map one to one onto a SimWorld service (Say, Touch,
-// PlaceBall, RemoveBall, Reset, SetNoise, SetBusyLab, GetGroundTruth): plain
-// request values in, Status or StatusOr out.
+// PlaceBall, RemoveBall, Reset, SetNoise, SetBusyLab, GetGroundTruth,
+// Lockstep): plain request values in, Status or StatusOr out.
 //
 // Thread-safety: thread-safe; every method takes an internal mutex.
 #ifndef AIBO_RCODE_BRIDGE_SIM_SIM_CONTROL_H_
