@@ -141,7 +141,8 @@ class SeedRun {
   // action the world holds (once), which is the step's. A step that does not
   // move the robot is never held, and is not released.
   StatusOr<bool> PumpStep(const std::function<bool()>& done, milliseconds timeout);
-  // Lockstep (world.speed = "max"): turns it on, or releases the held action.
+  // Lockstep (world.speed = "max"): turns it on (it stays on for the run),
+  // releasing the held action when `release`; the reply is the world's state.
   StatusOr<v1::LockstepReply> Lockstep(bool release);
   void Handle(const v1::Event& e);
   std::optional<Senses> SensesAt(uint64_t episode, uint32_t step) const;

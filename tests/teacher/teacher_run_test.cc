@@ -130,6 +130,24 @@ TEST(TeacherRunTest, AtMaxSpeedTheWorldWaitsForEveryJudgement) {
   const auto summary = Summarize(*rows);
   ASSERT_EQ(summary.size(), 3u);
   EXPECT_GT(summary.back().rate, summary.front().rate);
+
+  // Praise by touch is read with the robot's next frame, which a held action
+  // delays until the person releases it: the run must not stall on it.
+  ASSERT_EQ(
+      RunTeacher({"run", SmallScenario(), "--seeds", "1", "--out", out, "--no-progress",
+                  "--set", "world.speed=\"max\"", "--set", "teacher.feedback=\"touch\""},
+                 err_path),
+      0);
+  csv = ReadFile(out + "/small_sequence.csv");
+  ASSERT_TRUE(csv.ok());
+  rows = ParseCsv(*csv, "small_sequence.csv");
+  ASSERT_TRUE(rows.ok()) << rows.status().ToString();
+  const auto touched = Summarize(*rows);
+  ASSERT_EQ(touched.size(), 3u);
+  EXPECT_GT(touched.back().rate, touched.front().rate);
+  int feedback = 0;
+  for (const RoundRow& r : *rows) feedback += r.feedback_given;
+  EXPECT_GT(feedback, 0);
   std::filesystem::remove_all(out);
 }
 
