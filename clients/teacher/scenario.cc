@@ -608,14 +608,10 @@ StatusOr<Scenario> ParseScenario(std::string_view text, std::string_view origin,
   // At "max" the world waits for the person's judgement (lockstep), so a delay
   // could never make feedback late: refuse it rather than measure nothing.
   if (s.world.speed == 0 && s.teacher.feedback_delay_ms > 0) {
-    const toml::node* at = root.at_path("teacher.feedback_delay_ms").node();
-    return InvalidArgumentError(
-        std::string(origin) +
-        (at != nullptr && at->source().begin.line > 0
-             ? ":" + std::to_string(at->source().begin.line)
-             : std::string()) +
-        ": teacher.feedback_delay_ms: a delay needs a finite world.speed; at \"max\" "
-        "the world waits for every judgement, so a delay cannot make feedback late");
+    return t.Error(root.at_path("teacher.feedback_delay_ms").node(),
+                   "teacher.feedback_delay_ms",
+                   "a delay needs a finite world.speed; at \"max\" the world waits for "
+                   "every judgement, so a delay cannot make feedback late");
   }
   // Every action a rule wants must be one the learner may choose.
   for (const Rule& r : s.behaviour.rules) {

@@ -110,14 +110,20 @@ TEST(TeacherRunTest, AtMaxSpeedTheWorldWaitsForEveryJudgement) {
   const std::string out = MakeTempDir();
   ASSERT_FALSE(out.empty());
   const std::string err_path = out + "/stderr.txt";
-  ASSERT_EQ(RunTeacher({"run", SmallScenario(), "--seeds", "2", "--jobs", "2", "--out",
-                        out, "--no-progress", "--set", "world.speed=\"max\""},
-                       err_path),
-            0);
+  // Without do_nothing, which the bridge finishes without asking the robot and
+  // so the world cannot hold, every step waits for the person.
+  const std::string actions =
+      "learner.actions=[\"stand_up\", \"turn_left\", \"turn_right\", \"sit_down\", "
+      "\"look_up\"]";
+  ASSERT_EQ(
+      RunTeacher({"run", SmallScenario(), "--seeds", "2", "--jobs", "2", "--out", out,
+                  "--no-progress", "--set", "world.speed=\"max\"", "--set", actions},
+                 err_path),
+      0);
   auto err = ReadFile(err_path);
   ASSERT_TRUE(err.ok());
   EXPECT_EQ(err->find("reached a later step"), std::string::npos) << *err;
-  // Every step moves the robot in this scenario's pattern, so many were held.
+  // Every step moved the robot, so each was held.
   const std::string mark = "lockstep: ";
   const size_t at = err->find(mark);
   ASSERT_NE(at, std::string::npos) << *err;
