@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <cstdint>
 #include <limits>
+#include <string>
 #include <thread>
 
 namespace aibo::clients {
@@ -45,6 +46,32 @@ bool WaitToRetry(grpc::Channel& channel, std::chrono::steady_clock::duration wai
       // Returns early once connected; the loop then sleeps out the rest.
       channel.WaitForConnected(std::chrono::system_clock::now() + slice);
     }
+  }
+}
+
+grpc::Status RetryWhileStarting(const std::function<grpc::Status()>& call,
+                                std::chrono::steady_clock::duration timeout,
+                                std::chrono::steady_clock::duration interval,
+                                const std::function<bool()>& stopping) {
+  using Clock = std::chrono::steady_clock;
+  const Clock::time_point end = Clock::now() + timeout;
+  for (;;) {
+    if (stopping && stopping()) {
+      return grpc::Status(grpc::StatusCode::CANCELLED, "stopped while waiting for aibod");
+    }
+    const grpc::Status s = call();
+    const grpc::StatusCode code = s.error_code();
+    if (code != grpc::StatusCode::UNAVAILABLE && code != grpc::StatusCode::CANCELLED &&
+        code != grpc::StatusCode::DEADLINE_EXCEEDED) {
+      return s;
+    }
+    if (Clock::now() + interval >= end) {
+      const auto waited =
+          std::chrono::duration_cast<std::chrono::milliseconds>(timeout).count();
+      return grpc::Status(code, "aibod did not serve within " + std::to_string(waited) +
+                                    " ms (last answer: " + s.error_message() + ")");
+    }
+    std::this_thread::sleep_for(interval);
   }
 }
 

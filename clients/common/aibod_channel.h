@@ -16,6 +16,7 @@
 
 #include <grpcpp/channel.h>
 #include <grpcpp/support/channel_arguments.h>
+#include <grpcpp/support/status.h>
 
 #include <chrono>
 #include <functional>
@@ -38,6 +39,22 @@ std::shared_ptr<grpc::Channel> MakeAibodChannel(const std::string& address,
 // at least every 100 ms; false once it says true, else true after `wait`.
 bool WaitToRetry(grpc::Channel& channel, std::chrono::steady_clock::duration wait,
                  const std::function<bool()>& stopping);
+
+// Makes `call` (one unary call to aibod, with its own deadline) until aibod
+// serves it, for a client that starts with aibod. While aibod builds its
+// learner it answers UNAVAILABLE ("aibod is starting: ..."); a call that
+// reaches its start-up server as that server hands the port to the running
+// one comes back CANCELLED (gRPC cancels a call not yet given to a handler
+// when its server shuts down), and one on a loaded machine DEADLINE_EXCEEDED.
+// Those three
+// are tried again every `interval` until `timeout` has passed, then the last
+// of them is returned with the wait named in its message. Any other status,
+// OK included, is returned at once. Checks `stopping` (may be empty) before
+// every try; CANCELLED "stopped while waiting for aibod" once it says true.
+grpc::Status RetryWhileStarting(const std::function<grpc::Status()>& call,
+                                std::chrono::steady_clock::duration timeout,
+                                std::chrono::steady_clock::duration interval,
+                                const std::function<bool()>& stopping);
 
 }  // namespace aibo::clients
 

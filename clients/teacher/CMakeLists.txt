@@ -13,7 +13,7 @@ add_library(aibo_teacher STATIC
 target_include_directories(aibo_teacher PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(aibo_teacher
   PUBLIC aibo_common
-  PRIVATE aibo_proto gRPC::grpc++ PkgConfig::TOMLPP Threads::Threads)
+  PRIVATE aibo_client_common aibo_proto gRPC::grpc++ PkgConfig::TOMLPP Threads::Threads)
 target_compile_options(aibo_teacher PRIVATE ${AIBO_WARNINGS})
 
 # Paths of the processes it starts, relative to this executable's directory.

@@ -20,6 +20,7 @@
 #include "aibo/v1/policy.grpc.pb.h"
 #include "aibo/v1/sim.grpc.pb.h"
 #include "aibo/v1/teleop.grpc.pb.h"
+#include "clients/common/aibod_channel.h"
 #include "clients/teacher/actions.h"
 #include "clients/teacher/endings.h"
 #include "clients/teacher/judge.h"
@@ -267,25 +268,21 @@ Status SeedRun::Connect() {
       grpc::CreateChannel(control_addr_, grpc::InsecureChannelCredentials()));
   if (lockstep_) AIBO_RETURN_IF_ERROR(Lockstep(false).status());
   // aibod writes its port before it has built the learner; until it serves,
-  // every call is UNAVAILABLE ("aibod is starting"), streams included. With
-  // many seeds starting at once on a loaded machine that takes a while.
-  const auto serving_deadline = Clock::now() + kStartTimeout;
-  for (;;) {
-    grpc::ClientContext ctx;
-    ctx.set_deadline(std::chrono::system_clock::now() + std::chrono::seconds(2));
-    v1::StatusReply st;
-    const grpc::Status s = control_->GetStatus(&ctx, {}, &st);
-    if (s.ok()) break;
-    if (s.error_code() != grpc::StatusCode::UNAVAILABLE &&
-        s.error_code() != grpc::StatusCode::DEADLINE_EXCEEDED) {
-      return FromGrpc(s, "GetStatus");
-    }
-    if (Clock::now() > serving_deadline) {
-      return UnavailableError("aibod did not start serving within " +
-                              std::to_string(kStartTimeout.count()) + " s (" +
-                              s.error_message() + "; logs in " + dir_ + ")");
-    }
-    std::this_thread::sleep_for(milliseconds(50));
+  // every call is UNAVAILABLE ("aibod is starting"), streams included, and a
+  // call in flight as its start-up server hands over may come back CANCELLED.
+  // With many seeds starting at once on a loaded machine that takes a while.
+  const grpc::Status serving = clients::RetryWhileStarting(
+      [this] {
+        grpc::ClientContext ctx;
+        ctx.set_deadline(std::chrono::system_clock::now() + std::chrono::seconds(2));
+        v1::StatusReply st;
+        return control_->GetStatus(&ctx, {}, &st);
+      },
+      kStartTimeout, milliseconds(50),
+      [this] { return o_.cancel != nullptr && o_.cancel->load(); });
+  AIBO_RETURN_IF_ERROR(Cancelled());
+  if (!serving.ok()) {
+    return FromGrpc(serving, "GetStatus").WithContext("aibod (logs in " + dir_ + ")");
   }
   v1::SubscribeRequest sub;
   events_ = events_stub_->Subscribe(&events_ctx_, sub);

@@ -10,8 +10,10 @@
 #include <filesystem>
 #include <fstream>
 #include <string>
+#include <thread>
 #include <vector>
 
+#include "clients/common/aibod_channel.h"
 #include "server/daemon_config.h"
 #include "server/learning/learner.h"
 #include "storage/recorder.h"
@@ -87,6 +89,22 @@ TEST(DaemonStartupTest, HealthIsNotServingWhileALargeStoreIsRecovered) {
   Daemon daemon(o);
   ASSERT_TRUE(daemon.ok()) << "no port file";
 
+  // A client that starts with aibod waits through the start-up and the
+  // hand-over and gets its answer. Calling every 2 ms, it meets a call the
+  // hand-over CANCELLED in about half the runs here.
+  grpc::Status waited;
+  std::jthread waiter([&] {
+    auto stub = v1::Control::NewStub(daemon.channel());
+    waited = clients::RetryWhileStarting(
+        [&] {
+          grpc::ClientContext ctx;
+          ctx.set_deadline(std::chrono::system_clock::now() + std::chrono::seconds(5));
+          v1::StatusReply st;
+          return stub->GetStatus(&ctx, {}, &st);
+        },
+        std::chrono::seconds(120), std::chrono::milliseconds(2), {});
+  });
+
   // From the moment the port is bound: NOT_SERVING, services UNAVAILABLE
   // naming the start-up, then SERVING.
   int not_serving = 0, serving = 0, handover_failures = 0;
@@ -124,6 +142,8 @@ TEST(DaemonStartupTest, HealthIsNotServingWhileALargeStoreIsRecovered) {
   EXPECT_LE(handover_failures, 3);
   ASSERT_EQ(serving, 1);
   EXPECT_THAT(starting_message, HasSubstr("aibod is starting"));
+  waiter.join();
+  EXPECT_TRUE(waited.ok()) << waited.error_code() << " " << waited.error_message();
 
   // Serving: the recovered learner answers.
   {
