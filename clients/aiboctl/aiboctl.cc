@@ -195,9 +195,22 @@ class Session {
     std::string msg;
     switch (st.error_code()) {
       case grpc::StatusCode::UNAVAILABLE:
+        // aibod answers so while it builds its learner (recovering a store).
+        if (st.error_message().rfind("aibod is starting", 0) == 0) {
+          msg = at + " is still starting (" + what +
+                "). Try again once `aiboctl health` says SERVING.";
+          break;
+        }
         msg = "cannot reach " + at + " within the " + Seconds(s_.timeout_s) +
               " deadline (" + what +
               "). Is aibod running there? Pass --addr HOST:PORT or set AIBO_ADDR.";
+        break;
+      case grpc::StatusCode::CANCELLED:
+        // A call that reaches aibod's start-up server as it hands over to the
+        // running one, or a server shutting down, is cancelled by gRPC.
+        msg = at + " cancelled the call (" + what +
+              "), as it does to a call that arrives while it finishes starting or "
+              "shuts down. Try again.";
         break;
       case grpc::StatusCode::DEADLINE_EXCEEDED:
         msg = at + " did not answer within the " + Seconds(deadline_s) + " deadline (" +

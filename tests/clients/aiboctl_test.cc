@@ -19,6 +19,7 @@
 #include <thread>
 #include <vector>
 
+#include "aibo/v1/control.grpc.pb.h"
 #include "tests/integration/daemon_harness.h"
 
 namespace aibo::aiboctl {
@@ -331,6 +332,52 @@ TEST(AiboctlNoServerTest, NamesTheAddressAndDeadline) {
   Result env = Ctl({"--timeout", "1", "mode", "get"}, {{"AIBO_ADDR", kNoServer}});
   EXPECT_EQ(env.code, 1);
   EXPECT_THAT(env.err, HasSubstr(kNoServer));
+}
+
+// A Control that answers every GetStatus with `code` and `message`, as aibod
+// does while it starts.
+class RefusingControl final : public v1::Control::Service {
+ public:
+  RefusingControl(grpc::StatusCode code, std::string message)
+      : code_(code), message_(std::move(message)) {}
+  grpc::Status GetStatus(grpc::ServerContext*, const v1::GetStatusRequest*,
+                         v1::StatusReply*) override {
+    return grpc::Status(code_, message_);
+  }
+
+ private:
+  grpc::StatusCode code_;
+  std::string message_;
+};
+
+Result CtlAgainst(RefusingControl* control, const std::vector<std::string>& args) {
+  grpc::ServerBuilder builder;
+  builder.RegisterService(control);
+  int port = 0;
+  builder.AddListeningPort("127.0.0.1:0", grpc::InsecureServerCredentials(), &port);
+  std::unique_ptr<grpc::Server> server = builder.BuildAndStart();
+  std::vector<std::string> all = {"--addr", "127.0.0.1:" + std::to_string(port)};
+  all.insert(all.end(), args.begin(), args.end());
+  Result r = Ctl(all);
+  server->Shutdown();
+  return r;
+}
+
+TEST(AiboctlStartingServerTest, SaysAibodIsStartingNotThatItCannotBeReached) {
+  RefusingControl starting(grpc::StatusCode::UNAVAILABLE,
+                           "aibod is starting: recovering the store (5 of 10 records)");
+  Result r = CtlAgainst(&starting, {"--timeout", "5", "status"});
+  EXPECT_EQ(r.code, 1);
+  EXPECT_THAT(r.err, HasSubstr("is still starting"));
+  EXPECT_THAT(r.err, HasSubstr("recovering the store (5 of 10 records)"));
+  EXPECT_THAT(r.err, HasSubstr("aiboctl health"));
+  EXPECT_THAT(r.err, ::testing::Not(HasSubstr("Is aibod running there?")));
+
+  RefusingControl handing_over(grpc::StatusCode::CANCELLED, "CANCELLED");
+  Result c = CtlAgainst(&handing_over, {"--timeout", "5", "status"});
+  EXPECT_EQ(c.code, 1);
+  EXPECT_THAT(c.err, HasSubstr("cancelled the call (CANCELLED: CANCELLED)"));
+  EXPECT_THAT(c.err, HasSubstr("Try again."));
 }
 
 TEST(AiboctlUsageTest, UsageErrorsExitTwo) {
