@@ -12,8 +12,11 @@
 #include <atomic>
 #include <chrono>
 #include <filesystem>
+#include <fstream>
+#include <optional>
 #include <string>
 #include <thread>
+#include <vector>
 
 #include "clients/teacher/report.h"
 #include "clients/teacher/scenario.h"
@@ -59,13 +62,38 @@ class RunnerTest : public ::testing::Test {
     options_.jobs = 2;
     options_.out_dir = out_;
     options_.progress = false;
+    // The run's own temporary directory goes under a TMPDIR of the test's.
+    char tmp[] = "/tmp/teacher-runner-tmp-XXXXXX";
+    ASSERT_NE(mkdtemp(tmp), nullptr);
+    tmp_ = tmp;
+    if (const char* t = getenv("TMPDIR")) saved_tmpdir_ = t;
+    setenv("TMPDIR", tmp_.c_str(), 1);
   }
-  void TearDown() override { std::filesystem::remove_all(out_); }
+  void TearDown() override {
+    if (saved_tmpdir_) {
+      setenv("TMPDIR", saved_tmpdir_->c_str(), 1);
+    } else {
+      unsetenv("TMPDIR");
+    }
+    std::filesystem::remove_all(out_);
+    std::filesystem::remove_all(tmp_);
+  }
+  // What the runs left in the temporary directory.
+  std::vector<std::string> Left() const {
+    std::vector<std::string> left;
+    for (const auto& e : std::filesystem::recursive_directory_iterator(tmp_)) {
+      left.push_back(std::filesystem::relative(e.path(), tmp_).string());
+    }
+    std::sort(left.begin(), left.end());
+    return left;
+  }
 
   bool Wrote() const { return std::filesystem::exists(out_ + "/small_sequence.csv"); }
 
   Scenario scenario_ = Small();
   std::string out_;
+  std::string tmp_;
+  std::optional<std::string> saved_tmpdir_;
   RunOptions options_;
 };
 
@@ -139,6 +167,33 @@ TEST_F(RunnerTest, AStopExplainsTheSeedsThatFailedBecauseOfIt) {
   const Status st = RunScenario(scenario_, options_);
   EXPECT_EQ(st.code(), StatusCode::kCancelled) << st.ToString();
   EXPECT_FALSE(Wrote());
+}
+
+TEST_F(RunnerTest, AFailedRunKeepsTheLogsItHasAndNoEmptyDirectory) {
+  // Nothing written: nothing is left behind.
+  options_.run_seed = [&](const SeedOptions& so) -> StatusOr<SeedResult> {
+    if (so.seed == 1) return UnavailableError("aibo-sim did not start");
+    return WaitForCancel(so);
+  };
+  EXPECT_EQ(RunScenario(scenario_, options_).code(), StatusCode::kUnavailable);
+  EXPECT_EQ(Left(), std::vector<std::string>{});
+
+  // A seed that wrote its logs and failed: they are kept where the error says.
+  options_.run_seed = [&](const SeedOptions& so) -> StatusOr<SeedResult> {
+    if (so.seed != 1) return WaitForCancel(so);
+    std::filesystem::create_directories(so.work_dir);
+    std::ofstream(so.work_dir + "/aibod.log") << "aibod exited\n";
+    return UnavailableError("aibod exited");
+  };
+  const Status st = RunScenario(scenario_, options_);
+  EXPECT_EQ(st.code(), StatusCode::kUnavailable);
+  const std::vector<std::string> left = Left();
+  ASSERT_EQ(left.size(), 3u) << ::testing::PrintToString(left);
+  EXPECT_EQ(left[0].rfind("aibo-teacher-", 0), 0u) << left[0];
+  EXPECT_EQ(left[2], left[0] + "/seed-1/aibod.log");
+  EXPECT_NE(st.message().find("logs in " + tmp_ + "/" + left[0] + "/seed-1"),
+            std::string::npos)
+      << st.ToString();
 }
 
 }  // namespace
