@@ -46,11 +46,11 @@ bool WaitToRetry(grpc::Channel& channel, std::chrono::steady_clock::duration wai
 // reaches its start-up server as that server hands the port to the running
 // one comes back CANCELLED (gRPC cancels a call not yet given to a handler
 // when its server shuts down), and one on a loaded machine DEADLINE_EXCEEDED.
-// Those three
-// are tried again every `interval` until `timeout` has passed, then the last
-// of them is returned with the wait named in its message. Any other status,
-// OK included, is returned at once. Checks `stopping` (may be empty) before
-// every try; CANCELLED "stopped while waiting for aibod" once it says true.
+// Those three are tried again every `interval` until `timeout` has passed,
+// then the last of them is returned with the wait named in its message. Any
+// other status, OK included, is returned at once. Checks `stopping` (may be
+// empty) before every try; CANCELLED "stopped while waiting for aibod" once
+// it says true.
 grpc::Status RetryWhileStarting(const std::function<grpc::Status()>& call,
                                 std::chrono::steady_clock::duration timeout,
                                 std::chrono::steady_clock::duration interval,
