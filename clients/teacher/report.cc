@@ -43,13 +43,50 @@ std::string Escape(const std::string& s) {
 
 Interval Wilson(int successes, int trials, double z) {
   if (trials <= 0) return {0.0, 1.0};
+  return WilsonRate(static_cast<double>(successes) / trials, trials, z);
+}
+
+Interval WilsonRate(double rate, double trials, double z) {
+  if (!(trials > 0)) return {0.0, 1.0};
   const double n = trials;
-  const double p = successes / n;
+  const double p = rate;
   const double z2 = z * z;
   const double denom = 1.0 + z2 / n;
   const double centre = (p + z2 / (2 * n)) / denom;
   const double half = z * std::sqrt(p * (1 - p) / n + z2 / (4 * n * n)) / denom;
   return {std::max(0.0, centre - half), std::min(1.0, centre + half)};
+}
+
+double DesignEffect(const std::vector<SeedTrials>& seeds) {
+  double successes = 0, trials = 0;
+  for (const SeedTrials& s : seeds) {
+    successes += s.successes;
+    trials += s.trials;
+  }
+  const size_t n = seeds.size();
+  if (n < 2 || trials <= 0) return 1.0;
+  const double p = successes / trials;
+  const double binomial = p * (1 - p) / trials;
+  if (binomial <= 0) return 1.0;
+  double squares = 0;
+  for (const SeedTrials& s : seeds) {
+    const double d = s.successes - p * s.trials;
+    squares += d * d;
+  }
+  const double across_seeds =
+      static_cast<double>(n) / static_cast<double>(n - 1) * squares / (trials * trials);
+  return std::max(1.0, across_seeds / binomial);
+}
+
+Interval SeedWilson(const std::vector<SeedTrials>& seeds, double z) {
+  int successes = 0, trials = 0;
+  for (const SeedTrials& s : seeds) {
+    successes += s.successes;
+    trials += s.trials;
+  }
+  if (trials <= 0) return {0.0, 1.0};
+  return WilsonRate(static_cast<double>(successes) / trials, trials / DesignEffect(seeds),
+                    z);
 }
 
 namespace {
@@ -136,18 +173,22 @@ StatusOr<std::vector<RoundRow>> ParseCsv(const std::string& text,
 
 std::vector<RoundSummary> Summarize(const std::vector<RoundRow>& rows) {
   std::map<int, RoundSummary> by_round;
+  std::map<int, std::vector<SeedTrials>> seeds;
   for (const RoundRow& r : rows) {
     RoundSummary& s = by_round[r.round];
     s.round = r.round;
     ++s.seeds;
     s.successes += r.successes;
     s.trials += r.evaluations;
+    seeds[r.round].push_back({r.successes, r.evaluations});
   }
   std::vector<RoundSummary> out;
   for (auto& [round, s] : by_round) {
     s.rate = s.trials > 0 ? static_cast<double>(s.successes) / s.trials : 0.0;
     s.mean_successes = s.seeds > 0 ? static_cast<double>(s.successes) / s.seeds : 0.0;
     s.ci = Wilson(s.successes, s.trials);
+    s.seed_ci = SeedWilson(seeds[round]);
+    s.design_effect = DesignEffect(seeds[round]);
     out.push_back(s);
   }
   return out;
@@ -158,33 +199,41 @@ std::string MarkdownReport(const ReportInput& in) {
   const int seeds = in.ours.empty() ? 0 : in.ours.front().seeds;
   o << "### " << in.title << "\n\n";
   o << "Successes per round out of " << in.k << " evaluation episodes, mean over "
-    << seeds << " seeds, with the pooled success rate and its 95% Wilson interval.\n\n";
+    << seeds
+    << " seeds, with the pooled success rate and its 95% Wilson interval, which "
+       "counts every evaluation as independent, and the 95% interval over seeds, which "
+       "does not: a seed's evaluations share one learner, so they succeed or fail "
+       "together more often than independent ones would (the Wilson interval at the "
+       "effective sample size, evaluations over the seeds' design effect; the plot "
+       "draws this one).\n\n";
   o << "| round | " << in.ours_label << " (of " << in.k << ") | " << in.ours_label
-    << " success [95% CI] |";
-  if (in.baseline) o << " baseline (of " << in.k << ") | baseline success [95% CI] |";
+    << " success [95% CI] | " << in.ours_label << " [95% CI over seeds] |";
+  if (in.baseline) {
+    o << " baseline (of " << in.k
+      << ") | baseline success [95% CI] | baseline [95% CI over seeds] |";
+  }
   o << " thesis (of " << in.thesis_out_of << ") |";
   if (!in.explorer.empty()) o << " AIBO Explorer (of " << in.thesis_out_of << ") |";
-  o << "\n|---|---|---|";
-  if (in.baseline) o << "---|---|";
+  o << "\n|---|---|---|---|";
+  if (in.baseline) o << "---|---|---|";
   o << "---|";
   if (!in.explorer.empty()) o << "---|";
   o << "\n";
   size_t rounds = in.ours.size();
   if (in.baseline) rounds = std::max(rounds, in.baseline->size());
   rounds = std::max(rounds, in.thesis.size());
-  auto cell = [](const std::vector<RoundSummary>& v, size_t i, bool rate) -> std::string {
-    if (i >= v.size()) return "-";
-    if (!rate) return Fixed(v[i].mean_successes, 2);
-    return Percent(v[i].rate) + " [" + Percent(v[i].ci.low) + ", " +
-           Percent(v[i].ci.high) + "]";
+  // The mean successes, the rate with its pooled interval, the interval over
+  // seeds: three cells.
+  auto cells = [](const std::vector<RoundSummary>& v, size_t i) -> std::string {
+    if (i >= v.size()) return "- | - | -";
+    const RoundSummary& s = v[i];
+    return Fixed(s.mean_successes, 2) + " | " + Percent(s.rate) + " [" +
+           Percent(s.ci.low) + ", " + Percent(s.ci.high) + "] | [" +
+           Percent(s.seed_ci.low) + ", " + Percent(s.seed_ci.high) + "]";
   };
   for (size_t i = 0; i < rounds; ++i) {
-    o << "| " << i + 1 << " | " << cell(in.ours, i, false) << " | "
-      << cell(in.ours, i, true) << " |";
-    if (in.baseline) {
-      o << " " << cell(*in.baseline, i, false) << " | " << cell(*in.baseline, i, true)
-        << " |";
-    }
+    o << "| " << i + 1 << " | " << cells(in.ours, i) << " |";
+    if (in.baseline) o << " " << cells(*in.baseline, i) << " |";
     o << " " << (i < in.thesis.size() ? Fixed(in.thesis[i], 0) : std::string("-"))
       << " |";
     if (!in.explorer.empty()) {
@@ -199,7 +248,7 @@ std::string MarkdownReport(const ReportInput& in) {
 }
 
 std::string SvgPlot(const ReportInput& in) {
-  const double w = 720, h = 440, left = 70, right = 190, top = 50, bottom = 60;
+  const double w = 760, h = 440, left = 70, right = 230, top = 50, bottom = 60;
   const double pw = w - left - right, ph = h - top - bottom;
   size_t rounds = std::max<size_t>(1, in.ours.size());
   if (in.baseline) rounds = std::max(rounds, in.baseline->size());
@@ -253,19 +302,20 @@ std::string SvgPlot(const ReportInput& in) {
     std::ostringstream path;
     for (size_t i = 0; i < s.size(); ++i) {
       const double xx = x(s[i].round) + shift;
-      o << "<line x1=\"" << xx << "\" y1=\"" << y(s[i].ci.low) << "\" x2=\"" << xx
-        << "\" y2=\"" << y(s[i].ci.high) << "\" stroke=\"" << colour << "\"/>\n"
-        << "<line x1=\"" << xx - 4 << "\" y1=\"" << y(s[i].ci.low) << "\" x2=\"" << xx + 4
-        << "\" y2=\"" << y(s[i].ci.low) << "\" stroke=\"" << colour << "\"/>\n"
-        << "<line x1=\"" << xx - 4 << "\" y1=\"" << y(s[i].ci.high) << "\" x2=\""
-        << xx + 4 << "\" y2=\"" << y(s[i].ci.high) << "\" stroke=\"" << colour << "\"/>\n"
+      const Interval& ci = s[i].seed_ci;
+      o << "<line x1=\"" << xx << "\" y1=\"" << y(ci.low) << "\" x2=\"" << xx
+        << "\" y2=\"" << y(ci.high) << "\" stroke=\"" << colour << "\"/>\n"
+        << "<line x1=\"" << xx - 4 << "\" y1=\"" << y(ci.low) << "\" x2=\"" << xx + 4
+        << "\" y2=\"" << y(ci.low) << "\" stroke=\"" << colour << "\"/>\n"
+        << "<line x1=\"" << xx - 4 << "\" y1=\"" << y(ci.high) << "\" x2=\"" << xx + 4
+        << "\" y2=\"" << y(ci.high) << "\" stroke=\"" << colour << "\"/>\n"
         << "<circle cx=\"" << xx << "\" cy=\"" << y(s[i].rate) << "\" r=\"4\" fill=\""
         << colour << "\"/>\n";
       path << (i == 0 ? "M" : " L") << xx << " " << y(s[i].rate);
     }
     o << "<path d=\"" << path.str() << "\" fill=\"none\" stroke=\"" << colour
       << "\" stroke-width=\"2.5\"/>\n";
-    add_legend(label + " (95% CI)", colour, "");
+    add_legend(label + " (95% CI over seeds)", colour, "");
   };
   auto published = [&](const std::vector<double>& v, const std::string& label,
                        const std::string& colour, const std::string& dash) {

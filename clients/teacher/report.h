@@ -1,7 +1,7 @@
 // Results of a run: one CSV row per seed and round, the per-round summary
-// with 95% Wilson intervals, the Markdown table in the thesis's Appendix-A
-// form (ours vs baseline vs the thesis's published numbers) and the plot as
-// SVG, rendered to PNG by rsvg-convert.
+// with 95% intervals (pooled Wilson, and over seeds), the Markdown table in
+// the thesis's Appendix-A form (ours vs baseline vs the thesis's published
+// numbers) and the plot as SVG, rendered to PNG by rsvg-convert.
 //
 // Pure functions over values, except the file writers and RenderPng.
 #ifndef AIBO_CLIENTS_TEACHER_REPORT_H_
@@ -42,6 +42,26 @@ struct Interval {
   double low = 0, high = 1;
 };
 Interval Wilson(int successes, int trials, double z = 1.96);
+// The same for a success rate over a possibly fractional number of trials
+// (an effective sample size). REQUIRES: 0 <= rate <= 1.
+Interval WilsonRate(double rate, double trials, double z = 1.96);
+
+// One seed's evaluations in one round: they share a learner, so they are not
+// independent trials, and seeds differ by more than the pooled Wilson
+// interval allows when a seed's learner goes wrong as a whole.
+struct SeedTrials {
+  int successes = 0;
+  int trials = 0;
+};
+// The design effect of the seeds: the variance of the pooled rate across
+// seeds (the ratio estimator's, sum of (x_i - p m_i)^2 * N / ((N - 1) M^2))
+// over the binomial p (1 - p) / M, and at least 1 (fewer seeds cannot show
+// that they vary less than independent trials). 1 with fewer than two seeds
+// or a rate of 0 or 1.
+double DesignEffect(const std::vector<SeedTrials>& seeds);
+// The 95% interval over seeds: the Wilson interval of the pooled rate at the
+// effective sample size M / DesignEffect.
+Interval SeedWilson(const std::vector<SeedTrials>& seeds, double z = 1.96);
 
 std::string CsvHeader();
 std::string ToCsv(const std::vector<RoundRow>& rows);
@@ -59,7 +79,9 @@ struct RoundSummary {
   int trials = 0;
   double mean_successes = 0;  // per seed, out of K
   double rate = 0;
-  Interval ci;
+  Interval ci;       // pooled: every evaluation counted as independent
+  Interval seed_ci;  // over seeds (SeedWilson); the plot draws this one
+  double design_effect = 1;
 };
 std::vector<RoundSummary> Summarize(const std::vector<RoundRow>& rows);
 

@@ -6,6 +6,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <sstream>
 
 #include "clients/teacher/runner.h"
 #include "clients/teacher/scenario.h"
@@ -26,6 +27,41 @@ TEST(WilsonTest, KnownIntervals) {
   const Interval empty = Wilson(0, 0);
   EXPECT_EQ(empty.low, 0.0);
   EXPECT_EQ(empty.high, 1.0);
+}
+
+TEST(SeedWilsonTest, SeedsThatAgreeGiveThePooledInterval) {
+  // Every seed 3 of 5: they vary less than independent trials would, which
+  // ten seeds cannot show, so the interval is not narrowed below Wilson's.
+  const std::vector<SeedTrials> same(10, SeedTrials{3, 5});
+  EXPECT_DOUBLE_EQ(DesignEffect(same), 1.0);
+  EXPECT_NEAR(SeedWilson(same).low, Wilson(30, 50).low, 1e-12);
+  EXPECT_NEAR(SeedWilson(same).high, Wilson(30, 50).high, 1e-12);
+  // One seed, or all successes: nothing to estimate.
+  EXPECT_DOUBLE_EQ(DesignEffect({{1, 5}}), 1.0);
+  EXPECT_NEAR(SeedWilson({{1, 5}}).low, Wilson(1, 5).low, 1e-12);
+  EXPECT_DOUBLE_EQ(DesignEffect(std::vector<SeedTrials>(4, SeedTrials{5, 5})), 1.0);
+  EXPECT_EQ(SeedWilson({}).low, 0.0);
+  EXPECT_EQ(SeedWilson({}).high, 1.0);
+}
+
+TEST(SeedWilsonTest, SeedsThatSucceedOrFailTogetherWidenIt) {
+  // Five seeds 5 of 5, five 0 of 5: rate 0.5 over 50 evaluations, but the
+  // seeds' variance is 10/9 * 10 * 2.5^2 / 50^2 = 1/36 against the binomial
+  // 0.25 / 50: design effect 50/9, an effective sample of 9.
+  std::vector<SeedTrials> split(5, SeedTrials{5, 5});
+  split.resize(10, SeedTrials{0, 5});
+  EXPECT_NEAR(DesignEffect(split), 50.0 / 9.0, 1e-12);
+  const Interval ci = SeedWilson(split);
+  EXPECT_NEAR(ci.low, 0.2265, 1e-3);
+  EXPECT_NEAR(ci.high, 0.7735, 1e-3);
+  EXPECT_NEAR(ci.low, WilsonRate(0.5, 9).low, 1e-12);
+  const Interval pooled = Wilson(25, 50);
+  EXPECT_GT(pooled.low, 0.36);
+  EXPECT_LT(ci.low, pooled.low - 0.1);
+  // Seeds of different sizes weigh by their evaluations: 4 of 4 and 0 of 1
+  // pool to 0.8 over 5.
+  EXPECT_NEAR(DesignEffect({{4, 4}, {0, 1}}),
+              (2.0 * (0.8 * 0.8 + 0.8 * 0.8) / 25.0) / (0.8 * 0.2 / 5.0), 1e-12);
 }
 
 std::vector<RoundRow> Rows() {
@@ -120,18 +156,35 @@ TEST(SummaryTest, PoolsSeedsPerRound) {
   EXPECT_DOUBLE_EQ(s[0].mean_successes, 1.0);
   EXPECT_DOUBLE_EQ(s[1].rate, 1.0);
   EXPECT_NEAR(s[1].ci.low, Wilson(10, 10).low, 1e-12);
+  // The two seeds agree in both rounds: the interval over seeds is the pooled one.
+  EXPECT_DOUBLE_EQ(s[0].design_effect, 1.0);
+  EXPECT_NEAR(s[0].seed_ci.low, s[0].ci.low, 1e-12);
+
+  std::vector<RoundRow> apart = Rows();
+  apart[0].successes = 0;  // round 1: seed 1 0 of 5,
+  apart[2].successes = 5;  // seed 2 5 of 5
+  const auto t = Summarize(apart);
+  EXPECT_GT(t[0].design_effect, 1.0);
+  EXPECT_LT(t[0].seed_ci.low, t[0].ci.low);
+  EXPECT_GT(t[0].seed_ci.high, t[0].ci.high);
 }
 
 TEST(MarkdownTest, TableHasOursBaselineAndThesis) {
   const std::string md = MarkdownReport(Input());
-  EXPECT_NE(md.find("| round | ours (of 5) | ours success [95% CI] | baseline (of 5) |"),
-            std::string::npos)
+  EXPECT_NE(
+      md.find("| round | ours (of 5) | ours success [95% CI] | ours [95% CI over "
+              "seeds] | baseline (of 5) | baseline success [95% CI] | baseline [95% "
+              "CI over seeds] | thesis (of 5) | AIBO Explorer (of 5) |\n"
+              "|---|---|---|---|---|---|---|---|---|\n"),
+      std::string::npos)
       << md;
-  EXPECT_NE(md.find("AIBO Explorer (of 5)"), std::string::npos);
-  EXPECT_NE(md.find("| 1 | 1.00 | 20% [6%, 51%] | 1.00 | 20% [6%, 51%] | 0 | 2 |"),
-            std::string::npos)
+  EXPECT_NE(
+      md.find("| 1 | 1.00 | 20% [6%, 51%] | [6%, 51%] | 1.00 | 20% [6%, 51%] | [6%, "
+              "51%] | 0 | 2 |"),
+      std::string::npos)
       << md;
-  EXPECT_NE(md.find("| 2 | 5.00 | 100% [72%, 100%]"), std::string::npos) << md;
+  EXPECT_NE(md.find("| 2 | 5.00 | 100% [72%, 100%] | [72%, 100%] |"), std::string::npos)
+      << md;
   EXPECT_NE(md.find("(learning_test.png)"), std::string::npos);
 }
 
@@ -140,10 +193,29 @@ TEST(SvgTest, PlotHasEverySeriesAndEscapesText) {
   EXPECT_EQ(svg.rfind("<svg", 0), 0u);
   EXPECT_NE(svg.find("</svg>"), std::string::npos);
   EXPECT_NE(svg.find("Learning &lt;test&gt;"), std::string::npos);
-  EXPECT_NE(svg.find("ours (95% CI)"), std::string::npos);
-  EXPECT_NE(svg.find("baseline (95% CI)"), std::string::npos);
+  EXPECT_NE(svg.find("ours (95% CI over seeds)"), std::string::npos);
+  EXPECT_NE(svg.find("baseline (95% CI over seeds)"), std::string::npos);
   EXPECT_NE(svg.find("thesis (AIBO)"), std::string::npos);
   EXPECT_NE(svg.find("AIBO Explorer"), std::string::npos);
+}
+
+TEST(SvgTest, ErrorBarsAreTheIntervalOverSeeds) {
+  std::vector<RoundRow> apart = Rows();
+  apart[0].successes = 0;
+  apart[2].successes = 5;
+  ReportInput in = Input();
+  in.ours = Summarize(apart);
+  in.baseline.reset();
+  const std::string svg = SvgPlot(in);
+  // The plot area runs from y = 50 (100%) down 330 pixels to 0%.
+  auto y = [](double rate) {
+    std::ostringstream o;
+    o << "y1=\"" << 50 + (1.0 - rate) * 330 << "\"";
+    return o.str();
+  };
+  ASSERT_GT(in.ours[0].design_effect, 1.0);
+  EXPECT_NE(svg.find(y(in.ours[0].seed_ci.low)), std::string::npos) << svg;
+  EXPECT_EQ(svg.find(y(in.ours[0].ci.low)), std::string::npos) << svg;
 }
 
 TEST(PngTest, RendersTheSvg) {
