@@ -55,9 +55,9 @@ struct SeedTrials {
 };
 // The design effect of the seeds: the variance of the pooled rate across
 // seeds (the ratio estimator's, sum of (x_i - p m_i)^2 * N / ((N - 1) M^2))
-// over the binomial p (1 - p) / M, and at least 1 (fewer seeds cannot show
-// that they vary less than independent trials). 1 with fewer than two seeds
-// or a rate of 0 or 1.
+// over the binomial p (1 - p) / M, held at 1 or more: seeds that happen to
+// agree more than independent trials would do not make the interval narrower
+// than Wilson's. 1 with fewer than two seeds or a rate of 0 or 1.
 double DesignEffect(const std::vector<SeedTrials>& seeds);
 // The 95% interval over seeds: the Wilson interval of the pooled rate at the
 // effective sample size M / DesignEffect.

@@ -30,8 +30,8 @@ TEST(WilsonTest, KnownIntervals) {
 }
 
 TEST(SeedWilsonTest, SeedsThatAgreeGiveThePooledInterval) {
-  // Every seed 3 of 5: they vary less than independent trials would, which
-  // ten seeds cannot show, so the interval is not narrowed below Wilson's.
+  // Every seed 3 of 5: they vary less than independent trials would (not at
+  // all), and the interval is still not narrower than Wilson's.
   const std::vector<SeedTrials> same(10, SeedTrials{3, 5});
   EXPECT_DOUBLE_EQ(DesignEffect(same), 1.0);
   EXPECT_NEAR(SeedWilson(same).low, Wilson(30, 50).low, 1e-12);
