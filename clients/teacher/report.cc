@@ -242,6 +242,17 @@ std::string MarkdownReport(const ReportInput& in) {
     }
     o << "\n";
   }
+  // The design effect behind each interval over seeds.
+  auto effects = [](const std::vector<RoundSummary>& v) {
+    std::string out;
+    for (const RoundSummary& s : v)
+      out += (out.empty() ? "" : ", ") + Fixed(s.design_effect, 2);
+    return out;
+  };
+  o << "\nThe seeds' design effect per round: " << in.ours_label << " "
+    << effects(in.ours);
+  if (in.baseline) o << "; baseline " << effects(*in.baseline);
+  o << ".\n";
   if (!in.note.empty()) o << "\n" << in.note << "\n";
   o << "\n![" << Escape(in.title) << "](" << in.name << ".png)\n";
   return o.str();

@@ -185,6 +185,10 @@ TEST(MarkdownTest, TableHasOursBaselineAndThesis) {
       << md;
   EXPECT_NE(md.find("| 2 | 5.00 | 100% [72%, 100%] | [72%, 100%] |"), std::string::npos)
       << md;
+  EXPECT_NE(md.find("The seeds' design effect per round: ours 1.00, 1.00; baseline 1.00, "
+                    "1.00.\n"),
+            std::string::npos)
+      << md;
   EXPECT_NE(md.find("(learning_test.png)"), std::string::npos);
 }
 
@@ -197,6 +201,19 @@ TEST(SvgTest, PlotHasEverySeriesAndEscapesText) {
   EXPECT_NE(svg.find("baseline (95% CI over seeds)"), std::string::npos);
   EXPECT_NE(svg.find("thesis (AIBO)"), std::string::npos);
   EXPECT_NE(svg.find("AIBO Explorer"), std::string::npos);
+}
+
+TEST(MarkdownTest, GivesEachRoundsDesignEffect) {
+  std::vector<RoundRow> apart = Rows();
+  apart[0].successes = 0;  // round 1: seed 1 0 of 5, seed 2 5 of 5: the seeds'
+  apart[2].successes = 5;  // variance 2 * 12.5 / 100 over 0.25 / 10
+  ReportInput in = Input();
+  in.ours = Summarize(apart);
+  in.baseline.reset();
+  const std::string md = MarkdownReport(in);
+  EXPECT_NE(md.find("The seeds' design effect per round: ours 10.00, 1.00.\n"),
+            std::string::npos)
+      << md;
 }
 
 TEST(SvgTest, ErrorBarsAreTheIntervalOverSeeds) {
