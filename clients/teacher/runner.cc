@@ -169,12 +169,9 @@ Status RunScenario(const Scenario& s, const RunOptions& o) {
   finished = true;
   bar.join();
   watcher.join();
-  // A failed run keeps its seeds' logs; a root no seed wrote to goes (remove
-  // takes only an empty directory).
-  if ((o.stop != nullptr && o.stop->load()) || !first_error.ok() ||
-      seeds_done.load() != o.seeds) {
-    std::filesystem::remove(root, ec);
-  }
+  // A root no seed wrote to goes (remove takes only an empty directory); a
+  // failed run keeps its seeds' logs, a kept run its stores.
+  std::filesystem::remove(root, ec);
   // A stop (Ctrl-C reaches the seeds' processes too) explains any failure.
   if (o.stop != nullptr && o.stop->load()) {
     return CancelledError("stopped before all seeds ran (logs in " + root + ")");
