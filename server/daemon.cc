@@ -19,6 +19,7 @@
 #endif
 
 #include "aibo/v1/control.pb.h"
+#include "common/startup.h"
 #include "server/brain.h"
 #include "server/detail/metrics_http.h"
 #include "server/event_hub.h"
@@ -82,9 +83,10 @@ class StartupProgress {
   }
   std::string Message() const {
     const uint64_t total = total_.load();
-    if (total == 0) return "aibod is starting: opening the store";
-    return "aibod is starting: recovering the store (" + std::to_string(done_.load()) +
-           " of " + std::to_string(total) + " records)";
+    const std::string starting(kAibodStarting);
+    if (total == 0) return starting + ": opening the store";
+    return starting + ": recovering the store (" + std::to_string(done_.load()) + " of " +
+           std::to_string(total) + " records)";
   }
 
  private:

@@ -25,6 +25,7 @@
 #include "aibo/v1/events.grpc.pb.h"
 #include "aibo/v1/policy.grpc.pb.h"
 #include "clients/common/token_file.h"
+#include "common/startup.h"
 
 namespace aibo::aiboctl {
 namespace {
@@ -196,7 +197,7 @@ class Session {
     switch (st.error_code()) {
       case grpc::StatusCode::UNAVAILABLE:
         // aibod answers so while it builds its learner (recovering a store).
-        if (st.error_message().rfind("aibod is starting", 0) == 0) {
+        if (st.error_message().rfind(kAibodStarting, 0) == 0) {
           msg = at + " is still starting (" + what +
                 "). Try again once `aiboctl health` says SERVING.";
           break;

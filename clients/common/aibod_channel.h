@@ -42,7 +42,7 @@ bool WaitToRetry(grpc::Channel& channel, std::chrono::steady_clock::duration wai
 
 // Makes `call` (one unary call to aibod, with its own deadline) until aibod
 // serves it, for a client that starts with aibod. While aibod builds its
-// learner it answers UNAVAILABLE ("aibod is starting: ..."); a call that
+// learner it answers UNAVAILABLE (kAibodStarting, common/startup.h); a call that
 // reaches its start-up server as that server hands the port to the running
 // one comes back CANCELLED (gRPC cancels a call not yet given to a handler
 // when its server shuts down), and one on a loaded machine DEADLINE_EXCEEDED.
