@@ -20,15 +20,15 @@ option(AIBO_BUILD_BENCH "Build the benchmarks under bench/" ON)
 # Warnings apply to our own targets only (generated protobuf code is exempt).
 set(AIBO_WARNINGS -Wall -Wextra -Wpedantic)
 
-find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(Threads REQUIRED)
+include(cmake/aibo_module.cmake)
 
 add_subdirectory(common)
-add_subdirectory(server/learning)
+add_subdirectory(learning)
 # Modules are added as they exist, in dependency order. AIBO_SKIP_MODULES leaves
 # some out (e.g. to build the learning core alone).
 set(AIBO_SKIP_MODULES "" CACHE STRING "Top-level modules not to build")
-foreach(module proto storage server rcode_bridge clients)
+foreach(module proto clients/common storage server rcode_bridge clients)
   if(EXISTS ${PROJECT_SOURCE_DIR}/${module}/CMakeLists.txt AND NOT module IN_LIST AIBO_SKIP_MODULES)
     add_subdirectory(${module})
   endif()

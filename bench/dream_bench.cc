@@ -19,8 +19,8 @@
 #include <string>
 #include <vector>
 
-#include "server/learning/dreamer.h"
-#include "server/learning/rng.h"
+#include "learning/dreamer.h"
+#include "learning/rng.h"
 
 namespace aibo::learning {
 namespace {

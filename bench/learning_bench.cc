@@ -21,9 +21,9 @@
 #include <unordered_set>
 #include <vector>
 
-#include "server/learning/learner_config.h"
-#include "server/learning/rng.h"
-#include "server/learning/td_learner.h"
+#include "learning/learner_config.h"
+#include "learning/rng.h"
+#include "learning/td_learner.h"
 
 namespace aibo::learning {
 namespace {

@@ -19,8 +19,8 @@
 #include <thread>
 #include <vector>
 
-#include "server/learning/learner_config.h"
-#include "server/learning/rng.h"
+#include "learning/learner_config.h"
+#include "learning/rng.h"
 #include "storage/recorder.h"
 #include "storage/sqlite_store.h"
 

@@ -10,8 +10,8 @@
 #include <string>
 
 #include "experiments/tasks/behaviour_sequence.h"
-#include "server/learning/learner_config.h"
-#include "server/learning/thesis_settings.h"
+#include "learning/learner_config.h"
+#include "learning/thesis_settings.h"
 
 namespace {
 

@@ -8,11 +8,9 @@ find_package(CLI11 REQUIRED)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(TOMLPP REQUIRED IMPORTED_TARGET tomlplusplus)
 
-cmake_path(GET CMAKE_CURRENT_SOURCE_DIR PARENT_PATH AIBO_RCODE_ROOT)
-
 # Framing of R-CODE byte streams; no I/O, reusable by the bridge.
 add_library(aibo_rcode rcode_reader.cc)
-target_include_directories(aibo_rcode PUBLIC ${AIBO_RCODE_ROOT})
+aibo_module_headers(aibo_rcode rcode_bridge)
 target_link_libraries(aibo_rcode PUBLIC aibo_common)
 target_compile_options(aibo_rcode PRIVATE ${AIBO_WARNINGS})
 
@@ -23,7 +21,7 @@ add_library(aibo_sim
   sim/sim_config.cc
   sim/rcode_interpreter.cc
   sim/rcode_server.cc)
-target_include_directories(aibo_sim PUBLIC ${AIBO_RCODE_ROOT})
+aibo_module_headers(aibo_sim rcode_bridge)
 target_link_libraries(aibo_sim
   PUBLIC aibo_common aibo_rcode
   PRIVATE Boost::headers Threads::Threads spdlog::spdlog PkgConfig::TOMLPP)
@@ -32,9 +30,9 @@ target_compile_options(aibo_sim PRIVATE ${AIBO_WARNINGS})
 # The robot side of the bridge: the R-CODE client, the action map and the
 # reconnect policy. Boost and toml++ stay private.
 add_library(aibo_bridge robot_client.cc action_map.cc backoff.cc)
-target_include_directories(aibo_bridge PUBLIC ${AIBO_RCODE_ROOT})
+aibo_module_headers(aibo_bridge rcode_bridge)
 target_link_libraries(aibo_bridge
-  PUBLIC aibo_common aibo_rcode aibo_learning
+  PUBLIC aibo_common aibo_rcode aibo_actions
   PRIVATE Boost::headers Threads::Threads PkgConfig::TOMLPP)
 target_compile_options(aibo_bridge PRIVATE ${AIBO_WARNINGS})
 
@@ -46,8 +44,8 @@ if(NOT TARGET aibo_proto)
                       "SimWorld service; do not list proto in AIBO_SKIP_MODULES")
 endif()
 add_library(aibo_sim_grpc sim/sim_world_service.cc sim/sim_world_server.cc)
-target_include_directories(aibo_sim_grpc PUBLIC ${AIBO_RCODE_ROOT})
-target_link_libraries(aibo_sim_grpc PUBLIC aibo_sim aibo_common aibo_proto)
+aibo_module_headers(aibo_sim_grpc rcode_bridge)
+target_link_libraries(aibo_sim_grpc PUBLIC aibo_sim aibo_common aibo_proto PRIVATE aibo_grpc_status)
 target_compile_options(aibo_sim_grpc PRIVATE ${AIBO_WARNINGS})
 
 add_executable(aibo-sim sim/main.cc)
@@ -57,13 +55,13 @@ target_compile_options(aibo-sim PRIVATE ${AIBO_WARNINGS})
 
 if(AIBO_BUILD_BENCH)
   find_package(benchmark REQUIRED)
-  add_executable(sim_bench ${AIBO_RCODE_ROOT}/bench/sim_bench.cc)
+  add_executable(sim_bench ${PROJECT_SOURCE_DIR}/bench/sim_bench.cc)
   target_link_libraries(sim_bench PRIVATE aibo_sim aibo_rcode Boost::headers Threads::Threads
                                           benchmark::benchmark spdlog::spdlog)
   target_compile_options(sim_bench PRIVATE ${AIBO_WARNINGS})
 
   # Loop latency through a real rcode-bridge and aibod against the in-process sim.
-  add_executable(bridge_bench ${AIBO_RCODE_ROOT}/bench/bridge_bench.cc)
+  add_executable(bridge_bench ${PROJECT_SOURCE_DIR}/bench/bridge_bench.cc)
   target_link_libraries(bridge_bench PRIVATE aibo_sim aibo_proto Threads::Threads)
   target_compile_options(bridge_bench PRIVATE ${AIBO_WARNINGS})
   target_compile_definitions(bridge_bench PRIVATE
@@ -77,12 +75,10 @@ endif()
 # The bridge proper: RobotClient + ActionMap on one side, aibod's RobotLink
 # (gRPC client) on the other, and its executable.
 find_package(gRPC CONFIG REQUIRED)
-# The bridge is a long-lived client of aibod: it keeps the clients' channel.
-if(NOT TARGET aibo_client_common)
-  add_subdirectory(${PROJECT_SOURCE_DIR}/clients/common ${CMAKE_BINARY_DIR}/clients/common)
-endif()
+# The bridge is a long-lived client of aibod: it keeps the clients' channel
+# (clients/common, added before this module).
 add_library(aibo_bridge_link bridge.cc)
-target_include_directories(aibo_bridge_link PUBLIC ${AIBO_RCODE_ROOT})
+aibo_module_headers(aibo_bridge_link rcode_bridge)
 target_link_libraries(aibo_bridge_link
   PUBLIC aibo_bridge aibo_common aibo_proto
   PRIVATE aibo_client_common gRPC::grpc++ spdlog::spdlog Threads::Threads)

@@ -28,7 +28,7 @@
 #include <vector>
 
 #include "common/status.h"
-#include "server/learning/actions.h"
+#include "learning/actions.h"
 
 namespace aibo::rcode {
 

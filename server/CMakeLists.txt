@@ -23,8 +23,8 @@ add_library(aibo_server
 )
 target_link_libraries(aibo_server
   PUBLIC aibo_learning aibo_proto Boost::headers spdlog::spdlog
-  PRIVATE PkgConfig::TOMLPP gRPC::grpc++_reflection Threads::Threads)
-target_include_directories(aibo_server PUBLIC ${PROJECT_SOURCE_DIR})
+  PRIVATE aibo_grpc_status PkgConfig::TOMLPP gRPC::grpc++_reflection Threads::Threads)
+aibo_module_headers(aibo_server server)
 target_compile_options(aibo_server PRIVATE ${AIBO_WARNINGS})
 # The experience store, once the storage module is there.
 if(TARGET aibo_storage)

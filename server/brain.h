@@ -42,7 +42,7 @@
 
 #include "common/status.h"
 #include "server/learner_driver.h"
-#include "server/learning/learner_config.h"
+#include "learning/learner_config.h"
 #include "server/mode.h"
 
 namespace aibo::v1 {

@@ -10,8 +10,8 @@
 #include <vector>
 
 #include "common/status.h"
-#include "server/learning/dreamer.h"
-#include "server/learning/learner_config.h"
+#include "learning/dreamer.h"
+#include "learning/learner_config.h"
 
 namespace aibo::server {
 

@@ -18,7 +18,7 @@
 
 #include "common/status.h"
 #include "server/learner_driver.h"
-#include "server/learning/dreamer.h"
+#include "learning/dreamer.h"
 
 namespace aibo::server {
 

@@ -15,6 +15,7 @@
 #include "aibo/v1/policy.grpc.pb.h"
 #include "aibo/v1/robot_link.grpc.pb.h"
 #include "aibo/v1/teleop.grpc.pb.h"
+#include "common/grpc_status.h"
 #include "server/brain.h"
 #include "server/detail/stream.h"
 #include "server/event_hub.h"
@@ -24,10 +25,6 @@ namespace aibo::server {
 namespace {
 
 namespace v1 = aibo::v1;
-
-grpc::Status ToGrpc(const Status& s) {
-  return grpc::Status(static_cast<grpc::StatusCode>(s.code()), s.message());
-}
 
 Status Authorize(const ServiceDeps& d, grpc::CallbackServerContext* ctx, Role role) {
   const auto& md = ctx->client_metadata();
@@ -44,11 +41,11 @@ grpc::ServerUnaryReactor* OnStrand(const ServiceDeps& d, grpc::CallbackServerCon
   grpc::ServerUnaryReactor* reactor = ctx->DefaultReactor();
   Status auth = Authorize(d, ctx, role);
   if (!auth.ok()) {
-    reactor->Finish(ToGrpc(auth));
+    reactor->Finish(ToGrpcStatus(auth));
     return reactor;
   }
   d.brain->Post(
-      [reactor, body = std::move(body)]() mutable { reactor->Finish(ToGrpc(body())); });
+      [reactor, body = std::move(body)]() mutable { reactor->Finish(ToGrpcStatus(body())); });
   return reactor;
 }
 
@@ -62,11 +59,11 @@ grpc::ServerUnaryReactor* OnStrandDeferred(const ServiceDeps& d,
   grpc::ServerUnaryReactor* reactor = ctx->DefaultReactor();
   Status auth = Authorize(d, ctx, role);
   if (!auth.ok()) {
-    reactor->Finish(ToGrpc(auth));
+    reactor->Finish(ToGrpcStatus(auth));
     return reactor;
   }
   d.brain->Post([reactor, body = std::move(body)]() mutable {
-    body(Done([reactor](const Status& s) { reactor->Finish(ToGrpc(s)); }));
+    body(Done([reactor](const Status& s) { reactor->Finish(ToGrpcStatus(s)); }));
   });
   return reactor;
 }
@@ -121,7 +118,7 @@ class RobotLinkStream final
       : brain_(brain), peer_(std::move(peer)) {
     brain_->Post([this] {
       Status s = brain_->AttachRobot(this);
-      if (!s.ok()) FinishOnce(ToGrpc(s));
+      if (!s.ok()) FinishOnce(ToGrpcStatus(s));
     });
     StartReading();
   }
@@ -165,7 +162,7 @@ class RobotLinkService final : public v1::RobotLink::CallbackService {
         explicit Refused(const grpc::Status& s) { Finish(s); }
         void OnDone() override { delete this; }
       };
-      return new Refused(ToGrpc(auth));
+      return new Refused(ToGrpcStatus(auth));
     }
     return new RobotLinkStream(d_.brain, ctx->peer());
   }
@@ -182,14 +179,14 @@ class TeleopStream final : public detail::BidiStream<v1::TeleopRequest, v1::Tele
   TeleopStream(Brain* brain, std::string peer) : brain_(brain), peer_(std::move(peer)) {
     brain_->Post([this] {
       Status s = brain_->AttachTeleop(this);
-      if (!s.ok()) FinishOnce(ToGrpc(s));
+      if (!s.ok()) FinishOnce(ToGrpcStatus(s));
     });
     StartReading();
   }
   void Send(const v1::TeleopUpdate& update) override {
     detail::BidiStream<v1::TeleopRequest, v1::TeleopUpdate>::Send(update);
   }
-  void Close(const Status& status) override { FinishOnce(ToGrpc(status)); }
+  void Close(const Status& status) override { FinishOnce(ToGrpcStatus(status)); }
   std::string peer() const override { return peer_; }
 
  private:
@@ -227,7 +224,7 @@ class TeleopService final : public v1::Teleop::CallbackService {
         explicit Refused(const grpc::Status& s) { Finish(s); }
         void OnDone() override { delete this; }
       };
-      return new Refused(ToGrpc(auth));
+      return new Refused(ToGrpcStatus(auth));
     }
     return new TeleopStream(d_.brain, ctx->peer());
   }
@@ -385,14 +382,14 @@ class ControlService final : public v1::Control::CallbackService {
   grpc::ServerWriteReactor<v1::DreamProgress>* StartDreaming(
       grpc::CallbackServerContext* ctx, const v1::StartDreamingRequest* request) override {
     Status auth = Authorize(d_, ctx, Role::kOperator);
-    if (!auth.ok()) return new detail::FinishedWriter<v1::DreamProgress>(ToGrpc(auth));
+    if (!auth.ok()) return new detail::FinishedWriter<v1::DreamProgress>(ToGrpcStatus(auth));
     auto* stream = new DreamStream();
     std::shared_ptr<DreamStream::Sink> sink = stream->sink();
     v1::StartDreamingRequest req = *request;
     d_.brain->Post([this, req, sink] {
       Status s = d_.brain->StartDream(
           req, [sink](const v1::DreamProgress& p) { sink->Send(p); });
-      if (!s.ok()) sink->Fail(ToGrpc(s));
+      if (!s.ok()) sink->Fail(ToGrpcStatus(s));
     });
     return stream;
   }
@@ -417,7 +414,7 @@ class ControlService final : public v1::Control::CallbackService {
   grpc::ServerWriteReactor<v1::ExportChunk>* Export(
       grpc::CallbackServerContext* ctx, const v1::ExportRequest* request) override {
     Status auth = Authorize(d_, ctx, Role::kViewer);
-    if (!auth.ok()) return new detail::FinishedWriter<v1::ExportChunk>(ToGrpc(auth));
+    if (!auth.ok()) return new detail::FinishedWriter<v1::ExportChunk>(ToGrpcStatus(auth));
     // The exporter is taken on the strand; the export itself reads committed data
     // through the store's own connections, here, so the brain keeps running.
     std::promise<ExportFn> taken;
@@ -433,7 +430,7 @@ class ControlService final : public v1::Control::CallbackService {
     const std::string format = request->format().empty() ? "jsonl" : request->format();
     std::ostringstream out;
     Status s = fn(format, &out);
-    if (!s.ok()) return new detail::FinishedWriter<v1::ExportChunk>(ToGrpc(s));
+    if (!s.ok()) return new detail::FinishedWriter<v1::ExportChunk>(ToGrpcStatus(s));
     return new ExportWriter(std::move(out).str());
   }
 
@@ -590,7 +587,7 @@ class EventsService final : public v1::Events::CallbackService {
   grpc::ServerWriteReactor<v1::Event>* Subscribe(
       grpc::CallbackServerContext* ctx, const v1::SubscribeRequest* request) override {
     Status auth = Authorize(d_, ctx, Role::kViewer);
-    if (!auth.ok()) return new detail::FinishedWriter<v1::Event>(ToGrpc(auth));
+    if (!auth.ok()) return new detail::FinishedWriter<v1::Event>(ToGrpcStatus(auth));
     return new EventsStream(d_.hub, request->skip_frames());
   }
 

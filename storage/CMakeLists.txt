@@ -19,7 +19,7 @@ add_library(aibo_storage
 target_link_libraries(aibo_storage
   PUBLIC aibo_learning aibo_common
   PRIVATE SQLite::SQLite3 nlohmann_json::nlohmann_json Threads::Threads)
-target_include_directories(aibo_storage PUBLIC ${PROJECT_SOURCE_DIR})
+aibo_module_headers(aibo_storage storage)
 target_compile_options(aibo_storage PRIVATE ${AIBO_WARNINGS})
 
 if(AIBO_BUILD_BENCH)

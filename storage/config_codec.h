@@ -15,7 +15,7 @@
 #include <string_view>
 
 #include "common/status.h"
-#include "server/learning/learner_config.h"
+#include "learning/learner_config.h"
 
 namespace aibo::storage {
 

@@ -19,7 +19,7 @@
 #include <vector>
 
 #include "common/status.h"
-#include "server/learning/dreamer.h"
+#include "learning/dreamer.h"
 #include "storage/log_record.h"
 #include "storage/store.h"
 

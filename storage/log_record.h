@@ -15,7 +15,7 @@
 #include <vector>
 
 #include "common/status.h"
-#include "server/learning/learner.h"
+#include "learning/learner.h"
 
 namespace aibo::storage {
 

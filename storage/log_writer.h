@@ -19,9 +19,9 @@
 #include <unordered_map>
 
 #include "common/status.h"
-#include "server/learning/clock.h"
-#include "server/learning/dreamer.h"
-#include "server/learning/learner.h"
+#include "learning/clock.h"
+#include "learning/dreamer.h"
+#include "learning/learner.h"
 #include "storage/replay.h"
 #include "storage/store.h"
 

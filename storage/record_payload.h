@@ -13,8 +13,8 @@
 #include <string_view>
 
 #include "common/status.h"
-#include "server/learning/dreamer.h"
-#include "server/learning/learner.h"
+#include "learning/dreamer.h"
+#include "learning/learner.h"
 
 namespace aibo::storage {
 

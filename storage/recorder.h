@@ -29,7 +29,7 @@
 #include <unordered_map>
 
 #include "common/status.h"
-#include "server/learning/learner_config.h"
+#include "learning/learner_config.h"
 #include "storage/log_writer.h"
 #include "storage/replay.h"
 #include "storage/store.h"

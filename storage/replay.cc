@@ -3,7 +3,7 @@
 #include <algorithm>
 #include <utility>
 
-#include "server/learning/dreamer.h"
+#include "learning/dreamer.h"
 #include "storage/record_payload.h"
 
 namespace aibo::storage {

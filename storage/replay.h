@@ -20,7 +20,7 @@
 #include <unordered_set>
 
 #include "common/status.h"
-#include "server/learning/learner.h"
+#include "learning/learner.h"
 #include "storage/dream_episodes.h"
 #include "storage/log_record.h"
 

@@ -16,8 +16,8 @@
 #include <string>
 
 #include "common/status.h"
-#include "server/learning/clock.h"
-#include "server/learning/learner_config.h"
+#include "learning/clock.h"
+#include "learning/learner_config.h"
 #include "storage/store.h"
 
 namespace aibo::storage {

@@ -23,7 +23,7 @@
 #include <vector>
 
 #include "common/status.h"
-#include "server/learning/learner_config.h"
+#include "learning/learner_config.h"
 #include "storage/log_record.h"
 
 namespace aibo::storage {

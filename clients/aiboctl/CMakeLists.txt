@@ -5,7 +5,7 @@ find_package(nlohmann_json CONFIG REQUIRED)
 find_package(gRPC CONFIG REQUIRED)
 
 add_library(aibo_aiboctl STATIC aiboctl.cc)
-target_include_directories(aibo_aiboctl PUBLIC ${PROJECT_SOURCE_DIR})
+aibo_module_headers(aibo_aiboctl clients/aiboctl)
 target_link_libraries(aibo_aiboctl
   PUBLIC aibo_proto
   PRIVATE aibo_client_common CLI11::CLI11 nlohmann_json::nlohmann_json gRPC::grpc++)

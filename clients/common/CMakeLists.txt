@@ -2,6 +2,6 @@
 # client keeps (the bridge, the dashboard and the joystick use it).
 find_package(gRPC CONFIG REQUIRED)
 add_library(aibo_client_common STATIC token_file.cc aibod_channel.cc)
-target_include_directories(aibo_client_common PUBLIC ${PROJECT_SOURCE_DIR})
+aibo_module_headers(aibo_client_common clients/common)
 target_link_libraries(aibo_client_common PUBLIC aibo_common gRPC::grpc++)
 target_compile_options(aibo_client_common PRIVATE ${AIBO_WARNINGS})

@@ -17,11 +17,11 @@ add_custom_command(
 
 add_library(aibo_dash STATIC
   fan_out.cc dash_model.cc dash_server.cc aibod_link.cc ${AIBO_DASH_ASSETS_CC})
-target_include_directories(aibo_dash PUBLIC ${PROJECT_SOURCE_DIR})
+aibo_module_headers(aibo_dash clients/dash)
 target_link_libraries(aibo_dash
   PUBLIC aibo_common
-  PRIVATE aibo_client_common aibo_proto gRPC::grpc++ Boost::headers nlohmann_json::nlohmann_json
-          Threads::Threads)
+  PRIVATE aibo_client_common aibo_grpc_status aibo_proto gRPC::grpc++ Boost::headers
+          nlohmann_json::nlohmann_json Threads::Threads)
 target_compile_options(aibo_dash PRIVATE ${AIBO_WARNINGS})
 
 add_executable(aibo-dash main.cc)

@@ -14,6 +14,7 @@
 #include "aibo/v1/policy.grpc.pb.h"
 #include "aibo/v1/sim.grpc.pb.h"
 #include "clients/common/aibod_channel.h"
+#include "common/grpc_status.h"
 
 namespace aibo::dash {
 namespace {
@@ -29,11 +30,6 @@ std::string ToJson(const google::protobuf::Message& m) {
   std::string out;
   if (!google::protobuf::util::MessageToJsonString(m, &out, o).ok()) return "null";
   return out;
-}
-
-Status FromGrpc(const grpc::Status& s) {
-  if (s.ok()) return Status::Ok();
-  return Status(static_cast<StatusCode>(s.error_code()), s.error_message());
 }
 
 // Come back quickly when aibod or aibo-sim restarts: gRPC's own backoff
@@ -337,7 +333,7 @@ StatusOr<std::string> AibodLink::SetMode(const std::string& mode,
   request.set_mode(mode);
   v1::ModeReply reply;
   const grpc::Status s = impl_->control->SetMode(&ctx, request, &reply);
-  if (!s.ok()) return FromGrpc(s);
+  if (!s.ok()) return FromGrpcStatus(s);
   impl_->Want(&Impl::want_status);
   return ToJson(reply);
 }

@@ -9,15 +9,15 @@ pkg_check_modules(TOMLPP REQUIRED IMPORTED_TARGET tomlplusplus)
 
 # The mapping, the pad interpreter and the key decoder: no SDL, no gRPC.
 add_library(aibo_joy_mapping STATIC joy_mapping.cc pad_interpreter.cc keyboard_input.cc)
-target_include_directories(aibo_joy_mapping PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(aibo_joy_mapping PUBLIC aibo_common aibo_learning
+aibo_module_headers(aibo_joy_mapping clients/joy)
+target_link_libraries(aibo_joy_mapping PUBLIC aibo_common aibo_actions
                       PRIVATE PkgConfig::TOMLPP)
 target_compile_options(aibo_joy_mapping PRIVATE ${AIBO_WARNINGS})
 
 add_library(aibo_joy STATIC joy_app.cc sdl_input.cc teleop_session.cc)
 target_link_libraries(aibo_joy
   PUBLIC aibo_joy_mapping
-  PRIVATE aibo_client_common aibo_proto gRPC::grpc++ SDL2::SDL2 Threads::Threads)
+  PRIVATE aibo_client_common aibo_grpc_status aibo_proto gRPC::grpc++ SDL2::SDL2 Threads::Threads)
 target_compile_options(aibo_joy PRIVATE ${AIBO_WARNINGS})
 
 add_executable(aibo-joy main.cc)

@@ -6,7 +6,7 @@
 #include <span>
 #include <sstream>
 
-#include "server/learning/actions.h"
+#include "learning/actions.h"
 
 namespace aibo::joy {
 namespace {

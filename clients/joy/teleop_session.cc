@@ -11,6 +11,7 @@
 
 #include "aibo/v1/teleop.grpc.pb.h"
 #include "clients/common/aibod_channel.h"
+#include "common/grpc_status.h"
 
 namespace aibo::joy {
 namespace {
@@ -282,7 +283,7 @@ struct TeleopSession::Impl {
                               "a file that holds an "
                               "operator token)";
         std::lock_guard<std::mutex> lock(mu);
-        fatal = Status(static_cast<StatusCode>(s.error_code()), m);
+        fatal = FromGrpcStatus(grpc::Status(s.error_code(), m));
         more = false;
         problem = m;
         break;

@@ -2,7 +2,7 @@
 
 #include <algorithm>
 
-#include "clients/teacher/actions.h"
+#include "learning/actions.h"
 
 namespace aibo::teacher {
 
@@ -79,7 +79,7 @@ Verdict Judge::Step(const Senses& before, int action, const Senses& after,
   ++steps_;
   const Behaviour& b = *behaviour_;
   if (b.fail_on_wall && facts.wall_hit) {
-    return {K::kFailure, "walked into a wall (" + ActionName(action) + ")"};
+    return {K::kFailure, "walked into a wall (" + learning::ActionNameForId(action) + ")"};
   }
   out_of_yard_ = facts.in_yard ? 0 : out_of_yard_ + 1;
   if (b.left_yard_steps > 0 && out_of_yard_ > b.left_yard_steps) {
@@ -97,20 +97,20 @@ Verdict Judge::Step(const Senses& before, int action, const Senses& after,
       }
     } else if (!tolerated) {
       if (r.strict && wanted >= 0) {
-        return {K::kFailure, ActionName(action) + " where '" + r.name + "' wants " +
-                                 ActionName(wanted)};
+        return {K::kFailure, learning::ActionNameForId(action) + " where '" + r.name + "' wants " +
+                                 learning::ActionNameForId(wanted)};
       }
       if (std::find(r.forbid.begin(), r.forbid.end(), action) != r.forbid.end()) {
-        return {K::kFailure, ActionName(action) + " is wrong while '" + r.name + "'"};
+        return {K::kFailure, learning::ActionNameForId(action) + " is wrong while '" + r.name + "'"};
       }
     }
   }
   for (const Condition& c : b.fail_when) {
     if (c.Holds(after))
-      return {K::kFailure, "'" + c.text() + "' after " + ActionName(action)};
+      return {K::kFailure, "'" + c.text() + "' after " + learning::ActionNameForId(action)};
   }
   if (b.success && b.success->Holds(after)) {
-    return {K::kSuccess, "'" + b.success->text() + "' after " + ActionName(action)};
+    return {K::kSuccess, "'" + b.success->text() + "' after " + learning::ActionNameForId(action)};
   }
   if (b.success_on_pattern && Complete()) {
     return {K::kSuccess, "completed '" + b.rules[active_].name + "'"};

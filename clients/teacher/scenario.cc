@@ -7,10 +7,16 @@
 #include <set>
 #include <sstream>
 
-#include "clients/teacher/actions.h"
+#include "learning/actions.h"
 
 namespace aibo::teacher {
 namespace {
+
+// The wire id of a Table 3 action name; INVALID_ARGUMENT naming an unknown one.
+StatusOr<int> ActionIdByName(std::string_view name) {
+  AIBO_ASSIGN_OR_RETURN(const learning::ActionId id, learning::ActionFromName(name));
+  return static_cast<int>(id);
+}
 
 // Reads one TOML table, remembering which keys were used so that any other
 // key is refused with its line.
@@ -76,7 +82,7 @@ class Table {
     for (const toml::node& e : *a) {
       auto name = e.value_exact<std::string>();
       if (!name) return Error(&e, key, "expected action names (strings)");
-      StatusOr<int> id = ActionByName(*name);
+      StatusOr<int> id = ActionIdByName(*name);
       if (!id.ok()) return Error(&e, key, id.status().message());
       out->push_back(*id);
     }
@@ -86,7 +92,7 @@ class Table {
     std::string name;
     AIBO_RETURN_IF_ERROR(Get(key, &name));
     if (!Has(key)) return Status::Ok();
-    StatusOr<int> id = ActionByName(name);
+    StatusOr<int> id = ActionIdByName(name);
     if (!id.ok()) return Error(t_.get(key), key, id.status().message());
     *out = *id;
     return Status::Ok();
@@ -212,7 +218,7 @@ Status ParseLearner(Table& t, Scenario* s) {
     Table probe(t.raw(), t.origin(), "learner");
     AIBO_RETURN_IF_ERROR(probe.GetActions("actions", &s->actions));
   } else {
-    for (int i = 0; i < kNumActions; ++i) s->actions.push_back(i);
+    for (int i = 0; i < learning::kNumActions; ++i) s->actions.push_back(i);
   }
   const toml::array* sensors = t.raw().get_as<toml::array>("sensors");
   if (sensors == nullptr) {
@@ -623,7 +629,7 @@ StatusOr<Scenario> ParseScenario(std::string_view text, std::string_view origin,
       if (std::find(s.actions.begin(), s.actions.end(), a) == s.actions.end()) {
         return InvalidArgumentError(std::string(origin) + ":" + std::to_string(r.line) +
                                     ": behaviour rule '" + r.name + "': action '" +
-                                    ActionName(a) + "' is not in learner.actions");
+                                    learning::ActionNameForId(a) + "' is not in learner.actions");
       }
     }
   }

@@ -21,11 +21,12 @@
 #include "aibo/v1/sim.grpc.pb.h"
 #include "aibo/v1/teleop.grpc.pb.h"
 #include "clients/common/aibod_channel.h"
-#include "clients/teacher/actions.h"
 #include "clients/teacher/endings.h"
 #include "clients/teacher/judge.h"
+#include "clients/teacher/policy_choice.h"
 #include "clients/teacher/process.h"
 #include "common/rng.h"
+#include "learning/actions.h"
 
 namespace aibo::teacher {
 namespace {
@@ -790,7 +791,7 @@ StatusOr<EpisodeOutcome> SeedRun::RunEpisode(PhaseKind kind, const BallPlacement
         }
         if (!u) continue;
         if (u->has_rejected()) {
-          return FailedPreconditionError("aibod refused the command " + ActionName(want) +
+          return FailedPreconditionError("aibod refused the command " + learning::ActionNameForId(want) +
                                          ": " + u->rejected().message());
         }
         if (u->has_step() && u->step().episode() == episode &&
@@ -854,7 +855,7 @@ StatusOr<EpisodeOutcome> SeedRun::RunEpisode(PhaseKind kind, const BallPlacement
     Verdict v = judge_.Step(before, action, after, FactsOf(truth), tolerated);
     const Verdict::Kind step_verdict = v.kind;
     if (by_person) correcting = false;
-    performed += (performed.empty() ? "" : " ") + ActionName(action) +
+    performed += (performed.empty() ? "" : " ") + learning::ActionNameForId(action) +
                  (choice == PolicyChoice::kNoPreference ? "?"
                   : choice == PolicyChoice::kExploring  ? "~"
                                                         : "") +

@@ -2,7 +2,7 @@
 
 #include <algorithm>
 
-#include "server/learning/policy.h"
+#include "learning/policy.h"
 
 namespace aibo::tasks {
 namespace {

@@ -8,6 +8,8 @@
 #include <string>
 #include <utility>
 
+#include "common/grpc_status.h"
+
 namespace aibo::sim {
 
 namespace {
@@ -57,14 +59,9 @@ Status CheckInYard(std::string_view field, double v_m, double limit_mm) {
   return Status::Ok();
 }
 
-grpc::Status ToGrpc(const Status& s) {
-  if (s.ok()) return grpc::Status::OK;
-  return grpc::Status(static_cast<grpc::StatusCode>(s.code()), s.message());
-}
-
 grpc::ServerUnaryReactor* Finish(grpc::CallbackServerContext* context, const Status& s) {
   grpc::ServerUnaryReactor* reactor = context->DefaultReactor();
-  reactor->Finish(ToGrpc(s));
+  reactor->Finish(ToGrpcStatus(s));
   return reactor;
 }
 

@@ -15,7 +15,7 @@
 
 #include "clients/common/aibod_channel.h"
 #include "server/daemon_config.h"
-#include "server/learning/learner.h"
+#include "learning/learner.h"
 #include "storage/recorder.h"
 #include "storage/sqlite_store.h"
 #include "tests/integration/daemon_harness.h"

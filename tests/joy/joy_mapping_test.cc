@@ -6,7 +6,7 @@
 #include <set>
 #include <tuple>
 
-#include "server/learning/actions.h"
+#include "learning/actions.h"
 
 namespace aibo::joy {
 namespace {

@@ -2,7 +2,7 @@
 
 #include <gtest/gtest.h>
 
-#include "server/learning/actions.h"
+#include "learning/actions.h"
 
 namespace aibo::joy {
 namespace {

@@ -1,4 +1,4 @@
-#include "server/learning/actions.h"
+#include "learning/actions.h"
 
 #include <gtest/gtest.h>
 

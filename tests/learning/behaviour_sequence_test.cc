@@ -6,8 +6,8 @@
 
 #include <gtest/gtest.h>
 
-#include "server/learning/learner_config.h"
-#include "server/learning/thesis_settings.h"
+#include "learning/learner_config.h"
+#include "learning/thesis_settings.h"
 
 namespace aibo::tasks {
 namespace {

@@ -1,4 +1,4 @@
-#include "server/learning/discretizer.h"
+#include "learning/discretizer.h"
 
 #include <gtest/gtest.h>
 

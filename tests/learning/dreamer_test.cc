@@ -1,12 +1,12 @@
-#include "server/learning/dreamer.h"
+#include "learning/dreamer.h"
 
 #include <gtest/gtest.h>
 
 #include <atomic>
 
-#include "server/learning/rng.h"
-#include "server/learning/td_learner.h"
-#include "server/learning/thesis_settings.h"
+#include "learning/rng.h"
+#include "learning/td_learner.h"
+#include "learning/thesis_settings.h"
 
 namespace aibo::learning {
 namespace {

@@ -1,4 +1,4 @@
-#include "server/learning/eligibility_traces.h"
+#include "learning/eligibility_traces.h"
 
 #include <gtest/gtest.h>
 

@@ -1,4 +1,4 @@
-#include "server/learning/policy.h"
+#include "learning/policy.h"
 
 #include <gtest/gtest.h>
 

@@ -1,10 +1,10 @@
-#include "server/learning/q_table.h"
+#include "learning/q_table.h"
 
 #include <gtest/gtest.h>
 
 #include <vector>
 
-#include "server/learning/rng.h"
+#include "learning/rng.h"
 
 namespace aibo::learning {
 namespace {

@@ -1,4 +1,4 @@
-#include "server/learning/reward_model.h"
+#include "learning/reward_model.h"
 
 #include <gtest/gtest.h>
 

@@ -1,4 +1,4 @@
-#include "server/learning/state_space.h"
+#include "learning/state_space.h"
 
 #include <gtest/gtest.h>
 
@@ -6,7 +6,7 @@
 #include <set>
 #include <vector>
 
-#include "server/learning/thesis_settings.h"
+#include "learning/thesis_settings.h"
 
 namespace aibo::learning {
 namespace {

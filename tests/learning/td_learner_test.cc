@@ -1,11 +1,11 @@
-#include "server/learning/td_learner.h"
+#include "learning/td_learner.h"
 
 #include <gtest/gtest.h>
 
 #include <cmath>
 
-#include "server/learning/preference_learner.h"
-#include "server/learning/thesis_settings.h"
+#include "learning/preference_learner.h"
+#include "learning/thesis_settings.h"
 
 namespace aibo::learning {
 namespace {

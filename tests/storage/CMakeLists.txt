@@ -2,7 +2,7 @@ find_package(SQLite3 REQUIRED)
 
 add_executable(storage_crash_driver crash_driver.cc)
 target_link_libraries(storage_crash_driver PRIVATE aibo_storage)
-target_include_directories(storage_crash_driver PRIVATE ${PROJECT_SOURCE_DIR})
+aibo_module_headers(storage_crash_driver tests)
 target_compile_options(storage_crash_driver PRIVATE ${AIBO_WARNINGS})
 
 aibo_add_test_binary(storage_test

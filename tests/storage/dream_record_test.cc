@@ -5,7 +5,7 @@
 
 #include <sstream>
 
-#include "server/learning/dreamer.h"
+#include "learning/dreamer.h"
 #include "storage/dream_episodes.h"
 #include "storage/export.h"
 #include "storage/record_payload.h"

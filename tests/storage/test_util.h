@@ -13,7 +13,7 @@
 #include <string>
 #include <vector>
 
-#include "server/learning/learner_config.h"
+#include "learning/learner_config.h"
 #include "storage/replay.h"
 #include "storage/store.h"
 

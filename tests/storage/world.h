@@ -9,8 +9,8 @@
 #include <cstdint>
 #include <vector>
 
-#include "server/learning/learner_config.h"
-#include "server/learning/rng.h"
+#include "learning/learner_config.h"
+#include "learning/rng.h"
 #include "storage/recorder.h"
 
 namespace aibo::storage::testing {

@@ -4,29 +4,12 @@
 
 #include <vector>
 
-#include "clients/teacher/actions.h"
+#include "learning/actions.h"
 
 namespace aibo::teacher {
 namespace {
 
-int A(const char* name) { return *ActionByName(name); }
-
-TEST(TeacherActionsTest, ChoicesAreClassifiedByTheProbabilities) {
-  const std::vector<float> flat(24, 1.0f / 24);
-  EXPECT_EQ(ClassifyChoice(flat, 5), PolicyChoice::kNoPreference);
-  std::vector<float> leaning = flat;
-  leaning[3] += 0.01f;
-  leaning[4] -= 0.01f;
-  EXPECT_EQ(ClassifyChoice(leaning, 3), PolicyChoice::kBest);
-  EXPECT_EQ(ClassifyChoice(leaning, 4), PolicyChoice::kExploring);
-  EXPECT_EQ(ClassifyChoice(leaning, 0), PolicyChoice::kExploring);
-  // Two best actions: either is a best choice.
-  const std::vector<float> tie = {0.45f, 0.45f, 0.1f};
-  EXPECT_EQ(ClassifyChoice(tie, 1), PolicyChoice::kBest);
-  EXPECT_EQ(ClassifyChoice({}, 0), PolicyChoice::kUnknown);  // a person's command
-  EXPECT_EQ(ClassifyChoice(tie, 3), PolicyChoice::kUnknown);
-  EXPECT_EQ(ClassifyChoice(tie, -1), PolicyChoice::kUnknown);
-}
+int A(const char* name) { return static_cast<int>(*learning::ActionFromName(name)); }
 
 Condition C(const char* text) { return *Condition::Parse(text); }
 

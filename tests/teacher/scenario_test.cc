@@ -4,10 +4,12 @@
 
 #include <string>
 
-#include "clients/teacher/actions.h"
+#include "learning/actions.h"
 
 namespace aibo::teacher {
 namespace {
+
+int A(const char* name) { return static_cast<int>(*learning::ActionFromName(name)); }
 
 // A small valid scenario; tests break one thing at a time.
 const char* kValid = R"(name = "small"
@@ -67,8 +69,7 @@ TEST(ScenarioTest, ParsesAValidScenario) {
   EXPECT_EQ(s->actions.size(), 4u);
   ASSERT_EQ(s->behaviour.rules.size(), 1u);
   EXPECT_EQ(s->behaviour.rules[0].sequence,
-            (std::vector<int>{*ActionByName("stand_up"), *ActionByName("turn_left"),
-                              *ActionByName("sit_down")}));
+            (std::vector<int>{A("stand_up"), A("turn_left"), A("sit_down")}));
   EXPECT_EQ(s->world.yard_width_mm, 3000);
   EXPECT_EQ(s->protocol.evaluation_episodes(), 3);
   EXPECT_EQ(s->protocol.StartOf(1), 0);

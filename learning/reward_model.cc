@@ -1,0 +1,349 @@
+#include "learning/reward_model.h"
+
+#include <algorithm>
+
+namespace aibo::learning {
+namespace {
+
+uint64_t Mix(uint64_t h) {
+  h ^= h >> 33;
+  h *= 0xFF51AFD7ED558CCDull;
+  h ^= h >> 33;
+  h *= 0xC4CEB9FE1A85EC53ull;
+  h ^= h >> 33;
+  return h;
+}
+
+bool SameKey(const TransitionKey& a, const TransitionKey& b, bool transition) {
+  if (a.state != b.state) return false;
+  if (!transition) return true;
+  return a.has_previous == b.has_previous &&
+         (!a.has_previous || (a.previous == b.previous && a.action == b.action));
+}
+
+uint64_t TransitionHash(const TransitionKey& t, bool transition) {
+  uint64_t h = Mix(t.state);
+  if (transition) {
+    h = Mix(h ^ (t.has_previous ? Mix(t.previous + 0x9E37) : 0x51ED));
+    h = Mix(h ^ static_cast<uint64_t>(t.action + 1));
+  }
+  return h;
+}
+
+// The entry of a hashed multimap whose stored key is t, or nullptr.
+template <typename Map>
+auto FindKeyed(Map& map, uint64_t hash, const TransitionKey& t, bool transition)
+    -> decltype(&map.begin()->second) {
+  auto [begin, end] = map.equal_range(hash);
+  for (auto it = begin; it != end; ++it) {
+    if (SameKey(it->second.key, t, transition)) return &it->second;
+  }
+  return nullptr;
+}
+
+}  // namespace
+
+std::string_view RewardKindName(RewardKind kind) {
+  switch (kind) {
+    case RewardKind::kNone:
+      return "none";
+    case RewardKind::kRemoteControl:
+      return "remote_control";
+    case RewardKind::kPositiveFinal:
+      return "positive_final";
+    case RewardKind::kNegativeFinal:
+      return "negative_final";
+  }
+  return "none";
+}
+
+uint64_t RewardModel::FinalHash(const TransitionKey& t) const {
+  return TransitionHash(t, options_.final_key == FinalKey::kTransition);
+}
+
+uint64_t RewardModel::RcHash(const TransitionKey& t) const {
+  return TransitionHash(t, options_.rc_key == FinalKey::kTransition);
+}
+
+TransitionKey RewardModel::RcKey(const TransitionKey& t) const {
+  if (options_.rc_key == FinalKey::kTransition) return t;
+  return TransitionKey{false, 0, -1, t.state};
+}
+
+const RewardModel::RcCounts* RewardModel::FindRc(const TransitionKey& t) const {
+  return FindKeyed(rc_, RcHash(t), t, options_.rc_key == FinalKey::kTransition);
+}
+
+RewardKind RewardModel::Verdict(const FinalCounts& c) const {
+  if (options_.resolve_by_evidence || options_.final_value == FinalValue::kMean) {
+    if (c.positive > c.negative) return RewardKind::kPositiveFinal;
+    if (c.negative > 0) return RewardKind::kNegativeFinal;
+    return RewardKind::kNone;
+  }
+  // The thesis: negative final states are checked first and take precedence.
+  if (c.negative > 0) return RewardKind::kNegativeFinal;
+  if (c.positive > 0) return RewardKind::kPositiveFinal;
+  return RewardKind::kNone;
+}
+
+double RewardModel::Value(const FinalCounts& c, RewardKind verdict) const {
+  if (options_.final_value == FinalValue::kMean) {
+    return (c.positive * options_.positive_reward + c.negative * options_.negative_reward) /
+           (c.positive + c.negative + options_.final_prior);
+  }
+  return verdict == RewardKind::kPositiveFinal ? options_.positive_reward
+                                               : options_.negative_reward;
+}
+
+Reward RewardModel::SingleJudgement(bool positive) const {
+  FinalCounts c{0, {}, positive ? 1u : 0u, positive ? 0u : 1u};
+  const RewardKind kind = positive ? RewardKind::kPositiveFinal : RewardKind::kNegativeFinal;
+  return {Value(c, kind), kind};
+}
+
+Reward RewardModel::Lookup(const TransitionKey& t) const {
+  const bool transition = options_.final_key == FinalKey::kTransition;
+  auto [begin, end] = finals_.equal_range(FinalHash(t));
+  for (auto it = begin; it != end; ++it) {
+    if (!SameKey(it->second.key, t, transition)) continue;
+    const RewardKind verdict = Verdict(it->second);
+    if (verdict != RewardKind::kNone) return {Value(it->second, verdict), verdict};
+  }
+  if (FindRc(t) != nullptr)
+    return {options_.remote_control_reward, RewardKind::kRemoteControl};
+  return {};
+}
+
+uint64_t RewardModel::RecordRemoteControl(const TransitionKey& t) {
+  const TransitionKey key = RcKey(t);
+  RcCounts* c =
+      FindKeyed(rc_, RcHash(key), key, options_.rc_key == FinalKey::kTransition);
+  if (c == nullptr) c = &rc_.emplace(RcHash(key), RcCounts{next_id_++, key, 0})->second;
+  ++c->count;
+  return c->id;
+}
+
+uint64_t RewardModel::FinalKeyHash(const TransitionKey& t) const {
+  if (options_.final_key == FinalKey::kTransition) return FinalHash(t);
+  return FinalHash(TransitionKey{false, 0, -1, t.state});
+}
+
+uint64_t RewardModel::RecordFinal(const TransitionKey& t, bool positive) {
+  const bool transition = options_.final_key == FinalKey::kTransition;
+  TransitionKey key = t;
+  if (!transition) key = TransitionKey{false, 0, -1, t.state};
+  const uint64_t h = FinalHash(key);
+  auto [begin, end] = finals_.equal_range(h);
+  FinalCounts* counts = nullptr;
+  for (auto it = begin; it != end; ++it) {
+    if (SameKey(it->second.key, key, transition)) counts = &it->second;
+  }
+  if (counts == nullptr) {
+    counts = &finals_.emplace(h, FinalCounts{next_id_++, key})->second;
+  }
+  (positive ? counts->positive : counts->negative)++;
+  return counts->id;
+}
+
+Status RewardModel::Remove(uint64_t id) {
+  for (auto it = rc_.begin(); it != rc_.end(); ++it) {
+    if (it->second.id == id) {
+      rc_.erase(it);
+      return Status::Ok();
+    }
+  }
+  for (auto it = finals_.begin(); it != finals_.end(); ++it) {
+    if (it->second.id == id) {
+      finals_.erase(it);
+      return Status::Ok();
+    }
+  }
+  return NotFoundError("no reward entry has id " + std::to_string(id));
+}
+
+bool RewardModel::Rewards(StateKey state) const {
+  if (options_.rc_key == FinalKey::kState) {
+    if (FindRc(TransitionKey{false, 0, -1, state}) != nullptr) return true;
+  } else {
+    for (const auto& [h, c] : rc_) {
+      if (c.key.state == state) return true;
+    }
+  }
+  for (const auto& [h, c] : finals_) {
+    if (c.key.state == state) return true;
+  }
+  return false;
+}
+
+StatusOr<StateKey> RewardModel::StateOf(uint64_t id) const {
+  for (const auto& [h, c] : rc_) {
+    if (c.id == id) return c.key.state;
+  }
+  for (const auto& [h, c] : finals_) {
+    if (c.id == id) return c.key.state;
+  }
+  return NotFoundError("no reward entry has id " + std::to_string(id));
+}
+
+RewardEntry RewardModel::ToEntry(const RcCounts& c) const {
+  RewardEntry e;
+  e.id = c.id;
+  e.kind = RewardKind::kRemoteControl;
+  e.keyed_on_transition = options_.rc_key == FinalKey::kTransition;
+  e.key = c.key;
+  e.remote_control = c.count;
+  e.reward = options_.remote_control_reward;
+  return e;
+}
+
+RewardEntry RewardModel::ToEntry(const FinalCounts& c) const {
+  RewardEntry e;
+  e.id = c.id;
+  e.kind = Verdict(c);
+  e.keyed_on_transition = options_.final_key == FinalKey::kTransition;
+  e.key = c.key;
+  e.positive = c.positive;
+  e.negative = c.negative;
+  if (e.kind != RewardKind::kNone) e.reward = Value(c, e.kind);
+  return e;
+}
+
+std::vector<RewardEntry> RewardModel::List() const {
+  std::vector<RewardEntry> out;
+  out.reserve(size());
+  for (const auto& [h, c] : rc_) out.push_back(ToEntry(c));
+  for (const auto& [h, c] : finals_) out.push_back(ToEntry(c));
+  std::sort(out.begin(), out.end(),
+            [](const RewardEntry& a, const RewardEntry& b) { return a.id < b.id; });
+  return out;
+}
+
+std::vector<RewardEntry> RewardModel::EntriesFor(StateKey state) const {
+  // Explain calls this per question: touch only the entries of this state.
+  std::vector<RewardEntry> out;
+  if (options_.rc_key == FinalKey::kState) {
+    if (const RcCounts* c = FindRc(TransitionKey{false, 0, -1, state})) {
+      out.push_back(ToEntry(*c));
+    }
+  } else {
+    for (const auto& [h, c] : rc_) {
+      if (c.key.state == state || (c.key.has_previous && c.key.previous == state)) {
+        out.push_back(ToEntry(c));
+      }
+    }
+  }
+  for (const auto& [h, c] : finals_) {
+    if (c.key.state == state || (c.key.has_previous && c.key.previous == state)) {
+      out.push_back(ToEntry(c));
+    }
+  }
+  std::sort(out.begin(), out.end(),
+            [](const RewardEntry& a, const RewardEntry& b) { return a.id < b.id; });
+  return out;
+}
+
+size_t RewardModel::num_positive() const {
+  size_t n = 0;
+  for (const auto& [h, c] : finals_) n += Verdict(c) == RewardKind::kPositiveFinal;
+  return n;
+}
+
+size_t RewardModel::num_negative() const {
+  size_t n = 0;
+  for (const auto& [h, c] : finals_) n += Verdict(c) == RewardKind::kNegativeFinal;
+  return n;
+}
+
+void RewardModel::Save(detail::ByteWriter* out) const {
+  out->Put<uint64_t>(next_id_);
+  out->Put<uint64_t>(rc_.size());
+  for (const RewardEntry& e : List()) {
+    if (e.kind != RewardKind::kRemoteControl) continue;
+    out->Put<uint64_t>(e.id);
+    out->Put<uint64_t>(e.key.state);
+    out->Put<uint32_t>(e.remote_control);
+    if (options_.rc_key == FinalKey::kTransition) {
+      // Models keyed on the state keep the thesis's layout.
+      out->Put<uint8_t>(e.key.has_previous);
+      out->Put<uint64_t>(e.key.previous);
+      out->Put<int32_t>(e.key.action);
+    }
+  }
+  out->Put<uint64_t>(finals_.size());
+  for (const RewardEntry& e : List()) {
+    if (e.kind == RewardKind::kRemoteControl) continue;
+    out->Put<uint64_t>(e.id);
+    out->Put<uint8_t>(e.key.has_previous);
+    out->Put<uint64_t>(e.key.previous);
+    out->Put<int32_t>(e.key.action);
+    out->Put<uint64_t>(e.key.state);
+    out->Put<uint32_t>(e.positive);
+    out->Put<uint32_t>(e.negative);
+  }
+}
+
+bool RewardModel::Load(detail::ByteReader* in) {
+  Clear();
+  uint64_t n = 0;
+  if (!in->Get(&next_id_) || !in->Get(&n) || n > in->remaining()) {
+    Clear();
+    return false;
+  }
+  for (uint64_t i = 0; i < n; ++i) {
+    RcCounts c;
+    if (!in->Get(&c.id) || !in->Get(&c.key.state) || !in->Get(&c.count)) {
+      Clear();
+      return false;
+    }
+    if (options_.rc_key == FinalKey::kTransition) {
+      uint8_t has_previous = 0;
+      int32_t action = 0;
+      if (!in->Get(&has_previous) || !in->Get(&c.key.previous) || !in->Get(&action)) {
+        Clear();
+        return false;
+      }
+      c.key.has_previous = has_previous != 0;
+      c.key.action = action;
+    }
+    rc_.emplace(RcHash(c.key), c);
+  }
+  if (!in->Get(&n) || n > in->remaining()) {
+    Clear();
+    return false;
+  }
+  for (uint64_t i = 0; i < n; ++i) {
+    FinalCounts c;
+    uint8_t has_previous = 0;
+    int32_t action = 0;
+    if (!in->Get(&c.id) || !in->Get(&has_previous) || !in->Get(&c.key.previous) ||
+        !in->Get(&action) || !in->Get(&c.key.state) || !in->Get(&c.positive) ||
+        !in->Get(&c.negative)) {
+      Clear();
+      return false;
+    }
+    c.key.has_previous = has_previous != 0;
+    c.key.action = action;
+    finals_.emplace(FinalHash(c.key), c);
+  }
+  return true;
+}
+
+uint64_t RewardModel::Fingerprint() const {
+  uint64_t sum = Mix(next_id_);
+  const bool transition = options_.rc_key == FinalKey::kTransition;
+  for (const auto& [h, c] : rc_) {
+    sum += Mix(Mix((transition ? h : c.key.state) ^ c.id) + c.count);
+  }
+  for (const auto& [h, c] : finals_) {
+    sum += Mix(Mix(h ^ c.id) + (static_cast<uint64_t>(c.positive) << 32) + c.negative);
+  }
+  return sum;
+}
+
+void RewardModel::Clear() {
+  rc_.clear();
+  finals_.clear();
+  next_id_ = 1;
+}
+
+}  // namespace aibo::learning

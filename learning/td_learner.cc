@@ -1,0 +1,836 @@
+#include "learning/td_learner.h"
+
+#include <algorithm>
+#include <cstring>
+#include <sstream>
+
+#include "learning/detail/bytes.h"
+#include "learning/dreamer.h"
+
+namespace aibo::learning {
+namespace {
+
+constexpr char kStateMagic[8] = {'A', 'I', 'B', 'O', 'T', 'D', 'L', '1'};
+constexpr uint8_t kParamsTag = 'P';
+constexpr uint8_t kPathTag = 'E';
+constexpr uint8_t kEndingTag = 'J';
+
+void PutMemory(detail::ByteWriter* w, const ShortTermMemory& m) {
+  for (int i = 0; i < ShortTermMemory::kMaxLength; ++i) {
+    w->Put<int8_t>(static_cast<int8_t>(i < m.length() ? m.at(i) : -1));
+  }
+}
+
+bool GetMemory(detail::ByteReader* r, int length, int num_actions, ShortTermMemory* m) {
+  int8_t slots[ShortTermMemory::kMaxLength];
+  if (!r->GetBytes(slots, sizeof slots)) return false;
+  ShortTermMemory out(length);
+  for (int i = length - 1; i >= 0; --i) {
+    if (slots[i] >= num_actions) return false;
+    if (slots[i] >= 0) out.Push(slots[i]);
+  }
+  *m = out;
+  return true;
+}
+
+}  // namespace
+
+TdLearner::TdLearner(StateSpace space, const LearnerConfig& config,
+                     const LearnerOptions& options)
+    : space_(std::move(space)),
+      params_(config.td),
+      policy_(config.policy),
+      reward_(config.reward),
+      q_(space_.actions().size(),
+         QTable::Options{config.td.initial_q, options.reserve_states}),
+      traces_(config.td.traces),
+      rng_(options.seed),
+      clock_(options.clock),
+      bins_(space_.num_sensors(), 0),
+      memory_(space_.memory_length()) {
+  pending_.memory_before = memory_;
+  // MakeLearner refuses fill_unvisited over hashed keys, which have no neighbours.
+  for (const std::string& name : config.fill_unvisited) {
+    const int i = space_.SensorIndex(name);
+    if (i >= 0 && !space_.hashed()) fill_.push_back(i);
+  }
+}
+
+Status TdLearner::SetParams(const TdParams& td, const PolicyParams& policy,
+                            const RewardOptions& reward) {
+  LearnerConfig check;
+  check.td = td;
+  check.policy = policy;
+  check.reward = reward;
+  check.memory_length = space_.memory_length();
+  AIBO_RETURN_IF_ERROR(ValidateConfig(check));
+  if (reward.final_key != reward_.options().final_key) {
+    return FailedPreconditionError(
+        "reward.final_key cannot change on a live learner; re-derive from the log "
+        "instead");
+  }
+  if (reward.rc_key != reward_.options().rc_key) {
+    return FailedPreconditionError(
+        "reward.rc_key cannot change on a live learner; re-derive from the log "
+        "instead");
+  }
+  params_ = td;
+  policy_ = policy;
+  reward_.set_options(reward);
+  return Status::Ok();
+}
+
+std::optional<LiveParams> TdLearner::live_params() const {
+  LiveParams p;
+  p.alpha = params_.alpha;
+  p.gamma = params_.gamma;
+  p.lambda = params_.lambda;
+  p.beta = policy_.beta;
+  p.epsilon = policy_.epsilon;
+  p.remote_control_reward = reward_.options().remote_control_reward;
+  return p;
+}
+
+Status TdLearner::WithLive(const LiveParams& p, TdParams* td, PolicyParams* policy,
+                           RewardOptions* reward) const {
+  *td = params_;
+  td->alpha = p.alpha;
+  td->gamma = p.gamma;
+  td->lambda = p.lambda;
+  *policy = policy_;
+  policy->beta = p.beta;
+  policy->epsilon = p.epsilon;
+  *reward = reward_.options();
+  reward->remote_control_reward = p.remote_control_reward;
+  LearnerConfig check;
+  check.td = *td;
+  check.policy = *policy;
+  check.reward = *reward;
+  check.memory_length = space_.memory_length();
+  return ValidateConfig(check);
+}
+
+Status TdLearner::SetLiveParams(const LiveParams& p) {
+  TdParams td;
+  PolicyParams policy;
+  RewardOptions reward;
+  AIBO_RETURN_IF_ERROR(WithLive(p, &td, &policy, &reward));
+  return SetParams(td, policy, reward);
+}
+
+Status TdLearner::CopyDreamInputs(std::unique_ptr<DreamInputs>* out) const {
+  *out = std::make_unique<DreamInputs>(DreamInputs{space_, reward_, params_, q_});
+  return Status::Ok();
+}
+
+Status TdLearner::ReplaceTable(QTable table) {
+  if (table.num_actions() != q_.num_actions()) {
+    return InvalidArgumentError("table has " + std::to_string(table.num_actions()) +
+                                " actions; this learner has " +
+                                std::to_string(q_.num_actions()));
+  }
+  for (const RewardEntry& e : reward_.List()) {
+    QTable::SetMarks(table.FindOrInsert(e.key.state), 1);
+  }
+  q_ = std::move(table);
+  // The traces' row pointers point into the old table, and the new one's
+  // generation may happen to equal the one they were resolved under.
+  traces_.Restore(traces_.entries());
+  return Status::Ok();
+}
+
+double TdLearner::MaxQ(StateKey s) const {
+  const float* row = q_.Find(s);
+  if (!fill_.empty() && !Learnt(row)) {
+    float q[64];
+    const std::span<float> out(q, q_.num_actions());
+    FillFromNeighbours(s, out);
+    return *std::max_element(out.begin(), out.end());
+  }
+  if (row == nullptr) return q_.initial_value();
+  return *std::max_element(row, row + q_.num_actions());
+}
+
+double TdLearner::QAt(StateKey s, int action) const {
+  const float* row = q_.Find(s);
+  if (!fill_.empty() && !Learnt(row)) {
+    float q[64];
+    FillFromNeighbours(s, std::span<float>(q, q_.num_actions()));
+    return q[action];
+  }
+  return row == nullptr ? q_.initial_value() : row[action];
+}
+
+bool TdLearner::Learnt(const float* row) const {
+  if (row == nullptr) return false;
+  const float initial = q_.initial_value();
+  return std::any_of(row, row + q_.num_actions(), [&](float v) { return v != initial; });
+}
+
+bool TdLearner::FillFromNeighbours(StateKey s, std::span<float> out) const {
+  int count = 0;
+  std::fill(out.begin(), out.end(), 0.0f);
+  for (int sensor : fill_) {
+    for (int delta : {-1, 1}) {
+      const std::optional<StateKey> n = space_.Neighbour(s, sensor, delta);
+      if (!n) continue;
+      const float* row = q_.Find(*n);
+      if (!Learnt(row)) continue;
+      for (size_t a = 0; a < out.size(); ++a) out[a] += row[a];
+      ++count;
+    }
+  }
+  if (count == 0) {
+    std::fill(out.begin(), out.end(), q_.initial_value());
+    return false;
+  }
+  for (float& v : out) v /= static_cast<float>(count);
+  return true;
+}
+
+bool TdLearner::RowOrInitial(StateKey s, std::span<float> out) const {
+  const float* row = q_.Find(s);
+  if (!fill_.empty() && !Learnt(row)) return FillFromNeighbours(s, out);
+  if (row == nullptr) {
+    std::fill(out.begin(), out.end(), q_.initial_value());
+  } else {
+    std::copy(row, row + out.size(), out.begin());
+  }
+  return false;
+}
+
+float* TdLearner::RowToLearn(StateKey s) {
+  if (fill_.empty()) return q_.FindOrInsert(s);
+  float* row = q_.FindMutable(s);
+  if (Learnt(row)) return row;
+  // The neighbours are read before inserting: an insertion may move every row.
+  float q[64];
+  const std::span<float> values(q, q_.num_actions());
+  const bool filled = FillFromNeighbours(s, values);
+  row = q_.FindOrInsert(s);
+  if (filled) std::copy(values.begin(), values.end(), row);
+  return row;
+}
+
+double TdLearner::Update(StateKey s, int action, double target, float decay) {
+  float* row = RowToLearn(s);
+  const double delta = target - row[action];
+  traces_.Step(&q_, s, row, action, decay, static_cast<float>(params_.alpha * delta));
+  return delta;
+}
+
+void TdLearner::Replay(StateKey s, int action, const Reward& reward, StateKey next) {
+  for (int k = 0; k < params_.instant_replays; ++k) {
+    const double target =
+        reward.value + (reward.final() ? 0.0 : params_.gamma * MaxQ(next));
+    float* row = RowToLearn(s);
+    row[action] += static_cast<float>(params_.alpha * (target - row[action]));
+  }
+}
+
+StatusOr<StepResult> TdLearner::Observe(std::span<const double> raw) {
+  int bins[StateSpace::kMaxSensors];
+  std::span<int> b(bins, space_.num_sensors());
+  AIBO_RETURN_IF_ERROR(space_.Discretize(raw, b));
+  const StateKey next = space_.Key(b, memory_);
+  std::copy(b.begin(), b.end(), bins_.begin());
+
+  StepResult result;
+  result.episode = episode_;
+  result.time_micros = Now();
+  result.state = next;
+  if (!pending_.active) {
+    // A frame with no action behind it: the episode's start, or the world
+    // changing while the robot waits. The state moves; nothing is learnt.
+    result.previous = has_state_ ? current_ : next;
+    result.step = step_;
+    if (!has_state_) NotePath(TransitionKey{false, 0, -1, next});
+    current_ = next;
+    has_state_ = true;
+    return result;
+  }
+
+  const Pending p = pending_;
+  pending_.active = false;
+  ++step_;
+  if (p.source == ActionSource::kPerson) {
+    reward_.RecordRemoteControl(TransitionKey{true, p.from, p.action, next});
+    MarkRewardState(next);
+  }
+  // One look-up of the next state's row serves the reward check and max Q.
+  const float* next_row = q_.Find(next);
+  const Reward reward = next_row != nullptr && QTable::Marks(next_row) != 0
+                            ? reward_.Lookup(TransitionKey{true, p.from, p.action, next})
+                            : Reward{};
+  const bool final = reward.final();
+  NotePath(TransitionKey{true, p.from, p.action, next});
+  const double max_next = next_row != nullptr && (fill_.empty() || Learnt(next_row))
+                              ? *std::max_element(next_row, next_row + q_.num_actions())
+                              : MaxQ(next);
+  const float gl = static_cast<float>(params_.gamma * params_.lambda);
+  const float decay = params_.algorithm == Algorithm::kWatkinsQ && !p.greedy ? 0.0f : gl;
+
+  last_ = Last{true, p.from, p.action, p.source, 0.0, false, reward.value, decay};
+  double td_error = 0.0;
+  if (params_.algorithm == Algorithm::kWatkinsQ || final) {
+    const double target = reward.value + (final ? 0.0 : params_.gamma * max_next);
+    td_error = Update(p.from, p.action, target, decay);
+    last_.applied = true;
+    last_.target = target;
+  }
+  if (p.source == ActionSource::kPerson) Replay(p.from, p.action, reward, next);
+  current_ = next;
+  has_state_ = true;
+
+  result.transition = true;
+  result.step = step_;
+  result.previous = p.from;
+  result.action = space_.actions().at(p.action);
+  result.source = p.source;
+  result.reward = reward;
+  result.td_error = td_error;
+  result.live_traces = traces_.size();
+  if (final) {
+    result.episode_ended = true;
+    result.outcome =
+        reward.kind == RewardKind::kPositiveFinal ? Outcome::kSuccess : Outcome::kFailure;
+    EndEpisode(result.outcome);
+    ending_ = Ending{true, result.episode, TransitionKey{true, p.from, p.action, next}};
+  }
+  return result;
+}
+
+Status TdLearner::CheckCanAct() const {
+  if (!has_state_) {
+    return FailedPreconditionError(
+        "episode " + std::to_string(episode_) +
+        " has no observed state yet; send a sensor frame first");
+  }
+  if (pending_.active) {
+    return FailedPreconditionError(
+        "action '" + std::string(ActionName(space_.actions().at(pending_.action))) +
+        "' is still running; its result must be observed first");
+  }
+  return Status::Ok();
+}
+
+Status TdLearner::ProposeInto(Choice* choice) {
+  AIBO_RETURN_IF_ERROR(CheckCanAct());
+  const int n = q_.num_actions();
+  float q[64];
+  RowOrInitial(current_, std::span<float>(q, n));
+  choice->probabilities.resize(n);
+  ActionProbabilities(policy_, std::span<const float>(q, n), choice->probabilities);
+  choice->index = SampleIndex(choice->probabilities, &rng_);
+  choice->action = space_.actions().at(choice->index);
+  choice->greedy = IsGreedy(std::span<const float>(q, n), choice->index);
+  return Status::Ok();
+}
+
+Status TdLearner::ChooseInto(Choice* choice) {
+  AIBO_RETURN_IF_ERROR(ProposeInto(choice));
+  Commit(choice->index, ActionSource::kPolicy, choice->greedy);
+  return Status::Ok();
+}
+
+Status TdLearner::Act(ActionId action, ActionSource source) {
+  const int index = space_.actions().IndexOf(action);
+  if (index < 0) {
+    return InvalidArgumentError("action '" + std::string(ActionName(action)) +
+                                "' is not enabled in this learner");
+  }
+  AIBO_RETURN_IF_ERROR(CheckCanAct());
+  // Greedy in the values the learner reads for the state, a missing row included.
+  float q[64];
+  const std::span<float> values(q, q_.num_actions());
+  RowOrInitial(current_, values);
+  Commit(index, source, IsGreedy(values, index));
+  return Status::Ok();
+}
+
+void TdLearner::Commit(int index, ActionSource source, bool greedy) {
+  if (last_.valid && !last_.applied) {
+    // SARSA(lambda): the next action is known, so the waiting update can run.
+    const double target = last_.reward + params_.gamma * QAt(current_, index);
+    Update(last_.previous, last_.action, target, last_.decay);
+    last_.applied = true;
+    last_.target = target;
+  }
+  pending_.active = true;
+  pending_.action = index;
+  pending_.source = source;
+  pending_.greedy = greedy;
+  pending_.from = current_;
+  pending_.memory_before = memory_;
+  memory_.Push(index);
+}
+
+void TdLearner::NotePath(const TransitionKey& t) {
+  if (!reward_.options().skip_revisited_finals || path_.size() >= kMaxPath) return;
+  path_.push_back(reward_.FinalKeyHash(t));
+}
+
+bool TdLearner::Revisited(const TransitionKey& t) const {
+  if (!reward_.options().skip_revisited_finals || path_.empty()) return false;
+  const uint64_t h = reward_.FinalKeyHash(t);
+  // The last step is the one judged (unless frames without an action came
+  // after it, when the key judged is not on the path yet).
+  const auto end = path_.back() == h ? path_.end() - 1 : path_.end();
+  return std::find(path_.begin(), end, h) != end;
+}
+
+void TdLearner::MarkRewardState(StateKey state) {
+  QTable::SetMarks(q_.FindOrInsert(state), 1);
+}
+
+Status TdLearner::RemoveRewardEntry(uint64_t id) {
+  AIBO_ASSIGN_OR_RETURN(StateKey state, reward_.StateOf(id));
+  AIBO_RETURN_IF_ERROR(reward_.Remove(id));
+  if (!reward_.Rewards(state)) {
+    if (float* row = q_.FindMutable(state)) QTable::SetMarks(row, 0);
+  }
+  return Status::Ok();
+}
+
+StatusOr<FeedbackResult> TdLearner::Feedback(bool positive) {
+  if (!has_state_) {
+    return FailedPreconditionError(
+        "episode " + std::to_string(episode_) + " has no observed state to " +
+        (positive ? "praise" : "scold") + " (it has just ended or not begun)");
+  }
+  const TransitionKey key =
+      last_.valid ? TransitionKey{true, last_.previous, last_.action, current_}
+                  : TransitionKey{false, 0, -1, current_};
+  FeedbackResult result;
+  result.episode = episode_;
+  result.state = current_;
+  result.revisited = Revisited(key);
+  if (result.revisited) {
+    result.reward = reward_.SingleJudgement(positive);
+  } else {
+    result.reward_entry = reward_.RecordFinal(key, positive);
+    MarkRewardState(current_);
+    result.reward = reward_.Lookup(key);
+  }
+  if (last_.valid) {
+    result.learnt_transition = true;
+    if (!last_.applied) {
+      result.td_error =
+          Update(last_.previous, last_.action, result.reward.value, last_.decay);
+    } else {
+      // The last update used a bootstrapped target; the traces that carried it
+      // are intact, so the same update towards the final reward is a correction.
+      result.td_error = result.reward.value - last_.target;
+      traces_.Apply(&q_, static_cast<float>(params_.alpha * result.td_error));
+    }
+    last_.applied = true;
+    Replay(last_.previous, last_.action, result.reward, current_);
+  }
+  EndEpisode(positive ? Outcome::kSuccess : Outcome::kFailure);
+  return result;
+}
+
+void TdLearner::EndEpisode(Outcome) {
+  if (last_.valid && !last_.applied) {
+    Update(last_.previous, last_.action, last_.reward + params_.gamma * MaxQ(current_),
+           last_.decay);
+  }
+  traces_.Clear();
+  memory_.Clear();
+  has_state_ = false;
+  pending_.active = false;
+  last_ = Last{};
+  path_.clear();
+  ending_ = Ending{};
+  ++episode_;
+  step_ = 0;
+}
+
+StatusOr<FeedbackResult> TdLearner::JudgeEnding(bool positive) {
+  if (!ending_.open) {
+    return FailedPreconditionError(
+        std::string("no episode the robot ended itself is open to ") +
+        (positive ? "praise" : "scolding") +
+        ": none ended so, it was judged already, or a later episode has ended");
+  }
+  const TransitionKey& key = ending_.key;
+  FeedbackResult result;
+  result.episode = ending_.episode;
+  result.state = key.state;
+  // The episode ended the first time it reached this key, so it is never a
+  // revisit.
+  result.reward_entry = reward_.RecordFinal(key, positive);
+  MarkRewardState(key.state);
+  result.reward = reward_.Lookup(key);
+  // Its traces are gone (and the running episode's are not its own): one
+  // update of the transition it ended at, towards the entry's new reward.
+  float* row = RowToLearn(key.previous);
+  result.td_error = result.reward.value - row[key.action];
+  row[key.action] += static_cast<float>(params_.alpha * result.td_error);
+  result.learnt_transition = true;
+  ending_ = Ending{};
+  return result;
+}
+
+void TdLearner::Interrupt() {
+  if (pending_.active) {
+    memory_ = pending_.memory_before;
+    pending_.active = false;
+  }
+  if (last_.valid && !last_.applied) {
+    Update(last_.previous, last_.action, last_.reward + params_.gamma * MaxQ(current_),
+           last_.decay);
+  }
+  last_ = Last{};
+}
+
+StatusOr<std::vector<float>> TdLearner::QValues() const {
+  if (!has_state_) {
+    return FailedPreconditionError("no current state: episode " +
+                                   std::to_string(episode_) +
+                                   " has no observed sensor frame yet");
+  }
+  std::vector<float> q(q_.num_actions());
+  RowOrInitial(current_, q);
+  return q;
+}
+
+StatusOr<StateKey> TdLearner::KeyFor(std::span<const double> raw,
+                                     std::span<const ActionId> memory,
+                                     std::vector<int>* bins) {
+  if (static_cast<int>(memory.size()) > space_.memory_length()) {
+    return InvalidArgumentError("memory lists " + std::to_string(memory.size()) +
+                                " actions but the learner remembers " +
+                                std::to_string(space_.memory_length()));
+  }
+  ShortTermMemory m(space_.memory_length());
+  for (size_t i = memory.size(); i-- > 0;) {
+    const int index = space_.actions().IndexOf(memory[i]);
+    if (index < 0) {
+      return InvalidArgumentError("memory action '" + std::string(ActionName(memory[i])) +
+                                  "' is not enabled in this learner");
+    }
+    m.Push(index);
+  }
+  bins->resize(space_.num_sensors());
+  AIBO_RETURN_IF_ERROR(space_.Discretize(raw, *bins));
+  return space_.Key(*bins, m);
+}
+
+StatusOr<std::vector<float>> TdLearner::QValues(std::span<const double> raw,
+                                                std::span<const ActionId> memory) {
+  std::vector<int> bins;
+  AIBO_ASSIGN_OR_RETURN(StateKey key, KeyFor(raw, memory, &bins));
+  std::vector<float> q(q_.num_actions());
+  RowOrInitial(key, q);
+  return q;
+}
+
+Explanation TdLearner::MakeExplanation(StateKey key, std::span<const int> bins,
+                                       const ShortTermMemory& memory) const {
+  Explanation e;
+  e.state = key;
+  e.visited = q_.Find(key) != nullptr;
+  e.bins.assign(bins.begin(), bins.end());
+  for (int i = 0; i < memory.length(); ++i) {
+    if (memory.at(i) >= 0) e.memory.push_back(space_.actions().at(memory.at(i)));
+  }
+  const int n = q_.num_actions();
+  e.q.resize(n);
+  // Borrowed: a state that has learnt nothing, valued by its neighbours.
+  const bool borrowed = RowOrInitial(key, e.q);
+  e.probabilities.resize(n);
+  ActionProbabilities(policy_, e.q, e.probabilities);
+  const int best = ArgMax(e.q);
+  e.greedy = space_.actions().at(best);
+  e.rewards = reward_.EntriesFor(key);
+
+  std::ostringstream t;
+  t << "state " << key;
+  if (borrowed) {
+    t << " (nothing learnt: values borrowed from its neighbours along";
+    for (int i : fill_) t << " " << space_.sensor(i).name;
+    t << ")";
+  } else {
+    t << (e.visited ? " (visited)" : " (never visited: all values initial)");
+  }
+  t << "\n  sensors:";
+  for (int i = 0; i < space_.num_sensors(); ++i) {
+    t << " " << space_.sensor(i).name << "=bin " << bins[i];
+  }
+  t << "\n  memory (newest first):";
+  if (e.memory.empty()) t << " empty";
+  for (ActionId a : e.memory) t << " " << ActionName(a);
+  t << "\n  would choose " << ActionName(e.greedy) << " (Q " << e.q[best] << ", p "
+    << e.probabilities[best] << ")";
+  std::vector<int> order(n);
+  for (int i = 0; i < n; ++i) order[i] = i;
+  std::stable_sort(order.begin(), order.end(),
+                   [&](int a, int b) { return e.q[a] > e.q[b]; });
+  t << "\n  top actions:";
+  for (int i = 0; i < std::min(n, 3); ++i) {
+    t << " " << ActionName(space_.actions().at(order[i])) << " Q=" << e.q[order[i]]
+      << " p=" << e.probabilities[order[i]] << ";";
+  }
+  if (e.rewards.empty()) t << "\n  no reward entries involve this state";
+  for (const RewardEntry& r : e.rewards) {
+    t << "\n  reward entry #" << r.id << " " << RewardKindName(r.kind) << " worth "
+      << r.reward;
+    if (r.kind == RewardKind::kRemoteControl) {
+      t << " (reached by " << r.remote_control << " command(s))";
+    } else {
+      t << " (" << r.positive << " praise, " << r.negative << " scolding"
+        << (r.keyed_on_transition ? ", keyed on the transition" : "") << ")";
+    }
+  }
+  e.text = t.str();
+  return e;
+}
+
+StatusOr<Explanation> TdLearner::Explain() {
+  if (!has_state_) {
+    return FailedPreconditionError("no current state: episode " +
+                                   std::to_string(episode_) +
+                                   " has no observed sensor frame yet");
+  }
+  return MakeExplanation(current_, bins_, memory_);
+}
+
+StatusOr<Explanation> TdLearner::Explain(std::span<const double> raw,
+                                         std::span<const ActionId> memory) {
+  std::vector<int> bins;
+  AIBO_ASSIGN_OR_RETURN(StateKey key, KeyFor(raw, memory, &bins));
+  ShortTermMemory m(space_.memory_length());
+  for (size_t i = memory.size(); i-- > 0;) m.Push(space_.actions().IndexOf(memory[i]));
+  return MakeExplanation(key, bins, m);
+}
+
+std::string TdLearner::SaveState() const {
+  std::string out;
+  detail::ByteWriter w(&out);
+  w.PutBytes(kStateMagic, sizeof kStateMagic);
+  w.Put<uint32_t>(q_.num_actions());
+  w.Put<uint32_t>(space_.num_sensors());
+  w.Put<uint32_t>(space_.memory_length());
+  w.Put<uint64_t>(episode_);
+  w.Put<uint32_t>(step_);
+  w.Put<uint8_t>(has_state_);
+  w.Put<uint64_t>(current_);
+  for (int b : bins_) w.Put<int32_t>(b);
+  PutMemory(&w, memory_);
+  w.Put<uint8_t>(pending_.active);
+  w.Put<int32_t>(pending_.action);
+  w.Put<uint8_t>(static_cast<uint8_t>(pending_.source));
+  w.Put<uint8_t>(pending_.greedy);
+  w.Put<uint64_t>(pending_.from);
+  PutMemory(&w, pending_.memory_before);
+  w.Put<uint8_t>(last_.valid);
+  w.Put<uint64_t>(last_.previous);
+  w.Put<int32_t>(last_.action);
+  w.Put<uint8_t>(static_cast<uint8_t>(last_.source));
+  w.Put<double>(last_.target);
+  w.Put<uint8_t>(last_.applied);
+  w.Put<double>(last_.reward);
+  w.Put<float>(last_.decay);
+  uint64_t rng[4];
+  rng_.GetState(rng);
+  for (uint64_t v : rng) w.Put<uint64_t>(v);
+  w.Put<uint64_t>(traces_.size());
+  for (const EligibilityTraces::Entry& e : traces_.entries()) {
+    w.Put<uint64_t>(e.key);
+    w.Put<uint8_t>(e.action);
+    w.Put<float>(e.trace);
+  }
+  reward_.Save(&w);
+  w.Put<uint64_t>(q_.num_states());
+  q_.ForEach([&](StateKey key, const float* row) {
+    w.Put<uint64_t>(key);
+    w.PutBytes(row, q_.num_actions() * sizeof(float));
+  });
+  // The live parameters last (states saved before they were kept end here).
+  const LiveParams p = *live_params();
+  w.Put<uint8_t>(kParamsTag);
+  for (double v : {p.alpha, p.gamma, p.lambda, p.beta, p.epsilon, p.remote_control_reward})
+    w.Put<double>(v);
+  // The episode's path, when kept (states saved before it was kept end above).
+  if (!path_.empty()) {
+    w.Put<uint8_t>(kPathTag);
+    w.Put<uint64_t>(path_.size());
+    for (uint64_t h : path_) w.Put<uint64_t>(h);
+  }
+  // An ending open to judgement, when there is one.
+  if (ending_.open) {
+    w.Put<uint8_t>(kEndingTag);
+    w.Put<uint64_t>(ending_.episode);
+    w.Put<uint64_t>(ending_.key.previous);
+    w.Put<int32_t>(ending_.key.action);
+    w.Put<uint64_t>(ending_.key.state);
+  }
+  return out;
+}
+
+Status TdLearner::LoadState(std::string_view bytes) {
+  detail::ByteReader r(bytes);
+  auto truncated = [] { return DataLossError("learner state is truncated"); };
+  char magic[sizeof kStateMagic];
+  if (!r.GetBytes(magic, sizeof magic) ||
+      std::memcmp(magic, kStateMagic, sizeof magic) != 0) {
+    return InvalidArgumentError("bytes are not a saved TD learner state");
+  }
+  uint32_t actions = 0, sensors = 0, memory = 0;
+  if (!r.Get(&actions) || !r.Get(&sensors) || !r.Get(&memory)) return truncated();
+  if (actions != static_cast<uint32_t>(q_.num_actions()) ||
+      sensors != static_cast<uint32_t>(space_.num_sensors()) ||
+      memory != static_cast<uint32_t>(space_.memory_length())) {
+    return InvalidArgumentError("saved state has " + std::to_string(actions) +
+                                " actions, " + std::to_string(sensors) +
+                                " sensors, memory " + std::to_string(memory) +
+                                "; this learner has " + std::to_string(q_.num_actions()) +
+                                ", " + std::to_string(space_.num_sensors()) + ", " +
+                                std::to_string(space_.memory_length()));
+  }
+  const int n = static_cast<int>(actions);
+  const int m = static_cast<int>(memory);
+  uint64_t episode;
+  uint32_t step;
+  uint8_t has_state, p_active, p_source, p_greedy, l_valid, l_source, l_applied;
+  StateKey current, p_from, l_previous;
+  int32_t p_action, l_action;
+  double l_target, l_reward;
+  float l_decay;
+  std::vector<int> bins(sensors);
+  ShortTermMemory mem(m), p_mem(m);
+  if (!r.Get(&episode) || !r.Get(&step) || !r.Get(&has_state) || !r.Get(&current)) {
+    return truncated();
+  }
+  for (int& b : bins) {
+    int32_t v;
+    if (!r.Get(&v)) return truncated();
+    b = v;
+  }
+  if (!GetMemory(&r, m, n, &mem) || !r.Get(&p_active) || !r.Get(&p_action) ||
+      !r.Get(&p_source) || !r.Get(&p_greedy) || !r.Get(&p_from) ||
+      !GetMemory(&r, m, n, &p_mem) || !r.Get(&l_valid) || !r.Get(&l_previous) ||
+      !r.Get(&l_action) || !r.Get(&l_source) || !r.Get(&l_target) || !r.Get(&l_applied) ||
+      !r.Get(&l_reward) || !r.Get(&l_decay)) {
+    return truncated();
+  }
+  if (p_action < 0 || p_action >= n || l_action < 0 || l_action >= n || p_source > 2 ||
+      l_source > 2) {
+    return DataLossError("learner state holds an action or source out of range");
+  }
+  uint64_t rng[4];
+  for (uint64_t& v : rng) {
+    if (!r.Get(&v)) return truncated();
+  }
+  uint64_t num_traces;
+  if (!r.Get(&num_traces) || num_traces > r.remaining()) return truncated();
+  std::vector<EligibilityTraces::Entry> traces;
+  for (uint64_t i = 0; i < num_traces; ++i) {
+    EligibilityTraces::Entry e{};
+    if (!r.Get(&e.key) || !r.Get(&e.action) || !r.Get(&e.trace)) return truncated();
+    if (e.action >= n) return DataLossError("a saved trace names an action out of range");
+    traces.push_back(e);
+  }
+  RewardModel reward(reward_.options());
+  if (!reward.Load(&r)) return truncated();
+  uint64_t states;
+  if (!r.Get(&states) || states > r.remaining()) return truncated();
+  QTable q(n, QTable::Options{q_.initial_value(), static_cast<size_t>(states)});
+  std::vector<float> row(n);
+  for (uint64_t i = 0; i < states; ++i) {
+    StateKey key;
+    if (!r.Get(&key) || !r.GetBytes(row.data(), n * sizeof(float))) return truncated();
+    q.Put(key, row.data());
+  }
+  std::optional<LiveParams> live;
+  if (r.remaining() != 0) {
+    uint8_t tag = 0;
+    LiveParams p;
+    if (!r.Get(&tag) || tag != kParamsTag || !r.Get(&p.alpha) || !r.Get(&p.gamma) ||
+        !r.Get(&p.lambda) || !r.Get(&p.beta) || !r.Get(&p.epsilon) ||
+        !r.Get(&p.remote_control_reward)) {
+      return DataLossError("learner state has a malformed parameter block");
+    }
+    live = p;
+  }
+  // Optional blocks, each at most once and in this order: the path, the ending.
+  std::vector<uint64_t> path;
+  Ending ending;
+  uint8_t tag = 0;
+  if (r.remaining() != 0 && !r.Get(&tag)) return truncated();
+  if (tag == kPathTag) {
+    uint64_t steps = 0;
+    if (!r.Get(&steps) || steps > kMaxPath || steps * sizeof(uint64_t) > r.remaining()) {
+      return DataLossError("learner state has a malformed episode path block");
+    }
+    path.resize(steps);
+    for (uint64_t& h : path) {
+      if (!r.Get(&h)) return truncated();
+    }
+    tag = 0;
+    if (r.remaining() != 0 && !r.Get(&tag)) return truncated();
+  }
+  if (tag == kEndingTag) {
+    int32_t action = -1;
+    if (!r.Get(&ending.episode) || !r.Get(&ending.key.previous) || !r.Get(&action) ||
+        !r.Get(&ending.key.state) || action < 0 || action >= n) {
+      return DataLossError("learner state has a malformed ending block");
+    }
+    ending.open = true;
+    ending.key.has_previous = true;
+    ending.key.action = action;
+    tag = 0;
+  }
+  if (tag != 0) {
+    return DataLossError(
+        "learner state has a malformed episode path or ending block "
+        "(unknown tag " +
+        std::to_string(tag) + ")");
+  }
+  if (r.remaining() != 0) return DataLossError("learner state has trailing bytes");
+  for (const EligibilityTraces::Entry& e : traces) {
+    if (q.Find(e.key) == nullptr)
+      return DataLossError("a saved trace names an unknown state");
+  }
+
+  TdParams live_td;
+  PolicyParams live_policy;
+  RewardOptions live_reward;
+  if (live) {
+    Status valid = WithLive(*live, &live_td, &live_policy, &live_reward);
+    if (!valid.ok()) return DataLossError("learner state: " + valid.message());
+  }
+  // Everything parsed: commit. Marks are derived from the reward model.
+  for (const RewardEntry& e : reward.List())
+    QTable::SetMarks(q.FindOrInsert(e.key.state), 1);
+  q_ = std::move(q);
+  traces_.Restore(std::move(traces));
+  reward_ = std::move(reward);
+  if (live) {
+    params_ = live_td;
+    policy_ = live_policy;
+    reward_.set_options(live_reward);
+  }
+  rng_.SetState(rng);
+  path_ = std::move(path);
+  ending_ = ending;
+  episode_ = episode;
+  step_ = step;
+  has_state_ = has_state != 0;
+  current_ = current;
+  bins_ = std::move(bins);
+  memory_ = mem;
+  pending_ = Pending{p_active != 0, p_action, static_cast<ActionSource>(p_source),
+                     p_greedy != 0, p_from,   p_mem};
+  last_ =
+      Last{l_valid != 0, l_previous,     l_action, static_cast<ActionSource>(l_source),
+           l_target,     l_applied != 0, l_reward, l_decay};
+  return Status::Ok();
+}
+
+uint64_t TdLearner::Fingerprint() const {
+  return q_.Fingerprint() * 31 + reward_.Fingerprint();
+}
+
+}  // namespace aibo::learning
