@@ -14,6 +14,7 @@
 #include <string>
 #include <thread>
 
+#include "common/stop_signals.h"
 #include "rcode_bridge/action_map.h"
 #include "rcode_bridge/bridge.h"
 
@@ -70,11 +71,7 @@ int main(int argc, char** argv) {
   app.add_flag("-v,--verbose", verbose, "debug logging");
   // Block the stop signals before any thread starts (gRPC starts its own when
   // the channel is created), so only sigwait sees them.
-  sigset_t stop_signals;
-  sigemptyset(&stop_signals);
-  sigaddset(&stop_signals, SIGINT);
-  sigaddset(&stop_signals, SIGTERM);
-  pthread_sigmask(SIG_BLOCK, &stop_signals, nullptr);
+  const sigset_t stop_signals = aibo::BlockStopSignals();
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

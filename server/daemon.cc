@@ -20,6 +20,7 @@
 
 #include "aibo/v1/control.pb.h"
 #include "common/startup.h"
+#include "common/stop_signals.h"
 #include "server/brain.h"
 #include "server/detail/metrics_http.h"
 #include "server/event_hub.h"
@@ -195,12 +196,7 @@ int RunDaemon(const DaemonConfig& start_config, const std::string& config_path,
   }
 
   // Signals are taken by sigwait below; block them before any thread starts.
-  sigset_t signals;
-  sigemptyset(&signals);
-  sigaddset(&signals, SIGTERM);
-  sigaddset(&signals, SIGINT);
-  sigaddset(&signals, SIGHUP);
-  pthread_sigmask(SIG_BLOCK, &signals, nullptr);
+  const sigset_t signals = BlockStopSignals(Hangup::kTake);
 
   // A start-up that takes a while (recovering a large store) listens first:
   // health says NOT_SERVING and the aibo.v1 services answer UNAVAILABLE until

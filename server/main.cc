@@ -6,20 +6,13 @@
 #include <CLI/CLI.hpp>
 #include <iostream>
 
+#include "common/stop_signals.h"
 #include "server/daemon.h"
 #include "server/daemon_config.h"
 
 int main(int argc, char** argv) {
-  // The daemon takes its stop and reload signals with sigwait. Block them
-  // before anything can start a thread (gRPC starts its own as soon as it is
-  // initialized), or a signal may land on a thread that still has the default
-  // action and kill the process.
-  sigset_t signals;
-  sigemptyset(&signals);
-  sigaddset(&signals, SIGTERM);
-  sigaddset(&signals, SIGINT);
-  sigaddset(&signals, SIGHUP);
-  pthread_sigmask(SIG_BLOCK, &signals, nullptr);
+  // The stop and reload signals, blocked before anything starts a thread.
+  aibo::BlockStopSignals(aibo::Hangup::kTake);
   CLI::App app{"aibod - the aibo-learn learner daemon"};
   std::string config_path;
   std::string listen, port_file, state_dir, log_level, mode, metrics_listen,

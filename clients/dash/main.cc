@@ -13,6 +13,7 @@
 #include "clients/dash/dash_model.h"
 #include "clients/dash/dash_server.h"
 #include "clients/dash/fan_out.h"
+#include "common/stop_signals.h"
 
 namespace {
 
@@ -34,11 +35,7 @@ bool ParseYard(const std::string& text, double* width_m, double* depth_m) {
 
 int main(int argc, char** argv) {
   // Stop signals are taken with sigwait; block them before gRPC starts threads.
-  sigset_t signals;
-  sigemptyset(&signals);
-  sigaddset(&signals, SIGTERM);
-  sigaddset(&signals, SIGINT);
-  pthread_sigmask(SIG_BLOCK, &signals, nullptr);
+  const sigset_t signals = aibo::BlockStopSignals();
 
   CLI::App app{"aibo-dash - the aibo-learn web dashboard"};
   std::string listen = "127.0.0.1:8080";

@@ -12,6 +12,7 @@
 
 #include "clients/common/token_file.h"
 #include "clients/joy/joy_app.h"
+#include "common/stop_signals.h"
 
 namespace {
 
@@ -25,11 +26,7 @@ std::string Env(const char* name) {
 int main(int argc, char** argv) {
   // SIGINT/SIGTERM are taken with sigwait. Block them before anything starts a
   // thread (gRPC and SDL do), so none of those threads dies of them.
-  sigset_t signals;
-  sigemptyset(&signals);
-  sigaddset(&signals, SIGINT);
-  sigaddset(&signals, SIGTERM);
-  pthread_sigmask(SIG_BLOCK, &signals, nullptr);
+  const sigset_t signals = aibo::BlockStopSignals();
 
   CLI::App app{
       "aibo-joy - drive the robot through aibod with a game controller or the "

@@ -21,6 +21,7 @@
 #include "clients/teacher/runner.h"
 #include "clients/teacher/scenario.h"
 #include "clients/teacher/session.h"
+#include "common/stop_signals.h"
 
 namespace {
 
@@ -118,11 +119,7 @@ int main(int argc, char** argv) {
     return 0;
   }
   // SIGINT / SIGTERM stop the run cleanly: every seed stops its processes.
-  sigset_t signals;
-  sigemptyset(&signals);
-  sigaddset(&signals, SIGINT);
-  sigaddset(&signals, SIGTERM);
-  pthread_sigmask(SIG_BLOCK, &signals, nullptr);
+  const sigset_t signals = aibo::BlockStopSignals();
   static std::atomic<bool> stop{false};
   std::thread([signals] {
     int sig = 0;

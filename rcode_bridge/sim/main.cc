@@ -19,6 +19,7 @@
 #include <string>
 #include <vector>
 
+#include "common/stop_signals.h"
 #include "rcode_bridge/sim/rcode_server.h"
 #include "rcode_bridge/sim/sim_config.h"
 #include "rcode_bridge/sim/sim_control.h"
@@ -126,11 +127,7 @@ int main(int argc, char** argv) {
   }
 
   // Block the stop signals before any thread starts, so only sigwait sees them.
-  sigset_t stop_signals;
-  sigemptyset(&stop_signals);
-  sigaddset(&stop_signals, SIGINT);
-  sigaddset(&stop_signals, SIGTERM);
-  pthread_sigmask(SIG_BLOCK, &stop_signals, nullptr);
+  const sigset_t stop_signals = aibo::BlockStopSignals();
 
   aibo::sim::SimControlOptions control_options;
   control_options.speed = config.speed;
