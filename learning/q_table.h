@@ -19,6 +19,7 @@
 #include <cstring>
 #include <memory>
 
+#include "learning/detail/hash.h"
 #include "learning/detail/uint128.h"
 
 namespace aibo::learning {
@@ -87,14 +88,7 @@ class QTable {
   bool Equals(const QTable& other) const;
 
  private:
-  static uint64_t Hash(StateKey key) {
-    key ^= key >> 33;
-    key *= 0xFF51AFD7ED558CCDull;
-    key ^= key >> 33;
-    key *= 0xC4CEB9FE1A85EC53ull;
-    key ^= key >> 33;
-    return key;
-  }
+  static uint64_t Hash(StateKey key) { return detail::Mix64(key); }
   static uint8_t Tag(uint64_t h) { return static_cast<uint8_t>((h >> 57) | 0x80); }
   size_t Home(uint64_t h) const {
     return static_cast<size_t>(detail::MulHigh(h, capacity_));

@@ -2,17 +2,12 @@
 
 #include <algorithm>
 
+#include "learning/detail/hash.h"
+
 namespace aibo::learning {
 namespace {
 
-uint64_t Mix(uint64_t h) {
-  h ^= h >> 33;
-  h *= 0xFF51AFD7ED558CCDull;
-  h ^= h >> 33;
-  h *= 0xC4CEB9FE1A85EC53ull;
-  h ^= h >> 33;
-  return h;
-}
+using detail::Mix64;
 
 bool SameKey(const TransitionKey& a, const TransitionKey& b, bool transition) {
   if (a.state != b.state) return false;
@@ -22,10 +17,10 @@ bool SameKey(const TransitionKey& a, const TransitionKey& b, bool transition) {
 }
 
 uint64_t TransitionHash(const TransitionKey& t, bool transition) {
-  uint64_t h = Mix(t.state);
+  uint64_t h = Mix64(t.state);
   if (transition) {
-    h = Mix(h ^ (t.has_previous ? Mix(t.previous + 0x9E37) : 0x51ED));
-    h = Mix(h ^ static_cast<uint64_t>(t.action + 1));
+    h = Mix64(h ^ (t.has_previous ? Mix64(t.previous + 0x9E37) : 0x51ED));
+    h = Mix64(h ^ static_cast<uint64_t>(t.action + 1));
   }
   return h;
 }
@@ -329,13 +324,13 @@ bool RewardModel::Load(detail::ByteReader* in) {
 }
 
 uint64_t RewardModel::Fingerprint() const {
-  uint64_t sum = Mix(next_id_);
+  uint64_t sum = Mix64(next_id_);
   const bool transition = options_.rc_key == FinalKey::kTransition;
   for (const auto& [h, c] : rc_) {
-    sum += Mix(Mix((transition ? h : c.key.state) ^ c.id) + c.count);
+    sum += Mix64(Mix64((transition ? h : c.key.state) ^ c.id) + c.count);
   }
   for (const auto& [h, c] : finals_) {
-    sum += Mix(Mix(h ^ c.id) + (static_cast<uint64_t>(c.positive) << 32) + c.negative);
+    sum += Mix64(Mix64(h ^ c.id) + (static_cast<uint64_t>(c.positive) << 32) + c.negative);
   }
   return sum;
 }

@@ -2,26 +2,20 @@
 
 #include <cmath>
 
+#include "learning/detail/hash.h"
 #include "learning/detail/uint128.h"
 
 namespace aibo::learning {
 namespace {
 
-uint64_t Mix(uint64_t h) {
-  h ^= h >> 33;
-  h *= 0xFF51AFD7ED558CCDull;
-  h ^= h >> 33;
-  h *= 0xC4CEB9FE1A85EC53ull;
-  h ^= h >> 33;
-  return h;
-}
+using detail::Mix64;
 
 uint64_t HashDigits(std::span<const int> bins, const ShortTermMemory& memory,
                     uint64_t seed) {
   uint64_t h = seed;
-  for (int b : bins) h = Mix(h ^ (static_cast<uint64_t>(b) + 0x9E3779B97F4A7C15ull));
+  for (int b : bins) h = Mix64(h ^ (static_cast<uint64_t>(b) + 0x9E3779B97F4A7C15ull));
   for (int i = 0; i < memory.length(); ++i) {
-    h = Mix(h ^ (static_cast<uint64_t>(memory.at(i) + 1) + 0x632BE59BD9B4E019ull));
+    h = Mix64(h ^ (static_cast<uint64_t>(memory.at(i) + 1) + 0x632BE59BD9B4E019ull));
   }
   return h;
 }

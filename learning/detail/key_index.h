@@ -8,6 +8,8 @@
 #include <cstdint>
 #include <vector>
 
+#include "learning/detail/hash.h"
+
 namespace aibo::learning::detail {
 
 class KeyIndex {
@@ -43,12 +45,7 @@ class KeyIndex {
  private:
   static constexpr uint32_t kEmpty = ~uint32_t{0};
 
-  size_t Home(uint64_t key) const {
-    key ^= key >> 33;
-    key *= 0xFF51AFD7ED558CCDull;
-    key ^= key >> 33;
-    return static_cast<size_t>(key) & mask_;
-  }
+  size_t Home(uint64_t key) const { return static_cast<size_t>(Mix64(key)) & mask_; }
   void Grow() {
     std::vector<uint64_t> keys = std::move(keys_);
     std::vector<uint32_t> numbers = std::move(numbers_);
