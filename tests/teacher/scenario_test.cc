@@ -243,7 +243,7 @@ TEST(ScenarioTest, OverridesReachIntoArraysOfTablesByIndex) {
 
 TEST(ScenarioTest, TheShippedExperimentsParse) {
   for (const char* name :
-       {"learning_test", "behavior_sequence", "andys_test", "andys_test_improved"}) {
+       {"learning_test", "behaviour_sequence", "andys_test", "andys_test_improved"}) {
     const std::string path =
         std::string(AIBO_SOURCE_DIR) + "/experiments/" + name + ".toml";
     auto s = LoadScenario(path);
