@@ -17,6 +17,7 @@
 #include <sstream>
 #include <string>
 #include <thread>
+#include <utility>
 #include <vector>
 
 #include "aibo/v1/control.grpc.pb.h"
@@ -218,6 +219,9 @@ TEST_F(AiboctlTest, PolicyArgumentErrors) {
       With({"policy", "--state", "Pink_Ball=1,Distance=400", "--memory", "fly_away"}));
   EXPECT_EQ(action.code, 2);
   EXPECT_THAT(action.err, HasSubstr("known actions: do_nothing"));
+  EXPECT_THAT(action.err,
+              ::testing::StartsWith("aiboctl policy: error: --memory: unknown action "
+                                    "'fly_away'; known actions: do_nothing, "));
   Result server = Ctl(With({"policy", "--state", "No_Such_Sensor=1"}));
   EXPECT_EQ(server.code, 1);
   EXPECT_THAT(server.err, HasSubstr("INVALID_ARGUMENT"));
@@ -404,6 +408,58 @@ TEST(AiboctlUsageTest, UsageErrorsExitTwo) {
   EXPECT_EQ(help.code, 0);
   EXPECT_THAT(help.out, HasSubstr("status"));
   EXPECT_EQ(help.err, "");
+}
+
+// Problems only seen after parsing (files that cannot be read or written, a
+// --state that does not parse, nothing to set) are exit 2 with one line naming
+// the subcommand, and nothing on stdout. None of these reaches a server.
+TEST(AiboctlUsageTest, ProblemsFoundAfterParsingExitTwoWithTheirMessage) {
+  TempDir dir;
+  const std::string missing = dir.path() + "/no-such-file";
+  const std::string unwritable = dir.path() + "/no-such-dir/out.jsonl";
+  const std::vector<std::pair<std::vector<std::string>, std::string>> cases = {
+      {{"policy", "--state", "Pink_Ball"},
+       "aiboctl policy: error: --state: 'Pink_Ball' is not NAME=VALUE; write e.g. "
+       "--state Pink_Ball=1,Distance=400\n"},
+      {{"why", "--state", "Pink_Ball=1,=3"},
+       "aiboctl why: error: --state: '=3' is not NAME=VALUE; write e.g. "
+       "--state Pink_Ball=1,Distance=400\n"},
+      {{"policy", "--state", "Pink_Ball=1,Distance=far"},
+       "aiboctl policy: error: --state: the value of Distance ('far') is not a finite "
+       "number\n"},
+      {{"--tls", "--ca-file", missing, "status"},
+       "aiboctl status: error: cannot read --ca-file '" + missing + "'\n"},
+      {{"export", "-f", unwritable},
+       "aiboctl export: error: export: cannot write '" + unwritable + "'\n"},
+      {{"params", "set"},
+       "aiboctl params set: error: params set: nothing to set; give at least one of "
+       "--alpha, --gamma, --lambda, --beta, --r-rc, --memory-length, --reset-table\n"},
+  };
+  for (const auto& [args, message] : cases) {
+    std::vector<std::string> all = {"--addr", kNoServer, "--timeout", "1"};
+    all.insert(all.end(), args.begin(), args.end());
+    Result r = Ctl(all);
+    EXPECT_EQ(r.code, 2) << ::testing::PrintToString(args);
+    EXPECT_EQ(r.err, message);
+    EXPECT_EQ(r.out, "") << ::testing::PrintToString(args);
+  }
+  // The token file's own messages (clients/common/token_file.h) come on the
+  // same one line, for the file given and for the one in AIBO_TOKEN_FILE.
+  const std::string empty = dir.Write("empty", "# no token here\n\n");
+  for (const Result& r :
+       {Ctl({"--addr", kNoServer, "--token-file", missing, "status"}),
+        Ctl({"--addr", kNoServer, "mode", "get"}, {{"AIBO_TOKEN_FILE", missing}})}) {
+    EXPECT_EQ(r.code, 2);
+    EXPECT_THAT(r.err, ::testing::MatchesRegex(
+                           "aiboctl (status|mode get): error: cannot read token file '" +
+                           missing + "'; [^\n]*--token-file[^\n]*\n"));
+    EXPECT_EQ(r.out, "");
+  }
+  Result no_token = Ctl({"--addr", kNoServer, "--token-file", empty, "status"});
+  EXPECT_EQ(no_token.code, 2);
+  EXPECT_THAT(no_token.err, ::testing::StartsWith("aiboctl status: error: token file '" +
+                                                  empty + "' holds no token"));
+  EXPECT_EQ(no_token.out, "");
 }
 
 class AiboctlTokenTest : public ::testing::Test {
