@@ -26,6 +26,7 @@
 #include "aibo/v1/policy.grpc.pb.h"
 #include "clients/common/token_file.h"
 #include "common/startup.h"
+#include "common/status.h"
 
 namespace aibo::aiboctl {
 namespace {
@@ -69,11 +70,10 @@ struct Settings {
   std::string shell = "bash";
 };
 
-// A usage problem found after parsing (bad --state syntax, unreadable token
-// file): exit 2 with a message.
-struct UsageError {
-  std::string message;
-};
+// How a command ends: kExitOk, or kExitServerError once the failure is written
+// to err. A non-ok Status is a usage problem found after parsing (a file that
+// cannot be read, a --state that does not parse), which Run() reports as exit 2.
+using CommandResult = StatusOr<ExitCode>;
 
 std::string_view CodeName(grpc::StatusCode code) {
   switch (code) {
@@ -122,23 +122,33 @@ std::string Seconds(double s) {
   return o.str();
 }
 
-// The token from a token file (clients/common/token_file.h).
-std::string ReadToken(const std::string& path) {
-  StatusOr<std::string> token = clients::ReadTokenFile(path);
-  if (!token.ok()) throw UsageError{token.status().message()};
-  return *token;
-}
-
 // One invocation: where to connect, how to authenticate, where output goes.
 class Session {
  public:
-  Session(const Settings& s, std::string command, std::string token, std::ostream& out,
-          std::ostream& err)
-      : s_(s),
-        command_(std::move(command)),
-        token_(std::move(token)),
-        out_(out),
-        err_(err) {}
+  // Reads the token file and, with --tls, the --ca-file: NOT_FOUND or
+  // INVALID_ARGUMENT naming the file when one cannot be used.
+  static StatusOr<Session> Open(const Settings& s, std::string command, std::ostream& out,
+                                std::ostream& err) {
+    std::string token;
+    if (!s.token_file.empty()) {
+      AIBO_ASSIGN_OR_RETURN(token, clients::ReadTokenFile(s.token_file));
+    }
+    std::shared_ptr<grpc::ChannelCredentials> creds;
+    if (s.tls) {
+      grpc::SslCredentialsOptions ssl;
+      if (!s.ca_file.empty()) {
+        std::ifstream in(s.ca_file);
+        if (!in) return NotFoundError("cannot read --ca-file '" + s.ca_file + "'");
+        std::stringstream pem;
+        pem << in.rdbuf();
+        ssl.pem_root_certs = pem.str();
+      }
+      creds = grpc::SslCredentials(ssl);
+    } else {
+      creds = grpc::InsecureChannelCredentials();
+    }
+    return Session(s, std::move(command), std::move(token), std::move(creds), out, err);
+  }
 
   const Settings& settings() const { return s_; }
   bool is_json() const { return s_.output == "json"; }
@@ -146,23 +156,7 @@ class Session {
   std::ostream& err() { return err_; }
 
   std::shared_ptr<grpc::Channel> channel() {
-    if (channel_ == nullptr) {
-      std::shared_ptr<grpc::ChannelCredentials> creds;
-      if (s_.tls) {
-        grpc::SslCredentialsOptions ssl;
-        if (!s_.ca_file.empty()) {
-          std::ifstream in(s_.ca_file);
-          if (!in) throw UsageError{"cannot read --ca-file '" + s_.ca_file + "'"};
-          std::stringstream pem;
-          pem << in.rdbuf();
-          ssl.pem_root_certs = pem.str();
-        }
-        creds = grpc::SslCredentials(ssl);
-      } else {
-        creds = grpc::InsecureChannelCredentials();
-      }
-      channel_ = grpc::CreateChannel(s_.addr, creds);
-    }
+    if (channel_ == nullptr) channel_ = grpc::CreateChannel(s_.addr, creds_);
     return channel_;
   }
 
@@ -188,8 +182,8 @@ class Session {
   }
 
   // Writes what went wrong and what to do about it; returns kExitServerError.
-  int Fail(const grpc::Status& st) { return Fail(st, s_.timeout_s); }
-  int Fail(const grpc::Status& st, double deadline_s) {
+  ExitCode Fail(const grpc::Status& st) { return Fail(st, s_.timeout_s); }
+  ExitCode Fail(const grpc::Status& st, double deadline_s) {
     const std::string at = "aibod at " + s_.addr;
     const std::string what =
         std::string(CodeName(st.error_code())) + ": " + st.error_message();
@@ -249,9 +243,20 @@ class Session {
   void Emit(const nlohmann::json& j) { out_ << j.dump() << '\n'; }
 
  private:
+  Session(const Settings& s, std::string command, std::string token,
+          std::shared_ptr<grpc::ChannelCredentials> creds, std::ostream& out,
+          std::ostream& err)
+      : s_(s),
+        command_(std::move(command)),
+        token_(std::move(token)),
+        creds_(std::move(creds)),
+        out_(out),
+        err_(err) {}
+
   const Settings& s_;
   std::string command_;
   std::string token_;
+  std::shared_ptr<grpc::ChannelCredentials> creds_;
   std::ostream& out_;
   std::ostream& err_;
   std::shared_ptr<grpc::Channel> channel_;
@@ -322,7 +327,7 @@ json EpisodeJson(const v1::EpisodeSummary& e) {
 
 // --- status, mode, health ---
 
-int CmdStatus(Session& s) {
+CommandResult CmdStatus(Session& s) {
   auto stub = v1::Control::NewStub(s.channel());
   grpc::ClientContext ctx;
   s.Prepare(&ctx);
@@ -370,7 +375,7 @@ int CmdStatus(Session& s) {
   return kExitOk;
 }
 
-int CmdModeGet(Session& s) {
+CommandResult CmdModeGet(Session& s) {
   auto stub = v1::Control::NewStub(s.channel());
   grpc::ClientContext ctx;
   s.Prepare(&ctx);
@@ -385,7 +390,7 @@ int CmdModeGet(Session& s) {
   return kExitOk;
 }
 
-int CmdModeSet(Session& s) {
+CommandResult CmdModeSet(Session& s) {
   auto stub = v1::Control::NewStub(s.channel());
   grpc::ClientContext ctx;
   s.Prepare(&ctx);
@@ -417,7 +422,7 @@ std::string_view HealthName(int status) {
 
 // grpc.health.v1.Health/Check through the generic stub: the request and reply
 // are one-field messages, encoded here rather than generating health.proto.
-int CmdHealth(Session& s) {
+CommandResult CmdHealth(Session& s) {
   const std::string& service = s.settings().service;
   std::string bytes;
   if (!service.empty()) {
@@ -490,13 +495,14 @@ bool ParseInt(std::string_view t, int64_t* v) {
 
 // "Pink_Ball=1,Distance=400" -> sensors; "sit_down,3" -> action ids (names
 // resolved through the action list in `known`).
-void FillState(const Settings& set, const v1::PolicyAnswer& known, v1::StateQuery* q) {
+// INVALID_ARGUMENT saying what to write instead when a part does not parse.
+Status FillState(const Settings& set, const v1::PolicyAnswer& known, v1::StateQuery* q) {
   for (const std::string& kv : SplitComma(set.state)) {
     const size_t eq = kv.find('=');
     if (eq == std::string::npos || eq == 0 || eq + 1 == kv.size()) {
-      throw UsageError{"--state: '" + kv +
-                       "' is not NAME=VALUE; write e.g. "
-                       "--state Pink_Ball=1,Distance=400"};
+      return InvalidArgumentError("--state: '" + kv +
+                                  "' is not NAME=VALUE; write e.g. "
+                                  "--state Pink_Ball=1,Distance=400");
     }
     auto* sv = q->add_sensors();
     sv->set_name(kv.substr(0, eq));
@@ -509,8 +515,8 @@ void FillState(const Settings& set, const v1::PolicyAnswer& known, v1::StateQuer
                end == value.c_str() + value.size() && std::isfinite(d)) {
       sv->set_real(d);
     } else {
-      throw UsageError{"--state: the value of " + sv->name() + " ('" + value +
-                       "') is not a finite number"};
+      return InvalidArgumentError("--state: the value of " + sv->name() + " ('" + value +
+                                  "') is not a finite number");
     }
   }
   for (const std::string& a : SplitComma(set.memory)) {
@@ -530,9 +536,11 @@ void FillState(const Settings& set, const v1::PolicyAnswer& known, v1::StateQuer
       names += (names.empty() ? "" : ", ") + av.action().name();
     }
     if (!found) {
-      throw UsageError{"--memory: unknown action '" + a + "'; known actions: " + names};
+      return InvalidArgumentError("--memory: unknown action '" + a +
+                                  "'; known actions: " + names);
     }
   }
+  return Status::Ok();
 }
 
 bool NeedsActionNames(const Settings& set) {
@@ -543,7 +551,7 @@ bool NeedsActionNames(const Settings& set) {
   return false;
 }
 
-int QueryPolicy(Session& s, v1::PolicyAnswer* answer) {
+CommandResult QueryPolicy(Session& s, v1::PolicyAnswer* answer) {
   auto stub = v1::Policy::NewStub(s.channel());
   v1::PolicyQuery query;
   const Settings& set = s.settings();
@@ -554,13 +562,15 @@ int QueryPolicy(Session& s, v1::PolicyAnswer* answer) {
       Settings sensors_only = set;
       sensors_only.memory.clear();
       v1::PolicyQuery first;
-      if (!set.state.empty()) FillState(sensors_only, known, first.mutable_state());
+      if (!set.state.empty()) {
+        AIBO_RETURN_IF_ERROR(FillState(sensors_only, known, first.mutable_state()));
+      }
       grpc::ClientContext ctx;
       s.Prepare(&ctx);
       grpc::Status st = stub->Query(&ctx, first, &known);
       if (!st.ok()) return s.Fail(st);
     }
-    FillState(set, known, query.mutable_state());
+    AIBO_RETURN_IF_ERROR(FillState(set, known, query.mutable_state()));
   }
   grpc::ClientContext ctx;
   s.Prepare(&ctx);
@@ -576,9 +586,10 @@ std::string ActionName(const v1::PolicyAnswer& a, int id) {
   return std::to_string(id);
 }
 
-int CmdPolicy(Session& s) {
+CommandResult CmdPolicy(Session& s) {
   v1::PolicyAnswer a;
-  if (int rc = QueryPolicy(s, &a); rc != kExitOk) return rc;
+  CommandResult queried = QueryPolicy(s, &a);
+  if (!queried.ok() || *queried != kExitOk) return queried;
   if (s.is_json()) {
     json actions = json::array();
     for (const auto& av : a.actions()) {
@@ -625,9 +636,10 @@ int CmdPolicy(Session& s) {
   return kExitOk;
 }
 
-int CmdWhy(Session& s) {
+CommandResult CmdWhy(Session& s) {
   v1::PolicyAnswer a;
-  if (int rc = QueryPolicy(s, &a); rc != kExitOk) return rc;
+  CommandResult queried = QueryPolicy(s, &a);
+  if (!queried.ok() || *queried != kExitOk) return queried;
   if (s.is_json()) {
     s.Emit({{"state", Key(a.state())},
             {"visited", a.visited()},
@@ -642,7 +654,7 @@ int CmdWhy(Session& s) {
 
 // --- rewards, episodes ---
 
-int CmdRewardsList(Session& s) {
+CommandResult CmdRewardsList(Session& s) {
   auto stub = v1::Policy::NewStub(s.channel());
   grpc::ClientContext ctx;
   s.Prepare(&ctx);
@@ -660,7 +672,7 @@ int CmdRewardsList(Session& s) {
   return kExitOk;
 }
 
-int CmdRewardsDelete(Session& s) {
+CommandResult CmdRewardsDelete(Session& s) {
   auto stub = v1::Policy::NewStub(s.channel());
   grpc::ClientContext ctx;
   s.Prepare(&ctx);
@@ -677,7 +689,7 @@ int CmdRewardsDelete(Session& s) {
   return kExitOk;
 }
 
-int CmdEpisodesList(Session& s) {
+CommandResult CmdEpisodesList(Session& s) {
   auto stub = v1::Policy::NewStub(s.channel());
   grpc::ClientContext ctx;
   s.Prepare(&ctx);
@@ -697,7 +709,7 @@ int CmdEpisodesList(Session& s) {
   return kExitOk;
 }
 
-int CmdEpisodesShow(Session& s) {
+CommandResult CmdEpisodesShow(Session& s) {
   auto stub = v1::Policy::NewStub(s.channel());
   grpc::ClientContext ctx;
   s.Prepare(&ctx);
@@ -715,7 +727,7 @@ int CmdEpisodesShow(Session& s) {
   return kExitOk;
 }
 
-int CmdEpisodesDelete(Session& s) {
+CommandResult CmdEpisodesDelete(Session& s) {
   auto stub = v1::Policy::NewStub(s.channel());
   grpc::ClientContext ctx;
   s.Prepare(&ctx);
@@ -768,7 +780,7 @@ void PrintParams(Session& s, const v1::LearnerParams& p) {
   }
 }
 
-int CmdParamsGet(Session& s) {
+CommandResult CmdParamsGet(Session& s) {
   auto stub = v1::Control::NewStub(s.channel());
   grpc::ClientContext ctx;
   s.Prepare(&ctx);
@@ -783,7 +795,7 @@ struct ParamsGiven {
   CLI::Option *alpha, *gamma, *lambda, *beta, *r_rc, *memory_length;
 };
 
-int CmdParamsSet(Session& s, const ParamsGiven& given) {
+CommandResult CmdParamsSet(Session& s, const ParamsGiven& given) {
   const Settings& set = s.settings();
   v1::SetParamsRequest req;
   auto* p = req.mutable_params();
@@ -795,10 +807,10 @@ int CmdParamsSet(Session& s, const ParamsGiven& given) {
   if (given.memory_length->count() > 0) p->set_memory_length(set.memory_length);
   req.set_reset_table(set.reset_table);
   if (p->ByteSizeLong() == 0 && !set.reset_table) {
-    throw UsageError{
+    return InvalidArgumentError(
         "params set: nothing to set; give at least one of --alpha, "
         "--gamma, --lambda, --beta, --r-rc, --memory-length, "
-        "--reset-table"};
+        "--reset-table");
   }
   auto stub = v1::Control::NewStub(s.channel());
   grpc::ClientContext ctx;
@@ -810,7 +822,7 @@ int CmdParamsSet(Session& s, const ParamsGiven& given) {
   return kExitOk;
 }
 
-int CmdSnapshot(Session& s) {
+CommandResult CmdSnapshot(Session& s) {
   auto stub = v1::Control::NewStub(s.channel());
   grpc::ClientContext ctx;
   s.Prepare(&ctx);
@@ -848,7 +860,7 @@ nlohmann::json DreamJson(const v1::DreamProgress& p) {
           {"converged", p.converged()},     {"message", p.message()}};
 }
 
-int CmdDreamStart(Session& s) {
+CommandResult CmdDreamStart(Session& s) {
   if (!s.Connect()) return kExitServerError;
   auto stub = v1::Control::NewStub(s.channel());
   grpc::ClientContext ctx;
@@ -904,7 +916,7 @@ int CmdDreamStart(Session& s) {
   return ok ? kExitOk : kExitServerError;
 }
 
-int CmdDreamCancel(Session& s) {
+CommandResult CmdDreamCancel(Session& s) {
   auto stub = v1::Control::NewStub(s.channel());
   grpc::ClientContext ctx;
   s.Prepare(&ctx);
@@ -921,7 +933,7 @@ int CmdDreamCancel(Session& s) {
 
 // Follows the Events stream until the dream ends (installed, empty, cancelled
 // or failed) or the mode leaves offline.
-int CmdDreamWatch(Session& s) {
+CommandResult CmdDreamWatch(Session& s) {
   if (!s.Connect()) return kExitServerError;
   auto stub = v1::Events::NewStub(s.channel());
   grpc::ClientContext ctx;
@@ -969,12 +981,14 @@ int CmdDreamWatch(Session& s) {
 
 // --- export, watch ---
 
-int CmdExport(Session& s) {
+CommandResult CmdExport(Session& s) {
   std::ofstream file;
   std::ostream* out = &s.out();
   if (!s.settings().file.empty()) {
     file.open(s.settings().file, std::ios::binary | std::ios::trunc);
-    if (!file) throw UsageError{"export: cannot write '" + s.settings().file + "'"};
+    if (!file) {
+      return InvalidArgumentError("export: cannot write '" + s.settings().file + "'");
+    }
     out = &file;
   }
   if (!s.Connect()) return kExitServerError;
@@ -1033,7 +1047,7 @@ std::string EventText(const v1::Event& e) {
   return f == nullptr ? "" : r->GetMessage(e, f).ShortDebugString();
 }
 
-int CmdWatch(Session& s) {
+CommandResult CmdWatch(Session& s) {
   if (!s.Connect()) return kExitServerError;
   auto stub = v1::Events::NewStub(s.channel());
   grpc::ClientContext ctx;
@@ -1080,7 +1094,7 @@ int CmdWatch(Session& s) {
 struct Leaf {
   CLI::App* app;
   std::string name;  // "mode set"
-  std::function<int(Session&)> run;
+  std::function<CommandResult(Session&)> run;
 };
 
 class Cli {
@@ -1231,7 +1245,7 @@ class Cli {
   CLI::App* completion() const { return completion_; }
 
  private:
-  void Add(CLI::App* a, std::string name, std::function<int(Session&)> run) {
+  void Add(CLI::App* a, std::string name, std::function<CommandResult(Session&)> run) {
     leaves_.push_back({a, std::move(name), std::move(run)});
   }
   CLI::App* WithId(CLI::App* a, const std::string& what) {
@@ -1249,6 +1263,13 @@ class Cli {
   std::vector<Leaf> leaves_;
   CLI::App* completion_ = nullptr;
 };
+
+// Opens the session (token, TLS roots) and runs the leaf's command in it.
+CommandResult RunLeaf(const Leaf& leaf, const Settings& s, std::ostream& out,
+                      std::ostream& err) {
+  AIBO_ASSIGN_OR_RETURN(Session session, Session::Open(s, leaf.name, out, err));
+  return leaf.run(session);
+}
 
 std::optional<std::string> ProcessEnv(const std::string& name) {
   const char* v = std::getenv(name.c_str());
@@ -1352,14 +1373,10 @@ int Run(const std::vector<std::string>& args, std::ostream& out, std::ostream& e
   if (s.token_file.empty()) s.token_file = env("AIBO_TOKEN_FILE").value_or("");
   for (const Leaf& leaf : cli.leaves()) {
     if (!leaf.app->parsed()) continue;
-    try {
-      const std::string token = s.token_file.empty() ? "" : ReadToken(s.token_file);
-      Session session(s, leaf.name, token, out, err);
-      return leaf.run(session);
-    } catch (const UsageError& e) {
-      err << "aiboctl " << leaf.name << ": error: " << e.message << '\n';
-      return kExitUsage;
-    }
+    const CommandResult result = RunLeaf(leaf, s, out, err);
+    if (result.ok()) return *result;
+    err << "aiboctl " << leaf.name << ": error: " << result.status().message() << '\n';
+    return kExitUsage;
   }
   err << "aiboctl: error: no subcommand; run aiboctl --help\n";
   return kExitUsage;
