@@ -4,7 +4,10 @@ find_package(CLI11 CONFIG REQUIRED)
 find_package(nlohmann_json CONFIG REQUIRED)
 find_package(gRPC CONFIG REQUIRED)
 
-add_library(aibo_aiboctl STATIC aiboctl.cc)
+add_library(aibo_aiboctl STATIC
+  aiboctl.cc
+  detail/session.cc
+)
 aibo_module_headers(aibo_aiboctl clients/aiboctl)
 target_link_libraries(aibo_aiboctl
   PUBLIC aibo_proto

@@ -24,8 +24,8 @@
 #include "aibo/v1/control.grpc.pb.h"
 #include "aibo/v1/events.grpc.pb.h"
 #include "aibo/v1/policy.grpc.pb.h"
-#include "clients/common/token_file.h"
-#include "common/startup.h"
+#include "clients/aiboctl/detail/session.h"
+#include "clients/aiboctl/detail/settings.h"
 #include "common/status.h"
 
 namespace aibo::aiboctl {
@@ -33,234 +33,15 @@ namespace {
 
 namespace v1 = aibo::v1;
 using nlohmann::json;
-using Clock = std::chrono::system_clock;
-
-constexpr char kDefaultAddr[] = "127.0.0.1:50051";
-const std::vector<std::string> kModes = {"idle", "teach", "online", "combined",
-                                         "offline"};
-
-// Everything the command line can say; one struct so the CLI binds to it.
-struct Settings {
-  std::string addr;
-  std::string token_file;
-  double timeout_s = 10;
-  std::string output = "text";
-  bool tls = false;
-  std::string ca_file;
-
-  std::string mode;
-  std::string state;
-  std::string memory;
-  uint64_t id = 0;
-  uint32_t sweeps = 0;  // 0: aibod's configured pass limit
-  double tolerance = -1;  // < 0: configured
-  std::string rbf, fading, model_replay;  // "on" | "off" | "" (configured)
-  std::vector<std::string> dream_outcomes, dream_modes;
-  int64_t dream_since_us = 0;
-  double max_time_s = 0;
-  std::string format = "jsonl";
-  std::string file;
-  bool with_frames = false;
-  double for_s = 0;
-  uint64_t count = 0;
-  std::string service;
-  double alpha = 0, gamma = 0, lambda = 0, beta = 0, r_rc = 0;
-  int memory_length = 0;
-  bool reset_table = false;
-  std::string shell = "bash";
-};
+using detail::kDefaultAddr;
+using detail::kModes;
+using detail::Session;
+using detail::Settings;
 
 // How a command ends: kExitOk, or kExitServerError once the failure is written
 // to err. A non-ok Status is a usage problem found after parsing (a file that
 // cannot be read, a --state that does not parse), which Run() reports as exit 2.
 using CommandResult = StatusOr<ExitCode>;
-
-std::string_view CodeName(grpc::StatusCode code) {
-  switch (code) {
-    case grpc::StatusCode::OK:
-      return "OK";
-    case grpc::StatusCode::CANCELLED:
-      return "CANCELLED";
-    case grpc::StatusCode::UNKNOWN:
-      return "UNKNOWN";
-    case grpc::StatusCode::INVALID_ARGUMENT:
-      return "INVALID_ARGUMENT";
-    case grpc::StatusCode::DEADLINE_EXCEEDED:
-      return "DEADLINE_EXCEEDED";
-    case grpc::StatusCode::NOT_FOUND:
-      return "NOT_FOUND";
-    case grpc::StatusCode::ALREADY_EXISTS:
-      return "ALREADY_EXISTS";
-    case grpc::StatusCode::PERMISSION_DENIED:
-      return "PERMISSION_DENIED";
-    case grpc::StatusCode::RESOURCE_EXHAUSTED:
-      return "RESOURCE_EXHAUSTED";
-    case grpc::StatusCode::FAILED_PRECONDITION:
-      return "FAILED_PRECONDITION";
-    case grpc::StatusCode::ABORTED:
-      return "ABORTED";
-    case grpc::StatusCode::OUT_OF_RANGE:
-      return "OUT_OF_RANGE";
-    case grpc::StatusCode::UNIMPLEMENTED:
-      return "UNIMPLEMENTED";
-    case grpc::StatusCode::INTERNAL:
-      return "INTERNAL";
-    case grpc::StatusCode::UNAVAILABLE:
-      return "UNAVAILABLE";
-    case grpc::StatusCode::DATA_LOSS:
-      return "DATA_LOSS";
-    case grpc::StatusCode::UNAUTHENTICATED:
-      return "UNAUTHENTICATED";
-    default:
-      return "UNKNOWN";
-  }
-}
-
-std::string Seconds(double s) {
-  std::ostringstream o;
-  o << s << " s";
-  return o.str();
-}
-
-// One invocation: where to connect, how to authenticate, where output goes.
-class Session {
- public:
-  // Reads the token file and, with --tls, the --ca-file: NOT_FOUND or
-  // INVALID_ARGUMENT naming the file when one cannot be used.
-  static StatusOr<Session> Open(const Settings& s, std::string command, std::ostream& out,
-                                std::ostream& err) {
-    std::string token;
-    if (!s.token_file.empty()) {
-      AIBO_ASSIGN_OR_RETURN(token, clients::ReadTokenFile(s.token_file));
-    }
-    std::shared_ptr<grpc::ChannelCredentials> creds;
-    if (s.tls) {
-      grpc::SslCredentialsOptions ssl;
-      if (!s.ca_file.empty()) {
-        std::ifstream in(s.ca_file);
-        if (!in) return NotFoundError("cannot read --ca-file '" + s.ca_file + "'");
-        std::stringstream pem;
-        pem << in.rdbuf();
-        ssl.pem_root_certs = pem.str();
-      }
-      creds = grpc::SslCredentials(ssl);
-    } else {
-      creds = grpc::InsecureChannelCredentials();
-    }
-    return Session(s, std::move(command), std::move(token), std::move(creds), out, err);
-  }
-
-  const Settings& settings() const { return s_; }
-  bool is_json() const { return s_.output == "json"; }
-  std::ostream& out() { return out_; }
-  std::ostream& err() { return err_; }
-
-  std::shared_ptr<grpc::Channel> channel() {
-    if (channel_ == nullptr) channel_ = grpc::CreateChannel(s_.addr, creds_);
-    return channel_;
-  }
-
-  // A unary call's context: the --timeout deadline and the token.
-  void Prepare(grpc::ClientContext* ctx) { Prepare(ctx, s_.timeout_s); }
-  // seconds <= 0: no deadline (only for tails that end by --count or Ctrl-C).
-  void Prepare(grpc::ClientContext* ctx, double seconds) {
-    if (seconds > 0) {
-      ctx->set_deadline(Clock::now() + std::chrono::duration_cast<Clock::duration>(
-                                           std::chrono::duration<double>(seconds)));
-    }
-    if (!token_.empty()) ctx->AddMetadata("authorization", "Bearer " + token_);
-  }
-
-  // Streams wait for the server first, so that "no server" fails within
-  // --timeout whatever the stream's own deadline.
-  bool Connect() {
-    const auto deadline = Clock::now() + std::chrono::duration_cast<Clock::duration>(
-                                             std::chrono::duration<double>(s_.timeout_s));
-    if (channel()->WaitForConnected(deadline)) return true;
-    Fail(grpc::Status(grpc::StatusCode::UNAVAILABLE, "could not connect"));
-    return false;
-  }
-
-  // Writes what went wrong and what to do about it; returns kExitServerError.
-  ExitCode Fail(const grpc::Status& st) { return Fail(st, s_.timeout_s); }
-  ExitCode Fail(const grpc::Status& st, double deadline_s) {
-    const std::string at = "aibod at " + s_.addr;
-    const std::string what =
-        std::string(CodeName(st.error_code())) + ": " + st.error_message();
-    std::string msg;
-    switch (st.error_code()) {
-      case grpc::StatusCode::UNAVAILABLE:
-        // aibod answers so while it builds its learner (recovering a store).
-        if (st.error_message().rfind(kAibodStarting, 0) == 0) {
-          msg = at + " is still starting (" + what +
-                "). Try again once `aiboctl health` says SERVING.";
-          break;
-        }
-        msg = "cannot reach " + at + " within the " + Seconds(s_.timeout_s) +
-              " deadline (" + what +
-              "). Is aibod running there? Pass --addr HOST:PORT or set AIBO_ADDR.";
-        break;
-      case grpc::StatusCode::CANCELLED:
-        // A call that reaches aibod's start-up server as it hands over to the
-        // running one, or a server shutting down, is cancelled by gRPC.
-        msg = at + " cancelled the call (" + what +
-              "), as it does to a call that arrives while it finishes starting or "
-              "shuts down. Try again.";
-        break;
-      case grpc::StatusCode::DEADLINE_EXCEEDED:
-        msg = at + " did not answer within the " + Seconds(deadline_s) + " deadline (" +
-              what + "). Check that it is running and reachable, or raise --timeout.";
-        break;
-      case grpc::StatusCode::UNAUTHENTICATED:
-        msg = at + " refused the credentials (" + what +
-              "). Pass --token-file FILE (or set AIBO_TOKEN_FILE) holding a token "
-              "listed in aibod's token file.";
-        break;
-      case grpc::StatusCode::PERMISSION_DENIED:
-        msg = at + " refused the call (" + what +
-              "). Use a token of the role named there (changes need an operator "
-              "token).";
-        break;
-      case grpc::StatusCode::UNIMPLEMENTED:
-        msg = at + " does not support this yet (" + what +
-              "). Upgrade aibod, or use another subcommand.";
-        break;
-      case grpc::StatusCode::INVALID_ARGUMENT:
-        msg = at + " rejected the request (" + what +
-              "). Fix the argument; see aiboctl " + command_ + " --help.";
-        break;
-      case grpc::StatusCode::FAILED_PRECONDITION:
-        msg = at + " cannot do this now (" + what + ").";
-        break;
-      default:
-        msg = at + " failed the call (" + what + ").";
-        break;
-    }
-    err_ << "aiboctl " << command_ << ": error: " << msg << '\n';
-    return kExitServerError;
-  }
-
-  void Emit(const nlohmann::json& j) { out_ << j.dump() << '\n'; }
-
- private:
-  Session(const Settings& s, std::string command, std::string token,
-          std::shared_ptr<grpc::ChannelCredentials> creds, std::ostream& out,
-          std::ostream& err)
-      : s_(s),
-        command_(std::move(command)),
-        token_(std::move(token)),
-        creds_(std::move(creds)),
-        out_(out),
-        err_(err) {}
-
-  const Settings& s_;
-  std::string command_;
-  std::string token_;
-  std::shared_ptr<grpc::ChannelCredentials> creds_;
-  std::ostream& out_;
-  std::ostream& err_;
-  std::shared_ptr<grpc::Channel> channel_;
-};
 
 // 64-bit state keys and hashes are JSON strings: many JSON readers hold numbers
 // as doubles, which cannot carry them exactly.

@@ -1,0 +1,75 @@
+// Session: one aiboctl command's connection to aibod: the channel (plain or
+// TLS), the bearer token, the deadlines, where output goes, and how a failed
+// RPC is told to the user.
+//
+// A Session belongs to one Run() call and is used from its thread only. It
+// refers to the Settings and the streams it is opened with, which must outlive
+// it.
+#ifndef AIBO_CLIENTS_AIBOCTL_DETAIL_SESSION_H_
+#define AIBO_CLIENTS_AIBOCTL_DETAIL_SESSION_H_
+
+#include <grpcpp/grpcpp.h>
+
+#include <memory>
+#include <nlohmann/json.hpp>
+#include <ostream>
+#include <string>
+
+#include "clients/aiboctl/aiboctl.h"
+#include "clients/aiboctl/detail/settings.h"
+#include "common/status.h"
+
+namespace aibo::aiboctl::detail {
+
+class Session {
+ public:
+  // Reads the token file and, with --tls, the --ca-file: NOT_FOUND or
+  // INVALID_ARGUMENT naming the file when one cannot be used. `command` is the
+  // subcommand ("mode set") that error messages name.
+  static StatusOr<Session> Open(const Settings& s, std::string command, std::ostream& out,
+                                std::ostream& err);
+
+  const Settings& settings() const { return s_; }
+  bool is_json() const { return s_.output == "json"; }
+  std::ostream& out() { return out_; }
+  std::ostream& err() { return err_; }
+
+  // Created on first use, then shared by all of this session's calls.
+  std::shared_ptr<grpc::Channel> channel();
+
+  // A unary call's context: the --timeout deadline and the token.
+  void Prepare(grpc::ClientContext* ctx) { Prepare(ctx, s_.timeout_s); }
+  // seconds <= 0: no deadline (only for tails that end by --count or Ctrl-C).
+  void Prepare(grpc::ClientContext* ctx, double seconds);
+
+  // Waits up to --timeout for aibod. Streams call it first, so that "no server"
+  // fails within --timeout whatever the stream's own deadline. On false the
+  // failure is already written (as Fail does).
+  bool Connect();
+
+  // Writes to err what went wrong and what to do about it, naming the
+  // subcommand, the address and, for deadlines, `deadline_s` (default
+  // --timeout). Returns kExitServerError.
+  ExitCode Fail(const grpc::Status& st) { return Fail(st, s_.timeout_s); }
+  ExitCode Fail(const grpc::Status& st, double deadline_s);
+
+  // Writes `j` to out as one compact line.
+  void Emit(const nlohmann::json& j) { out_ << j.dump() << '\n'; }
+
+ private:
+  Session(const Settings& s, std::string command, std::string token,
+          std::shared_ptr<grpc::ChannelCredentials> creds, std::ostream& out,
+          std::ostream& err);
+
+  const Settings& s_;
+  std::string command_;
+  std::string token_;
+  std::shared_ptr<grpc::ChannelCredentials> creds_;
+  std::ostream& out_;
+  std::ostream& err_;
+  std::shared_ptr<grpc::Channel> channel_;
+};
+
+}  // namespace aibo::aiboctl::detail
+
+#endif  // AIBO_CLIENTS_AIBOCTL_DETAIL_SESSION_H_
