@@ -6,6 +6,7 @@ find_package(gRPC CONFIG REQUIRED)
 
 add_library(aibo_aiboctl STATIC
   aiboctl.cc
+  detail/output.cc
   detail/session.cc
 )
 aibo_module_headers(aibo_aiboctl clients/aiboctl)
