@@ -6,6 +6,14 @@ find_package(gRPC CONFIG REQUIRED)
 
 add_library(aibo_aiboctl STATIC
   aiboctl.cc
+  detail/cmd_dream.cc
+  detail/cmd_episodes.cc
+  detail/cmd_export.cc
+  detail/cmd_params.cc
+  detail/cmd_policy.cc
+  detail/cmd_rewards.cc
+  detail/cmd_status.cc
+  detail/cmd_watch.cc
   detail/output.cc
   detail/session.cc
 )
