@@ -6,6 +6,7 @@ find_package(gRPC CONFIG REQUIRED)
 
 add_library(aibo_aiboctl STATIC
   aiboctl.cc
+  detail/cli.cc
   detail/cmd_dream.cc
   detail/cmd_episodes.cc
   detail/cmd_export.cc
@@ -14,6 +15,7 @@ add_library(aibo_aiboctl STATIC
   detail/cmd_rewards.cc
   detail/cmd_status.cc
   detail/cmd_watch.cc
+  detail/completion.cc
   detail/output.cc
   detail/session.cc
 )
