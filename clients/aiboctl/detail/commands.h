@@ -26,7 +26,7 @@ CommandResult CmdModeSet(Session& s);
 CommandResult CmdHealth(Session& s);
 
 // cmd_policy.cc: the policy for --state/--memory (default: the robot's own).
-// Usage error when --state or --memory does not parse.
+// Usage error when --state does not parse or --memory names an unknown action.
 CommandResult CmdPolicy(Session& s);
 CommandResult CmdWhy(Session& s);
 
@@ -50,7 +50,8 @@ CommandResult CmdParamsGet(Session& s);
 CommandResult CmdParamsSet(Session& s, const ParamsGiven& given);
 CommandResult CmdSnapshot(Session& s);
 
-// cmd_dream.cc: exit 1 unless the dream ends installed or empty.
+// cmd_dream.cc
+// Exit 1 unless the dream ends installed or empty (nothing to dream over).
 CommandResult CmdDreamStart(Session& s);
 CommandResult CmdDreamCancel(Session& s);
 // Follows the Events stream until the dream ends (installed, empty, cancelled
