@@ -22,7 +22,8 @@ add_library(aibo_aiboctl STATIC
 aibo_module_headers(aibo_aiboctl clients/aiboctl)
 target_link_libraries(aibo_aiboctl
   PUBLIC aibo_proto
-  PRIVATE aibo_client_common CLI11::CLI11 nlohmann_json::nlohmann_json gRPC::grpc++)
+  PRIVATE aibo_client_common aibo_grpc_status CLI11::CLI11 nlohmann_json::nlohmann_json
+          gRPC::grpc++)
 target_compile_options(aibo_aiboctl PRIVATE ${AIBO_WARNINGS})
 
 add_executable(aiboctl main.cc)

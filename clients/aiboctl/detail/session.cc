@@ -7,54 +7,13 @@
 #include <utility>
 
 #include "clients/common/token_file.h"
+#include "common/grpc_status.h"
 #include "common/startup.h"
 
 namespace aibo::aiboctl::detail {
 namespace {
 
 using Clock = std::chrono::system_clock;
-
-// The code as gRPC spells it, so messages match what servers and logs say.
-std::string_view CodeName(grpc::StatusCode code) {
-  switch (code) {
-    case grpc::StatusCode::OK:
-      return "OK";
-    case grpc::StatusCode::CANCELLED:
-      return "CANCELLED";
-    case grpc::StatusCode::UNKNOWN:
-      return "UNKNOWN";
-    case grpc::StatusCode::INVALID_ARGUMENT:
-      return "INVALID_ARGUMENT";
-    case grpc::StatusCode::DEADLINE_EXCEEDED:
-      return "DEADLINE_EXCEEDED";
-    case grpc::StatusCode::NOT_FOUND:
-      return "NOT_FOUND";
-    case grpc::StatusCode::ALREADY_EXISTS:
-      return "ALREADY_EXISTS";
-    case grpc::StatusCode::PERMISSION_DENIED:
-      return "PERMISSION_DENIED";
-    case grpc::StatusCode::RESOURCE_EXHAUSTED:
-      return "RESOURCE_EXHAUSTED";
-    case grpc::StatusCode::FAILED_PRECONDITION:
-      return "FAILED_PRECONDITION";
-    case grpc::StatusCode::ABORTED:
-      return "ABORTED";
-    case grpc::StatusCode::OUT_OF_RANGE:
-      return "OUT_OF_RANGE";
-    case grpc::StatusCode::UNIMPLEMENTED:
-      return "UNIMPLEMENTED";
-    case grpc::StatusCode::INTERNAL:
-      return "INTERNAL";
-    case grpc::StatusCode::UNAVAILABLE:
-      return "UNAVAILABLE";
-    case grpc::StatusCode::DATA_LOSS:
-      return "DATA_LOSS";
-    case grpc::StatusCode::UNAUTHENTICATED:
-      return "UNAUTHENTICATED";
-    default:
-      return "UNKNOWN";
-  }
-}
 
 // "2 s": a deadline as error messages give it.
 std::string Seconds(double s) {
@@ -122,8 +81,7 @@ bool Session::Connect() {
 
 ExitCode Session::Fail(const grpc::Status& st, double deadline_s) {
   const std::string at = "aibod at " + s_.addr;
-  const std::string what =
-      std::string(CodeName(st.error_code())) + ": " + st.error_message();
+  const std::string what = FromGrpcStatus(st).ToString();
   std::string msg;
   switch (st.error_code()) {
     case grpc::StatusCode::UNAVAILABLE:
