@@ -5,14 +5,13 @@
 
 #include <algorithm>
 #include <atomic>
-#include <condition_variable>
 #include <deque>
-#include <mutex>
 #include <optional>
 #include <thread>
 
 #include "aibo/v1/robot_link.grpc.pb.h"
 #include "clients/common/aibod_channel.h"
+#include "common/mutex.h"
 
 namespace aibo::rcode {
 namespace {
@@ -180,13 +179,13 @@ class Bridge::Impl {
 
   Status Run();
   void Shutdown() {
-    std::lock_guard<std::mutex> lock(mu_);
+    MutexLock lock(&mu_);
     stopping_ = true;
     if (link_ != nullptr) link_->ctx.TryCancel();
-    cv_.notify_all();
+    cv_.SignalAll();
   }
   BridgeStats stats() const {
-    std::lock_guard<std::mutex> lock(mu_);
+    MutexLock lock(&mu_);
     return stats_;
   }
   const std::vector<std::string>& read_names() const { return names_; }
@@ -201,13 +200,13 @@ class Bridge::Impl {
   };
 
   bool stopping() {
-    std::lock_guard<std::mutex> lock(mu_);
+    MutexLock lock(&mu_);
     return stopping_;
   }
   // Sleeps up to d; false when stopping.
   bool Sleep(milliseconds d) {
-    std::unique_lock<std::mutex> lock(mu_);
-    cv_.wait_for(lock, d, [this] { return stopping_; });
+    MutexLock lock(&mu_);
+    cv_.WaitFor(&mu_, d, [this]() REQUIRES(mu_) { return stopping_; });
     return !stopping_;
   }
   int64_t NowMs() const {
@@ -217,21 +216,28 @@ class Bridge::Impl {
   void OpenLink();
   void CloseLink();
   bool LinkUp() {
-    std::lock_guard<std::mutex> lock(mu_);
+    MutexLock lock(&mu_);
     return link_ != nullptr && link_up_;
   }
+  // On the loop thread, which alone replaces link_ (others only cancel it).
   void Write(const v1::BridgeMessage& m) {
-    if (link_ == nullptr) return;
-    if (!link_->stream->Write(m)) {
-      std::lock_guard<std::mutex> lock(mu_);
+    Link* link;
+    {
+      MutexLock lock(&mu_);
+      link = link_.get();
+    }
+    if (link == nullptr) return;
+    if (!link->stream->Write(m)) {
+      MutexLock lock(&mu_);
       link_up_ = false;
     }
   }
   // The next command, waiting until `until` at most.
   std::optional<v1::RobotCommand> NextCommand(Clock::time_point until) {
-    std::unique_lock<std::mutex> lock(mu_);
-    cv_.wait_until(lock, until,
-                   [this] { return stopping_ || !commands_.empty() || !link_up_; });
+    MutexLock lock(&mu_);
+    cv_.WaitUntil(&mu_, until, [this]() REQUIRES(mu_) {
+      return stopping_ || !commands_.empty() || !link_up_;
+    });
     if (commands_.empty()) return std::nullopt;
     v1::RobotCommand c = std::move(commands_.front());
     commands_.pop_front();
@@ -239,7 +245,7 @@ class Bridge::Impl {
   }
   // A Stop queued while an action runs (other commands stay queued).
   std::optional<v1::Stop> TakeStop() {
-    std::lock_guard<std::mutex> lock(mu_);
+    MutexLock lock(&mu_);
     for (auto it = commands_.begin(); it != commands_.end(); ++it) {
       if (it->has_stop()) {
         v1::Stop s = it->stop();
@@ -257,7 +263,7 @@ class Bridge::Impl {
   void Finished(uint64_t id, bool ok, const std::string& error);
   void LogEvents();
   void Count(uint64_t BridgeStats::*field) {
-    std::lock_guard<std::mutex> lock(mu_);
+    MutexLock lock(&mu_);
     ++(stats_.*field);
   }
 
@@ -274,13 +280,13 @@ class Bridge::Impl {
   std::string lost_reason_;
   uint64_t seq_ = 0;
 
-  mutable std::mutex mu_;
-  std::condition_variable cv_;
-  bool stopping_ = false;                  // GUARDED_BY(mu_)
-  std::unique_ptr<Link> link_;             // GUARDED_BY(mu_) for TryCancel
-  bool link_up_ = false;                   // GUARDED_BY(mu_)
-  std::deque<v1::RobotCommand> commands_;  // GUARDED_BY(mu_)
-  BridgeStats stats_;                      // GUARDED_BY(mu_)
+  mutable Mutex mu_;
+  CondVar cv_;
+  bool stopping_ GUARDED_BY(mu_) = false;
+  std::unique_ptr<Link> link_ GUARDED_BY(mu_);  // for TryCancel
+  bool link_up_ GUARDED_BY(mu_) = false;
+  std::deque<v1::RobotCommand> commands_ GUARDED_BY(mu_);
+  BridgeStats stats_ GUARDED_BY(mu_);
 };
 
 void Bridge::Impl::OpenLink() {
@@ -292,7 +298,7 @@ void Bridge::Impl::OpenLink() {
   link->opened = Clock::now();
   Link* raw = link.get();
   {
-    std::lock_guard<std::mutex> lock(mu_);
+    MutexLock lock(&mu_);
     commands_.clear();
     link_up_ = true;
     link_ = std::move(link);
@@ -307,13 +313,13 @@ void Bridge::Impl::OpenLink() {
                      c.rejection().message());
         continue;
       }
-      std::lock_guard<std::mutex> lock(mu_);
+      MutexLock lock(&mu_);
       commands_.push_back(std::move(c));
-      cv_.notify_all();
+      cv_.SignalAll();
     }
-    std::lock_guard<std::mutex> lock(mu_);
+    MutexLock lock(&mu_);
     link_up_ = false;
-    cv_.notify_all();
+    cv_.SignalAll();
   });
   spdlog::info("linking to aibod at {}", options_.aibod_address);
   if (robot_lost_) {
@@ -326,7 +332,7 @@ void Bridge::Impl::OpenLink() {
 void Bridge::Impl::CloseLink() {
   std::unique_ptr<Link> link;
   {
-    std::lock_guard<std::mutex> lock(mu_);
+    MutexLock lock(&mu_);
     link = std::move(link_);
     link_up_ = false;
   }

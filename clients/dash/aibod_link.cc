@@ -4,8 +4,6 @@
 #include <grpcpp/grpcpp.h>
 
 #include <algorithm>
-#include <condition_variable>
-#include <mutex>
 #include <nlohmann/json.hpp>
 #include <thread>
 
@@ -15,6 +13,7 @@
 #include "aibo/v1/sim.grpc.pb.h"
 #include "clients/common/aibod_channel.h"
 #include "common/grpc_status.h"
+#include "common/mutex.h"
 
 namespace aibo::dash {
 namespace {
@@ -54,31 +53,31 @@ struct AibodLink::Impl {
   std::unique_ptr<v1::Events::Stub> events;
   std::unique_ptr<v1::SimWorld::Stub> sim;
 
-  std::mutex mu;
-  std::condition_variable cv;
-  bool stop = false;                            // GUARDED_BY(mu)
-  bool want_policy = false;                     // GUARDED_BY(mu)
-  bool want_episodes = false;                   // GUARDED_BY(mu)
-  bool want_params = false;                     // GUARDED_BY(mu)
-  bool want_status = false;                     // GUARDED_BY(mu)
-  grpc::ClientContext* subscription = nullptr;  // GUARDED_BY(mu)
+  Mutex mu;
+  CondVar cv;
+  bool stop GUARDED_BY(mu) = false;
+  bool want_policy GUARDED_BY(mu) = false;
+  bool want_episodes GUARDED_BY(mu) = false;
+  bool want_params GUARDED_BY(mu) = false;
+  bool want_status GUARDED_BY(mu) = false;
+  grpc::ClientContext* subscription GUARDED_BY(mu) = nullptr;
 
   std::thread events_thread, poll_thread, sim_thread;
   bool started = false;
 
   void Want(bool Impl::*flag) {
-    std::lock_guard<std::mutex> lock(mu);
+    MutexLock lock(&mu);
     this->*flag = true;
-    cv.notify_all();
+    cv.SignalAll();
   }
   bool Stopping() {
-    std::lock_guard<std::mutex> lock(mu);
+    MutexLock lock(&mu);
     return stop;
   }
   // Sleeps up to `d`; false when stopping.
   bool Sleep(Clock::duration d) {
-    std::unique_lock<std::mutex> lock(mu);
-    return !cv.wait_for(lock, d, [this] { return stop; });
+    MutexLock lock(&mu);
+    return !cv.WaitFor(&mu, d, [this]() REQUIRES(mu) { return stop; });
   }
   void AddToken(grpc::ClientContext* ctx) const {
     if (!options.token.empty())
@@ -114,9 +113,9 @@ struct AibodLink::Impl {
       case v1::Event::kMode:
         m->Set("mode_change", std::move(json));
         {
-          std::lock_guard<std::mutex> lock(mu);
+          MutexLock lock(&mu);
           want_status = want_params = want_policy = true;
-          cv.notify_all();
+          cv.SignalAll();
         }
         break;
       case v1::Event::kEpisodeEnd:
@@ -148,7 +147,7 @@ struct AibodLink::Impl {
       grpc::ClientContext ctx;
       AddToken(&ctx);
       {
-        std::lock_guard<std::mutex> lock(mu);
+        MutexLock lock(&mu);
         if (stop) return;
         subscription = &ctx;
       }
@@ -164,16 +163,16 @@ struct AibodLink::Impl {
         attempt = 0;
         SetLink(true, "", milliseconds(0), 0);
         {
-          std::lock_guard<std::mutex> lock(mu);
+          MutexLock lock(&mu);
           want_status = want_params = want_policy = want_episodes = true;
-          cv.notify_all();
+          cv.SignalAll();
         }
         v1::Event e;
         while (reader->Read(&e)) HandleEvent(e);
       }
       const grpc::Status s = reader->Finish();
       {
-        std::lock_guard<std::mutex> lock(mu);
+        MutexLock lock(&mu);
         subscription = nullptr;
         if (stop) return;
       }
@@ -237,8 +236,8 @@ struct AibodLink::Impl {
       bool policy_now = false, episodes_now = false, params_now = false,
            status_now = false;
       {
-        std::unique_lock<std::mutex> lock(mu);
-        cv.wait_until(lock, next_status, [this] {
+        MutexLock lock(&mu);
+        cv.WaitUntil(&mu, next_status, [this]() REQUIRES(mu) {
           return stop || want_policy || want_episodes || want_params || want_status;
         });
         if (stop) return;
@@ -306,11 +305,11 @@ void AibodLink::Start() {
 
 void AibodLink::Stop() {
   {
-    std::lock_guard<std::mutex> lock(impl_->mu);
+    MutexLock lock(&impl_->mu);
     if (impl_->stop) return;
     impl_->stop = true;
     if (impl_->subscription) impl_->subscription->TryCancel();
-    impl_->cv.notify_all();
+    impl_->cv.SignalAll();
   }
   for (std::thread* t :
        {&impl_->events_thread, &impl_->poll_thread, &impl_->sim_thread}) {

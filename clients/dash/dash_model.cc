@@ -18,7 +18,7 @@ std::string DashModel::Envelope(std::string_view kind, const std::string& json) 
 void DashModel::Set(std::string_view kind, std::string json) {
   std::string message = Envelope(kind, json);
   {
-    std::lock_guard<std::mutex> lock(mu_);
+    MutexLock lock(&mu_);
     auto it = latest_.find(kind);
     if (it == latest_.end()) {
       latest_.emplace(std::string(kind), std::move(json));
@@ -32,7 +32,7 @@ void DashModel::Set(std::string_view kind, std::string json) {
 void DashModel::Append(std::string_view kind, std::string json) {
   std::string message = Envelope(kind, json);
   {
-    std::lock_guard<std::mutex> lock(mu_);
+    MutexLock lock(&mu_);
     auto it = lists_.find(kind);
     if (it == lists_.end())
       it = lists_.emplace(std::string(kind), std::deque<std::string>{}).first;
@@ -47,7 +47,7 @@ void DashModel::Publish(std::string_view kind, const std::string& json) {
 }
 
 std::string DashModel::Snapshot() const {
-  std::lock_guard<std::mutex> lock(mu_);
+  MutexLock lock(&mu_);
   std::string out = "{";
   bool first = true;
   for (const auto& [kind, json] : latest_) {
@@ -73,7 +73,7 @@ std::string DashModel::Snapshot() const {
 }
 
 std::string DashModel::Get(std::string_view kind) const {
-  std::lock_guard<std::mutex> lock(mu_);
+  MutexLock lock(&mu_);
   auto it = latest_.find(kind);
   return it == latest_.end() ? "null" : it->second;
 }

@@ -15,11 +15,11 @@
 #include <cstddef>
 #include <deque>
 #include <map>
-#include <mutex>
 #include <string>
 #include <string_view>
 
 #include "clients/dash/fan_out.h"
+#include "common/mutex.h"
 
 namespace aibo::dash {
 
@@ -50,9 +50,9 @@ class DashModel {
 
  private:
   const DashModelOptions options_;
-  mutable std::mutex mu_;
-  std::map<std::string, std::string, std::less<>> latest_;             // GUARDED_BY(mu_)
-  std::map<std::string, std::deque<std::string>, std::less<>> lists_;  // GUARDED_BY(mu_)
+  mutable Mutex mu_;
+  std::map<std::string, std::string, std::less<>> latest_ GUARDED_BY(mu_);
+  std::map<std::string, std::deque<std::string>, std::less<>> lists_ GUARDED_BY(mu_);
 };
 
 // `text` as a JSON string literal, quotes included.

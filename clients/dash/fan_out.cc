@@ -6,7 +6,7 @@
 namespace aibo::dash {
 
 bool FanOut::Subscriber::Pop(Message* out, uint64_t* dropped_before) {
-  std::lock_guard<std::mutex> lock(mu_);
+  MutexLock lock(&mu_);
   if (queue_.empty()) {
     waiting_ = true;
     return false;
@@ -19,17 +19,17 @@ bool FanOut::Subscriber::Pop(Message* out, uint64_t* dropped_before) {
 }
 
 uint64_t FanOut::Subscriber::dropped_total() const {
-  std::lock_guard<std::mutex> lock(mu_);
+  MutexLock lock(&mu_);
   return dropped_total_;
 }
 
 size_t FanOut::Subscriber::queued() const {
-  std::lock_guard<std::mutex> lock(mu_);
+  MutexLock lock(&mu_);
   return queue_.size();
 }
 
 bool FanOut::Subscriber::Push(const Message& m) {
-  std::lock_guard<std::mutex> lock(mu_);
+  MutexLock lock(&mu_);
   if (queue_.size() >= capacity_) {
     queue_.pop_front();
     ++dropped_;
@@ -45,13 +45,13 @@ std::shared_ptr<FanOut::Subscriber> FanOut::Subscribe(size_t capacity,
                                                       std::function<void()> wake) {
   assert(capacity >= 1);
   std::shared_ptr<Subscriber> s(new Subscriber(capacity, std::move(wake)));
-  std::lock_guard<std::mutex> lock(mu_);
+  MutexLock lock(&mu_);
   subscribers_.push_back(s);
   return s;
 }
 
 void FanOut::Unsubscribe(const std::shared_ptr<Subscriber>& subscriber) {
-  std::lock_guard<std::mutex> lock(mu_);
+  MutexLock lock(&mu_);
   subscribers_.erase(std::remove(subscribers_.begin(), subscribers_.end(), subscriber),
                      subscribers_.end());
 }
@@ -60,7 +60,7 @@ void FanOut::Publish(std::string message) {
   const Message m = std::make_shared<const std::string>(std::move(message));
   std::vector<std::shared_ptr<Subscriber>> targets;
   {
-    std::lock_guard<std::mutex> lock(mu_);
+    MutexLock lock(&mu_);
     targets = subscribers_;
   }
   for (const auto& s : targets) {
@@ -69,7 +69,7 @@ void FanOut::Publish(std::string message) {
 }
 
 size_t FanOut::subscribers() const {
-  std::lock_guard<std::mutex> lock(mu_);
+  MutexLock lock(&mu_);
   return subscribers_.size();
 }
 

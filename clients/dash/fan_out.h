@@ -15,9 +15,10 @@
 #include <deque>
 #include <functional>
 #include <memory>
-#include <mutex>
 #include <string>
 #include <vector>
+
+#include "common/mutex.h"
 
 namespace aibo::dash {
 
@@ -41,11 +42,11 @@ class FanOut {
     // True when the consumer must be woken.
     bool Push(const Message& m);
 
-    mutable std::mutex mu_;
-    std::deque<Message> queue_;   // GUARDED_BY(mu_)
-    uint64_t dropped_ = 0;        // GUARDED_BY(mu_); since the last Pop
-    uint64_t dropped_total_ = 0;  // GUARDED_BY(mu_)
-    bool waiting_ = true;         // GUARDED_BY(mu_); the last Pop found it empty
+    mutable Mutex mu_;
+    std::deque<Message> queue_ GUARDED_BY(mu_);
+    uint64_t dropped_ GUARDED_BY(mu_) = 0;  // since the last Pop
+    uint64_t dropped_total_ GUARDED_BY(mu_) = 0;
+    bool waiting_ GUARDED_BY(mu_) = true;  // the last Pop found it empty
     const size_t capacity_;
     const std::function<void()> wake_;
   };
@@ -61,8 +62,8 @@ class FanOut {
   size_t subscribers() const;
 
  private:
-  mutable std::mutex mu_;
-  std::vector<std::shared_ptr<Subscriber>> subscribers_;  // GUARDED_BY(mu_)
+  mutable Mutex mu_;
+  std::vector<std::shared_ptr<Subscriber>> subscribers_ GUARDED_BY(mu_);
 };
 
 }  // namespace aibo::dash

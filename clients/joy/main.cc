@@ -7,11 +7,11 @@
 #include <atomic>
 #include <cstdlib>
 #include <iostream>
-#include <mutex>
 #include <thread>
 
 #include "clients/common/token_file.h"
 #include "clients/joy/joy_app.h"
+#include "common/mutex.h"
 #include "common/stop_signals.h"
 
 namespace {
@@ -49,13 +49,13 @@ int main(int argc, char** argv) {
     return app.exit(e);
   }
 
-  std::mutex out_mu;
+  aibo::Mutex out_mu;
   auto print = [&out_mu](const std::string& line) {
-    std::lock_guard<std::mutex> lock(out_mu);
+    aibo::MutexLock lock(&out_mu);
     std::cout << line << std::endl;
   };
   auto fail = [&out_mu](const aibo::Status& s) {
-    std::lock_guard<std::mutex> lock(out_mu);
+    aibo::MutexLock lock(&out_mu);
     std::cerr << "aibo-joy: " << s.message() << std::endl;
     return s.code() == aibo::StatusCode::kInvalidArgument ||
                    s.code() == aibo::StatusCode::kNotFound

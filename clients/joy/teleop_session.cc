@@ -2,16 +2,15 @@
 
 #include <grpcpp/grpcpp.h>
 
-#include <condition_variable>
 #include <cstdio>
 #include <map>
-#include <mutex>
 #include <optional>
 #include <thread>
 
 #include "aibo/v1/teleop.grpc.pb.h"
 #include "clients/common/aibod_channel.h"
 #include "common/grpc_status.h"
+#include "common/mutex.h"
 
 namespace aibo::joy {
 namespace {
@@ -73,15 +72,15 @@ struct TeleopSession::Impl {
 
   // `every_time`: print even a repeat (each stop is news to the person).
   void Print(const std::string& line, bool every_time = false) {
-    std::lock_guard<std::mutex> lock(print_mu);
+    MutexLock lock(&print_mu);
     // A repeat (autorepeat queueing) says nothing new.
     if (line == last_line && !every_time) return;
     last_line = line;
     if (options.print) options.print(line);
   }
 
-  // REQUIRES: mu held and a stream open.
-  bool WriteLocked(v1::TeleopRequest* r, const std::string& what) {
+  // REQUIRES: a stream open.
+  bool WriteLocked(v1::TeleopRequest* r, const std::string& what) REQUIRES(mu) {
     r->set_seq(++seq);
     sent[r->seq()] = what;
     if (sent.size() > 256) sent.erase(sent.begin());
@@ -89,8 +88,7 @@ struct TeleopSession::Impl {
     return stream->Write(*r);
   }
 
-  // REQUIRES: mu held.
-  bool SendLocked(const Intent& intent) {
+  bool SendLocked(const Intent& intent) REQUIRES(mu) {
     v1::TeleopRequest r;
     switch (intent.kind) {
       case IntentKind::kAction:
@@ -121,47 +119,50 @@ struct TeleopSession::Impl {
       if (!options.token.empty())
         ctx->AddMetadata("authorization", "Bearer " + options.token);
       {
-        std::lock_guard<std::mutex> lock(mu);
+        MutexLock lock(&mu);
         if (closing) break;
       }
       // Not under mu: starting the call may wait for the connection.
       auto call = stub->Drive(ctx.get());
+      // This thread alone replaces and resets `stream`, so it reads through
+      // the call without mu while others write under it.
+      auto* const reading = call.get();
       {
-        std::lock_guard<std::mutex> lock(mu);
+        MutexLock lock(&mu);
         if (closing) ctx->TryCancel();  // Close came meanwhile: end at once
         context = ctx.get();
         stream = std::move(call);
         writes_done = false;
       }
       v1::TeleopUpdate u;
-      while (stream->Read(&u)) Handle(u, &last_problem);
+      while (reading->Read(&u)) Handle(u, &last_problem);
       {
-        std::lock_guard<std::mutex> lock(mu);
+        MutexLock lock(&mu);
         holding = false;
         context = nullptr;
-        cv.notify_all();  // a Close waiting for its stop's answer
+        cv.SignalAll();  // a Close waiting for its stop's answer
       }
-      const grpc::Status s = stream->Finish();
+      const grpc::Status s = reading->Finish();
       {
-        std::lock_guard<std::mutex> lock(mu);
+        MutexLock lock(&mu);
         stream.reset();
       }
       if (!Report(s, &last_problem)) break;
       // Waiting on the channel, not sleeping, lets the reconnection finish.
       if (!clients::WaitToRetry(*channel, options.retry_interval, [this] {
-            std::lock_guard<std::mutex> lock(mu);
+            MutexLock lock(&mu);
             return closing;
           })) {
         break;
       }
     }
-    std::lock_guard<std::mutex> lock(mu);
+    MutexLock lock(&mu);
     finished = true;
-    cv.notify_all();
+    cv.SignalAll();
   }
 
   std::string What(uint64_t seq) {
-    std::lock_guard<std::mutex> lock(mu);
+    MutexLock lock(&mu);
     auto it = sent.find(seq);
     return it == sent.end() ? "a request" : it->second;
   }
@@ -171,10 +172,10 @@ struct TeleopSession::Impl {
     // After showing it, so the closing stop's answer is on screen before
     // aibo-joy exits.
     if (u.has_stopped() || u.has_rejected()) {
-      std::lock_guard<std::mutex> lock(mu);
+      MutexLock lock(&mu);
       if (awaiting != 0 && u.seq() == awaiting) {
         awaiting = 0;
-        cv.notify_all();
+        cv.SignalAll();
       }
     }
   }
@@ -183,7 +184,7 @@ struct TeleopSession::Impl {
     switch (u.kind_case()) {
       case v1::TeleopUpdate::kAccepted: {
         {
-          std::lock_guard<std::mutex> lock(mu);
+          MutexLock lock(&mu);
           holding = true;
           lease_timeout = std::chrono::milliseconds(u.accepted().lease_timeout_ms());
           last_sent = Clock::now();
@@ -255,7 +256,7 @@ struct TeleopSession::Impl {
   // Says why the stream ended; false when trying again is pointless.
   bool Report(const grpc::Status& s, std::string* last_problem) {
     {
-      std::lock_guard<std::mutex> lock(mu);
+      MutexLock lock(&mu);
       if (closing) return false;
     }
     std::string problem;
@@ -282,7 +283,7 @@ struct TeleopSession::Impl {
                               " (pass --token-file FILE, or set AIBO_TOKEN_FILE, naming "
                               "a file that holds an "
                               "operator token)";
-        std::lock_guard<std::mutex> lock(mu);
+        MutexLock lock(&mu);
         fatal = FromGrpcStatus(grpc::Status(s.error_code(), m));
         more = false;
         problem = m;
@@ -301,28 +302,28 @@ struct TeleopSession::Impl {
   std::shared_ptr<grpc::Channel> channel;
   std::unique_ptr<v1::Teleop::Stub> stub;
 
-  mutable std::mutex mu;
-  std::condition_variable cv;
-  grpc::ClientContext* context = nullptr;  // GUARDED_BY(mu)
-  std::unique_ptr<grpc::ClientReaderWriter<v1::TeleopRequest, v1::TeleopUpdate>>
-      stream;                // GUARDED_BY(mu) for writes; the reader thread reads
-  bool holding = false;      // GUARDED_BY(mu)
-  bool writes_done = false;  // GUARDED_BY(mu)
-  bool closing = false;      // GUARDED_BY(mu)
-  bool finished = false;     // GUARDED_BY(mu)
-  Status fatal;              // GUARDED_BY(mu)
-  uint64_t seq = 0;          // GUARDED_BY(mu)
-  uint64_t awaiting = 0;     // GUARDED_BY(mu): the closing stop, until answered
-  std::map<uint64_t, std::string> sent;          // GUARDED_BY(mu): seq -> what it asked
-  Clock::time_point last_sent{};                 // GUARDED_BY(mu)
-  std::chrono::milliseconds lease_timeout{500};  // GUARDED_BY(mu)
+  mutable Mutex mu;
+  CondVar cv;
+  grpc::ClientContext* context GUARDED_BY(mu) = nullptr;
+  std::unique_ptr<grpc::ClientReaderWriter<v1::TeleopRequest, v1::TeleopUpdate>> stream
+      GUARDED_BY(mu);  // for writes; the reader thread reads
+  bool holding GUARDED_BY(mu) = false;
+  bool writes_done GUARDED_BY(mu) = false;
+  bool closing GUARDED_BY(mu) = false;
+  bool finished GUARDED_BY(mu) = false;
+  Status fatal GUARDED_BY(mu);
+  uint64_t seq GUARDED_BY(mu) = 0;
+  uint64_t awaiting GUARDED_BY(mu) = 0;  // the closing stop, until answered
+  std::map<uint64_t, std::string> sent GUARDED_BY(mu);  // seq -> what it asked
+  Clock::time_point last_sent GUARDED_BY(mu){};
+  std::chrono::milliseconds lease_timeout GUARDED_BY(mu){500};
 
   // The reader thread's own.
   uint64_t episode = 0;
   double episode_reward = 0;
 
-  std::mutex print_mu;
-  std::string last_line;  // GUARDED_BY(print_mu)
+  Mutex print_mu;
+  std::string last_line GUARDED_BY(print_mu);
 
   std::thread reader;
   bool started = false;
@@ -343,7 +344,7 @@ void TeleopSession::Start() {
 bool TeleopSession::Send(const Intent& intent) {
   if (intent.kind == IntentKind::kQuit) return true;
   {
-    std::lock_guard<std::mutex> lock(impl_->mu);
+    MutexLock lock(&impl_->mu);
     if (impl_->holding && !impl_->writes_done) return impl_->SendLocked(intent);
   }
   impl_->Print("not sent (no teleop lease): " + IntentName(intent));
@@ -351,7 +352,7 @@ bool TeleopSession::Send(const Intent& intent) {
 }
 
 void TeleopSession::KeepAlive() {
-  std::lock_guard<std::mutex> lock(impl_->mu);
+  MutexLock lock(&impl_->mu);
   if (!impl_->holding || impl_->writes_done) return;
   if (Clock::now() - impl_->last_sent < impl_->lease_timeout / 3) return;
   v1::TeleopRequest r;
@@ -360,43 +361,47 @@ void TeleopSession::KeepAlive() {
 }
 
 bool TeleopSession::holding() const {
-  std::lock_guard<std::mutex> lock(impl_->mu);
+  MutexLock lock(&impl_->mu);
   return impl_->holding;
 }
 
 Status TeleopSession::fatal() const {
-  std::lock_guard<std::mutex> lock(impl_->mu);
+  MutexLock lock(&impl_->mu);
   return impl_->fatal;
 }
 
 void TeleopSession::Close(bool stop) {
   if (impl_->closed) return;
   impl_->closed = true;
-  std::unique_lock<std::mutex> lock(impl_->mu);
-  impl_->closing = true;
-  if (impl_->stream != nullptr && impl_->context != nullptr && !impl_->writes_done) {
-    if (stop && impl_->holding) {
-      // Wait for aibod's answer, so the robot has stopped and the person
-      // sees it before the stream ends.
-      Intent i;
-      i.kind = IntentKind::kStop;
-      i.source = "leaving";
-      if (impl_->SendLocked(i)) {
-        impl_->awaiting = impl_->seq;
-        impl_->cv.wait_for(lock, std::chrono::seconds(2),
-                           [this] { return impl_->awaiting == 0 || !impl_->holding; });
-        impl_->awaiting = 0;
+  {
+    MutexLock lock(&impl_->mu);
+    impl_->closing = true;
+    if (impl_->stream != nullptr && impl_->context != nullptr && !impl_->writes_done) {
+      if (stop && impl_->holding) {
+        // Wait for aibod's answer, so the robot has stopped and the person
+        // sees it before the stream ends.
+        Intent i;
+        i.kind = IntentKind::kStop;
+        i.source = "leaving";
+        if (impl_->SendLocked(i)) {
+          impl_->awaiting = impl_->seq;
+          impl_->cv.WaitFor(&impl_->mu, std::chrono::seconds(2),
+                            [this]() REQUIRES(impl_->mu) {
+                              return impl_->awaiting == 0 || !impl_->holding;
+                            });
+          impl_->awaiting = 0;
+        }
       }
+      impl_->writes_done = true;
+      impl_->stream->WritesDone();
     }
-    impl_->writes_done = true;
-    impl_->stream->WritesDone();
+    impl_->cv.SignalAll();
+    if (impl_->started &&
+        !impl_->cv.WaitFor(&impl_->mu, std::chrono::seconds(2),
+                           [this]() REQUIRES(impl_->mu) { return impl_->finished; })) {
+      if (impl_->context != nullptr) impl_->context->TryCancel();
+    }
   }
-  impl_->cv.notify_all();
-  if (impl_->started && !impl_->cv.wait_for(lock, std::chrono::seconds(2),
-                                            [this] { return impl_->finished; })) {
-    if (impl_->context != nullptr) impl_->context->TryCancel();
-  }
-  lock.unlock();
   if (impl_->reader.joinable()) impl_->reader.join();
 }
 

@@ -39,13 +39,13 @@ void SimControl::CatchUpLocked() {
 }
 
 Status SimControl::Say(int voice_id) {
-  std::lock_guard lock(mu_);
+  MutexLock lock(&mu_);
   SyncLocked();
   return world_.Say(voice_id);
 }
 
 Status SimControl::Touch(TouchKind kind) {
-  std::lock_guard lock(mu_);
+  MutexLock lock(&mu_);
   SyncLocked();
   switch (kind) {
     case TouchKind::kHeadPat:
@@ -62,20 +62,20 @@ Status SimControl::Touch(TouchKind kind) {
 }
 
 Status SimControl::PlaceBall(Point p) {
-  std::lock_guard lock(mu_);
+  MutexLock lock(&mu_);
   SyncLocked();
   return world_.PlaceBall(p);
 }
 
 Status SimControl::RemoveBall() {
-  std::lock_guard lock(mu_);
+  MutexLock lock(&mu_);
   SyncLocked();
   world_.RemoveBall();
   return Status::Ok();
 }
 
 Status SimControl::Reset(const ResetRequest& request) {
-  std::lock_guard lock(mu_);
+  MutexLock lock(&mu_);
   SyncLocked();
   if (request.reset_yard) {
     // Validate the pose before touching the ball, so a bad request changes nothing.
@@ -99,7 +99,7 @@ Status SimControl::SetNoise(const NoiseOptions& n) {
     if (!NonNegative(v))
       return InvalidArgumentError("noise levels must be finite and >= 0");
   }
-  std::lock_guard lock(mu_);
+  MutexLock lock(&mu_);
   SyncLocked();
   world_.SetNoise(n);
   return Status::Ok();
@@ -109,14 +109,14 @@ Status SimControl::SetBusyLab(const BusyLabOptions& b) {
   if (!NonNegative(b.ball_moves_per_minute) || !NonNegative(b.false_voices_per_minute)) {
     return InvalidArgumentError("busy-lab rates must be finite and >= 0");
   }
-  std::lock_guard lock(mu_);
+  MutexLock lock(&mu_);
   SyncLocked();
   world_.SetBusyLab(b);
   return Status::Ok();
 }
 
 StatusOr<GroundTruth> SimControl::GetGroundTruth() {
-  std::lock_guard lock(mu_);
+  MutexLock lock(&mu_);
   SyncLocked();
   GroundTruth g = world_.GetGroundTruth();
   g.action_held = LockstepLocked().action_held;
@@ -131,7 +131,7 @@ StatusOr<LockstepState> SimControl::Lockstep(bool enabled, bool release) {
         "lockstep needs max speed (aibo-sim --speed max); this one runs at speed " +
         speed.str());
   }
-  std::lock_guard lock(mu_);
+  MutexLock lock(&mu_);
   if (enabled && !lockstep_) completions_ = 0;
   lockstep_ = enabled;
   if (!enabled) released_ = false;

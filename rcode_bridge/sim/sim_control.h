@@ -25,9 +25,9 @@
 #include <chrono>
 #include <cstdint>
 #include <functional>
-#include <mutex>
 #include <optional>
 
+#include "common/mutex.h"
 #include "common/status.h"
 #include "rcode_bridge/sim/world.h"
 
@@ -94,7 +94,7 @@ class SimControl {
   // Runs fn(World&) under the lock, after bringing simulated time up to now.
   template <typename F>
   auto WithWorld(F&& fn) {
-    std::lock_guard lock(mu_);
+    MutexLock lock(&mu_);
     SyncLocked();
     const DropStaleRelease drop{this};
     return fn(world_);
@@ -104,7 +104,7 @@ class SimControl {
   // finishes the pending actions (or idles idle_read_ms when there are none).
   template <typename F>
   auto WithWorldForRead(F&& fn) {
-    std::lock_guard lock(mu_);
+    MutexLock lock(&mu_);
     SyncLocked();
     if (max_speed()) CatchUpLocked();
     const DropStaleRelease drop{this};
@@ -114,24 +114,25 @@ class SimControl {
   bool max_speed() const { return options_.speed == 0.0; }
 
  private:
-  void SyncLocked();
-  void CatchUpLocked();
-  LockstepState LockstepLocked() const;
-  // A release whose actions went unfinished (STOP, Reset) is void.
+  void SyncLocked() REQUIRES(mu_);
+  void CatchUpLocked() REQUIRES(mu_);
+  LockstepState LockstepLocked() const REQUIRES(mu_);
+  // A release whose actions went unfinished (STOP, Reset) is void. Lives
+  // inside a MutexLock's scope, which the analysis cannot see through.
   struct DropStaleRelease {
     SimControl* c;
-    ~DropStaleRelease() {
+    ~DropStaleRelease() NO_THREAD_SAFETY_ANALYSIS {
       if (c->world_.pending_actions() == 0) c->released_ = false;
     }
   };
 
   const SimControlOptions options_;
   const std::chrono::steady_clock::time_point start_;
-  std::mutex mu_;
-  World world_;  // GUARDED_BY(mu_)
-  bool lockstep_ = false;     // GUARDED_BY(mu_)
-  bool released_ = false;     // GUARDED_BY(mu_)
-  uint64_t completions_ = 0;  // GUARDED_BY(mu_)
+  Mutex mu_;
+  World world_ GUARDED_BY(mu_);
+  bool lockstep_ GUARDED_BY(mu_) = false;
+  bool released_ GUARDED_BY(mu_) = false;
+  uint64_t completions_ GUARDED_BY(mu_) = 0;
 };
 
 }  // namespace aibo::sim
