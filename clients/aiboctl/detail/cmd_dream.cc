@@ -89,12 +89,9 @@ CommandResult CmdDreamStart(Session& s) {
 }
 
 CommandResult CmdDreamCancel(Session& s) {
-  auto stub = v1::Control::NewStub(s.channel());
-  grpc::ClientContext ctx;
-  s.Prepare(&ctx);
   v1::CancelDreamingReply r;
-  grpc::Status st = stub->CancelDreaming(&ctx, v1::CancelDreamingRequest(), &r);
-  if (!st.ok()) return s.Fail(st);
+  if (!s.Call(&v1::Control::Stub::CancelDreaming, v1::CancelDreamingRequest(), &r))
+    return kExitServerError;
   if (s.is_json()) {
     s.Emit({{"cancelled", r.cancelled()}});
   } else {

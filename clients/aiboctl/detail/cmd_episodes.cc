@@ -11,12 +11,9 @@ namespace aibo::aiboctl::detail {
 using nlohmann::json;
 
 CommandResult CmdEpisodesList(Session& s) {
-  auto stub = v1::Policy::NewStub(s.channel());
-  grpc::ClientContext ctx;
-  s.Prepare(&ctx);
   v1::ListEpisodesReply r;
-  grpc::Status st = stub->ListEpisodes(&ctx, v1::ListEpisodesRequest(), &r);
-  if (!st.ok()) return s.Fail(st);
+  if (!s.Call(&v1::Policy::Stub::ListEpisodes, v1::ListEpisodesRequest(), &r))
+    return kExitServerError;
   if (s.is_json()) {
     json list = json::array();
     for (const auto& e : r.episodes()) list.push_back(EpisodeJson(e));
@@ -31,14 +28,10 @@ CommandResult CmdEpisodesList(Session& s) {
 }
 
 CommandResult CmdEpisodesShow(Session& s) {
-  auto stub = v1::Policy::NewStub(s.channel());
-  grpc::ClientContext ctx;
-  s.Prepare(&ctx);
   v1::GetEpisodeRequest req;
   req.set_id(s.settings().id);
   v1::Episode r;
-  grpc::Status st = stub->GetEpisode(&ctx, req, &r);
-  if (!st.ok()) return s.Fail(st);
+  if (!s.Call(&v1::Policy::Stub::GetEpisode, req, &r)) return kExitServerError;
   if (s.is_json()) {
     s.Emit(EpisodeJson(r.summary()));
   } else {
@@ -49,14 +42,10 @@ CommandResult CmdEpisodesShow(Session& s) {
 }
 
 CommandResult CmdEpisodesDelete(Session& s) {
-  auto stub = v1::Policy::NewStub(s.channel());
-  grpc::ClientContext ctx;
-  s.Prepare(&ctx);
   v1::DeleteEpisodeRequest req;
   req.set_id(s.settings().id);
   v1::DeleteEpisodeReply r;
-  grpc::Status st = stub->DeleteEpisode(&ctx, req, &r);
-  if (!st.ok()) return s.Fail(st);
+  if (!s.Call(&v1::Policy::Stub::DeleteEpisode, req, &r)) return kExitServerError;
   if (s.is_json()) {
     s.Emit({{"deleted", s.settings().id}});
   } else {

@@ -48,12 +48,9 @@ void PrintParams(Session& s, const v1::LearnerParams& p) {
 }  // namespace
 
 CommandResult CmdParamsGet(Session& s) {
-  auto stub = v1::Control::NewStub(s.channel());
-  grpc::ClientContext ctx;
-  s.Prepare(&ctx);
   v1::LearnerParams p;
-  grpc::Status st = stub->GetParams(&ctx, v1::GetParamsRequest(), &p);
-  if (!st.ok()) return s.Fail(st);
+  if (!s.Call(&v1::Control::Stub::GetParams, v1::GetParamsRequest(), &p))
+    return kExitServerError;
   PrintParams(s, p);
   return kExitOk;
 }
@@ -75,23 +72,16 @@ CommandResult CmdParamsSet(Session& s, const ParamsGiven& given) {
         "--gamma, --lambda, --beta, --r-rc, --memory-length, "
         "--reset-table");
   }
-  auto stub = v1::Control::NewStub(s.channel());
-  grpc::ClientContext ctx;
-  s.Prepare(&ctx);
   v1::LearnerParams reply;
-  grpc::Status st = stub->SetParams(&ctx, req, &reply);
-  if (!st.ok()) return s.Fail(st);
+  if (!s.Call(&v1::Control::Stub::SetParams, req, &reply)) return kExitServerError;
   PrintParams(s, reply);
   return kExitOk;
 }
 
 CommandResult CmdSnapshot(Session& s) {
-  auto stub = v1::Control::NewStub(s.channel());
-  grpc::ClientContext ctx;
-  s.Prepare(&ctx);
   v1::SnapshotReply r;
-  grpc::Status st = stub->Snapshot(&ctx, v1::SnapshotRequest(), &r);
-  if (!st.ok()) return s.Fail(st);
+  if (!s.Call(&v1::Control::Stub::Snapshot, v1::SnapshotRequest(), &r))
+    return kExitServerError;
   if (s.is_json()) {
     s.Emit({{"snapshot_id", r.snapshot_id()}, {"bytes", r.bytes()}});
   } else {

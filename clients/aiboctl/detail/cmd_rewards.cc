@@ -10,12 +10,9 @@ namespace aibo::aiboctl::detail {
 using nlohmann::json;
 
 CommandResult CmdRewardsList(Session& s) {
-  auto stub = v1::Policy::NewStub(s.channel());
-  grpc::ClientContext ctx;
-  s.Prepare(&ctx);
   v1::ListRewardEntriesReply r;
-  grpc::Status st = stub->ListRewardEntries(&ctx, v1::ListRewardEntriesRequest(), &r);
-  if (!st.ok()) return s.Fail(st);
+  if (!s.Call(&v1::Policy::Stub::ListRewardEntries, v1::ListRewardEntriesRequest(), &r))
+    return kExitServerError;
   if (s.is_json()) {
     json entries = json::array();
     for (const auto& e : r.entries()) entries.push_back(EntryJson(e));
@@ -28,14 +25,10 @@ CommandResult CmdRewardsList(Session& s) {
 }
 
 CommandResult CmdRewardsDelete(Session& s) {
-  auto stub = v1::Policy::NewStub(s.channel());
-  grpc::ClientContext ctx;
-  s.Prepare(&ctx);
   v1::DeleteRewardEntryRequest req;
   req.set_id(s.settings().id);
   v1::DeleteRewardEntryReply r;
-  grpc::Status st = stub->DeleteRewardEntry(&ctx, req, &r);
-  if (!st.ok()) return s.Fail(st);
+  if (!s.Call(&v1::Policy::Stub::DeleteRewardEntry, req, &r)) return kExitServerError;
   if (s.is_json()) {
     s.Emit({{"deleted", s.settings().id}});
   } else {

@@ -31,12 +31,9 @@ std::string_view HealthName(int status) {
 }  // namespace
 
 CommandResult CmdStatus(Session& s) {
-  auto stub = v1::Control::NewStub(s.channel());
-  grpc::ClientContext ctx;
-  s.Prepare(&ctx);
   v1::StatusReply r;
-  grpc::Status st = stub->GetStatus(&ctx, v1::GetStatusRequest(), &r);
-  if (!st.ok()) return s.Fail(st);
+  if (!s.Call(&v1::Control::Stub::GetStatus, v1::GetStatusRequest(), &r))
+    return kExitServerError;
   if (s.is_json()) {
     s.Emit({{"mode", r.mode()},
             {"robot",
@@ -79,12 +76,9 @@ CommandResult CmdStatus(Session& s) {
 }
 
 CommandResult CmdModeGet(Session& s) {
-  auto stub = v1::Control::NewStub(s.channel());
-  grpc::ClientContext ctx;
-  s.Prepare(&ctx);
   v1::ModeReply r;
-  grpc::Status st = stub->GetMode(&ctx, v1::GetModeRequest(), &r);
-  if (!st.ok()) return s.Fail(st);
+  if (!s.Call(&v1::Control::Stub::GetMode, v1::GetModeRequest(), &r))
+    return kExitServerError;
   if (s.is_json()) {
     s.Emit({{"mode", r.mode()}});
   } else {
@@ -94,14 +88,10 @@ CommandResult CmdModeGet(Session& s) {
 }
 
 CommandResult CmdModeSet(Session& s) {
-  auto stub = v1::Control::NewStub(s.channel());
-  grpc::ClientContext ctx;
-  s.Prepare(&ctx);
   v1::SetModeRequest req;
   req.set_mode(s.settings().mode);
   v1::ModeReply r;
-  grpc::Status st = stub->SetMode(&ctx, req, &r);
-  if (!st.ok()) return s.Fail(st);
+  if (!s.Call(&v1::Control::Stub::SetMode, req, &r)) return kExitServerError;
   if (s.is_json()) {
     s.Emit({{"mode", r.mode()}, {"previous", r.previous()}});
   } else {

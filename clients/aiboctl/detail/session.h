@@ -53,6 +53,20 @@ class Session {
   ExitCode Fail(const grpc::Status& st) { return Fail(st, s_.timeout_s); }
   ExitCode Fail(const grpc::Status& st, double deadline_s);
 
+  // One unary call of `method` on a stub of this session's channel, with
+  // Prepare's deadline and token. True when it succeeded; otherwise the
+  // failure is written (as Fail does) and the caller exits kExitServerError.
+  template <typename Stub, typename Request, typename Reply>
+  bool Call(grpc::Status (Stub::*method)(grpc::ClientContext*, const Request&, Reply*),
+            const Request& request, Reply* reply) {
+    Stub stub(channel());
+    grpc::ClientContext ctx;
+    Prepare(&ctx);
+    const grpc::Status st = (stub.*method)(&ctx, request, reply);
+    if (!st.ok()) Fail(st);
+    return st.ok();
+  }
+
   // Writes `j` to out as one compact line.
   void Emit(const nlohmann::json& j) { out_ << j.dump() << '\n'; }
 
