@@ -7,3 +7,8 @@ target_compile_features(aibo_common INTERFACE cxx_std_20)
 find_package(gRPC CONFIG REQUIRED)
 add_library(aibo_grpc_status INTERFACE)
 target_link_libraries(aibo_grpc_status INTERFACE aibo_common gRPC::grpc++)
+
+# The one way the teacher, the tests and the benchmarks start child programs.
+add_library(aibo_child_process STATIC child_process.cc)
+target_link_libraries(aibo_child_process PUBLIC aibo_common)
+target_compile_options(aibo_child_process PRIVATE ${AIBO_WARNINGS})
