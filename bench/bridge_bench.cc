@@ -9,9 +9,6 @@
 //
 // Usage: bridge_bench [--iterations N]   (default 200; gives up after 60 s)
 #include <grpcpp/grpcpp.h>
-#include <signal.h>
-#include <sys/wait.h>
-#include <unistd.h>
 
 #include <algorithm>
 #include <chrono>
@@ -26,6 +23,7 @@
 #include <vector>
 
 #include "aibo/v1/control.grpc.pb.h"
+#include "common/child_process.h"
 #include "rcode_bridge/sim/rcode_server.h"
 #include "rcode_bridge/sim/sim_control.h"
 
@@ -35,43 +33,30 @@ using Clock = std::chrono::steady_clock;
 
 constexpr double kSimSpeed = 50.0;
 
-pid_t Spawn(const std::vector<std::string>& args) {
-  std::vector<std::string> copy = args;
-  std::vector<char*> argv;
-  for (std::string& a : copy) argv.push_back(a.data());
-  argv.push_back(nullptr);
-  const pid_t pid = fork();
-  if (pid == 0) {
-    execv(argv[0], argv.data());
-    _exit(127);
+// Starts `bin` with `args`; null (having said why) when it cannot.
+std::unique_ptr<aibo::ChildProcess> Spawn(const std::string& bin,
+                                          std::vector<std::string> args) {
+  aibo::ChildOptions o;
+  o.args = std::move(args);
+  aibo::StatusOr<std::unique_ptr<aibo::ChildProcess>> c =
+      aibo::ChildProcess::Start(bin, std::move(o));
+  if (!c.ok()) {
+    std::fprintf(stderr, "%s\n", c.status().ToString().c_str());
+    return nullptr;
   }
-  return pid;
+  return std::move(*c);
 }
 
-void StopChild(pid_t pid) {
-  if (pid <= 0) return;
-  kill(pid, SIGTERM);
-  const auto deadline = Clock::now() + std::chrono::seconds(5);
-  int status = 0;
-  while (waitpid(pid, &status, WNOHANG) == 0) {
-    if (Clock::now() >= deadline) {
-      kill(pid, SIGKILL);
-      waitpid(pid, &status, 0);
-      return;
-    }
-    std::this_thread::sleep_for(std::chrono::milliseconds(10));
-  }
-}
-
-int ReadPort(const std::string& path, pid_t pid, Clock::time_point deadline) {
+int ReadPort(const std::string& path, aibo::ChildProcess* owner,
+             Clock::time_point deadline) {
+  if (owner == nullptr) return -1;
   while (Clock::now() < deadline) {
     if (std::filesystem::exists(path)) {
       std::ifstream in(path);
       int port = 0;
       if (in >> port && port > 0) return port;
     }
-    int status = 0;
-    if (waitpid(pid, &status, WNOHANG) == pid) return -1;
+    if (!owner->Running()) return -1;
     std::this_thread::sleep_for(std::chrono::milliseconds(20));
   }
   return -1;
@@ -137,22 +122,23 @@ int main(int argc, char** argv) {
   const int robot_port = (*server)->port();
 
   int rc = 1;
-  pid_t aibod = Spawn({AIBOD_BIN, "--config", AIBOD_CONFIG, "--log-level", "warn",
-                       "--state-dir", dir + "/state", "--listen", "127.0.0.1:0",
-                       "--port-file", dir + "/port", "--metrics-listen", "off"});
-  pid_t bridge = -1;
+  std::unique_ptr<aibo::ChildProcess> aibod =
+      Spawn(AIBOD_BIN, {"--config", AIBOD_CONFIG, "--log-level", "warn", "--state-dir",
+                        dir + "/state", "--listen", "127.0.0.1:0", "--port-file",
+                        dir + "/port", "--metrics-listen", "off"});
+  std::unique_ptr<aibo::ChildProcess> bridge;
   std::vector<double> ms;
   int missed = 0;
   do {
-    const int aibod_port = ReadPort(dir + "/port", aibod, give_up);
+    const int aibod_port = ReadPort(dir + "/port", aibod.get(), give_up);
     if (aibod_port <= 0) {
       std::fprintf(stderr, "aibod did not start\n");
       break;
     }
     const std::string aibod_addr = "127.0.0.1:" + std::to_string(aibod_port);
-    bridge =
-        Spawn({RCODE_BRIDGE_BIN, "--robot", "127.0.0.1:" + std::to_string(robot_port),
-               "--aibod", aibod_addr, "--actions", ACTIONS_FILE, "--frame-rate", "50"});
+    bridge = Spawn(RCODE_BRIDGE_BIN,
+                   {"--robot", "127.0.0.1:" + std::to_string(robot_port), "--aibod",
+                    aibod_addr, "--actions", ACTIONS_FILE, "--frame-rate", "50"});
 
     // Online mode needs the robot linked; retry until the bridge is up.
     auto control = aibo::v1::Control::NewStub(
@@ -213,8 +199,8 @@ int main(int argc, char** argv) {
     rc = ms.empty() ? 1 : 0;
   } while (false);
 
-  StopChild(bridge);
-  StopChild(aibod);
+  if (bridge) bridge->Stop();
+  if (aibod) aibod->Stop();
   (*server)->Stop();
   std::error_code ec;
   std::filesystem::remove_all(dir, ec);

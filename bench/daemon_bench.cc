@@ -5,8 +5,6 @@
 // Usage: daemon_bench [iterations]   (prints p50, p90, p99, max in microseconds)
 #include <grpcpp/grpcpp.h>
 #include <signal.h>
-#include <sys/wait.h>
-#include <unistd.h>
 
 #include <algorithm>
 #include <atomic>
@@ -15,6 +13,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <memory>
 #include <string>
 #include <thread>
 #include <vector>
@@ -22,6 +21,7 @@
 #include "aibo/v1/control.grpc.pb.h"
 #include "aibo/v1/events.grpc.pb.h"
 #include "aibo/v1/robot_link.grpc.pb.h"
+#include "common/child_process.h"
 
 namespace v1 = aibo::v1;
 
@@ -38,14 +38,15 @@ int main(int argc, char** argv) {
         << "kind = \"edges\"\nmin = 100\nmax = 900\n"
         << "edges = [300, 500, 700]\n";
   }
-  const pid_t pid = fork();
-  if (pid == 0) {
-    const std::string config = dir + "/aibod.toml", port_file = dir + "/port";
-    const std::string state = dir + "/state";
-    execl(AIBOD_BIN, AIBOD_BIN, "--config", config.c_str(), "--listen", "127.0.0.1:0",
-          "--port-file", port_file.c_str(), "--metrics-listen", "off", "--state-dir",
-          state.c_str(), nullptr);
-    _exit(127);
+  aibo::ChildOptions options;
+  options.args = {"--config",    dir + "/aibod.toml", "--listen",         "127.0.0.1:0",
+                  "--port-file", dir + "/port",       "--metrics-listen", "off",
+                  "--state-dir", dir + "/state"};
+  aibo::StatusOr<std::unique_ptr<aibo::ChildProcess>> aibod =
+      aibo::ChildProcess::Start(AIBOD_BIN, std::move(options));
+  if (!aibod.ok()) {
+    std::fprintf(stderr, "%s\n", aibod.status().ToString().c_str());
+    return 1;
   }
   int port = 0;
   for (int i = 0; i < 1000 && port == 0; ++i) {
@@ -140,9 +141,8 @@ int main(int argc, char** argv) {
   robot_ctx.TryCancel();
   events_ctx.TryCancel();
   reader.join();
-  kill(pid, SIGTERM);
-  int status = 0;
-  waitpid(pid, &status, 0);
+  (*aibod)->Signal(SIGTERM);
+  const int code = (*aibod)->Wait();
   std::filesystem::remove_all(dir);
-  return WIFEXITED(status) && WEXITSTATUS(status) == 0 ? 0 : 1;
+  return code == 0 ? 0 : 1;
 }

@@ -8,8 +8,6 @@
 // Prints p50, p95, p99 and max in milliseconds, and messages lost.
 #include <grpcpp/grpcpp.h>
 #include <signal.h>
-#include <sys/wait.h>
-#include <unistd.h>
 
 #include <algorithm>
 #include <atomic>
@@ -21,6 +19,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <fstream>
+#include <memory>
 #include <mutex>
 #include <nlohmann/json.hpp>
 #include <string>
@@ -28,6 +27,7 @@
 #include <vector>
 
 #include "aibo/v1/robot_link.grpc.pb.h"
+#include "common/child_process.h"
 
 namespace v1 = aibo::v1;
 namespace beast = boost::beast;
@@ -36,16 +36,18 @@ using Clock = std::chrono::steady_clock;
 
 namespace {
 
-pid_t Spawn(const std::vector<std::string>& args) {
-  const pid_t pid = fork();
-  if (pid == 0) {
-    std::vector<char*> argv;
-    for (const std::string& a : args) argv.push_back(const_cast<char*>(a.c_str()));
-    argv.push_back(nullptr);
-    execv(argv[0], argv.data());
-    _exit(127);
+// Starts `bin` with `args`; null (having said why) when it cannot.
+std::unique_ptr<aibo::ChildProcess> Spawn(const std::string& bin,
+                                          std::vector<std::string> args) {
+  aibo::ChildOptions o;
+  o.args = std::move(args);
+  aibo::StatusOr<std::unique_ptr<aibo::ChildProcess>> c =
+      aibo::ChildProcess::Start(bin, std::move(o));
+  if (!c.ok()) {
+    std::fprintf(stderr, "%s\n", c.status().ToString().c_str());
+    return nullptr;
   }
-  return pid;
+  return std::move(*c);
 }
 
 int WaitPort(const std::string& file) {
@@ -72,22 +74,25 @@ int main(int argc, char** argv) {
   const std::string dir = mkdtemp(tmpl);
   std::ofstream(dir + "/aibod.toml")
       << "log_level = \"warn\"\n[learner]\nmemory_length = 3\n"
-      << "[[learner.sensors]]\nname = \"Pink_Ball\"\nkind = \"integer\"\nmin = 0\nmax = 1\n";
-  const pid_t aibod = Spawn({AIBOD_BIN, "--config", dir + "/aibod.toml", "--listen",
-                             "127.0.0.1:0", "--port-file", dir + "/port", "--metrics-listen",
-                             "", "--state-dir", dir + "/state"});
-  const int port = WaitPort(dir + "/port");
+      << "[[learner.sensors]]\nname = \"Pink_Ball\"\nkind = \"integer\"\nmin = 0\nmax = "
+         "1\n";
+  const std::unique_ptr<aibo::ChildProcess> aibod =
+      Spawn(AIBOD_BIN,
+            {"--config", dir + "/aibod.toml", "--listen", "127.0.0.1:0", "--port-file",
+             dir + "/port", "--metrics-listen", "", "--state-dir", dir + "/state"});
+  const int port = aibod ? WaitPort(dir + "/port") : 0;
   if (port == 0) {
     std::fprintf(stderr, "aibod did not start\n");
     return 1;
   }
   const std::string addr = "127.0.0.1:" + std::to_string(port);
-  const pid_t dash = Spawn({AIBO_DASH_BIN, "--listen", "127.0.0.1:0", "--port-file",
-                            dir + "/dash_port", "--addr", addr});
-  const int dash_port = WaitPort(dir + "/dash_port");
+  const std::unique_ptr<aibo::ChildProcess> dash = Spawn(
+      AIBO_DASH_BIN,
+      {"--listen", "127.0.0.1:0", "--port-file", dir + "/dash_port", "--addr", addr});
+  const int dash_port = dash ? WaitPort(dir + "/dash_port") : 0;
   if (dash_port == 0) {
     std::fprintf(stderr, "aibo-dash did not start\n");
-    kill(aibod, SIGTERM);
+    aibod->Stop();
     return 1;
   }
 
@@ -115,8 +120,8 @@ int main(int argc, char** argv) {
           buffer.clear();
           ws.read(buffer);
           const auto now = Clock::now().time_since_epoch().count();
-          nlohmann::json m = nlohmann::json::parse(beast::buffers_to_string(buffer.data()),
-                                                   nullptr, false);
+          nlohmann::json m = nlohmann::json::parse(
+              beast::buffers_to_string(buffer.data()), nullptr, false);
           if (m.is_discarded()) continue;
           if (m["type"] == "dropped") dropped.fetch_add(m["data"].value("count", 0));
           if (m["type"] != "frame") continue;
@@ -127,8 +132,9 @@ int main(int argc, char** argv) {
           const int64_t t0 = sent[static_cast<size_t>(seq - 1)].load();
           if (t0 == 0) continue;
           received.fetch_add(1);
-          mine.push_back(std::chrono::duration<double, std::milli>(
-                             Clock::duration(now - t0)).count());
+          mine.push_back(
+              std::chrono::duration<double, std::milli>(Clock::duration(now - t0))
+                  .count());
           if (seq == frames) break;
         }
         std::lock_guard<std::mutex> lock(mu);
@@ -138,7 +144,8 @@ int main(int argc, char** argv) {
       }
     });
   }
-  while (connected.load() < clients) std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  while (connected.load() < clients)
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
   std::this_thread::sleep_for(std::chrono::milliseconds(500));  // snapshots sent
 
   auto channel = grpc::CreateChannel(addr, grpc::InsecureChannelCredentials());
@@ -150,8 +157,8 @@ int main(int argc, char** argv) {
   const auto period = std::chrono::duration<double>(1.0 / rate);
   const auto start = Clock::now();
   for (int i = 1; i <= frames; ++i) {
-    std::this_thread::sleep_until(start + std::chrono::duration_cast<Clock::duration>(
-                                              period * (i - 1)));
+    std::this_thread::sleep_until(
+        start + std::chrono::duration_cast<Clock::duration>(period * (i - 1)));
     ball->set_raw(i % 2);
     frame.mutable_frame()->set_seq(static_cast<uint64_t>(i));
     sent[static_cast<size_t>(i - 1)].store(Clock::now().time_since_epoch().count());
@@ -162,13 +169,13 @@ int main(int argc, char** argv) {
   }
   std::this_thread::sleep_for(std::chrono::seconds(2));
   done = true;
-  kill(dash, SIGTERM);  // ends the clients' reads
+  dash->Signal(SIGTERM);  // ends the clients' reads
   for (std::thread& t : readers) t.join();
   robot->WritesDone();
   robot_ctx.TryCancel();
-  kill(aibod, SIGTERM);
-  waitpid(dash, nullptr, 0);
-  waitpid(aibod, nullptr, 0);
+  aibod->Signal(SIGTERM);
+  dash->Wait();
+  aibod->Wait();
 
   if (ms.empty()) {
     std::fprintf(stderr, "no frame reached a client\n");
@@ -176,9 +183,11 @@ int main(int argc, char** argv) {
   }
   std::sort(ms.begin(), ms.end());
   auto pct = [&](double p) { return ms[static_cast<size_t>(p * (ms.size() - 1))]; };
-  const uint64_t expected = static_cast<uint64_t>(clients) * static_cast<uint64_t>(frames);
-  std::printf("frame on RobotLink -> its message on /ws: %d clients, %d frames at %.0f Hz\n",
-              clients, frames, rate);
+  const uint64_t expected =
+      static_cast<uint64_t>(clients) * static_cast<uint64_t>(frames);
+  std::printf(
+      "frame on RobotLink -> its message on /ws: %d clients, %d frames at %.0f Hz\n",
+      clients, frames, rate);
   std::printf("p50 %.2f ms  p95 %.2f ms  p99 %.2f ms  max %.2f ms\n", pct(0.5), pct(0.95),
               pct(0.99), ms.back());
   std::printf("received %llu of %llu, %llu reported dropped\n",

@@ -7,7 +7,8 @@ find_package(nlohmann_json CONFIG REQUIRED)
 aibo_add_test_binary(dash_test
   SOURCES fan_out_test.cc dash_model_test.cc dash_server_test.cc
           ../integration/daemon_harness.cc
-  LIBS aibo_dash aibo_proto gRPC::grpc++ Boost::headers nlohmann_json::nlohmann_json)
+  LIBS aibo_dash aibo_proto aibo_child_process gRPC::grpc++ Boost::headers
+       nlohmann_json::nlohmann_json)
 target_compile_definitions(dash_test PRIVATE
   AIBOD_BIN="$<TARGET_FILE:aibod>" AIBO_DASH_BIN="$<TARGET_FILE:aibo-dash>")
 # The browser test runs these too.

@@ -6,10 +6,8 @@
 
 #include <gtest/gtest.h>
 #include <signal.h>
-#include <spawn.h>
 #include <sys/socket.h>
 #include <sys/stat.h>
-#include <sys/wait.h>
 #include <unistd.h>
 
 #include <array>
@@ -27,9 +25,8 @@
 #include "clients/dash/aibod_link.h"
 #include "clients/dash/dash_model.h"
 #include "clients/dash/fan_out.h"
+#include "common/child_process.h"
 #include "tests/integration/daemon_harness.h"
-
-extern char** environ;
 
 namespace aibo::dash {
 namespace {
@@ -41,7 +38,6 @@ namespace websocket = beast::websocket;
 using tcp = asio::ip::tcp;
 using nlohmann::json;
 using std::chrono::milliseconds;
-using testing::Inbox;
 
 constexpr char kOperator[] = "operator-secret-0123456789";
 constexpr char kViewer[] = "viewer-secret-0123456789";
@@ -685,27 +681,19 @@ TEST(DashReconnectTest, ReconnectsWhenAibodComesBack) {
 int RunDash(const std::vector<std::string>& args, std::string* err) {
   const std::string err_path = std::filesystem::temp_directory_path() /
                                ("aibo-dash-err-" + std::to_string(getpid()));
-  posix_spawn_file_actions_t actions;
-  posix_spawn_file_actions_init(&actions);
-  posix_spawn_file_actions_addopen(&actions, STDERR_FILENO, err_path.c_str(),
-                                   O_WRONLY | O_CREAT | O_TRUNC, 0600);
-  std::vector<std::string> all = {AIBO_DASH_BIN};
-  all.insert(all.end(), args.begin(), args.end());
-  std::vector<char*> argv;
-  for (auto& a : all) argv.push_back(a.data());
-  argv.push_back(nullptr);
-  pid_t pid = -1;
-  if (posix_spawn(&pid, AIBO_DASH_BIN, &actions, nullptr, argv.data(), environ) != 0)
-    return -1000;
-  posix_spawn_file_actions_destroy(&actions);
-  int status = 0;
-  waitpid(pid, &status, 0);
+  std::filesystem::remove(err_path);  // stderr is appended to it
+  ChildOptions o;
+  o.args = args;
+  o.stderr_path = err_path;
+  StatusOr<std::unique_ptr<ChildProcess>> dash = ChildProcess::Start(AIBO_DASH_BIN, o);
+  if (!dash.ok()) return -1000;
+  const int code = (*dash)->Wait();
   std::ifstream in(err_path);
   std::stringstream s;
   s << in.rdbuf();
   *err = s.str();
   std::filesystem::remove(err_path);
-  return WIFEXITED(status) ? WEXITSTATUS(status) : -WTERMSIG(status);
+  return code;
 }
 
 TEST(DashBinaryTest, RefusesARemoteListenAddressAndSaysWhy) {
@@ -723,13 +711,10 @@ TEST(DashBinaryTest, ServesOnAFreePortAndStopsOnSigterm) {
                           ("aibo-dash-bin-" + std::to_string(getpid()));
   std::filesystem::create_directories(dir);
   const std::string port_file = dir + "/port";
-  std::vector<std::string> all = {AIBO_DASH_BIN, "--listen", "127.0.0.1:0", "--port-file",
-                                  port_file,     "--addr",   "127.0.0.1:1"};
-  std::vector<char*> argv;
-  for (auto& a : all) argv.push_back(a.data());
-  argv.push_back(nullptr);
-  pid_t pid = -1;
-  ASSERT_EQ(posix_spawn(&pid, AIBO_DASH_BIN, nullptr, nullptr, argv.data(), environ), 0);
+  ChildOptions o;
+  o.args = {"--listen", "127.0.0.1:0", "--port-file", port_file, "--addr", "127.0.0.1:1"};
+  StatusOr<std::unique_ptr<ChildProcess>> dash = ChildProcess::Start(AIBO_DASH_BIN, o);
+  ASSERT_TRUE(dash.ok()) << dash.status().ToString();
   int port = 0;
   for (int i = 0; i < 200 && port == 0; ++i) {
     std::ifstream in(port_file);
@@ -749,10 +734,9 @@ TEST(DashBinaryTest, ServesOnAFreePortAndStopsOnSigterm) {
   EXPECT_EQ(At(snap, "/link/connected"), false) << snap.dump();
   EXPECT_TRUE(At(snap, "/link/error").is_string()) << snap.dump();
   EXPECT_NE(At(snap, "/link/error"), "connecting") << snap.dump();
-  kill(pid, SIGTERM);
-  int status = 0;
-  ASSERT_EQ(waitpid(pid, &status, 0), pid);
-  EXPECT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0) << status;
+  (*dash)->Signal(SIGTERM);
+  const int code = (*dash)->Wait();
+  EXPECT_EQ(code, 0) << "exit code (-signal when killed by one)";
   std::filesystem::remove_all(dir);
 }
 

@@ -3,7 +3,7 @@ find_package(gRPC CONFIG REQUIRED)
 aibo_add_test_binary(integration_test
   SOURCES integration_test.cc bridge_e2e_test.cc daemon_harness.cc
           tls_test.cc startup_test.cc store_full_test.cc
-  LIBS aibo_proto gRPC::grpc++ aibo_server aibo_client_common)
+  LIBS aibo_proto gRPC::grpc++ aibo_server aibo_client_common aibo_child_process)
 target_compile_definitions(integration_test PRIVATE
   AIBOD_BIN="$<TARGET_FILE:aibod>"
   AIBOCTL_BIN="$<TARGET_FILE:aiboctl>"

@@ -2,22 +2,17 @@
 // rcode-bridge between them, and this test as the teacher on Teleop. Teaches a
 // three-action sequence, lets the robot perform it online, and kills the bridge
 // mid-episode to check that nothing is learnt across the gap.
-#include <fcntl.h>
 #include <gtest/gtest.h>
-#include <poll.h>
 #include <signal.h>
-#include <spawn.h>
-#include <sys/wait.h>
-#include <unistd.h>
 
 #include <chrono>
+#include <memory>
 #include <string>
 #include <vector>
 
 #include "aibo/v1/sim.grpc.pb.h"
+#include "common/child_process.h"
 #include "tests/integration/daemon_harness.h"
-
-extern char** environ;
 
 namespace aibo::testing {
 namespace {
@@ -30,78 +25,22 @@ constexpr int kWalkForward = 4;
 constexpr int kTurnLeft = 9;
 const std::vector<int> kSequence = {kTurnLeft, kWalkForward, kSitDown};
 
-// A child process; stdout piped when asked.
-class Process {
- public:
-  ~Process() {
-    if (pid_ > 0) {
-      kill(pid_, SIGKILL);
-      Wait();
-    }
-    if (out_fd_ >= 0) close(out_fd_);
-  }
-  bool Start(const std::string& bin, std::vector<std::string> args, bool pipe_stdout) {
-    int fds[2] = {-1, -1};
-    posix_spawn_file_actions_t actions;
-    posix_spawn_file_actions_init(&actions);
-    if (pipe_stdout) {
-      if (pipe(fds) != 0) return false;
-      posix_spawn_file_actions_adddup2(&actions, fds[1], STDOUT_FILENO);
-      posix_spawn_file_actions_addclose(&actions, fds[0]);
-    }
-    args.insert(args.begin(), bin);
-    std::vector<char*> argv;
-    for (std::string& a : args) argv.push_back(a.data());
-    argv.push_back(nullptr);
-    const int rc =
-        posix_spawn(&pid_, bin.c_str(), &actions, nullptr, argv.data(), environ);
-    posix_spawn_file_actions_destroy(&actions);
-    if (pipe_stdout) {
-      close(fds[1]);
-      out_fd_ = fds[0];
-    }
-    return rc == 0;
-  }
-  // The next stdout line; "" on EOF or after a generous timeout.
-  std::string ReadLine() {
-    const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(20);
-    for (;;) {
-      const size_t nl = buf_.find('\n');
-      if (nl != std::string::npos) {
-        std::string line = buf_.substr(0, nl);
-        buf_.erase(0, nl + 1);
-        return line;
-      }
-      const auto left = std::chrono::duration_cast<milliseconds>(
-          deadline - std::chrono::steady_clock::now());
-      if (left.count() <= 0) return "";
-      pollfd p{out_fd_, POLLIN, 0};
-      if (poll(&p, 1, static_cast<int>(left.count())) <= 0) return "";
-      char chunk[512];
-      const ssize_t n = read(out_fd_, chunk, sizeof chunk);
-      if (n <= 0) return "";
-      buf_.append(chunk, static_cast<size_t>(n));
-    }
-  }
-  void Signal(int sig) {
-    if (pid_ > 0) kill(pid_, sig);
-  }
-  // Waits for the exit; the exit code, or -signal.
-  int Wait() {
-    int status = 0;
-    const pid_t pid = pid_;
-    pid_ = -1;
-    if (pid <= 0 || waitpid(pid, &status, 0) != pid) return -1000;
-    if (WIFEXITED(status)) return WEXITSTATUS(status);
-    if (WIFSIGNALED(status)) return -WTERMSIG(status);
-    return -1000;
-  }
+// Starts `bin` with `args`, stdout piped when asked; null when it could not.
+std::unique_ptr<ChildProcess> Spawn(const std::string& bin, std::vector<std::string> args,
+                                    bool pipe_stdout) {
+  ChildOptions o;
+  o.args = std::move(args);
+  if (pipe_stdout) o.stdout_to = ChildOptions::Stdout::kPipe;
+  StatusOr<std::unique_ptr<ChildProcess>> c = ChildProcess::Start(bin, std::move(o));
+  EXPECT_TRUE(c.ok()) << c.status().ToString();
+  return c.ok() ? std::move(*c) : nullptr;
+}
 
- private:
-  pid_t pid_ = -1;
-  int out_fd_ = -1;
-  std::string buf_;
-};
+// The next stdout line; "" on EOF or after a generous timeout.
+std::string ReadLine(ChildProcess& p) {
+  StatusOr<std::string> line = p.ReadLine(std::chrono::seconds(20));
+  return line.ok() ? *line : "";
+}
 
 // "aibo-sim listening on 127.0.0.1:PORT" -> "127.0.0.1:PORT".
 std::string AddressIn(const std::string& line) {
@@ -112,14 +51,15 @@ class BridgeEndToEndTest : public ::testing::Test {
  protected:
   void SetUp() override {
     ASSERT_TRUE(daemon_.ok());
-    ASSERT_TRUE(sim_.Start(AIBO_SIM_BIN,
-                           {"--port", "0", "--control-listen", "127.0.0.1:0", "--speed",
-                            "max", "--no-ball", "--noise", "0", "--seed", "1"},
-                           true));
-    const std::string rcode = sim_.ReadLine();
+    sim_ = Spawn(AIBO_SIM_BIN,
+                 {"--port", "0", "--control-listen", "127.0.0.1:0", "--speed", "max",
+                  "--no-ball", "--noise", "0", "--seed", "1"},
+                 true);
+    ASSERT_NE(sim_, nullptr);
+    const std::string rcode = ReadLine(*sim_);
     ASSERT_NE(rcode.find("listening on"), std::string::npos) << rcode;
     robot_address_ = AddressIn(rcode);
-    const std::string control = sim_.ReadLine();
+    const std::string control = ReadLine(*sim_);
     ASSERT_NE(control.find("control on"), std::string::npos) << control;
     world_ = v1::SimWorld::NewStub(
         grpc::CreateChannel(AddressIn(control), grpc::InsecureChannelCredentials()));
@@ -127,18 +67,21 @@ class BridgeEndToEndTest : public ::testing::Test {
     StartBridge();
   }
   void TearDown() override {
-    bridge_.Signal(SIGTERM);
-    EXPECT_EQ(bridge_.Wait(), 0);
-    sim_.Signal(SIGTERM);
-    EXPECT_EQ(sim_.Wait(), 0);
+    ASSERT_NE(bridge_, nullptr);
+    ASSERT_NE(sim_, nullptr);
+    bridge_->Signal(SIGTERM);
+    EXPECT_EQ(bridge_->Wait(), 0);
+    sim_->Signal(SIGTERM);
+    EXPECT_EQ(sim_->Wait(), 0);
     EXPECT_EQ(daemon_.Stop(), 0);
   }
 
   void StartBridge() {
-    ASSERT_TRUE(bridge_.Start(RCODE_BRIDGE_BIN,
-                              {"--robot", robot_address_, "--aibod", daemon_.address(),
-                               "--actions", AIBO_ACTIONS_TOML, "--frame-rate", "20"},
-                              false));
+    bridge_ = Spawn(RCODE_BRIDGE_BIN,
+                    {"--robot", robot_address_, "--aibod", daemon_.address(), "--actions",
+                     AIBO_ACTIONS_TOML, "--frame-rate", "20"},
+                    false);
+    ASSERT_NE(bridge_, nullptr);
   }
   void SetMode(const std::string& mode) {
     const grpc::Status s = SetModeOn(control_.get(), mode);
@@ -162,7 +105,7 @@ class BridgeEndToEndTest : public ::testing::Test {
   static bool Linked(const v1::Event& e) { return e.has_link() && e.link().linked(); }
 
   Daemon daemon_;
-  Process sim_, bridge_;
+  std::unique_ptr<ChildProcess> sim_, bridge_;
   std::string robot_address_;
   std::unique_ptr<v1::SimWorld::Stub> world_;
   std::unique_ptr<v1::Control::Stub> control_;
@@ -225,8 +168,8 @@ TEST_F(BridgeEndToEndTest, TaughtSequenceIsPerformedOnlineAndSurvivesABridgeRest
 
   // The bridge dies while the robot keeps acting online (mid-episode).
   ASSERT_TRUE(dash.Next([](const v1::Event& e) { return e.has_action(); }));
-  bridge_.Signal(SIGKILL);
-  EXPECT_EQ(bridge_.Wait(), -SIGKILL);
+  bridge_->Signal(SIGKILL);
+  EXPECT_EQ(bridge_->Wait(), -SIGKILL);
   ASSERT_TRUE(
       dash.Next([](const v1::Event& e) { return e.has_link() && !e.link().linked(); }));
   const uint64_t steps_before = Status().steps_total();

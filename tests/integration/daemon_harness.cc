@@ -1,15 +1,12 @@
 #include "tests/integration/daemon_harness.h"
 
-#include <signal.h>
-#include <sys/stat.h>
-#include <sys/wait.h>
-#include <unistd.h>
-
 #include <grpcpp/generic/generic_stub.h>
-#include <gtest/gtest.h>
 #include <grpcpp/impl/codegen/client_unary_call.h>
 #include <grpcpp/impl/codegen/rpc_method.h>
 #include <grpcpp/impl/codegen/sync_stream.h>
+#include <gtest/gtest.h>
+#include <signal.h>
+#include <sys/stat.h>
 
 #include <cstdlib>
 #include <filesystem>
@@ -55,27 +52,14 @@ std::string ReadAll(const std::string& path) {
   return s.str();
 }
 
-pid_t Spawn(const std::vector<std::string>& args) {
-  std::vector<char*> argv;
-  std::string bin = AIBOD_BIN;
-  argv.push_back(bin.data());
-  std::vector<std::string> copy = args;
-  for (auto& a : copy) argv.push_back(a.data());
-  argv.push_back(nullptr);
-  const pid_t pid = fork();
-  if (pid == 0) {
-    execv(bin.c_str(), argv.data());
-    _exit(127);
-  }
-  return pid;
-}
-
-int WaitExit(pid_t pid) {
-  int status = 0;
-  if (waitpid(pid, &status, 0) != pid) return -1000;
-  if (WIFEXITED(status)) return WEXITSTATUS(status);
-  if (WIFSIGNALED(status)) return -WTERMSIG(status);
-  return -1000;
+// Starts aibod with `args`; null (and a test failure) when it cannot.
+std::unique_ptr<ChildProcess> Spawn(const std::vector<std::string>& args) {
+  ChildOptions o;
+  o.args = args;
+  StatusOr<std::unique_ptr<ChildProcess>> c =
+      ChildProcess::Start(AIBOD_BIN, std::move(o));
+  EXPECT_TRUE(c.ok()) << c.status().ToString();
+  return c.ok() ? std::move(*c) : nullptr;
 }
 
 }  // namespace
@@ -100,7 +84,8 @@ Daemon::Daemon(DaemonOptions options) {
       "--state-dir",
       options.state_dir.empty() ? dir_ + "/state" : options.state_dir};
   args.insert(args.end(), options.extra_args.begin(), options.extra_args.end());
-  pid_ = Spawn(args);
+  child_ = Spawn(args);
+  if (!child_) return;
   const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(20);
   while (std::chrono::steady_clock::now() < deadline) {
     if (std::filesystem::exists(dir_ + "/port")) {
@@ -110,11 +95,7 @@ Daemon::Daemon(DaemonOptions options) {
       }
       break;
     }
-    int status = 0;
-    if (waitpid(pid_, &status, WNOHANG) == pid_) {
-      pid_ = -1;
-      return;
-    }
+    if (!running()) return;
     std::this_thread::sleep_for(std::chrono::milliseconds(20));
   }
   if (port_ <= 0) return;
@@ -129,7 +110,8 @@ Daemon::Daemon(DaemonOptions options) {
   // The port is bound before the store is recovered; aibod serves once health
   // says so.
   while (std::chrono::steady_clock::now() < deadline) {
-    if (CheckHealth(channel_, nullptr, std::chrono::seconds(1)) == Health::kServing) return;
+    if (CheckHealth(channel_, nullptr, std::chrono::seconds(1)) == Health::kServing)
+      return;
     if (!running()) break;
     std::this_thread::sleep_for(std::chrono::milliseconds(10));
   }
@@ -137,17 +119,14 @@ Daemon::Daemon(DaemonOptions options) {
 }
 
 bool Daemon::running() {
-  if (pid_ <= 0) return false;
-  int status = 0;
-  if (waitpid(pid_, &status, WNOHANG) == pid_) {
-    pid_ = -1;
-    return false;
-  }
-  return true;
+  if (!child_) return false;
+  if (child_->Running()) return true;
+  child_.reset();
+  return false;
 }
 
 Daemon::~Daemon() {
-  if (pid_ > 0) Kill();
+  Kill();
   std::error_code ec;
   std::filesystem::remove_all(dir_, ec);
 }
@@ -209,31 +188,33 @@ HealthWatch::~HealthWatch() {
   reader_.join();
 }
 
-std::optional<Health> HealthWatch::WaitFor(Health want, std::chrono::milliseconds timeout) {
+std::optional<Health> HealthWatch::WaitFor(Health want,
+                                           std::chrono::milliseconds timeout) {
   return inbox.WaitFor([want](const Health& h) { return h == want; }, timeout);
 }
 
 int Daemon::Stop() {
-  if (pid_ <= 0) return -1000;
-  kill(pid_, SIGTERM);
-  const int code = WaitExit(pid_);
-  pid_ = -1;
+  if (!child_) return -1000;
+  child_->Signal(SIGTERM);
+  const int code = child_->Wait();
+  child_.reset();
   return code;
 }
 
 void Daemon::Signal(int sig) {
-  if (pid_ > 0) kill(pid_, sig);
+  if (child_) child_->Signal(sig);
 }
 
 void Daemon::Kill() {
-  if (pid_ <= 0) return;
-  kill(pid_, SIGKILL);
-  WaitExit(pid_);
-  pid_ = -1;
+  if (!child_) return;
+  child_->Signal(SIGKILL);
+  child_->Wait();
+  child_.reset();
 }
 
 int Daemon::RunToExit(const std::vector<std::string>& args) {
-  return WaitExit(Spawn(args));
+  std::unique_ptr<ChildProcess> child = Spawn(args);
+  return child ? child->Wait() : -1000;
 }
 
 void SetToken(grpc::ClientContext* ctx, const std::string& token) {
@@ -250,7 +231,8 @@ grpc::Status SetModeOn(aibo::v1::Control::Stub* control, const std::string& mode
   return control->SetMode(&ctx, req, reply != nullptr ? reply : &local);
 }
 
-aibo::v1::StatusReply StatusOf(aibo::v1::Control::Stub* control, const std::string& token) {
+aibo::v1::StatusReply StatusOf(aibo::v1::Control::Stub* control,
+                               const std::string& token) {
   grpc::ClientContext ctx;
   SetToken(&ctx, token);
   aibo::v1::StatusReply reply;

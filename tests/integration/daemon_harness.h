@@ -5,11 +5,9 @@
 #define AIBO_TESTS_INTEGRATION_DAEMON_HARNESS_H_
 
 #include <grpcpp/grpcpp.h>
-#include <sys/types.h>
 
 #include <chrono>
 #include <condition_variable>
-#include <deque>
 #include <functional>
 #include <memory>
 #include <mutex>
@@ -23,41 +21,10 @@
 #include "aibo/v1/policy.grpc.pb.h"
 #include "aibo/v1/robot_link.grpc.pb.h"
 #include "aibo/v1/teleop.grpc.pb.h"
+#include "common/child_process.h"
+#include "common/inbox.h"
 
 namespace aibo::testing {
-
-// A queue one thread fills and the test drains, waiting up to a generous
-// deadline (so a broken daemon fails the test instead of hanging it).
-template <typename T>
-class Inbox {
- public:
-  void Push(T v) {
-    std::lock_guard<std::mutex> lock(mu_);
-    items_.push_back(std::move(v));
-    cv_.notify_all();
-  }
-  // The first item matching `pred`, dropping those before it; nullopt on timeout.
-  std::optional<T> WaitFor(const std::function<bool(const T&)>& pred,
-                           std::chrono::milliseconds timeout = std::chrono::seconds(10)) {
-    std::unique_lock<std::mutex> lock(mu_);
-    const auto deadline = std::chrono::steady_clock::now() + timeout;
-    for (;;) {
-      while (!items_.empty()) {
-        T v = std::move(items_.front());
-        items_.pop_front();
-        if (pred(v)) return v;
-      }
-      if (cv_.wait_until(lock, deadline) == std::cv_status::timeout && items_.empty()) {
-        return std::nullopt;
-      }
-    }
-  }
-
- private:
-  std::mutex mu_;
-  std::condition_variable cv_;
-  std::deque<T> items_;
-};
 
 struct DaemonOptions {
   std::string extra_toml;  // appended to the test config
@@ -83,9 +50,9 @@ enum class Health { kUnknown = 0, kServing = 1, kNotServing = 2, kServiceUnknown
 
 // One grpc.health.v1.Health/Check of the whole server; the call's status in
 // *call (its deadline: `timeout`).
-std::optional<Health> CheckHealth(const std::shared_ptr<grpc::Channel>& channel,
-                                  grpc::Status* call = nullptr,
-                                  std::chrono::milliseconds timeout = std::chrono::seconds(5));
+std::optional<Health> CheckHealth(
+    const std::shared_ptr<grpc::Channel>& channel, grpc::Status* call = nullptr,
+    std::chrono::milliseconds timeout = std::chrono::seconds(5));
 
 // A grpc.health.v1.Health/Watch of the whole server: each status it hears is
 // pushed into `inbox`; `ended` is pushed the stream's final status.
@@ -94,8 +61,8 @@ class HealthWatch {
   explicit HealthWatch(const std::shared_ptr<grpc::Channel>& channel);
   ~HealthWatch();
   // The first status matching `want` (dropping others); nullopt on timeout.
-  std::optional<Health> WaitFor(Health want,
-                                std::chrono::milliseconds timeout = std::chrono::seconds(10));
+  std::optional<Health> WaitFor(
+      Health want, std::chrono::milliseconds timeout = std::chrono::seconds(10));
 
  private:
   grpc::ClientContext ctx_;
@@ -133,7 +100,7 @@ class Daemon {
  private:
   std::string dir_;
   std::string config_;
-  pid_t pid_ = -1;
+  std::unique_ptr<ChildProcess> child_;  // null once stopped or when it never started
   int port_ = 0;
   int metrics_port_ = 0;
   std::shared_ptr<grpc::Channel> channel_;
@@ -144,7 +111,8 @@ void SetToken(grpc::ClientContext* ctx, const std::string& token);
 
 // The Control calls every test makes, with `token` when given.
 grpc::Status SetModeOn(aibo::v1::Control::Stub* control, const std::string& mode,
-                       const std::string& token = "", aibo::v1::ModeReply* reply = nullptr);
+                       const std::string& token = "",
+                       aibo::v1::ModeReply* reply = nullptr);
 // EXPECTs the call to succeed.
 aibo::v1::StatusReply StatusOf(aibo::v1::Control::Stub* control,
                                const std::string& token = "");

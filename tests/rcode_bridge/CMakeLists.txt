@@ -14,7 +14,8 @@ aibo_add_test_binary(rcode_bridge_test
     backoff_test.cc
     sim_world_service_test.cc
     bridge_test.cc
-  LIBS aibo_rcode aibo_sim aibo_sim_grpc aibo_proto aibo_bridge aibo_bridge_link gRPC::grpc++
+  LIBS aibo_rcode aibo_sim aibo_sim_grpc aibo_proto aibo_bridge aibo_bridge_link aibo_child_process
+       gRPC::grpc++
        Boost::headers Threads::Threads)
 target_compile_definitions(rcode_bridge_test PRIVATE AIBO_SIM_BIN="$<TARGET_FILE:aibo-sim>")
 add_dependencies(rcode_bridge_test aibo-sim)

@@ -1,22 +1,19 @@
 // Starts the real aibo-sim binary on port 0, reads the port it prints, talks
 // R-CODE (and SimWorld gRPC) to it and stops it with SIGTERM.
-#include <fcntl.h>
 #include <grpcpp/grpcpp.h>
 #include <gtest/gtest.h>
-#include <poll.h>
 #include <signal.h>
-#include <spawn.h>
-#include <sys/wait.h>
-#include <unistd.h>
 
 #include <chrono>
+#include <memory>
+#include <optional>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "aibo/v1/sim.grpc.pb.h"
+#include "common/child_process.h"
 #include "tests/rcode_bridge/rcode_test_client.h"
-
-extern char** environ;
 
 namespace aibo {
 namespace {
@@ -25,76 +22,38 @@ using aibo::testing::RcodeTestClient;
 
 class AiboSimProcess {
  public:
-  // Starts aibo-sim with args; false when it could not be spawned.
+  // Starts aibo-sim with args, its stdout piped; false when it could not.
   bool Start(std::vector<std::string> args) {
-    int fds[2];
-    if (pipe(fds) != 0) return false;
-    posix_spawn_file_actions_t actions;
-    posix_spawn_file_actions_init(&actions);
-    posix_spawn_file_actions_adddup2(&actions, fds[1], STDOUT_FILENO);
-    posix_spawn_file_actions_addclose(&actions, fds[0]);
-    args.insert(args.begin(), AIBO_SIM_BIN);
-    std::vector<char*> argv;
-    for (std::string& a : args) argv.push_back(a.data());
-    argv.push_back(nullptr);
-    const int rc =
-        posix_spawn(&pid_, AIBO_SIM_BIN, &actions, nullptr, argv.data(), environ);
-    posix_spawn_file_actions_destroy(&actions);
-    close(fds[1]);
-    stdout_fd_ = fds[0];
-    return rc == 0;
+    ChildOptions o;
+    o.args = std::move(args);
+    o.stdout_to = ChildOptions::Stdout::kPipe;
+    StatusOr<std::unique_ptr<ChildProcess>> c = ChildProcess::Start(AIBO_SIM_BIN, o);
+    if (!c.ok()) return false;
+    child_ = std::move(*c);
+    return true;
   }
 
   // The next stdout line, or "" after timeout or EOF.
   std::string ReadLine(std::chrono::milliseconds timeout = std::chrono::seconds(10)) {
-    const auto deadline = std::chrono::steady_clock::now() + timeout;
-    while (true) {
-      const size_t nl = out_.find('\n');
-      if (nl != std::string::npos) {
-        std::string line = out_.substr(0, nl);
-        out_.erase(0, nl + 1);
-        return line;
-      }
-      const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(
-          deadline - std::chrono::steady_clock::now());
-      if (left.count() <= 0) return "";
-      pollfd p{stdout_fd_, POLLIN, 0};
-      if (poll(&p, 1, static_cast<int>(left.count())) <= 0) return "";
-      char buf[512];
-      const ssize_t n = read(stdout_fd_, buf, sizeof buf);
-      if (n <= 0) return "";
-      out_.append(buf, static_cast<size_t>(n));
-    }
+    StatusOr<std::string> line = child_->ReadLine(timeout);
+    return line.ok() ? *line : "";
   }
 
-  // Sends sig and waits up to timeout; the wait status, or -1 on timeout.
-  int SignalAndWait(int sig,
-                    std::chrono::milliseconds timeout = std::chrono::seconds(10)) {
-    kill(pid_, sig);
+  // Sends sig (0: none) and waits up to timeout; the exit code (-signal when
+  // a signal ended it), or nullopt on timeout.
+  std::optional<int> SignalAndWait(
+      int sig, std::chrono::milliseconds timeout = std::chrono::seconds(10)) {
+    if (sig != 0) child_->Signal(sig);
     const auto deadline = std::chrono::steady_clock::now() + timeout;
     while (std::chrono::steady_clock::now() < deadline) {
-      int status = 0;
-      if (waitpid(pid_, &status, WNOHANG) == pid_) {
-        pid_ = -1;
-        return status;
-      }
-      usleep(10000);
+      if (!child_->Running()) return child_->Wait();
+      std::this_thread::sleep_for(std::chrono::milliseconds(10));
     }
-    return -1;
-  }
-
-  ~AiboSimProcess() {
-    if (pid_ > 0) {
-      kill(pid_, SIGKILL);
-      waitpid(pid_, nullptr, 0);
-    }
-    if (stdout_fd_ >= 0) close(stdout_fd_);
+    return std::nullopt;
   }
 
  private:
-  pid_t pid_ = -1;
-  int stdout_fd_ = -1;
-  std::string out_;
+  std::unique_ptr<ChildProcess> child_;
 };
 
 uint16_t PortFrom(const std::string& line) {
@@ -125,10 +84,9 @@ TEST(AiboSimProcessTest, ServesRcodeOnAnEphemeralPortAndStopsOnSigterm) {
   ASSERT_TRUE(second.Connect(port));
   EXPECT_EQ(second.NextText(), "ERROR: busy, another client is connected");
 
-  const int status = sim.SignalAndWait(SIGTERM);
-  ASSERT_NE(status, -1) << "aibo-sim did not exit after SIGTERM";
-  ASSERT_TRUE(WIFEXITED(status)) << "status " << status;
-  EXPECT_EQ(WEXITSTATUS(status), 0);
+  const std::optional<int> code = sim.SignalAndWait(SIGTERM);
+  ASSERT_TRUE(code.has_value()) << "aibo-sim did not exit after SIGTERM";
+  EXPECT_EQ(*code, 0) << "exit code (-signal when killed by one)";
 }
 
 // The port of "aibo-sim control on 127.0.0.1:PORT", or 0.
@@ -162,37 +120,36 @@ TEST(AiboSimProcessTest, ServesSimWorldOverGrpcWhenAskedAndStopsOnSigterm) {
   EXPECT_DOUBLE_EQ(truth.ball().y_m(), 0.9);
   EXPECT_EQ(truth.posture(), "standing");
 
-  const int status = sim.SignalAndWait(SIGTERM);
-  ASSERT_NE(status, -1) << "aibo-sim did not exit after SIGTERM";
-  ASSERT_TRUE(WIFEXITED(status)) << "status " << status;
-  EXPECT_EQ(WEXITSTATUS(status), 0);
+  const std::optional<int> code = sim.SignalAndWait(SIGTERM);
+  ASSERT_TRUE(code.has_value()) << "aibo-sim did not exit after SIGTERM";
+  EXPECT_EQ(*code, 0) << "exit code (-signal when killed by one)";
 }
 
 TEST(AiboSimProcessTest, RefusesANonLoopbackControlAddress) {
   AiboSimProcess sim;
   ASSERT_TRUE(sim.Start({"--port", "0", "--control-listen", "0.0.0.0:0"}));
   EXPECT_EQ(sim.ReadLine(), "");  // exits before printing a port
-  const int status = sim.SignalAndWait(0);
-  ASSERT_TRUE(status != -1 && WIFEXITED(status));
-  EXPECT_EQ(WEXITSTATUS(status), 2);
+  const std::optional<int> code = sim.SignalAndWait(0);
+  ASSERT_TRUE(code.has_value() && *code >= 0) << "no exit, or killed by a signal";
+  EXPECT_EQ(*code, 2);
 }
 
 TEST(AiboSimProcessTest, SigintAlsoExitsCleanlyWithoutClients) {
   AiboSimProcess sim;
   ASSERT_TRUE(sim.Start({"--port", "0"}));
   ASSERT_NE(PortFrom(sim.ReadLine()), 0);
-  const int status = sim.SignalAndWait(SIGINT);
-  ASSERT_TRUE(status != -1 && WIFEXITED(status));
-  EXPECT_EQ(WEXITSTATUS(status), 0);
+  const std::optional<int> code = sim.SignalAndWait(SIGINT);
+  ASSERT_TRUE(code.has_value() && *code >= 0) << "no exit, or killed by a signal";
+  EXPECT_EQ(*code, 0);
 }
 
 TEST(AiboSimProcessTest, BadFlagsFailWithoutListening) {
   AiboSimProcess sim;
   ASSERT_TRUE(sim.Start({"--port", "0", "--speed", "fast"}));
   EXPECT_EQ(sim.ReadLine(), "");  // exits before printing a port
-  const int status = sim.SignalAndWait(0);
-  ASSERT_TRUE(status != -1 && WIFEXITED(status));
-  EXPECT_NE(WEXITSTATUS(status), 0);
+  const std::optional<int> code = sim.SignalAndWait(0);
+  ASSERT_TRUE(code.has_value() && *code >= 0) << "no exit, or killed by a signal";
+  EXPECT_NE(*code, 0);
 }
 
 }  // namespace

@@ -3,15 +3,13 @@
 #include <grpcpp/grpcpp.h>
 #include <gtest/gtest.h>
 
-#include <condition_variable>
-#include <deque>
-#include <functional>
 #include <mutex>
 #include <optional>
 #include <sstream>
 #include <thread>
 
 #include "aibo/v1/robot_link.grpc.pb.h"
+#include "common/inbox.h"
 #include "rcode_bridge/sim/rcode_server.h"
 #include "rcode_bridge/sim/sim_control.h"
 
@@ -71,36 +69,6 @@ TEST(BridgeCreateTest, RefusesBadOptions) {
   o.dry_run = true;
   EXPECT_EQ(Bridge::Create(o, Map()).status().code(), StatusCode::kInvalidArgument);
 }
-
-// A queue the server thread fills and the test drains (bounded waits).
-template <typename T>
-class Inbox {
- public:
-  void Push(T v) {
-    std::lock_guard<std::mutex> lock(mu_);
-    items_.push_back(std::move(v));
-    cv_.notify_all();
-  }
-  std::optional<T> WaitFor(const std::function<bool(const T&)>& pred,
-                           milliseconds timeout = milliseconds(10000)) {
-    std::unique_lock<std::mutex> lock(mu_);
-    const auto deadline = std::chrono::steady_clock::now() + timeout;
-    for (;;) {
-      while (!items_.empty()) {
-        T v = std::move(items_.front());
-        items_.pop_front();
-        if (pred(v)) return v;
-      }
-      if (cv_.wait_until(lock, deadline) == std::cv_status::timeout && items_.empty())
-        return std::nullopt;
-    }
-  }
-
- private:
-  std::mutex mu_;
-  std::condition_variable cv_;
-  std::deque<T> items_;
-};
 
 // aibod's side of RobotLink, controlled by the test.
 class FakeRobotLink final : public v1::RobotLink::Service {

@@ -1,18 +1,16 @@
 // kill -9 of a process that is appending: after each restart every acknowledged
 // record is there, no partial episode is visible as finished, and the recovered
 // Q-table equals a clean replay of the log.
-#include <fcntl.h>
 #include <gtest/gtest.h>
-#include <poll.h>
 #include <signal.h>
-#include <sys/wait.h>
-#include <unistd.h>
 
 #include <chrono>
 #include <map>
+#include <memory>
 #include <random>
 #include <string>
 
+#include "common/child_process.h"
 #include "storage/recorder.h"
 #include "storage/sqlite_store.h"
 #include "tests/storage/test_util.h"
@@ -31,56 +29,43 @@ struct DriverRun {
 // returns what it acknowledged before dying.
 DriverRun RunAndKill(const std::string& db, uint64_t seed,
                      std::chrono::milliseconds after) {
-  int fds[2];
-  EXPECT_EQ(pipe(fds), 0);
-  const pid_t pid = fork();
-  if (pid == 0) {
-    dup2(fds[1], 1);
-    close(fds[0]);
-    close(fds[1]);
-    const std::string s = std::to_string(seed);
-    execl(AIBO_CRASH_DRIVER, AIBO_CRASH_DRIVER, db.c_str(), s.c_str(), nullptr);
-    _exit(127);
-  }
-  close(fds[1]);
+  ChildOptions o;
+  o.args = {db, std::to_string(seed)};
+  o.stdout_to = ChildOptions::Stdout::kPipe;
+  StatusOr<std::unique_ptr<ChildProcess>> started =
+      ChildProcess::Start(AIBO_CRASH_DRIVER, std::move(o));
   DriverRun run;
+  if (!started.ok()) {
+    ADD_FAILURE() << started.status().ToString();
+    return run;
+  }
+  ChildProcess& driver = **started;
   auto deadline = std::chrono::steady_clock::time_point::max();
   const auto give_up = std::chrono::steady_clock::now() + std::chrono::seconds(20);
-  std::string pending;
   bool killed = false;
   while (true) {
     const auto now = std::chrono::steady_clock::now();
     if (!killed && (now >= deadline || now >= give_up)) {
-      kill(pid, SIGKILL);
+      driver.Signal(SIGKILL);
       killed = true;
     }
-    pollfd p{fds[0], POLLIN, 0};
-    const int wait_ms = killed ? 1000 : 5;
-    if (poll(&p, 1, wait_ms) <= 0) {
+    StatusOr<std::string> read =
+        driver.ReadLine(std::chrono::milliseconds(killed ? 1000 : 5));
+    if (read.status().code() == StatusCode::kDeadlineExceeded) {
       if (killed) break;
       continue;
     }
-    char buf[4096];
-    const ssize_t n = read(fds[0], buf, sizeof buf);
-    if (n <= 0) break;  // the driver is gone and the pipe drained
-    pending.append(buf, static_cast<size_t>(n));
-    size_t nl;
-    while ((nl = pending.find('\n')) != std::string::npos) {
-      const std::string line = pending.substr(0, nl);
-      pending.erase(0, nl + 1);
-      run.output += line + "\n";
-      if (line.rfind("ready", 0) == 0 && !run.ready) {
-        run.ready = true;
-        deadline = std::chrono::steady_clock::now() + after;
-      } else if (line.rfind("ack ", 0) == 0) {
-        run.max_ack = std::max<uint64_t>(run.max_ack, std::stoull(line.substr(4)));
-      }
+    if (!read.ok()) break;  // the driver is gone and the pipe drained
+    const std::string& line = *read;
+    run.output += line + "\n";
+    if (line.rfind("ready", 0) == 0 && !run.ready) {
+      run.ready = true;
+      deadline = std::chrono::steady_clock::now() + after;
+    } else if (line.rfind("ack ", 0) == 0) {
+      run.max_ack = std::max<uint64_t>(run.max_ack, std::stoull(line.substr(4)));
     }
   }
-  close(fds[0]);
-  int status = 0;
-  waitpid(pid, &status, 0);
-  EXPECT_TRUE(WIFSIGNALED(status) && WTERMSIG(status) == SIGKILL)
+  EXPECT_EQ(driver.Wait(), -SIGKILL)
       << "the driver ended on its own: " << run.output.substr(0, 400);
   return run;
 }

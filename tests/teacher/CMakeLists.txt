@@ -4,7 +4,7 @@ aibo_add_test_binary(teacher_test
   SOURCES condition_test.cc scenario_test.cc judge_test.cc policy_choice_test.cc
           endings_test.cc report_test.cc
           runner_test.cc teacher_run_test.cc
-  LIBS aibo_teacher aibo_actions aibo_proto)
+  LIBS aibo_teacher aibo_actions aibo_proto aibo_child_process)
 target_compile_definitions(teacher_test PRIVATE
   AIBO_TEACHER_BIN="$<TARGET_FILE:aibo-teacher>"
   AIBO_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

@@ -1,45 +1,35 @@
 // End to end: aibo-teacher runs a small scenario with two seeds through the
 // real aibo-sim, rcode-bridge and aibod, and writes the CSV, the Markdown
 // table and the plot; the robot must have learnt (last round above the first).
-#include <fcntl.h>
 #include <gtest/gtest.h>
-#include <spawn.h>
-#include <sys/wait.h>
-#include <unistd.h>
 
 #include <cstdlib>
 #include <filesystem>
+#include <memory>
 #include <sstream>
 #include <string>
 #include <vector>
 
 #include "clients/teacher/report.h"
-
-extern char** environ;
+#include "common/child_process.h"
 
 namespace aibo::teacher {
 namespace {
 
 // Runs aibo-teacher; its standard error goes to `stderr_path` when given.
+// -1 when it could not start or a signal ended it.
 int RunTeacher(std::vector<std::string> args, const std::string& stderr_path = "") {
-  args.insert(args.begin(), AIBO_TEACHER_BIN);
-  std::vector<char*> argv;
-  for (std::string& a : args) argv.push_back(a.data());
-  argv.push_back(nullptr);
-  posix_spawn_file_actions_t actions;
-  posix_spawn_file_actions_init(&actions);
+  ChildOptions o;
+  o.args = std::move(args);
   if (!stderr_path.empty()) {
-    posix_spawn_file_actions_addopen(&actions, 2, stderr_path.c_str(),
-                                     O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    std::filesystem::remove(stderr_path);  // stderr is appended to it
+    o.stderr_path = stderr_path;
   }
-  pid_t pid = -1;
-  const int spawned =
-      posix_spawn(&pid, AIBO_TEACHER_BIN, &actions, nullptr, argv.data(), environ);
-  posix_spawn_file_actions_destroy(&actions);
-  if (spawned != 0) return -1;
-  int status = 0;
-  if (waitpid(pid, &status, 0) != pid || !WIFEXITED(status)) return -1;
-  return WEXITSTATUS(status);
+  StatusOr<std::unique_ptr<ChildProcess>> teacher =
+      ChildProcess::Start(AIBO_TEACHER_BIN, std::move(o));
+  if (!teacher.ok()) return -1;
+  const int code = (*teacher)->Wait();
+  return code < 0 ? -1 : code;
 }
 
 // A fresh directory for a run's results; "" when none could be made.
