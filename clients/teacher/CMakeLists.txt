@@ -8,13 +8,14 @@ find_package(PkgConfig REQUIRED)
 pkg_check_modules(TOMLPP REQUIRED IMPORTED_TARGET tomlplusplus)
 
 add_library(aibo_teacher STATIC
-  condition.cc scenario.cc judge.cc policy_choice.cc endings.cc report.cc process.cc session.cc
-  runner.cc)
+  condition.cc scenario.cc judge.cc policy_choice.cc endings.cc report.cc
+  session.cc processes.cc aibod_client.cc world_client.cc scripted_person.cc
+  episode_protocol.cc runner.cc)
 aibo_module_headers(aibo_teacher clients/teacher)
 target_link_libraries(aibo_teacher
   PUBLIC aibo_common
-  PRIVATE aibo_actions aibo_client_common aibo_proto gRPC::grpc++ PkgConfig::TOMLPP
-          Threads::Threads)
+  PRIVATE aibo_actions aibo_child_process aibo_client_common aibo_grpc_status aibo_proto
+          gRPC::grpc++ PkgConfig::TOMLPP Threads::Threads)
 target_compile_options(aibo_teacher PRIVATE ${AIBO_WARNINGS})
 
 # Paths of the processes it starts, relative to this executable's directory.

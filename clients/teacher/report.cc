@@ -1,17 +1,15 @@
 #include "clients/teacher/report.h"
 
-#include <spawn.h>
-#include <sys/wait.h>
-
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <fstream>
 #include <map>
+#include <memory>
 #include <sstream>
 
-extern char** environ;
+#include "common/child_process.h"
 
 namespace aibo::teacher {
 namespace {
@@ -376,29 +374,28 @@ StatusOr<std::string> ReadFile(const std::string& path) {
 }
 
 Status RenderPng(const std::string& svg_path, const std::string& png_path) {
-  std::vector<std::string> args = {"rsvg-convert", "--format", "png",
-                                   "--output",     png_path,   svg_path};
-  std::vector<char*> argv;
-  for (std::string& a : args) argv.push_back(a.data());
-  argv.push_back(nullptr);
-  pid_t pid = -1;
-  if (posix_spawnp(&pid, "rsvg-convert", nullptr, nullptr, argv.data(), environ) != 0) {
+  ChildOptions o;
+  o.args = {"--format", "png", "--output", png_path, svg_path};
+  StatusOr<std::unique_ptr<ChildProcess>> rsvg =
+      ChildProcess::Start("rsvg-convert", std::move(o));
+  if (rsvg.status().code() == StatusCode::kNotFound) {
     return FailedPreconditionError(
         "rsvg-convert is not installed; it renders the plot to PNG (Debian: apt-get "
         "install "
         "librsvg2-bin, or bash deploy/install-deps.sh)");
   }
-  int status = 0;
-  if (waitpid(pid, &status, 0) != pid || !WIFEXITED(status)) {
+  if (!rsvg.ok()) return rsvg.status();
+  const int code = (*rsvg)->Wait();
+  if (code < 0) {
     return InternalError("rsvg-convert did not finish rendering " + svg_path);
   }
-  if (WEXITSTATUS(status) == 127) {
+  if (code == 127) {
     return FailedPreconditionError(
         "rsvg-convert is not installed (Debian: apt-get install librsvg2-bin)");
   }
-  if (WEXITSTATUS(status) != 0) {
-    return InternalError("rsvg-convert failed (exit " +
-                         std::to_string(WEXITSTATUS(status)) + ") rendering " + svg_path);
+  if (code != 0) {
+    return InternalError("rsvg-convert failed (exit " + std::to_string(code) +
+                         ") rendering " + svg_path);
   }
   return Status::Ok();
 }

@@ -7,11 +7,12 @@
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
-#include <mutex>
 #include <thread>
 #include <vector>
 
 #include "clients/teacher/report.h"
+#include "common/mutex.h"
+#include "common/thread_annotations.h"
 
 namespace aibo::teacher {
 namespace {
@@ -22,6 +23,12 @@ std::string Duration(double s) {
   std::snprintf(buf, sizeof buf, "%dm%02ds", t / 60, t % 60);
   return buf;
 }
+
+// The run's first seed failure, reported from the seeds' threads.
+struct FirstError {
+  Mutex mu;
+  Status status GUARDED_BY(mu);
+};
 
 }  // namespace
 
@@ -100,8 +107,7 @@ Status RunScenario(const Scenario& s, const RunOptions& o) {
   const int total = per_seed * o.seeds;
   std::atomic<int> episodes{0}, seeds_done{0}, next{0};
   std::atomic<bool> cancel{false};
-  std::mutex mu;
-  Status first_error;
+  FirstError first_error;
   std::vector<SeedResult> results(o.seeds);
   const auto started = std::chrono::steady_clock::now();
 
@@ -124,19 +130,22 @@ Status RunScenario(const Scenario& s, const RunOptions& o) {
       so.cancel = &cancel;
       StatusOr<SeedResult> r = o.run_seed ? o.run_seed(so) : RunSeed(so);
       if (!r.ok()) {
-        std::lock_guard<std::mutex> lock(mu);
+        MutexLock lock(&first_error.mu);
         // CANCELLED is this seed obeying the run's cancel flag only when the
         // flag was up: a stop request, or another seed failed first.
         const bool stopped = r.status().code() == StatusCode::kCancelled && cancel.load();
-        if (first_error.ok() && !stopped) {
-          first_error = r.status().WithContext("seed " + std::to_string(so.seed) +
-                                               ", logs in " + so.work_dir);
+        if (first_error.status.ok() && !stopped) {
+          first_error.status = r.status().WithContext("seed " + std::to_string(so.seed) +
+                                                      ", logs in " + so.work_dir);
         }
         cancel = true;
         return;
       }
       results[i] = std::move(*r);
-      if (!o.keep_logs) std::filesystem::remove_all(so.work_dir, ec);
+      if (!o.keep_logs) {
+        std::error_code ignored;  // its own: seeds finish on several threads
+        std::filesystem::remove_all(so.work_dir, ignored);
+      }
       ++seeds_done;
     }
   };
@@ -176,7 +185,10 @@ Status RunScenario(const Scenario& s, const RunOptions& o) {
   if (o.stop != nullptr && o.stop->load()) {
     return CancelledError("stopped before all seeds ran (logs in " + root + ")");
   }
-  if (!first_error.ok()) return first_error;
+  {
+    MutexLock lock(&first_error.mu);
+    if (!first_error.status.ok()) return first_error.status;
+  }
   if (seeds_done.load() != o.seeds) {
     return InternalError(std::to_string(seeds_done.load()) + " of " +
                          std::to_string(o.seeds) + " seeds completed (logs in " + root +
