@@ -77,6 +77,9 @@ StatusOr<std::unique_ptr<ChildProcess>> ChildProcess::Start(const std::string& b
     posix_spawn_file_actions_adddup2(&actions, fds[1], STDOUT_FILENO);
   } else if (options.stdout_to == ChildOptions::Stdout::kWithStderr) {
     posix_spawn_file_actions_adddup2(&actions, STDERR_FILENO, STDOUT_FILENO);
+  } else if (options.stdout_to == ChildOptions::Stdout::kFile) {
+    posix_spawn_file_actions_addopen(&actions, STDOUT_FILENO, options.stdout_path.c_str(),
+                                     O_WRONLY | O_CREAT | O_APPEND, 0644);
   }
   posix_spawnattr_t attr;
   posix_spawnattr_init(&attr);

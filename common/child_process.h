@@ -2,8 +2,8 @@
 // rcode-bridge, aibo-dash, rsvg-convert...), for the teacher, the tests and
 // the benchmarks. Started with posix_spawn: stdin is /dev/null, the signal mask
 // is empty whatever the spawning thread blocks, stdout is inherited, piped (its
-// lines read with a deadline) or sent where stderr goes, and stderr is
-// inherited or appended to a file.
+// lines read with a deadline), sent where stderr goes or appended to a file,
+// and stderr is inherited or appended to a file.
 //
 // Not thread-safe: one owner. The destructor kills (SIGKILL) and reaps a child
 // still running.
@@ -23,7 +23,7 @@
 namespace aibo {
 
 struct ChildOptions {
-  enum class Stdout { kInherit, kPipe, kWithStderr };
+  enum class Stdout { kInherit, kPipe, kWithStderr, kFile };
 
   std::vector<std::string> args;  // after argv[0], which is the binary
   // The child's whole environment ("NAME=value"); nullopt: this process's.
@@ -31,6 +31,8 @@ struct ChildOptions {
   Stdout stdout_to = Stdout::kInherit;
   // stderr is appended to this file (created 0644 if missing); empty: inherited.
   std::string stderr_path;
+  // With Stdout::kFile, stdout is appended to this file, likewise.
+  std::string stdout_path;
 };
 
 class ChildProcess {

@@ -2,11 +2,8 @@
 // loopback: in-process through Run(), and as a process for stdout/stderr/exit.
 #include "clients/aiboctl/aiboctl.h"
 
-#include <fcntl.h>
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
-#include <sys/stat.h>
-#include <sys/wait.h>
 #include <unistd.h>
 
 #include <atomic>
@@ -21,6 +18,7 @@
 #include <vector>
 
 #include "aibo/v1/control.grpc.pb.h"
+#include "common/child_process.h"
 #include "tests/integration/daemon_harness.h"
 
 namespace aibo::aiboctl {
@@ -64,26 +62,29 @@ std::string ReadFile(const std::string& path) {
 // Runs the real binary with stdout and stderr captured separately.
 Result RunBinary(const std::vector<std::string>& args, const std::string& dir) {
   const std::string out_path = dir + "/ctl.out", err_path = dir + "/ctl.err";
-  std::vector<std::string> copy = args;
-  std::string bin = AIBOCTL_BIN;
-  std::vector<char*> argv = {bin.data()};
-  for (auto& a : copy) argv.push_back(a.data());
-  argv.push_back(nullptr);
-  const pid_t pid = fork();
-  if (pid == 0) {
-    const int o = open(out_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0600);
-    const int e = open(err_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0600);
-    dup2(o, 1);
-    dup2(e, 2);
-    unsetenv("AIBO_ADDR");
-    unsetenv("AIBO_TOKEN_FILE");
-    execv(bin.c_str(), argv.data());
-    _exit(127);
+  std::filesystem::remove(out_path);
+  std::filesystem::remove(err_path);
+  ChildOptions o;
+  o.args = args;
+  o.stdout_to = ChildOptions::Stdout::kFile;
+  o.stdout_path = out_path;
+  o.stderr_path = err_path;
+  // The test's own address and token must not leak into the run.
+  o.environment.emplace();
+  for (char** e = environ; *e != nullptr; ++e) {
+    const std::string_view var(*e);
+    if (!var.starts_with("AIBO_ADDR=") && !var.starts_with("AIBO_TOKEN_FILE="))
+      o.environment->emplace_back(var);
   }
-  int status = 0;
-  waitpid(pid, &status, 0);
   Result r;
-  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  StatusOr<std::unique_ptr<ChildProcess>> child = ChildProcess::Start(AIBOCTL_BIN, o);
+  if (!child.ok()) {
+    r.code = -1;
+    r.err = child.status().ToString();
+    return r;
+  }
+  const int code = (*child)->Wait();
+  r.code = code < 0 ? -1 : code;
   r.out = ReadFile(out_path);
   r.err = ReadFile(err_path);
   return r;

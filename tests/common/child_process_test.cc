@@ -123,6 +123,27 @@ TEST(ChildProcessTest, AppendsStderrAndStdoutWithItToTheFile) {
   std::filesystem::remove(log);
 }
 
+TEST(ChildProcessTest, AppendsStdoutToItsOwnFileKeepingAnUnfinishedLine) {
+  const std::string base = std::filesystem::temp_directory_path() /
+                           ("aibo-child-test-" + std::to_string(getpid()));
+  const std::string out = base + ".out", err = base + ".err";
+  std::filesystem::remove(out);
+  std::filesystem::remove(err);
+  ChildOptions o;
+  o.args = {"-c", "echo one; printf two; echo bad >&2"};
+  o.stdout_to = ChildOptions::Stdout::kFile;
+  o.stdout_path = out;
+  o.stderr_path = err;
+  StatusOr<std::unique_ptr<ChildProcess>> c =
+      ChildProcess::Start("/bin/sh", std::move(o));
+  ASSERT_TRUE(c.ok()) << c.status().ToString();
+  EXPECT_EQ((*c)->Wait(), 0);
+  EXPECT_EQ(Slurp(out), "one\ntwo");
+  EXPECT_EQ(Slurp(err), "bad\n");
+  std::filesystem::remove(out);
+  std::filesystem::remove(err);
+}
+
 TEST(ChildProcessTest, GivesTheEnvironmentAndANullStdin) {
   ChildOptions o;
   o.args = {"-c", "echo \"$AIBO_CHILD_TEST\"; read line; echo \"read $?\""};
