@@ -6,8 +6,12 @@ find_package(nlohmann_json 3.2 REQUIRED)
 add_library(aibo_storage
   config_codec.cc
   dream_episodes.cc
+  detail/file_checks.cc
   detail/lock_file.cc
+  detail/reads.cc
+  detail/schema.cc
   detail/sqlite.cc
+  detail/writer.cc
   export.cc
   log_record.cc
   log_writer.cc

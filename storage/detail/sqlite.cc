@@ -113,4 +113,10 @@ std::string_view Stmt::Blob(int col) const {
                       : std::string_view(static_cast<const char*>(p), n);
 }
 
+StatusOr<int64_t> QueryInt(Db* db, const char* sql) {
+  AIBO_ASSIGN_OR_RETURN(Stmt q, Stmt::Prepare(db, sql));
+  AIBO_ASSIGN_OR_RETURN(bool row, q.Step());
+  return row ? q.Int(0) : 0;
+}
+
 }  // namespace aibo::storage::detail

@@ -88,6 +88,9 @@ class Stmt {
   sqlite3_stmt* stmt_ = nullptr;
 };
 
+// The first column of the first row `sql` returns, or 0 when it returns none.
+StatusOr<int64_t> QueryInt(Db* db, const char* sql);
+
 }  // namespace aibo::storage::detail
 
 #endif  // AIBO_STORAGE_DETAIL_SQLITE_H_
