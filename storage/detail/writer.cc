@@ -62,10 +62,10 @@ StatusOr<std::unique_ptr<Writer>> Writer::Start(std::unique_ptr<Db> db,
 
 Writer::~Writer() {
   {
-    std::lock_guard<std::mutex> lk(mu_);
+    MutexLock lock(&mu_);
     stop_ = true;
   }
-  cv_.notify_all();
+  cv_.SignalAll();
   if (thread_.joinable()) thread_.join();
 }
 
@@ -74,7 +74,7 @@ uint64_t Writer::Append(LogRecord record, AckCallback done) {
   uint64_t seq = 0;
   bool wake = false;
   {
-    std::lock_guard<std::mutex> lk(mu_);
+    MutexLock lock(&mu_);
     if (!error_.ok()) {
       refused = error_;
     } else if (stop_) {
@@ -90,7 +90,7 @@ uint64_t Writer::Append(LogRecord record, AckCallback done) {
     if (done) done(refused);
     return 0;
   }
-  if (wake) cv_.notify_one();
+  if (wake) cv_.Signal();
   return seq;
 }
 
@@ -105,22 +105,22 @@ Status Writer::Flush() {
   Enqueue(Item{LogRecord{}, nullptr, [] { return Status::Ok(); },
                [&p](const Status&) { p.set_value(Status::Ok()); }});
   f.wait();
-  std::lock_guard<std::mutex> lk(mu_);
+  MutexLock lock(&mu_);
   return error_;
 }
 
 uint64_t Writer::last_seq() const {
-  std::lock_guard<std::mutex> lk(mu_);
+  MutexLock lock(&mu_);
   return last_seq_;
 }
 uint64_t Writer::committed_seq() const {
-  std::lock_guard<std::mutex> lk(mu_);
+  MutexLock lock(&mu_);
   return committed_seq_;
 }
 
 Status Writer::Resume() {
   (void)Flush();  // its status is the error being cleared
-  std::lock_guard<std::mutex> lk(mu_);
+  MutexLock lock(&mu_);
   last_seq_ = committed_seq_;
   error_ = Status::Ok();
   return Status::Ok();
@@ -137,7 +137,7 @@ Status Writer::Run(std::function<Status(Db*)> task) {
 void Writer::Enqueue(Item item) {
   bool ok = true;
   {
-    std::lock_guard<std::mutex> lk(mu_);
+    MutexLock lock(&mu_);
     ok = !stop_;
     if (ok) {
       queue_.push_back(std::move(item));
@@ -149,19 +149,19 @@ void Writer::Enqueue(Item item) {
       item.done(FailedPreconditionError("store " + options_.path + " is closing"));
     return;
   }
-  cv_.notify_one();
+  cv_.Signal();
 }
 
 void Writer::Loop() {
   std::vector<Item> batch;
   while (true) {
     {
-      std::unique_lock<std::mutex> lk(mu_);
-      cv_.wait(lk, [&] { return stop_ || !queue_.empty(); });
+      MutexLock lock(&mu_);
+      cv_.Wait(&mu_, [&]() REQUIRES(mu_) { return stop_ || !queue_.empty(); });
       if (queue_.empty()) break;  // stopping with nothing left
       if (queue_.front().is_record()) {
         const auto deadline = std::chrono::steady_clock::now() + options_.max_batch_delay;
-        cv_.wait_until(lk, deadline, [&] {
+        cv_.WaitUntil(&mu_, deadline, [&]() REQUIRES(mu_) {
           return stop_ || queued_records_ >= options_.max_batch_records ||
                  queued_controls_ > 0;
         });
@@ -195,7 +195,7 @@ void Writer::Loop() {
 void Writer::CommitRecords(std::vector<Item>* batch) {
   Status s;
   {
-    std::lock_guard<std::mutex> lk(mu_);
+    MutexLock lock(&mu_);
     s = error_;
   }
   uint64_t last = 0;
@@ -211,7 +211,7 @@ void Writer::CommitRecords(std::vector<Item>* batch) {
                           " failed; nothing was written");
       }
     }
-    std::lock_guard<std::mutex> lk(mu_);
+    MutexLock lock(&mu_);
     if (s.ok()) {
       committed_seq_ = last;
       open_episode_ = pending_open_episode_;
@@ -304,7 +304,7 @@ Status Writer::WriteSnapshotNow(Snapshot& snap) {
     snap.capture = nullptr;
   }
   {
-    std::lock_guard<std::mutex> lk(mu_);
+    MutexLock lock(&mu_);
     if (!error_.ok()) {
       return FailedPreconditionError(
           "snapshot refused: the log is behind the learner after an append failure (" +

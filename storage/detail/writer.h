@@ -11,17 +11,17 @@
 #define AIBO_STORAGE_DETAIL_WRITER_H_
 
 #include <chrono>
-#include <condition_variable>
 #include <cstdint>
 #include <deque>
 #include <functional>
 #include <memory>
-#include <mutex>
 #include <string>
 #include <thread>
 #include <vector>
 
+#include "common/mutex.h"
 #include "common/status.h"
+#include "common/thread_annotations.h"
 #include "learning/clock.h"
 #include "storage/detail/sqlite.h"
 #include "storage/store.h"
@@ -50,15 +50,15 @@ class Writer {
   Writer& operator=(const Writer&) = delete;
 
   // As Store::Append, WriteSnapshot, Flush, last_seq, committed_seq, Resume.
-  uint64_t Append(LogRecord record, AckCallback done);
-  void WriteSnapshot(Snapshot snapshot, AckCallback done);
-  Status Flush();
-  uint64_t last_seq() const;
-  uint64_t committed_seq() const;
-  Status Resume();
+  uint64_t Append(LogRecord record, AckCallback done) EXCLUDES(mu_);
+  void WriteSnapshot(Snapshot snapshot, AckCallback done) EXCLUDES(mu_);
+  Status Flush() EXCLUDES(mu_);
+  uint64_t last_seq() const EXCLUDES(mu_);
+  uint64_t committed_seq() const EXCLUDES(mu_);
+  Status Resume() EXCLUDES(mu_);
   // Runs `task` on the writer thread after everything queued before it and
   // returns its status.
-  Status Run(std::function<Status(Db*)> task);
+  Status Run(std::function<Status(Db*)> task) EXCLUDES(mu_);
 
  private:
   struct Item {
@@ -75,11 +75,11 @@ class Writer {
   };
 
   Writer(std::unique_ptr<Db> db, WriterOptions options, uint64_t committed_seq);
-  void Enqueue(Item item);
-  void Loop();
-  void CommitRecords(std::vector<Item>* batch);
+  void Enqueue(Item item) EXCLUDES(mu_);
+  void Loop() EXCLUDES(mu_);
+  void CommitRecords(std::vector<Item>* batch) EXCLUDES(mu_);
   Status InsertAll(const std::vector<Item>& batch, uint64_t* last);
-  Status WriteSnapshotNow(Snapshot& snap);
+  Status WriteSnapshotNow(Snapshot& snap) EXCLUDES(mu_);
 
   const WriterOptions options_;
   std::unique_ptr<Db> db_;             // writer thread only, once started
@@ -87,15 +87,15 @@ class Writer {
   uint64_t open_episode_ = 0;          // writer thread only
   uint64_t pending_open_episode_ = 0;  // writer thread only
 
-  mutable std::mutex mu_;
-  std::condition_variable cv_;
-  std::deque<Item> queue_;      // GUARDED_BY(mu_)
-  size_t queued_records_ = 0;   // GUARDED_BY(mu_)
-  size_t queued_controls_ = 0;  // GUARDED_BY(mu_)
-  bool stop_ = false;           // GUARDED_BY(mu_)
-  uint64_t last_seq_ = 0;       // GUARDED_BY(mu_)
-  uint64_t committed_seq_ = 0;  // GUARDED_BY(mu_)
-  Status error_;                // GUARDED_BY(mu_)
+  mutable Mutex mu_;
+  CondVar cv_;  // the queue grew, or the writer is stopping
+  std::deque<Item> queue_ GUARDED_BY(mu_);
+  size_t queued_records_ GUARDED_BY(mu_) = 0;
+  size_t queued_controls_ GUARDED_BY(mu_) = 0;
+  bool stop_ GUARDED_BY(mu_) = false;
+  uint64_t last_seq_ GUARDED_BY(mu_) = 0;
+  uint64_t committed_seq_ GUARDED_BY(mu_) = 0;
+  Status error_ GUARDED_BY(mu_);
   std::thread thread_;
 };
 
