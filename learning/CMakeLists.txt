@@ -10,6 +10,9 @@ target_compile_options(aibo_actions PRIVATE ${AIBO_WARNINGS})
 
 add_library(aibo_learning
   discretizer.cc
+  detail/dream_encoding.cc
+  detail/dream_kernels.cc
+  detail/dream_sweeping.cc
   dreamer.cc
   eligibility_traces.cc
   learner_config.cc
@@ -19,6 +22,7 @@ add_library(aibo_learning
   reward_model.cc
   state_space.cc
   td_learner.cc
+  td_learner_state.cc
   thesis_settings.cc
 )
 target_link_libraries(aibo_learning PUBLIC aibo_actions aibo_common)

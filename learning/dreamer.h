@@ -98,7 +98,8 @@ struct DreamOptions {
   // Gaussian width (standard deviation) per sensor, in bins; empty means 1 for
   // every continuous sensor. Entries for discrete sensors are ignored; 0 turns
   // blending off for that sensor. Neighbours lie within 2 * ceil(2 * width)
-  // bins (the kernel is a Gram matrix of Gaussian features: see dreamer.cc).
+  // bins (the kernel is a Gram matrix of Gaussian features: see
+  // detail/dream_kernels.cc).
   std::vector<double> rbf_width;
   bool fading_memory = false;
   double fading_decay = 0.5;  // in (0, 1]

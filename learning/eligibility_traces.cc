@@ -11,8 +11,14 @@ float EligibilityTraces::Get(StateKey key, int action) const {
 
 void EligibilityTraces::Refresh(QTable* table) {
   if (generation_ == table->generation()) return;
-  // Rows moved (the table grew): find them again by key.
-  for (Entry& e : entries_) e.row = table->FindOrInsert(e.key);
+  // Rows moved (the table grew): find them again by key. A row the table could
+  // not make room for loses its trace; the table reports the failure.
+  size_t kept = 0;
+  for (Entry& e : entries_) {
+    e.row = table->FindOrInsert(e.key);
+    if (e.row != nullptr) entries_[kept++] = e;
+  }
+  entries_.resize(kept);
   generation_ = table->generation();
 }
 

@@ -76,6 +76,8 @@ struct LearnerOptions {
   uint64_t seed = 1;
   const Clock* clock = nullptr;  // not owned; null stamps transitions with 0
   size_t reserve_states = 0;     // Q-table capacity to allocate up front
+  // Q-table growth past this many bytes fails with RESOURCE_EXHAUSTED; 0: none.
+  size_t max_table_bytes = 0;
 };
 
 StatusOr<std::unique_ptr<Learner>> MakeLearner(const LearnerConfig& config,

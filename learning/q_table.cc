@@ -4,8 +4,11 @@
 
 #include <algorithm>
 #include <cassert>
+#include <cstdint>
 #include <cstdlib>
 #include <new>
+#include <string>
+#include <utility>
 #include <vector>
 
 namespace aibo::learning {
@@ -18,7 +21,13 @@ size_t GrowAt(size_t capacity) { return capacity - capacity / 8; }
 QTable::QTable(int num_actions, Options options)
     : num_actions_(num_actions), stride_(3 + num_actions), options_(options) {
   assert(num_actions >= 1 && num_actions <= 64);
-  Rehash(std::max(kMinCapacity, options.reserve_states + options.reserve_states / 7 + 1));
+  // A reservation that cannot be had leaves growth to find out what can; a
+  // process that cannot allocate 16 slots has nothing sensible left to do.
+  if (!Rehash(std::max(kMinCapacity,
+                       options.reserve_states + options.reserve_states / 7 + 1)) &&
+      !Rehash(kMinCapacity)) {
+    std::abort();
+  }
 }
 
 QTable::QTable(const QTable& other)
@@ -34,9 +43,11 @@ QTable& QTable::operator=(const QTable& other) {
   capacity_ = other.capacity_;
   size_ = other.size_;
   grow_at_ = other.grow_at_;
+  growth_failed_ = other.growth_failed_;
   ++generation_;
   tags_.reset(new uint8_t[capacity_]);
   data_.reset(AllocateSlots(capacity_ * stride_));
+  if (data_ == nullptr) throw std::bad_alloc();
   std::memcpy(tags_.get(), other.tags_.get(), capacity_);
   for (size_t i = 0; i < capacity_; ++i) {
     if (tags_[i] != 0) std::memcpy(Slot(i), other.Slot(i), stride_ * sizeof(float));
@@ -69,11 +80,16 @@ float* QTable::FindOrInsert(StateKey key, bool* inserted) {
     }
     if (++i == capacity_) i = 0;
   }
-  if (inserted) *inserted = true;
   if (size_ + 1 > grow_at_) {
-    Rehash(capacity_ + capacity_ / 2);
+    if (!Rehash(capacity_ + capacity_ / 2)) {
+      growth_failed_ = true;
+      if (inserted) *inserted = false;
+      return nullptr;
+    }
+    if (inserted) *inserted = true;
     return FindOrInsert(key, nullptr);
   }
+  if (inserted) *inserted = true;
   tags_[i] = tag;
   std::memcpy(Slot(i), &key, sizeof key);
   SetMarks(SlotRow(i), 0);
@@ -82,29 +98,59 @@ float* QTable::FindOrInsert(StateKey key, bool* inserted) {
   return SlotRow(i);
 }
 
-void QTable::Put(StateKey key, const float* values) {
-  std::memcpy(FindOrInsert(key), values, num_actions_ * sizeof(float));
+Status QTable::Put(StateKey key, const float* values) {
+  float* row = FindOrInsert(key);
+  if (row == nullptr) return status();
+  std::memcpy(row, values, num_actions_ * sizeof(float));
+  return Status::Ok();
 }
 
 void QTable::Clear() {
   size_ = 0;
+  growth_failed_ = false;
   ++generation_;
   std::memset(tags_.get(), 0, capacity_);
 }
 
-void QTable::Reserve(size_t states) {
+Status QTable::Reserve(size_t states) {
   const size_t needed = states + states / 7 + 1;
-  if (needed > capacity_) Rehash(needed);
+  if (needed > capacity_ && !Rehash(needed)) {
+    return ResourceExhaustedError("the Q-table cannot make room for " +
+                                  std::to_string(states) + " states" + LimitText());
+  }
+  return Status::Ok();
 }
 
-void QTable::Rehash(size_t new_capacity) {
-  std::unique_ptr<uint8_t[]> old_tags = std::move(tags_);
-  std::unique_ptr<float[], FreeSlots> old_data = std::move(data_);
+std::string QTable::LimitText() const {
+  return " (" + std::to_string(MemoryBytes()) + " bytes in use" +
+         (options_.max_bytes == 0 ? std::string()
+                                  : ", limit " + std::to_string(options_.max_bytes)) +
+         ")";
+}
+
+Status QTable::status() const {
+  if (!growth_failed_) return Status::Ok();
+  return ResourceExhaustedError("the Q-table cannot grow past " + std::to_string(size_) +
+                                " states" + LimitText());
+}
+
+bool QTable::Rehash(size_t new_capacity) {
+  const size_t capacity = std::max(new_capacity, kMinCapacity);
+  const size_t slot_bytes = stride_ * sizeof(float) + 1;
+  if (capacity > SIZE_MAX / slot_bytes) return false;
+  if (capacity > kMinCapacity && options_.max_bytes != 0 &&
+      capacity * slot_bytes > options_.max_bytes) {
+    return false;
+  }
+  std::unique_ptr<uint8_t[]> tags(new (std::nothrow) uint8_t[capacity]());
+  if (tags == nullptr) return false;
+  std::unique_ptr<float[], FreeSlots> data(AllocateSlots(capacity * stride_));
+  if (data == nullptr) return false;
+  std::unique_ptr<uint8_t[]> old_tags = std::exchange(tags_, std::move(tags));
+  std::unique_ptr<float[], FreeSlots> old_data = std::exchange(data_, std::move(data));
   const size_t old_capacity = capacity_;
-  capacity_ = std::max(new_capacity, kMinCapacity);
+  capacity_ = capacity;
   grow_at_ = GrowAt(capacity_);
-  tags_.reset(new uint8_t[capacity_]());
-  data_.reset(AllocateSlots(capacity_ * stride_));
   ++generation_;
   for (size_t j = 0; j < old_capacity; ++j) {
     if (old_tags[j] == 0) continue;
@@ -119,6 +165,7 @@ void QTable::Rehash(size_t new_capacity) {
     tags_[i] = Tag(h);
     std::memcpy(Slot(i), src, stride_ * sizeof(float));
   }
+  return true;
 }
 
 float* QTable::AllocateSlots(size_t floats) {
@@ -127,7 +174,7 @@ float* QTable::AllocateSlots(size_t floats) {
   const size_t align = bytes >= 2 * kHugePage ? kHugePage : 64;
   const size_t rounded = (bytes + align - 1) / align * align;
   void* p = std::aligned_alloc(align, rounded);
-  if (p == nullptr) throw std::bad_alloc();
+  if (p == nullptr) return nullptr;
   // A hint only: where huge pages are unavailable the table works the same.
   if (align == kHugePage) madvise(p, rounded, MADV_HUGEPAGE);
   return static_cast<float*>(p);

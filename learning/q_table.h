@@ -9,8 +9,12 @@
 // stored value at 24 actions.
 //
 // Row pointers stay valid until the next insertion that grows the table;
-// generation() changes exactly then. Not thread-safe: one owner (the brain
-// strand); readers get a copy.
+// generation() changes exactly then. Growth that cannot be allocated (or would
+// pass Options::max_bytes) leaves the table as it was and reports it: a null
+// row from FindOrInsert (and status() RESOURCE_EXHAUSTED from then on),
+// RESOURCE_EXHAUSTED from Reserve and Put. Copying a
+// table allocates as std::vector does (std::bad_alloc when memory is out).
+// Not thread-safe: one owner (the brain strand); readers get a copy.
 #ifndef AIBO_LEARNING_Q_TABLE_H_
 #define AIBO_LEARNING_Q_TABLE_H_
 
@@ -18,7 +22,9 @@
 #include <cstdint>
 #include <cstring>
 #include <memory>
+#include <string>
 
+#include "common/status.h"
 #include "learning/detail/hash.h"
 #include "learning/detail/uint128.h"
 
@@ -31,6 +37,9 @@ class QTable {
   struct Options {
     float initial_value = 0.0f;  // Q of a state-action pair never updated
     size_t reserve_states = 0;   // capacity to allocate up front
+    // Growth past this many bytes of arrays (MemoryBytes()) fails; 0: no limit.
+    // The first 16 slots are always allocated.
+    size_t max_bytes = 0;
   };
 
   // REQUIRES: 1 <= num_actions <= 64.
@@ -41,6 +50,7 @@ class QTable {
   QTable(QTable&&) noexcept = default;
   QTable& operator=(QTable&&) noexcept = default;
 
+  const Options& options() const { return options_; }
   int num_actions() const { return num_actions_; }
   float initial_value() const { return options_.initial_value; }
   size_t num_states() const { return size_; }
@@ -49,13 +59,18 @@ class QTable {
   // Bytes held by the table's arrays.
   size_t MemoryBytes() const { return capacity_ * (stride_ * sizeof(float) + 1); }
   uint64_t generation() const { return generation_; }
+  // True once an insertion failed because the table could not grow (until
+  // Clear); status() is then RESOURCE_EXHAUSTED saying how far it got.
+  bool growth_failed() const { return growth_failed_; }
+  Status status() const;
 
   // Q(s, .) for a visited state, or nullptr.
   const float* Find(StateKey key) const {
     return const_cast<QTable*>(this)->FindMutable(key);
   }
   float* FindMutable(StateKey key);
-  // Q(s, .), creating the row filled with the initial value when s is new.
+  // Q(s, .), creating the row filled with the initial value when s is new;
+  // nullptr (and the table unchanged) when s is new and the table cannot grow.
   float* FindOrInsert(StateKey key, bool* inserted = nullptr);
   // The marks word stored beside a row (0 for a new row). REQUIRES: row came
   // from this table and is still valid.
@@ -69,9 +84,12 @@ class QTable {
   }
 
   // Sets a whole row (snapshot loading). REQUIRES: values has num_actions() floats.
-  void Put(StateKey key, const float* values);
+  // RESOURCE_EXHAUSTED when the table cannot grow to hold it.
+  Status Put(StateKey key, const float* values);
   void Clear();
-  void Reserve(size_t states);
+  // Makes room for `states` states; RESOURCE_EXHAUSTED (table unchanged) when
+  // that much cannot be allocated.
+  Status Reserve(size_t states);
 
   // Calls f(key, row) for every visited state, in slot order.
   template <typename F>
@@ -100,7 +118,9 @@ class QTable {
     return k;
   }
   float* SlotRow(size_t i) const { return Slot(i) + 3; }
-  void Rehash(size_t new_capacity);
+  // False, leaving the table as it was, when the arrays cannot be allocated.
+  bool Rehash(size_t new_capacity);
+  std::string LimitText() const;
 
   int num_actions_;
   size_t stride_;  // 4-byte words per slot: 2 for the key, 1 for marks, then the row
@@ -109,12 +129,14 @@ class QTable {
   size_t size_ = 0;
   size_t grow_at_ = 0;
   uint64_t generation_ = 0;
+  bool growth_failed_ = false;
   std::unique_ptr<uint8_t[]> tags_;
   struct FreeSlots {
     void operator()(float* p) const;
   };
   // Slot storage; large tables ask for transparent huge pages, since a random
   // state look-up in a table of 10^7 values otherwise also misses the TLB.
+  // nullptr when it cannot be allocated.
   static float* AllocateSlots(size_t floats);
   std::unique_ptr<float[], FreeSlots> data_;
 };

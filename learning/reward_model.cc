@@ -83,7 +83,8 @@ RewardKind RewardModel::Verdict(const FinalCounts& c) const {
 
 double RewardModel::Value(const FinalCounts& c, RewardKind verdict) const {
   if (options_.final_value == FinalValue::kMean) {
-    return (c.positive * options_.positive_reward + c.negative * options_.negative_reward) /
+    return (c.positive * options_.positive_reward +
+            c.negative * options_.negative_reward) /
            (c.positive + c.negative + options_.final_prior);
   }
   return verdict == RewardKind::kPositiveFinal ? options_.positive_reward
@@ -92,7 +93,8 @@ double RewardModel::Value(const FinalCounts& c, RewardKind verdict) const {
 
 Reward RewardModel::SingleJudgement(bool positive) const {
   FinalCounts c{0, {}, positive ? 1u : 0u, positive ? 0u : 1u};
-  const RewardKind kind = positive ? RewardKind::kPositiveFinal : RewardKind::kNegativeFinal;
+  const RewardKind kind =
+      positive ? RewardKind::kPositiveFinal : RewardKind::kNegativeFinal;
   return {Value(c, kind), kind};
 }
 
@@ -277,34 +279,56 @@ void RewardModel::Save(detail::ByteWriter* out) const {
   }
 }
 
-bool RewardModel::Load(detail::ByteReader* in) {
+Status RewardModel::Load(detail::ByteReader* in) {
   Clear();
+  Status s = LoadEntries(in);
+  if (!s.ok()) Clear();
+  return s;
+}
+
+Status RewardModel::LoadEntries(detail::ByteReader* in) {
+  auto truncated = [](const char* what, uint64_t i, uint64_t n) {
+    return DataLossError("reward model is truncated in " + std::string(what) + " " +
+                         std::to_string(i) + " of " + std::to_string(n));
+  };
+  auto bad = [](const char* what, uint64_t i, const std::string& why) {
+    return DataLossError("reward model " + std::string(what) + " " + std::to_string(i) +
+                         " " + why);
+  };
   uint64_t n = 0;
-  if (!in->Get(&next_id_) || !in->Get(&n) || n > in->remaining()) {
-    Clear();
-    return false;
+  if (!in->Get(&next_id_) || !in->Get(&n)) {
+    return DataLossError("reward model is truncated in its header");
+  }
+  // Each entry takes more than a byte, so a count past the bytes left is damage.
+  if (n > in->remaining()) {
+    return DataLossError("reward model counts " + std::to_string(n) +
+                         " remote-control entries in " + std::to_string(in->remaining()) +
+                         " bytes");
   }
   for (uint64_t i = 0; i < n; ++i) {
     RcCounts c;
     if (!in->Get(&c.id) || !in->Get(&c.key.state) || !in->Get(&c.count)) {
-      Clear();
-      return false;
+      return truncated("remote-control entry", i, n);
     }
     if (options_.rc_key == FinalKey::kTransition) {
       uint8_t has_previous = 0;
       int32_t action = 0;
       if (!in->Get(&has_previous) || !in->Get(&c.key.previous) || !in->Get(&action)) {
-        Clear();
-        return false;
+        return truncated("remote-control entry", i, n);
+      }
+      if (has_previous > 1 || action < -1) {
+        return bad("remote-control entry", i, "has a malformed transition key");
       }
       c.key.has_previous = has_previous != 0;
       c.key.action = action;
     }
     rc_.emplace(RcHash(c.key), c);
   }
-  if (!in->Get(&n) || n > in->remaining()) {
-    Clear();
-    return false;
+  if (!in->Get(&n)) return DataLossError("reward model is truncated before its finals");
+  if (n > in->remaining()) {
+    return DataLossError("reward model counts " + std::to_string(n) +
+                         " final entries in " + std::to_string(in->remaining()) +
+                         " bytes");
   }
   for (uint64_t i = 0; i < n; ++i) {
     FinalCounts c;
@@ -313,14 +337,16 @@ bool RewardModel::Load(detail::ByteReader* in) {
     if (!in->Get(&c.id) || !in->Get(&has_previous) || !in->Get(&c.key.previous) ||
         !in->Get(&action) || !in->Get(&c.key.state) || !in->Get(&c.positive) ||
         !in->Get(&c.negative)) {
-      Clear();
-      return false;
+      return truncated("final entry", i, n);
+    }
+    if (has_previous > 1 || action < -1) {
+      return bad("final entry", i, "has a malformed transition key");
     }
     c.key.has_previous = has_previous != 0;
     c.key.action = action;
     finals_.emplace(FinalHash(c.key), c);
   }
-  return true;
+  return Status::Ok();
 }
 
 uint64_t RewardModel::Fingerprint() const {
@@ -330,7 +356,8 @@ uint64_t RewardModel::Fingerprint() const {
     sum += Mix64(Mix64((transition ? h : c.key.state) ^ c.id) + c.count);
   }
   for (const auto& [h, c] : finals_) {
-    sum += Mix64(Mix64(h ^ c.id) + (static_cast<uint64_t>(c.positive) << 32) + c.negative);
+    sum +=
+        Mix64(Mix64(h ^ c.id) + (static_cast<uint64_t>(c.positive) << 32) + c.negative);
   }
   return sum;
 }

@@ -151,12 +151,16 @@ class RewardModel {
 
   // Entries, counts and the id counter (not the options) to bytes and back.
   void Save(detail::ByteWriter* out) const;
-  // False (model cleared) when the bytes end early.
-  bool Load(detail::ByteReader* in);
+  // Replaces the entries with those `in` holds. DATA_LOSS naming the entry (and
+  // the model cleared) when the bytes end early, count more entries than they
+  // hold, or hold a malformed transition key.
+  Status Load(detail::ByteReader* in);
   // Order-independent hash of every entry.
   uint64_t Fingerprint() const;
 
  private:
+  Status LoadEntries(detail::ByteReader* in);
+
   struct FinalCounts {
     uint64_t id;
     TransitionKey key;

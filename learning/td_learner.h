@@ -17,6 +17,11 @@
 // by its learnt neighbours along the named sensors, wherever the learner reads a
 // state's values (choosing, Act's greediness, targets, QValues, Explain), and a
 // row it creates starts from those values.
+// When the Q-table cannot grow (memory, or LearnerOptions::max_table_bytes) the
+// update that needed the row is skipped and the event's call returns
+// RESOURCE_EXHAUSTED (Interrupt and EndEpisode, which return nothing, leave it
+// to the next call); from then on every learning call returns it: the learner
+// is behind its event stream and must be rebuilt from the log.
 // See learner.h for the event contract. Not thread-safe.
 #ifndef AIBO_LEARNING_TD_LEARNER_H_
 #define AIBO_LEARNING_TD_LEARNER_H_

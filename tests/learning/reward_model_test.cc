@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include <cstring>
+
 namespace aibo::learning {
 namespace {
 
@@ -167,7 +169,7 @@ TEST(RewardModelTest, TransitionKeyedRemoteControlRewardsOnlyTheCommandedStep) {
   m.Save(&w);
   RewardModel copy({.rc_key = FinalKey::kTransition});
   detail::ByteReader r(bytes);
-  ASSERT_TRUE(copy.Load(&r));
+  ASSERT_TRUE(copy.Load(&r).ok());
   EXPECT_EQ(copy.Fingerprint(), m.Fingerprint());
   EXPECT_EQ(copy.Lookup(T(3, 4, 2)).kind, RewardKind::kRemoteControl);
   EXPECT_EQ(copy.Lookup(T(1, 4, 2)).kind, RewardKind::kNone);
@@ -183,11 +185,51 @@ TEST(RewardModelTest, SaveAndLoadKeepIdsAndCounts) {
   m.Save(&w);
   RewardModel copy({.final_key = FinalKey::kTransition});
   detail::ByteReader r(bytes);
-  ASSERT_TRUE(copy.Load(&r));
+  ASSERT_TRUE(copy.Load(&r).ok());
   EXPECT_EQ(copy.Fingerprint(), m.Fingerprint());
   EXPECT_EQ(copy.RecordRemoteControl(77), m.RecordRemoteControl(77));
   detail::ByteReader shortened(std::string_view(bytes).substr(0, bytes.size() - 3));
-  EXPECT_FALSE(copy.Load(&shortened));
+  const Status short_load = copy.Load(&shortened);
+  EXPECT_EQ(short_load.code(), StatusCode::kDataLoss);
+  EXPECT_EQ(short_load.message(), "reward model is truncated in final entry 0 of 1");
+  EXPECT_EQ(copy.size(), 0u);  // cleared, not half loaded
+}
+
+TEST(RewardModelTest, LoadNamesWhatIsWrongWithBadBytes) {
+  RewardModel m({.final_key = FinalKey::kTransition});
+  m.RecordRemoteControl(2);
+  m.RecordFinal(T(3, 1, 9), true);
+  std::string bytes;
+  detail::ByteWriter w(&bytes);
+  m.Save(&w);
+  auto load = [](std::string_view b) {
+    RewardModel copy({.final_key = FinalKey::kTransition});
+    detail::ByteReader r(b);
+    return copy.Load(&r);
+  };
+  ASSERT_TRUE(load(bytes).ok());
+
+  const Status header = load(std::string_view(bytes).substr(0, 5));
+  EXPECT_EQ(header.code(), StatusCode::kDataLoss);
+  EXPECT_EQ(header.message(), "reward model is truncated in its header");
+
+  // next id (8 bytes), then the remote-control entry count.
+  std::string huge = bytes;
+  const uint64_t count = 1000000;
+  std::memcpy(&huge[8], &count, sizeof count);
+  const Status counted = load(huge);
+  EXPECT_EQ(counted.code(), StatusCode::kDataLoss);
+  EXPECT_NE(counted.message().find("counts 1000000 remote-control entries"),
+            std::string::npos)
+      << counted.message();
+
+  // The final entry's has_previous byte follows its id, after the remote-control
+  // entry (id, state, count: 20 bytes) and the final count.
+  std::string malformed = bytes;
+  malformed[8 + 8 + 20 + 8 + 8] = 7;
+  const Status key = load(malformed);
+  EXPECT_EQ(key.code(), StatusCode::kDataLoss);
+  EXPECT_EQ(key.message(), "reward model final entry 0 has a malformed transition key");
 }
 
 }  // namespace

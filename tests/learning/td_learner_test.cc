@@ -663,6 +663,45 @@ TEST(PreferenceLearnerTest, HasNoEndingToJudge) {
   EXPECT_EQ(l->JudgeEnding(true).status().code(), StatusCode::kFailedPrecondition);
 }
 
+TEST(TdLearnerTest, AQTableThatCannotGrowStopsTheLearnerWithResourceExhausted) {
+  LearnerConfig c = TinyConfig(Algorithm::kWatkinsQ);
+  c.sensors = {{"Pink_Ball", *Discretizer::Integer(0, 99), {}}};
+  // Room for the 14 states of 16 slots; the table cannot grow to 24.
+  auto made = MakeLearner(c, {.seed = 1, .max_table_bytes = 400});
+  ASSERT_TRUE(made.ok()) << made.status().ToString();
+  Learner& l = **made;
+  Status failed;
+  int states = 0;
+  for (int s = 0; s < 100 && failed.ok(); ++s) {
+    const double raw[] = {static_cast<double>(s)};
+    StatusOr<StepResult> step = l.Observe(raw);
+    if (!step.ok()) {
+      failed = step.status();
+      break;
+    }
+    failed = l.Command(s % 2 == 0 ? kSit : kStand);
+    ++states;
+  }
+  ASSERT_EQ(failed.code(), StatusCode::kResourceExhausted) << failed.ToString();
+  EXPECT_NE(failed.message().find("Q-table cannot grow"), std::string::npos)
+      << failed.message();
+  EXPECT_GT(states, 5);
+  EXPECT_LE(l.q_table()->num_states(), 14u);
+  // From then on every learning call is refused with the same error.
+  EXPECT_EQ(l.Observe(kNoBall).status().code(), StatusCode::kResourceExhausted);
+  EXPECT_EQ(l.Praise().status().code(), StatusCode::kResourceExhausted);
+  EXPECT_EQ(l.Command(kSit).code(), StatusCode::kResourceExhausted);
+
+  // The same events without the limit are learnt without error.
+  auto unlimited = MakeLearner(c, {.seed = 1});
+  ASSERT_TRUE(unlimited.ok());
+  for (int s = 0; s <= states; ++s) {
+    const double raw[] = {static_cast<double>(s)};
+    ASSERT_TRUE((*unlimited)->Observe(raw).ok()) << s;
+    ASSERT_TRUE((*unlimited)->Command(s % 2 == 0 ? kSit : kStand).ok()) << s;
+  }
+}
+
 TEST(TdLearnerTest, ParametersAreValidatedNamingTheField) {
   LearnerConfig c = TinyConfig(Algorithm::kWatkinsQ);
   c.td.alpha = 1.5;
