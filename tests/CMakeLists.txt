@@ -8,7 +8,7 @@ function(aibo_add_test_binary name)
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
 endfunction()
 
-foreach(dir common learning storage server rcode_bridge clients joy dash teacher integration experiments docs)
+foreach(dir common learning storage server rcode_bridge clients integration experiments docs)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${dir}/CMakeLists.txt AND NOT dir IN_LIST AIBO_SKIP_MODULES)
     add_subdirectory(${dir})
   endif()

@@ -1,9 +1,21 @@
 # Integration tests: the real aibod, started on a free loopback port.
 find_package(gRPC CONFIG REQUIRED)
+
+# The real aibod on a free port, and the stand-in clients that drive it; the
+# client and integration tests share it.
+add_library(aibo_daemon_harness STATIC daemon_harness.cc)
+aibo_module_headers(aibo_daemon_harness tests)
+target_link_libraries(aibo_daemon_harness
+  PUBLIC aibo_proto aibo_child_process gRPC::grpc++ GTest::gtest)
+target_compile_definitions(aibo_daemon_harness PRIVATE AIBOD_BIN="$<TARGET_FILE:aibod>")
+target_compile_options(aibo_daemon_harness PRIVATE ${AIBO_WARNINGS})
+add_dependencies(aibo_daemon_harness aibod)
+
 aibo_add_test_binary(integration_test
-  SOURCES integration_test.cc bridge_e2e_test.cc daemon_harness.cc
-          tls_test.cc startup_test.cc store_full_test.cc
-  LIBS aibo_proto gRPC::grpc++ aibo_server aibo_client_common aibo_child_process)
+  SOURCES integration_test.cc bridge_e2e_test.cc tls_test.cc startup_test.cc
+          store_full_test.cc
+  LIBS aibo_daemon_harness aibo_proto gRPC::grpc++ aibo_server aibo_client_common
+       aibo_child_process)
 target_compile_definitions(integration_test PRIVATE
   AIBOD_BIN="$<TARGET_FILE:aibod>"
   AIBOCTL_BIN="$<TARGET_FILE:aiboctl>"

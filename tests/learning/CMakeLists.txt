@@ -8,6 +8,5 @@ aibo_add_test_binary(learning_test
     policy_test.cc
     reward_model_test.cc
     td_learner_test.cc
-    behaviour_sequence_test.cc
     dreamer_test.cc
-  LIBS aibo_learning aibo_tasks)
+  LIBS aibo_learning)

@@ -3,16 +3,16 @@ find_package(gRPC CONFIG REQUIRED)
 aibo_add_test_binary(rcode_bridge_test
   SOURCES
     rcode_reader_test.cc
-    world_test.cc
-    sim_control_test.cc
-    rcode_interpreter_test.cc
-    rcode_server_test.cc
-    sim_config_test.cc
-    aibo_sim_process_test.cc
+    sim/world_test.cc
+    sim/sim_control_test.cc
+    sim/rcode_interpreter_test.cc
+    sim/rcode_server_test.cc
+    sim/sim_config_test.cc
+    sim/aibo_sim_process_test.cc
     robot_client_test.cc
     action_map_test.cc
     backoff_test.cc
-    sim_world_service_test.cc
+    sim/sim_world_service_test.cc
     bridge_test.cc
   LIBS aibo_rcode aibo_sim aibo_sim_grpc aibo_proto aibo_bridge aibo_bridge_link aibo_child_process
        gRPC::grpc++

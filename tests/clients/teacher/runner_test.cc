@@ -26,7 +26,7 @@ namespace {
 
 Scenario Small() {
   auto s = LoadScenario(
-      std::string(AIBO_SOURCE_DIR) + "/tests/teacher/small_sequence.toml", {});
+      std::string(AIBO_SOURCE_DIR) + "/tests/clients/teacher/small_sequence.toml", {});
   EXPECT_TRUE(s.ok()) << s.status().ToString();
   return s.ok() ? *s : Scenario{};
 }

@@ -267,7 +267,7 @@ TEST(WriteReportsTest, ComparesWithTheNamedBaseline) {
   ASSERT_NE(mkdtemp(dir), nullptr);
   const std::string out(dir);
   const std::string path =
-      std::string(AIBO_SOURCE_DIR) + "/tests/teacher/small_sequence.toml";
+      std::string(AIBO_SOURCE_DIR) + "/tests/clients/teacher/small_sequence.toml";
   ASSERT_TRUE(WriteFile(out + "/small_sequence-far.csv", OneRoundCsv(1)).ok());
   ASSERT_TRUE(WriteFile(out + "/small_sequence-baseline.csv", OneRoundCsv(4)).ok());
   ASSERT_TRUE(WriteFile(out + "/small_sequence-baseline-far.csv", OneRoundCsv(2)).ok());

@@ -39,7 +39,7 @@ std::string MakeTempDir() {
 }
 
 std::string SmallScenario() {
-  return std::string(AIBO_SOURCE_DIR) + "/tests/teacher/small_sequence.toml";
+  return std::string(AIBO_SOURCE_DIR) + "/tests/clients/teacher/small_sequence.toml";
 }
 
 // The directory a --keep-logs run names on standard error ("... kept in DIR").

@@ -5,7 +5,7 @@
 #include <memory>
 #include <string>
 
-#include "tests/rcode_bridge/rcode_test_client.h"
+#include "tests/rcode_bridge/sim/rcode_test_client.h"
 
 namespace aibo::sim {
 namespace {

@@ -13,7 +13,7 @@
 
 #include "aibo/v1/sim.grpc.pb.h"
 #include "common/child_process.h"
-#include "tests/rcode_bridge/rcode_test_client.h"
+#include "tests/rcode_bridge/sim/rcode_test_client.h"
 
 namespace aibo {
 namespace {

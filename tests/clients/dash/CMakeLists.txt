@@ -6,8 +6,7 @@ find_package(Boost REQUIRED)
 find_package(nlohmann_json CONFIG REQUIRED)
 aibo_add_test_binary(dash_test
   SOURCES fan_out_test.cc dash_model_test.cc dash_server_test.cc
-          ../integration/daemon_harness.cc
-  LIBS aibo_dash aibo_proto aibo_child_process gRPC::grpc++ Boost::headers
+  LIBS aibo_daemon_harness aibo_dash aibo_proto aibo_child_process gRPC::grpc++ Boost::headers
        nlohmann_json::nlohmann_json)
 target_compile_definitions(dash_test PRIVATE
   AIBOD_BIN="$<TARGET_FILE:aibod>" AIBO_DASH_BIN="$<TARGET_FILE:aibo-dash>")

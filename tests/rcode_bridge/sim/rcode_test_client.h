@@ -1,8 +1,8 @@
 // A blocking R-CODE client for tests: connects to 127.0.0.1, sends lines, and
 // returns what comes back as LineReader events, with a timeout so a broken
 // server fails the test instead of hanging it. Not thread-safe.
-#ifndef AIBO_TESTS_RCODE_BRIDGE_RCODE_TEST_CLIENT_H_
-#define AIBO_TESTS_RCODE_BRIDGE_RCODE_TEST_CLIENT_H_
+#ifndef AIBO_TESTS_RCODE_BRIDGE_SIM_RCODE_TEST_CLIENT_H_
+#define AIBO_TESTS_RCODE_BRIDGE_SIM_RCODE_TEST_CLIENT_H_
 
 #include <poll.h>
 
@@ -154,4 +154,4 @@ class RcodeTestClient {
 
 }  // namespace aibo::testing
 
-#endif  // AIBO_TESTS_RCODE_BRIDGE_RCODE_TEST_CLIENT_H_
+#endif  // AIBO_TESTS_RCODE_BRIDGE_SIM_RCODE_TEST_CLIENT_H_

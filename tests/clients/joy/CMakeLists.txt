@@ -5,8 +5,8 @@ find_package(gRPC CONFIG REQUIRED)
 find_package(SDL2 REQUIRED)
 aibo_add_test_binary(joy_test
   SOURCES joy_mapping_test.cc pad_interpreter_test.cc keyboard_input_test.cc
-          joy_e2e_test.cc ../integration/daemon_harness.cc
-  LIBS aibo_joy aibo_joy_mapping aibo_client_common aibo_proto aibo_child_process gRPC::grpc++
+          joy_e2e_test.cc
+  LIBS aibo_daemon_harness aibo_joy aibo_joy_mapping aibo_client_common aibo_proto aibo_child_process gRPC::grpc++
        SDL2::SDL2)
 target_compile_definitions(joy_test PRIVATE
   AIBOD_BIN="$<TARGET_FILE:aibod>"

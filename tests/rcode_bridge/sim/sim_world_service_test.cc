@@ -19,7 +19,7 @@
 #include "aibo/v1/sim.grpc.pb.h"
 #include "rcode_bridge/sim/rcode_server.h"
 #include "rcode_bridge/sim/sim_world_server.h"
-#include "tests/rcode_bridge/rcode_test_client.h"
+#include "tests/rcode_bridge/sim/rcode_test_client.h"
 
 namespace aibo::sim {
 namespace {
