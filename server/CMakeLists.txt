@@ -10,6 +10,11 @@ find_package(gRPC CONFIG REQUIRED)
 
 add_library(aibo_server
   brain.cc
+  brain_dreaming.cc
+  brain_feedback.cc
+  brain_query.cc
+  brain_robot_loop.cc
+  brain_teleop.cc
   learner_driver.cc
   daemon.cc
   daemon_config.cc
@@ -18,6 +23,7 @@ add_library(aibo_server
   event_hub.cc
   metrics.cc
   mode.cc
+  proto_convert.cc
   security.cc
   services.cc
 )
