@@ -22,6 +22,7 @@
 #include "common/startup.h"
 #include "common/stop_signals.h"
 #include "server/brain.h"
+#include "server/detail/finished.h"
 #include "server/detail/metrics_http.h"
 #include "server/event_hub.h"
 #include "server/metrics.h"
@@ -103,12 +104,8 @@ class StartingService final : public grpc::CallbackGenericService {
   explicit StartingService(const StartupProgress* progress) : progress_(progress) {}
   grpc::ServerGenericBidiReactor* CreateReactor(
       grpc::GenericCallbackServerContext*) override {
-    class Refused final : public grpc::ServerGenericBidiReactor {
-     public:
-      explicit Refused(const grpc::Status& s) { Finish(s); }
-      void OnDone() override { delete this; }
-    };
-    return new Refused(grpc::Status(grpc::StatusCode::UNAVAILABLE, progress_->Message()));
+    return new detail::FinishedBidi<grpc::ByteBuffer, grpc::ByteBuffer>(
+        grpc::Status(grpc::StatusCode::UNAVAILABLE, progress_->Message()));
   }
 
  private:
@@ -274,8 +271,8 @@ int RunDaemon(const DaemonConfig& start_config, const std::string& config_path,
   bo.metrics = &metrics;
   // Built on its own thread (signals stay blocked there too); a quick start
   // never shows the start-up server, a slow one is answered by it meanwhile.
-  std::future<StatusOr<std::unique_ptr<Brain>>> making =
-      std::async(std::launch::async, [&io, &bo] { return Brain::Create(io, std::move(bo)); });
+  std::future<StatusOr<std::unique_ptr<Brain>>> making = std::async(
+      std::launch::async, [&io, &bo] { return Brain::Create(io, std::move(bo)); });
   if (making.wait_for(kQuickStart) != std::future_status::ready) {
     starting = StartServer(config.listen, creds, config.max_message_bytes, {},
                            &starting_service, &port);
@@ -301,11 +298,11 @@ int RunDaemon(const DaemonConfig& start_config, const std::string& config_path,
   // reconnect to this one, and health turns SERVING.
   ServiceDeps deps{brain.get(), &hub, &auth};
   std::vector<std::unique_ptr<grpc::Service>> services = MakeServices(deps);
-  const std::string address = starting != nullptr ? WithPort(config.listen, port)
-                                                  : config.listen;
+  const std::string address =
+      starting != nullptr ? WithPort(config.listen, port) : config.listen;
   int bound = 0;
-  std::unique_ptr<grpc::Server> server = StartServer(
-      address, creds, config.max_message_bytes, services, nullptr, &bound);
+  std::unique_ptr<grpc::Server> server =
+      StartServer(address, creds, config.max_message_bytes, services, nullptr, &bound);
   if (starting != nullptr) {
     starting->Shutdown(std::chrono::system_clock::now() + std::chrono::milliseconds(200));
     starting.reset();

@@ -1,10 +1,10 @@
 #include "server/services.h"
 
 #include <algorithm>
+#include <deque>
 #include <functional>
 #include <future>
 #include <memory>
-#include <deque>
 #include <mutex>
 #include <sstream>
 #include <string>
@@ -17,6 +17,7 @@
 #include "aibo/v1/teleop.grpc.pb.h"
 #include "common/grpc_status.h"
 #include "server/brain.h"
+#include "server/detail/finished.h"
 #include "server/detail/stream.h"
 #include "server/event_hub.h"
 #include "server/security.h"
@@ -44,8 +45,9 @@ grpc::ServerUnaryReactor* OnStrand(const ServiceDeps& d, grpc::CallbackServerCon
     reactor->Finish(ToGrpcStatus(auth));
     return reactor;
   }
-  d.brain->Post(
-      [reactor, body = std::move(body)]() mutable { reactor->Finish(ToGrpcStatus(body())); });
+  d.brain->Post([reactor, body = std::move(body)]() mutable {
+    reactor->Finish(ToGrpcStatus(body()));
+  });
   return reactor;
 }
 
@@ -156,13 +158,8 @@ class RobotLinkService final : public v1::RobotLink::CallbackService {
       grpc::CallbackServerContext* ctx) override {
     Status auth = Authorize(d_, ctx, Role::kRobot);
     if (!auth.ok()) {
-      class Refused final
-          : public grpc::ServerBidiReactor<v1::BridgeMessage, v1::RobotCommand> {
-       public:
-        explicit Refused(const grpc::Status& s) { Finish(s); }
-        void OnDone() override { delete this; }
-      };
-      return new Refused(ToGrpcStatus(auth));
+      return new detail::FinishedBidi<v1::BridgeMessage, v1::RobotCommand>(
+          ToGrpcStatus(auth));
     }
     return new RobotLinkStream(d_.brain, ctx->peer());
   }
@@ -218,13 +215,8 @@ class TeleopService final : public v1::Teleop::CallbackService {
       grpc::CallbackServerContext* ctx) override {
     Status auth = Authorize(d_, ctx, Role::kOperator);
     if (!auth.ok()) {
-      class Refused final
-          : public grpc::ServerBidiReactor<v1::TeleopRequest, v1::TeleopUpdate> {
-       public:
-        explicit Refused(const grpc::Status& s) { Finish(s); }
-        void OnDone() override { delete this; }
-      };
-      return new Refused(ToGrpcStatus(auth));
+      return new detail::FinishedBidi<v1::TeleopRequest, v1::TeleopUpdate>(
+          ToGrpcStatus(auth));
     }
     return new TeleopStream(d_.brain, ctx->peer());
   }
@@ -295,8 +287,10 @@ class DreamStream final : public grpc::ServerWriteReactor<v1::DreamProgress> {
   void FailLocked(const grpc::Status& status) {
     if (ending_) return;
     ending_ = true;
-    if (!writing_) FinishLocked(status);
-    else pending_status_ = status;
+    if (!writing_)
+      FinishLocked(status);
+    else
+      pending_status_ = status;
   }
   void PumpLocked() {
     if (writing_ || finished_) return;
@@ -380,9 +374,11 @@ class ControlService final : public v1::Control::CallbackService {
     });
   }
   grpc::ServerWriteReactor<v1::DreamProgress>* StartDreaming(
-      grpc::CallbackServerContext* ctx, const v1::StartDreamingRequest* request) override {
+      grpc::CallbackServerContext* ctx,
+      const v1::StartDreamingRequest* request) override {
     Status auth = Authorize(d_, ctx, Role::kOperator);
-    if (!auth.ok()) return new detail::FinishedWriter<v1::DreamProgress>(ToGrpcStatus(auth));
+    if (!auth.ok())
+      return new detail::FinishedWriter<v1::DreamProgress>(ToGrpcStatus(auth));
     auto* stream = new DreamStream();
     std::shared_ptr<DreamStream::Sink> sink = stream->sink();
     v1::StartDreamingRequest req = *request;
@@ -414,7 +410,8 @@ class ControlService final : public v1::Control::CallbackService {
   grpc::ServerWriteReactor<v1::ExportChunk>* Export(
       grpc::CallbackServerContext* ctx, const v1::ExportRequest* request) override {
     Status auth = Authorize(d_, ctx, Role::kViewer);
-    if (!auth.ok()) return new detail::FinishedWriter<v1::ExportChunk>(ToGrpcStatus(auth));
+    if (!auth.ok())
+      return new detail::FinishedWriter<v1::ExportChunk>(ToGrpcStatus(auth));
     // The exporter is taken on the strand; the export itself reads committed data
     // through the store's own connections, here, so the brain keeps running.
     std::promise<ExportFn> taken;

@@ -94,14 +94,6 @@ class BidiStream : public grpc::ServerBidiReactor<Request, Response> {
   Request in_;
 };
 
-// A server-streaming reactor that ends at once with `status`.
-template <typename Response>
-class FinishedWriter final : public grpc::ServerWriteReactor<Response> {
- public:
-  explicit FinishedWriter(const grpc::Status& status) { this->Finish(status); }
-  void OnDone() override { delete this; }
-};
-
 }  // namespace aibo::server::detail
 
 #endif  // AIBO_SERVER_DETAIL_STREAM_H_
