@@ -6,7 +6,7 @@
 namespace aibo::server {
 
 bool EventHub::Subscriber::Pop(aibo::v1::Event* out) {
-  std::lock_guard<std::mutex> lock(mu_);
+  MutexLock lock(&mu_);
   if (queue_.empty()) {
     waiting_ = true;
     return false;
@@ -23,14 +23,14 @@ std::shared_ptr<EventHub::Subscriber> EventHub::Subscribe(bool skip_frames,
   auto s = std::make_shared<Subscriber>();
   s->skip_frames_ = skip_frames;
   s->wake_ = std::move(wake);
-  std::lock_guard<std::mutex> lock(mu_);
+  MutexLock lock(&mu_);
   s->capacity_ = capacity_;
   subscribers_.push_back(s);
   return s;
 }
 
 void EventHub::Unsubscribe(const std::shared_ptr<Subscriber>& subscriber) {
-  std::lock_guard<std::mutex> lock(mu_);
+  MutexLock lock(&mu_);
   subscribers_.erase(std::remove(subscribers_.begin(), subscribers_.end(), subscriber),
                      subscribers_.end());
 }
@@ -38,7 +38,7 @@ void EventHub::Unsubscribe(const std::shared_ptr<Subscriber>& subscriber) {
 void EventHub::Publish(aibo::v1::Event event) {
   std::vector<std::shared_ptr<Subscriber>> targets;
   {
-    std::lock_guard<std::mutex> lock(mu_);
+    MutexLock lock(&mu_);
     event.set_seq(++seq_);
     event.set_time_us(std::chrono::duration_cast<std::chrono::microseconds>(
                           std::chrono::system_clock::now().time_since_epoch())
@@ -52,7 +52,7 @@ void EventHub::Publish(aibo::v1::Event event) {
     if (is_frame && s->skip_frames_) continue;
     bool wake = false;
     {
-      std::lock_guard<std::mutex> lock(s->mu_);
+      MutexLock lock(&s->mu_);
       if (s->queue_.size() >= s->capacity_) {
         s->queue_.pop_front();
         ++s->dropped_;
@@ -68,12 +68,12 @@ void EventHub::Publish(aibo::v1::Event event) {
 }
 
 size_t EventHub::subscribers() const {
-  std::lock_guard<std::mutex> lock(mu_);
+  MutexLock lock(&mu_);
   return subscribers_.size();
 }
 
 void EventHub::set_capacity(size_t capacity) {
-  std::lock_guard<std::mutex> lock(mu_);
+  MutexLock lock(&mu_);
   capacity_ = std::max<size_t>(1, capacity);
 }
 

@@ -14,10 +14,11 @@
 #include <deque>
 #include <functional>
 #include <memory>
-#include <mutex>
 #include <vector>
 
 #include "aibo/v1/events.pb.h"
+#include "common/mutex.h"
+#include "common/thread_annotations.h"
 
 namespace aibo::server {
 
@@ -28,15 +29,16 @@ class EventHub {
     // Moves the oldest queued event into *out, with dropped_before set.
     // False when the queue is empty; the subscriber is then woken on the next
     // publish.
-    bool Pop(aibo::v1::Event* out);
+    bool Pop(aibo::v1::Event* out) EXCLUDES(mu_);
     uint64_t dropped_total() const { return dropped_total_.load(); }
 
    private:
     friend class EventHub;
-    std::mutex mu_;
-    std::deque<std::shared_ptr<const aibo::v1::Event>> queue_;  // GUARDED_BY(mu_)
-    uint64_t dropped_ = 0;                                      // GUARDED_BY(mu_)
-    bool waiting_ = true;                                       // GUARDED_BY(mu_)
+    Mutex mu_;
+    std::deque<std::shared_ptr<const aibo::v1::Event>> queue_ GUARDED_BY(mu_);
+    uint64_t dropped_ GUARDED_BY(mu_) = 0;
+    bool waiting_ GUARDED_BY(mu_) = true;
+    // Set by Subscribe before the subscriber is shared; read-only after.
     size_t capacity_ = 0;
     bool skip_frames_ = false;
     std::function<void()> wake_;
@@ -48,21 +50,22 @@ class EventHub {
 
   // `wake` is called when an event arrives for a subscriber whose last Pop
   // found the queue empty.
-  std::shared_ptr<Subscriber> Subscribe(bool skip_frames, std::function<void()> wake);
-  void Unsubscribe(const std::shared_ptr<Subscriber>& subscriber);
+  std::shared_ptr<Subscriber> Subscribe(bool skip_frames, std::function<void()> wake)
+      EXCLUDES(mu_);
+  void Unsubscribe(const std::shared_ptr<Subscriber>& subscriber) EXCLUDES(mu_);
 
   // Stamps seq and time and queues the event for every subscriber.
-  void Publish(aibo::v1::Event event);
+  void Publish(aibo::v1::Event event) EXCLUDES(mu_);
 
-  size_t subscribers() const;
+  size_t subscribers() const EXCLUDES(mu_);
   uint64_t dropped_total() const { return dropped_total_.load(); }
-  void set_capacity(size_t capacity);
+  void set_capacity(size_t capacity) EXCLUDES(mu_);
 
  private:
-  mutable std::mutex mu_;
-  std::vector<std::shared_ptr<Subscriber>> subscribers_;  // GUARDED_BY(mu_)
-  size_t capacity_;                                       // GUARDED_BY(mu_)
-  uint64_t seq_ = 0;                                      // GUARDED_BY(mu_)
+  mutable Mutex mu_;
+  std::vector<std::shared_ptr<Subscriber>> subscribers_ GUARDED_BY(mu_);
+  size_t capacity_ GUARDED_BY(mu_);
+  uint64_t seq_ GUARDED_BY(mu_) = 0;
   std::atomic<uint64_t> dropped_total_{0};
 };
 

@@ -5,8 +5,9 @@
 #include <atomic>
 #include <filesystem>
 #include <future>
-#include <mutex>
 
+#include "common/mutex.h"
+#include "common/thread_annotations.h"
 #include "storage/dream_episodes.h"
 #include "storage/export.h"
 #include "storage/recorder.h"
@@ -20,22 +21,22 @@ namespace {
 class StoreHealth {
  public:
   // A commit failed: the learner holds what the log lost.
-  void Failed(const Status& s) {
-    std::lock_guard<std::mutex> lock(mu_);
+  void Failed(const Status& s) EXCLUDES(mu_) {
+    MutexLock lock(&mu_);
     error_ = s.ToString();
     has_error_.store(true);
     behind_.store(true);
   }
   // An error not from a commit (a flush, a rebuild): shown, nothing lost.
-  void Set(const Status& s) {
-    std::lock_guard<std::mutex> lock(mu_);
+  void Set(const Status& s) EXCLUDES(mu_) {
+    MutexLock lock(&mu_);
     error_ = s.ToString();
     has_error_.store(true);
   }
   // A commit succeeded: the store works again.
-  void Committed() {
+  void Committed() EXCLUDES(mu_) {
     if (!has_error_.load()) return;
-    std::lock_guard<std::mutex> lock(mu_);
+    MutexLock lock(&mu_);
     if (behind_.load()) return;  // a commit queued before the failure
     error_.clear();
     has_error_.store(false);
@@ -43,14 +44,14 @@ class StoreHealth {
   // True once after a failed commit: the caller must rebuild the learner.
   bool TakeBehind() { return behind_.exchange(false); }
   void SetBehind() { behind_.store(true); }
-  std::string Get() const {
-    std::lock_guard<std::mutex> lock(mu_);
+  std::string Get() const EXCLUDES(mu_) {
+    MutexLock lock(&mu_);
     return error_.empty() ? "ok" : error_;
   }
 
  private:
-  mutable std::mutex mu_;
-  std::string error_;  // GUARDED_BY(mu_)
+  mutable Mutex mu_;
+  std::string error_ GUARDED_BY(mu_);
   std::atomic<bool> has_error_{false};
   std::atomic<bool> behind_{false};
 };
@@ -168,8 +169,8 @@ class RecordedDriver final : public LearnerDriver {
   Status InstallDream(learning::QTable table, const learning::DreamOptions& options,
                       uint64_t upto_seq, DriverAck done) override {
     AIBO_RETURN_IF_ERROR(CatchUp());
-    AIBO_RETURN_IF_ERROR(
-        recorder_->InstallDream(std::move(table), options, upto_seq, Ack(std::move(done))));
+    AIBO_RETURN_IF_ERROR(recorder_->InstallDream(std::move(table), options, upto_seq,
+                                                 Ack(std::move(done))));
     recorder_->Snapshot();
     return Status::Ok();
   }
@@ -202,12 +203,14 @@ class RecordedDriver final : public LearnerDriver {
     if (!s.ok()) {
       health_->Set(s);
       health_->SetBehind();
-      return s.WithContext("the learner is ahead of the store after a failed commit "
-                           "and could not be rebuilt from it");
+      return s.WithContext(
+          "the learner is ahead of the store after a failed commit "
+          "and could not be rebuilt from it");
     }
-    spdlog::warn("store: a commit failed ({}); the learner was rebuilt from the log "
-                 "({} records replayed)",
-                 health_->Get(), recorder_->recovery().replayed);
+    spdlog::warn(
+        "store: a commit failed ({}); the learner was rebuilt from the log "
+        "({} records replayed)",
+        health_->Get(), recorder_->recovery().replayed);
     return Status::Ok();
   }
 

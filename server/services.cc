@@ -5,7 +5,7 @@
 #include <functional>
 #include <future>
 #include <memory>
-#include <mutex>
+#include <optional>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -16,6 +16,8 @@
 #include "aibo/v1/robot_link.grpc.pb.h"
 #include "aibo/v1/teleop.grpc.pb.h"
 #include "common/grpc_status.h"
+#include "common/mutex.h"
+#include "common/thread_annotations.h"
 #include "server/brain.h"
 #include "server/detail/finished.h"
 #include "server/detail/stream.h"
@@ -230,92 +232,116 @@ class TeleopService final : public v1::Teleop::CallbackService {
 // A dream's progress stream: messages from the brain (any thread) are queued
 // and written one at a time; the stream ends after the message with done set.
 // The sink outlives the stream harmlessly: after the call ends it drops what it
-// is given.
+// is given. Finish is called outside the sink's lock: a finish that completes
+// at once runs OnDone there, which takes the lock.
 class DreamStream final : public grpc::ServerWriteReactor<v1::DreamProgress> {
  public:
+  // The stream's state, shared with the brain's observer.
   class Sink {
    public:
-    void Send(const v1::DreamProgress& p) {
-      std::lock_guard<std::mutex> lock(mu_);
-      if (stream_ != nullptr) stream_->SendLocked(p);
+    void Send(const v1::DreamProgress& p) EXCLUDES(mu_) {
+      std::optional<grpc::Status> finish;
+      DreamStream* stream;
+      {
+        MutexLock lock(&mu_);
+        if (stream_ == nullptr || ending_) return;
+        queue_.push_back(p);
+        if (p.done()) ending_ = true;
+        finish = PumpLocked();
+        stream = stream_;
+      }
+      if (finish) stream->Finish(*finish);
     }
-    void Fail(const grpc::Status& status) {
-      std::lock_guard<std::mutex> lock(mu_);
-      if (stream_ != nullptr) stream_->FailLocked(status);
+    void Fail(const grpc::Status& status) EXCLUDES(mu_) {
+      DreamStream* stream;
+      {
+        MutexLock lock(&mu_);
+        if (stream_ == nullptr || ending_) return;
+        ending_ = true;
+        if (writing_) {
+          pending_status_ = status;
+          return;
+        }
+        if (!FinishLocked()) return;
+        stream = stream_;
+      }
+      stream->Finish(status);
     }
 
    private:
     friend class DreamStream;
-    std::mutex mu_;
-    DreamStream* stream_ = nullptr;  // GUARDED_BY(mu_)
+    // Starts the next write; returns the status to finish with once nothing is
+    // left to write after the last message.
+    std::optional<grpc::Status> PumpLocked() REQUIRES(mu_) {
+      if (writing_ || finished_) return std::nullopt;
+      if (!queue_.empty()) {
+        current_ = std::move(queue_.front());
+        queue_.pop_front();
+        writing_ = true;
+        stream_->StartWrite(&current_);
+        return std::nullopt;
+      }
+      if (ending_ && FinishLocked()) return pending_status_;
+      return std::nullopt;
+    }
+    // True the first time: the caller calls Finish, after releasing mu_.
+    bool FinishLocked() REQUIRES(mu_) {
+      if (finished_) return false;
+      finished_ = true;
+      return true;
+    }
+
+    Mutex mu_;
+    DreamStream* stream_ GUARDED_BY(mu_) = nullptr;  // null once the call is over
+    std::deque<v1::DreamProgress> queue_ GUARDED_BY(mu_);
+    v1::DreamProgress current_ GUARDED_BY(mu_);  // the write in flight
+    bool writing_ GUARDED_BY(mu_) = false;
+    bool ending_ GUARDED_BY(mu_) = false;    // no more messages are taken
+    bool finished_ GUARDED_BY(mu_) = false;  // Finish was called
+    grpc::Status pending_status_ GUARDED_BY(mu_) = grpc::Status::OK;
   };
 
-  DreamStream() : sink_(std::make_shared<Sink>()) { sink_->stream_ = this; }
+  DreamStream() : sink_(std::make_shared<Sink>()) {
+    MutexLock lock(&sink_->mu_);
+    sink_->stream_ = this;
+  }
   std::shared_ptr<Sink> sink() { return sink_; }
 
   void OnWriteDone(bool ok) override {
-    std::lock_guard<std::mutex> lock(sink_->mu_);
-    writing_ = false;
-    if (!ok) {
-      queue_.clear();
-      FinishLocked(grpc::Status(grpc::StatusCode::UNAVAILABLE, "write failed"));
-      return;
+    std::optional<grpc::Status> finish;
+    {
+      MutexLock lock(&sink_->mu_);
+      sink_->writing_ = false;
+      if (!ok) {
+        sink_->queue_.clear();
+        if (sink_->FinishLocked())
+          finish = grpc::Status(grpc::StatusCode::UNAVAILABLE, "write failed");
+      } else {
+        finish = sink_->PumpLocked();
+      }
     }
-    PumpLocked();
+    if (finish) Finish(*finish);
   }
   void OnCancel() override {
-    std::lock_guard<std::mutex> lock(sink_->mu_);
-    queue_.clear();
-    ending_ = true;
-    if (!writing_) FinishLocked(grpc::Status::CANCELLED);
+    bool finish = false;
+    {
+      MutexLock lock(&sink_->mu_);
+      sink_->queue_.clear();
+      sink_->ending_ = true;
+      finish = !sink_->writing_ && sink_->FinishLocked();
+    }
+    if (finish) Finish(grpc::Status::CANCELLED);
   }
   void OnDone() override {
     {
-      std::lock_guard<std::mutex> lock(sink_->mu_);
+      MutexLock lock(&sink_->mu_);
       sink_->stream_ = nullptr;
     }
     delete this;
   }
 
  private:
-  void SendLocked(const v1::DreamProgress& p) {
-    if (ending_) return;
-    queue_.push_back(p);
-    if (p.done()) ending_ = true;
-    PumpLocked();
-  }
-  void FailLocked(const grpc::Status& status) {
-    if (ending_) return;
-    ending_ = true;
-    if (!writing_)
-      FinishLocked(status);
-    else
-      pending_status_ = status;
-  }
-  void PumpLocked() {
-    if (writing_ || finished_) return;
-    if (!queue_.empty()) {
-      current_ = std::move(queue_.front());
-      queue_.pop_front();
-      writing_ = true;
-      StartWrite(&current_);
-      return;
-    }
-    if (ending_) FinishLocked(pending_status_);
-  }
-  void FinishLocked(const grpc::Status& status) {
-    if (finished_) return;
-    finished_ = true;
-    Finish(status);
-  }
-
   std::shared_ptr<Sink> sink_;
-  std::deque<v1::DreamProgress> queue_;  // GUARDED_BY(sink_->mu_)
-  v1::DreamProgress current_;
-  bool writing_ = false;
-  bool ending_ = false;    // no more messages are taken
-  bool finished_ = false;  // Finish was called
-  grpc::Status pending_status_ = grpc::Status::OK;
 };
 
 class ControlService final : public v1::Control::CallbackService {
@@ -503,79 +529,96 @@ class PolicyService final : public v1::Policy::CallbackService {
 
 // --- Events ---
 
+// A subscriber's event stream, one write in flight. The hub wakes it on the
+// publishing thread; its wake callback holds the state only weakly, so a
+// publish after the call ended does nothing. Finish is called outside the
+// state's lock: a finish that completes at once runs OnDone there, which
+// takes it.
 class EventsStream final : public grpc::ServerWriteReactor<v1::Event> {
  public:
   EventsStream(EventHub* hub, bool skip_frames)
-      : hub_(hub), shared_(std::make_shared<Shared>()) {
-    shared_->stream = this;
-    std::weak_ptr<Shared> weak = shared_;
+      : hub_(hub), state_(std::make_shared<State>()) {
+    std::weak_ptr<State> weak = state_;
     subscriber_ = hub_->Subscribe(skip_frames, [weak] {
       if (auto s = weak.lock()) {
-        std::lock_guard<std::recursive_mutex> lock(s->mu);
-        if (s->stream != nullptr) s->stream->PumpLocked();
+        MutexLock lock(&s->mu);
+        s->PumpLocked();
       }
     });
-    std::lock_guard<std::recursive_mutex> lock(shared_->mu);
+    MutexLock lock(&state_->mu);
+    state_->stream = this;
+    state_->subscriber = subscriber_;
     // Tells the client it is subscribed: events from now on reach it.
     StartSendInitialMetadata();
-    PumpLocked();
+    state_->PumpLocked();
   }
   void OnSendInitialMetadataDone(bool) override {}
 
   void OnWriteDone(bool ok) override {
-    std::lock_guard<std::recursive_mutex> lock(shared_->mu);
-    writing_ = false;
-    if (pending_finish_) {
-      Finish(grpc::Status::CANCELLED);
-      return;
+    std::optional<grpc::Status> finish;
+    {
+      MutexLock lock(&state_->mu);
+      state_->writing = false;
+      if (state_->pending_finish) {
+        finish = grpc::Status::CANCELLED;
+      } else if (!ok) {
+        finish = state_->FinishLocked(grpc::Status::OK);
+      } else {
+        state_->PumpLocked();
+      }
     }
-    if (!ok) {
-      FinishLocked(grpc::Status::OK);
-      return;
-    }
-    PumpLocked();
+    if (finish) Finish(*finish);
   }
   void OnCancel() override {
-    std::lock_guard<std::recursive_mutex> lock(shared_->mu);
-    FinishLocked(grpc::Status::CANCELLED);
+    std::optional<grpc::Status> finish;
+    {
+      MutexLock lock(&state_->mu);
+      finish = state_->FinishLocked(grpc::Status::CANCELLED);
+    }
+    if (finish) Finish(*finish);
   }
   void OnDone() override {
     hub_->Unsubscribe(subscriber_);
     {
-      std::lock_guard<std::recursive_mutex> lock(shared_->mu);
-      shared_->stream = nullptr;
+      MutexLock lock(&state_->mu);
+      state_->stream = nullptr;
     }
     delete this;
   }
 
  private:
-  struct Shared {
-    std::recursive_mutex mu;
-    EventsStream* stream = nullptr;  // GUARDED_BY(mu)
-  };
-  void PumpLocked() {
-    if (writing_ || finishing_) return;
-    if (subscriber_->Pop(&event_)) {
-      writing_ = true;
-      StartWrite(&event_);
+  struct State {
+    // Starts the next write if an event is queued.
+    void PumpLocked() REQUIRES(mu) {
+      if (stream == nullptr || writing || finishing) return;
+      if (subscriber->Pop(&event)) {
+        writing = true;
+        stream->StartWrite(&event);
+      }
     }
-  }
-  void FinishLocked(const grpc::Status& status) {
-    if (finishing_) return;
-    finishing_ = true;
-    if (!writing_)
-      Finish(status);
-    else
-      pending_finish_ = true;
-  }
+    // The status to finish with now (the caller calls Finish after releasing
+    // mu), or none when the call is finishing already or once the write in
+    // flight is done.
+    std::optional<grpc::Status> FinishLocked(const grpc::Status& status) REQUIRES(mu) {
+      if (finishing) return std::nullopt;
+      finishing = true;
+      if (!writing) return status;
+      pending_finish = true;
+      return std::nullopt;
+    }
+
+    Mutex mu;
+    EventsStream* stream GUARDED_BY(mu) = nullptr;  // null until built, and once over
+    std::shared_ptr<EventHub::Subscriber> subscriber GUARDED_BY(mu);
+    v1::Event event GUARDED_BY(mu);  // the write in flight
+    bool writing GUARDED_BY(mu) = false;
+    bool finishing GUARDED_BY(mu) = false;
+    bool pending_finish GUARDED_BY(mu) = false;
+  };
 
   EventHub* hub_;
-  std::shared_ptr<Shared> shared_;
+  std::shared_ptr<State> state_;
   std::shared_ptr<EventHub::Subscriber> subscriber_;
-  v1::Event event_;
-  bool writing_ = false;
-  bool finishing_ = false;
-  bool pending_finish_ = false;
 };
 
 class EventsService final : public v1::Events::CallbackService {

@@ -10,23 +10,25 @@
 #include <grpcpp/grpcpp.h>
 
 #include <deque>
-#include <mutex>
 #include <optional>
+
+#include "common/mutex.h"
+#include "common/thread_annotations.h"
 
 namespace aibo::server::detail {
 
 template <typename Request, typename Response>
 class BidiStream : public grpc::ServerBidiReactor<Request, Response> {
  public:
-  void Send(const Response& response) {
-    std::lock_guard<std::recursive_mutex> lock(mu_);
+  void Send(const Response& response) EXCLUDES(mu_) {
+    MutexLock lock(&mu_);
     if (finishing_) return;
     queue_.push_back(response);
     if (!writing_) WriteNextLocked();
   }
 
-  void FinishOnce(const grpc::Status& status) {
-    std::lock_guard<std::recursive_mutex> lock(mu_);
+  void FinishOnce(const grpc::Status& status) EXCLUDES(mu_) {
+    MutexLock lock(&mu_);
     if (finishing_) return;
     finishing_ = true;
     if (writing_) {
@@ -42,29 +44,30 @@ class BidiStream : public grpc::ServerBidiReactor<Request, Response> {
   virtual void OnMessage(Request* message) = 0;
   // The client half-closed (or the call broke); by default ends the stream OK.
   virtual void OnReadsDone() { FinishOnce(grpc::Status::OK); }
-  // The stream is over; called once, after which no reaction runs.
+  // The stream is over; called once, after which no reaction runs. It may run
+  // inside FinishOnce, so it must not call Send or FinishOnce itself.
   virtual void OnStreamDone() = 0;
 
  private:
-  void WriteNextLocked() {
+  void WriteNextLocked() REQUIRES(mu_) {
     current_ = std::move(queue_.front());
     queue_.pop_front();
     writing_ = true;
     this->StartWrite(&current_);
   }
 
-  void OnReadDone(bool ok) override {
+  void OnReadDone(bool ok) override EXCLUDES(mu_) {
     if (!ok) {
       OnReadsDone();
       return;
     }
     OnMessage(&in_);
-    std::lock_guard<std::recursive_mutex> lock(mu_);
+    MutexLock lock(&mu_);
     if (!finishing_) this->StartRead(&in_);
   }
 
-  void OnWriteDone(bool ok) override {
-    std::lock_guard<std::recursive_mutex> lock(mu_);
+  void OnWriteDone(bool ok) override EXCLUDES(mu_) {
+    MutexLock lock(&mu_);
     writing_ = false;
     if (!ok) queue_.clear();
     if (!queue_.empty() && !finishing_) {
@@ -85,13 +88,15 @@ class BidiStream : public grpc::ServerBidiReactor<Request, Response> {
   void OnCancel() override { FinishOnce(grpc::Status::CANCELLED); }
   void OnDone() override { OnStreamDone(); }
 
-  std::recursive_mutex mu_;
-  std::deque<Response> queue_;  // GUARDED_BY(mu_)
-  Response current_;            // GUARDED_BY(mu_)
-  bool writing_ = false;        // GUARDED_BY(mu_)
-  bool finishing_ = false;      // GUARDED_BY(mu_)
-  std::optional<grpc::Status> pending_finish_;
-  Request in_;
+  // Not recursive: writes never complete inline, and a Finish that does runs
+  // only OnStreamDone, which must not take it.
+  Mutex mu_;
+  std::deque<Response> queue_ GUARDED_BY(mu_);
+  Response current_ GUARDED_BY(mu_);  // the write in flight
+  bool writing_ GUARDED_BY(mu_) = false;
+  bool finishing_ GUARDED_BY(mu_) = false;
+  std::optional<grpc::Status> pending_finish_ GUARDED_BY(mu_);
+  Request in_;  // the read in flight; only reactions touch it, one at a time
 };
 
 }  // namespace aibo::server::detail
