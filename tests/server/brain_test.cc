@@ -1,0 +1,303 @@
+#include "server/brain.h"
+
+#include <gtest/gtest.h>
+
+#include <boost/asio/io_context.hpp>
+#include <chrono>
+#include <memory>
+#include <string>
+
+#include "aibo/v1/control.pb.h"
+#include "aibo/v1/events.pb.h"
+#include "aibo/v1/robot_link.pb.h"
+#include "aibo/v1/teleop.pb.h"
+#include "learning/clock.h"
+#include "learning/thesis_settings.h"
+#include "server/event_hub.h"
+#include "server/metrics.h"
+#include "tests/fakes/fake_channels.h"
+
+namespace aibo::server {
+namespace {
+
+using std::chrono::milliseconds;
+
+// A brain over the unrecorded driver and a manual clock, run by the test's own
+// io_context: the test calls the brain directly (it is the strand's only
+// thread) and Poll() runs what the brain posted (commit acknowledgements).
+class ServerBrainTest : public ::testing::Test {
+ protected:
+  void Make(Mode initial, milliseconds lease = milliseconds(500),
+            milliseconds action = milliseconds(5000)) {
+    BrainOptions o;
+    o.learner = learning::BehaviourSequenceConfig();
+    o.clock = &clock_;
+    o.lease_timeout = lease;
+    o.action_timeout = action;
+    o.praise_voice_ids = {7};
+    o.initial_mode = initial;
+    o.hub = &hub_;
+    o.metrics = &metrics_;
+    StatusOr<std::unique_ptr<Brain>> made = Brain::Create(io_, std::move(o));
+    ASSERT_TRUE(made.ok()) << made.status().ToString();
+    brain_ = std::move(*made);
+    events_ = hub_.Subscribe(false, nullptr);
+  }
+  void Poll() {
+    io_.restart();
+    io_.poll();
+  }
+  void RunFor(milliseconds d) {
+    io_.restart();
+    io_.run_for(d);
+  }
+  void Frame(int pink_ball, uint64_t seq) {
+    aibo::v1::BridgeMessage m;
+    m.mutable_frame()->set_seq(seq);
+    auto* v = m.mutable_frame()->add_values();
+    v->set_name("Pink_Ball");
+    v->set_raw(pink_ball);
+    brain_->OnBridgeMessage(&robot_, m);
+    Poll();
+  }
+  void Finished(uint64_t command_id) {
+    aibo::v1::BridgeMessage m;
+    m.mutable_finished()->set_command_id(command_id);
+    m.mutable_finished()->set_ok(true);
+    brain_->OnBridgeMessage(&robot_, m);
+    Poll();
+  }
+  void Teleop(const aibo::v1::TeleopRequest& r) {
+    brain_->OnTeleopRequest(&teleop_, r);
+    Poll();
+  }
+  // The faults published so far, by `what`.
+  std::vector<aibo::v1::Fault> Faults() {
+    std::vector<aibo::v1::Fault> out;
+    aibo::v1::Event e;
+    while (events_->Pop(&e)) {
+      if (e.has_fault()) out.push_back(e.fault());
+    }
+    return out;
+  }
+
+  boost::asio::io_context io_;
+  learning::ManualClock clock_{1'000'000};
+  EventHub hub_{1000};
+  Metrics metrics_;
+  std::shared_ptr<EventHub::Subscriber> events_;
+  FakeRobotChannel robot_;
+  FakeTeleopChannel teleop_;
+  std::unique_ptr<Brain> brain_;
+};
+
+TEST_F(ServerBrainTest, FramesLeadToActionsAndAFinishedActionToAStep) {
+  Make(Mode::kIdle);
+  ASSERT_TRUE(brain_->AttachRobot(&robot_).ok());
+  ASSERT_TRUE(brain_->SetMode("online").ok());
+  Frame(0, 1);
+  ASSERT_EQ(robot_.sent.size(), 1u);
+  ASSERT_TRUE(robot_.sent[0].has_action());
+  EXPECT_EQ(robot_.sent[0].action().command_id(), 1u);
+  EXPECT_EQ(robot_.sent[0].action().timeout_ms(), 5000u);
+  EXPECT_EQ(metrics_.actions_policy.load(), 1u);
+
+  // A frame mid-action is tracked, not acted on.
+  Frame(0, 2);
+  EXPECT_EQ(robot_.sent.size(), 1u);
+
+  Finished(1);
+  Frame(1, 3);
+  ASSERT_EQ(robot_.sent.size(), 2u);
+  EXPECT_EQ(robot_.sent[1].action().command_id(), 2u);
+  EXPECT_EQ(metrics_.steps.load(), 1u);
+  EXPECT_EQ(brain_->learner().step(), 1u);
+}
+
+TEST_F(ServerBrainTest, ABadFrameIsRejectedToTheRobotNamingTheSensor) {
+  Make(Mode::kIdle);
+  ASSERT_TRUE(brain_->AttachRobot(&robot_).ok());
+  aibo::v1::BridgeMessage m;
+  m.mutable_frame()->set_seq(9);
+  brain_->OnBridgeMessage(&robot_, m);
+  ASSERT_EQ(robot_.sent.size(), 1u);
+  ASSERT_TRUE(robot_.sent[0].has_rejection());
+  EXPECT_EQ(robot_.sent[0].rejection().code(),
+            static_cast<int>(StatusCode::kInvalidArgument));
+  EXPECT_EQ(robot_.sent[0].rejection().message(),
+            "frame.values: sensor 'Pink_Ball' is missing");
+  EXPECT_EQ(robot_.sent[0].rejection().frame_seq(), 9u);
+  EXPECT_EQ(metrics_.rejected_frames.load(), 1u);
+}
+
+TEST_F(ServerBrainTest, APersonsCommandInTeachModeIsSentAndAnsweredOnceCommitted) {
+  Make(Mode::kTeach);
+  ASSERT_TRUE(brain_->AttachRobot(&robot_).ok());
+  ASSERT_TRUE(brain_->AttachTeleop(&teleop_).ok());
+  ASSERT_EQ(teleop_.sent.size(), 1u);
+  EXPECT_EQ(teleop_.sent[0].accepted().lease_timeout_ms(), 500u);
+
+  Frame(0, 1);
+  EXPECT_TRUE(robot_.sent.empty()) << "in teach mode the policy does not act";
+
+  aibo::v1::TeleopRequest r;
+  r.set_seq(7);
+  r.set_command(3);
+  Teleop(r);
+  ASSERT_EQ(robot_.sent.size(), 1u);
+  EXPECT_EQ(robot_.sent[0].action().action().id(), 3);
+  ASSERT_EQ(teleop_.sent.size(), 2u);
+  const aibo::v1::TeleopUpdate& u = teleop_.sent[1];
+  EXPECT_EQ(u.seq(), 7u);
+  ASSERT_TRUE(u.has_action());
+  EXPECT_EQ(u.action().action().id(), 3);
+  EXPECT_EQ(u.action().source(), aibo::v1::ACTION_SOURCE_PERSON);
+  EXPECT_EQ(u.action().command_id(), 1u);
+  EXPECT_EQ(metrics_.actions_person.load(), 1u);
+
+  // While it runs, the next command is queued and goes once it finished.
+  r.set_seq(8);
+  r.set_command(4);
+  Teleop(r);
+  ASSERT_EQ(teleop_.sent.size(), 3u);
+  EXPECT_EQ(teleop_.sent[2].seq(), 8u);
+  EXPECT_EQ(teleop_.sent[2].queued().action().id(), 4);
+  Finished(1);
+  Frame(0, 2);
+  ASSERT_EQ(robot_.sent.size(), 2u);
+  EXPECT_EQ(robot_.sent[1].action().action().id(), 4);
+}
+
+TEST_F(ServerBrainTest, PraiseEndsTheEpisodeAndAnswersWithTheFeedback) {
+  Make(Mode::kIdle);
+  ASSERT_TRUE(brain_->AttachRobot(&robot_).ok());
+  ASSERT_TRUE(brain_->SetMode("online").ok());
+  ASSERT_TRUE(brain_->AttachTeleop(&teleop_).ok());
+  Frame(0, 1);
+  Finished(1);
+  Frame(1, 2);
+  const uint64_t episode = brain_->learner().episode();
+
+  aibo::v1::TeleopRequest r;
+  r.set_seq(5);
+  r.mutable_praise();
+  Teleop(r);
+  ASSERT_FALSE(teleop_.sent.empty());
+  const aibo::v1::TeleopUpdate& u = teleop_.sent.back();
+  EXPECT_EQ(u.seq(), 5u);
+  ASSERT_TRUE(u.has_feedback()) << u.DebugString();
+  EXPECT_EQ(u.feedback().episode(), episode);
+  EXPECT_EQ(u.feedback().verdict(), aibo::v1::REWARD_KIND_POSITIVE_FINAL);
+  EXPECT_NE(u.feedback().reward_entry(), 0u);
+  EXPECT_EQ(brain_->learner().episode(), episode + 1);
+  EXPECT_EQ(metrics_.episodes_success.load(), 1u);
+  EXPECT_EQ(metrics_.rewards_positive.load(), 1u);
+  EXPECT_EQ(brain_->learner().reward_model().num_positive(), 1u);
+}
+
+TEST_F(ServerBrainTest, AVoiceIdConfiguredAsPraiseIsPraise) {
+  Make(Mode::kIdle);
+  ASSERT_TRUE(brain_->AttachRobot(&robot_).ok());
+  ASSERT_TRUE(brain_->SetMode("online").ok());
+  Frame(0, 1);
+  const uint64_t episode = brain_->learner().episode();
+  aibo::v1::BridgeMessage m;
+  m.mutable_voice()->set_voice_id(8);  // not configured: nothing happens
+  brain_->OnBridgeMessage(&robot_, m);
+  EXPECT_EQ(brain_->learner().episode(), episode);
+  m.mutable_voice()->set_voice_id(7);
+  brain_->OnBridgeMessage(&robot_, m);
+  Poll();
+  EXPECT_EQ(brain_->learner().episode(), episode + 1);
+  EXPECT_EQ(metrics_.episodes_success.load(), 1u);
+}
+
+TEST_F(ServerBrainTest, AnActionNotFinishedInTimeIsAFaultAndStopsTheRobot) {
+  Make(Mode::kIdle, milliseconds(10'000), milliseconds(20));
+  ASSERT_TRUE(brain_->AttachRobot(&robot_).ok());
+  ASSERT_TRUE(brain_->SetMode("online").ok());
+  (void)Faults();
+  Frame(0, 1);
+  ASSERT_EQ(robot_.sent.size(), 1u);
+  RunFor(milliseconds(300));
+  ASSERT_GE(robot_.sent.size(), 2u);
+  ASSERT_TRUE(robot_.sent[1].has_stop());
+  EXPECT_EQ(robot_.sent[1].stop().reason(), "action timed out");
+  EXPECT_EQ(metrics_.action_timeouts.load(), 1u);
+  EXPECT_FALSE(brain_->learner().action_pending());
+  std::vector<aibo::v1::Fault> faults = Faults();
+  ASSERT_EQ(faults.size(), 1u);
+  EXPECT_EQ(faults[0].what(), "action_timeout");
+  EXPECT_EQ(faults[0].message(), "the robot did not finish command 1 within 20 ms");
+  EXPECT_EQ(faults[0].command_id(), 1u);
+
+  // Its late finish is stale: the next frame starts a fresh action.
+  Finished(1);
+  Frame(0, 2);
+  ASSERT_EQ(robot_.sent.size(), 3u);
+  EXPECT_EQ(robot_.sent[2].action().command_id(), 2u);
+}
+
+TEST_F(ServerBrainTest, TheLeaseExpiresWithoutMessagesAndFreesTheControls) {
+  Make(Mode::kTeach, milliseconds(20));
+  ASSERT_TRUE(brain_->AttachTeleop(&teleop_).ok());
+  FakeTeleopChannel second("second");
+  Status refused = brain_->AttachTeleop(&second);
+  EXPECT_EQ(refused.code(), StatusCode::kFailedPrecondition);
+  EXPECT_EQ(refused.message(), "teleop lease is held by fake-teleop");
+
+  RunFor(milliseconds(300));
+  ASSERT_TRUE(teleop_.closed.has_value());
+  EXPECT_EQ(teleop_.closed->code(), StatusCode::kAborted);
+  EXPECT_EQ(teleop_.closed->message(),
+            "teleop lease expired after 20 ms without a message from fake-teleop");
+  std::vector<aibo::v1::Fault> faults = Faults();
+  ASSERT_EQ(faults.size(), 1u);
+  EXPECT_EQ(faults[0].what(), "lease_expired");
+  EXPECT_TRUE(brain_->AttachTeleop(&second).ok());
+}
+
+TEST_F(ServerBrainTest, ModeChangesAreRefusedWithTheReason) {
+  Make(Mode::kIdle);
+  StatusOr<Mode> unknown = brain_->SetMode("bogus");
+  EXPECT_EQ(unknown.status().code(), StatusCode::kInvalidArgument);
+  EXPECT_EQ(
+      unknown.status().message(),
+      "mode: unknown mode 'bogus' (expected idle, teach, online, combined or offline)");
+
+  StatusOr<Mode> no_robot = brain_->SetMode("online");
+  EXPECT_EQ(no_robot.status().code(), StatusCode::kFailedPrecondition);
+  EXPECT_EQ(no_robot.status().message(),
+            "mode: online needs a robot link and none is connected");
+  EXPECT_EQ(brain_->mode(), Mode::kIdle);
+
+  aibo::v1::StartDreamingRequest dream;
+  Status not_offline = brain_->StartDream(dream, nullptr);
+  EXPECT_EQ(not_offline.code(), StatusCode::kFailedPrecondition);
+  EXPECT_EQ(
+      not_offline.message(),
+      "dreaming: aibod is in idle mode; dreams run in offline mode (aiboctl mode set "
+      "offline)");
+
+  ASSERT_TRUE(brain_->AttachRobot(&robot_).ok());
+  StatusOr<Mode> previous = brain_->SetMode("online");
+  ASSERT_TRUE(previous.ok()) << previous.status().ToString();
+  EXPECT_EQ(*previous, Mode::kIdle);
+  EXPECT_EQ(brain_->mode(), Mode::kOnline);
+
+  // Online takes no commands from a person.
+  ASSERT_TRUE(brain_->AttachTeleop(&teleop_).ok());
+  aibo::v1::TeleopRequest r;
+  r.set_seq(3);
+  r.set_command(1);
+  Teleop(r);
+  ASSERT_EQ(teleop_.sent.size(), 2u);
+  EXPECT_EQ(teleop_.sent[1].seq(), 3u);
+  EXPECT_EQ(teleop_.sent[1].rejected().code(),
+            static_cast<int>(StatusCode::kFailedPrecondition));
+  EXPECT_EQ(teleop_.sent[1].rejected().message(),
+            "command: mode online does not take commands (teach and combined do)");
+}
+
+}  // namespace
+}  // namespace aibo::server
