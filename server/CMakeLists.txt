@@ -20,6 +20,7 @@ add_library(aibo_server
   daemon_config.cc
   dream_job.cc
   detail/metrics_http.cc
+  detail/sensor_values.cc
   event_hub.cc
   metrics.cc
   mode.cc

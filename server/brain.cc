@@ -1,11 +1,9 @@
 // Brain: construction, the modes, commit acknowledgements, events, shutdown.
 #include "server/brain.h"
 
-#include "aibo/v1/control.pb.h"
-#include "aibo/v1/events.pb.h"
-#include "aibo/v1/teleop.pb.h"
+#include <variant>
+
 #include "server/dream_job.h"
-#include "server/event_hub.h"
 
 namespace aibo::server {
 namespace {
@@ -53,23 +51,16 @@ Brain::~Brain() { dream_.reset(); }
 
 int64_t Brain::NowMicros() const { return clock_ != nullptr ? clock_->NowMicros() : 0; }
 
-void Brain::Publish(aibo::v1::Event event) { options_.hub->Publish(std::move(event)); }
+void Brain::Publish(BrainEvent event) { options_.events->Publish(std::move(event)); }
 
 void Brain::Fault(const std::string& what, const std::string& message,
                   uint64_t command_id) {
-  aibo::v1::Event e;
-  e.mutable_fault()->set_what(what);
-  e.mutable_fault()->set_message(message);
-  e.mutable_fault()->set_command_id(command_id);
-  Publish(std::move(e));
+  Publish(FaultReported{what, message, command_id});
 }
 
 void Brain::PublishLink() {
-  aibo::v1::Event e;
-  e.mutable_link()->set_linked(robot_ != nullptr);
-  e.mutable_link()->set_lost(robot_lost_);
-  if (robot_ != nullptr) e.mutable_link()->set_peer(robot_->peer());
-  Publish(std::move(e));
+  Publish(LinkChanged{robot_ != nullptr, robot_lost_,
+                      robot_ != nullptr ? robot_->peer() : std::string()});
 }
 
 DriverAck Brain::OnCommit(Committed then) {
@@ -85,21 +76,16 @@ DriverAck Brain::OnCommit(Committed then) {
   };
 }
 
-DriverAck Brain::TeleopReply(std::shared_ptr<aibo::v1::TeleopUpdate> update,
-                             uint64_t seq) {
+DriverAck Brain::TeleopReply(std::shared_ptr<TeleopUpdate> update, uint64_t seq) {
   const uint64_t generation = teleop_generation_;
   return OnCommit([this, update = std::move(update), seq, generation](const Status& s) {
     if (teleop_ == nullptr || generation != teleop_generation_) return;
     if (s.ok()) {
-      if (update->kind_case() != aibo::v1::TeleopUpdate::KIND_NOT_SET)
-        teleop_->Send(*update);
+      if (!std::holds_alternative<std::monostate>(update->kind)) teleop_->Send(*update);
       return;
     }
-    aibo::v1::TeleopUpdate u;
-    u.set_seq(seq);
-    u.mutable_rejected()->set_code(static_cast<int>(s.code()));
-    u.mutable_rejected()->set_message("not recorded: " + s.message());
-    teleop_->Send(u);
+    teleop_->Send(TeleopUpdate{
+        seq, TeleopUpdate::Rejected{s.code(), "not recorded: " + s.message()}});
   });
 }
 
@@ -118,10 +104,7 @@ StatusOr<Mode> Brain::SetMode(std::string_view name, Committed committed) {
   if (!TakesCommands(to)) queued_command_.reset();
   mode_ = to;
   driver_->SetMode(ModeName(to));
-  aibo::v1::Event e;
-  e.mutable_mode()->set_mode(std::string(ModeName(to)));
-  e.mutable_mode()->set_previous(std::string(ModeName(from)));
-  Publish(std::move(e));
+  Publish(ModeChanged{to, from});
   return from;
 }
 
@@ -134,9 +117,9 @@ void Brain::SetTimeouts(std::chrono::milliseconds lease,
 void Brain::Quiesce() {
   if (dream_ != nullptr) {
     dream_.reset();  // cancels and waits for its thread
-    aibo::v1::DreamProgress last = DreamMessage();
-    last.set_phase("cancelled");
-    last.set_message("aibod is shutting down; the table is unchanged");
+    DreamProgress last = DreamMessage();
+    last.phase = "cancelled";
+    last.message = "aibod is shutting down; the table is unchanged";
     EndDream(std::move(last));
   }
   Interrupt("aibod is shutting down");

@@ -1,6 +1,9 @@
 // Brain: the one owner of the learner, its reward model and the episode, and
 // the modes that decide who acts (thesis section 4.3; see mode.h).
 //
+// Its methods take and give the server's own values (brain_types.h), never the
+// wire's; the services convert (proto_convert.h).
+//
 // Threading: every method marked "on the strand" must run on strand(); gRPC
 // handlers reach them with Post(). Channels (the robot link, the teleop client)
 // are called back on the strand and must queue writes themselves.
@@ -41,38 +44,22 @@
 #include <vector>
 
 #include "common/status.h"
-#include "server/learner_driver.h"
 #include "learning/learner_config.h"
+#include "server/brain_types.h"
+#include "server/learner_driver.h"
 #include "server/mode.h"
-
-namespace aibo::v1 {
-class BridgeMessage;
-class RobotCommand;
-class TeleopRequest;
-class TeleopUpdate;
-class StatusReply;
-class LearnerParams;
-class SetParamsRequest;
-class PolicyQuery;
-class PolicyAnswer;
-class ListRewardEntriesReply;
-class Event;
-class StartDreamingRequest;
-class DreamProgress;
-}  // namespace aibo::v1
 
 namespace aibo::server {
 
 class DreamJob;
 struct DreamJobProgress;
-class EventHub;
 struct Metrics;
 
 // The robot side, as the brain sees it. Called on the strand.
 class RobotChannel {
  public:
   virtual ~RobotChannel() = default;
-  virtual void Send(const aibo::v1::RobotCommand& command) = 0;
+  virtual void Send(const RobotCommand& command) = 0;
   virtual std::string peer() const = 0;
 };
 
@@ -80,7 +67,7 @@ class RobotChannel {
 class TeleopChannel {
  public:
   virtual ~TeleopChannel() = default;
-  virtual void Send(const aibo::v1::TeleopUpdate& update) = 0;
+  virtual void Send(const TeleopUpdate& update) = 0;
   // Ends the stream with `status`; no Send after.
   virtual void Close(const Status& status) = 0;
   virtual std::string peer() const = 0;
@@ -105,8 +92,8 @@ struct BrainOptions {
   learning::DreamOptions dreaming;
   // Builds the learner and what records it; null: MakeUnrecordedDriver.
   DriverFactory driver_factory;
-  EventHub* hub = nullptr;     // not owned; required
-  Metrics* metrics = nullptr;  // not owned; required
+  EventPublisher* events = nullptr;  // not owned; required
+  Metrics* metrics = nullptr;        // not owned; required
 };
 
 class Brain {
@@ -129,12 +116,12 @@ class Brain {
   // FAILED_PRECONDITION naming the holder when another link is attached.
   Status AttachRobot(RobotChannel* channel);
   void DetachRobot(RobotChannel* channel);
-  void OnBridgeMessage(RobotChannel* channel, const aibo::v1::BridgeMessage& message);
+  void OnBridgeMessage(RobotChannel* channel, const BridgeEvent& message);
 
   // FAILED_PRECONDITION naming the holder when another client holds the lease.
   Status AttachTeleop(TeleopChannel* channel);
   void DetachTeleop(TeleopChannel* channel);
-  void OnTeleopRequest(TeleopChannel* channel, const aibo::v1::TeleopRequest& request);
+  void OnTeleopRequest(TeleopChannel* channel, const TeleopCommand& request);
 
   // Runs later on the strand (never inside the call that takes it) with the
   // commit result of the records a call made.
@@ -147,15 +134,19 @@ class Brain {
   StatusOr<Mode> SetMode(std::string_view name, Committed committed = {});
   Mode mode() const { return mode_; }
 
-  void FillStatus(aibo::v1::StatusReply* reply) const;
-  void FillParams(aibo::v1::LearnerParams* params) const;
+  // What Control.GetStatus reports.
+  StatusInfo Summary() const;
+  // The learner's own values (after a restart, what the log recorded) and the
+  // sensors' discretization.
+  ParamsInfo Params() const;
   // INVALID_ARGUMENT naming the field; FAILED_PRECONDITION for a state-space
   // change without reset_table or on a learner without live parameters.
   // On success `committed` reports the commit of the change's record.
-  Status SetParams(const aibo::v1::SetParamsRequest& request, Committed committed = {});
+  Status SetParams(const ParamsChange& change, Committed committed = {});
   // INVALID_ARGUMENT naming the sensor for a bad query state.
-  Status Query(const aibo::v1::PolicyQuery& query, aibo::v1::PolicyAnswer* answer);
-  void ListRewardEntries(aibo::v1::ListRewardEntriesReply* reply) const;
+  StatusOr<PolicyAnswer> Query(const PolicyQuery& query);
+  // The reward model's entries.
+  std::vector<RewardEntryInfo> RewardEntries() const;
   // NOT_FOUND for an unknown id; on success `committed` reports the commit.
   Status DeleteRewardEntry(uint64_t id, Committed committed = {});
   // The stored episodes; FAILED_PRECONDITION without a store.
@@ -178,8 +169,8 @@ class Brain {
   // would change the learner (parameters, reward-entry and episode deletions,
   // leaving offline) is refused, and the table is installed only if the
   // learner is still as the dream found it.
-  using DreamObserver = std::function<void(const aibo::v1::DreamProgress&)>;
-  Status StartDream(const aibo::v1::StartDreamingRequest& request, DreamObserver observer);
+  using DreamObserver = std::function<void(const DreamProgress&)>;
+  Status StartDream(const DreamRequest& request, DreamObserver observer);
   // Cancels the running dream (it ends with phase "cancelled", the table
   // untouched); false when none runs.
   bool CancelDream();
@@ -197,7 +188,7 @@ class Brain {
   Brain(boost::asio::io_context& io, BrainOptions options,
         std::unique_ptr<LearnerDriver> driver);
 
-  void OnFrame(const aibo::v1::BridgeMessage& message);
+  void OnFrame(const SensorFrame& frame);
   void OnFinished(uint64_t command_id, bool ok, const std::string& error);
   // Chooses (or takes the person's queued command) and sends it, if the mode
   // and the robot allow.
@@ -208,8 +199,7 @@ class Brain {
   // Sends an action already recorded to the robot; fills `update` (sent to the
   // teleop client once the record commits) with what was taken.
   void Dispatch(learning::ActionId action, learning::ActionSource source,
-                std::span<const float> probabilities, uint64_t seq,
-                aibo::v1::TeleopUpdate* update);
+                std::span<const float> probabilities, uint64_t seq, TeleopUpdate* update);
   // Abandons the action in flight: stop the robot, no transition learnt.
   // `committed` (if set) gets the commit of the interrupt record, or OK when
   // there was nothing to interrupt.
@@ -226,25 +216,24 @@ class Brain {
   // Counts feedback that was learnt, publishes its reward event (its cause:
   // "praise: " or "scold: " + `cause`) and fills `update`'s answer to `seq`.
   void AnnounceFeedback(const learning::FeedbackResult& r, bool positive,
-                        const std::string& cause, uint64_t seq,
-                        aibo::v1::TeleopUpdate* update);
+                        const std::string& cause, uint64_t seq, TeleopUpdate* update);
   // FAILED_PRECONDITION naming `what` while a dream runs.
   Status RefuseWhileDreaming(const std::string& what) const;
   void OnDreamProgress(uint64_t id, const DreamJobProgress& progress);
   void OnDreamDone(uint64_t id, StatusOr<learning::DreamResult> result);
   // Sends the dream's last message and forgets its observer.
-  void EndDream(aibo::v1::DreamProgress last);
-  aibo::v1::DreamProgress DreamMessage() const;
+  void EndDream(DreamProgress last);
+  DreamProgress DreamMessage() const;
   void EndEpisode(learning::Outcome outcome, uint64_t seq);
   // The driver acknowledgement that runs `then` on the strand; a failure is
   // also published as a store fault.
   DriverAck OnCommit(Committed then);
   // Sends `update` (when it has a kind) to the teleop client attached now, once
   // committed; on failure the client gets a rejection of request `seq` instead.
-  DriverAck TeleopReply(std::shared_ptr<aibo::v1::TeleopUpdate> update, uint64_t seq);
+  DriverAck TeleopReply(std::shared_ptr<TeleopUpdate> update, uint64_t seq);
   void ArmLease();
   void OnLeaseExpired();
-  void Publish(aibo::v1::Event event);
+  void Publish(BrainEvent event);
   void Fault(const std::string& what, const std::string& message, uint64_t command_id);
   void PublishLink();
   int64_t NowMicros() const;

@@ -3,8 +3,6 @@
 
 #include <algorithm>
 
-#include "aibo/v1/control.pb.h"
-#include "aibo/v1/events.pb.h"
 #include "server/brain.h"
 #include "server/dream_job.h"
 
@@ -17,8 +15,7 @@ Status Brain::RefuseWhileDreaming(const std::string& what) const {
                                  "cancel it (aiboctl dream cancel)");
 }
 
-Status Brain::StartDream(const aibo::v1::StartDreamingRequest& req,
-                         DreamObserver observer) {
+Status Brain::StartDream(const DreamRequest& req, DreamObserver observer) {
   if (mode_ != Mode::kOffline) {
     return FailedPreconditionError("dreaming: aibod is in " +
                                    std::string(ModeName(mode_)) +
@@ -33,33 +30,32 @@ Status Brain::StartDream(const aibo::v1::StartDreamingRequest& req,
   o.progress = nullptr;
   o.cancel = nullptr;
   o.filter = learning::EpisodeFilter{};
-  if (req.sweeps() > 0) {
-    if (req.sweeps() > 100000000) {
+  if (req.sweeps > 0) {
+    if (req.sweeps > 100000000) {
       return InvalidArgumentError("sweeps: at most 100000000, got " +
-                                  std::to_string(req.sweeps()));
+                                  std::to_string(req.sweeps));
     }
-    o.max_passes = static_cast<int>(req.sweeps());
+    o.max_passes = static_cast<int>(req.sweeps);
   }
-  if (req.has_tolerance()) o.tolerance = req.tolerance();
-  if (req.since_us() != 0) o.filter.since_micros = req.since_us();
-  for (int oc : req.outcomes()) {
+  if (req.tolerance) o.tolerance = *req.tolerance;
+  if (req.since_us != 0) o.filter.since_micros = req.since_us;
+  for (int oc : req.outcomes) {
     if (oc < 0 || oc > static_cast<int>(learning::Outcome::kAborted)) {
       return InvalidArgumentError("outcomes: unknown outcome " + std::to_string(oc));
     }
     o.filter.outcomes.push_back(static_cast<learning::Outcome>(oc));
   }
-  for (const std::string& m : req.modes()) {
+  for (const std::string& m : req.modes) {
     StatusOr<Mode> mode = ModeFromName(m);
     if (!mode.ok()) return InvalidArgumentError("modes: unknown mode '" + m + "'");
     o.filter.modes.push_back(m);
   }
-  if (req.has_rbf()) o.rbf = req.rbf();
-  if (req.rbf_width_size() > 0)
-    o.rbf_width.assign(req.rbf_width().begin(), req.rbf_width().end());
-  if (req.has_fading_memory()) o.fading_memory = req.fading_memory();
-  if (req.has_model_replay()) o.model_replay = req.model_replay();
-  if (req.threads() > 0)
-    o.threads = static_cast<int>(std::min<uint32_t>(req.threads(), 64));
+  if (req.rbf) o.rbf = *req.rbf;
+  if (!req.rbf_width.empty())
+    o.rbf_width.assign(req.rbf_width.begin(), req.rbf_width.end());
+  if (req.fading_memory) o.fading_memory = *req.fading_memory;
+  if (req.model_replay) o.model_replay = *req.model_replay;
+  if (req.threads > 0) o.threads = static_cast<int>(std::min<uint32_t>(req.threads, 64));
   learning::Learner& learner = driver_->learner();
   Status valid = learning::ValidateDreamOptions(learner.state_space(), o);
   if (!valid.ok()) return InvalidArgumentError(valid.message());
@@ -96,95 +92,78 @@ bool Brain::CancelDream() {
   return true;
 }
 
-aibo::v1::DreamProgress Brain::DreamMessage() const {
-  aibo::v1::DreamProgress m;
-  m.set_dream_id(dream_id_);
+DreamProgress Brain::DreamMessage() const {
+  DreamProgress m;
+  m.dream_id = dream_id_;
   if (dream_progress_ == nullptr) return m;
   const DreamJobProgress& p = *dream_progress_;
   const int limit = std::max(1, dream_options_.max_passes);
-  m.set_phase(p.loaded ? "dreaming" : "loading");
-  m.set_episodes(p.episodes);
-  m.set_transitions(p.transitions);
-  m.set_episodes_done(p.pass.episodes_done);
-  m.set_episodes_total(p.episodes * static_cast<uint64_t>(limit));
-  m.set_sweep(static_cast<uint32_t>(p.pass.pass));
-  m.set_fraction(std::min(1.0, static_cast<double>(p.pass.pass) / limit));
-  m.set_updates(p.pass.updates);
-  m.set_max_change(p.pass.max_change);
-  m.set_eta_s(p.pass.eta_seconds);
+  m.phase = p.loaded ? "dreaming" : "loading";
+  m.episodes = p.episodes;
+  m.transitions = p.transitions;
+  m.episodes_done = p.pass.episodes_done;
+  m.episodes_total = p.episodes * static_cast<uint64_t>(limit);
+  m.sweep = static_cast<uint32_t>(p.pass.pass);
+  m.fraction = std::min(1.0, static_cast<double>(p.pass.pass) / limit);
+  m.updates = p.pass.updates;
+  m.max_change = p.pass.max_change;
+  m.eta_s = p.pass.eta_seconds;
   return m;
 }
 
 void Brain::OnDreamProgress(uint64_t id, const DreamJobProgress& p) {
   if (id != dream_id_ || dream_ == nullptr) return;
   *dream_progress_ = p;
-  aibo::v1::DreamProgress m = DreamMessage();
+  DreamProgress m = DreamMessage();
   if (dream_observer_) dream_observer_(m);
-  aibo::v1::Event e;
-  auto* d = e.mutable_dreaming();
-  d->set_fraction(m.fraction());
-  d->set_sweep(m.sweep());
-  d->set_updates(m.updates());
-  d->set_max_change(m.max_change());
-  d->set_eta_s(m.eta_s());
-  d->set_phase(m.phase());
-  d->set_dream_id(id);
-  Publish(std::move(e));
+  Publish(DreamingChanged{m.fraction, m.sweep, m.updates, m.max_change, m.eta_s, m.phase,
+                          false, false, id});
 }
 
-void Brain::EndDream(aibo::v1::DreamProgress last) {
-  last.set_done(true);
-  spdlog::info("dream {}: {}{}{}", last.dream_id(), last.phase(),
-               last.message().empty() ? "" : ": ", last.message());
+void Brain::EndDream(DreamProgress last) {
+  last.done = true;
+  spdlog::info("dream {}: {}{}{}", last.dream_id, last.phase,
+               last.message.empty() ? "" : ": ", last.message);
   if (dream_observer_) dream_observer_(last);
   dream_observer_ = nullptr;
-  aibo::v1::Event e;
-  auto* d = e.mutable_dreaming();
-  d->set_fraction(last.fraction());
-  d->set_sweep(last.sweep());
-  d->set_updates(last.updates());
-  d->set_max_change(last.max_change());
-  d->set_phase(last.phase());
-  d->set_done(true);
-  d->set_installed(last.installed());
-  d->set_dream_id(last.dream_id());
-  Publish(std::move(e));
+  Publish(DreamingChanged{last.fraction, last.sweep, last.updates, last.max_change, 0,
+                          last.phase, true, last.installed, last.dream_id});
 }
 
 void Brain::OnDreamDone(uint64_t id, StatusOr<learning::DreamResult> r) {
   if (id != dream_id_ || dream_ == nullptr) return;
   dream_.reset();  // its thread has delivered this and is ending
-  aibo::v1::DreamProgress last = DreamMessage();
+  DreamProgress last = DreamMessage();
   if (!r.ok()) {
     const bool cancelled = r.status().code() == StatusCode::kCancelled;
-    last.set_phase(cancelled ? "cancelled" : "failed");
-    last.set_message(cancelled ? "cancelled; the table is unchanged"
-                               : r.status().ToString() + "; the table is unchanged");
+    last.phase = cancelled ? "cancelled" : "failed";
+    last.message = cancelled ? "cancelled; the table is unchanged"
+                             : r.status().ToString() + "; the table is unchanged";
     EndDream(std::move(last));
     return;
   }
-  last.set_sweep(static_cast<uint32_t>(r->passes));
-  last.set_updates(r->updates);
-  last.set_planning_updates(r->planning_updates);
-  last.set_max_change(r->max_change);
-  last.set_converged(r->converged);
-  last.set_episodes(r->episodes);
-  last.set_transitions(r->transitions);
-  last.set_eta_s(0);
-  last.set_fraction(1);
+  last.sweep = static_cast<uint32_t>(r->passes);
+  last.updates = r->updates;
+  last.planning_updates = r->planning_updates;
+  last.max_change = r->max_change;
+  last.converged = r->converged;
+  last.episodes = r->episodes;
+  last.transitions = r->transitions;
+  last.eta_s = 0;
+  last.fraction = 1;
   if (r->episodes == 0) {
-    last.set_phase("empty");
-    last.set_message(
+    last.phase = "empty";
+    last.message =
         "no stored episode matched, so there was nothing to dream over; "
-        "the table is unchanged");
+        "the table is unchanged";
     EndDream(std::move(last));
     return;
   }
   if (driver_->learner().Fingerprint() != dream_fingerprint_) {
-    last.set_phase("failed");
-    last.set_message(
+    last.phase = "failed";
+    last.message =
         "the learner changed while dreaming; the dream's table was not "
-        "installed");
+        "installed";
     EndDream(std::move(last));
     return;
   }
@@ -192,17 +171,17 @@ void Brain::OnDreamDone(uint64_t id, StatusOr<learning::DreamResult> r) {
   Status s = driver_->InstallDream(
       std::move(r->table), dream_options_, dream_upto_,
       OnCommit([this, last, states](const Status& c) mutable {
-        last.set_installed(c.ok());
-        last.set_phase(c.ok() ? "installed" : "failed");
-        last.set_message(c.ok() ? "the table (" + std::to_string(states) +
-                                      " states) replaced the live one"
-                                : "installed, but the store could not record it: " +
-                                      c.ToString());
+        last.installed = c.ok();
+        last.phase = c.ok() ? "installed" : "failed";
+        last.message =
+            c.ok() ? "the table (" + std::to_string(states) +
+                         " states) replaced the live one"
+                   : "installed, but the store could not record it: " + c.ToString();
         EndDream(std::move(last));
       }));
   if (!s.ok()) {
-    last.set_phase("failed");
-    last.set_message(s.ToString() + "; the table is unchanged");
+    last.phase = "failed";
+    last.message = s.ToString() + "; the table is unchanged";
     EndDream(std::move(last));
   }
 }

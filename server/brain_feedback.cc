@@ -1,9 +1,8 @@
 // Brain: feedback - praise and scolding, judging endings, reward events.
-#include "aibo/v1/events.pb.h"
-#include "aibo/v1/teleop.pb.h"
+#include <variant>
+
 #include "server/brain.h"
 #include "server/metrics.h"
-#include "server/proto_convert.h"
 
 namespace aibo::server {
 
@@ -40,7 +39,7 @@ StatusOr<learning::FeedbackResult> Brain::Feedback(bool positive,
   action_timer_.cancel();
   in_flight_ = 0;
   queued_command_.reset();
-  auto update = std::make_shared<aibo::v1::TeleopUpdate>();
+  auto update = std::make_shared<TeleopUpdate>();
   StatusOr<learning::FeedbackResult> r =
       driver_->Feedback(positive, TeleopReply(update, seq));
   if (!r.ok()) return r;
@@ -51,46 +50,31 @@ StatusOr<learning::FeedbackResult> Brain::Feedback(bool positive,
                                            "stored as a final state)"
                                          : ""),
                    seq, update.get());
-  {
-    aibo::v1::Event e;
-    e.mutable_episode_end()->set_episode(r->episode);
-    e.mutable_episode_end()->set_outcome(positive ? aibo::v1::OUTCOME_SUCCESS
-                                                  : aibo::v1::OUTCOME_FAILURE);
-    Publish(std::move(e));
-  }
+  Publish(EpisodeEnded{r->episode, 0, positive ? Outcome::kSuccess : Outcome::kFailure});
   return r;
 }
 
 void Brain::PublishReward(uint64_t episode, uint64_t state,
                           const learning::Reward& reward, const std::string& cause) {
-  aibo::v1::Event e;
-  auto* rw = e.mutable_reward();
-  rw->set_episode(episode);
-  rw->set_state(state);
-  rw->set_kind(ToProto(reward.kind));
-  rw->set_value(reward.value);
-  rw->set_cause(cause);
-  Publish(std::move(e));
+  Publish(RewardGiven{episode, state, reward.kind, reward.value, cause});
 }
 
 void Brain::AnnounceFeedback(const learning::FeedbackResult& r, bool positive,
                              const std::string& cause, uint64_t seq,
-                             aibo::v1::TeleopUpdate* update) {
+                             TeleopUpdate* update) {
   (positive ? options_.metrics->rewards_positive : options_.metrics->rewards_negative)
       .fetch_add(1);
   PublishReward(r.episode, r.state, r.reward,
                 (positive ? "praise: " : "scold: ") + cause);
-  update->set_seq(seq);
-  update->mutable_feedback()->set_episode(r.episode);
-  update->mutable_feedback()->set_state(r.state);
-  update->mutable_feedback()->set_reward_entry(r.reward_entry);
-  update->mutable_feedback()->set_verdict(ToProto(r.reward.kind));
+  update->seq = seq;
+  update->kind =
+      TeleopUpdate::Feedback{r.episode, r.state, r.reward_entry, r.reward.kind};
 }
 
 StatusOr<learning::FeedbackResult> Brain::JudgeEnding(bool positive,
                                                       const std::string& cause,
                                                       uint64_t seq) {
-  auto update = std::make_shared<aibo::v1::TeleopUpdate>();
+  auto update = std::make_shared<TeleopUpdate>();
   StatusOr<learning::FeedbackResult> r =
       driver_->JudgeEnding(positive, TeleopReply(update, seq));
   if (!r.ok()) return r;
@@ -99,7 +83,7 @@ StatusOr<learning::FeedbackResult> Brain::JudgeEnding(bool positive,
                    cause + " (judges episode " + std::to_string(r->episode) +
                        ", which the robot ended itself)",
                    seq, update.get());
-  update->mutable_feedback()->set_ending(true);
+  std::get<TeleopUpdate::Feedback>(update->kind).ending = true;
   return r;
 }
 
@@ -108,25 +92,17 @@ void Brain::EndEpisode(Outcome outcome, uint64_t seq) {
   const uint64_t episode = driver_->learner().episode();
   const uint32_t steps = driver_->learner().step();
   // Nothing to send on success; a failure is rejected once known.
-  Status s = driver_->EndEpisode(
-      outcome, TeleopReply(std::make_shared<aibo::v1::TeleopUpdate>(), seq));
+  Status s =
+      driver_->EndEpisode(outcome, TeleopReply(std::make_shared<TeleopUpdate>(), seq));
   if (!s.ok()) {
     Fault("episode_end_not_recorded", s.message(), 0);
     if (teleop_ != nullptr) {
-      aibo::v1::TeleopUpdate u;
-      u.set_seq(seq);
-      u.mutable_rejected()->set_code(static_cast<int>(s.code()));
-      u.mutable_rejected()->set_message(s.message());
-      teleop_->Send(u);
+      teleop_->Send(TeleopUpdate{seq, TeleopUpdate::Rejected{s.code(), s.message()}});
     }
     return;
   }
   if (outcome == Outcome::kAborted) options_.metrics->episodes_aborted.fetch_add(1);
-  aibo::v1::Event e;
-  e.mutable_episode_end()->set_episode(episode);
-  e.mutable_episode_end()->set_steps(steps);
-  e.mutable_episode_end()->set_outcome(ToProto(outcome));
-  Publish(std::move(e));
+  Publish(EpisodeEnded{episode, steps, outcome});
 }
 
 }  // namespace aibo::server

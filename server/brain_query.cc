@@ -1,61 +1,71 @@
 // Brain: status, learner parameters, policy queries, reward entries, episodes.
-#include "aibo/v1/control.pb.h"
-#include "aibo/v1/policy.pb.h"
 #include "server/brain.h"
-#include "server/proto_convert.h"
+#include "server/detail/sensor_values.h"
 
 namespace aibo::server {
 
 using learning::ActionId;
 
-void Brain::FillStatus(aibo::v1::StatusReply* reply) const {
-  reply->set_mode(std::string(ModeName(mode_)));
-  reply->set_robot_linked(robot_ != nullptr);
-  if (robot_ != nullptr) reply->set_robot_peer(robot_->peer());
-  reply->set_robot_lost(robot_lost_);
-  reply->set_episode(driver_->learner().episode());
-  reply->set_step(driver_->learner().step());
-  const learning::QTable* q = driver_->learner().q_table();
-  reply->set_table_states(q != nullptr ? q->num_states() : 0);
-  const learning::RewardModel& rm = driver_->learner().reward_model();
-  reply->set_remote_control_entries(rm.num_remote_control());
-  reply->set_positive_final_entries(rm.num_positive());
-  reply->set_negative_final_entries(rm.num_negative());
-  reply->set_store_health(driver_->Health());
-  reply->set_uptime_s(
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - started_).count());
-  if (teleop_ != nullptr) reply->set_teleop_holder(teleop_->peer());
-  reply->set_fingerprint(driver_->learner().Fingerprint());
-  reply->set_steps_total(steps_total_);
+namespace {
+
+RewardEntryInfo Resolve(const learning::RewardEntry& e,
+                        const learning::ActionSet& actions) {
+  return RewardEntryInfo{e, e.keyed_on_transition && e.key.action >= 0
+                                ? static_cast<int>(actions.at(e.key.action))
+                                : -1};
 }
 
-void Brain::FillParams(aibo::v1::LearnerParams* p) const {
+}  // namespace
+
+StatusInfo Brain::Summary() const {
+  StatusInfo s;
+  s.mode = mode_;
+  s.robot_linked = robot_ != nullptr;
+  if (robot_ != nullptr) s.robot_peer = robot_->peer();
+  s.robot_lost = robot_lost_;
+  s.episode = driver_->learner().episode();
+  s.step = driver_->learner().step();
+  const learning::QTable* q = driver_->learner().q_table();
+  s.table_states = q != nullptr ? q->num_states() : 0;
+  const learning::RewardModel& rm = driver_->learner().reward_model();
+  s.remote_control_entries = rm.num_remote_control();
+  s.positive_final_entries = rm.num_positive();
+  s.negative_final_entries = rm.num_negative();
+  s.store_health = driver_->Health();
+  s.uptime_s =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - started_).count();
+  if (teleop_ != nullptr) s.teleop_holder = teleop_->peer();
+  s.fingerprint = driver_->learner().Fingerprint();
+  s.steps_total = steps_total_;
+  return s;
+}
+
+ParamsInfo Brain::Params() const {
+  ParamsInfo p;
   // The learner's own values: after a restart they are what the log recorded.
   if (std::optional<learning::LiveParams> live = driver_->learner().live_params()) {
-    p->set_alpha(live->alpha);
-    p->set_gamma(live->gamma);
-    p->set_lambda(live->lambda);
-    p->set_beta(live->beta);
-    p->set_remote_control_reward(live->remote_control_reward);
+    p.alpha = live->alpha;
+    p.gamma = live->gamma;
+    p.lambda = live->lambda;
+    p.beta = live->beta;
+    p.remote_control_reward = live->remote_control_reward;
   } else {
-    p->set_beta(config_.policy.beta);
+    p.beta = config_.policy.beta;
   }
-  p->set_memory_length(config_.memory_length);
+  p.memory_length = config_.memory_length;
   static constexpr const char* kKinds[] = {"equal_width", "edges",     "log",
                                            "quantile",    "value_map", "integer"};
   for (const learning::SensorSpec& s : config_.sensors) {
-    auto* d = p->add_sensors();
-    d->set_name(s.name);
-    d->set_kind(kKinds[static_cast<int>(s.discretizer.kind())]);
-    d->set_description(s.discretizer.Describe());
-    d->set_bins(s.discretizer.radix());
+    p.sensors.push_back(
+        ParamsInfo::Sensor{s.name, kKinds[static_cast<int>(s.discretizer.kind())],
+                           s.discretizer.Describe(), s.discretizer.radix()});
   }
+  return p;
 }
 
-Status Brain::SetParams(const aibo::v1::SetParamsRequest& request, Committed committed) {
+Status Brain::SetParams(const ParamsChange& p, Committed committed) {
   AIBO_RETURN_IF_ERROR(RefuseWhileDreaming("params"));
-  const aibo::v1::LearnerParams& p = request.params();
-  if (p.sensors_size() > 0) {
+  if (p.sets_sensors) {
     return InvalidArgumentError(
         "params.sensors: discretization is set in the config file, not live");
   }
@@ -68,17 +78,17 @@ Status Brain::SetParams(const aibo::v1::SetParamsRequest& request, Committed com
     next.policy.epsilon = live->epsilon;
     next.reward.remote_control_reward = live->remote_control_reward;
   }
-  if (p.has_alpha()) next.td.alpha = p.alpha();
-  if (p.has_gamma()) next.td.gamma = p.gamma();
-  if (p.has_lambda()) next.td.lambda = p.lambda();
-  if (p.has_beta()) next.policy.beta = p.beta();
-  if (p.has_remote_control_reward())
-    next.reward.remote_control_reward = p.remote_control_reward();
-  if (p.has_memory_length()) next.memory_length = p.memory_length();
+  if (p.alpha) next.td.alpha = *p.alpha;
+  if (p.gamma) next.td.gamma = *p.gamma;
+  if (p.lambda) next.td.lambda = *p.lambda;
+  if (p.beta) next.policy.beta = *p.beta;
+  if (p.remote_control_reward)
+    next.reward.remote_control_reward = *p.remote_control_reward;
+  if (p.memory_length) next.memory_length = *p.memory_length;
   Status valid = learning::ValidateConfig(next);
   if (!valid.ok()) return valid.WithContext("params");
   if (next.memory_length != config_.memory_length) {
-    if (!request.reset_table()) {
+    if (!p.reset_table) {
       return FailedPreconditionError(
           "params.memory_length: changing it changes the state space; set reset_table to "
           "start "
@@ -119,14 +129,14 @@ Status Brain::SetParams(const aibo::v1::SetParamsRequest& request, Committed com
   return Status::Ok();
 }
 
-Status Brain::Query(const aibo::v1::PolicyQuery& query, aibo::v1::PolicyAnswer* answer) {
+StatusOr<PolicyAnswer> Brain::Query(const PolicyQuery& query) {
   StatusOr<learning::Explanation> ex = learning::Explanation{};
-  if (query.has_state()) {
+  if (query.state.has_value()) {
     std::vector<double> raw;
     AIBO_RETURN_IF_ERROR(ValuesFrom(driver_->learner().state_space(),
-                                    query.state().sensors(), "state.sensors", &raw));
+                                    query.state->sensors, "state.sensors", &raw));
     std::vector<ActionId> memory;
-    for (int id : query.state().memory()) {
+    for (int id : query.state->memory) {
       StatusOr<ActionId> a = learning::ActionFromInt(id);
       if (!a.ok() || !driver_->learner().actions().Contains(*a)) {
         return InvalidArgumentError("state.memory: action id " + std::to_string(id) +
@@ -146,28 +156,21 @@ Status Brain::Query(const aibo::v1::PolicyQuery& query, aibo::v1::PolicyAnswer* 
     ex = driver_->learner().Explain();
   }
   if (!ex.ok()) return ex.status();
-  answer->set_state(ex->state);
-  answer->set_visited(ex->visited);
-  for (int b : ex->bins) answer->add_bins(b);
-  for (ActionId a : ex->memory) answer->add_memory(static_cast<int>(a));
+  PolicyAnswer answer;
   const learning::ActionSet& actions = driver_->learner().actions();
-  for (int i = 0; i < actions.size(); ++i) {
-    auto* av = answer->add_actions();
-    SetAction(actions.at(i), av->mutable_action());
-    if (i < static_cast<int>(ex->q.size())) av->set_q(ex->q[i]);
-    if (i < static_cast<int>(ex->probabilities.size()))
-      av->set_probability(ex->probabilities[i]);
-  }
-  SetAction(ex->greedy, answer->mutable_greedy());
-  for (const auto& e : ex->rewards) FillEntry(e, actions, answer->add_rewards());
-  answer->set_explanation(ex->text);
-  return Status::Ok();
+  for (int i = 0; i < actions.size(); ++i) answer.actions.push_back(actions.at(i));
+  for (const auto& e : ex->rewards) answer.rewards.push_back(Resolve(e, actions));
+  answer.explanation = std::move(*ex);
+  answer.explanation.rewards.clear();
+  return answer;
 }
 
-void Brain::ListRewardEntries(aibo::v1::ListRewardEntriesReply* reply) const {
+std::vector<RewardEntryInfo> Brain::RewardEntries() const {
+  std::vector<RewardEntryInfo> out;
   for (const auto& e : driver_->learner().reward_model().List()) {
-    FillEntry(e, driver_->learner().actions(), reply->add_entries());
+    out.push_back(Resolve(e, driver_->learner().actions()));
   }
+  return out;
 }
 
 Status Brain::DeleteRewardEntry(uint64_t id, Committed committed) {

@@ -1,13 +1,11 @@
 // Brain: the robot loop - frames, choosing and dispatching actions, action
 // timeouts and interrupts.
 #include <algorithm>
+#include <variant>
 
-#include "aibo/v1/events.pb.h"
-#include "aibo/v1/robot_link.pb.h"
-#include "aibo/v1/teleop.pb.h"
 #include "server/brain.h"
+#include "server/detail/sensor_values.h"
 #include "server/metrics.h"
-#include "server/proto_convert.h"
 
 namespace aibo::server {
 
@@ -37,9 +35,7 @@ void Brain::Interrupt(const std::string& why, Committed committed) {
   action_timer_.cancel();
   const bool had_action = in_flight_ != 0 || driver_->learner().action_pending();
   if (in_flight_ != 0 && robot_ != nullptr) {
-    aibo::v1::RobotCommand stop;
-    stop.mutable_stop()->set_reason(why);
-    robot_->Send(stop);
+    robot_->Send(RobotCommand{RobotCommand::Stop{why}});
   }
   in_flight_ = 0;
   Status s;
@@ -51,93 +47,67 @@ void Brain::Interrupt(const std::string& why, Committed committed) {
   if (committed) boost::asio::post(strand_, [committed, s] { committed(s); });
 }
 
-void Brain::OnBridgeMessage(RobotChannel* channel, const aibo::v1::BridgeMessage& m) {
+void Brain::OnBridgeMessage(RobotChannel* channel, const BridgeEvent& m) {
   if (channel != robot_) return;
-  switch (m.kind_case()) {
-    case aibo::v1::BridgeMessage::kFrame:
-      OnFrame(m);
-      break;
-    case aibo::v1::BridgeMessage::kFinished:
-      OnFinished(m.finished().command_id(), m.finished().ok(), m.finished().error());
-      break;
-    case aibo::v1::BridgeMessage::kTouch: {
-      if (!options_.touch_feedback) break;
-      const auto sensor = m.touch().sensor();
-      if (sensor == aibo::v1::TouchEvent::SENSOR_HEAD && TakesFeedback(mode_)) {
-        (void)Feedback(true, "head pat", 0);
-      } else if (sensor == aibo::v1::TouchEvent::SENSOR_BACK && TakesFeedback(mode_)) {
-        (void)Feedback(false, "back press", 0);
-      }
-      break;
+  if (const auto* frame = std::get_if<SensorFrame>(&m.kind)) {
+    OnFrame(*frame);
+  } else if (const auto* finished = std::get_if<BridgeEvent::Finished>(&m.kind)) {
+    OnFinished(finished->command_id, finished->ok, finished->error);
+  } else if (const auto* touch = std::get_if<BridgeEvent::Touch>(&m.kind)) {
+    if (!options_.touch_feedback) return;
+    using Sensor = BridgeEvent::Touch::Sensor;
+    if (touch->sensor == Sensor::kHead && TakesFeedback(mode_)) {
+      (void)Feedback(true, "head pat", 0);
+    } else if (touch->sensor == Sensor::kBack && TakesFeedback(mode_)) {
+      (void)Feedback(false, "back press", 0);
     }
-    case aibo::v1::BridgeMessage::kVoice: {
-      const int id = m.voice().voice_id();
-      auto has = [id](const std::vector<int>& v) {
-        return std::find(v.begin(), v.end(), id) != v.end();
-      };
-      if (TakesFeedback(mode_) && has(options_.praise_voice_ids)) {
-        (void)Feedback(true, "voice " + std::to_string(id), 0);
-      } else if (TakesFeedback(mode_) && has(options_.scold_voice_ids)) {
-        (void)Feedback(false, "voice " + std::to_string(id), 0);
-      }
-      break;
+  } else if (const auto* voice = std::get_if<BridgeEvent::Voice>(&m.kind)) {
+    const int id = voice->voice_id;
+    auto has = [id](const std::vector<int>& v) {
+      return std::find(v.begin(), v.end(), id) != v.end();
+    };
+    if (TakesFeedback(mode_) && has(options_.praise_voice_ids)) {
+      (void)Feedback(true, "voice " + std::to_string(id), 0);
+    } else if (TakesFeedback(mode_) && has(options_.scold_voice_ids)) {
+      (void)Feedback(false, "voice " + std::to_string(id), 0);
     }
-    case aibo::v1::BridgeMessage::kLost:
-      Interrupt("robot lost");
-      robot_lost_ = true;
-      Fault("robot_lost", m.lost().reason(), 0);
-      PublishLink();
-      break;
-    case aibo::v1::BridgeMessage::kBack:
-      robot_lost_ = false;
-      PublishLink();
-      break;
-    case aibo::v1::BridgeMessage::KIND_NOT_SET:
-      break;
+  } else if (const auto* lost = std::get_if<BridgeEvent::Lost>(&m.kind)) {
+    Interrupt("robot lost");
+    robot_lost_ = true;
+    Fault("robot_lost", lost->reason, 0);
+    PublishLink();
+  } else if (std::holds_alternative<BridgeEvent::Back>(m.kind)) {
+    robot_lost_ = false;
+    PublishLink();
   }
 }
 
-void Brain::OnFrame(const aibo::v1::BridgeMessage& m) {
+void Brain::OnFrame(const SensorFrame& frame) {
   frame_arrived_ = std::chrono::steady_clock::now();
-  const aibo::v1::SensorFrame& frame = m.frame();
-  {
-    aibo::v1::Event e;
-    *e.mutable_frame() = frame;
-    Publish(std::move(e));
-  }
+  Publish(frame);
   if (mode_ == Mode::kOffline) return;  // the robot holds still; nothing to learn
   Status s =
-      ValuesFrom(driver_->learner().state_space(), frame.values(), "frame.values", &raw_);
+      ValuesFrom(driver_->learner().state_space(), frame.values, "frame.values", &raw_);
   if (s.ok() && in_flight_ != 0)
     return;  // mid-action: its result comes after it finishes
   // What the teleop client hears of this step, once its record commits.
-  auto update = std::make_shared<aibo::v1::TeleopUpdate>();
+  auto update = std::make_shared<TeleopUpdate>();
   StatusOr<learning::StepResult> r =
       s.ok() ? driver_->Observe(std::span<const double>(raw_), TeleopReply(update, 0))
              : StatusOr<learning::StepResult>(s);
   if (!r.ok()) {
     options_.metrics->rejected_frames.fetch_add(1);
-    aibo::v1::RobotCommand reject;
-    reject.mutable_rejection()->set_code(static_cast<int>(r.status().code()));
-    reject.mutable_rejection()->set_message(r.status().message());
-    reject.mutable_rejection()->set_frame_seq(frame.seq());
-    if (robot_ != nullptr) robot_->Send(reject);
+    if (robot_ != nullptr) {
+      robot_->Send(RobotCommand{
+          RobotCommand::Rejection{r.status().code(), r.status().message(), frame.seq}});
+    }
     Fault("bad_frame", r.status().message(), 0);
     return;
   }
   robot_lost_ = false;
   const learning::StepResult& step = *r;
-  {
-    aibo::v1::Event e;
-    auto* st = e.mutable_state();
-    st->set_episode(step.episode);
-    st->set_step(step.step);
-    st->set_previous(step.previous);
-    st->set_state(step.state);
-    st->set_transition(step.transition);
-    st->set_td_error(step.td_error);
-    Publish(std::move(e));
-  }
+  Publish(StateChanged{step.episode, step.step, step.previous, step.state,
+                       step.transition, step.td_error});
   if (step.transition) {
     ++steps_total_;
     options_.metrics->steps.fetch_add(1);
@@ -151,27 +121,16 @@ void Brain::OnFrame(const aibo::v1::BridgeMessage& m) {
       }
       PublishReward(step.episode, step.state, step.reward, "transition");
     }
-    {
-      auto* t = update->mutable_step();
-      t->set_episode(step.episode);
-      t->set_step(step.step);
-      t->set_state(step.state);
-      SetAction(step.action, t->mutable_action());
-      t->set_reward_kind(ToProto(step.reward.kind));
-      t->set_reward(step.reward.value);
-      t->set_episode_ended(step.episode_ended);
-    }
+    update->kind = TeleopUpdate::StepTaken{
+        step.episode,     step.step,         step.state,        step.action,
+        step.reward.kind, step.reward.value, step.episode_ended};
     if (step.episode_ended) {
       self_ending_ = SelfEnding{step.episode, NowMicros(), false};
       if (step.outcome == Outcome::kSuccess)
         options_.metrics->episodes_success.fetch_add(1);
       if (step.outcome == Outcome::kFailure)
         options_.metrics->episodes_failure.fetch_add(1);
-      aibo::v1::Event e;
-      e.mutable_episode_end()->set_episode(step.episode);
-      e.mutable_episode_end()->set_steps(step.step);
-      e.mutable_episode_end()->set_outcome(ToProto(step.outcome));
-      Publish(std::move(e));
+      Publish(EpisodeEnded{step.episode, step.step, step.outcome});
     }
   }
   in_frame_ = true;
@@ -201,23 +160,20 @@ void Brain::NextAction() {
     const ActionId a = *queued_command_;
     queued_command_.reset();
     if (Status s = PersonAction(a, queued_seq_); !s.ok() && teleop_ != nullptr) {
-      aibo::v1::TeleopUpdate u;
-      u.set_seq(queued_seq_);
-      u.mutable_rejected()->set_code(static_cast<int>(s.code()));
-      u.mutable_rejected()->set_message(s.message());
-      teleop_->Send(u);
+      teleop_->Send(
+          TeleopUpdate{queued_seq_, TeleopUpdate::Rejected{s.code(), s.message()}});
     }
     return;
   }
   queued_command_.reset();
   if (!PolicyActs(mode_)) return;
-  auto update = std::make_shared<aibo::v1::TeleopUpdate>();
+  auto update = std::make_shared<TeleopUpdate>();
   if (!driver_->ChooseInto(&choice_, TeleopReply(update, 0)).ok()) return;
   Dispatch(choice_.action, ActionSource::kPolicy, choice_.probabilities, 0, update.get());
 }
 
 Status Brain::PersonAction(ActionId action, uint64_t seq) {
-  auto update = std::make_shared<aibo::v1::TeleopUpdate>();
+  auto update = std::make_shared<TeleopUpdate>();
   AIBO_RETURN_IF_ERROR(
       driver_->Act(action, ActionSource::kPerson, TeleopReply(update, seq)));
   Dispatch(action, ActionSource::kPerson, {}, seq, update.get());
@@ -226,15 +182,10 @@ Status Brain::PersonAction(ActionId action, uint64_t seq) {
 
 void Brain::Dispatch(ActionId action, ActionSource source,
                      std::span<const float> probabilities, uint64_t seq,
-                     aibo::v1::TeleopUpdate* update) {
+                     TeleopUpdate* update) {
   const uint64_t id = next_command_id_++;
   in_flight_ = id;
   in_flight_source_ = source;
-  aibo::v1::RobotCommand cmd;
-  auto* ac = cmd.mutable_action();
-  ac->set_command_id(id);
-  SetAction(action, ac->mutable_action());
-  ac->set_timeout_ms(static_cast<uint32_t>(options_.action_timeout.count()));
   // Counted before the command leaves, so whoever sees the command sees it
   // counted (the send only queues the write).
   if (in_frame_) {
@@ -245,7 +196,8 @@ void Brain::Dispatch(ActionId action, ActionSource source,
   (source == ActionSource::kPolicy ? options_.metrics->actions_policy
                                    : options_.metrics->actions_person)
       .fetch_add(1);
-  robot_->Send(cmd);
+  robot_->Send(RobotCommand{RobotCommand::Act{
+      id, action, static_cast<uint32_t>(options_.action_timeout.count())}});
   action_timer_.expires_after(options_.action_timeout);
   action_timer_.async_wait([this, id](const boost::system::error_code& ec) {
     if (ec || in_flight_ != id) return;
@@ -256,18 +208,11 @@ void Brain::Dispatch(ActionId action, ActionSource source,
           id);
     Interrupt("action timed out");
   });
-  aibo::v1::Event e;
-  auto* chosen = e.mutable_action();
-  chosen->set_command_id(id);
-  SetAction(action, chosen->mutable_action());
-  chosen->set_source(ToProto(source));
-  for (float p : probabilities) chosen->add_probabilities(p);
-  chosen->set_state(driver_->learner().current_state());
-  Publish(std::move(e));
-  update->set_seq(seq);
-  SetAction(action, update->mutable_action()->mutable_action());
-  update->mutable_action()->set_source(ToProto(source));
-  update->mutable_action()->set_command_id(id);
+  Publish(ActionChosen{id, action, source,
+                       std::vector<float>(probabilities.begin(), probabilities.end()),
+                       driver_->learner().current_state()});
+  update->seq = seq;
+  update->kind = TeleopUpdate::ActionTaken{action, source, id};
 }
 
 }  // namespace aibo::server

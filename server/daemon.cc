@@ -18,7 +18,6 @@
 #include <systemd/sd-daemon.h>
 #endif
 
-#include "aibo/v1/control.pb.h"
 #include "common/startup.h"
 #include "common/stop_signals.h"
 #include "server/brain.h"
@@ -248,7 +247,7 @@ int RunDaemon(const DaemonConfig& start_config, const std::string& config_path,
   // Modes where the policy acts need a robot; start idle and let it link first.
   bo.initial_mode = PolicyActs(*initial) ? Mode::kIdle : *initial;
   bo.dreaming = config.dreaming;
-  bo.hub = &hub;
+  bo.events = &hub;
 #ifdef AIBO_HAVE_STORAGE
   if (!config.state_dir.empty()) {
     RecordedDriverOptions ro;
@@ -378,8 +377,8 @@ int RunDaemon(const DaemonConfig& start_config, const std::string& config_path,
       RunOnStrand(brain.get(), [&] {
         brain->SetTimeouts(std::chrono::milliseconds(next.lease_timeout_ms),
                            std::chrono::milliseconds(next.action_timeout_ms));
-        aibo::v1::SetParamsRequest beta;
-        beta.mutable_params()->set_beta(next.learner.policy.beta);
+        ParamsChange beta;
+        beta.beta = next.learner.policy.beta;
         if (Status s = brain->SetParams(beta); !s.ok()) {
           spdlog::error("SIGHUP: learner.beta not applied: {}", s.ToString());
         }

@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <chrono>
 
+#include "server/proto_convert.h"
+
 namespace aibo::server {
 
 bool EventHub::Subscriber::Pop(aibo::v1::Event* out) {
@@ -66,6 +68,8 @@ void EventHub::Publish(aibo::v1::Event event) {
     if (wake && s->wake_) s->wake_();
   }
 }
+
+void EventHub::Publish(BrainEvent event) { Publish(ToProto(event)); }
 
 size_t EventHub::subscribers() const {
   MutexLock lock(&mu_);

@@ -19,10 +19,11 @@
 #include "aibo/v1/events.pb.h"
 #include "common/mutex.h"
 #include "common/thread_annotations.h"
+#include "server/brain_types.h"
 
 namespace aibo::server {
 
-class EventHub {
+class EventHub final : public EventPublisher {
  public:
   class Subscriber {
    public:
@@ -56,6 +57,8 @@ class EventHub {
 
   // Stamps seq and time and queues the event for every subscriber.
   void Publish(aibo::v1::Event event) EXCLUDES(mu_);
+  // The brain's event, as its aibo.v1 Event.
+  void Publish(BrainEvent event) override EXCLUDES(mu_);
 
   size_t subscribers() const EXCLUDES(mu_);
   uint64_t dropped_total() const { return dropped_total_.load(); }

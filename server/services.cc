@@ -22,6 +22,7 @@
 #include "server/detail/finished.h"
 #include "server/detail/stream.h"
 #include "server/event_hub.h"
+#include "server/proto_convert.h"
 #include "server/security.h"
 
 namespace aibo::server {
@@ -126,14 +127,14 @@ class RobotLinkStream final
     });
     StartReading();
   }
-  void Send(const v1::RobotCommand& command) override {
-    detail::BidiStream<v1::BridgeMessage, v1::RobotCommand>::Send(command);
+  void Send(const RobotCommand& command) override {
+    detail::BidiStream<v1::BridgeMessage, v1::RobotCommand>::Send(ToProto(command));
   }
   std::string peer() const override { return peer_; }
 
  private:
   void OnMessage(v1::BridgeMessage* message) override {
-    auto m = std::make_shared<v1::BridgeMessage>(std::move(*message));
+    auto m = std::make_shared<BridgeEvent>(FromProto(*message));
     message->Clear();
     brain_->Post([this, m] { brain_->OnBridgeMessage(this, *m); });
   }
@@ -182,15 +183,15 @@ class TeleopStream final : public detail::BidiStream<v1::TeleopRequest, v1::Tele
     });
     StartReading();
   }
-  void Send(const v1::TeleopUpdate& update) override {
-    detail::BidiStream<v1::TeleopRequest, v1::TeleopUpdate>::Send(update);
+  void Send(const TeleopUpdate& update) override {
+    detail::BidiStream<v1::TeleopRequest, v1::TeleopUpdate>::Send(ToProto(update));
   }
   void Close(const Status& status) override { FinishOnce(ToGrpcStatus(status)); }
   std::string peer() const override { return peer_; }
 
  private:
   void OnMessage(v1::TeleopRequest* message) override {
-    auto m = std::make_shared<v1::TeleopRequest>(std::move(*message));
+    auto m = std::make_shared<TeleopCommand>(FromProto(*message));
     message->Clear();
     brain_->Post([this, m] { brain_->OnTeleopRequest(this, *m); });
   }
@@ -374,7 +375,7 @@ class ControlService final : public v1::Control::CallbackService {
                                       const v1::GetStatusRequest*,
                                       v1::StatusReply* reply) override {
     return OnStrand(d_, ctx, Role::kViewer, [this, reply] {
-      d_.brain->FillStatus(reply);
+      ToProto(d_.brain->Summary(), reply);
       return Status::Ok();
     });
   }
@@ -382,7 +383,7 @@ class ControlService final : public v1::Control::CallbackService {
                                       const v1::GetParamsRequest*,
                                       v1::LearnerParams* reply) override {
     return OnStrand(d_, ctx, Role::kViewer, [this, reply] {
-      d_.brain->FillParams(reply);
+      ToProto(d_.brain->Params(), reply);
       return Status::Ok();
     });
   }
@@ -391,12 +392,12 @@ class ControlService final : public v1::Control::CallbackService {
                                       v1::LearnerParams* reply) override {
     // Answered once the change's record is committed.
     return OnStrandDeferred(d_, ctx, Role::kOperator, [this, request, reply](Done done) {
-      Status s = d_.brain->SetParams(*request, done);
+      Status s = d_.brain->SetParams(FromProto(*request), done);
       if (!s.ok()) {
         done(s);
         return;
       }
-      d_.brain->FillParams(reply);
+      ToProto(d_.brain->Params(), reply);
     });
   }
   grpc::ServerWriteReactor<v1::DreamProgress>* StartDreaming(
@@ -407,10 +408,10 @@ class ControlService final : public v1::Control::CallbackService {
       return new detail::FinishedWriter<v1::DreamProgress>(ToGrpcStatus(auth));
     auto* stream = new DreamStream();
     std::shared_ptr<DreamStream::Sink> sink = stream->sink();
-    v1::StartDreamingRequest req = *request;
+    DreamRequest req = FromProto(*request);
     d_.brain->Post([this, req, sink] {
       Status s = d_.brain->StartDream(
-          req, [sink](const v1::DreamProgress& p) { sink->Send(p); });
+          req, [sink](const DreamProgress& p) { sink->Send(ToProto(p)); });
       if (!s.ok()) sink->Fail(ToGrpcStatus(s));
     });
     return stream;
@@ -470,14 +471,19 @@ class PolicyService final : public v1::Policy::CallbackService {
   grpc::ServerUnaryReactor* Query(grpc::CallbackServerContext* ctx,
                                   const v1::PolicyQuery* query,
                                   v1::PolicyAnswer* answer) override {
-    return OnStrand(d_, ctx, Role::kViewer,
-                    [this, query, answer] { return d_.brain->Query(*query, answer); });
+    return OnStrand(d_, ctx, Role::kViewer, [this, query, answer] {
+      AIBO_ASSIGN_OR_RETURN(PolicyAnswer a, d_.brain->Query(FromProto(*query)));
+      ToProto(a, answer);
+      return Status::Ok();
+    });
   }
   grpc::ServerUnaryReactor* ListRewardEntries(
       grpc::CallbackServerContext* ctx, const v1::ListRewardEntriesRequest*,
       v1::ListRewardEntriesReply* reply) override {
     return OnStrand(d_, ctx, Role::kViewer, [this, reply] {
-      d_.brain->ListRewardEntries(reply);
+      for (const RewardEntryInfo& e : d_.brain->RewardEntries()) {
+        ToProto(e, reply->add_entries());
+      }
       return Status::Ok();
     });
   }

@@ -10,10 +10,9 @@
 #include <utility>
 #include <vector>
 
-#include "aibo/v1/robot_link.pb.h"
-#include "aibo/v1/teleop.pb.h"
 #include "common/status.h"
 #include "server/brain.h"
+#include "server/brain_types.h"
 
 namespace aibo::server {
 
@@ -21,10 +20,10 @@ namespace aibo::server {
 class FakeRobotChannel final : public RobotChannel {
  public:
   explicit FakeRobotChannel(std::string peer = "fake-robot") : peer_(std::move(peer)) {}
-  void Send(const aibo::v1::RobotCommand& command) override { sent.push_back(command); }
+  void Send(const RobotCommand& command) override { sent.push_back(command); }
   std::string peer() const override { return peer_; }
 
-  std::vector<aibo::v1::RobotCommand> sent;
+  std::vector<RobotCommand> sent;
 
  private:
   std::string peer_;
@@ -35,11 +34,11 @@ class FakeRobotChannel final : public RobotChannel {
 class FakeTeleopChannel final : public TeleopChannel {
  public:
   explicit FakeTeleopChannel(std::string peer = "fake-teleop") : peer_(std::move(peer)) {}
-  void Send(const aibo::v1::TeleopUpdate& update) override { sent.push_back(update); }
+  void Send(const TeleopUpdate& update) override { sent.push_back(update); }
   void Close(const Status& status) override { closed = status; }
   std::string peer() const override { return peer_; }
 
-  std::vector<aibo::v1::TeleopUpdate> sent;
+  std::vector<TeleopUpdate> sent;
   std::optional<Status> closed;
 
  private:

@@ -6,13 +6,12 @@
 #include <chrono>
 #include <memory>
 #include <string>
+#include <variant>
 
-#include "aibo/v1/control.pb.h"
 #include "aibo/v1/events.pb.h"
-#include "aibo/v1/robot_link.pb.h"
-#include "aibo/v1/teleop.pb.h"
 #include "learning/clock.h"
 #include "learning/thesis_settings.h"
+#include "server/brain_types.h"
 #include "server/event_hub.h"
 #include "server/metrics.h"
 #include "tests/fakes/fake_channels.h"
@@ -21,6 +20,17 @@ namespace aibo::server {
 namespace {
 
 using std::chrono::milliseconds;
+using Act = RobotCommand::Act;
+
+// The alternative T of `v` (a command's or an update's kind); fails the test
+// when `v` holds another.
+template <typename T, typename V>
+const T& Kind(const V& v) {
+  EXPECT_TRUE(std::holds_alternative<T>(v.kind));
+  static const T kNone{};
+  const T* k = std::get_if<T>(&v.kind);
+  return k != nullptr ? *k : kNone;
+}
 
 // A brain over the unrecorded driver and a manual clock, run by the test's own
 // io_context: the test calls the brain directly (it is the strand's only
@@ -36,7 +46,7 @@ class ServerBrainTest : public ::testing::Test {
     o.action_timeout = action;
     o.praise_voice_ids = {7};
     o.initial_mode = initial;
-    o.hub = &hub_;
+    o.events = &hub_;
     o.metrics = &metrics_;
     StatusOr<std::unique_ptr<Brain>> made = Brain::Create(io_, std::move(o));
     ASSERT_TRUE(made.ok()) << made.status().ToString();
@@ -52,22 +62,18 @@ class ServerBrainTest : public ::testing::Test {
     io_.run_for(d);
   }
   void Frame(int pink_ball, uint64_t seq) {
-    aibo::v1::BridgeMessage m;
-    m.mutable_frame()->set_seq(seq);
-    auto* v = m.mutable_frame()->add_values();
-    v->set_name("Pink_Ball");
-    v->set_raw(pink_ball);
-    brain_->OnBridgeMessage(&robot_, m);
+    SensorFrame frame;
+    frame.seq = seq;
+    frame.values.push_back(SensorReading{"Pink_Ball", int64_t{pink_ball}});
+    brain_->OnBridgeMessage(&robot_, BridgeEvent{frame});
     Poll();
   }
   void Finished(uint64_t command_id) {
-    aibo::v1::BridgeMessage m;
-    m.mutable_finished()->set_command_id(command_id);
-    m.mutable_finished()->set_ok(true);
-    brain_->OnBridgeMessage(&robot_, m);
+    brain_->OnBridgeMessage(&robot_,
+                            BridgeEvent{BridgeEvent::Finished{command_id, true, ""}});
     Poll();
   }
-  void Teleop(const aibo::v1::TeleopRequest& r) {
+  void Teleop(const TeleopCommand& r) {
     brain_->OnTeleopRequest(&teleop_, r);
     Poll();
   }
@@ -97,9 +103,8 @@ TEST_F(ServerBrainTest, FramesLeadToActionsAndAFinishedActionToAStep) {
   ASSERT_TRUE(brain_->SetMode("online").ok());
   Frame(0, 1);
   ASSERT_EQ(robot_.sent.size(), 1u);
-  ASSERT_TRUE(robot_.sent[0].has_action());
-  EXPECT_EQ(robot_.sent[0].action().command_id(), 1u);
-  EXPECT_EQ(robot_.sent[0].action().timeout_ms(), 5000u);
+  EXPECT_EQ(Kind<Act>(robot_.sent[0]).command_id, 1u);
+  EXPECT_EQ(Kind<Act>(robot_.sent[0]).timeout_ms, 5000u);
   EXPECT_EQ(metrics_.actions_policy.load(), 1u);
 
   // A frame mid-action is tracked, not acted on.
@@ -109,7 +114,7 @@ TEST_F(ServerBrainTest, FramesLeadToActionsAndAFinishedActionToAStep) {
   Finished(1);
   Frame(1, 3);
   ASSERT_EQ(robot_.sent.size(), 2u);
-  EXPECT_EQ(robot_.sent[1].action().command_id(), 2u);
+  EXPECT_EQ(Kind<Act>(robot_.sent[1]).command_id, 2u);
   EXPECT_EQ(metrics_.steps.load(), 1u);
   EXPECT_EQ(brain_->learner().step(), 1u);
 }
@@ -117,16 +122,14 @@ TEST_F(ServerBrainTest, FramesLeadToActionsAndAFinishedActionToAStep) {
 TEST_F(ServerBrainTest, ABadFrameIsRejectedToTheRobotNamingTheSensor) {
   Make(Mode::kIdle);
   ASSERT_TRUE(brain_->AttachRobot(&robot_).ok());
-  aibo::v1::BridgeMessage m;
-  m.mutable_frame()->set_seq(9);
-  brain_->OnBridgeMessage(&robot_, m);
+  SensorFrame empty;
+  empty.seq = 9;
+  brain_->OnBridgeMessage(&robot_, BridgeEvent{empty});
   ASSERT_EQ(robot_.sent.size(), 1u);
-  ASSERT_TRUE(robot_.sent[0].has_rejection());
-  EXPECT_EQ(robot_.sent[0].rejection().code(),
-            static_cast<int>(StatusCode::kInvalidArgument));
-  EXPECT_EQ(robot_.sent[0].rejection().message(),
-            "frame.values: sensor 'Pink_Ball' is missing");
-  EXPECT_EQ(robot_.sent[0].rejection().frame_seq(), 9u);
+  const auto& rejection = Kind<RobotCommand::Rejection>(robot_.sent[0]);
+  EXPECT_EQ(rejection.code, StatusCode::kInvalidArgument);
+  EXPECT_EQ(rejection.message, "frame.values: sensor 'Pink_Ball' is missing");
+  EXPECT_EQ(rejection.frame_seq, 9u);
   EXPECT_EQ(metrics_.rejected_frames.load(), 1u);
 }
 
@@ -135,37 +138,31 @@ TEST_F(ServerBrainTest, APersonsCommandInTeachModeIsSentAndAnsweredOnceCommitted
   ASSERT_TRUE(brain_->AttachRobot(&robot_).ok());
   ASSERT_TRUE(brain_->AttachTeleop(&teleop_).ok());
   ASSERT_EQ(teleop_.sent.size(), 1u);
-  EXPECT_EQ(teleop_.sent[0].accepted().lease_timeout_ms(), 500u);
+  EXPECT_EQ(Kind<TeleopUpdate::Accepted>(teleop_.sent[0]).lease_timeout_ms, 500u);
 
   Frame(0, 1);
   EXPECT_TRUE(robot_.sent.empty()) << "in teach mode the policy does not act";
 
-  aibo::v1::TeleopRequest r;
-  r.set_seq(7);
-  r.set_command(3);
-  Teleop(r);
+  Teleop(TeleopCommand{7, TeleopCommand::Command{3}});
   ASSERT_EQ(robot_.sent.size(), 1u);
-  EXPECT_EQ(robot_.sent[0].action().action().id(), 3);
+  EXPECT_EQ(Kind<Act>(robot_.sent[0]).action, learning::ActionId{3});
   ASSERT_EQ(teleop_.sent.size(), 2u);
-  const aibo::v1::TeleopUpdate& u = teleop_.sent[1];
-  EXPECT_EQ(u.seq(), 7u);
-  ASSERT_TRUE(u.has_action());
-  EXPECT_EQ(u.action().action().id(), 3);
-  EXPECT_EQ(u.action().source(), aibo::v1::ACTION_SOURCE_PERSON);
-  EXPECT_EQ(u.action().command_id(), 1u);
+  EXPECT_EQ(teleop_.sent[1].seq, 7u);
+  const auto& taken = Kind<TeleopUpdate::ActionTaken>(teleop_.sent[1]);
+  EXPECT_EQ(taken.action, learning::ActionId{3});
+  EXPECT_EQ(taken.source, learning::ActionSource::kPerson);
+  EXPECT_EQ(taken.command_id, 1u);
   EXPECT_EQ(metrics_.actions_person.load(), 1u);
 
   // While it runs, the next command is queued and goes once it finished.
-  r.set_seq(8);
-  r.set_command(4);
-  Teleop(r);
+  Teleop(TeleopCommand{8, TeleopCommand::Command{4}});
   ASSERT_EQ(teleop_.sent.size(), 3u);
-  EXPECT_EQ(teleop_.sent[2].seq(), 8u);
-  EXPECT_EQ(teleop_.sent[2].queued().action().id(), 4);
+  EXPECT_EQ(teleop_.sent[2].seq, 8u);
+  EXPECT_EQ(Kind<TeleopUpdate::Queued>(teleop_.sent[2]).action, learning::ActionId{4});
   Finished(1);
   Frame(0, 2);
   ASSERT_EQ(robot_.sent.size(), 2u);
-  EXPECT_EQ(robot_.sent[1].action().action().id(), 4);
+  EXPECT_EQ(Kind<Act>(robot_.sent[1]).action, learning::ActionId{4});
 }
 
 TEST_F(ServerBrainTest, PraiseEndsTheEpisodeAndAnswersWithTheFeedback) {
@@ -178,17 +175,14 @@ TEST_F(ServerBrainTest, PraiseEndsTheEpisodeAndAnswersWithTheFeedback) {
   Frame(1, 2);
   const uint64_t episode = brain_->learner().episode();
 
-  aibo::v1::TeleopRequest r;
-  r.set_seq(5);
-  r.mutable_praise();
-  Teleop(r);
+  Teleop(TeleopCommand{5, TeleopCommand::Praise{}});
   ASSERT_FALSE(teleop_.sent.empty());
-  const aibo::v1::TeleopUpdate& u = teleop_.sent.back();
-  EXPECT_EQ(u.seq(), 5u);
-  ASSERT_TRUE(u.has_feedback()) << u.DebugString();
-  EXPECT_EQ(u.feedback().episode(), episode);
-  EXPECT_EQ(u.feedback().verdict(), aibo::v1::REWARD_KIND_POSITIVE_FINAL);
-  EXPECT_NE(u.feedback().reward_entry(), 0u);
+  EXPECT_EQ(teleop_.sent.back().seq, 5u);
+  const auto& feedback = Kind<TeleopUpdate::Feedback>(teleop_.sent.back());
+  EXPECT_EQ(feedback.episode, episode);
+  EXPECT_EQ(feedback.verdict, learning::RewardKind::kPositiveFinal);
+  EXPECT_NE(feedback.reward_entry, 0u);
+  EXPECT_FALSE(feedback.ending);
   EXPECT_EQ(brain_->learner().episode(), episode + 1);
   EXPECT_EQ(metrics_.episodes_success.load(), 1u);
   EXPECT_EQ(metrics_.rewards_positive.load(), 1u);
@@ -201,12 +195,10 @@ TEST_F(ServerBrainTest, AVoiceIdConfiguredAsPraiseIsPraise) {
   ASSERT_TRUE(brain_->SetMode("online").ok());
   Frame(0, 1);
   const uint64_t episode = brain_->learner().episode();
-  aibo::v1::BridgeMessage m;
-  m.mutable_voice()->set_voice_id(8);  // not configured: nothing happens
-  brain_->OnBridgeMessage(&robot_, m);
+  // Not configured: nothing happens.
+  brain_->OnBridgeMessage(&robot_, BridgeEvent{BridgeEvent::Voice{8}});
   EXPECT_EQ(brain_->learner().episode(), episode);
-  m.mutable_voice()->set_voice_id(7);
-  brain_->OnBridgeMessage(&robot_, m);
+  brain_->OnBridgeMessage(&robot_, BridgeEvent{BridgeEvent::Voice{7}});
   Poll();
   EXPECT_EQ(brain_->learner().episode(), episode + 1);
   EXPECT_EQ(metrics_.episodes_success.load(), 1u);
@@ -221,8 +213,7 @@ TEST_F(ServerBrainTest, AnActionNotFinishedInTimeIsAFaultAndStopsTheRobot) {
   ASSERT_EQ(robot_.sent.size(), 1u);
   RunFor(milliseconds(300));
   ASSERT_GE(robot_.sent.size(), 2u);
-  ASSERT_TRUE(robot_.sent[1].has_stop());
-  EXPECT_EQ(robot_.sent[1].stop().reason(), "action timed out");
+  EXPECT_EQ(Kind<RobotCommand::Stop>(robot_.sent[1]).reason, "action timed out");
   EXPECT_EQ(metrics_.action_timeouts.load(), 1u);
   EXPECT_FALSE(brain_->learner().action_pending());
   std::vector<aibo::v1::Fault> faults = Faults();
@@ -235,7 +226,7 @@ TEST_F(ServerBrainTest, AnActionNotFinishedInTimeIsAFaultAndStopsTheRobot) {
   Finished(1);
   Frame(0, 2);
   ASSERT_EQ(robot_.sent.size(), 3u);
-  EXPECT_EQ(robot_.sent[2].action().command_id(), 2u);
+  EXPECT_EQ(Kind<Act>(robot_.sent[2]).command_id, 2u);
 }
 
 TEST_F(ServerBrainTest, TheLeaseExpiresWithoutMessagesAndFreesTheControls) {
@@ -271,8 +262,7 @@ TEST_F(ServerBrainTest, ModeChangesAreRefusedWithTheReason) {
             "mode: online needs a robot link and none is connected");
   EXPECT_EQ(brain_->mode(), Mode::kIdle);
 
-  aibo::v1::StartDreamingRequest dream;
-  Status not_offline = brain_->StartDream(dream, nullptr);
+  Status not_offline = brain_->StartDream(DreamRequest{}, nullptr);
   EXPECT_EQ(not_offline.code(), StatusCode::kFailedPrecondition);
   EXPECT_EQ(
       not_offline.message(),
@@ -287,15 +277,12 @@ TEST_F(ServerBrainTest, ModeChangesAreRefusedWithTheReason) {
 
   // Online takes no commands from a person.
   ASSERT_TRUE(brain_->AttachTeleop(&teleop_).ok());
-  aibo::v1::TeleopRequest r;
-  r.set_seq(3);
-  r.set_command(1);
-  Teleop(r);
+  Teleop(TeleopCommand{3, TeleopCommand::Command{1}});
   ASSERT_EQ(teleop_.sent.size(), 2u);
-  EXPECT_EQ(teleop_.sent[1].seq(), 3u);
-  EXPECT_EQ(teleop_.sent[1].rejected().code(),
-            static_cast<int>(StatusCode::kFailedPrecondition));
-  EXPECT_EQ(teleop_.sent[1].rejected().message(),
+  EXPECT_EQ(teleop_.sent[1].seq, 3u);
+  const auto& rejected = Kind<TeleopUpdate::Rejected>(teleop_.sent[1]);
+  EXPECT_EQ(rejected.code, StatusCode::kFailedPrecondition);
+  EXPECT_EQ(rejected.message,
             "command: mode online does not take commands (teach and combined do)");
 }
 

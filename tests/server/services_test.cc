@@ -37,7 +37,7 @@ class ServerServicesTest : public ::testing::Test {
     auth_ = std::move(*auth);
     BrainOptions o;
     o.learner = learning::BehaviourSequenceConfig();
-    o.hub = &hub_;
+    o.events = &hub_;
     o.metrics = &metrics_;
     StatusOr<std::unique_ptr<Brain>> brain = Brain::Create(io_, std::move(o));
     ASSERT_TRUE(brain.ok()) << brain.status().ToString();
