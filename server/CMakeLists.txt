@@ -10,14 +10,21 @@ find_package(gRPC CONFIG REQUIRED)
 
 add_library(aibo_server
   brain.cc
+  brain_dreaming.cc
+  brain_feedback.cc
+  brain_query.cc
+  brain_robot_loop.cc
+  brain_teleop.cc
   learner_driver.cc
   daemon.cc
   daemon_config.cc
   dream_job.cc
   detail/metrics_http.cc
+  detail/sensor_values.cc
   event_hub.cc
   metrics.cc
   mode.cc
+  proto_convert.cc
   security.cc
   services.cc
 )

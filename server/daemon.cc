@@ -18,10 +18,10 @@
 #include <systemd/sd-daemon.h>
 #endif
 
-#include "aibo/v1/control.pb.h"
 #include "common/startup.h"
 #include "common/stop_signals.h"
 #include "server/brain.h"
+#include "server/detail/finished.h"
 #include "server/detail/metrics_http.h"
 #include "server/event_hub.h"
 #include "server/metrics.h"
@@ -103,12 +103,8 @@ class StartingService final : public grpc::CallbackGenericService {
   explicit StartingService(const StartupProgress* progress) : progress_(progress) {}
   grpc::ServerGenericBidiReactor* CreateReactor(
       grpc::GenericCallbackServerContext*) override {
-    class Refused final : public grpc::ServerGenericBidiReactor {
-     public:
-      explicit Refused(const grpc::Status& s) { Finish(s); }
-      void OnDone() override { delete this; }
-    };
-    return new Refused(grpc::Status(grpc::StatusCode::UNAVAILABLE, progress_->Message()));
+    return new detail::FinishedBidi<grpc::ByteBuffer, grpc::ByteBuffer>(
+        grpc::Status(grpc::StatusCode::UNAVAILABLE, progress_->Message()));
   }
 
  private:
@@ -251,7 +247,7 @@ int RunDaemon(const DaemonConfig& start_config, const std::string& config_path,
   // Modes where the policy acts need a robot; start idle and let it link first.
   bo.initial_mode = PolicyActs(*initial) ? Mode::kIdle : *initial;
   bo.dreaming = config.dreaming;
-  bo.hub = &hub;
+  bo.events = &hub;
 #ifdef AIBO_HAVE_STORAGE
   if (!config.state_dir.empty()) {
     RecordedDriverOptions ro;
@@ -274,8 +270,8 @@ int RunDaemon(const DaemonConfig& start_config, const std::string& config_path,
   bo.metrics = &metrics;
   // Built on its own thread (signals stay blocked there too); a quick start
   // never shows the start-up server, a slow one is answered by it meanwhile.
-  std::future<StatusOr<std::unique_ptr<Brain>>> making =
-      std::async(std::launch::async, [&io, &bo] { return Brain::Create(io, std::move(bo)); });
+  std::future<StatusOr<std::unique_ptr<Brain>>> making = std::async(
+      std::launch::async, [&io, &bo] { return Brain::Create(io, std::move(bo)); });
   if (making.wait_for(kQuickStart) != std::future_status::ready) {
     starting = StartServer(config.listen, creds, config.max_message_bytes, {},
                            &starting_service, &port);
@@ -301,11 +297,11 @@ int RunDaemon(const DaemonConfig& start_config, const std::string& config_path,
   // reconnect to this one, and health turns SERVING.
   ServiceDeps deps{brain.get(), &hub, &auth};
   std::vector<std::unique_ptr<grpc::Service>> services = MakeServices(deps);
-  const std::string address = starting != nullptr ? WithPort(config.listen, port)
-                                                  : config.listen;
+  const std::string address =
+      starting != nullptr ? WithPort(config.listen, port) : config.listen;
   int bound = 0;
-  std::unique_ptr<grpc::Server> server = StartServer(
-      address, creds, config.max_message_bytes, services, nullptr, &bound);
+  std::unique_ptr<grpc::Server> server =
+      StartServer(address, creds, config.max_message_bytes, services, nullptr, &bound);
   if (starting != nullptr) {
     starting->Shutdown(std::chrono::system_clock::now() + std::chrono::milliseconds(200));
     starting.reset();
@@ -381,8 +377,8 @@ int RunDaemon(const DaemonConfig& start_config, const std::string& config_path,
       RunOnStrand(brain.get(), [&] {
         brain->SetTimeouts(std::chrono::milliseconds(next.lease_timeout_ms),
                            std::chrono::milliseconds(next.action_timeout_ms));
-        aibo::v1::SetParamsRequest beta;
-        beta.mutable_params()->set_beta(next.learner.policy.beta);
+        ParamsChange beta;
+        beta.beta = next.learner.policy.beta;
         if (Status s = brain->SetParams(beta); !s.ok()) {
           spdlog::error("SIGHUP: learner.beta not applied: {}", s.ToString());
         }
