@@ -2,7 +2,9 @@
 // the modes that decide who acts (thesis section 4.3; see mode.h).
 //
 // Its methods take and give the server's own values (brain_types.h), never the
-// wire's; the services convert (proto_convert.h).
+// wire's; the services convert (proto_convert.h). Where the brain sits among
+// aibod's threads and the other processes, and a frame's and a praise's way
+// through it: docs/ARCHITECTURE.md.
 //
 // Threading: every method marked "on the strand" must run on strand(); gRPC
 // handlers reach them with Post(). Channels (the robot link, the teleop client)

@@ -113,45 +113,78 @@ class ExportWriter final : public grpc::ServerWriteReactor<v1::ExportChunk> {
   v1::ExportChunk chunk_;
 };
 
-// --- RobotLink ---
+// --- RobotLink and Teleop ---
 
-class RobotLinkStream final
-    : public detail::BidiStream<v1::BridgeMessage, v1::RobotCommand>,
-      public RobotChannel {
+// A bidirectional stream that is one of the brain's channels (the robot link,
+// the teleop client): it attaches itself on the strand when it starts, hands
+// each message to the brain there, converted, and detaches when it ends.
+// `Hooks` names the brain's calls for that channel.
+template <typename Request, typename Response, typename Channel, typename Hooks>
+class AttachedStream : public detail::BidiStream<Request, Response>, public Channel {
  public:
-  RobotLinkStream(Brain* brain, std::string peer)
-      : brain_(brain), peer_(std::move(peer)) {
+  AttachedStream(Brain* brain, std::string peer)
+      : brain_(brain), peer_(std::move(peer)) {}
+  // Attaches and starts reading; called once the most derived stream is built,
+  // since the brain may call its channel methods on the strand at once.
+  void Start() {
     brain_->Post([this] {
-      Status s = brain_->AttachRobot(this);
-      if (!s.ok()) FinishOnce(ToGrpcStatus(s));
+      Status s = Hooks::Attach(brain_, this);
+      if (!s.ok()) this->FinishOnce(ToGrpcStatus(s));
     });
-    StartReading();
-  }
-  void Send(const RobotCommand& command) override {
-    detail::BidiStream<v1::BridgeMessage, v1::RobotCommand>::Send(ToProto(command));
+    this->StartReading();
   }
   std::string peer() const override { return peer_; }
 
  private:
-  void OnMessage(v1::BridgeMessage* message) override {
-    auto m = std::make_shared<BridgeEvent>(FromProto(*message));
+  void OnMessage(Request* message) override {
+    auto m = std::make_shared<typename Hooks::Message>(FromProto(*message));
     message->Clear();
-    brain_->Post([this, m] { brain_->OnBridgeMessage(this, *m); });
+    brain_->Post([this, m] { Hooks::Deliver(brain_, this, *m); });
   }
   // Through the strand, so that a refusal decided there (a second client) is
   // the status the client sees even when it half-closes at once.
   void OnReadsDone() override {
-    brain_->Post([this] { FinishOnce(grpc::Status::OK); });
+    brain_->Post([this] { this->FinishOnce(grpc::Status::OK); });
   }
   void OnStreamDone() override {
     brain_->Post([this] {
-      brain_->DetachRobot(this);
+      Hooks::Detach(brain_, this);
       delete this;
     });
   }
 
   Brain* brain_;
   std::string peer_;
+};
+
+// The stream `Stream` for an authorized caller, or one refused with why.
+template <typename Stream, typename Request, typename Response>
+grpc::ServerBidiReactor<Request, Response>* OpenAttached(const ServiceDeps& d,
+                                                         grpc::CallbackServerContext* ctx,
+                                                         Role role) {
+  Status auth = Authorize(d, ctx, role);
+  if (!auth.ok()) return new detail::FinishedBidi<Request, Response>(ToGrpcStatus(auth));
+  auto* stream = new Stream(d.brain, ctx->peer());
+  stream->Start();
+  return stream;
+}
+
+struct RobotHooks {
+  using Message = BridgeEvent;
+  static Status Attach(Brain* b, RobotChannel* c) { return b->AttachRobot(c); }
+  static void Deliver(Brain* b, RobotChannel* c, const BridgeEvent& m) {
+    b->OnBridgeMessage(c, m);
+  }
+  static void Detach(Brain* b, RobotChannel* c) { b->DetachRobot(c); }
+};
+
+class RobotLinkStream final : public AttachedStream<v1::BridgeMessage, v1::RobotCommand,
+                                                    RobotChannel, RobotHooks> {
+ public:
+  using AttachedStream::AttachedStream;
+  void Send(const RobotCommand& command) override {
+    detail::BidiStream<v1::BridgeMessage, v1::RobotCommand>::Send(ToProto(command));
+  }
 };
 
 class RobotLinkService final : public v1::RobotLink::CallbackService {
@@ -159,56 +192,31 @@ class RobotLinkService final : public v1::RobotLink::CallbackService {
   explicit RobotLinkService(ServiceDeps d) : d_(d) {}
   grpc::ServerBidiReactor<v1::BridgeMessage, v1::RobotCommand>* Connect(
       grpc::CallbackServerContext* ctx) override {
-    Status auth = Authorize(d_, ctx, Role::kRobot);
-    if (!auth.ok()) {
-      return new detail::FinishedBidi<v1::BridgeMessage, v1::RobotCommand>(
-          ToGrpcStatus(auth));
-    }
-    return new RobotLinkStream(d_.brain, ctx->peer());
+    return OpenAttached<RobotLinkStream, v1::BridgeMessage, v1::RobotCommand>(
+        d_, ctx, Role::kRobot);
   }
 
  private:
   ServiceDeps d_;
 };
 
-// --- Teleop ---
-
-class TeleopStream final : public detail::BidiStream<v1::TeleopRequest, v1::TeleopUpdate>,
-                           public TeleopChannel {
- public:
-  TeleopStream(Brain* brain, std::string peer) : brain_(brain), peer_(std::move(peer)) {
-    brain_->Post([this] {
-      Status s = brain_->AttachTeleop(this);
-      if (!s.ok()) FinishOnce(ToGrpcStatus(s));
-    });
-    StartReading();
+struct TeleopHooks {
+  using Message = TeleopCommand;
+  static Status Attach(Brain* b, TeleopChannel* c) { return b->AttachTeleop(c); }
+  static void Deliver(Brain* b, TeleopChannel* c, const TeleopCommand& m) {
+    b->OnTeleopRequest(c, m);
   }
+  static void Detach(Brain* b, TeleopChannel* c) { b->DetachTeleop(c); }
+};
+
+class TeleopStream final : public AttachedStream<v1::TeleopRequest, v1::TeleopUpdate,
+                                                 TeleopChannel, TeleopHooks> {
+ public:
+  using AttachedStream::AttachedStream;
   void Send(const TeleopUpdate& update) override {
     detail::BidiStream<v1::TeleopRequest, v1::TeleopUpdate>::Send(ToProto(update));
   }
   void Close(const Status& status) override { FinishOnce(ToGrpcStatus(status)); }
-  std::string peer() const override { return peer_; }
-
- private:
-  void OnMessage(v1::TeleopRequest* message) override {
-    auto m = std::make_shared<TeleopCommand>(FromProto(*message));
-    message->Clear();
-    brain_->Post([this, m] { brain_->OnTeleopRequest(this, *m); });
-  }
-  // Through the strand, so that a refusal decided there (a second client) is
-  // the status the client sees even when it half-closes at once.
-  void OnReadsDone() override {
-    brain_->Post([this] { FinishOnce(grpc::Status::OK); });
-  }
-  void OnStreamDone() override {
-    brain_->Post([this] {
-      brain_->DetachTeleop(this);
-      delete this;
-    });
-  }
-
-  Brain* brain_;
-  std::string peer_;
 };
 
 class TeleopService final : public v1::Teleop::CallbackService {
@@ -216,12 +224,8 @@ class TeleopService final : public v1::Teleop::CallbackService {
   explicit TeleopService(ServiceDeps d) : d_(d) {}
   grpc::ServerBidiReactor<v1::TeleopRequest, v1::TeleopUpdate>* Drive(
       grpc::CallbackServerContext* ctx) override {
-    Status auth = Authorize(d_, ctx, Role::kOperator);
-    if (!auth.ok()) {
-      return new detail::FinishedBidi<v1::TeleopRequest, v1::TeleopUpdate>(
-          ToGrpcStatus(auth));
-    }
-    return new TeleopStream(d_.brain, ctx->peer());
+    return OpenAttached<TeleopStream, v1::TeleopRequest, v1::TeleopUpdate>(
+        d_, ctx, Role::kOperator);
   }
 
  private:
