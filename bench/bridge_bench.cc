@@ -23,6 +23,7 @@
 #include <vector>
 
 #include "aibo/v1/control.grpc.pb.h"
+#include "bench/bench_process.h"
 #include "common/child_process.h"
 #include "rcode_bridge/sim/rcode_server.h"
 #include "rcode_bridge/sim/sim_control.h"
@@ -32,35 +33,6 @@ namespace {
 using Clock = std::chrono::steady_clock;
 
 constexpr double kSimSpeed = 50.0;
-
-// Starts `bin` with `args`; null (having said why) when it cannot.
-std::unique_ptr<aibo::ChildProcess> Spawn(const std::string& bin,
-                                          std::vector<std::string> args) {
-  aibo::ChildOptions o;
-  o.args = std::move(args);
-  aibo::StatusOr<std::unique_ptr<aibo::ChildProcess>> c =
-      aibo::ChildProcess::Start(bin, std::move(o));
-  if (!c.ok()) {
-    std::fprintf(stderr, "%s\n", c.status().ToString().c_str());
-    return nullptr;
-  }
-  return std::move(*c);
-}
-
-int ReadPort(const std::string& path, aibo::ChildProcess* owner,
-             Clock::time_point deadline) {
-  if (owner == nullptr) return -1;
-  while (Clock::now() < deadline) {
-    if (std::filesystem::exists(path)) {
-      std::ifstream in(path);
-      int port = 0;
-      if (in >> port && port > 0) return port;
-    }
-    if (!owner->Running()) return -1;
-    std::this_thread::sleep_for(std::chrono::milliseconds(20));
-  }
-  return -1;
-}
 
 // A fingerprint of "which commands have arrived": changes when a new action
 // starts running or is queued, or a song starts.
@@ -122,23 +94,26 @@ int main(int argc, char** argv) {
   const int robot_port = (*server)->port();
 
   int rc = 1;
-  std::unique_ptr<aibo::ChildProcess> aibod =
-      Spawn(AIBOD_BIN, {"--config", AIBOD_CONFIG, "--log-level", "warn", "--state-dir",
-                        dir + "/state", "--listen", "127.0.0.1:0", "--port-file",
-                        dir + "/port", "--metrics-listen", "off"});
+  std::unique_ptr<aibo::ChildProcess> aibod = aibo::bench::Spawn(
+      AIBOD_BIN, {"--config", AIBOD_CONFIG, "--log-level", "warn", "--state-dir",
+                  dir + "/state", "--listen", "127.0.0.1:0", "--port-file", dir + "/port",
+                  "--metrics-listen", "off"});
   std::unique_ptr<aibo::ChildProcess> bridge;
   std::vector<double> ms;
   int missed = 0;
   do {
-    const int aibod_port = ReadPort(dir + "/port", aibod.get(), give_up);
+    const int aibod_port = aibo::bench::WaitForPortFile(
+        dir + "/port", aibod.get(),
+        std::chrono::duration_cast<std::chrono::milliseconds>(give_up - Clock::now()));
     if (aibod_port <= 0) {
       std::fprintf(stderr, "aibod did not start\n");
       break;
     }
     const std::string aibod_addr = "127.0.0.1:" + std::to_string(aibod_port);
-    bridge = Spawn(RCODE_BRIDGE_BIN,
-                   {"--robot", "127.0.0.1:" + std::to_string(robot_port), "--aibod",
-                    aibod_addr, "--actions", ACTIONS_FILE, "--frame-rate", "50"});
+    bridge = aibo::bench::Spawn(
+        RCODE_BRIDGE_BIN,
+        {"--robot", "127.0.0.1:" + std::to_string(robot_port), "--aibod", aibod_addr,
+         "--actions", ACTIONS_FILE, "--frame-rate", "50"});
 
     // Online mode needs the robot linked; retry until the bridge is up.
     auto control = aibo::v1::Control::NewStub(

@@ -21,6 +21,7 @@
 #include "aibo/v1/control.grpc.pb.h"
 #include "aibo/v1/events.grpc.pb.h"
 #include "aibo/v1/robot_link.grpc.pb.h"
+#include "bench/bench_process.h"
 #include "common/child_process.h"
 
 namespace v1 = aibo::v1;
@@ -38,23 +39,12 @@ int main(int argc, char** argv) {
         << "kind = \"edges\"\nmin = 100\nmax = 900\n"
         << "edges = [300, 500, 700]\n";
   }
-  aibo::ChildOptions options;
-  options.args = {"--config",    dir + "/aibod.toml", "--listen",         "127.0.0.1:0",
-                  "--port-file", dir + "/port",       "--metrics-listen", "off",
-                  "--state-dir", dir + "/state"};
-  aibo::StatusOr<std::unique_ptr<aibo::ChildProcess>> aibod =
-      aibo::ChildProcess::Start(AIBOD_BIN, std::move(options));
-  if (!aibod.ok()) {
-    std::fprintf(stderr, "%s\n", aibod.status().ToString().c_str());
-    return 1;
-  }
-  int port = 0;
-  for (int i = 0; i < 1000 && port == 0; ++i) {
-    std::this_thread::sleep_for(std::chrono::milliseconds(10));
-    std::ifstream in(dir + "/port");
-    in >> port;
-  }
-  if (port == 0) {
+  const std::unique_ptr<aibo::ChildProcess> aibod = aibo::bench::Spawn(
+      AIBOD_BIN,
+      {"--config", dir + "/aibod.toml", "--listen", "127.0.0.1:0", "--port-file",
+       dir + "/port", "--metrics-listen", "off", "--state-dir", dir + "/state"});
+  const int port = aibo::bench::WaitForPortFile(dir + "/port", aibod.get());
+  if (port <= 0) {
     std::fprintf(stderr, "aibod did not start\n");
     return 1;
   }
@@ -141,8 +131,8 @@ int main(int argc, char** argv) {
   robot_ctx.TryCancel();
   events_ctx.TryCancel();
   reader.join();
-  (*aibod)->Signal(SIGTERM);
-  const int code = (*aibod)->Wait();
+  aibod->Signal(SIGTERM);
+  const int code = aibod->Wait();
   std::filesystem::remove_all(dir);
   return code == 0 ? 0 : 1;
 }

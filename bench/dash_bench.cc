@@ -27,6 +27,7 @@
 #include <vector>
 
 #include "aibo/v1/robot_link.grpc.pb.h"
+#include "bench/bench_process.h"
 #include "common/child_process.h"
 
 namespace v1 = aibo::v1;
@@ -34,33 +35,7 @@ namespace beast = boost::beast;
 using tcp = boost::asio::ip::tcp;
 using Clock = std::chrono::steady_clock;
 
-namespace {
-
-// Starts `bin` with `args`; null (having said why) when it cannot.
-std::unique_ptr<aibo::ChildProcess> Spawn(const std::string& bin,
-                                          std::vector<std::string> args) {
-  aibo::ChildOptions o;
-  o.args = std::move(args);
-  aibo::StatusOr<std::unique_ptr<aibo::ChildProcess>> c =
-      aibo::ChildProcess::Start(bin, std::move(o));
-  if (!c.ok()) {
-    std::fprintf(stderr, "%s\n", c.status().ToString().c_str());
-    return nullptr;
-  }
-  return std::move(*c);
-}
-
-int WaitPort(const std::string& file) {
-  for (int i = 0; i < 1000; ++i) {
-    std::this_thread::sleep_for(std::chrono::milliseconds(10));
-    std::ifstream in(file);
-    int port = 0;
-    if (in >> port && port > 0) return port;
-  }
-  return 0;
-}
-
-}  // namespace
+namespace {}  // namespace
 
 int main(int argc, char** argv) {
   const int clients = argc > 1 ? std::atoi(argv[1]) : 10;
@@ -76,21 +51,21 @@ int main(int argc, char** argv) {
       << "log_level = \"warn\"\n[learner]\nmemory_length = 3\n"
       << "[[learner.sensors]]\nname = \"Pink_Ball\"\nkind = \"integer\"\nmin = 0\nmax = "
          "1\n";
-  const std::unique_ptr<aibo::ChildProcess> aibod =
-      Spawn(AIBOD_BIN,
-            {"--config", dir + "/aibod.toml", "--listen", "127.0.0.1:0", "--port-file",
-             dir + "/port", "--metrics-listen", "", "--state-dir", dir + "/state"});
-  const int port = aibod ? WaitPort(dir + "/port") : 0;
-  if (port == 0) {
+  const std::unique_ptr<aibo::ChildProcess> aibod = aibo::bench::Spawn(
+      AIBOD_BIN,
+      {"--config", dir + "/aibod.toml", "--listen", "127.0.0.1:0", "--port-file",
+       dir + "/port", "--metrics-listen", "", "--state-dir", dir + "/state"});
+  const int port = aibo::bench::WaitForPortFile(dir + "/port", aibod.get());
+  if (port <= 0) {
     std::fprintf(stderr, "aibod did not start\n");
     return 1;
   }
   const std::string addr = "127.0.0.1:" + std::to_string(port);
-  const std::unique_ptr<aibo::ChildProcess> dash = Spawn(
+  const std::unique_ptr<aibo::ChildProcess> dash = aibo::bench::Spawn(
       AIBO_DASH_BIN,
       {"--listen", "127.0.0.1:0", "--port-file", dir + "/dash_port", "--addr", addr});
-  const int dash_port = dash ? WaitPort(dir + "/dash_port") : 0;
-  if (dash_port == 0) {
+  const int dash_port = aibo::bench::WaitForPortFile(dir + "/dash_port", dash.get());
+  if (dash_port <= 0) {
     std::fprintf(stderr, "aibo-dash did not start\n");
     aibod->Stop();
     return 1;

@@ -2,6 +2,7 @@
 #ifndef AIBO_LEARNING_CLOCK_H_
 #define AIBO_LEARNING_CLOCK_H_
 
+#include <chrono>
 #include <cstdint>
 
 namespace aibo::learning {
@@ -12,6 +13,16 @@ class Clock {
   virtual ~Clock() = default;
   // Microseconds since the Unix epoch (or any fixed origin, for tests).
   virtual int64_t NowMicros() const = 0;
+};
+
+// The wall clock (the system clock's microseconds since the Unix epoch).
+class SystemClock final : public Clock {
+ public:
+  int64_t NowMicros() const override {
+    return std::chrono::duration_cast<std::chrono::microseconds>(
+               std::chrono::system_clock::now().time_since_epoch())
+        .count();
+  }
 };
 
 // A clock that only moves when told to; for tests and for replaying a log.

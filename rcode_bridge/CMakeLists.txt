@@ -62,7 +62,7 @@ if(AIBO_BUILD_BENCH)
 
   # Loop latency through a real rcode-bridge and aibod against the in-process sim.
   add_executable(bridge_bench ${PROJECT_SOURCE_DIR}/bench/bridge_bench.cc)
-  target_link_libraries(bridge_bench PRIVATE aibo_sim aibo_proto aibo_child_process
+  target_link_libraries(bridge_bench PRIVATE aibo_sim aibo_proto aibo_bench_process
                         Threads::Threads)
   target_compile_options(bridge_bench PRIVATE ${AIBO_WARNINGS})
   target_compile_definitions(bridge_bench PRIVATE

@@ -53,7 +53,7 @@ target_compile_options(aibod PRIVATE ${AIBO_WARNINGS})
 
 if(AIBO_BUILD_BENCH)
   add_executable(daemon_bench ${PROJECT_SOURCE_DIR}/bench/daemon_bench.cc)
-  target_link_libraries(daemon_bench PRIVATE aibo_proto aibo_child_process gRPC::grpc++)
+  target_link_libraries(daemon_bench PRIVATE aibo_proto aibo_bench_process gRPC::grpc++)
   target_compile_options(daemon_bench PRIVATE ${AIBO_WARNINGS})
   target_compile_definitions(daemon_bench PRIVATE AIBOD_BIN="$<TARGET_FILE:aibod>")
   add_dependencies(daemon_bench aibod)

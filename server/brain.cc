@@ -6,22 +6,10 @@
 #include "server/dream_job.h"
 
 namespace aibo::server {
-namespace {
-
-class SystemClock final : public learning::Clock {
- public:
-  int64_t NowMicros() const override {
-    return std::chrono::duration_cast<std::chrono::microseconds>(
-               std::chrono::system_clock::now().time_since_epoch())
-        .count();
-  }
-};
-
-}  // namespace
 
 StatusOr<std::unique_ptr<Brain>> Brain::Create(boost::asio::io_context& io,
                                                BrainOptions options) {
-  auto own_clock = std::make_unique<SystemClock>();
+  auto own_clock = std::make_unique<learning::SystemClock>();
   learning::LearnerOptions lo;
   lo.seed = options.seed;
   lo.clock = options.clock != nullptr ? options.clock : own_clock.get();

@@ -18,15 +18,7 @@ namespace {
 using detail::Db;
 using detail::Stmt;
 
-class SystemClock final : public learning::Clock {
- public:
-  int64_t NowMicros() const override {
-    return std::chrono::duration_cast<std::chrono::microseconds>(
-               std::chrono::system_clock::now().time_since_epoch())
-        .count();
-  }
-};
-const SystemClock kSystemClock;
+const learning::SystemClock kSystemClock;
 
 Status ApplyPageLimit(Db* db, uint64_t pages) {
   // max_page_count never goes below the current size, so a limit is honest.

@@ -32,7 +32,7 @@ install(TARGETS aibo-dash RUNTIME DESTINATION bin)
 if(AIBO_BUILD_BENCH)
   # Event -> page latency through the real aibod and aibo-dash (bench/).
   add_executable(dash_bench ${PROJECT_SOURCE_DIR}/bench/dash_bench.cc)
-  target_link_libraries(dash_bench PRIVATE aibo_proto aibo_child_process gRPC::grpc++
+  target_link_libraries(dash_bench PRIVATE aibo_proto aibo_bench_process gRPC::grpc++
                         Boost::headers nlohmann_json::nlohmann_json Threads::Threads)
   target_compile_options(dash_bench PRIVATE ${AIBO_WARNINGS})
   target_compile_definitions(dash_bench PRIVATE AIBOD_BIN="$<TARGET_FILE:aibod>"

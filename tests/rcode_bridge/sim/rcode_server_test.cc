@@ -15,15 +15,10 @@ using aibo::testing::RcodeTestClient;
 class RcodeServerTest : public ::testing::Test {
  protected:
   void SetUp() override {
-    WorldOptions o;
-    o.noise = NoiseOptions{}.Scaled(0.0);
-    control_ = std::make_unique<SimControl>(o, SimControlOptions{.speed = 0.0});
-    RcodeServerOptions so;
-    so.port = 0;
-    auto server = RcodeServer::Start(control_.get(), so);
-    ASSERT_TRUE(server.ok()) << server.status().ToString();
-    server_ = std::move(*server);
-    ASSERT_NE(server_->port(), 0);
+    StatusOr<aibo::testing::QuietSim> sim = aibo::testing::StartQuietSim();
+    ASSERT_TRUE(sim.ok()) << sim.status().ToString();
+    control_ = std::move(sim->control);
+    server_ = std::move(sim->server);
   }
 
   // A client past the banner.

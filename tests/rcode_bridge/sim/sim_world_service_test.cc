@@ -33,14 +33,10 @@ constexpr double kInf = std::numeric_limits<double>::infinity();
 class SimWorldServiceTest : public ::testing::Test {
  protected:
   void SetUp() override {
-    WorldOptions o;
-    o.noise = NoiseOptions{}.Scaled(0.0);
-    control_ = std::make_unique<SimControl>(o, SimControlOptions{.speed = 0.0});
-    RcodeServerOptions so;
-    so.port = 0;
-    auto rcode = RcodeServer::Start(control_.get(), so);
-    ASSERT_TRUE(rcode.ok()) << rcode.status().ToString();
-    rcode_ = std::move(*rcode);
+    StatusOr<aibo::testing::QuietSim> sim = aibo::testing::StartQuietSim();
+    ASSERT_TRUE(sim.ok()) << sim.status().ToString();
+    control_ = std::move(sim->control);
+    rcode_ = std::move(sim->server);
 
     auto listen = ParseControlListen("127.0.0.1:0");
     ASSERT_TRUE(listen.ok()) << listen.status().ToString();
