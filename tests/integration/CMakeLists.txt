@@ -6,7 +6,7 @@ find_package(gRPC CONFIG REQUIRED)
 add_library(aibo_daemon_harness STATIC daemon_harness.cc)
 aibo_module_headers(aibo_daemon_harness tests)
 target_link_libraries(aibo_daemon_harness
-  PUBLIC aibo_proto aibo_child_process gRPC::grpc++ GTest::gtest)
+  PUBLIC aibo_actions aibo_proto aibo_child_process gRPC::grpc++ GTest::gtest)
 target_compile_definitions(aibo_daemon_harness PRIVATE AIBOD_BIN="$<TARGET_FILE:aibod>")
 target_compile_options(aibo_daemon_harness PRIVATE ${AIBO_WARNINGS})
 add_dependencies(aibo_daemon_harness aibod)

@@ -20,9 +20,6 @@ namespace {
 namespace v1 = aibo::v1;
 using std::chrono::milliseconds;
 
-constexpr int kSitDown = 1;
-constexpr int kWalkForward = 4;
-constexpr int kTurnLeft = 9;
 const std::vector<int> kSequence = {kTurnLeft, kWalkForward, kSitDown};
 
 // Starts `bin` with `args`, stdout piped when asked; null when it could not.

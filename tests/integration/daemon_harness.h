@@ -23,8 +23,17 @@
 #include "aibo/v1/teleop.grpc.pb.h"
 #include "common/child_process.h"
 #include "common/inbox.h"
+#include "learning/actions.h"
 
 namespace aibo::testing {
+
+// The wire ids of the actions the tests send, from the one catalogue.
+inline constexpr int kDoNothing = static_cast<int>(learning::ActionId::kDoNothing);
+inline constexpr int kSitDown = static_cast<int>(learning::ActionId::kSitDown);
+inline constexpr int kWalkForward = static_cast<int>(learning::ActionId::kWalkForward);
+inline constexpr int kTurnLeft = static_cast<int>(learning::ActionId::kTurnLeft);
+inline constexpr int kSearchPinkBall =
+    static_cast<int>(learning::ActionId::kSearchPinkBall);
 
 struct DaemonOptions {
   std::string extra_toml;  // appended to the test config

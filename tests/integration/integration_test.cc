@@ -24,9 +24,6 @@ namespace {
 namespace v1 = aibo::v1;
 using ::testing::HasSubstr;
 
-constexpr int kDoNothing = 0;
-constexpr int kSitDown = 1;
-constexpr int kSearchPinkBall = 20;
 constexpr int kUnknownAction = 99;
 
 class Client {

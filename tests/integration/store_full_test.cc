@@ -19,8 +19,6 @@ namespace {
 namespace v1 = aibo::v1;
 using ::testing::HasSubstr;
 
-constexpr int kSitDown = 1;
-constexpr int kSearchPinkBall = 20;
 
 v1::StatusReply GetStatus(const std::shared_ptr<grpc::Channel>& channel) {
   auto stub = v1::Control::NewStub(channel);

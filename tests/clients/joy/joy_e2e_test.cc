@@ -33,9 +33,7 @@ namespace {
 namespace v1 = aibo::v1;
 using std::chrono::milliseconds;
 
-constexpr int kDoNothing = 0;  // what a stop used to send, before Teleop had Stop
-constexpr int kSitDown = 1;
-constexpr int kWalkForward = 4;
+// kDoNothing (daemon_harness.h) is what a stop sent before Teleop had Stop.
 constexpr int kPraiseButton = SDL_CONTROLLER_BUTTON_RIGHTSHOULDER;
 constexpr int kStopButton = SDL_CONTROLLER_BUTTON_BACK;
 constexpr int kDeadman = SDL_CONTROLLER_BUTTON_LEFTSHOULDER;
