@@ -273,6 +273,19 @@ void Live(World& world, long steps, StepFn step, FeedbackFn feedback,
   }
 }
 
+// `warmup` steps of Live, then `forget` (what the warm-up counted), then
+// ns->size() timed steps, each one's nanoseconds in *ns; returns the seconds
+// the timed steps took.
+template <typename StepFn, typename FeedbackFn, typename ForgetFn>
+double WarmThenTime(World& world, long warmup, StepFn step, FeedbackFn feedback,
+                    ForgetFn forget, std::vector<double>* ns) {
+  Live(world, warmup, step, feedback, nullptr);
+  forget();
+  const auto t0 = Clock::now();
+  Live(world, static_cast<long>(ns->size()), step, feedback, ns);
+  return std::chrono::duration<double>(Clock::now() - t0).count();
+}
+
 Figures RunOurs(Algorithm algorithm, int bins, bool fill, long warmup, long steps,
                 double overhead) {
   const size_t heap0 = HeapInUse();
@@ -297,13 +310,9 @@ Figures RunOurs(Algorithm algorithm, int bins, bool fill, long warmup, long step
     if (!l.has_state()) return;
     (void)(positive ? l.Praise() : l.Scold());
   };
-  Live(world, warmup, step, feedback, nullptr);
-  live_sum = 0;
-  live_n = 0;
+  auto forget = [&] { live_sum = 0, live_n = 0; };
   std::vector<double> ns(steps);
-  const auto t0 = Clock::now();
-  Live(world, steps, step, feedback, &ns);
-  const double seconds = std::chrono::duration<double>(Clock::now() - t0).count();
+  const double seconds = WarmThenTime(world, warmup, step, feedback, forget, &ns);
   const QTable* q = l.q_table();
   (void)heap0;
   return Summarize(ns, overhead, live_sum / std::max(1L, live_n), q->num_values(),
@@ -329,13 +338,9 @@ Figures RunReference(Algorithm algorithm, int bins, long warmup, long steps,
     }
   };
   auto feedback = [&](bool positive) { ref->Feedback(positive); };
-  Live(world, warmup, step, feedback, nullptr);
-  live_sum = 0;
-  live_n = 0;
+  auto forget = [&] { live_sum = 0, live_n = 0; };
   std::vector<double> ns(steps);
-  const auto t0 = Clock::now();
-  Live(world, steps, step, feedback, &ns);
-  const double seconds = std::chrono::duration<double>(Clock::now() - t0).count();
+  const double seconds = WarmThenTime(world, warmup, step, feedback, forget, &ns);
   const size_t bytes = HeapInUse() - heap0 - ns.size() * sizeof(double);
   Figures f = Summarize(ns, overhead, live_sum / std::max(1L, live_n), ref->values(),
                         bytes, seconds);
