@@ -352,6 +352,14 @@ class JoyEndToEndTest : public ::testing::Test {
     return *line;
   }
   // Plugs in a pad and waits until the loop drives with it.
+  // Holds the dead-man and pushes the stick forward: the walk the robot is
+  // then sent, or nullopt when none comes.
+  std::optional<v1::ActionCommand> DriveForward(VirtualPad* pad) {
+    pad->Button(kDeadman, true);
+    pad->Axis(SDL_CONTROLLER_AXIS_LEFTY, -32768);
+    return robot_->WaitForAction(kWalkForward);
+  }
+
   std::unique_ptr<VirtualPad> PlugIn() {
     auto pad = std::make_unique<VirtualPad>();
     EXPECT_TRUE(pad->ok()) << SDL_GetError();
@@ -488,26 +496,17 @@ TEST_F(JoyEndToEndTest, UnpluggingWhileDrivingStopsOnce) {
   robot_->SetActionTime(kLongAction);
   StartJoy();
   ASSERT_TRUE(SawLine("holding the teleop lease"));
-  auto pad = PlugIn();
-  pad->Button(kDeadman, true);
-  pad->Axis(SDL_CONTROLLER_AXIS_LEFTY, -32768);
-  std::optional<v1::ActionCommand> running = robot_->WaitForAction(kWalkForward);
-  ASSERT_TRUE(running);
-
-  pad->Unplug();
-  ASSERT_TRUE(SawLine("pad unplugged"));
-  StopsOnce(running->command_id(), 0);
-  EXPECT_EQ(robot_->NextAction(milliseconds(500)), std::nullopt);
-
-  // Plugged in again, the pad drives again, and unplugging stops again.
-  auto again = PlugIn();
-  again->Button(kDeadman, true);
-  again->Axis(SDL_CONTROLLER_AXIS_LEFTY, -32768);
-  running = robot_->WaitForAction(kWalkForward);
-  ASSERT_TRUE(running);
-  again->Unplug();
-  ASSERT_TRUE(SawLine("pad unplugged"));
-  StopsOnce(running->command_id(), 1);
+  // Unplugged mid-walk, the pad stops the robot once; plugged in again, it
+  // drives again, and unplugging stops again.
+  for (int plugged = 0; plugged < 2; ++plugged) {
+    auto pad = PlugIn();
+    std::optional<v1::ActionCommand> running = DriveForward(pad.get());
+    ASSERT_TRUE(running);
+    pad->Unplug();
+    ASSERT_TRUE(SawLine("pad unplugged"));
+    StopsOnce(running->command_id(), plugged);
+    if (plugged == 0) EXPECT_EQ(robot_->NextAction(milliseconds(500)), std::nullopt);
+  }
   EXPECT_EQ(robot_->Count(kDoNothing), 0);
   StopJoy();
 }
