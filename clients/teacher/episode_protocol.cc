@@ -95,11 +95,11 @@ StatusOr<bool> SeedRun::TeachStep(Episode* ep, const Senses& before, Step* step)
   // The step's reply can overtake the event that says how the episode ended.
   if (step->learner_ended &&
       !Pump([&] { return ended_.count(episode) > 0; }, milliseconds(5000))) {
-    return UnavailableError("no end event for episode " + std::to_string(episode) +
-                            " after a taught step ended it");
+    return DeadlineExceededError("no end event for episode " + std::to_string(episode) +
+                                 " after a taught step ended it");
   }
   if (!Pump([&] { return SensesAt(episode, k + 1).has_value(); }, milliseconds(5000))) {
-    return UnavailableError("no state event for a taught step");
+    return DeadlineExceededError("no state event for a taught step");
   }
   return true;
 }

@@ -79,6 +79,11 @@ int main(int argc, char** argv) {
   run_cmd->add_option("--bridge", run.binaries.bridge, "rcode-bridge executable");
   run_cmd->add_option("--actions", run.binaries.actions, "the bridge's action map");
   run_cmd->add_flag("--keep-logs", run.keep_logs, "keep every seed's logs and store");
+  run_cmd
+      ->add_option("--seed-retries", run.seed_retries,
+                   "times a stalled seed is run again from its start")
+      ->capture_default_str()
+      ->check(CLI::NonNegativeNumber);
   run_cmd->add_flag("--no-progress", no_progress, "no progress bar");
   CLI::App* report_cmd =
       app.add_subcommand("report", "rewrite the table and plot from the CSV");

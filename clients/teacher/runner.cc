@@ -105,7 +105,7 @@ Status RunScenario(const Scenario& s, const RunOptions& o) {
 
   const int per_seed = EpisodesPerSeed(s);
   const int total = per_seed * o.seeds;
-  std::atomic<int> episodes{0}, seeds_done{0}, next{0};
+  std::atomic<int> episodes{0}, seeds_done{0}, next{0}, retries{0};
   std::atomic<bool> cancel{false};
   FirstError first_error;
   std::vector<SeedResult> results(o.seeds);
@@ -126,9 +126,29 @@ Status RunScenario(const Scenario& s, const RunOptions& o) {
       so.seed = o.first_seed + i;
       so.binaries = o.binaries;
       so.work_dir = root + "/seed-" + std::to_string(so.seed);
-      so.on_episode = [&] { ++episodes; };
+      int counted = 0;  // this attempt's episodes, taken back when it is retried
+      so.on_episode = [&] {
+        ++episodes;
+        ++counted;
+      };
       so.cancel = &cancel;
       StatusOr<SeedResult> r = o.run_seed ? o.run_seed(so) : RunSeed(so);
+      for (int attempt = 1;
+           !r.ok() && r.status().code() == StatusCode::kDeadlineExceeded &&
+           attempt <= o.seed_retries && !cancel.load();
+           ++attempt) {
+        std::fprintf(
+            stderr,
+            "\nseed %llu stalled, run again from its start (logs kept in %s): %s\n",
+            static_cast<unsigned long long>(so.seed), so.work_dir.c_str(),
+            r.status().ToString().c_str());
+        ++retries;
+        episodes -= counted;
+        counted = 0;
+        so.work_dir = root + "/seed-" + std::to_string(so.seed) + "-retry" +
+                      std::to_string(attempt);
+        r = o.run_seed ? o.run_seed(so) : RunSeed(so);
+      }
       if (!r.ok()) {
         MutexLock lock(&first_error.mu);
         // CANCELLED is this seed obeying the run's cancel flag only when the
@@ -197,6 +217,11 @@ Status RunScenario(const Scenario& s, const RunOptions& o) {
   if (o.keep_logs) {
     std::fprintf(stderr, "%s: every seed's logs and store kept in %s\n", name.c_str(),
                  root.c_str());
+  } else if (retries.load() > 0) {
+    // The seeds that finished removed their own directories; what is left
+    // is the stalled attempts' logs.
+    std::fprintf(stderr, "%s: the stalled attempts' logs are kept in %s\n", name.c_str(),
+                 root.c_str());
   } else {
     std::filesystem::remove_all(root, ec);
   }
@@ -213,6 +238,11 @@ Status RunScenario(const Scenario& s, const RunOptions& o) {
     unmatched += r.endings_unmatched;
     judged += r.endings_judged;
     past += r.endings_missed;
+  }
+  if (retries.load() > 0) {
+    std::fprintf(stderr,
+                 "%s: %d seed attempts stalled and were run again from their start\n",
+                 name.c_str(), retries.load());
   }
   if (s.teacher.judge_endings) {
     std::fprintf(stderr,

@@ -20,11 +20,18 @@ struct RunOptions {
   uint64_t first_seed = 1;
   int jobs = 1;
   std::string out_dir = "experiments/results";
-  std::string name;  // results file name; empty: the scenario's (+"-baseline")
+  std::string name;      // results file name; empty: the scenario's (+"-baseline")
   std::string baseline;  // baseline results to compare with; empty: <scenario>-baseline
   Binaries binaries;
   bool keep_logs = false;
   bool progress = true;
+  // A seed that fails DEADLINE_EXCEEDED (a process stopped answering or sending
+  // frames in time: a stall, which a loaded machine makes likely) is run again
+  // from its start in a fresh directory, up to this many times; the stalled
+  // attempt's logs are kept and the run says how many seeds it retried. Any
+  // other failure (UNAVAILABLE: a process exited), or a stall past the
+  // retries, fails the run as before.
+  int seed_retries = 2;
   // Set from another thread (a signal) to stop: the seeds running stop their
   // processes and the run returns CANCELLED. Not owned; may be null.
   const std::atomic<bool>* stop = nullptr;
@@ -33,10 +40,10 @@ struct RunOptions {
 };
 
 // Runs every seed, then writes the CSV and the reports. The first failing
-// seed stops the others; its error names the seed and where its logs are
-// (kept then). A seed that returns CANCELLED while the run was not stopping
-// it (a call cancelled under it) has failed too. Nothing is written unless
-// every seed completed.
+// seed (after its retries, see RunOptions::seed_retries) stops the others; its error
+// names the seed and where its logs are (kept then). A seed that returns CANCELLED while
+// the run was not stopping it (a call cancelled under it) has failed too. Nothing is
+// written unless every seed completed.
 Status RunScenario(const Scenario& scenario, const RunOptions& options);
 
 // (Re)writes <out>/<name>.md, .svg and .png from <name>.csv and, when present,

@@ -106,7 +106,8 @@ StatusOr<bool> SeedRun::GiveFeedback(bool positive, uint64_t episode,
     AIBO_ASSIGN_OR_RETURN(ended, PumpStep(episode_ended, milliseconds(10000)));
   }
   if (!ended) {
-    return UnavailableError("feedback did not end episode " + std::to_string(episode));
+    return DeadlineExceededError("feedback did not end episode " +
+                                 std::to_string(episode));
   }
   // Every state of the episode has come in with its end: a later step means
   // the robot had moved on; else a frame within the judged step changed the

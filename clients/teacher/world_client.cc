@@ -128,8 +128,8 @@ Status SeedRun::PrepareWorld(const BallPlacement* ball) {
   auto fresh = [&]() -> Status {
     const uint64_t states = states_;
     if (!Pump([&] { return states_ >= states + 3; }, milliseconds(20000))) {
-      return UnavailableError("no sensor frames after resetting the world (logs in " +
-                              dir_ + ")");
+      return DeadlineExceededError(
+          "no sensor frames after resetting the world (logs in " + dir_ + ")");
     }
     return Status::Ok();
   };
@@ -145,8 +145,8 @@ Status SeedRun::PrepareWorld(const BallPlacement* ball) {
     r.mutable_episode_done();
     SendTeleop(r);
     if (!Pump([&] { return ended_.count(stray) > 0; }, milliseconds(10000))) {
-      return UnavailableError("episode done did not end episode " +
-                              std::to_string(stray));
+      return DeadlineExceededError("episode done did not end episode " +
+                                   std::to_string(stray));
     }
     AIBO_RETURN_IF_ERROR(SetMode("idle"));
     AIBO_RETURN_IF_ERROR(fresh());

@@ -1,7 +1,8 @@
 // The runner over many seeds, with the seeds supplied by the test
 // (RunOptions::run_seed): every seed's rows are pooled into the results; a
 // failing seed, or one whose calls were cancelled under it, fails the run and
-// nothing is written; a stop request returns CANCELLED. The real seeds are
+// nothing is written; a stalled seed is run again; a stop request returns
+// CANCELLED. The real seeds are
 // run end to end in teacher_run_test.cc.
 #include "clients/teacher/runner.h"
 
@@ -13,6 +14,7 @@
 #include <chrono>
 #include <filesystem>
 #include <fstream>
+#include <mutex>
 #include <optional>
 #include <string>
 #include <thread>
@@ -143,6 +145,68 @@ TEST_F(RunnerTest, TheFirstFailingSeedStopsTheOthersAndNamesItself) {
   EXPECT_NE(st.message().find("seed 1, logs in "), std::string::npos) << st.ToString();
   EXPECT_NE(st.message().find("aibod exited"), std::string::npos) << st.ToString();
   EXPECT_FALSE(Wrote());
+}
+
+TEST_F(RunnerTest, AStalledSeedIsRunAgainFromItsStart) {
+  // Seed 2 stalls on its first attempt only; the run completes with every
+  // seed's rows, and the stalled attempt had its own directory.
+  std::atomic<int> attempts{0};
+  std::vector<std::string> dirs;
+  std::mutex mu;
+  options_.run_seed = [&](const SeedOptions& so) -> StatusOr<SeedResult> {
+    if (so.seed == 2) {
+      {
+        std::lock_guard<std::mutex> lock(mu);
+        dirs.push_back(so.work_dir);
+      }
+      if (attempts++ == 0) {
+        std::filesystem::create_directories(so.work_dir);
+        std::ofstream(so.work_dir + "/episodes.log") << "stalled\n";
+        return DeadlineExceededError("no sensor frames after resetting the world");
+      }
+    }
+    return Rows(scenario_, so.seed);
+  };
+  const Status st = RunScenario(scenario_, options_);
+  ASSERT_TRUE(st.ok()) << st.ToString();
+  EXPECT_EQ(attempts.load(), 2);
+  ASSERT_EQ(dirs.size(), 2u);
+  EXPECT_NE(dirs[0], dirs[1])
+      << "the retry must not reuse the stalled attempt's directory";
+  auto rows = ParseCsv(*ReadFile(out_ + "/small_sequence.csv"), "small_sequence.csv");
+  ASSERT_TRUE(rows.ok()) << rows.status().ToString();
+  EXPECT_EQ(rows->size(), 4u * scenario_.protocol.rounds);
+  EXPECT_TRUE(std::filesystem::exists(dirs[0] + "/episodes.log"))
+      << "the stalled attempt's logs are kept";
+}
+
+TEST_F(RunnerTest, ASeedThatStallsPastItsRetriesFailsTheRun) {
+  options_.seed_retries = 1;
+  std::atomic<int> attempts{0};
+  options_.run_seed = [&](const SeedOptions& so) -> StatusOr<SeedResult> {
+    if (so.seed == 1) {
+      ++attempts;
+      return DeadlineExceededError("the robot stalled");
+    }
+    return WaitForCancel(so);
+  };
+  const Status st = RunScenario(scenario_, options_);
+  EXPECT_EQ(st.code(), StatusCode::kDeadlineExceeded) << st.ToString();
+  EXPECT_EQ(attempts.load(), 2) << "one attempt and one retry";
+  EXPECT_FALSE(Wrote());
+}
+
+TEST_F(RunnerTest, AProcessThatExitedIsNotRetried) {
+  std::atomic<int> attempts{0};
+  options_.run_seed = [&](const SeedOptions& so) -> StatusOr<SeedResult> {
+    if (so.seed == 1) {
+      ++attempts;
+      return UnavailableError("aibod exited");
+    }
+    return WaitForCancel(so);
+  };
+  EXPECT_EQ(RunScenario(scenario_, options_).code(), StatusCode::kUnavailable);
+  EXPECT_EQ(attempts.load(), 1);
 }
 
 TEST_F(RunnerTest, AStopRequestReturnsCancelledAndWritesNothing) {
