@@ -180,33 +180,29 @@ TEST_F(RunnerTest, AStalledSeedIsRunAgainFromItsStart) {
       << "the stalled attempt's logs are kept";
 }
 
-TEST_F(RunnerTest, ASeedThatStallsPastItsRetriesFailsTheRun) {
-  options_.seed_retries = 1;
-  std::atomic<int> attempts{0};
-  options_.run_seed = [&](const SeedOptions& so) -> StatusOr<SeedResult> {
-    if (so.seed == 1) {
-      ++attempts;
-      return DeadlineExceededError("the robot stalled");
-    }
-    return WaitForCancel(so);
+TEST_F(RunnerTest, OnlyStallsAreRetriedAndOnlyAsOftenAsAsked) {
+  // Seed 1 fails every attempt: a stall is tried once more than its retries,
+  // a process that exited once only; either way the run fails with its code.
+  struct Case {
+    Status failure;
+    int retries;
+    int attempts;
   };
-  const Status st = RunScenario(scenario_, options_);
-  EXPECT_EQ(st.code(), StatusCode::kDeadlineExceeded) << st.ToString();
-  EXPECT_EQ(attempts.load(), 2) << "one attempt and one retry";
-  EXPECT_FALSE(Wrote());
-}
-
-TEST_F(RunnerTest, AProcessThatExitedIsNotRetried) {
-  std::atomic<int> attempts{0};
-  options_.run_seed = [&](const SeedOptions& so) -> StatusOr<SeedResult> {
-    if (so.seed == 1) {
+  for (const Case& c : {Case{DeadlineExceededError("the robot stalled"), 1, 2},
+                        Case{DeadlineExceededError("the robot stalled"), 0, 1},
+                        Case{UnavailableError("aibod exited"), 2, 1}}) {
+    SCOPED_TRACE(c.failure.ToString() + ", retries " + std::to_string(c.retries));
+    options_.seed_retries = c.retries;
+    std::atomic<int> attempts{0};
+    options_.run_seed = [&](const SeedOptions& so) -> StatusOr<SeedResult> {
+      if (so.seed != 1) return WaitForCancel(so);
       ++attempts;
-      return UnavailableError("aibod exited");
-    }
-    return WaitForCancel(so);
-  };
-  EXPECT_EQ(RunScenario(scenario_, options_).code(), StatusCode::kUnavailable);
-  EXPECT_EQ(attempts.load(), 1);
+      return c.failure;
+    };
+    EXPECT_EQ(RunScenario(scenario_, options_).code(), c.failure.code());
+    EXPECT_EQ(attempts.load(), c.attempts);
+    EXPECT_FALSE(Wrote());
+  }
 }
 
 TEST_F(RunnerTest, AStopRequestReturnsCancelledAndWritesNothing) {
