@@ -63,6 +63,9 @@ namespace aibo::learning {
 struct DreamStep {
   std::vector<double> raw;
   ActionId action = ActionId::kDoNothing;
+  // Who chose the action: a person's command is judged as the live learner
+  // judges it (RewardOptions::finals_judge_commands).
+  ActionSource source = ActionSource::kPolicy;
 };
 
 // A stored episode as the daemon converts it from the experience log.

@@ -98,6 +98,10 @@ Status ValidateConfig(const LearnerConfig& c) {
         "reward.final_value = mean values final entries by their evidence counts; it "
         "needs reward.resolve_by_evidence = true");
   }
+  if (c.reward.confirm_finals < 0 || c.reward.confirm_finals > 1000) {
+    return InvalidArgumentError("reward.confirm_finals must be in 0..1000, got " +
+                                std::to_string(c.reward.confirm_finals));
+  }
   if (c.memory_length < 0 || c.memory_length > ShortTermMemory::kMaxLength) {
     return InvalidArgumentError("memory_length must be in 0..10, got " +
                                 std::to_string(c.memory_length));

@@ -91,11 +91,22 @@ double RewardModel::Value(const FinalCounts& c, RewardKind verdict) const {
                                                : options_.negative_reward;
 }
 
+bool RewardModel::Ends(const FinalCounts& c, RewardKind verdict) const {
+  if (options_.confirm_finals <= 0) return true;
+  const int64_t margin = verdict == RewardKind::kPositiveFinal
+                             ? int64_t{c.positive} - c.negative
+                             : int64_t{c.negative} - c.positive;
+  return margin >= options_.confirm_finals;
+}
+
+Reward RewardModel::FinalReward(const FinalCounts& c, RewardKind verdict) const {
+  return {Value(c, verdict), verdict, Ends(c, verdict)};
+}
+
 Reward RewardModel::SingleJudgement(bool positive) const {
   FinalCounts c{0, {}, positive ? 1u : 0u, positive ? 0u : 1u};
-  const RewardKind kind =
-      positive ? RewardKind::kPositiveFinal : RewardKind::kNegativeFinal;
-  return {Value(c, kind), kind};
+  return FinalReward(c,
+                     positive ? RewardKind::kPositiveFinal : RewardKind::kNegativeFinal);
 }
 
 Reward RewardModel::Lookup(const TransitionKey& t) const {
@@ -104,7 +115,7 @@ Reward RewardModel::Lookup(const TransitionKey& t) const {
   for (auto it = begin; it != end; ++it) {
     if (!SameKey(it->second.key, t, transition)) continue;
     const RewardKind verdict = Verdict(it->second);
-    if (verdict != RewardKind::kNone) return {Value(it->second, verdict), verdict};
+    if (verdict != RewardKind::kNone) return FinalReward(it->second, verdict);
   }
   if (FindRc(t) != nullptr)
     return {options_.remote_control_reward, RewardKind::kRemoteControl};
@@ -201,7 +212,10 @@ RewardEntry RewardModel::ToEntry(const FinalCounts& c) const {
   e.key = c.key;
   e.positive = c.positive;
   e.negative = c.negative;
-  if (e.kind != RewardKind::kNone) e.reward = Value(c, e.kind);
+  if (e.kind != RewardKind::kNone) {
+    e.reward = Value(c, e.kind);
+    e.ends = Ends(c, e.kind);
+  }
   return e;
 }
 

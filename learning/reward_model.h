@@ -70,14 +70,32 @@ struct RewardOptions {
   FinalKey rc_key = FinalKey::kState;
   FinalValue final_value = FinalValue::kVerdict;
   double final_prior = 1.0;  // neutral pseudo-judgements; only with kMean
+  // How many more judgements of its verdict than against it a final entry
+  // needs before reaching it ends an episode by itself (Reward::ends); 0: any
+  // final entry does, as in the thesis. Below that the entry is a reward and
+  // not an end: the step earns its value and the episode goes on for the
+  // person to judge, so one praise or scolding - mistaken, or given in a
+  // situation that shares its state with another - does not end episodes.
+  int confirm_finals = 0;
+  // Whether the learnt final entries judge a person's command (the thesis:
+  // reaching one by a command earns its reward and ends the demonstration).
+  // false: a command earns r_rc wherever it leads and ends nothing; the
+  // person judges their own demonstration. Applied by the learner and the
+  // dream, which know who chose each action.
+  bool finals_judge_commands = true;
 };
 
 struct Reward {
   double value = 0.0;
   RewardKind kind = RewardKind::kNone;
+  // For a final entry: whether reaching it ends the episode by itself (its
+  // evidence meets RewardOptions::confirm_finals). An entry that does not is
+  // learnt as a reward on a step the episode goes on from.
+  bool ends = false;
   bool final() const {
     return kind == RewardKind::kPositiveFinal || kind == RewardKind::kNegativeFinal;
   }
+  bool terminal() const { return final() && ends; }
 };
 
 // The transition a reward is looked up for. `has_previous` is false for the
@@ -101,6 +119,8 @@ struct RewardEntry {
   // What the entry gives now: r_rc, or the final entry's value. (Lookup checks
   // finals first, so a final entry on the same key overrides an r_rc one.)
   double reward = 0.0;
+  // A final entry whose evidence lets it end an episode by itself (Reward::ends).
+  bool ends = false;
 };
 
 class RewardModel {
@@ -174,6 +194,9 @@ class RewardModel {
   };
   RewardKind Verdict(const FinalCounts& c) const;
   double Value(const FinalCounts& c, RewardKind verdict) const;
+  // Whether an entry of these counts ends an episode by itself (confirm_finals).
+  bool Ends(const FinalCounts& c, RewardKind verdict) const;
+  Reward FinalReward(const FinalCounts& c, RewardKind verdict) const;
   uint64_t FinalHash(const TransitionKey& t) const;
   uint64_t RcHash(const TransitionKey& t) const;
   TransitionKey RcKey(const TransitionKey& t) const;

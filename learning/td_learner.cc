@@ -195,10 +195,10 @@ double TdLearner::Update(StateKey s, int action, double target, float decay) {
   return delta;
 }
 
-void TdLearner::Replay(StateKey s, int action, const Reward& reward, StateKey next) {
+void TdLearner::Replay(StateKey s, int action, const Reward& reward, bool terminal,
+                       StateKey next) {
   for (int k = 0; k < params_.instant_replays; ++k) {
-    const double target =
-        reward.value + (reward.final() ? 0.0 : params_.gamma * MaxQ(next));
+    const double target = reward.value + (terminal ? 0.0 : params_.gamma * MaxQ(next));
     float* row = RowToLearn(s);
     if (row == nullptr) return;
     row[action] += static_cast<float>(params_.alpha * (target - row[action]));
@@ -237,10 +237,10 @@ StatusOr<StepResult> TdLearner::Observe(std::span<const double> raw) {
   }
   // One look-up of the next state's row serves the reward check and max Q.
   const float* next_row = q_.Find(next);
-  const Reward reward = next_row != nullptr && QTable::Marks(next_row) != 0
-                            ? reward_.Lookup(TransitionKey{true, p.from, p.action, next})
-                            : Reward{};
-  const bool final = reward.final();
+  const Reward reward = StepReward(p, next, next_row);
+  // A final entry not confirmed enough to end the episode is a reward on a
+  // step the episode goes on from (RewardOptions::confirm_finals).
+  const bool final = reward.terminal();
   NotePath(TransitionKey{true, p.from, p.action, next});
   const double max_next = next_row != nullptr && (fill_.empty() || Learnt(next_row))
                               ? *std::max_element(next_row, next_row + q_.num_actions())
@@ -256,7 +256,7 @@ StatusOr<StepResult> TdLearner::Observe(std::span<const double> raw) {
     last_.applied = true;
     last_.target = target;
   }
-  if (p.source == ActionSource::kPerson) Replay(p.from, p.action, reward, next);
+  if (p.source == ActionSource::kPerson) Replay(p.from, p.action, reward, final, next);
   current_ = next;
   has_state_ = true;
 
@@ -277,6 +277,18 @@ StatusOr<StepResult> TdLearner::Observe(std::span<const double> raw) {
   }
   if (q_.growth_failed()) return q_.status();
   return result;
+}
+
+Reward TdLearner::StepReward(const Pending& p, StateKey next,
+                             const float* next_row) const {
+  if (next_row == nullptr || QTable::Marks(next_row) == 0) return Reward{};
+  const Reward r = reward_.Lookup(TransitionKey{true, p.from, p.action, next});
+  if (r.final() && p.source == ActionSource::kPerson &&
+      !reward_.options().finals_judge_commands) {
+    // The person's own step: Observe has just recorded where it led.
+    return Reward{reward_.options().remote_control_reward, RewardKind::kRemoteControl};
+  }
+  return r;
 }
 
 Status TdLearner::CheckCanAct() const {
@@ -408,7 +420,7 @@ StatusOr<FeedbackResult> TdLearner::Feedback(bool positive) {
       traces_.Apply(&q_, static_cast<float>(params_.alpha * result.td_error));
     }
     last_.applied = true;
-    Replay(last_.previous, last_.action, result.reward, current_);
+    Replay(last_.previous, last_.action, result.reward, true, current_);
   }
   EndEpisode(positive ? Outcome::kSuccess : Outcome::kFailure);
   if (q_.growth_failed()) return q_.status();

@@ -124,6 +124,9 @@ class TdLearner final : public Learner {
   };
 
   StatusOr<FeedbackResult> Feedback(bool positive);
+  // The reward of the pending step's arrival at `next` (next_row: its row, or
+  // null), with a person's command judged as RewardOptions says.
+  Reward StepReward(const Pending& p, StateKey next, const float* next_row) const;
   // This learner's parameters with `p` applied, validated (nothing changes).
   Status WithLive(const LiveParams& p, TdParams* td, PolicyParams* policy,
                   RewardOptions* reward) const;
@@ -147,8 +150,9 @@ class TdLearner final : public Learner {
   float* RowToLearn(StateKey s);
   // One TD update of (s, a) towards target through the traces.
   double Update(StateKey s, int action, double target, float decay);
-  // Instant learning: one-step replays of (s, a) -> target.
-  void Replay(StateKey s, int action, const Reward& reward, StateKey next);
+  // Instant learning: one-step replays of (s, a) towards reward, plus the
+  // discounted value of next unless the step was terminal.
+  void Replay(StateKey s, int action, const Reward& reward, bool terminal, StateKey next);
   // The values the learner reads for s: its row, its neighbours' (fill_unvisited,
   // when s has learnt nothing; then true), or the initial value.
   bool RowOrInitial(StateKey s, std::span<float> out) const;

@@ -106,6 +106,12 @@ std::vector<std::pair<std::string, std::string>> Fields(const LearnerConfig& c) 
     f.emplace_back("reward.final_value", "mean");
     f.emplace_back("reward.final_prior", D(c.reward.final_prior));
   }
+  // Written only when not the thesis's, likewise.
+  if (c.reward.confirm_finals != 0) {
+    f.emplace_back("reward.confirm_finals", std::to_string(c.reward.confirm_finals));
+  }
+  if (!c.reward.finals_judge_commands)
+    f.emplace_back("reward.finals_judge_commands", "0");
   f.emplace_back("preference.step", D(c.preference.step));
   // Written only when on; as sensor indices, in the order given.
   if (!c.fill_unvisited.empty()) {
@@ -346,6 +352,13 @@ StatusOr<LearnerConfig> ParseConfig(std::string_view text) {
     if (it->second != "mean") return Bad("reward.final_value", it->second);
     c.reward.final_value = learning::FinalValue::kMean;
     AIBO_RETURN_IF_ERROR(get_double("reward.final_prior", &c.reward.final_prior));
+  }
+  if (kv.count("reward.confirm_finals") != 0) {
+    AIBO_RETURN_IF_ERROR(get_int("reward.confirm_finals", &c.reward.confirm_finals));
+  }
+  if (auto it = kv.find("reward.finals_judge_commands"); it != kv.end()) {
+    if (it->second != "0") return Bad("reward.finals_judge_commands", it->second);
+    c.reward.finals_judge_commands = false;
   }
   AIBO_RETURN_IF_ERROR(get_double("preference.step", &c.preference.step));
   if (auto it = kv.find("fill_unvisited"); it != kv.end()) {

@@ -36,8 +36,11 @@ void DreamEpisodeBuilder::Add(const LogRecord& r) {
         run_.emplace();
         run_->start_raw = r.raw;
       } else if (run_) {
-        run_->steps.push_back(learning::DreamStep{r.raw, r.action});
+        run_->steps.push_back(learning::DreamStep{r.raw, r.action, source_});
       }
+      break;
+    case RecordKind::kAct:
+      source_ = r.source;
       break;
     case RecordKind::kInterrupt:
       CloseRun();

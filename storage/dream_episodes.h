@@ -43,6 +43,8 @@ class DreamEpisodeBuilder {
   // The episode being read: its finished runs wait for its outcome.
   uint64_t episode_ = 0;
   std::string mode_;
+  // Who chose the last action recorded: the next transition frame is its step.
+  learning::ActionSource source_ = learning::ActionSource::kPolicy;
   std::vector<learning::DreamEpisode> runs_;
   std::optional<learning::DreamEpisode> run_;
 };

@@ -85,15 +85,26 @@ Status Flatten(std::span<const DreamEpisode* const> episodes, const RewardModel&
       if (!next.ok()) return next.status().WithContext(context(i + 1));
       const StateKey to_key = w->keys[*next];
       // As the live learner does, only states with entries are looked up.
-      const Reward r = w->rewarded[*next]
-                           ? reward.Lookup(TransitionKey{true, from_key, a, to_key})
-                           : Reward{};
+      Reward r = w->rewarded[*next]
+                     ? reward.Lookup(TransitionKey{true, from_key, a, to_key})
+                     : Reward{};
+      // The stored episode ended at this step with a verdict (praise, scolding,
+      // or a final entry the robot reached): its final value stands.
+      const bool judged_here =
+          i + 1 == ep.steps.size() &&
+          (ep.outcome == Outcome::kSuccess || ep.outcome == Outcome::kFailure);
+      if (r.final() && !judged_here && ep.steps[i].source == ActionSource::kPerson &&
+          !reward.options().finals_judge_commands) {
+        r = Reward{reward.options().remote_control_reward, RewardKind::kRemoteControl};
+      }
+      // A final entry ends the dreamt episode where it ends episodes live.
+      const bool terminal = r.final() && (r.ends || judged_here);
       const uint32_t to = local(*next, id);
       if (i > 0 && !w->transitions.back().final) {
         w->transitions.back().next_action = static_cast<int8_t>(a);
       }
       w->transitions.push_back(Transition{from, to, static_cast<float>(r.value),
-                                          static_cast<uint8_t>(a), -1, r.final()});
+                                          static_cast<uint8_t>(a), -1, terminal});
       from = to;
       from_key = to_key;
     }

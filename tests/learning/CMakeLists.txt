@@ -9,4 +9,5 @@ aibo_add_test_binary(learning_test
     reward_model_test.cc
     td_learner_test.cc
     dreamer_test.cc
+    final_entries_test.cc
   LIBS aibo_learning)

@@ -6,14 +6,12 @@
 
 #include "learning/preference_learner.h"
 #include "learning/thesis_settings.h"
+#include "tests/learning/two_states.h"
 
 namespace aibo::learning {
 namespace {
 
-constexpr ActionId kSit = ActionId::kSitDown;
-constexpr ActionId kStand = ActionId::kStandUp;
-const double kNoBall[] = {0};
-const double kBall[] = {1};
+using namespace testing;  // NOLINT: the two states and two actions
 
 // Two states (ball / no ball, no memory) and two actions: small enough to
 // compute every update by hand from the thesis's formulas.
