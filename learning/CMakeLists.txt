@@ -16,6 +16,7 @@ add_library(aibo_learning
   dreamer.cc
   eligibility_traces.cc
   learner_config.cc
+  learner_profile.cc
   policy.cc
   preference_learner.cc
   q_table.cc

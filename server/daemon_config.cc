@@ -122,8 +122,58 @@ StatusOr<learning::SensorSpec> ParseSensor(const toml::table& t,
   return spec;
 }
 
-Status ParseLearner(const toml::table& t, learning::LearnerConfig* c) {
+// The [dreaming] keys that say what a dream does, which the recommended
+// profile fixes; the passes, tolerance, planning budget and threads say how
+// long it may take and stay the configuration's.
+constexpr std::string_view kDreamProfileKeys[] = {
+    "rbf", "rbf_width", "fading_memory", "fading_decay", "fading_slots", "model_replay"};
+
+// INVALID_ARGUMENT naming the first key of `t` the profile fixes.
+Status CheckProfile(const toml::table& t, learning::LearnerProfile profile) {
+  for (const auto& [key, value] : t) {
+    AIBO_RETURN_IF_ERROR(learning::FixedByProfile(profile, key.str()));
+  }
+  return Status::Ok();
+}
+
+Status CheckDreamProfile(const toml::table& t, learning::LearnerProfile profile) {
+  if (profile != learning::LearnerProfile::kRecommended) return Status::Ok();
+  for (std::string_view key : kDreamProfileKeys) {
+    if (t.contains(key)) {
+      return InvalidArgumentError(
+          "dreaming." + std::string(key) +
+          " is fixed by [learner] profile \"recommended\"; remove it, or set profile = "
+          "\"custom\" to choose it");
+    }
+  }
+  return Status::Ok();
+}
+
+// The learning parameters of profile "custom" before its keys are read: the
+// learner's built-in defaults (the thesis's mechanisms) with 5.3's alpha,
+// beta and r_rc - what aibod's [learner] meant before profiles existed.
+void SetCustomDefaults(learning::LearnerConfig* c) {
+  const learning::LearnerConfig built_in;
+  c->td = built_in.td;
+  c->policy = built_in.policy;
+  c->reward = built_in.reward;
+  c->fill_unvisited.clear();
+  c->td.alpha = 0.3;
+  c->policy.beta = 50;
+  c->reward.remote_control_reward = 0.1;
+}
+
+Status ParseLearner(const toml::table& t, learning::LearnerConfig* c,
+                    learning::LearnerProfile* profile) {
   const std::string p = "learner.";
+  std::string profile_name(learning::LearnerProfileName(*profile));
+  AIBO_RETURN_IF_ERROR(Get(t, "profile", p, &profile_name));
+  StatusOr<learning::LearnerProfile> named =
+      learning::LearnerProfileFromName(profile_name);
+  if (!named.ok()) return named.status().WithContext("learner.profile");
+  *profile = *named;
+  AIBO_RETURN_IF_ERROR(CheckProfile(t, *profile));
+  if (*profile == learning::LearnerProfile::kCustom) SetCustomDefaults(c);
   std::string kind = c->kind == learning::LearnerKind::kTd ? "td" : "baseline";
   AIBO_RETURN_IF_ERROR(Get(t, "kind", p, &kind));
   if (kind == "td") {
@@ -181,6 +231,9 @@ Status ParseLearner(const toml::table& t, learning::LearnerConfig* c) {
   c->reward.final_value = final_value == "mean" ? learning::FinalValue::kMean
                                                 : learning::FinalValue::kVerdict;
   AIBO_RETURN_IF_ERROR(Get(t, "final_prior", p, &c->reward.final_prior));
+  AIBO_RETURN_IF_ERROR(Get(t, "confirm_finals", p, &c->reward.confirm_finals));
+  AIBO_RETURN_IF_ERROR(
+      Get(t, "finals_judge_commands", p, &c->reward.finals_judge_commands));
   if (const toml::array* a = t.get_as<toml::array>("actions")) {
     std::vector<std::string> names;
     for (const auto& e : *a) {
@@ -233,9 +286,10 @@ DaemonConfig DefaultDaemonConfig() {
   learning::SensorSpec ball{"Pink_Ball", *Discretizer::Integer(0, 1), std::nullopt};
   c.learner.sensors.push_back(ball);
   c.learner.memory_length = 3;
-  c.learner.td.alpha = 0.3;
-  c.learner.policy.beta = 50;
-  c.learner.reward.remote_control_reward = 0.1;
+  SetCustomDefaults(&c.learner);
+  learning::ApplyProfile(
+      c.learner_profile, [](std::string_view) { return false; }, &c.learner);
+  learning::ApplyDreamProfile(c.learner_profile, &c.dreaming);
   return c;
 }
 
@@ -280,10 +334,17 @@ Status ParseDaemonConfig(std::string_view text, DaemonConfig* c) {
         Get(*s, "tls_client_ca", "security.", &c->security.tls_client_ca));
     AIBO_RETURN_IF_ERROR(Get(*s, "token_file", "security.", &c->security.token_file));
   }
-  if (const toml::table* l = root.get_as<toml::table>("learner")) {
-    AIBO_RETURN_IF_ERROR(ParseLearner(*l, &c->learner));
+  const toml::table* l = root.get_as<toml::table>("learner");
+  if (l != nullptr) {
+    AIBO_RETURN_IF_ERROR(ParseLearner(*l, &c->learner, &c->learner_profile));
   }
+  learning::ApplyProfile(
+      c->learner_profile,
+      [l](std::string_view key) { return l != nullptr && l->contains(key); },
+      &c->learner);
+  learning::ApplyDreamProfile(c->learner_profile, &c->dreaming);
   if (const toml::table* d = root.get_as<toml::table>("dreaming")) {
+    AIBO_RETURN_IF_ERROR(CheckDreamProfile(*d, c->learner_profile));
     learning::DreamOptions& o = c->dreaming;
     const char* p = "dreaming.";
     AIBO_RETURN_IF_ERROR(Get(*d, "max_passes", p, &o.max_passes));
@@ -375,50 +436,76 @@ std::string DaemonConfigToToml(const DaemonConfig& c) {
     std::ostringstream w;
     w.precision(17);
     w << "[";
-    for (size_t i = 0; i < d.rbf_width.size(); ++i) w << (i ? ", " : "") << d.rbf_width[i];
+    for (size_t i = 0; i < d.rbf_width.size(); ++i)
+      w << (i ? ", " : "") << d.rbf_width[i];
     w << "]";
+    // What the profile fixes is commented out, as in [learner].
+    const char* f =
+        c.learner_profile == learning::LearnerProfile::kRecommended ? "# " : "";
     o << "[dreaming]\n"
       << "max_passes = " << d.max_passes << "\n"
       << "tolerance = " << d.tolerance << "\n"
-      << "rbf = " << (d.rbf ? "true" : "false") << "\n"
-      << "rbf_width = " << w.str() << "\n"
-      << "fading_memory = " << (d.fading_memory ? "true" : "false") << "\n"
-      << "fading_decay = " << d.fading_decay << "\n"
-      << "fading_slots = " << d.fading_slots << "\n"
-      << "model_replay = " << (d.model_replay ? "true" : "false") << "\n"
+      << f << "rbf = " << (d.rbf ? "true" : "false") << "\n"
+      << f << "rbf_width = " << w.str() << "\n"
+      << f << "fading_memory = " << (d.fading_memory ? "true" : "false") << "\n"
+      << f << "fading_decay = " << d.fading_decay << "\n"
+      << f << "fading_slots = " << d.fading_slots << "\n"
+      << f << "model_replay = " << (d.model_replay ? "true" : "false") << "\n"
       << "planning_updates = " << d.planning_updates << "\n"
       << "threads = " << d.threads << "\n\n";
   }
   const learning::LearnerConfig& l = c.learner;
   // 15 digits print what people write (0.3, not 0.29999999999999999).
   o.precision(15);
-  o << "[learner]\n"
-    << "kind = " << (l.kind == learning::LearnerKind::kTd ? "\"td\"" : "\"baseline\"")
-    << "\n"
-    << "algorithm = " << Quote(std::string(learning::AlgorithmName(l.td.algorithm)))
-    << "\n"
-    << "memory_length = " << l.memory_length << "\n"
-    << "alpha = " << l.td.alpha << "\ngamma = " << l.td.gamma
-    << "\nlambda = " << l.td.lambda << "\ninstant_replays = " << l.td.instant_replays
-    << "\n"
-    << "policy = " << Quote(std::string(learning::PolicyKindName(l.policy.kind))) << "\n"
-    << "beta = " << l.policy.beta << "\nepsilon = " << l.policy.epsilon << "\n"
-    << "r_rc = " << l.reward.remote_control_reward << "\n"
-    << "final_key = "
-    << (l.reward.final_key == learning::FinalKey::kState ? "\"state\"" : "\"transition\"")
-    << "\nresolve_by_evidence = " << (l.reward.resolve_by_evidence ? "true" : "false")
-    << "\nskip_revisited_finals = " << (l.reward.skip_revisited_finals ? "true" : "false")
-    << "\nrc_key = "
-    << (l.reward.rc_key == learning::FinalKey::kState ? "\"state\"" : "\"transition\"")
-    << "\nfinal_value = "
-    << (l.reward.final_value == learning::FinalValue::kMean ? "\"mean\"" : "\"verdict\"")
-    << "\nfinal_prior = " << l.reward.final_prior << "\n"
-    << "fill_unvisited = [";
+  auto str = [&](auto v) {
+    std::ostringstream x;
+    x.precision(15);
+    x << v;
+    return x.str();
+  };
+  auto flag = [](bool b) { return std::string(b ? "true" : "false"); };
+  auto key_name = [](learning::FinalKey k) {
+    return std::string(k == learning::FinalKey::kState ? "\"state\"" : "\"transition\"");
+  };
+  std::string fill = "[";
   for (size_t i = 0; i < l.fill_unvisited.size(); ++i) {
-    o << (i ? ", " : "") << Quote(l.fill_unvisited[i]);
+    fill += (i ? ", " : "") + Quote(l.fill_unvisited[i]);
   }
-  o << "]\n"
-    << "actions = [";
+  fill += "]";
+  const std::pair<std::string_view, std::string> lines[] = {
+      {"algorithm", Quote(std::string(learning::AlgorithmName(l.td.algorithm)))},
+      {"memory_length", str(l.memory_length)},
+      {"alpha", str(l.td.alpha)},
+      {"gamma", str(l.td.gamma)},
+      {"lambda", str(l.td.lambda)},
+      {"instant_replays", str(l.td.instant_replays)},
+      {"policy", Quote(std::string(learning::PolicyKindName(l.policy.kind)))},
+      {"beta", str(l.policy.beta)},
+      {"epsilon", str(l.policy.epsilon)},
+      {"r_rc", str(l.reward.remote_control_reward)},
+      {"final_key", key_name(l.reward.final_key)},
+      {"resolve_by_evidence", flag(l.reward.resolve_by_evidence)},
+      {"skip_revisited_finals", flag(l.reward.skip_revisited_finals)},
+      {"rc_key", key_name(l.reward.rc_key)},
+      {"final_value",
+       l.reward.final_value == learning::FinalValue::kMean ? "\"mean\"" : "\"verdict\""},
+      {"final_prior", str(l.reward.final_prior)},
+      {"confirm_finals", str(l.reward.confirm_finals)},
+      {"finals_judge_commands", flag(l.reward.finals_judge_commands)},
+      {"fill_unvisited", fill},
+  };
+  o << "[learner]\n"
+    << "profile = " << Quote(std::string(learning::LearnerProfileName(c.learner_profile)))
+    << "\n"
+    << "kind = " << (l.kind == learning::LearnerKind::kTd ? "\"td\"" : "\"baseline\"")
+    << "\n";
+  // What the profile fixes is shown, commented out: the output reads back.
+  for (const auto& [key, value] : lines) {
+    const bool fixed = !learning::FixedByProfile(c.learner_profile, key).ok();
+    o << (fixed ? "# " : "") << key << " = " << value
+      << (fixed ? "  # the profile's" : "") << "\n";
+  }
+  o << "actions = [";
   for (int i = 0; i < l.actions.size(); ++i) {
     o << (i ? ", " : "") << Quote(std::string(learning::ActionName(l.actions.at(i))));
   }
@@ -499,6 +586,11 @@ std::vector<std::string> RestartChanges(const DaemonConfig& a, const DaemonConfi
   if (ra.rc_key != rb.rc_key) out.push_back("learner.rc_key");
   if (ra.final_value != rb.final_value) out.push_back("learner.final_value");
   if (ra.final_prior != rb.final_prior) out.push_back("learner.final_prior");
+  if (ra.confirm_finals != rb.confirm_finals) out.push_back("learner.confirm_finals");
+  if (ra.finals_judge_commands != rb.finals_judge_commands) {
+    out.push_back("learner.finals_judge_commands");
+  }
+  if (a.learner_profile != b.learner_profile) out.push_back("learner.profile");
   if (a.learner.fill_unvisited != b.learner.fill_unvisited) {
     out.push_back("learner.fill_unvisited");
   }

@@ -12,6 +12,7 @@
 #include "common/status.h"
 #include "learning/dreamer.h"
 #include "learning/learner_config.h"
+#include "learning/learner_profile.h"
 
 namespace aibo::server {
 
@@ -47,14 +48,17 @@ struct DaemonConfig {
   // (Learner::JudgeEnding), not the running episode; 0: never.
   int ending_feedback_ms = 1500;
   SecurityConfig security;
+  // [learner] profile: which learning parameters are fixed (learner_profile.h).
+  // Applied to `learner` and `dreaming` by ParseDaemonConfig.
+  learning::LearnerProfile learner_profile = learning::LearnerProfile::kRecommended;
   learning::LearnerConfig learner;
   // [dreaming]: the defaults of a dream (Control.StartDreaming overrides them);
   // the filter, progress and cancel fields are not configured here.
   learning::DreamOptions dreaming;
 };
 
-// The defaults, with the thesis's behaviour-sequence learner (Pink_Ball, all 24
-// actions, memory 3) as the learner.
+// The defaults: the recommended profile over the thesis's behaviour-sequence
+// task (Pink_Ball, all 24 actions, memory 3).
 DaemonConfig DefaultDaemonConfig();
 
 // Reads TOML over `base`; fields absent from the text keep their value.

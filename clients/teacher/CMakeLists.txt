@@ -14,7 +14,8 @@ add_library(aibo_teacher STATIC
 aibo_module_headers(aibo_teacher clients/teacher)
 target_link_libraries(aibo_teacher
   PUBLIC aibo_common
-  PRIVATE aibo_actions aibo_child_process aibo_client_common aibo_grpc_status aibo_proto
+  PRIVATE aibo_actions aibo_child_process aibo_client_common aibo_grpc_status aibo_learning
+          aibo_proto
           gRPC::grpc++ PkgConfig::TOMLPP Threads::Threads)
 target_compile_options(aibo_teacher PRIVATE ${AIBO_WARNINGS})
 

@@ -8,6 +8,7 @@
 #include <sstream>
 
 #include "learning/actions.h"
+#include "learning/learner_profile.h"
 
 namespace aibo::teacher {
 namespace {
@@ -177,32 +178,16 @@ class Table {
   std::set<std::string> used_;
 };
 
-const char* const kLearnerKeys[] = {"kind",
-                                    "algorithm",
-                                    "memory_length",
-                                    "alpha",
-                                    "gamma",
-                                    "lambda",
-                                    "instant_replays",
-                                    "policy",
-                                    "beta",
-                                    "epsilon",
-                                    "r_rc",
-                                    "final_key",
-                                    "resolve_by_evidence",
-                                    "skip_revisited_finals",
-                                    "rc_key",
-                                    "final_value",
-                                    "final_prior",
-                                    "fill_unvisited",
-                                    "actions",
-                                    "sensors"};
+// The [learner] keys beside the learning parameters (learner_profile.h).
+const char* const kLearnerTaskKeys[] = {"profile",        "kind",    "memory_length",
+                                        "fill_unvisited", "actions", "sensors"};
 const char* const kSensorKeys[] = {"name",          "kind",    "min",     "max",
                                    "bins",          "edges",   "samples", "map",
                                    "default_class", "classes", "mask"};
 
 Status ParseLearner(Table& t, Scenario* s) {
-  for (const char* k : kLearnerKeys) (void)t.Node(k);
+  for (const char* k : kLearnerTaskKeys) (void)t.Node(k);
+  for (std::string_view k : learning::LearningParameterKeys()) (void)t.Node(k);
   AIBO_RETURN_IF_ERROR(t.Required("sensors"));
   s->learner_kind = "td";
   {
@@ -530,9 +515,9 @@ Status ApplyOverride(toml::table* root, const std::string& spec) {
       if (!numeric || end == std::string::npos || i >= list->size() ||
           !list->get(i)->is_table()) {
         return InvalidArgumentError("--set '" + spec + "': '" + key + "' has " +
-                                    std::to_string(list->size()) +
-                                    " tables; expected " + key + ".<0.." +
-                                    std::to_string(list->size()) + ">.<key>");
+                                    std::to_string(list->size()) + " tables; expected " +
+                                    key + ".<0.." + std::to_string(list->size()) +
+                                    ">.<key>");
       }
       at = list->get(i)->as_table();
       start = end + 1;
@@ -629,7 +614,8 @@ StatusOr<Scenario> ParseScenario(std::string_view text, std::string_view origin,
       if (std::find(s.actions.begin(), s.actions.end(), a) == s.actions.end()) {
         return InvalidArgumentError(std::string(origin) + ":" + std::to_string(r.line) +
                                     ": behaviour rule '" + r.name + "': action '" +
-                                    learning::ActionNameForId(a) + "' is not in learner.actions");
+                                    learning::ActionNameForId(a) +
+                                    "' is not in learner.actions");
       }
     }
   }

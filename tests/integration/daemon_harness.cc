@@ -25,6 +25,7 @@ praise_voice_ids = [1]
 scold_voice_ids = [2]
 
 [learner]
+profile = "custom"
 memory_length = 1
 alpha = 0.3
 beta = 9

@@ -10,4 +10,5 @@ aibo_add_test_binary(learning_test
     td_learner_test.cc
     dreamer_test.cc
     final_entries_test.cc
+    learner_profile_test.cc
   LIBS aibo_learning)

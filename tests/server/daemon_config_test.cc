@@ -51,13 +51,19 @@ TEST(ServerDaemonConfigTest, BadFieldsAreNamed) {
     const char* field;
   };
   const Case cases[] = {
-      {"[learner]\nalpha = 1.5\n", "alpha"},
-      {"[learner]\nbeta = -1.0\n", "beta"},
+      {"[learner]\nprofile = \"custom\"\nalpha = 1.5\n", "alpha"},
+      {"[learner]\nprofile = \"custom\"\nbeta = -1.0\n", "beta"},
       {"[learner]\nmemory_length = 11\n", "memory_length"},
-      {"[learner]\nfinal_key = \"maybe\"\n", "final_key"},
-      {"[learner]\nfinal_value = \"median\"\n", "final_value"},
-      {"[learner]\nfinal_prior = \"one\"\n", "final_prior"},
+      {"[learner]\nprofile = \"custom\"\nfinal_key = \"maybe\"\n", "final_key"},
+      {"[learner]\nprofile = \"custom\"\nfinal_value = \"median\"\n", "final_value"},
+      {"[learner]\nprofile = \"custom\"\nfinal_prior = \"one\"\n", "final_prior"},
       {"[learner]\nactions = [\"fly\"]\n", "learner.actions"},
+      {"[learner]\nprofile = \"mine\"\n", "learner.profile"},
+      {"[learner]\nbeta = 18\n", "learner.beta is fixed by profile \"recommended\""},
+      {"[learner]\nprofile = \"thesis\"\nfinal_key = \"transition\"\n",
+       "learner.final_key is fixed by profile \"thesis\""},
+      {"[learner]\nprofile = \"custom\"\nconfirm_finals = -1\n", "confirm_finals"},
+      {"[dreaming]\nrbf = true\n", "dreaming.rbf is fixed by [learner] profile"},
       {"[learner]\nfill_unvisited = \"Pink_Ball\"\n", "learner.fill_unvisited"},
       {"[learner]\nfill_unvisited = [1]\n", "learner.fill_unvisited"},
       {"[learner]\nfill_unvisited = [\"Pink_Ball_D\"]\n", "'Pink_Ball_D'"},
@@ -106,6 +112,80 @@ TEST(ServerDaemonConfigTest, FillingOverHashedKeysIsRefusedByValidation) {
   EXPECT_TRUE(ValidateDaemonConfig(c).ok()) << ValidateDaemonConfig(c).ToString();
 }
 
+TEST(ServerDaemonConfigTest, TheRecommendedProfileIsTheDefaultAndFixesTheLearner) {
+  // A [learner] that states only its task learns with the recommended values.
+  DaemonConfig c = DefaultDaemonConfig();
+  Status s = ParseDaemonConfig(R"(
+[learner]
+memory_length = 2
+[[learner.sensors]]
+name = "Pink_Ball"
+kind = "integer"
+min = 0
+max = 1
+[[learner.sensors]]
+name = "Distance"
+kind = "log"
+min = 100
+max = 900
+bins = 4
+[[learner.sensors]]
+name = "Head_Pan"
+kind = "integer"
+min = -2
+max = 2
+)",
+                               &c);
+  ASSERT_TRUE(s.ok()) << s.ToString();
+  EXPECT_EQ(c.learner_profile, learning::LearnerProfile::kRecommended);
+  EXPECT_EQ(c.learner.memory_length, 2);
+  EXPECT_EQ(c.learner.td.alpha, 0.3);
+  EXPECT_EQ(c.learner.policy.beta, 50);
+  EXPECT_EQ(c.learner.reward.remote_control_reward, 0.2);
+  EXPECT_EQ(c.learner.reward.final_key, learning::FinalKey::kTransition);
+  EXPECT_EQ(c.learner.reward.confirm_finals, 2);
+  EXPECT_FALSE(c.learner.reward.finals_judge_commands);
+  // Pink_Ball's two values are two situations, not neighbours.
+  EXPECT_EQ(c.learner.fill_unvisited, (std::vector<std::string>{"Distance", "Head_Pan"}));
+  EXPECT_TRUE(c.dreaming.model_replay);
+  EXPECT_FALSE(c.dreaming.rbf);
+  // The printed config shows the profile's values commented out and reads back.
+  const std::string text = DaemonConfigToToml(c);
+  EXPECT_NE(text.find("profile = \"recommended\""), std::string::npos) << text;
+  EXPECT_NE(text.find("# beta = 50  # the profile's"), std::string::npos) << text;
+  DaemonConfig back = DefaultDaemonConfig();
+  ASSERT_TRUE(ParseDaemonConfig(text, &back).ok()) << text;
+  EXPECT_EQ(DaemonConfigToToml(back), text);
+}
+
+TEST(ServerDaemonConfigTest, TheThesisAndCustomProfilesKeepTheirOwnMeaning) {
+  DaemonConfig thesis = DefaultDaemonConfig();
+  ASSERT_TRUE(
+      ParseDaemonConfig("[learner]\nprofile = \"thesis\"\nbeta = 9\n", &thesis).ok());
+  EXPECT_EQ(thesis.learner.reward.final_key, learning::FinalKey::kState);
+  EXPECT_EQ(thesis.learner.reward.rc_key, learning::FinalKey::kState);
+  EXPECT_FALSE(thesis.learner.reward.resolve_by_evidence);
+  EXPECT_EQ(thesis.learner.reward.confirm_finals, 0);
+  EXPECT_TRUE(thesis.learner.reward.finals_judge_commands);
+  EXPECT_TRUE(thesis.learner.fill_unvisited.empty());
+  EXPECT_EQ(thesis.learner.policy.beta, 9);                     // given
+  EXPECT_EQ(thesis.learner.reward.remote_control_reward, 0.1);  // 5.3's
+  EXPECT_FALSE(thesis.dreaming.model_replay);
+  // custom: what a [learner] meant before profiles existed.
+  DaemonConfig custom = DefaultDaemonConfig();
+  ASSERT_TRUE(
+      ParseDaemonConfig("[learner]\nprofile = \"custom\"\nalpha = 0.4\n", &custom).ok());
+  const learning::LearnerConfig built_in;
+  EXPECT_EQ(custom.learner.td.alpha, 0.4);
+  EXPECT_EQ(custom.learner.policy.beta, 50);
+  EXPECT_EQ(custom.learner.reward.remote_control_reward, 0.1);
+  EXPECT_EQ(custom.learner.reward.final_key, built_in.reward.final_key);
+  EXPECT_EQ(custom.learner.reward.confirm_finals, 0);
+  EXPECT_TRUE(custom.learner.reward.finals_judge_commands);
+  EXPECT_TRUE(custom.learner.fill_unvisited.empty());
+  EXPECT_FALSE(custom.dreaming.model_replay);
+}
+
 TEST(ServerDaemonConfigTest, LiveChangesAreListed) {
   DaemonConfig a = DefaultDaemonConfig();
   DaemonConfig b = a;
@@ -118,12 +198,17 @@ TEST(ServerDaemonConfigTest, LiveChangesAreListed) {
   // The reward model's options are read when the learner is built: a reload
   // says they need a restart rather than dropping them silently.
   DaemonConfig c = a;
-  c.learner.reward.rc_key = learning::FinalKey::kTransition;
+  c.learner.reward.rc_key = learning::FinalKey::kState;
   c.learner.reward.final_value = learning::FinalValue::kMean;
   c.learner.reward.final_prior = 2;
-  EXPECT_EQ(RestartChanges(a, c),
-            (std::vector<std::string>{"learner.rc_key", "learner.final_value",
-                                      "learner.final_prior"}));
+  c.learner.reward.confirm_finals = 3;
+  c.learner.reward.finals_judge_commands = true;
+  c.learner_profile = learning::LearnerProfile::kCustom;
+  EXPECT_EQ(
+      RestartChanges(a, c),
+      (std::vector<std::string>{"learner.rc_key", "learner.final_value",
+                                "learner.final_prior", "learner.confirm_finals",
+                                "learner.finals_judge_commands", "learner.profile"}));
   EXPECT_TRUE(LiveChanges(a, c).empty());
 }
 

@@ -1,0 +1,162 @@
+#include "learning/learner_profile.h"
+
+#include <algorithm>
+#include <array>
+#include <vector>
+
+namespace aibo::learning {
+
+namespace {
+
+// Every learning parameter by its [learner] name; the recommended profile
+// fixes them all. fill_unvisited is not among them: it names sensors, which
+// is the task's to say (ApplyProfile fills the default).
+constexpr std::array<std::string_view, 17> kLearningKeys = {
+    "algorithm",
+    "alpha",
+    "gamma",
+    "lambda",
+    "instant_replays",
+    "policy",
+    "beta",
+    "epsilon",
+    "r_rc",
+    "final_key",
+    "resolve_by_evidence",
+    "skip_revisited_finals",
+    "rc_key",
+    "final_value",
+    "final_prior",
+    "confirm_finals",
+    "finals_judge_commands",
+};
+// What the thesis set per test (5.2.3, 5.3.2, 5.4.2): not fixed by its profile.
+constexpr std::array<std::string_view, 4> kThesisPerTest = {"alpha", "beta", "r_rc",
+                                                            "instant_replays"};
+
+// The thesis's mechanisms: every learning parameter but those it set per
+// test, and no neighbour values.
+const std::vector<std::string_view>& ThesisKeys() {
+  static const std::vector<std::string_view> keys = [] {
+    std::vector<std::string_view> k;
+    for (std::string_view key : kLearningKeys) {
+      if (std::find(kThesisPerTest.begin(), kThesisPerTest.end(), key) ==
+          kThesisPerTest.end()) {
+        k.push_back(key);
+      }
+    }
+    k.push_back("fill_unvisited");
+    return k;
+  }();
+  return keys;
+}
+
+}  // namespace
+
+std::string_view LearnerProfileName(LearnerProfile profile) {
+  switch (profile) {
+    case LearnerProfile::kRecommended:
+      return "recommended";
+    case LearnerProfile::kThesis:
+      return "thesis";
+    case LearnerProfile::kCustom:
+      break;
+  }
+  return "custom";
+}
+
+StatusOr<LearnerProfile> LearnerProfileFromName(std::string_view name) {
+  for (LearnerProfile p :
+       {LearnerProfile::kRecommended, LearnerProfile::kThesis, LearnerProfile::kCustom}) {
+    if (name == LearnerProfileName(p)) return p;
+  }
+  return InvalidArgumentError("unknown profile '" + std::string(name) +
+                              "' (recommended, thesis or custom)");
+}
+
+std::span<const std::string_view> LearnerProfileKeys(LearnerProfile profile) {
+  switch (profile) {
+    case LearnerProfile::kRecommended:
+      return kLearningKeys;
+    case LearnerProfile::kThesis:
+      return ThesisKeys();
+    case LearnerProfile::kCustom:
+      break;
+  }
+  return {};
+}
+
+Status FixedByProfile(LearnerProfile profile, std::string_view key) {
+  const auto keys = LearnerProfileKeys(profile);
+  if (std::find(keys.begin(), keys.end(), key) == keys.end()) return Status::Ok();
+  return InvalidArgumentError("learner." + std::string(key) + " is fixed by profile \"" +
+                              std::string(LearnerProfileName(profile)) +
+                              "\"; remove it, or set profile = \"custom\" to choose it");
+}
+
+std::vector<std::string> OrderedSensors(const LearnerConfig& config) {
+  std::vector<std::string> out;
+  for (const SensorSpec& s : config.sensors) {
+    const Discretizer& d = s.discretizer;
+    if (d.continuous() || (d.kind() == Discretizer::Kind::kInteger && d.radix() >= 3)) {
+      out.push_back(s.name);
+    }
+  }
+  return out;
+}
+
+void ApplyProfile(LearnerProfile profile,
+                  const std::function<bool(std::string_view key)>& gave,
+                  LearnerConfig* config) {
+  if (profile == LearnerProfile::kCustom) return;
+  TdParams& td = config->td;
+  PolicyParams& policy = config->policy;
+  RewardOptions& reward = config->reward;
+  td.algorithm = Algorithm::kWatkinsQ;
+  td.gamma = 0.95;
+  td.lambda = 0.9;
+  policy.kind = PolicyKind::kSoftmax;
+  policy.epsilon = 0.1;
+  reward.final_value = FinalValue::kVerdict;
+  reward.final_prior = 1.0;
+  if (profile == LearnerProfile::kThesis) {
+    reward.final_key = FinalKey::kState;
+    reward.rc_key = FinalKey::kState;
+    reward.resolve_by_evidence = false;
+    reward.skip_revisited_finals = false;
+    reward.confirm_finals = 0;
+    reward.finals_judge_commands = true;
+    config->fill_unvisited.clear();
+    // Section 5.3.2's values, where the configuration does not give the test's.
+    if (!gave("alpha")) td.alpha = 0.3;
+    if (!gave("beta")) policy.beta = 50.0;
+    if (!gave("r_rc")) reward.remote_control_reward = 0.1;
+    if (!gave("instant_replays")) td.instant_replays = 1;
+    return;
+  }
+  td.alpha = 0.3;
+  td.instant_replays = 1;
+  policy.beta = 50.0;
+  reward.remote_control_reward = 0.2;
+  reward.final_key = FinalKey::kTransition;
+  reward.rc_key = FinalKey::kTransition;
+  reward.resolve_by_evidence = true;
+  reward.skip_revisited_finals = true;
+  reward.confirm_finals = 2;
+  reward.finals_judge_commands = false;
+  if (!gave("fill_unvisited")) config->fill_unvisited = OrderedSensors(*config);
+}
+
+void ApplyDreamProfile(LearnerProfile profile, DreamOptions* options) {
+  const DreamOptions own;
+  options->rbf = own.rbf;
+  options->rbf_width = own.rbf_width;
+  options->fading_memory = own.fading_memory;
+  options->fading_decay = own.fading_decay;
+  options->fading_slots = own.fading_slots;
+  options->model_replay = profile == LearnerProfile::kRecommended || own.model_replay;
+}
+
+std::span<const std::string_view> LearningParameterKeys() { return kLearningKeys; }
+
+}  // namespace aibo::learning
