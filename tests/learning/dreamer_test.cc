@@ -61,6 +61,15 @@ class Recorder {
     episode_.mode = std::move(mode);
     episodes_.push_back(episode_);
   }
+  // One episode of the behaviour-sequence tests: from no ball, every action but
+  // the last leaves the ball unseen and the last one finds it.
+  void Sequence(const std::vector<ActionId>& actions, Outcome outcome, int64_t time = 0,
+                std::string mode = "teach") {
+    Start(kNoBall);
+    for (size_t i = 0; i < actions.size(); ++i)
+      Step(actions[i], i + 1 == actions.size() ? kBall : kNoBall);
+    End(outcome, time, std::move(mode));
+  }
 
   StatusOr<DreamResult> Dream(const DreamOptions& options,
                               const TdParams* params = nullptr,
@@ -116,6 +125,15 @@ std::vector<double> LearningFrame(double distance = 200, double ball = 1) {
   return {distance, 100, -15, -20, ball, -60, -70};
 }
 
+// Options for a dream that runs to convergence (a tolerance of 1e-7) within
+// max_passes.
+DreamOptions Converging(int max_passes) {
+  DreamOptions o;
+  o.max_passes = max_passes;
+  o.tolerance = 1e-7;
+  return o;
+}
+
 // Random episodes over the learning test's sensors, ending in praise, scolding
 // or an abort.
 void RecordRandom(Recorder* r, int episodes, uint64_t seed) {
@@ -144,16 +162,8 @@ void RecordRandom(Recorder* r, int episodes, uint64_t seed) {
 
 TEST(DreamerTest, ReplayConvergesToTheDiscountedReturnOfTheRecordedChain) {
   Recorder r(BehaviourSequenceConfig());
-  r.Start(kNoBall);
-  r.Step(kA, kNoBall);
-  r.Step(kB, kNoBall);
-  r.Step(kC, kNoBall);
-  r.Step(kD, kBall);
-  r.End(Outcome::kSuccess);
-  DreamOptions o;
-  o.max_passes = 500;
-  o.tolerance = 1e-7;
-  auto d = r.Dream(o);
+  r.Sequence({kA, kB, kC, kD}, Outcome::kSuccess);
+  auto d = r.Dream(Converging(500));
   ASSERT_TRUE(d.ok()) << d.status().ToString();
   EXPECT_TRUE(d->converged);
   EXPECT_EQ(d->episodes, 1u);
@@ -167,21 +177,12 @@ TEST(DreamerTest, ReplayConvergesToTheDiscountedReturnOfTheRecordedChain) {
 TEST(DreamerTest, RewardsLearntLaterReachEarlierEpisodes) {
   Recorder r(BehaviourSequenceConfig());
   // The first time the robot sits after walking nobody says anything...
-  r.Start(kNoBall);
-  r.Step(kA, kNoBall);
-  r.Step(kD, kBall);
-  r.End(Outcome::kAborted);
+  r.Sequence({kA, kD}, Outcome::kAborted);
   const float before = r.Q(*r.learner().q_table(), kNoBall, {}, kA);
   EXPECT_EQ(before, 0.0f);
   // ...and later the same sequence is praised.
-  r.Start(kNoBall);
-  r.Step(kA, kNoBall);
-  r.Step(kD, kBall);
-  r.End(Outcome::kSuccess);
-  DreamOptions o;
-  o.max_passes = 300;
-  o.tolerance = 1e-7;
-  auto d = r.Dream(o);
+  r.Sequence({kA, kD}, Outcome::kSuccess);
+  auto d = r.Dream(Converging(300));
   ASSERT_TRUE(d.ok());
   EXPECT_NEAR(r.Q(d->table, kNoBall, {}, kA), r.config().td.gamma, 1e-3);
 }
@@ -229,10 +230,8 @@ TEST(DreamerTest, AnUnvisitedNeighbourTakesItsSourcesValueNotTheirChange) {
   start.FindOrInsert(r.Key(LearningFrame()))[r.learner().actions().IndexOf(kA)] = 2.0f;
   const std::vector<double> near = LearningFrame(500);
   ASSERT_EQ(r.Q(start, near, {}, kA), 0.0f);
-  DreamOptions o;
+  DreamOptions o = Converging(300);
   o.rbf = true;
-  o.max_passes = 300;
-  o.tolerance = 1e-7;
   auto d = r.Dream(o, nullptr, &start);
   ASSERT_TRUE(d.ok()) << d.status().ToString();
   const float source = r.Q(d->table, LearningFrame(), {}, kA);
@@ -245,12 +244,7 @@ TEST(DreamerTest, AnUnvisitedNeighbourTakesItsSourcesValueNotTheirChange) {
 
 TEST(DreamerTest, FadingMemoryCarriesASequenceOverToAnOlderDifference) {
   Recorder r(BehaviourSequenceConfig());
-  r.Start(kNoBall);
-  r.Step(kA, kNoBall);
-  r.Step(kB, kNoBall);
-  r.Step(kC, kNoBall);
-  r.Step(kD, kBall);
-  r.End(Outcome::kSuccess);
+  r.Sequence({kA, kB, kC, kD}, Outcome::kSuccess);
   r.Start(kNoBall);  // X is an action the robot has done
   r.Step(kX, kNoBall);
   r.End(Outcome::kAborted);
@@ -274,12 +268,7 @@ TEST(DreamerTest, FadingMemoryCarriesASequenceOverToAnOlderDifference) {
 
 TEST(DreamerTest, ModelReplayCarriesARewardSeenOnceToTheFirstStep) {
   Recorder r(BehaviourSequenceConfig());
-  r.Start(kNoBall);
-  r.Step(kA, kNoBall);
-  r.Step(kB, kNoBall);
-  r.Step(kC, kNoBall);
-  r.Step(kD, kBall);
-  r.End(Outcome::kSuccess);
+  r.Sequence({kA, kB, kC, kD}, Outcome::kSuccess);
   // One-step SARSA and one pass from an empty table: replay alone moves only the
   // last step.
   TdParams params = r.config().td;
@@ -379,18 +368,12 @@ TEST(DreamerTest, FilterSelectsByOutcomeTimeAndMode) {
     Outcome outcome;
     int64_t time;
     const char* mode;
-    int steps;
-  } kEpisodes[] = {{Outcome::kSuccess, 100, "teach", 1},
-                   {Outcome::kFailure, 200, "online", 2},
-                   {Outcome::kAborted, 300, "online", 3},
-                   {Outcome::kSuccess, 400, "combined", 4}};
-  const ActionId kActs[] = {kA, kB, kC, kX};
-  for (const auto& e : kEpisodes) {
-    r.Start(kNoBall);
-    for (int i = 0; i < e.steps; ++i)
-      r.Step(kActs[i], i + 1 == e.steps ? kBall : kNoBall);
-    r.End(e.outcome, e.time, e.mode);
-  }
+    std::vector<ActionId> actions;
+  } kEpisodes[] = {{Outcome::kSuccess, 100, "teach", {kA}},
+                   {Outcome::kFailure, 200, "online", {kA, kB}},
+                   {Outcome::kAborted, 300, "online", {kA, kB, kC}},
+                   {Outcome::kSuccess, 400, "combined", {kA, kB, kC, kX}}};
+  for (const auto& e : kEpisodes) r.Sequence(e.actions, e.outcome, e.time, e.mode);
   auto run = [&](EpisodeFilter f) {
     DreamOptions o;
     o.max_passes = 1;
@@ -438,10 +421,7 @@ TEST(DreamerTest, RefusesBadOptionsAndBadEpisodes) {
 
 TEST(DreamerTest, ReplaceTableInstallsADreamMidEpisode) {
   Recorder r(BehaviourSequenceConfig());
-  r.Start(kNoBall);
-  r.Step(kA, kNoBall);
-  r.Step(kD, kBall);
-  r.End(Outcome::kSuccess);
+  r.Sequence({kA, kD}, Outcome::kSuccess);
   TdLearner& l = r.learner();
   EXPECT_EQ(l.ReplaceTable(QTable(3)).code(), StatusCode::kInvalidArgument);
 
