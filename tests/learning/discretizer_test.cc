@@ -18,35 +18,33 @@ bool Clamps(const Discretizer& d, double v) {
   return clamped;
 }
 
+// The bin each value falls in, for a discretizer that must have been made.
+void ExpectBins(const StatusOr<Discretizer>& d,
+                const std::vector<std::pair<double, int>>& bins) {
+  ASSERT_TRUE(d.ok()) << d.status().ToString();
+  for (auto [v, bin] : bins) EXPECT_EQ(BinOf(*d, v), bin) << v;
+}
+
 // Thesis Table 2: Distance 100-365 / 366-633 / 634-900.
 TEST(DiscretizerTest, ThesisTableTwoThreeDistanceRegions) {
   auto d = Discretizer::Edges(100, 900, {366, 634});
   ASSERT_TRUE(d.ok());
+  ExpectBins(d, {{100, 0}, {365, 0}, {366, 1}, {633, 1}, {634, 2}, {900, 2}});
   EXPECT_EQ(d->radix(), 3);
-  EXPECT_EQ(BinOf(*d, 100), 0);
-  EXPECT_EQ(BinOf(*d, 365), 0);
-  EXPECT_EQ(BinOf(*d, 366), 1);
-  EXPECT_EQ(BinOf(*d, 633), 1);
-  EXPECT_EQ(BinOf(*d, 634), 2);
-  EXPECT_EQ(BinOf(*d, 900), 2);
 }
 
 // Section 5.4.2: Distance 100-299 / 300-499 / 500-699 / 700-900.
 TEST(DiscretizerTest, AndysTestFourSlotDistance) {
-  auto d = Discretizer::Edges(100, 900, {300, 500, 700});
-  ASSERT_TRUE(d.ok());
-  const std::vector<std::pair<double, int>> cases = {
-      {100, 0}, {299, 0}, {300, 1}, {499, 1}, {500, 2}, {699, 2}, {700, 3}, {900, 3}};
-  for (auto [v, bin] : cases) EXPECT_EQ(BinOf(*d, v), bin) << v;
+  ExpectBins(
+      Discretizer::Edges(100, 900, {300, 500, 700}),
+      {{100, 0}, {299, 0}, {300, 1}, {499, 1}, {500, 2}, {699, 2}, {700, 3}, {900, 3}});
 }
 
 // Section 5.4.2: ball distance 33-299 / 300-564 / 565-829 / 830-1094.
 TEST(DiscretizerTest, AndysTestFourSlotBallDistance) {
-  auto d = Discretizer::Edges(33, 1094, {300, 565, 830});
-  ASSERT_TRUE(d.ok());
-  const std::vector<std::pair<double, int>> cases = {
-      {33, 0}, {299, 0}, {300, 1}, {564, 1}, {565, 2}, {829, 2}, {830, 3}, {1094, 3}};
-  for (auto [v, bin] : cases) EXPECT_EQ(BinOf(*d, v), bin) << v;
+  ExpectBins(
+      Discretizer::Edges(33, 1094, {300, 565, 830}),
+      {{33, 0}, {299, 0}, {300, 1}, {564, 1}, {565, 2}, {829, 2}, {830, 3}, {1094, 3}});
 }
 
 TEST(DiscretizerTest, OutOfRangeClampsAndSaysSo) {
@@ -63,32 +61,17 @@ TEST(DiscretizerTest, OutOfRangeClampsAndSaysSo) {
 TEST(DiscretizerTest, EqualWidthBoundaries) {
   auto d = Discretizer::EqualWidth(0, 10, 5);
   ASSERT_TRUE(d.ok());
-  EXPECT_EQ(BinOf(*d, 0), 0);
-  EXPECT_EQ(BinOf(*d, 1.999), 0);
-  EXPECT_EQ(BinOf(*d, 2), 1);
-  EXPECT_EQ(BinOf(*d, 9.999), 4);
-  EXPECT_EQ(BinOf(*d, 10), 4);
+  ExpectBins(d, {{0, 0}, {1.999, 0}, {2, 1}, {9.999, 4}, {10, 4}});
   EXPECT_DOUBLE_EQ(d->BinCentre(0), 1.0);
   // Three equal bins over the thesis's Pink_Ball_H range.
-  auto h = Discretizer::EqualWidth(-20, 21, 3);
-  ASSERT_TRUE(h.ok());
-  EXPECT_EQ(BinOf(*h, -20), 0);
-  EXPECT_EQ(BinOf(*h, 0), 1);
-  EXPECT_EQ(BinOf(*h, 21), 2);
+  ExpectBins(Discretizer::EqualWidth(-20, 21, 3), {{-20, 0}, {0, 1}, {21, 2}});
 }
 
 TEST(DiscretizerTest, LogarithmicIsFinerCloseUp) {
   // Edges at 100 - 1 + 801^(i/4): about 104.3, 127.3 and 249.6 mm.
-  auto d = Discretizer::Logarithmic(100, 900, 4);
-  ASSERT_TRUE(d.ok());
-  EXPECT_EQ(BinOf(*d, 100), 0);
-  EXPECT_EQ(BinOf(*d, 104), 0);
-  EXPECT_EQ(BinOf(*d, 105), 1);
-  EXPECT_EQ(BinOf(*d, 127), 1);
-  EXPECT_EQ(BinOf(*d, 128), 2);
-  EXPECT_EQ(BinOf(*d, 249), 2);
-  EXPECT_EQ(BinOf(*d, 250), 3);
-  EXPECT_EQ(BinOf(*d, 900), 3);
+  ExpectBins(
+      Discretizer::Logarithmic(100, 900, 4),
+      {{100, 0}, {104, 0}, {105, 1}, {127, 1}, {128, 2}, {249, 2}, {250, 3}, {900, 3}});
 }
 
 TEST(DiscretizerTest, QuantileEdgesFollowTheData) {
@@ -113,11 +96,8 @@ TEST(DiscretizerTest, QuantileEdgesFollowTheData) {
 TEST(DiscretizerTest, VoiceIdMapsGoAheadToOne) {
   auto d = Discretizer::ValueMap({{37, 1}}, 0, 2);
   ASSERT_TRUE(d.ok());
+  ExpectBins(d, {{37, 1}, {36, 0}, {0, 0}, {69, 0}});
   EXPECT_EQ(d->radix(), 2);
-  EXPECT_EQ(BinOf(*d, 37), 1);
-  EXPECT_EQ(BinOf(*d, 36), 0);
-  EXPECT_EQ(BinOf(*d, 0), 0);
-  EXPECT_EQ(BinOf(*d, 69), 0);
   EXPECT_FALSE(d->continuous());
   EXPECT_FALSE(Discretizer::ValueMap({{37, 2}}, 0, 2).ok());
   EXPECT_FALSE(Discretizer::ValueMap({{37, 1}, {37, 0}}, 0, 2).ok());
@@ -126,9 +106,8 @@ TEST(DiscretizerTest, VoiceIdMapsGoAheadToOne) {
 TEST(DiscretizerTest, IntegerIdentity) {
   auto d = Discretizer::Integer(0, 1);
   ASSERT_TRUE(d.ok());
+  ExpectBins(d, {{0, 0}, {1, 1}});
   EXPECT_EQ(d->radix(), 2);
-  EXPECT_EQ(BinOf(*d, 0), 0);
-  EXPECT_EQ(BinOf(*d, 1), 1);
   EXPECT_TRUE(Clamps(*d, 7));
   EXPECT_FALSE(d->continuous());
 }
