@@ -3,12 +3,27 @@
 #include <gtest/gtest.h>
 
 #include <cstring>
+#include <string>
+#include <string_view>
 
 namespace aibo::learning {
 namespace {
 
 TransitionKey T(StateKey prev, int action, StateKey state) {
   return TransitionKey{true, prev, action, state};
+}
+
+std::string Saved(const RewardModel& m) {
+  std::string bytes;
+  detail::ByteWriter w(&bytes);
+  m.Save(&w);
+  return bytes;
+}
+
+// Loads `bytes` into `into`: what Load() returns.
+Status LoadInto(RewardModel* into, std::string_view bytes) {
+  detail::ByteReader r(bytes);
+  return into->Load(&r);
 }
 
 TEST(RewardModelTest, RemoteControlStatesEarnTheSmallReward) {
@@ -164,12 +179,8 @@ TEST(RewardModelTest, TransitionKeyedRemoteControlRewardsOnlyTheCommandedStep) {
   EXPECT_TRUE(m.Rewards(2));  // the other entry still rewards reaching 2
 
   // Saved and loaded with their transitions.
-  std::string bytes;
-  detail::ByteWriter w(&bytes);
-  m.Save(&w);
   RewardModel copy({.rc_key = FinalKey::kTransition});
-  detail::ByteReader r(bytes);
-  ASSERT_TRUE(copy.Load(&r).ok());
+  ASSERT_TRUE(LoadInto(&copy, Saved(m)).ok());
   EXPECT_EQ(copy.Fingerprint(), m.Fingerprint());
   EXPECT_EQ(copy.Lookup(T(3, 4, 2)).kind, RewardKind::kRemoteControl);
   EXPECT_EQ(copy.Lookup(T(1, 4, 2)).kind, RewardKind::kNone);
@@ -180,16 +191,13 @@ TEST(RewardModelTest, SaveAndLoadKeepIdsAndCounts) {
   m.RecordRemoteControl(2);
   m.RecordFinal(T(3, 1, 9), false);
   m.RecordFinal(T(3, 1, 9), true);
-  std::string bytes;
-  detail::ByteWriter w(&bytes);
-  m.Save(&w);
+  const std::string bytes = Saved(m);
   RewardModel copy({.final_key = FinalKey::kTransition});
-  detail::ByteReader r(bytes);
-  ASSERT_TRUE(copy.Load(&r).ok());
+  ASSERT_TRUE(LoadInto(&copy, bytes).ok());
   EXPECT_EQ(copy.Fingerprint(), m.Fingerprint());
   EXPECT_EQ(copy.RecordRemoteControl(77), m.RecordRemoteControl(77));
-  detail::ByteReader shortened(std::string_view(bytes).substr(0, bytes.size() - 3));
-  const Status short_load = copy.Load(&shortened);
+  const Status short_load =
+      LoadInto(&copy, std::string_view(bytes).substr(0, bytes.size() - 3));
   EXPECT_EQ(short_load.code(), StatusCode::kDataLoss);
   EXPECT_EQ(short_load.message(), "reward model is truncated in final entry 0 of 1");
   EXPECT_EQ(copy.size(), 0u);  // cleared, not half loaded
@@ -199,13 +207,10 @@ TEST(RewardModelTest, LoadNamesWhatIsWrongWithBadBytes) {
   RewardModel m({.final_key = FinalKey::kTransition});
   m.RecordRemoteControl(2);
   m.RecordFinal(T(3, 1, 9), true);
-  std::string bytes;
-  detail::ByteWriter w(&bytes);
-  m.Save(&w);
+  const std::string bytes = Saved(m);
   auto load = [](std::string_view b) {
     RewardModel copy({.final_key = FinalKey::kTransition});
-    detail::ByteReader r(b);
-    return copy.Load(&r);
+    return LoadInto(&copy, b);
   };
   ASSERT_TRUE(load(bytes).ok());
 
