@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <string>
+#include <vector>
 
 namespace aibo::sim {
 namespace {
@@ -24,6 +25,19 @@ class RcodeInterpreterTest : public ::testing::Test {
     return out.substr(std::min(out.size(), echo.size()));
   }
 
+  struct Exchange {
+    std::string line;
+    std::string reply;
+  };
+  // Sends each line in turn and expects its reply.
+  void ExpectReplies(const std::vector<Exchange>& exchanges) {
+    for (const Exchange& e : exchanges) EXPECT_EQ(Reply(e.line), e.reply) << e.line;
+  }
+
+  int PendingActions() {
+    return control_.WithWorld([](World& w) { return w.pending_actions(); });
+  }
+
   SimControl control_{Quiet(), SimControlOptions{.speed = 0.0}};
   RcodeInterpreter interpreter_{&control_};
 };
@@ -36,38 +50,41 @@ TEST_F(RcodeInterpreterTest, BannerEndsWithReadyAndAck) {
 TEST_F(RcodeInterpreterTest, ConnectStopsWhatTheRobotWasDoing) {
   EXPECT_EQ(Reply("PLAY:ACTION:SIT"), "");
   interpreter_.Connect();
-  EXPECT_EQ(control_.WithWorld([](World& w) { return w.pending_actions(); }), 0);
+  EXPECT_EQ(PendingActions(), 0);
 }
 
 TEST_F(RcodeInterpreterTest, GetReturnsABareValueOrDebugForm) {
-  EXPECT_EQ(Reply("GET:Hour"), "14\r\n");
-  EXPECT_EQ(Reply("SET:Debug:1"), "");
-  EXPECT_EQ(Reply("GET:Hour"), "<GET> 14\r\n");
-  EXPECT_EQ(Reply("GET:Nope"), "ERROR: [Nope] is not defined.\r\n");
-  EXPECT_EQ(Reply("GET"), "ERROR: GET takes one variable\r\n");
+  ExpectReplies({
+      {"GET:Hour", "14\r\n"},
+      {"SET:Debug:1", ""},
+      {"GET:Hour", "<GET> 14\r\n"},
+      {"GET:Nope", "ERROR: [Nope] is not defined.\r\n"},
+      {"GET", "ERROR: GET takes one variable\r\n"},
+  });
 }
 
 TEST_F(RcodeInterpreterTest, TokensSplitOnSpacesAndColonsAndCommentsAreDropped) {
-  EXPECT_EQ(Reply("GET Head_Pan"), "0\r\n");
-  EXPECT_EQ(Reply("GET:\tHead_Pan  // the pan joint"), "0\r\n");
-  EXPECT_EQ(Reply("// nothing but a comment"), "");
-  EXPECT_EQ(Reply(" GET:Wait"), "");  // does not start with a letter, digit or ':'
-  EXPECT_EQ(Reply(":LABEL"), "");
-  EXPECT_EQ(Reply(""), "");
+  ExpectReplies({
+      {"GET Head_Pan", "0\r\n"},
+      {"GET:\tHead_Pan  // the pan joint", "0\r\n"},
+      {"// nothing but a comment", ""},
+      {" GET:Wait", ""},  // does not start with a letter, digit or ':'
+      {":LABEL", ""},
+      {"", ""},
+  });
 }
 
 TEST_F(RcodeInterpreterTest, PrintFormatsUpToFiveValues) {
-  EXPECT_EQ(Reply("PRINT:\"%d|%x|%04d|%-3d|100%%\":255:255:7:1:9"),
-            "255|ff|0007|1  |100%\r\n");
-  EXPECT_EQ(Reply("PRINT:\"a:b c\""), "a:b c\r\n");
-  EXPECT_EQ(Reply("PRINT:\"%d %d %d %d %d %d\":1:2:3:4:5:6"),
-            "ERROR: PRINT takes at most five values\r\n");
-  EXPECT_EQ(Reply("PRINT:\"%d %d\":1"), "ERROR: PRINT format needs 2 values, got 1\r\n");
-  EXPECT_EQ(Reply("PRINT:\"%s\":1"),
-            "ERROR: PRINT format supports only %d, %x and %%\r\n");
-  EXPECT_EQ(Reply("PRINT:\"%d\":Nope"), "ERROR: [Nope] is not defined.\r\n");
-  EXPECT_EQ(Reply("PRINT:%d:1"),
-            "ERROR: PRINT takes \"<format>\" and up to five values\r\n");
+  ExpectReplies({
+      {"PRINT:\"%d|%x|%04d|%-3d|100%%\":255:255:7:1:9", "255|ff|0007|1  |100%\r\n"},
+      {"PRINT:\"a:b c\"", "a:b c\r\n"},
+      {"PRINT:\"%d %d %d %d %d %d\":1:2:3:4:5:6",
+       "ERROR: PRINT takes at most five values\r\n"},
+      {"PRINT:\"%d %d\":1", "ERROR: PRINT format needs 2 values, got 1\r\n"},
+      {"PRINT:\"%s\":1", "ERROR: PRINT format supports only %d, %x and %%\r\n"},
+      {"PRINT:\"%d\":Nope", "ERROR: [Nope] is not defined.\r\n"},
+      {"PRINT:%d:1", "ERROR: PRINT takes \"<format>\" and up to five values\r\n"},
+  });
 }
 
 TEST_F(RcodeInterpreterTest, PrintReadsSensors) {
@@ -76,35 +93,45 @@ TEST_F(RcodeInterpreterTest, PrintReadsSensors) {
 }
 
 TEST_F(RcodeInterpreterTest, UserVariables) {
-  EXPECT_EQ(Reply("SET:steps:12"), "");
-  EXPECT_EQ(Reply("GET:steps"), "12\r\n");
-  EXPECT_EQ(Reply("SET:copy:steps"), "");
-  EXPECT_EQ(Reply("PRINT:\"%d\":COPY"), "12\r\n");
-  EXPECT_EQ(Reply("SET:Distance:5"), "ERROR: [Distance] is read-only.\r\n");
-  EXPECT_EQ(Reply("SET:x:Nope"), "ERROR: [Nope] is not defined.\r\n");
-  EXPECT_EQ(Reply("SET:1x:2"), "ERROR: [1x] is not a variable name\r\n");
+  ExpectReplies({
+      {"SET:steps:12", ""},
+      {"GET:steps", "12\r\n"},
+      {"SET:copy:steps", ""},
+      {"PRINT:\"%d\":COPY", "12\r\n"},
+      {"SET:Distance:5", "ERROR: [Distance] is read-only.\r\n"},
+      {"SET:x:Nope", "ERROR: [Nope] is not defined.\r\n"},
+      {"SET:1x:2", "ERROR: [1x] is not a variable name\r\n"},
+  });
 }
 
 TEST_F(RcodeInterpreterTest, AutoResetAndClrSensors) {
+  // Without AutoReset a pat reads 1 until CLR:SENSORS clears it.
   ASSERT_TRUE(control_.Touch(TouchKind::kHeadPat).ok());
-  EXPECT_EQ(Reply("GET:Head_Pat"), "1\r\n");
-  EXPECT_EQ(Reply("GET:Head_Pat"), "1\r\n");
-  EXPECT_EQ(Reply("CLR:SENSORS"), "");
-  EXPECT_EQ(Reply("GET:Head_Pat"), "0\r\n");
-  EXPECT_EQ(Reply("SET:AutoReset:1"), "");
-  EXPECT_EQ(Reply("GET:AutoReset"), "1\r\n");
+  ExpectReplies({
+      {"GET:Head_Pat", "1\r\n"},
+      {"GET:Head_Pat", "1\r\n"},
+      {"CLR:SENSORS", ""},
+      {"GET:Head_Pat", "0\r\n"},
+      {"SET:AutoReset:1", ""},
+      {"GET:AutoReset", "1\r\n"},
+  });
+  // With it, reading it clears it.
   ASSERT_TRUE(control_.Touch(TouchKind::kHeadPat).ok());
-  EXPECT_EQ(Reply("GET:Head_Pat"), "1\r\n");
-  EXPECT_EQ(Reply("GET:Head_Pat"), "0\r\n");
-  EXPECT_EQ(Reply("CLR:THINGS"), "ERROR: [THINGS] is not defined.\r\n");
+  ExpectReplies({
+      {"GET:Head_Pat", "1\r\n"},
+      {"GET:Head_Pat", "0\r\n"},
+      {"CLR:THINGS", "ERROR: [THINGS] is not defined.\r\n"},
+  });
 }
 
 TEST_F(RcodeInterpreterTest, PlayQueuesActionsAndWaitCountsThem) {
-  EXPECT_EQ(Reply("PLAY:ACTION:WALK:0:200"), "");
-  EXPECT_EQ(Reply("PLAY:ACTION:TURN:-30"), "");
-  EXPECT_EQ(Reply("PLAY:ACTION:MOVE_HEAD:-45:-20"), "");
-  EXPECT_EQ(Reply("PLAY:MWCID:12"), "");
-  EXPECT_EQ(control_.WithWorld([](World& w) { return w.pending_actions(); }), 4);
+  ExpectReplies({
+      {"PLAY:ACTION:WALK:0:200", ""},
+      {"PLAY:ACTION:TURN:-30", ""},
+      {"PLAY:ACTION:MOVE_HEAD:-45:-20", ""},
+      {"PLAY:MWCID:12", ""},
+  });
+  EXPECT_EQ(PendingActions(), 4);
   EXPECT_EQ(Reply("GET:Wait"), "0\r\n");  // max speed: a read finishes them
   const GroundTruth g = *control_.GetGroundTruth();
   EXPECT_EQ(g.last_song_id, 12);
@@ -113,41 +140,41 @@ TEST_F(RcodeInterpreterTest, PlayQueuesActionsAndWaitCountsThem) {
 }
 
 TEST_F(RcodeInterpreterTest, PlayErrors) {
-  EXPECT_EQ(Reply("PLAY:ACTION:FOO"), "ERROR: [FOO] is not defined.\r\n");
-  EXPECT_EQ(Reply("PLAY:ACTION:WALK:0"),
-            "ERROR: PLAY:ACTION:WALK takes <direction deg>:<distance mm>\r\n");
-  EXPECT_EQ(Reply("PLAY:ACTION:WALK:0:far"), "ERROR: [far] is not a number\r\n");
-  EXPECT_EQ(Reply("PLAY:ACTION:WALK:0:-5"),
-            "ERROR: walk distance must be 0..10000 mm\r\n");
-  EXPECT_EQ(Reply("PLAY:ACTION:SIT:1"), "ERROR: PLAY:ACTION:SIT takes no arguments\r\n");
-  EXPECT_EQ(Reply("PLAY:ACTION:SEARCH:BLUE_BALL"),
-            "ERROR: [BLUE_BALL] is not defined.\r\n");
-  EXPECT_EQ(Reply("PLAY:MWCID:x"), "ERROR: PLAY:MWCID takes one id >= 0\r\n");
-  EXPECT_EQ(Reply("PLAY:DANCE:1"), "ERROR: [DANCE] is not defined.\r\n");
-  EXPECT_EQ(Reply("PLAY"), "ERROR: PLAY needs ACTION:<name> or MWCID:<id>\r\n");
-  EXPECT_EQ(Reply("JUMP:HIGH"), "ERROR: [JUMP] is not defined.\r\n");
-  EXPECT_EQ(control_.WithWorld([](World& w) { return w.pending_actions(); }), 0);
+  ExpectReplies({
+      {"PLAY:ACTION:FOO", "ERROR: [FOO] is not defined.\r\n"},
+      {"PLAY:ACTION:WALK:0",
+       "ERROR: PLAY:ACTION:WALK takes <direction deg>:<distance mm>\r\n"},
+      {"PLAY:ACTION:WALK:0:far", "ERROR: [far] is not a number\r\n"},
+      {"PLAY:ACTION:WALK:0:-5", "ERROR: walk distance must be 0..10000 mm\r\n"},
+      {"PLAY:ACTION:SIT:1", "ERROR: PLAY:ACTION:SIT takes no arguments\r\n"},
+      {"PLAY:ACTION:SEARCH:BLUE_BALL", "ERROR: [BLUE_BALL] is not defined.\r\n"},
+      {"PLAY:MWCID:x", "ERROR: PLAY:MWCID takes one id >= 0\r\n"},
+      {"PLAY:DANCE:1", "ERROR: [DANCE] is not defined.\r\n"},
+      {"PLAY", "ERROR: PLAY needs ACTION:<name> or MWCID:<id>\r\n"},
+      {"JUMP:HIGH", "ERROR: [JUMP] is not defined.\r\n"},
+  });
+  EXPECT_EQ(PendingActions(), 0);
 }
 
 TEST_F(RcodeInterpreterTest, StopAndBreakCommands) {
-  EXPECT_EQ(Reply("PLAY:ACTION:SIT"), "");
-  EXPECT_EQ(Reply("STOP"), "");
-  EXPECT_EQ(control_.WithWorld([](World& w) { return w.pending_actions(); }), 0);
-  EXPECT_EQ(Reply("PLAY:ACTION:SIT"), "");
-  EXPECT_EQ(Reply("!"), "\x06");
-  EXPECT_EQ(control_.WithWorld([](World& w) { return w.pending_actions(); }), 0);
-  EXPECT_EQ(Reply("!!"), "\x06");
-  EXPECT_EQ(Reply("SET:v:3"), "");
-  EXPECT_EQ(Reply("SET:AutoReset:1"), "");
-  EXPECT_EQ(Reply("!!!"), "\x06");
-  EXPECT_EQ(Reply("GET:v"), "ERROR: [v] is not defined.\r\n");
-  EXPECT_EQ(Reply("GET:AutoReset"), "0\r\n");
+  ExpectReplies({{"PLAY:ACTION:SIT", ""}, {"STOP", ""}});
+  EXPECT_EQ(PendingActions(), 0);
+  ExpectReplies({{"PLAY:ACTION:SIT", ""}, {"!", "\x06"}});
+  EXPECT_EQ(PendingActions(), 0);
+  // "!!!" also forgets the user variables and resets AutoReset.
+  ExpectReplies({
+      {"!!", "\x06"},
+      {"SET:v:3", ""},
+      {"SET:AutoReset:1", ""},
+      {"!!!", "\x06"},
+      {"GET:v", "ERROR: [v] is not defined.\r\n"},
+      {"GET:AutoReset", "0\r\n"},
+  });
 }
 
 TEST_F(RcodeInterpreterTest, StopWalkIsImmediate) {
-  EXPECT_EQ(Reply("PLAY:ACTION:WALK:0:400"), "");
-  EXPECT_EQ(Reply("PLAY:ACTION:STOP_WALK"), "");
-  EXPECT_EQ(control_.WithWorld([](World& w) { return w.pending_actions(); }), 0);
+  ExpectReplies({{"PLAY:ACTION:WALK:0:400", ""}, {"PLAY:ACTION:STOP_WALK", ""}});
+  EXPECT_EQ(PendingActions(), 0);
 }
 
 TEST_F(RcodeInterpreterTest, DissClosesAfterTheEcho) {
