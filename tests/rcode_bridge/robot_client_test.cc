@@ -13,6 +13,7 @@
 #include "rcode_bridge/action_map.h"
 #include "rcode_bridge/sim/rcode_server.h"
 #include "rcode_bridge/sim/sim_control.h"
+#include "tests/rcode_bridge/sim/quiet_sim.h"
 
 namespace aibo::rcode {
 namespace {
@@ -34,24 +35,16 @@ RobotClientOptions Options(uint16_t port) {
 
 // --- Against aibo-sim -------------------------------------------------------
 
-class RobotClientSimTest : public ::testing::Test {
+class RobotClientSimTest : public aibo::testing::QuietSimTest {
  protected:
   void SetUp() override {
-    sim::WorldOptions o;
-    o.noise = sim::NoiseOptions{}.Scaled(0.0);
-    control_ = std::make_unique<sim::SimControl>(o, sim::SimControlOptions{.speed = 0.0});
-    sim::RcodeServerOptions so;
-    so.port = 0;
-    auto server = sim::RcodeServer::Start(control_.get(), so);
-    ASSERT_TRUE(server.ok()) << server.status().ToString();
-    server_ = std::move(*server);
-    client_ = std::make_unique<RobotClient>(Options(server_->port()));
+    QuietSimTest::SetUp();
+    if (HasFatalFailure()) return;
+    client_ = std::make_unique<RobotClient>(Options(rcode_->port()));
     const Status s = client_->Connect();
     ASSERT_TRUE(s.ok()) << s.ToString();
   }
 
-  std::unique_ptr<sim::SimControl> control_;
-  std::unique_ptr<sim::RcodeServer> server_;
   std::unique_ptr<RobotClient> client_;
 };
 

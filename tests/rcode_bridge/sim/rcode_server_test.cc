@@ -5,6 +5,7 @@
 #include <memory>
 #include <string>
 
+#include "tests/rcode_bridge/sim/quiet_sim.h"
 #include "tests/rcode_bridge/sim/rcode_test_client.h"
 
 namespace aibo::sim {
@@ -12,32 +13,11 @@ namespace {
 
 using aibo::testing::RcodeTestClient;
 
-class RcodeServerTest : public ::testing::Test {
- protected:
-  void SetUp() override {
-    StatusOr<aibo::testing::QuietSim> sim = aibo::testing::StartQuietSim();
-    ASSERT_TRUE(sim.ok()) << sim.status().ToString();
-    control_ = std::move(sim->control);
-    server_ = std::move(sim->server);
-  }
-
-  // A client past the banner.
-  std::unique_ptr<RcodeTestClient> Connected() {
-    auto c = std::make_unique<RcodeTestClient>();
-    EXPECT_TRUE(c->Connect(server_->port()));
-    const auto banner = c->ReadBanner();
-    EXPECT_GE(banner.size(), 3u);
-    EXPECT_EQ(banner.back(), "<ACK>");
-    return c;
-  }
-
-  std::unique_ptr<SimControl> control_;
-  std::unique_ptr<RcodeServer> server_;
-};
+class RcodeServerTest : public aibo::testing::QuietSimTest {};
 
 TEST_F(RcodeServerTest, BannerEndsWithReadyThenAck) {
   RcodeTestClient c;
-  ASSERT_TRUE(c.Connect(server_->port()));
+  ASSERT_TRUE(c.Connect(rcode_->port()));
   const auto banner = c.ReadBanner();
   ASSERT_GE(banner.size(), 3u);
   EXPECT_EQ(banner[banner.size() - 2], "<READY>");
@@ -54,7 +34,7 @@ TEST_F(RcodeServerTest, EchoesEveryLineWithCrLf) {
 
 TEST_F(RcodeServerTest, ExactBytesOfBannerEchoAndValue) {
   RcodeTestClient raw;
-  ASSERT_TRUE(raw.Connect(server_->port()));
+  ASSERT_TRUE(raw.Connect(rcode_->port()));
   const std::string banner = raw.ReadRawUntil("\x06");
   EXPECT_TRUE(banner.ends_with("\r\n<READY>\r\n\x06")) << banner;
   raw.SendLine("GET:Hour");  // LF only: the echo is "as sent" but ends in CRLF
@@ -115,7 +95,7 @@ TEST_F(RcodeServerTest, BreakCommandsAnswerAck) {
 TEST_F(RcodeServerTest, SecondClientIsRefusedPolitely) {
   auto first = Connected();
   RcodeTestClient second;
-  ASSERT_TRUE(second.Connect(server_->port()));
+  ASSERT_TRUE(second.Connect(rcode_->port()));
   const auto e = second.Next();
   ASSERT_TRUE(e.has_value());
   EXPECT_EQ(e->kind, rcode::EventKind::kError);
@@ -143,7 +123,7 @@ TEST_F(RcodeServerTest, ClientClosingMidLineFreesTheRobot) {
   // The server notices the close asynchronously; retry briefly.
   for (int attempt = 0; attempt < 50; ++attempt) {
     RcodeTestClient c;
-    ASSERT_TRUE(c.Connect(server_->port()));
+    ASSERT_TRUE(c.Connect(rcode_->port()));
     if (c.NextText() != "ERROR: busy, another client is connected") {
       EXPECT_EQ(control_->WithWorld([](World& w) { return w.pending_actions(); }), 0);
       return;
@@ -162,35 +142,38 @@ TEST_F(RcodeServerTest, ActionsRunInTheWorldTheServerShares) {
   EXPECT_EQ(c->Query("GET:Head_Pat"), "1");
 }
 
-TEST(RcodeServerStartTest, RefusesNonLoopbackAddresses) {
-  SimControl control(WorldOptions{}, SimControlOptions{.speed = 0.0});
-  for (const char* addr : {"0.0.0.0", "192.168.1.10", "::"}) {
+// Starting servers of its own on one simulated world.
+class RcodeServerStartTest : public ::testing::Test {
+ protected:
+  StatusOr<std::unique_ptr<RcodeServer>> Start(uint16_t port,
+                                               std::string bind_address = "127.0.0.1") {
     RcodeServerOptions o;
-    o.bind_address = addr;
-    o.port = 0;
-    const auto s = RcodeServer::Start(&control, o);
+    o.bind_address = std::move(bind_address);
+    o.port = port;
+    return RcodeServer::Start(&control_, o);
+  }
+
+  SimControl control_{WorldOptions{}, SimControlOptions{.speed = 0.0}};
+};
+
+TEST_F(RcodeServerStartTest, RefusesNonLoopbackAddresses) {
+  for (const char* addr : {"0.0.0.0", "192.168.1.10", "::"}) {
+    const auto s = Start(0, addr);
     ASSERT_FALSE(s.ok()) << addr;
     EXPECT_EQ(s.status().code(), StatusCode::kInvalidArgument);
   }
 }
 
-TEST(RcodeServerStartTest, PortInUseIsUnavailable) {
-  SimControl control(WorldOptions{}, SimControlOptions{.speed = 0.0});
-  RcodeServerOptions o;
-  o.port = 0;
-  auto first = RcodeServer::Start(&control, o);
+TEST_F(RcodeServerStartTest, PortInUseIsUnavailable) {
+  auto first = Start(0);
   ASSERT_TRUE(first.ok());
-  o.port = (*first)->port();
-  const auto second = RcodeServer::Start(&control, o);
+  const auto second = Start((*first)->port());
   ASSERT_FALSE(second.ok());
   EXPECT_EQ(second.status().code(), StatusCode::kUnavailable);
 }
 
-TEST(RcodeServerStartTest, StopIsIdempotentAndClosesClients) {
-  SimControl control(WorldOptions{}, SimControlOptions{.speed = 0.0});
-  RcodeServerOptions o;
-  o.port = 0;
-  auto server = RcodeServer::Start(&control, o);
+TEST_F(RcodeServerStartTest, StopIsIdempotentAndClosesClients) {
+  auto server = Start(0);
   ASSERT_TRUE(server.ok());
   RcodeTestClient c;
   ASSERT_TRUE(c.Connect((*server)->port()));

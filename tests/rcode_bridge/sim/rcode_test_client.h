@@ -18,8 +18,6 @@
 
 #include "common/status.h"
 #include "rcode_bridge/rcode_reader.h"
-#include "rcode_bridge/sim/rcode_server.h"
-#include "rcode_bridge/sim/sim_control.h"
 
 namespace aibo::testing {
 
@@ -155,25 +153,6 @@ class RcodeTestClient {
   std::string raw_;
   bool closed_ = false;
 };
-
-// A noiseless simulated robot at max speed, its R-CODE server on a free port:
-// what the server's and the SimWorld service's tests run against.
-struct QuietSim {
-  std::unique_ptr<sim::SimControl> control;
-  std::unique_ptr<sim::RcodeServer> server;
-};
-
-inline StatusOr<QuietSim> StartQuietSim() {
-  sim::WorldOptions o;
-  o.noise = sim::NoiseOptions{}.Scaled(0.0);
-  QuietSim q;
-  q.control = std::make_unique<sim::SimControl>(o, sim::SimControlOptions{.speed = 0.0});
-  sim::RcodeServerOptions so;
-  so.port = 0;
-  AIBO_ASSIGN_OR_RETURN(q.server, sim::RcodeServer::Start(q.control.get(), so));
-  if (q.server->port() == 0) return InternalError("the R-CODE server has no port");
-  return q;
-}
 
 }  // namespace aibo::testing
 

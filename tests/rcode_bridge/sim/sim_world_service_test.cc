@@ -19,25 +19,22 @@
 #include "aibo/v1/sim.grpc.pb.h"
 #include "rcode_bridge/sim/rcode_server.h"
 #include "rcode_bridge/sim/sim_world_server.h"
+#include "tests/rcode_bridge/sim/quiet_sim.h"
 #include "tests/rcode_bridge/sim/rcode_test_client.h"
 
 namespace aibo::sim {
 namespace {
 
-using aibo::testing::RcodeTestClient;
 namespace v1 = aibo::v1;
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 constexpr double kInf = std::numeric_limits<double>::infinity();
 
-class SimWorldServiceTest : public ::testing::Test {
+class SimWorldServiceTest : public aibo::testing::QuietSimTest {
  protected:
   void SetUp() override {
-    StatusOr<aibo::testing::QuietSim> sim = aibo::testing::StartQuietSim();
-    ASSERT_TRUE(sim.ok()) << sim.status().ToString();
-    control_ = std::move(sim->control);
-    rcode_ = std::move(sim->server);
-
+    QuietSimTest::SetUp();
+    if (HasFatalFailure()) return;
     auto listen = ParseControlListen("127.0.0.1:0");
     ASSERT_TRUE(listen.ok()) << listen.status().ToString();
     auto server = SimWorldServer::Start(control_.get(), *listen);
@@ -53,13 +50,6 @@ class SimWorldServiceTest : public ::testing::Test {
   static std::unique_ptr<grpc::ClientContext> Ctx() {
     auto c = std::make_unique<grpc::ClientContext>();
     c->set_deadline(std::chrono::system_clock::now() + std::chrono::seconds(5));
-    return c;
-  }
-
-  std::unique_ptr<RcodeTestClient> Rcode() {
-    auto c = std::make_unique<RcodeTestClient>();
-    EXPECT_TRUE(c->Connect(rcode_->port()));
-    EXPECT_EQ(c->ReadBanner().back(), "<ACK>");
     return c;
   }
 
@@ -97,8 +87,6 @@ class SimWorldServiceTest : public ::testing::Test {
     return stub_->SetNoise(Ctx().get(), r, &reply);
   }
 
-  std::unique_ptr<SimControl> control_;
-  std::unique_ptr<RcodeServer> rcode_;
   std::unique_ptr<SimWorldServer> server_;
   std::unique_ptr<v1::SimWorld::Stub> stub_;
 };
@@ -151,7 +139,7 @@ TEST_F(SimWorldServiceTest, SayLatchesAuVoiceWithTheId) {
   v1::SayRequest r;
   r.set_voice_id(37);
   ASSERT_TRUE(Say(r).ok());
-  auto c = Rcode();
+  auto c = Connected();
   EXPECT_EQ(c->Query("PRINT:\"%d %d\":AU_Voice:AU_Voice_ID"), "1 37");
   EXPECT_EQ(c->Command("CLR:SENSORS"), "");
   r.set_phrase("Good AIBO!");
@@ -164,7 +152,7 @@ TEST_F(SimWorldServiceTest, TouchHeadLatchesHeadPatAndBackLatchesBackOn) {
   r.set_where(v1::TouchRequest::WHERE_HEAD);
   r.set_duration_s(0.5);
   ASSERT_TRUE(Touch(r).ok());
-  auto c = Rcode();
+  auto c = Connected();
   EXPECT_EQ(c->Query("PRINT:\"%d %d\":Head_Pat:Back_ON"), "1 0");
   r.set_where(v1::TouchRequest::WHERE_BACK);
   ASSERT_TRUE(Touch(r).ok());
@@ -179,7 +167,7 @@ TEST_F(SimWorldServiceTest, PlaceBallAheadIsSeenAndRemoveBallTakesItAway) {
   EXPECT_TRUE(t.ball_visible());
   EXPECT_DOUBLE_EQ(t.ball().x_m(), 0.75);
   EXPECT_DOUBLE_EQ(t.ball().y_m(), 0.8);
-  auto c = Rcode();
+  auto c = Connected();
   EXPECT_EQ(c->Query("GET:Pink_Ball"), "1");
 
   v1::SimReply reply;
@@ -201,7 +189,7 @@ TEST_F(SimWorldServiceTest, GroundTruthIsInMetresAndRadians) {
 }
 
 TEST_F(SimWorldServiceTest, ResetRestoresThePoseAndOptionallyTheBall) {
-  auto c = Rcode();
+  auto c = Connected();
   EXPECT_EQ(c->Command("PLAY:ACTION:WALK:0:200"), "");
   EXPECT_EQ(Truth().running_action(), "walk");  // max speed: done at the next read
   EXPECT_EQ(c->Query("GET:Wait"), "0");
@@ -290,7 +278,7 @@ TEST_F(SimWorldServiceTest, BadInputIsInvalidArgumentNamingTheField) {
   // None of that reached the world.
   const v1::GroundTruth t = Truth();
   EXPECT_DOUBLE_EQ(t.ball().x_m(), 1.1);
-  auto c = Rcode();
+  auto c = Connected();
   EXPECT_EQ(c->Query("PRINT:\"%d %d\":AU_Voice:Head_Pat"), "0 0");
 }
 
@@ -307,7 +295,7 @@ TEST_F(SimWorldServiceTest, LockstepHoldsTheRobotsActionUntilReleased) {
     return reply;
   };
   EXPECT_TRUE(lockstep(true, false).enabled());
-  auto c = Rcode();
+  auto c = Connected();
   EXPECT_EQ(c->Command("PLAY:ACTION:SIT"), "");
   EXPECT_EQ(c->Query("GET:Wait"), "1");
   EXPECT_EQ(c->Query("GET:Wait"), "1");
