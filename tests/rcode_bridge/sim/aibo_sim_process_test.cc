@@ -8,6 +8,7 @@
 #include <memory>
 #include <optional>
 #include <string>
+#include <string_view>
 #include <thread>
 #include <vector>
 
@@ -52,12 +53,25 @@ class AiboSimProcess {
     return std::nullopt;
   }
 
+  // SignalAndWait, expecting aibo-sim to exit by itself rather than be ended
+  // by the signal: its exit code, or nullopt when it did not exit in time.
+  std::optional<int> ExitCodeAfter(int sig) {
+    const std::optional<int> code = SignalAndWait(sig);
+    EXPECT_TRUE(code.has_value()) << "aibo-sim did not exit";
+    EXPECT_GE(code.value_or(0), 0) << "aibo-sim was killed by a signal";
+    return code;
+  }
+
  private:
   std::unique_ptr<ChildProcess> child_;
 };
 
-uint16_t PortFrom(const std::string& line) {
-  const std::string prefix = "aibo-sim listening on 127.0.0.1:";
+// The lines aibo-sim prints for its R-CODE port and its SimWorld control port.
+constexpr std::string_view kRcodeLine = "aibo-sim listening on 127.0.0.1:";
+constexpr std::string_view kControlLine = "aibo-sim control on 127.0.0.1:";
+
+// The port of `line` when it is `prefix` followed by one, or 0.
+uint16_t PortFrom(const std::string& line, std::string_view prefix = kRcodeLine) {
   if (!line.starts_with(prefix)) return 0;
   return static_cast<uint16_t>(std::stoi(line.substr(prefix.size())));
 }
@@ -84,16 +98,7 @@ TEST(AiboSimProcessTest, ServesRcodeOnAnEphemeralPortAndStopsOnSigterm) {
   ASSERT_TRUE(second.Connect(port));
   EXPECT_EQ(second.NextText(), "ERROR: busy, another client is connected");
 
-  const std::optional<int> code = sim.SignalAndWait(SIGTERM);
-  ASSERT_TRUE(code.has_value()) << "aibo-sim did not exit after SIGTERM";
-  EXPECT_EQ(*code, 0) << "exit code (-signal when killed by one)";
-}
-
-// The port of "aibo-sim control on 127.0.0.1:PORT", or 0.
-uint16_t ControlPortFrom(const std::string& line) {
-  const std::string prefix = "aibo-sim control on 127.0.0.1:";
-  if (!line.starts_with(prefix)) return 0;
-  return static_cast<uint16_t>(std::stoi(line.substr(prefix.size())));
+  EXPECT_EQ(sim.ExitCodeAfter(SIGTERM), 0);
 }
 
 TEST(AiboSimProcessTest, ServesSimWorldOverGrpcWhenAskedAndStopsOnSigterm) {
@@ -103,7 +108,7 @@ TEST(AiboSimProcessTest, ServesSimWorldOverGrpcWhenAskedAndStopsOnSigterm) {
   const std::string rcode_line = sim.ReadLine();
   ASSERT_NE(PortFrom(rcode_line), 0) << "stdout said: " << rcode_line;
   const std::string control_line = sim.ReadLine();
-  const uint16_t control_port = ControlPortFrom(control_line);
+  const uint16_t control_port = PortFrom(control_line, kControlLine);
   ASSERT_NE(control_port, 0) << "stdout said: " << control_line;
 
   auto stub = aibo::v1::SimWorld::NewStub(grpc::CreateChannel(
@@ -120,35 +125,29 @@ TEST(AiboSimProcessTest, ServesSimWorldOverGrpcWhenAskedAndStopsOnSigterm) {
   EXPECT_DOUBLE_EQ(truth.ball().y_m(), 0.9);
   EXPECT_EQ(truth.posture(), "standing");
 
-  const std::optional<int> code = sim.SignalAndWait(SIGTERM);
-  ASSERT_TRUE(code.has_value()) << "aibo-sim did not exit after SIGTERM";
-  EXPECT_EQ(*code, 0) << "exit code (-signal when killed by one)";
+  EXPECT_EQ(sim.ExitCodeAfter(SIGTERM), 0);
 }
 
 TEST(AiboSimProcessTest, RefusesANonLoopbackControlAddress) {
   AiboSimProcess sim;
   ASSERT_TRUE(sim.Start({"--port", "0", "--control-listen", "0.0.0.0:0"}));
   EXPECT_EQ(sim.ReadLine(), "");  // exits before printing a port
-  const std::optional<int> code = sim.SignalAndWait(0);
-  ASSERT_TRUE(code.has_value() && *code >= 0) << "no exit, or killed by a signal";
-  EXPECT_EQ(*code, 2);
+  EXPECT_EQ(sim.ExitCodeAfter(0), 2);
 }
 
 TEST(AiboSimProcessTest, SigintAlsoExitsCleanlyWithoutClients) {
   AiboSimProcess sim;
   ASSERT_TRUE(sim.Start({"--port", "0"}));
   ASSERT_NE(PortFrom(sim.ReadLine()), 0);
-  const std::optional<int> code = sim.SignalAndWait(SIGINT);
-  ASSERT_TRUE(code.has_value() && *code >= 0) << "no exit, or killed by a signal";
-  EXPECT_EQ(*code, 0);
+  EXPECT_EQ(sim.ExitCodeAfter(SIGINT), 0);
 }
 
 TEST(AiboSimProcessTest, BadFlagsFailWithoutListening) {
   AiboSimProcess sim;
   ASSERT_TRUE(sim.Start({"--port", "0", "--speed", "fast"}));
   EXPECT_EQ(sim.ReadLine(), "");  // exits before printing a port
-  const std::optional<int> code = sim.SignalAndWait(0);
-  ASSERT_TRUE(code.has_value() && *code >= 0) << "no exit, or killed by a signal";
+  const std::optional<int> code = sim.ExitCodeAfter(0);
+  ASSERT_TRUE(code.has_value());
   EXPECT_NE(*code, 0);
 }
 
