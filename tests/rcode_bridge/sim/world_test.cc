@@ -25,6 +25,20 @@ void Put(World& w, double x, double y, double heading, double pan = 0, double ti
   }
 }
 
+// Runs `action` (after whatever is queued) until the robot is idle; where it
+// left the robot and the ball.
+GroundTruth AfterRunning(World& w, const Action& action) {
+  EXPECT_TRUE(w.Enqueue(action).ok());
+  w.RunUntilIdle();
+  return w.GetGroundTruth();
+}
+
+// The head pat, head hit, back and voice flags, in that order.
+std::vector<int> TouchAndVoiceFlags(World& w) {
+  return {w.ReadSensor(Sensor::kHeadPat), w.ReadSensor(Sensor::kHeadHit),
+          w.ReadSensor(Sensor::kBackOn), w.ReadSensor(Sensor::kAuVoice)};
+}
+
 // Ball on the floor at ground distance d from the camera, h degrees left of
 // the camera axis, for a robot at (750, 400) facing the back wall.
 Point BallAt(double d, double h_deg) {
@@ -199,17 +213,11 @@ TEST(WorldSensorTest, TouchAndVoiceFlagsLatch) {
   ASSERT_TRUE(w.Say(37).ok());
   w.Advance(5000);
   for (int i = 0; i < 2; ++i) {
-    EXPECT_EQ(w.ReadSensor(Sensor::kHeadPat), 1);
-    EXPECT_EQ(w.ReadSensor(Sensor::kHeadHit), 1);
-    EXPECT_EQ(w.ReadSensor(Sensor::kBackOn), 1);
-    EXPECT_EQ(w.ReadSensor(Sensor::kAuVoice), 1);
+    EXPECT_EQ(TouchAndVoiceFlags(w), (std::vector<int>{1, 1, 1, 1}));
     EXPECT_EQ(w.ReadSensor(Sensor::kAuVoiceId), 37);
   }
   w.ClearSensors();
-  EXPECT_EQ(w.ReadSensor(Sensor::kHeadPat), 0);
-  EXPECT_EQ(w.ReadSensor(Sensor::kHeadHit), 0);
-  EXPECT_EQ(w.ReadSensor(Sensor::kBackOn), 0);
-  EXPECT_EQ(w.ReadSensor(Sensor::kAuVoice), 0);
+  EXPECT_EQ(TouchAndVoiceFlags(w), (std::vector<int>{0, 0, 0, 0}));
   EXPECT_EQ(w.ReadSensor(Sensor::kAuVoiceId), 37);  // the id is a value, not a flag
 }
 
@@ -274,9 +282,7 @@ TEST(WorldSensorTest, SensorNamesRoundTrip) {
 TEST(WorldMotionTest, WalkStopsAtTheWallAndCountsACollision) {
   World w(Quiet());
   Put(w, 750, 1200, 90);
-  ASSERT_TRUE(w.Enqueue(Action::Walk(0, 500)).ok());
-  w.RunUntilIdle();
-  const GroundTruth g = w.GetGroundTruth();
+  const GroundTruth g = AfterRunning(w, Action::Walk(0, 500));
   EXPECT_EQ(g.collisions, 1);
   EXPECT_LE(g.pose.y_mm, 1500.0 - 110.0 + 1e-6);
   EXPECT_GT(g.pose.y_mm, 1500.0 - 110.0 - 5.0);
@@ -315,9 +321,7 @@ TEST(WorldMotionTest, RobotCanLeaveThroughTheOpenSide) {
   World w(Quiet());
   Put(w, 750, 300, -90);
   ASSERT_TRUE(w.GetGroundTruth().in_yard);
-  ASSERT_TRUE(w.Enqueue(Action::Walk(0, 500)).ok());
-  w.RunUntilIdle();
-  const GroundTruth g = w.GetGroundTruth();
+  const GroundTruth g = AfterRunning(w, Action::Walk(0, 500));
   EXPECT_EQ(g.collisions, 0);
   EXPECT_NEAR(g.pose.y_mm, -200.0, 1e-6);
   EXPECT_FALSE(g.in_yard);
@@ -327,9 +331,7 @@ TEST(WorldMotionTest, WalkingIntoTheBallPushesIt) {
   World w(Quiet());
   ASSERT_TRUE(w.PlaceBall({750, 700}).ok());
   Put(w, 750, 400, 90);
-  ASSERT_TRUE(w.Enqueue(Action::Walk(0, 300)).ok());
-  w.RunUntilIdle();
-  const GroundTruth g = w.GetGroundTruth();
+  const GroundTruth g = AfterRunning(w, Action::Walk(0, 300));
   EXPECT_EQ(g.collisions, 0);
   EXPECT_NEAR(g.pose.y_mm, 700.0, 1e-6);
   EXPECT_NEAR(g.ball.y_mm, 700.0 + 150.0, 1e-6);  // body radius + ball radius ahead
@@ -339,9 +341,7 @@ TEST(WorldMotionTest, BallPinnedAgainstTheWallBlocksTheWalk) {
   World w(Quiet());
   ASSERT_TRUE(w.PlaceBall({750, 1400}).ok());
   Put(w, 750, 1100, 90);
-  ASSERT_TRUE(w.Enqueue(Action::Walk(0, 400)).ok());
-  w.RunUntilIdle();
-  const GroundTruth g = w.GetGroundTruth();
+  const GroundTruth g = AfterRunning(w, Action::Walk(0, 400));
   EXPECT_EQ(g.collisions, 1);
   EXPECT_NEAR(g.ball.y_mm, 1460.0, 1e-6);  // against the back wall
   EXPECT_LE(g.pose.y_mm, 1460.0 - 150.0 + 1e-6);
@@ -351,9 +351,7 @@ TEST(WorldMotionTest, TurnAndHeadLimits) {
   World w(Quiet());
   Put(w, 750, 750, 90);
   ASSERT_TRUE(w.Enqueue(Action::Turn(-30)).ok());
-  ASSERT_TRUE(w.Enqueue(Action::MoveHead(90, 120)).ok());
-  w.RunUntilIdle();
-  GroundTruth g = w.GetGroundTruth();
+  GroundTruth g = AfterRunning(w, Action::MoveHead(90, 120));
   EXPECT_NEAR(g.pose.heading_deg, 60.0, 1e-6);
   EXPECT_DOUBLE_EQ(g.head_pan_deg, 43.0);
   EXPECT_DOUBLE_EQ(g.head_tilt_deg, 90.0);
@@ -603,9 +601,7 @@ TEST(WorldNoiseTest, SlipMakesWalksInexact) {
   o.ball.reset();
   World w(o);
   Put(w, 750, 300, 90);
-  ASSERT_TRUE(w.Enqueue(Action::Walk(0, 500)).ok());
-  w.RunUntilIdle();
-  const GroundTruth g = w.GetGroundTruth();
+  const GroundTruth g = AfterRunning(w, Action::Walk(0, 500));
   EXPECT_NE(g.pose.y_mm, 800.0);
   EXPECT_NEAR(g.pose.y_mm, 800.0, 250.0);
 }
