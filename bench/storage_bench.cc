@@ -23,6 +23,7 @@
 #include "learning/rng.h"
 #include "storage/recorder.h"
 #include "storage/sqlite_store.h"
+#include "tests/storage/world.h"
 
 namespace {
 
@@ -31,15 +32,9 @@ using namespace aibo::storage;
 namespace learning = aibo::learning;
 using Clock = std::chrono::steady_clock;
 
-learning::LearnerConfig Config(int memory = 3) {
-  learning::LearnerConfig c;
-  c.sensors.push_back({"Pink_Ball", *learning::Discretizer::Integer(0, 1), std::nullopt});
-  c.sensors.push_back({"Distance",
-                       *learning::Discretizer::Edges(100, 900, {300, 500, 700}),
-                       std::nullopt});
-  c.memory_length = memory;
-  return c;
-}
+// The storage tests' learner config and frames.
+using aibo::storage::testing::RandomFrame;
+using aibo::storage::testing::TestConfig;
 
 // The bench stops at the first error: its figures would mean nothing after one.
 template <typename T>
@@ -64,8 +59,7 @@ double Percentile(std::vector<double> v, double p) {
 // feedback now and then.
 Status Step(Recorder* rec, learning::Rng* rng, uint64_t* transitions) {
   const AckCallback done;
-  std::vector<double> raw = {static_cast<double>(rng->Next() % 2),
-                             100.0 + static_cast<double>(rng->Next() % 801)};
+  std::vector<double> raw = RandomFrame(rng);
   auto s = rec->Observe(raw, done);
   if (!s.ok()) return s.status();
   *transitions += s->transition;
@@ -83,12 +77,11 @@ Status Step(Recorder* rec, learning::Rng* rng, uint64_t* transitions) {
 std::vector<LogRecord> MakeRecords(size_t n) {
   // Realistic records: taken from a learner run, without a store.
   std::vector<LogRecord> out;
-  auto learner = Must(learning::MakeLearner(Config(), {}));
+  auto learner = Must(learning::MakeLearner(TestConfig(), {}));
   learning::Rng rng(3);
   learning::Choice choice;
   while (out.size() < n) {
-    std::vector<double> raw = {static_cast<double>(rng.Next() % 2),
-                               100.0 + static_cast<double>(rng.Next() % 801)};
+    std::vector<double> raw = RandomFrame(&rng);
     auto s = learner->Observe(raw);
     LogRecord f;
     f.kind = RecordKind::kFrame;
@@ -112,7 +105,7 @@ std::vector<LogRecord> MakeRecords(size_t n) {
 
 void AppendBench(const std::string& dir) {
   const std::string path = dir + "/append.db";
-  auto store = Must(SqliteStore::Open(path, Config()));
+  auto store = Must(SqliteStore::Open(path, TestConfig()));
   const std::vector<LogRecord> records = MakeRecords(400000);
 
   // Sustained throughput: as fast as the caller can append.
@@ -163,7 +156,7 @@ void RecoveryBench(const std::string& dir, uint64_t transitions) {
   const std::string path = dir + "/recovery.db";
   uint64_t live = 0;
   {
-    auto store = Must(SqliteStore::Open(path, Config()));
+    auto store = Must(SqliteStore::Open(path, TestConfig()));
     RecorderOptions ro;
     ro.writer.snapshot_every = 0;
     auto rec = Must(Recorder::Create(store.get(), {}, ro));
@@ -213,9 +206,9 @@ void RecoveryBench(const std::string& dir, uint64_t transitions) {
         stats->used_snapshot ? "used" : "none",
         learner->Fingerprint() == live ? "yes" : "n/a (other config)");
   };
-  time_recover(Config(), false, "recovery with a recent snapshot");
-  time_recover(Config(), true, "recovery without a snapshot (whole log)");
-  learning::LearnerConfig changed = Config(2);
+  time_recover(TestConfig(), false, "recovery with a recent snapshot");
+  time_recover(TestConfig(), true, "recovery without a snapshot (whole log)");
+  learning::LearnerConfig changed = TestConfig(2);
   changed.sensors[1].discretizer = *learning::Discretizer::EqualWidth(100, 900, 8);
   time_recover(changed, false, "re-derivation under a new discretization and memory 2");
 }

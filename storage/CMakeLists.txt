@@ -27,7 +27,14 @@ aibo_module_headers(aibo_storage storage)
 target_compile_options(aibo_storage PRIVATE ${AIBO_WARNINGS})
 
 if(AIBO_BUILD_BENCH)
+  # The storage tests' synthetic world (tests/storage/world.h), header only,
+  # so the benchmark measures the records the tests check.
+  add_library(aibo_storage_test_world INTERFACE)
+  target_link_libraries(aibo_storage_test_world INTERFACE aibo_storage)
+  aibo_module_headers(aibo_storage_test_world tests/storage)
+
   add_executable(storage_bench ${PROJECT_SOURCE_DIR}/bench/storage_bench.cc)
-  target_link_libraries(storage_bench PRIVATE aibo_storage SQLite::SQLite3)
+  target_link_libraries(storage_bench PRIVATE aibo_storage aibo_storage_test_world
+                        SQLite::SQLite3)
   target_compile_options(storage_bench PRIVATE ${AIBO_WARNINGS})
 endif()

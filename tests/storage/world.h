@@ -1,8 +1,8 @@
-// A seeded synthetic world and a learner config for the storage tests and the
-// crash driver: a pink-ball flag and a distance reading, driven through a
-// Recorder with policy choices, person commands, praise, scolding, judgements
-// of endings the robot reached itself, episode ends, interrupts and
-// reward-entry removals.
+// A seeded synthetic world and a learner config for the storage tests, the
+// crash driver and the storage benchmark: a pink-ball flag and a distance
+// reading, driven through a Recorder with policy choices, person commands,
+// praise, scolding, judgements of endings the robot reached itself, episode
+// ends, interrupts and reward-entry removals.
 #ifndef AIBO_TESTS_STORAGE_WORLD_H_
 #define AIBO_TESTS_STORAGE_WORLD_H_
 
@@ -25,14 +25,19 @@ inline learning::LearnerConfig TestConfig(int memory = 3) {
   return c;
 }
 
+// The raw values of one frame for TestConfig(): the ball seen or not, and a
+// distance in [100, 900].
+inline std::vector<double> RandomFrame(learning::Rng* rng) {
+  const double ball = static_cast<double>(rng->Next() % 2);
+  const double distance = 100.0 + static_cast<double>(rng->Next() % 801);
+  return {ball, distance};
+}
+
 class World {
  public:
   explicit World(uint64_t seed) : rng_(seed) {}
 
-  std::vector<double> Frame() {
-    return {static_cast<double>(rng_.Next() % 2),
-            100.0 + static_cast<double>(rng_.Next() % 801)};
-  }
+  std::vector<double> Frame() { return RandomFrame(&rng_); }
 
   // One step of a person raising the robot: a frame, then an action or feedback.
   // Returns the first error; `done` acknowledges each record appended.
