@@ -21,6 +21,7 @@ using ::testing::HasSubstr;
 using testing::CleanReplay;
 using testing::ExpectSameLearning;
 using testing::ReadAll;
+using testing::SuccessfulEpisode;
 using testing::TestConfig;
 using testing::World;
 
@@ -145,15 +146,7 @@ TEST_F(storage_DreamRecordTest, DeletingAnEpisodeDreamsAgainWithoutIt) {
   DreamAndInstall(store.get(), rec->get(), SomeDream());
   Drive(rec->get(), &world, 50);
   ASSERT_TRUE(store->Flush().ok());
-  uint64_t victim = 0;
-  auto episodes = store->Episodes();
-  ASSERT_TRUE(episodes.ok());
-  for (const EpisodeInfo& e : *episodes) {
-    if (e.finished && e.transitions > 2 && e.outcome == learning::Outcome::kSuccess) {
-      victim = e.id;
-      break;
-    }
-  }
+  const uint64_t victim = SuccessfulEpisode(*store, 2);
   ASSERT_NE(victim, 0u);
   const uint64_t before = (*rec)->learner().Fingerprint();
   ASSERT_TRUE((*rec)->DeleteEpisode(victim).ok());

@@ -22,6 +22,7 @@ using testing::ExpectSameLearning;
 using testing::FileBytes;
 using ::testing::HasSubstr;
 using testing::ReadAll;
+using testing::SuccessfulEpisode;
 using testing::TestConfig;
 using testing::World;
 
@@ -55,6 +56,12 @@ void Drive(Recorder* rec, World* world, int steps, const AckCallback& done = {})
     ASSERT_TRUE(s.ok()) << s.ToString();
   }
 }
+// Drives `steps` steps of a World(seed) of its own, for a test that does not
+// go on with that world.
+void Drive(Recorder* rec, uint64_t seed, int steps) {
+  World world(seed);
+  Drive(rec, &world, steps);
+}
 
 class storage_StoreTest : public testing::TempDirTest {
  protected:
@@ -68,9 +75,19 @@ class storage_StoreTest : public testing::TempDirTest {
     auto store = Open();
     auto rec = Recorder::Create(store.get(), {});
     ASSERT_TRUE(rec.ok());
-    World world(5);
-    Drive(rec->get(), &world, steps);
+    Drive(rec->get(), 5, steps);
     ASSERT_TRUE((*rec)->Close().ok());
+  }
+  // Opening aibo.db under `config` fails with `code` and a message that says
+  // each of `says`, and leaves the file as it was.
+  void ExpectOpenRefusedUntouched(StatusCode code, const std::vector<std::string>& says,
+                                  const learning::LearnerConfig& config = TestConfig()) {
+    const std::string before = FileBytes(Path("aibo.db"));
+    auto store = SqliteStore::Open(Path("aibo.db"), config);
+    ASSERT_FALSE(store.ok());
+    EXPECT_EQ(store.status().code(), code);
+    for (const std::string& s : says) EXPECT_THAT(store.status().message(), HasSubstr(s));
+    EXPECT_EQ(FileBytes(Path("aibo.db")), before);
   }
 };
 
@@ -113,8 +130,7 @@ TEST_F(storage_StoreTest, RecoveryFromSnapshotEqualsCleanReplayAndTheLiveLearner
     ro.writer.snapshot_every = 500;
     auto rec = Recorder::Create(store.get(), {}, ro);
     ASSERT_TRUE(rec.ok());
-    World world(1);
-    Drive(rec->get(), &world, 2000);
+    Drive(rec->get(), 1, 2000);
     live = (*rec)->learner().Fingerprint();
     ASSERT_TRUE(store->Flush().ok());  // no Close: no snapshot at the end
   }
@@ -181,8 +197,7 @@ TEST_F(storage_StoreTest, RecoveryContinuesTheOpenEpisode) {
   ASSERT_TRUE(rec.ok());
   EXPECT_EQ((*rec)->episode(), episode);
   EXPECT_TRUE((*rec)->learner().has_state());
-  World world(3);
-  Drive(rec->get(), &world, 300);
+  Drive(rec->get(), 3, 300);
   ASSERT_TRUE((*rec)->Close().ok());
   ExpectSameLearning((*rec)->learner(), *CleanReplay(*store, TestConfig()));
 }
@@ -227,18 +242,13 @@ TEST_F(storage_StoreTest, ChangedDiscretizationAndMemoryRederiveFromTheWholeLog)
 
 TEST_F(storage_StoreTest, DifferentActionSetIsRefusedNamingTheField) {
   MakeStore();
-  const std::string before = FileBytes(Path("aibo.db"));
   learning::LearnerConfig fewer = TestConfig();
   std::vector<learning::ActionId> some(fewer.actions.actions().begin(),
                                        fewer.actions.actions().begin() + 13);
   fewer.actions = *learning::ActionSet::Create(some);
-  auto store = SqliteStore::Open(Path("aibo.db"), fewer);
-  ASSERT_FALSE(store.ok());
-  EXPECT_EQ(store.status().code(), StatusCode::kFailedPrecondition);
-  EXPECT_THAT(store.status().message(),
-              HasSubstr("actions differ: stored config enables 24 actions"));
-  EXPECT_THAT(store.status().message(), HasSubstr("new config 13"));
-  EXPECT_EQ(FileBytes(Path("aibo.db")), before);
+  ExpectOpenRefusedUntouched(
+      StatusCode::kFailedPrecondition,
+      {"actions differ: stored config enables 24 actions", "new config 13"}, fewer);
 }
 
 TEST_F(storage_StoreTest, FileThatIsNotADatabaseIsRefusedUntouched) {
@@ -246,26 +256,15 @@ TEST_F(storage_StoreTest, FileThatIsNotADatabaseIsRefusedUntouched) {
     std::ofstream out(Path("aibo.db"), std::ios::binary);
     for (int i = 0; i < 500; ++i) out << "not a database, just words. ";
   }
-  const std::string before = FileBytes(Path("aibo.db"));
-  auto store = SqliteStore::Open(Path("aibo.db"), TestConfig());
-  ASSERT_FALSE(store.ok());
-  EXPECT_EQ(store.status().code(), StatusCode::kDataLoss);
-  EXPECT_THAT(store.status().message(), HasSubstr(Path("aibo.db")));
-  EXPECT_THAT(store.status().message(), HasSubstr("file is not a database"));
-  EXPECT_EQ(FileBytes(Path("aibo.db")), before);
+  ExpectOpenRefusedUntouched(StatusCode::kDataLoss,
+                             {Path("aibo.db"), "file is not a database"});
 }
 
 TEST_F(storage_StoreTest, TruncatedDatabaseIsRefusedUntouched) {
   MakeStore(2000);
   const auto size = std::filesystem::file_size(Path("aibo.db"));
   std::filesystem::resize_file(Path("aibo.db"), size / 2 + 100);
-  const std::string before = FileBytes(Path("aibo.db"));
-  auto store = SqliteStore::Open(Path("aibo.db"), TestConfig());
-  ASSERT_FALSE(store.ok());
-  EXPECT_EQ(store.status().code(), StatusCode::kDataLoss);
-  EXPECT_THAT(store.status().message(), HasSubstr(Path("aibo.db")));
-  EXPECT_THAT(store.status().message(), HasSubstr("truncated"));
-  EXPECT_EQ(FileBytes(Path("aibo.db")), before);
+  ExpectOpenRefusedUntouched(StatusCode::kDataLoss, {Path("aibo.db"), "truncated"});
 }
 
 TEST_F(storage_StoreTest, CorruptPagesFailTheIntegrityCheckUntouched) {
@@ -275,12 +274,7 @@ TEST_F(storage_StoreTest, CorruptPagesFailTheIntegrityCheckUntouched) {
     f.seekp(4096 * 3 + 8);
     for (int i = 0; i < 3000; ++i) f.put(static_cast<char>(0xA5));
   }
-  const std::string before = FileBytes(Path("aibo.db"));
-  auto store = SqliteStore::Open(Path("aibo.db"), TestConfig());
-  ASSERT_FALSE(store.ok());
-  EXPECT_EQ(store.status().code(), StatusCode::kDataLoss);
-  EXPECT_THAT(store.status().message(), HasSubstr(Path("aibo.db")));
-  EXPECT_EQ(FileBytes(Path("aibo.db")), before);
+  ExpectOpenRefusedUntouched(StatusCode::kDataLoss, {Path("aibo.db")});
 }
 
 TEST_F(storage_StoreTest, NewerSchemaIsRefusedUntouched) {
@@ -290,13 +284,8 @@ TEST_F(storage_StoreTest, NewerSchemaIsRefusedUntouched) {
   ASSERT_EQ(sqlite3_exec(db, "PRAGMA user_version=7", nullptr, nullptr, nullptr),
             SQLITE_OK);
   sqlite3_close(db);
-  const std::string before = FileBytes(Path("aibo.db"));
-  auto store = SqliteStore::Open(Path("aibo.db"), TestConfig());
-  ASSERT_FALSE(store.ok());
-  EXPECT_EQ(store.status().code(), StatusCode::kFailedPrecondition);
-  EXPECT_THAT(store.status().message(), HasSubstr("schema version 7"));
-  EXPECT_THAT(store.status().message(), HasSubstr(Path("aibo.db")));
-  EXPECT_EQ(FileBytes(Path("aibo.db")), before);
+  ExpectOpenRefusedUntouched(StatusCode::kFailedPrecondition,
+                             {"schema version 7", Path("aibo.db")});
 }
 
 TEST_F(storage_StoreTest, SecondOpenIsRefusedNamingTheHoldersPid) {
@@ -373,14 +362,7 @@ TEST_F(storage_StoreTest, DeletedEpisodeIsReDerivedAwayAndRecoveryReproducesIt) 
     World world(21);
     Drive(rec->get(), &world, 1500);
     ASSERT_TRUE(store->Flush().ok());
-    auto episodes = store->Episodes();
-    ASSERT_TRUE(episodes.ok());
-    for (const EpisodeInfo& e : *episodes) {
-      if (e.finished && e.transitions > 3 && e.outcome == learning::Outcome::kSuccess) {
-        victim = e.id;
-        break;
-      }
-    }
+    victim = SuccessfulEpisode(*store, 3);
     ASSERT_NE(victim, 0u);
     const uint64_t before = (*rec)->learner().Fingerprint();
     EXPECT_EQ((*rec)->DeleteEpisode(victim).code(), StatusCode::kOk);
@@ -483,8 +465,7 @@ TEST_F(storage_StoreTest, RemovedRewardEntryStaysRemovedAfterRecovery) {
   {
     auto store = Open();
     auto rec = Recorder::Create(store.get(), {});
-    World world(31);
-    Drive(rec->get(), &world, 500);
+    Drive(rec->get(), 31, 500);
     auto entries = (*rec)->learner().reward_model().List();
     ASSERT_FALSE(entries.empty());
     removed = entries.front().id;
@@ -507,8 +488,7 @@ TEST_F(storage_StoreTest, ExportedJsonLinesImportIntoAFreshStoreThatLearnsTheSam
   {
     auto store = Open();
     auto rec = Recorder::Create(store.get(), {});
-    World world(41);
-    Drive(rec->get(), &world, 800);
+    Drive(rec->get(), 41, 800);
     ASSERT_TRUE((*rec)->Close().ok());
     fingerprint = (*rec)->learner().Fingerprint();
     for (const LogRecord& r : ReadAll(*store)) frames += r.kind == RecordKind::kFrame;

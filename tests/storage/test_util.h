@@ -1,5 +1,6 @@
 // Helpers for the storage tests: a fresh temporary directory per test, file
-// bytes for "left untouched" checks, and clean replays to compare against.
+// bytes for "left untouched" checks, clean replays to compare against, and an
+// episode to delete.
 #ifndef AIBO_TESTS_STORAGE_TEST_UTIL_H_
 #define AIBO_TESTS_STORAGE_TEST_UTIL_H_
 
@@ -68,6 +69,21 @@ inline std::unique_ptr<learning::Learner> CleanReplay(
     EXPECT_TRUE(replayer.ApplyAll(records, false).ok());
   }
   return std::move(*learner);
+}
+
+// The first finished, successful episode with more than `min_transitions`
+// transitions: the one the deletion tests delete. 0 when there is none.
+inline uint64_t SuccessfulEpisode(const Store& store, uint64_t min_transitions) {
+  auto episodes = store.Episodes();
+  EXPECT_TRUE(episodes.ok()) << episodes.status().ToString();
+  if (!episodes.ok()) return 0;
+  for (const EpisodeInfo& e : *episodes) {
+    if (e.finished && e.transitions > min_transitions &&
+        e.outcome == learning::Outcome::kSuccess) {
+      return e.id;
+    }
+  }
+  return 0;
 }
 
 inline void ExpectSameLearning(const learning::Learner& a, const learning::Learner& b) {
