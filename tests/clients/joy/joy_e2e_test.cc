@@ -223,30 +223,15 @@ class PtyChild {
         buf_.erase(0, at + text.size());
         return true;
       }
-      const auto left = std::chrono::duration_cast<milliseconds>(
-          deadline - std::chrono::steady_clock::now());
-      if (left.count() <= 0) return false;
-      pollfd p{master_, POLLIN, 0};
-      if (poll(&p, 1, static_cast<int>(left.count())) <= 0) return false;
-      char chunk[1024];
-      const ssize_t n = read(master_, chunk, sizeof chunk);
-      if (n <= 0) return false;
-      buf_.append(chunk, static_cast<size_t>(n));
+      if (ReadSome(deadline) != Read::kData) return false;
     }
   }
   // Reads until the child has closed the terminal (it exited); false after 15 s.
   bool Drain() {
     const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(15);
     for (;;) {
-      const auto left = std::chrono::duration_cast<milliseconds>(
-          deadline - std::chrono::steady_clock::now());
-      if (left.count() <= 0) return false;
-      pollfd p{master_, POLLIN, 0};
-      if (poll(&p, 1, static_cast<int>(left.count())) <= 0) return false;
-      char chunk[1024];
-      const ssize_t n = read(master_, chunk, sizeof chunk);
-      if (n <= 0) return true;  // EIO once the child's side is closed
-      buf_.append(chunk, static_cast<size_t>(n));
+      const Read r = ReadSome(deadline);
+      if (r != Read::kData) return r == Read::kClosed;
     }
   }
   // Everything read so far, for failure messages.
@@ -268,6 +253,22 @@ class PtyChild {
   }
 
  private:
+  enum class Read { kData, kClosed, kTimedOut };
+  // Waits until `deadline` for output and appends what comes to buf_; kClosed
+  // once the child's side is closed (read fails with EIO).
+  Read ReadSome(std::chrono::steady_clock::time_point deadline) {
+    const auto left = std::chrono::duration_cast<milliseconds>(
+        deadline - std::chrono::steady_clock::now());
+    if (left.count() <= 0) return Read::kTimedOut;
+    pollfd p{master_, POLLIN, 0};
+    if (poll(&p, 1, static_cast<int>(left.count())) <= 0) return Read::kTimedOut;
+    char chunk[1024];
+    const ssize_t n = read(master_, chunk, sizeof chunk);
+    if (n <= 0) return Read::kClosed;
+    buf_.append(chunk, static_cast<size_t>(n));
+    return Read::kData;
+  }
+
   pid_t pid_ = -1;
   int master_ = -1;
   std::string buf_, seen_;
@@ -324,6 +325,11 @@ class JoyEndToEndTest : public ::testing::Test {
     o.retry_interval = milliseconds(200);
     options_ = o;
     joy_ = std::thread([this] { result_ = joy::RunPadTeleop(options_); });
+  }
+  // StartJoy, then waits until the loop holds the teleop lease.
+  void StartJoyWithLease() {
+    StartJoy();
+    ASSERT_TRUE(SawLine("holding the teleop lease"));
   }
   void StopJoy() {
     stop_ = true;
@@ -387,8 +393,7 @@ class JoyEndToEndTest : public ::testing::Test {
 
 TEST_F(JoyEndToEndTest, TheStickDrivesWithTheDeadmanAndLettingGoStopsOnce) {
   FakeDashboard dash(daemon_.channel(), /*skip_frames=*/true);
-  StartJoy();
-  ASSERT_TRUE(SawLine("holding the teleop lease"));
+  ASSERT_NO_FATAL_FAILURE(StartJoyWithLease());
   auto pad = PlugIn();
 
   // Without the dead-man the stick does nothing.
@@ -445,8 +450,7 @@ TEST_F(JoyEndToEndTest, TheStickDrivesWithTheDeadmanAndLettingGoStopsOnce) {
 }
 
 TEST_F(JoyEndToEndTest, PraiseRightAfterTheRobotEndedAnEpisodeItselfIsShownAsJudgingIt) {
-  StartJoy();
-  ASSERT_TRUE(SawLine("holding the teleop lease"));
+  ASSERT_NO_FATAL_FAILURE(StartJoyWithLease());
   auto pad = PlugIn();
   // One step forward: the stick let go before the autorepeat sends another,
   // the dead-man once the step is done (letting go of it stops the robot).
@@ -472,8 +476,7 @@ TEST_F(JoyEndToEndTest, PraiseRightAfterTheRobotEndedAnEpisodeItselfIsShownAsJud
 
 TEST_F(JoyEndToEndTest, TheStopButtonStopsAtOnce) {
   robot_->SetActionTime(kLongAction);
-  StartJoy();
-  ASSERT_TRUE(SawLine("holding the teleop lease"));
+  ASSERT_NO_FATAL_FAILURE(StartJoyWithLease());
   auto pad = PlugIn();
   pad->Button(kDeadman, true);
   std::this_thread::sleep_for(milliseconds(100));  // held before the button
@@ -494,8 +497,7 @@ TEST_F(JoyEndToEndTest, TheStopButtonStopsAtOnce) {
 
 TEST_F(JoyEndToEndTest, UnpluggingWhileDrivingStopsOnce) {
   robot_->SetActionTime(kLongAction);
-  StartJoy();
-  ASSERT_TRUE(SawLine("holding the teleop lease"));
+  ASSERT_NO_FATAL_FAILURE(StartJoyWithLease());
   // Unplugged mid-walk, the pad stops the robot once; plugged in again, it
   // drives again, and unplugging stops again.
   for (int plugged = 0; plugged < 2; ++plugged) {
@@ -505,7 +507,9 @@ TEST_F(JoyEndToEndTest, UnpluggingWhileDrivingStopsOnce) {
     pad->Unplug();
     ASSERT_TRUE(SawLine("pad unplugged"));
     StopsOnce(running->command_id(), plugged);
-    if (plugged == 0) EXPECT_EQ(robot_->NextAction(milliseconds(500)), std::nullopt);
+    if (plugged == 0) {
+      EXPECT_EQ(robot_->NextAction(milliseconds(500)), std::nullopt);
+    }
   }
   EXPECT_EQ(robot_->Count(kDoNothing), 0);
   StopJoy();
@@ -515,8 +519,7 @@ TEST_F(JoyEndToEndTest, UnpluggingWhileDrivingStopsOnce) {
 // stops the robot; the policy acts again from the next frame.
 TEST_F(JoyEndToEndTest, AStopWorksOnline) {
   robot_->SetActionTime(kLongAction);
-  StartJoy();
-  ASSERT_TRUE(SawLine("holding the teleop lease"));
+  ASSERT_NO_FATAL_FAILURE(StartJoyWithLease());
   auto pad = PlugIn();
   SetMode("online");
   std::optional<v1::ActionCommand> policy = robot_->NextCommand();
@@ -541,8 +544,7 @@ TEST_F(JoyEndToEndTest, AStopWorksOnline) {
 }
 
 TEST_F(JoyEndToEndTest, ASecondClientIsToldWhoHoldsTheLeaseAndTakesItWhenFree) {
-  StartJoy();
-  ASSERT_TRUE(SawLine("holding the teleop lease"));
+  ASSERT_NO_FATAL_FAILURE(StartJoyWithLease());
   const std::string holder = Status().teleop_holder();
   ASSERT_FALSE(holder.empty());
 
