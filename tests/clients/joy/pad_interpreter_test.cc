@@ -81,15 +81,20 @@ TEST_F(PadInterpreterTest, AHeldDirectionAutorepeatsAtTheRate) {
 }
 
 TEST_F(PadInterpreterTest, AChangeOfDirectionActsAtOnce) {
+  const struct {
+    double x, y;
+    const char* action;
+  } kPushes[] = {{0, -1, "walk_forward"},
+                 {-1, 0, "turn_left"},
+                 {1, 0, "turn_right"},
+                 {0.7, 0.7, "walk_backward_right"}};
   Deadman(true);
-  LeftStick(0, -1);
-  EXPECT_EQ(Names(At(0)), Names_t{"walk_forward"});
-  LeftStick(-1, 0);
-  EXPECT_EQ(Names(At(100)), Names_t{"turn_left"});
-  LeftStick(1, 0);
-  EXPECT_EQ(Names(At(200)), Names_t{"turn_right"});
-  LeftStick(0.7, 0.7);
-  EXPECT_EQ(Names(At(300)), Names_t{"walk_backward_right"});
+  int t = 0;  // a new direction every 100 ms
+  for (const auto& push : kPushes) {
+    LeftStick(push.x, push.y);
+    EXPECT_EQ(Names(At(t)), Names_t{push.action}) << "at " << t << " ms";
+    t += 100;
+  }
 }
 
 TEST_F(PadInterpreterTest, AStallGivesOneRepeatNotABurst) {
