@@ -243,30 +243,6 @@ aibo::v1::StatusReply StatusOf(aibo::v1::Control::Stub* control,
 
 // --- FakeRobot ---
 
-FakeRobot::FakeRobot(const std::shared_ptr<grpc::Channel>& channel,
-                     const std::string& token)
-    : stub_(aibo::v1::RobotLink::NewStub(channel)) {
-  SetToken(&ctx_, token);
-  stream_ = stub_->Connect(&ctx_);
-  reader_ = std::thread([this] {
-    aibo::v1::RobotCommand c;
-    while (stream_->Read(&c)) inbox.Push(c);
-  });
-}
-
-FakeRobot::~FakeRobot() {
-  if (!closed_) {
-    ctx_.TryCancel();
-    reader_.join();
-    (void)stream_->Finish();
-  }
-}
-
-void FakeRobot::Send(const aibo::v1::BridgeMessage& m) {
-  std::lock_guard<std::mutex> lock(write_mu_);
-  stream_->Write(m);
-}
-
 void FakeRobot::Frame(int pink_ball, int distance, uint64_t seq) {
   aibo::v1::BridgeMessage m;
   auto* f = m.mutable_frame();
@@ -287,95 +263,34 @@ void FakeRobot::Finished(uint64_t command_id) {
   Send(m);
 }
 
-std::optional<aibo::v1::RobotCommand> FakeRobot::Next(
-    const std::function<bool(const aibo::v1::RobotCommand&)>& pred) {
-  return inbox.WaitFor(pred);
-}
-
 std::optional<aibo::v1::RobotCommand> FakeRobot::NextAction() {
   return Next([](const aibo::v1::RobotCommand& c) { return c.has_action(); });
 }
 
-grpc::Status FakeRobot::Close() {
-  {
-    std::lock_guard<std::mutex> lock(write_mu_);
-    stream_->WritesDone();
-  }
-  reader_.join();
-  closed_ = true;
-  return stream_->Finish();
-}
-
 // --- FakeTeleop ---
 
-FakeTeleop::FakeTeleop(const std::shared_ptr<grpc::Channel>& channel,
-                       const std::string& token)
-    : stub_(aibo::v1::Teleop::NewStub(channel)) {
-  SetToken(&ctx_, token);
-  stream_ = stub_->Drive(&ctx_);
-  reader_ = std::thread([this] {
-    aibo::v1::TeleopUpdate u;
-    while (stream_->Read(&u)) inbox.Push(u);
-    grpc::Status s = stream_->Finish();
-    std::lock_guard<std::mutex> lock(status_mu_);
-    final_status_ = s;
-    status_cv_.notify_all();
-  });
-}
-
-FakeTeleop::~FakeTeleop() {
-  ctx_.TryCancel();
-  reader_.join();
-}
-
-void FakeTeleop::Send(const aibo::v1::TeleopRequest& r) {
-  std::lock_guard<std::mutex> lock(write_mu_);
-  stream_->Write(r);
+void FakeTeleop::Send(uint64_t seq,
+                      const std::function<void(aibo::v1::TeleopRequest*)>& fill) {
+  aibo::v1::TeleopRequest r;
+  r.set_seq(seq);
+  fill(&r);
+  FakeStream::Send(r);
 }
 
 void FakeTeleop::Command(int action_id, uint64_t seq) {
-  aibo::v1::TeleopRequest r;
-  r.set_seq(seq);
-  r.set_command(action_id);
-  Send(r);
+  Send(seq, [action_id](aibo::v1::TeleopRequest* r) { r->set_command(action_id); });
 }
 void FakeTeleop::Praise(uint64_t seq) {
-  aibo::v1::TeleopRequest r;
-  r.set_seq(seq);
-  r.mutable_praise();
-  Send(r);
+  Send(seq, [](aibo::v1::TeleopRequest* r) { r->mutable_praise(); });
 }
 void FakeTeleop::Scold(uint64_t seq) {
-  aibo::v1::TeleopRequest r;
-  r.set_seq(seq);
-  r.mutable_scold();
-  Send(r);
+  Send(seq, [](aibo::v1::TeleopRequest* r) { r->mutable_scold(); });
 }
 void FakeTeleop::Stop(uint64_t seq) {
-  aibo::v1::TeleopRequest r;
-  r.set_seq(seq);
-  r.mutable_stop();
-  Send(r);
+  Send(seq, [](aibo::v1::TeleopRequest* r) { r->mutable_stop(); });
 }
-
 void FakeTeleop::Heartbeat() {
-  aibo::v1::TeleopRequest r;
-  r.mutable_heartbeat();
-  Send(r);
-}
-
-std::optional<aibo::v1::TeleopUpdate> FakeTeleop::Next(
-    const std::function<bool(const aibo::v1::TeleopUpdate&)>& pred) {
-  return inbox.WaitFor(pred);
-}
-
-grpc::Status FakeTeleop::WaitFinish() {
-  std::unique_lock<std::mutex> lock(status_mu_);
-  if (!status_cv_.wait_for(lock, std::chrono::seconds(10),
-                           [this] { return final_status_.has_value(); })) {
-    return grpc::Status(grpc::StatusCode::UNKNOWN, "the server never ended the stream");
-  }
-  return *final_status_;
+  Send(0, [](aibo::v1::TeleopRequest* r) { r->mutable_heartbeat(); });
 }
 
 // --- FakeDashboard ---

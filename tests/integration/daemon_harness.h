@@ -126,67 +126,101 @@ grpc::Status SetModeOn(aibo::v1::Control::Stub* control, const std::string& mode
 aibo::v1::StatusReply StatusOf(aibo::v1::Control::Stub* control,
                                const std::string& token = "");
 
-class FakeRobot {
+// The bidirectional call `Open` of `Service` (e.g. &Teleop::Stub::Drive) made
+// by a fake peer: a thread of its own reads what the server sends into `inbox`;
+// sends may come from any thread; the final status is kept once the server has
+// ended the stream.
+template <typename Service, typename Request, typename Reply,
+          std::unique_ptr<grpc::ClientReaderWriter<Request, Reply>> (
+              Service::Stub::*Open)(grpc::ClientContext*)>
+class FakeStream {
  public:
-  explicit FakeRobot(const std::shared_ptr<grpc::Channel>& channel,
-                     const std::string& token = "");
-  ~FakeRobot();
-  void Send(const aibo::v1::BridgeMessage& m);
-  void Frame(int pink_ball, int distance, uint64_t seq = 0);
-  void Finished(uint64_t command_id);
-  std::optional<aibo::v1::RobotCommand> NextAction();
-  std::optional<aibo::v1::RobotCommand> Next(
-      const std::function<bool(const aibo::v1::RobotCommand&)>& pred);
-  // Closes the stream; returns its final status.
-  grpc::Status Close();
+  // Starts the call, with `token` when given.
+  explicit FakeStream(const std::shared_ptr<grpc::Channel>& channel,
+                      const std::string& token = "")
+      : stub_(Service::NewStub(channel)) {
+    SetToken(&ctx_, token);
+    stream_ = (stub_.get()->*Open)(&ctx_);
+    reader_ = std::thread([this] {
+      Reply r;
+      while (stream_->Read(&r)) inbox.Push(r);
+      const grpc::Status s = stream_->Finish();
+      std::lock_guard<std::mutex> lock(status_mu_);
+      final_status_ = s;
+      status_cv_.notify_all();
+    });
+  }
+  ~FakeStream() {
+    ctx_.TryCancel();
+    reader_.join();
+  }
+
+  void Send(const Request& r) {
+    std::lock_guard<std::mutex> lock(write_mu_);
+    stream_->Write(r);
+  }
+  std::optional<Reply> Next(const std::function<bool(const Reply&)>& pred) {
+    return inbox.WaitFor(pred);
+  }
+  // Tells the server nothing more is coming, then WaitFinish().
+  grpc::Status Close() {
+    {
+      std::lock_guard<std::mutex> lock(write_mu_);
+      stream_->WritesDone();
+    }
+    return WaitFinish();
+  }
+  // Waits (up to 10 s) for the server to end the stream; returns its status.
+  grpc::Status WaitFinish() {
+    std::unique_lock<std::mutex> lock(status_mu_);
+    if (!status_cv_.wait_for(lock, std::chrono::seconds(10),
+                             [this] { return final_status_.has_value(); })) {
+      return grpc::Status(grpc::StatusCode::UNKNOWN, "the server never ended the stream");
+    }
+    return *final_status_;
+  }
   void Cancel() { ctx_.TryCancel(); }
 
  private:
+  std::unique_ptr<typename Service::Stub> stub_;
   grpc::ClientContext ctx_;
-  std::unique_ptr<aibo::v1::RobotLink::Stub> stub_;
-  std::unique_ptr<
-      grpc::ClientReaderWriter<aibo::v1::BridgeMessage, aibo::v1::RobotCommand>>
-      stream_;
+  std::unique_ptr<grpc::ClientReaderWriter<Request, Reply>> stream_;
   std::mutex write_mu_;
+  std::mutex status_mu_;
+  std::condition_variable status_cv_;
+  std::optional<grpc::Status> final_status_;
   std::thread reader_;
-  bool closed_ = false;
 
  public:
-  Inbox<aibo::v1::RobotCommand> inbox;
-  std::optional<grpc::Status> final_status;  // set after the reader ends
+  Inbox<Reply> inbox;
 };
 
-class FakeTeleop {
+// The robot link as rcode-bridge holds it.
+class FakeRobot
+    : public FakeStream<aibo::v1::RobotLink, aibo::v1::BridgeMessage,
+                        aibo::v1::RobotCommand, &aibo::v1::RobotLink::Stub::Connect> {
  public:
-  explicit FakeTeleop(const std::shared_ptr<grpc::Channel>& channel,
-                      const std::string& token = "");
-  ~FakeTeleop();
+  using FakeStream::FakeStream;
+  void Frame(int pink_ball, int distance, uint64_t seq = 0);
+  void Finished(uint64_t command_id);
+  std::optional<aibo::v1::RobotCommand> NextAction();
+};
+
+// A person's remote control.
+class FakeTeleop
+    : public FakeStream<aibo::v1::Teleop, aibo::v1::TeleopRequest, aibo::v1::TeleopUpdate,
+                        &aibo::v1::Teleop::Stub::Drive> {
+ public:
+  using FakeStream::FakeStream;
   void Command(int action_id, uint64_t seq);
   void Praise(uint64_t seq);
   void Scold(uint64_t seq);
   void Heartbeat();
   void Stop(uint64_t seq);
-  std::optional<aibo::v1::TeleopUpdate> Next(
-      const std::function<bool(const aibo::v1::TeleopUpdate&)>& pred);
-  // Waits for the server to end the stream; returns its status.
-  grpc::Status WaitFinish();
-  void Cancel() { ctx_.TryCancel(); }
 
  private:
-  void Send(const aibo::v1::TeleopRequest& r);
-  grpc::ClientContext ctx_;
-  std::unique_ptr<aibo::v1::Teleop::Stub> stub_;
-  std::unique_ptr<
-      grpc::ClientReaderWriter<aibo::v1::TeleopRequest, aibo::v1::TeleopUpdate>>
-      stream_;
-  std::mutex write_mu_;
-  std::thread reader_;
-  std::mutex status_mu_;
-  std::condition_variable status_cv_;
-  std::optional<grpc::Status> final_status_;
-
- public:
-  Inbox<aibo::v1::TeleopUpdate> inbox;
+  // Sends a request with `seq`, filled in by `fill`.
+  void Send(uint64_t seq, const std::function<void(aibo::v1::TeleopRequest*)>& fill);
 };
 
 class FakeDashboard {
