@@ -21,12 +21,7 @@ using ::testing::HasSubstr;
 
 
 v1::StatusReply GetStatus(const std::shared_ptr<grpc::Channel>& channel) {
-  auto stub = v1::Control::NewStub(channel);
-  grpc::ClientContext ctx;
-  v1::StatusReply reply;
-  grpc::Status s = stub->GetStatus(&ctx, {}, &reply);
-  EXPECT_TRUE(s.ok()) << s.error_message();
-  return reply;
+  return StatusOf(v1::Control::NewStub(channel).get());
 }
 
 std::string RewardEntries(const std::shared_ptr<grpc::Channel>& channel) {
@@ -62,13 +57,7 @@ TEST(DaemonStoreFullTest, ARefusedCommitIsReportedAndNothingAcknowledgedIsLost) 
     FakeRobot robot(daemon.channel());
     ASSERT_TRUE(
         dash.Next([](const v1::Event& e) { return e.has_link() && e.link().linked(); }));
-    {
-      grpc::ClientContext ctx;
-      v1::SetModeRequest req;
-      req.set_mode("teach");
-      v1::ModeReply reply;
-      ASSERT_TRUE(control->SetMode(&ctx, req, &reply).ok());
-    }
+    ASSERT_TRUE(SetModeOn(control.get(), "teach").ok());
     FakeTeleop teleop(daemon.channel());
     ASSERT_TRUE(teleop.Next([](const v1::TeleopUpdate& u) { return u.has_accepted(); }));
     acked.fingerprint = GetStatus(daemon.channel()).fingerprint();
@@ -85,8 +74,19 @@ TEST(DaemonStoreFullTest, ARefusedCommitIsReportedAndNothingAcknowledgedIsLost) 
       acked.reward_entries = RewardEntries(daemon.channel());
       ++acked.events;
     };
-    uint64_t seq = 100, frame = 1;
+    // Remembers an acknowledged answer; a rejection means the store is full:
+    // it is kept and the answer is false.
     bool full = false;
+    auto acknowledged = [&](const v1::TeleopUpdate& u) {
+      if (u.has_rejected()) {
+        refused = u;
+        full = true;
+        return false;
+      }
+      remember();
+      return true;
+    };
+    uint64_t seq = 100, frame = 1;
     for (int round = 0; round < 1500 && !full; ++round) {
       // An episode: a frame, a command, the frame after it, praise.
       robot.Frame(round % 2, 200 + (round * 53) % 600, frame++);
@@ -95,12 +95,7 @@ TEST(DaemonStoreFullTest, ARefusedCommitIsReportedAndNothingAcknowledgedIsLost) 
       teleop.Command(round % 3 == 0 ? kSitDown : kSearchPinkBall, ++seq);
       auto taken = answer([](const v1::TeleopUpdate& u) { return u.has_action(); });
       ASSERT_TRUE(taken) << "no answer to command " << seq << " (round " << round << ")";
-      if (taken->has_rejected()) {
-        refused = *taken;
-        full = true;
-        break;
-      }
-      remember();
+      if (!acknowledged(*taken)) break;
       auto cmd = robot.NextAction();
       ASSERT_TRUE(cmd);
       robot.Finished(cmd->action().command_id());
@@ -108,22 +103,12 @@ TEST(DaemonStoreFullTest, ARefusedCommitIsReportedAndNothingAcknowledgedIsLost) 
       ASSERT_TRUE(dash.Next([](const v1::Event& e) { return e.has_state(); }));
       auto step = answer([](const v1::TeleopUpdate& u) { return u.has_step(); });
       ASSERT_TRUE(step) << "no step after command " << seq;
-      if (step->has_rejected()) {
-        refused = *step;
-        full = true;
-        break;
-      }
-      remember();
+      if (!acknowledged(*step)) break;
       if (step->step().episode_ended()) continue;  // a taught final state
       teleop.Praise(++seq);
       auto feedback = answer([](const v1::TeleopUpdate& u) { return u.has_feedback(); });
       ASSERT_TRUE(feedback) << "no answer to praise " << seq;
-      if (feedback->has_rejected()) {
-        refused = *feedback;
-        full = true;
-        break;
-      }
-      remember();
+      if (!acknowledged(*feedback)) break;
     }
     ASSERT_TRUE(full) << "the capped store never filled";
     EXPECT_GT(acked.events, 0);
