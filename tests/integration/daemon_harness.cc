@@ -64,10 +64,19 @@ std::unique_ptr<ChildProcess> Spawn(const std::vector<std::string>& args) {
 
 }  // namespace
 
+TempDir::TempDir(const std::string& prefix) {
+  std::string tmpl = "/tmp/" + prefix + "-XXXXXX";
+  if (mkdtemp(tmpl.data()) != nullptr) path_ = tmpl;
+  EXPECT_FALSE(path_.empty()) << "cannot make " << tmpl;
+}
+
+TempDir::~TempDir() {
+  std::error_code ec;
+  if (!path_.empty()) std::filesystem::remove_all(path_, ec);
+}
+
 Daemon::Daemon(DaemonOptions options) {
-  char tmpl[] = "/tmp/aibod-test-XXXXXX";
-  dir_ = mkdtemp(tmpl);
-  config_ = dir_ + "/aibod.toml";
+  config_ = dir_.Path("aibod.toml");
   const std::string& config = config_;
   std::ofstream(config) << options.root_toml << "\n" << kConfig << options.extra_toml;
   std::vector<std::string> args = {
@@ -76,22 +85,22 @@ Daemon::Daemon(DaemonOptions options) {
       "--listen",
       options.listen,
       "--port-file",
-      dir_ + "/port",
+      dir_.Path("port"),
       "--metrics-listen",
       "127.0.0.1:0",
       "--metrics-port-file",
-      dir_ + "/metrics_port",
+      dir_.Path("metrics_port"),
       "--state-dir",
-      options.state_dir.empty() ? dir_ + "/state" : options.state_dir};
+      options.state_dir.empty() ? dir_.Path("state") : options.state_dir};
   args.insert(args.end(), options.extra_args.begin(), options.extra_args.end());
   child_ = Spawn(args);
   if (!child_) return;
   const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(20);
   while (std::chrono::steady_clock::now() < deadline) {
-    if (std::filesystem::exists(dir_ + "/port")) {
-      port_ = std::atoi(ReadAll(dir_ + "/port").c_str());
-      if (std::filesystem::exists(dir_ + "/metrics_port")) {
-        metrics_port_ = std::atoi(ReadAll(dir_ + "/metrics_port").c_str());
+    if (std::filesystem::exists(dir_.Path("port"))) {
+      port_ = std::atoi(ReadAll(dir_.Path("port")).c_str());
+      if (std::filesystem::exists(dir_.Path("metrics_port"))) {
+        metrics_port_ = std::atoi(ReadAll(dir_.Path("metrics_port")).c_str());
       }
       break;
     }
@@ -125,11 +134,7 @@ bool Daemon::running() {
   return false;
 }
 
-Daemon::~Daemon() {
-  Kill();
-  std::error_code ec;
-  std::filesystem::remove_all(dir_, ec);
-}
+Daemon::~Daemon() { Kill(); }
 
 namespace {
 

@@ -35,6 +35,23 @@ inline constexpr int kTurnLeft = static_cast<int>(learning::ActionId::kTurnLeft)
 inline constexpr int kSearchPinkBall =
     static_cast<int>(learning::ActionId::kSearchPinkBall);
 
+// A fresh directory /tmp/<prefix>-XXXXXX, removed with all in it when the
+// TempDir goes (also when a test fails part way).
+class TempDir {
+ public:
+  explicit TempDir(const std::string& prefix = "aibod-test");
+  ~TempDir();
+  TempDir(const TempDir&) = delete;
+  TempDir& operator=(const TempDir&) = delete;
+
+  const std::string& path() const { return path_; }
+  // path()/name
+  std::string Path(const std::string& name) const { return path_ + "/" + name; }
+
+ private:
+  std::string path_;
+};
+
 struct DaemonOptions {
   std::string extra_toml;  // appended to the test config
   std::string root_toml;   // top-level keys, put before the test config's tables
@@ -91,7 +108,7 @@ class Daemon {
   bool ok() const { return port_ > 0; }
   int port() const { return port_; }
   int metrics_port() const { return metrics_port_; }
-  const std::string& state_dir() const { return dir_; }
+  const std::string& state_dir() const { return dir_.path(); }
   std::string address() const { return "127.0.0.1:" + std::to_string(port_); }
   std::shared_ptr<grpc::Channel> channel() const { return channel_; }
   const std::string& config_path() const { return config_; }
@@ -107,7 +124,7 @@ class Daemon {
   bool running();
 
  private:
-  std::string dir_;
+  TempDir dir_;
   std::string config_;
   std::unique_ptr<ChildProcess> child_;  // null once stopped or when it never started
   int port_ = 0;

@@ -12,7 +12,6 @@
 
 #include <algorithm>
 #include <csignal>
-#include <filesystem>
 #include <fstream>
 #include <string>
 
@@ -316,11 +315,10 @@ void TeachAnEndingTheRobotThenReachesItself(FakeRobot& robot, FakeTeleop& teleop
 
 TEST(DaemonIntegrationTest,
      FeedbackRightAfterTheRobotEndedAnEpisodeItselfJudgesThatEnding) {
-  char tmpl[] = "/tmp/aibod-test-state-XXXXXX";
-  const std::string state = mkdtemp(tmpl);
+  TempDir state("aibod-test-state");
   uint64_t fingerprint = 0;
   // A window no loaded machine can overrun: the step rule is what is tested.
-  DaemonOptions o = WithStateDir(state);
+  DaemonOptions o = WithStateDir(state.path());
   o.root_toml = "ending_feedback_ms = 600000";
   {
     Daemon daemon(o);
@@ -386,7 +384,6 @@ TEST(DaemonIntegrationTest,
     EXPECT_EQ(client.Status().negative_final_entries(), 1u);
     EXPECT_EQ(daemon.Stop(), 0);
   }
-  std::filesystem::remove_all(state);
 }
 
 TEST(DaemonIntegrationTest, WithoutTheEndingWindowFeedbackEndsTheRunningEpisode) {
@@ -648,8 +645,7 @@ TEST(DaemonIntegrationTest, RobotLostPausesTheEpisode) {
 // Teaches one episode, stops aibod (SIGTERM: snapshot), starts it again on the
 // same state directory and asks the same questions.
 TEST(DaemonIntegrationTest, ARestartedDaemonHasTheSameTable) {
-  char tmpl[] = "/tmp/aibod-test-state-XXXXXX";
-  const std::string state = mkdtemp(tmpl);
+  TempDir state("aibod-test-state");
   auto ask = [](Client& client, v1::StatusReply* status,
                 std::vector<v1::PolicyAnswer>* answers) {
     *status = client.Status();
@@ -665,7 +661,7 @@ TEST(DaemonIntegrationTest, ARestartedDaemonHasTheSameTable) {
   v1::StatusReply before, after;
   std::vector<v1::PolicyAnswer> answers_before, answers_after;
   {
-    Daemon daemon(WithStateDir(state));
+    Daemon daemon(WithStateDir(state.path()));
     ASSERT_TRUE(daemon.ok());
     Client client(daemon.channel());
     FakeRobot robot(daemon.channel());
@@ -691,7 +687,7 @@ TEST(DaemonIntegrationTest, ARestartedDaemonHasTheSameTable) {
     EXPECT_EQ(daemon.Stop(), 0);
   }
   {
-    Daemon daemon(WithStateDir(state));
+    Daemon daemon(WithStateDir(state.path()));
     ASSERT_TRUE(daemon.ok());
     Client client(daemon.channel());
     ask(client, &after, &answers_after);
@@ -706,8 +702,6 @@ TEST(DaemonIntegrationTest, ARestartedDaemonHasTheSameTable) {
     EXPECT_EQ(answers_after[i].SerializeAsString(), answers_before[i].SerializeAsString())
         << i;
   }
-  std::error_code ec;
-  std::filesystem::remove_all(state, ec);
 }
 
 TEST(DaemonIntegrationTest, SighupAppliesTheLiveFieldsOfTheEditedConfig) {
@@ -844,11 +838,6 @@ TEST(DaemonIntegrationTest, PrintConfigShowsTheEffectiveConfig) {
 
 // --- Acknowledgement after commit, episodes, export ---
 
-std::string MakeStateDir() {
-  char tmpl[] = "/tmp/aibod-test-state-XXXXXX";
-  return mkdtemp(tmpl);
-}
-
 std::string RewardEntries(Client& client) {
   grpc::ClientContext ctx;
   v1::ListRewardEntriesReply reply;
@@ -906,12 +895,12 @@ void TeachAndJudge(FakeRobot& robot, FakeTeleop& teleop, FakeDashboard& dash,
 }
 
 TEST(DaemonIntegrationTest, AcknowledgedEventsSurviveKillNine) {
-  const std::string state = MakeStateDir();
+  TempDir state("aibod-test-state");
   v1::StatusReply acknowledged;
   std::string entries, answers;
   for (int round = 0; round < 3; ++round) {
     SCOPED_TRACE("round " + std::to_string(round));
-    Daemon daemon(WithStateDir(state));
+    Daemon daemon(WithStateDir(state.path()));
     ASSERT_TRUE(daemon.ok());
     Client client(daemon.channel());
     if (round > 0) {
@@ -965,8 +954,6 @@ TEST(DaemonIntegrationTest, AcknowledgedEventsSurviveKillNine) {
     answers = Answers(client);
     daemon.Kill();
   }
-  std::error_code ec;
-  std::filesystem::remove_all(state, ec);
 }
 
 grpc::Status ListEpisodes(Client& client, v1::ListEpisodesReply* reply) {
@@ -1109,9 +1096,9 @@ v1::LearnerParams GetParams(Client& client) {
 // Live parameter changes are log records: a restart after kill -9 replays them,
 // and one after SIGTERM loads them with the snapshot.
 TEST(DaemonIntegrationTest, LiveParamsSurviveRestarts) {
-  const std::string state = MakeStateDir();
+  TempDir state("aibod-test-state");
   {
-    Daemon daemon(WithStateDir(state));
+    Daemon daemon(WithStateDir(state.path()));
     ASSERT_TRUE(daemon.ok());
     Client client(daemon.channel());
     v1::LearnerParams p;
@@ -1122,7 +1109,7 @@ TEST(DaemonIntegrationTest, LiveParamsSurviveRestarts) {
     daemon.Kill();
   }
   {
-    Daemon daemon(WithStateDir(state));
+    Daemon daemon(WithStateDir(state.path()));
     ASSERT_TRUE(daemon.ok());
     Client client(daemon.channel());
     v1::LearnerParams now = GetParams(client);
@@ -1135,7 +1122,7 @@ TEST(DaemonIntegrationTest, LiveParamsSurviveRestarts) {
     EXPECT_EQ(daemon.Stop(), 0);
   }
   {
-    Daemon daemon(WithStateDir(state));
+    Daemon daemon(WithStateDir(state.path()));
     ASSERT_TRUE(daemon.ok());
     Client client(daemon.channel());
     v1::LearnerParams now = GetParams(client);
@@ -1144,19 +1131,17 @@ TEST(DaemonIntegrationTest, LiveParamsSurviveRestarts) {
     EXPECT_DOUBLE_EQ(now.remote_control_reward(), 0.25);
     EXPECT_EQ(daemon.Stop(), 0);
   }
-  std::error_code ec;
-  std::filesystem::remove_all(state, ec);
 }
 
 // Dreaming is refused outside offline mode, is a clear no-op over no episodes,
 // and over taught episodes installs a table that a restart after kill -9
 // reproduces.
 TEST(DaemonIntegrationTest, ADreamIsInstalledAndSurvivesKillNine) {
-  const std::string state = MakeStateDir();
+  TempDir state("aibod-test-state");
   uint64_t dreamt = 0;
   std::string answers;
   {
-    Daemon daemon(WithStateDir(state));
+    Daemon daemon(WithStateDir(state.path()));
     ASSERT_TRUE(daemon.ok());
     Client client(daemon.channel());
     grpc::Status s;
@@ -1205,15 +1190,13 @@ TEST(DaemonIntegrationTest, ADreamIsInstalledAndSurvivesKillNine) {
     daemon.Kill();
   }
   {
-    Daemon daemon(WithStateDir(state));
+    Daemon daemon(WithStateDir(state.path()));
     ASSERT_TRUE(daemon.ok());
     Client client(daemon.channel());
     EXPECT_EQ(client.Status().fingerprint(), dreamt);
     EXPECT_EQ(Answers(client), answers);
     EXPECT_EQ(daemon.Stop(), 0);
   }
-  std::error_code ec;
-  std::filesystem::remove_all(state, ec);
 }
 
 // While a dream runs, whatever would change the learner is refused; a cancel

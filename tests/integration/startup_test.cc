@@ -60,8 +60,8 @@ uint64_t RecordSteps(const std::string& state_dir, const learning::LearnerConfig
 }
 
 TEST(DaemonStartupTest, HealthIsNotServingWhileALargeStoreIsRecovered) {
-  char tmpl[] = "/tmp/aibod-startup-XXXXXX";
-  const std::string state = std::string(mkdtemp(tmpl)) + "/state";
+  TempDir dir("aibod-startup");
+  const std::string state = dir.Path("state");
 
   // A first aibod creates the store under the harness's learner config.
   learning::LearnerConfig learner;
@@ -162,24 +162,19 @@ TEST(DaemonStartupTest, HealthIsNotServingWhileALargeStoreIsRecovered) {
   EXPECT_TRUE(watch.WaitFor(Health::kNotServing));
   EXPECT_TRUE(watch.ended.WaitFor([](const grpc::Status&) { return true; }));
   EXPECT_EQ(daemon.Stop(), 0);
-  std::error_code ec;
-  std::filesystem::remove_all(std::filesystem::path(state).parent_path(), ec);
 }
 
 TEST(DaemonStartupTest, AStoreThatCannotOpenLeavesNoPortFile) {
   // A state dir that is a file: the store cannot be created; aibod exits
   // refusing to start and leaves no port file behind.
-  char tmpl[] = "/tmp/aibod-startup-XXXXXX";
-  const std::string dir = mkdtemp(tmpl);
-  std::ofstream(dir + "/state") << "not a directory\n";
-  const std::string port_file = dir + "/port";
+  TempDir dir("aibod-startup");
+  std::ofstream(dir.Path("state")) << "not a directory\n";
+  const std::string port_file = dir.Path("port");
   EXPECT_EQ(Daemon::RunToExit({"--listen", "127.0.0.1:0", "--metrics-listen", "off",
-                               "--port-file", port_file, "--state-dir", dir + "/state",
+                               "--port-file", port_file, "--state-dir", dir.Path("state"),
                                "--log-level", "off"}),
             2);
   EXPECT_FALSE(std::filesystem::exists(port_file));
-  std::error_code ec;
-  std::filesystem::remove_all(dir, ec);
 }
 
 }  // namespace

@@ -6,7 +6,6 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
-#include <filesystem>
 #include <fstream>
 #include <functional>
 #include <string>
@@ -41,8 +40,8 @@ struct Acknowledged {
 };
 
 TEST(DaemonStoreFullTest, ARefusedCommitIsReportedAndNothingAcknowledgedIsLost) {
-  char tmpl[] = "/tmp/aibod-full-XXXXXX";
-  const std::string state = std::string(mkdtemp(tmpl)) + "/state";
+  TempDir dir("aibod-full");
+  const std::string state = dir.Path("state");
   Acknowledged acked;
   v1::TeleopUpdate refused;
   {
@@ -188,19 +187,14 @@ TEST(DaemonStoreFullTest, ARefusedCommitIsReportedAndNothingAcknowledgedIsLost) 
     EXPECT_EQ(RewardEntries(daemon.channel()), acked.reward_entries);
     EXPECT_EQ(daemon.Stop(), 0);
   }
-  std::error_code ec;
-  std::filesystem::remove_all(std::filesystem::path(state).parent_path(), ec);
 }
 
 TEST(DaemonStoreFullTest, ANegativeCapIsRefused) {
-  char tmpl[] = "/tmp/aibod-full-XXXXXX";
-  const std::string dir = mkdtemp(tmpl);
-  const std::string config = dir + "/aibod.toml";
+  TempDir dir("aibod-full");
+  const std::string config = dir.Path("aibod.toml");
   std::ofstream(config) << "store_max_pages = -5\n";
   EXPECT_EQ(Daemon::RunToExit({"--config", config, "--print-config"}), 2);
   EXPECT_NE(Daemon::RunToExit({"--store-max-pages", "-5", "--print-config"}), 0);
-  std::error_code ec;
-  std::filesystem::remove_all(dir, ec);
 }
 
 }  // namespace

@@ -9,7 +9,6 @@
 #include <array>
 #include <cstdio>
 #include <cstdlib>
-#include <filesystem>
 #include <fstream>
 #include <sstream>
 #include <string>
@@ -47,8 +46,6 @@ int RunShell(const std::string& command, std::string* output = nullptr) {
 class Pki {
  public:
   Pki() {
-    char tmpl[] = "/tmp/aibod-tls-XXXXXX";
-    dir_ = mkdtemp(tmpl);
     const std::string key = "-newkey ec -pkeyopt ec_paramgen_curve:prime256v1 -nodes";
     ok_ = Ssl("req -x509 " + key + " -keyout " + P("ca.key") + " -out " + P("ca.pem") +
               " -days 2 -subj /CN=aibo-test-ca") &&
@@ -63,13 +60,9 @@ class Pki {
     std::ofstream(P("op.token")) << "op-secret-0123456789\n";
     chmod(P("op.token").c_str(), 0600);
   }
-  ~Pki() {
-    std::error_code ec;
-    std::filesystem::remove_all(dir_, ec);
-  }
   bool ok() const { return ok_; }
   const std::string& error() const { return error_; }
-  std::string P(const std::string& name) const { return dir_ + "/" + name; }
+  std::string P(const std::string& name) const { return dir_.Path(name); }
   std::string Pem(const std::string& name) const { return ReadText(P(name)); }
 
   // The [security] table serving TLS, optionally requiring client certificates.
@@ -105,7 +98,7 @@ class Pki {
                " -extfile " + P(name + ".ext"));
   }
 
-  std::string dir_;
+  TempDir dir_{"aibod-tls"};
   bool ok_ = false;
   std::string error_;
 };
