@@ -98,6 +98,11 @@ Status ValidateConfig(const LearnerConfig& c) {
         "reward.final_value = mean values final entries by their evidence counts; it "
         "needs reward.resolve_by_evidence = true");
   }
+  if (c.untried_below_taught && c.reward.rc_key != FinalKey::kTransition) {
+    return InvalidArgumentError(
+        "untried_below_taught needs reward.rc_key = transition: the remote-control "
+        "entries of transitions say where the person commanded");
+  }
   if (c.reward.confirm_finals < 0 || c.reward.confirm_finals > 1000) {
     return InvalidArgumentError("reward.confirm_finals must be in 0..1000, got " +
                                 std::to_string(c.reward.confirm_finals));

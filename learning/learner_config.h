@@ -62,6 +62,15 @@ struct LearnerConfig {
   // mean. A learnt state is never changed by its neighbours. Needs mixed-radix
   // keys (StateSpace::hashed() false).
   std::vector<std::string> fill_unvisited;
+  // Beyond the thesis: in a state where the person has commanded an action, an
+  // action that neither the person nor the robot has taken there (its value
+  // still the initial one) is valued below every action that was: at the
+  // lowest of them (or the initial value) minus r_rc, wherever the learner
+  // reads the state's values. Scolding a taught action then leaves the robot
+  // with the taught actions to choose from, not the untried ones. The person
+  // can still teach a new action there. Needs reward.rc_key kTransition (the
+  // entries that say where a command was given).
+  bool untried_below_taught = false;
 };
 
 // OK, or INVALID_ARGUMENT naming the field: "td.alpha must be in (0, 1], got 1.5".

@@ -10,7 +10,9 @@
 //    where the episode had already been, a final entry that ends an episode
 //    by itself only once its verdict leads by two judgements
 //    (confirm_finals), a person's command never judged by a learnt final
-//    entry (finals_judge_commands false), and states that learnt nothing
+//    entry (finals_judge_commands false), untried actions ranked below the
+//    taught ones where the person has commanded (untried_below_taught), and
+//    states that learnt nothing
 //    valued by their neighbours along every ordered sensor (OrderedSensors) -
 //    unless the task names the sensors itself, since which sensors have
 //    neighbours that are the same situation is the task's to say. Its dreams

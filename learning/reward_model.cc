@@ -169,6 +169,13 @@ Status RewardModel::Remove(uint64_t id) {
   return NotFoundError("no reward entry has id " + std::to_string(id));
 }
 
+bool RewardModel::Teaches(StateKey state) const {
+  if (options_.rc_key != FinalKey::kTransition) return false;
+  return std::any_of(rc_.begin(), rc_.end(), [&](const auto& e) {
+    return e.second.key.has_previous && e.second.key.previous == state;
+  });
+}
+
 bool RewardModel::Rewards(StateKey state) const {
   if (options_.rc_key == FinalKey::kState) {
     if (FindRc(TransitionKey{false, 0, -1, state}) != nullptr) return true;

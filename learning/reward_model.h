@@ -157,6 +157,9 @@ class RewardModel {
   std::vector<RewardEntry> List() const;
   // True when some entry rewards reaching `state` (Lookup may then be non-zero).
   bool Rewards(StateKey state) const;
+  // True when a person's command from `state` is recorded (rc_key kTransition
+  // only: state-keyed remote-control entries do not say where they came from).
+  bool Teaches(StateKey state) const;
   // The state an entry rewards reaching, or NOT_FOUND.
   StatusOr<StateKey> StateOf(uint64_t id) const;
   // Entries that involve `state` (as the state reached or as the previous state).

@@ -10,6 +10,7 @@ namespace aibo::learning {
 TdLearner::TdLearner(StateSpace space, const LearnerConfig& config,
                      const LearnerOptions& options)
     : space_(std::move(space)),
+      untried_below_taught_(config.untried_below_taught),
       params_(config.td),
       policy_(config.policy),
       reward_(config.reward),
@@ -102,11 +103,7 @@ Status TdLearner::ReplaceTable(QTable table) {
                                 " actions; this learner has " +
                                 std::to_string(q_.num_actions()));
   }
-  for (const RewardEntry& e : reward_.List()) {
-    float* row = table.FindOrInsert(e.key.state);
-    if (row == nullptr) return table.status();
-    QTable::SetMarks(row, 1);
-  }
+  AIBO_RETURN_IF_ERROR(MarkFromRewards(reward_, &table));
   q_ = std::move(table);
   // The traces' row pointers point into the old table, and the new one's
   // generation may happen to equal the one they were resolved under.
@@ -116,10 +113,10 @@ Status TdLearner::ReplaceTable(QTable table) {
 
 double TdLearner::MaxQ(StateKey s) const {
   const float* row = q_.Find(s);
-  if (!fill_.empty() && !Learnt(row)) {
+  if ((!fill_.empty() && !Learnt(row)) || Taught(row)) {
     float q[64];
     const std::span<float> out(q, q_.num_actions());
-    FillFromNeighbours(s, out);
+    RowOrInitial(s, out);
     return *std::max_element(out.begin(), out.end());
   }
   if (row == nullptr) return q_.initial_value();
@@ -128,9 +125,9 @@ double TdLearner::MaxQ(StateKey s) const {
 
 double TdLearner::QAt(StateKey s, int action) const {
   const float* row = q_.Find(s);
-  if (!fill_.empty() && !Learnt(row)) {
+  if ((!fill_.empty() && !Learnt(row)) || Taught(row)) {
     float q[64];
-    FillFromNeighbours(s, std::span<float>(q, q_.num_actions()));
+    RowOrInitial(s, std::span<float>(q, q_.num_actions()));
     return q[action];
   }
   return row == nullptr ? q_.initial_value() : row[action];
@@ -170,8 +167,20 @@ bool TdLearner::RowOrInitial(StateKey s, std::span<float> out) const {
     std::fill(out.begin(), out.end(), q_.initial_value());
   } else {
     std::copy(row, row + out.size(), out.begin());
+    if (Taught(row)) RankUntriedBelowTaught(out);
   }
   return false;
+}
+
+void TdLearner::RankUntriedBelowTaught(std::span<float> values) const {
+  const float initial = q_.initial_value();
+  float lowest = initial;
+  for (float v : values) lowest = std::min(lowest, v);
+  const float below =
+      lowest - static_cast<float>(std::max(0.0, reward_.options().remote_control_reward));
+  for (float& v : values) {
+    if (v == initial) v = below;
+  }
 }
 
 float* TdLearner::RowToLearn(StateKey s) {
@@ -234,6 +243,7 @@ StatusOr<StepResult> TdLearner::Observe(std::span<const double> raw) {
   if (p.source == ActionSource::kPerson) {
     reward_.RecordRemoteControl(TransitionKey{true, p.from, p.action, next});
     MarkRewardState(next);
+    if (reward_.options().rc_key == FinalKey::kTransition) Mark(p.from, kTaughtMark);
   }
   // One look-up of the next state's row serves the reward check and max Q.
   const float* next_row = q_.Find(next);
@@ -242,9 +252,10 @@ StatusOr<StepResult> TdLearner::Observe(std::span<const double> raw) {
   // step the episode goes on from (RewardOptions::confirm_finals).
   const bool final = reward.terminal();
   NotePath(TransitionKey{true, p.from, p.action, next});
-  const double max_next = next_row != nullptr && (fill_.empty() || Learnt(next_row))
-                              ? *std::max_element(next_row, next_row + q_.num_actions())
-                              : MaxQ(next);
+  const double max_next =
+      next_row != nullptr && (fill_.empty() || Learnt(next_row)) && !Taught(next_row)
+          ? *std::max_element(next_row, next_row + q_.num_actions())
+          : MaxQ(next);
   const float gl = static_cast<float>(params_.gamma * params_.lambda);
   const float decay = params_.algorithm == Algorithm::kWatkinsQ && !p.greedy ? 0.0f : gl;
 
@@ -281,7 +292,8 @@ StatusOr<StepResult> TdLearner::Observe(std::span<const double> raw) {
 
 Reward TdLearner::StepReward(const Pending& p, StateKey next,
                              const float* next_row) const {
-  if (next_row == nullptr || QTable::Marks(next_row) == 0) return Reward{};
+  if (next_row == nullptr || (QTable::Marks(next_row) & kRewardMark) == 0)
+    return Reward{};
   const Reward r = reward_.Lookup(TransitionKey{true, p.from, p.action, next});
   if (r.final() && p.source == ActionSource::kPerson &&
       !reward_.options().finals_judge_commands) {
@@ -374,15 +386,41 @@ bool TdLearner::Revisited(const TransitionKey& t) const {
   return std::find(path_.begin(), end, h) != end;
 }
 
-void TdLearner::MarkRewardState(StateKey state) {
-  if (float* row = q_.FindOrInsert(state)) QTable::SetMarks(row, 1);
+void TdLearner::Mark(StateKey state, uint32_t bit) {
+  if (float* row = q_.FindOrInsert(state))
+    QTable::SetMarks(row, QTable::Marks(row) | bit);
+}
+
+Status TdLearner::MarkFromRewards(const RewardModel& reward, QTable* q) {
+  auto mark = [q](StateKey state, uint32_t bit) -> Status {
+    float* row = q->FindOrInsert(state);
+    if (row == nullptr) return q->status();
+    QTable::SetMarks(row, QTable::Marks(row) | bit);
+    return Status::Ok();
+  };
+  for (const RewardEntry& e : reward.List()) {
+    AIBO_RETURN_IF_ERROR(mark(e.key.state, kRewardMark));
+    if (e.kind == RewardKind::kRemoteControl && e.keyed_on_transition &&
+        e.key.has_previous) {
+      AIBO_RETURN_IF_ERROR(mark(e.key.previous, kTaughtMark));
+    }
+  }
+  return Status::Ok();
 }
 
 Status TdLearner::RemoveRewardEntry(uint64_t id) {
-  AIBO_ASSIGN_OR_RETURN(StateKey state, reward_.StateOf(id));
+  const std::vector<RewardEntry> entries = reward_.List();
+  const auto removed = std::find_if(entries.begin(), entries.end(),
+                                    [id](const RewardEntry& e) { return e.id == id; });
+  if (removed == entries.end()) return reward_.Remove(id);  // NOT_FOUND, in its words
   AIBO_RETURN_IF_ERROR(reward_.Remove(id));
-  if (!reward_.Rewards(state)) {
-    if (float* row = q_.FindMutable(state)) QTable::SetMarks(row, 0);
+  auto clear = [this](StateKey state, uint32_t bit) {
+    if (float* row = q_.FindMutable(state))
+      QTable::SetMarks(row, QTable::Marks(row) & ~bit);
+  };
+  if (!reward_.Rewards(removed->key.state)) clear(removed->key.state, kRewardMark);
+  if (removed->key.has_previous && !reward_.Teaches(removed->key.previous)) {
+    clear(removed->key.previous, kTaughtMark);
   }
   return Status::Ok();
 }

@@ -135,8 +135,21 @@ class TdLearner final : public Learner {
   // True when the key judged now was reached earlier in this episode.
   bool Revisited(const TransitionKey& t) const;
   void Commit(int index, ActionSource source, bool greedy);
-  // Flags the row of a state that has reward entries (see QTable::Marks).
-  void MarkRewardState(StateKey state);
+  // The bits of a row's marks word (QTable::Marks), derived from the reward
+  // model: the state has reward entries; a person commanded from it.
+  static constexpr uint32_t kRewardMark = 1;
+  static constexpr uint32_t kTaughtMark = 2;
+  // Sets every row's marks from `reward` (creating the rows it names).
+  static Status MarkFromRewards(const RewardModel& reward, QTable* q);
+  // Sets `bit` in the marks of `state`'s row, creating the row.
+  void Mark(StateKey state, uint32_t bit);
+  void MarkRewardState(StateKey state) { Mark(state, kRewardMark); }
+  // With untried_below_taught: lowers the untried actions in `values`, the
+  // values read for a state a person commanded from (see LearnerConfig).
+  void RankUntriedBelowTaught(std::span<float> values) const;
+  bool Taught(const float* row) const {
+    return untried_below_taught_ && row != nullptr && (QTable::Marks(row) & kTaughtMark);
+  }
   double MaxQ(StateKey s) const;
   double QAt(StateKey s, int action) const;
   // True when the row exists and holds a value other than the initial one.
@@ -163,6 +176,7 @@ class TdLearner final : public Learner {
   int64_t Now() const { return clock_ ? clock_->NowMicros() : 0; }
 
   StateSpace space_;
+  bool untried_below_taught_ = false;
   TdParams params_;
   PolicyParams policy_;
   RewardModel reward_;

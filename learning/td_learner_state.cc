@@ -235,11 +235,7 @@ Status TdLearner::LoadState(std::string_view bytes) {
     if (!valid.ok()) return DataLossError("learner state: " + valid.message());
   }
   // Everything parsed: commit. Marks are derived from the reward model.
-  for (const RewardEntry& e : reward.List()) {
-    float* marked = q.FindOrInsert(e.key.state);
-    if (marked == nullptr) return q.status();
-    QTable::SetMarks(marked, 1);
-  }
+  AIBO_RETURN_IF_ERROR(MarkFromRewards(reward, &q));
   q_ = std::move(q);
   traces_.Restore(std::move(traces));
   reward_ = std::move(reward);

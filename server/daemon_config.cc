@@ -158,6 +158,7 @@ void SetCustomDefaults(learning::LearnerConfig* c) {
   c->policy = built_in.policy;
   c->reward = built_in.reward;
   c->fill_unvisited.clear();
+  c->untried_below_taught = built_in.untried_below_taught;
   c->td.alpha = 0.3;
   c->policy.beta = 50;
   c->reward.remote_control_reward = 0.1;
@@ -234,6 +235,7 @@ Status ParseLearner(const toml::table& t, learning::LearnerConfig* c,
   AIBO_RETURN_IF_ERROR(Get(t, "confirm_finals", p, &c->reward.confirm_finals));
   AIBO_RETURN_IF_ERROR(
       Get(t, "finals_judge_commands", p, &c->reward.finals_judge_commands));
+  AIBO_RETURN_IF_ERROR(Get(t, "untried_below_taught", p, &c->untried_below_taught));
   if (const toml::array* a = t.get_as<toml::array>("actions")) {
     std::vector<std::string> names;
     for (const auto& e : *a) {
@@ -492,6 +494,7 @@ std::string DaemonConfigToToml(const DaemonConfig& c) {
       {"final_prior", str(l.reward.final_prior)},
       {"confirm_finals", str(l.reward.confirm_finals)},
       {"finals_judge_commands", flag(l.reward.finals_judge_commands)},
+      {"untried_below_taught", flag(l.untried_below_taught)},
       {"fill_unvisited", fill},
   };
   o << "[learner]\n"
@@ -589,6 +592,9 @@ std::vector<std::string> RestartChanges(const DaemonConfig& a, const DaemonConfi
   if (ra.confirm_finals != rb.confirm_finals) out.push_back("learner.confirm_finals");
   if (ra.finals_judge_commands != rb.finals_judge_commands) {
     out.push_back("learner.finals_judge_commands");
+  }
+  if (a.learner.untried_below_taught != b.learner.untried_below_taught) {
+    out.push_back("learner.untried_below_taught");
   }
   if (a.learner_profile != b.learner_profile) out.push_back("learner.profile");
   if (a.learner.fill_unvisited != b.learner.fill_unvisited) {

@@ -11,4 +11,5 @@ aibo_add_test_binary(learning_test
     dreamer_test.cc
     final_entries_test.cc
     learner_profile_test.cc
+    untried_below_taught_test.cc
   LIBS aibo_learning)

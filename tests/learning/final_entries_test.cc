@@ -14,20 +14,7 @@ namespace {
 
 using namespace testing;  // NOLINT: the two states and two actions
 
-LearnerConfig Tiny() {
-  LearnerConfig c;
-  c.sensors = {{"Pink_Ball", *Discretizer::Integer(0, 1), {}}};
-  c.actions = *ActionSet::Create({kSit, kStand});
-  c.memory_length = 0;
-  c.td.alpha = 0.5;
-  c.td.gamma = 0.9;
-  c.td.lambda = 0.0;
-  c.td.instant_replays = 0;
-  c.reward.remote_control_reward = 0.2;
-  c.reward.final_key = FinalKey::kTransition;
-  c.reward.resolve_by_evidence = true;
-  return c;
-}
+LearnerConfig Tiny() { return HandComputed(*ActionSet::Create({kSit, kStand})); }
 
 std::unique_ptr<Learner> Make(const LearnerConfig& c) {
   auto l = MakeLearner(c, {.seed = 1});

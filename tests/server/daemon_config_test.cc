@@ -145,6 +145,7 @@ max = 2
   EXPECT_EQ(c.learner.reward.final_key, learning::FinalKey::kTransition);
   EXPECT_EQ(c.learner.reward.confirm_finals, 2);
   EXPECT_FALSE(c.learner.reward.finals_judge_commands);
+  EXPECT_TRUE(c.learner.untried_below_taught);
   // Pink_Ball's two values are two situations, not neighbours.
   EXPECT_EQ(c.learner.fill_unvisited, (std::vector<std::string>{"Distance", "Head_Pan"}));
   EXPECT_TRUE(c.dreaming.model_replay);
@@ -168,6 +169,7 @@ TEST(ServerDaemonConfigTest, TheThesisAndCustomProfilesKeepTheirOwnMeaning) {
   EXPECT_EQ(thesis.learner.reward.confirm_finals, 0);
   EXPECT_TRUE(thesis.learner.reward.finals_judge_commands);
   EXPECT_TRUE(thesis.learner.fill_unvisited.empty());
+  EXPECT_FALSE(thesis.learner.untried_below_taught);
   EXPECT_EQ(thesis.learner.policy.beta, 9);                     // given
   EXPECT_EQ(thesis.learner.reward.remote_control_reward, 0.1);  // 5.3's
   EXPECT_FALSE(thesis.dreaming.model_replay);
@@ -183,6 +185,7 @@ TEST(ServerDaemonConfigTest, TheThesisAndCustomProfilesKeepTheirOwnMeaning) {
   EXPECT_EQ(custom.learner.reward.confirm_finals, 0);
   EXPECT_TRUE(custom.learner.reward.finals_judge_commands);
   EXPECT_TRUE(custom.learner.fill_unvisited.empty());
+  EXPECT_FALSE(custom.learner.untried_below_taught);
   EXPECT_FALSE(custom.dreaming.model_replay);
 }
 
