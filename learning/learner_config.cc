@@ -98,6 +98,11 @@ Status ValidateConfig(const LearnerConfig& c) {
         "reward.final_value = mean values final entries by their evidence counts; it "
         "needs reward.resolve_by_evidence = true");
   }
+  if (c.reward.count_passages && !c.reward.resolve_by_evidence) {
+    return InvalidArgumentError(
+        "reward.count_passages weighs passages against evidence counts; it needs "
+        "reward.resolve_by_evidence = true");
+  }
   if (c.untried_below_taught && c.reward.rc_key != FinalKey::kTransition) {
     return InvalidArgumentError(
         "untried_below_taught needs reward.rc_key = transition: the remote-control "

@@ -11,7 +11,7 @@ namespace {
 // Every learning parameter by its [learner] name; the recommended profile
 // fixes them all. fill_unvisited is not among them: it names sensors, which
 // is the task's to say (ApplyProfile fills the default).
-constexpr std::array<std::string_view, 18> kLearningKeys = {
+constexpr std::array<std::string_view, 19> kLearningKeys = {
     "algorithm",
     "alpha",
     "gamma",
@@ -30,6 +30,7 @@ constexpr std::array<std::string_view, 18> kLearningKeys = {
     "confirm_finals",
     "finals_judge_commands",
     "untried_below_taught",
+    "count_passages",
 };
 // What the thesis set per test (5.2.3, 5.3.2, 5.4.2): not fixed by its profile.
 constexpr std::array<std::string_view, 4> kThesisPerTest = {"alpha", "beta", "r_rc",
@@ -128,6 +129,7 @@ void ApplyProfile(LearnerProfile profile,
     reward.confirm_finals = 0;
     reward.finals_judge_commands = true;
     config->untried_below_taught = false;
+    reward.count_passages = false;
     config->fill_unvisited.clear();
     // Section 5.3.2's values, where the configuration does not give the test's.
     if (!gave("alpha")) td.alpha = 0.3;
@@ -147,6 +149,7 @@ void ApplyProfile(LearnerProfile profile,
   reward.confirm_finals = 2;
   reward.finals_judge_commands = false;
   config->untried_below_taught = true;
+  reward.count_passages = true;
   if (!gave("fill_unvisited")) config->fill_unvisited = OrderedSensors(*config);
 }
 

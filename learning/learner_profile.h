@@ -11,7 +11,9 @@
 //    by itself only once its verdict leads by two judgements
 //    (confirm_finals), a person's command never judged by a learnt final
 //    entry (finals_judge_commands false), untried actions ranked below the
-//    taught ones where the person has commanded (untried_below_taught), and
+//    taught ones where the person has commanded (untried_below_taught),
+//    final entries outvoted by the episodes that went on past them to the
+//    other verdict (count_passages), and
 //    states that learnt nothing
 //    valued by their neighbours along every ordered sensor (OrderedSensors) -
 //    unless the task names the sensors itself, since which sensors have

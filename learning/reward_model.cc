@@ -71,9 +71,19 @@ const RewardModel::RcCounts* RewardModel::FindRc(const TransitionKey& t) const {
 
 RewardKind RewardModel::Verdict(const FinalCounts& c) const {
   if (options_.resolve_by_evidence || options_.final_value == FinalValue::kMean) {
-    if (c.positive > c.negative) return RewardKind::kPositiveFinal;
-    if (c.negative > 0) return RewardKind::kNegativeFinal;
-    return RewardKind::kNone;
+    RewardKind verdict = RewardKind::kNone;
+    if (c.positive > c.negative) {
+      verdict = RewardKind::kPositiveFinal;
+    } else if (c.negative > 0) {
+      verdict = RewardKind::kNegativeFinal;
+    }
+    // Episodes that went on past the key to the other verdict outvote it.
+    if (options_.count_passages &&
+        ((verdict == RewardKind::kPositiveFinal && c.positive <= c.passed_to_scolding) ||
+         (verdict == RewardKind::kNegativeFinal && c.negative <= c.passed_to_praise))) {
+      return RewardKind::kNone;
+    }
+    return verdict;
   }
   // The thesis: negative final states are checked first and take precedence.
   if (c.negative > 0) return RewardKind::kNegativeFinal;
@@ -153,6 +163,19 @@ uint64_t RewardModel::RecordFinal(const TransitionKey& t, bool positive) {
   return counts->id;
 }
 
+void RewardModel::RecordPassages(std::span<const uint64_t> hashes, bool praised) {
+  if (!options_.count_passages) return;
+  std::vector<uint64_t> once(hashes.begin(), hashes.end());
+  std::sort(once.begin(), once.end());
+  once.erase(std::unique(once.begin(), once.end()), once.end());
+  for (uint64_t h : once) {
+    auto [begin, end] = finals_.equal_range(h);
+    for (auto it = begin; it != end; ++it) {
+      ++(praised ? it->second.passed_to_praise : it->second.passed_to_scolding);
+    }
+  }
+}
+
 Status RewardModel::Remove(uint64_t id) {
   for (auto it = rc_.begin(); it != rc_.end(); ++it) {
     if (it->second.id == id) {
@@ -219,6 +242,8 @@ RewardEntry RewardModel::ToEntry(const FinalCounts& c) const {
   e.key = c.key;
   e.positive = c.positive;
   e.negative = c.negative;
+  e.passed_to_praise = c.passed_to_praise;
+  e.passed_to_scolding = c.passed_to_scolding;
   if (e.kind != RewardKind::kNone) {
     e.reward = Value(c, e.kind);
     e.ends = Ends(c, e.kind);
@@ -297,6 +322,11 @@ void RewardModel::Save(detail::ByteWriter* out) const {
     out->Put<uint64_t>(e.key.state);
     out->Put<uint32_t>(e.positive);
     out->Put<uint32_t>(e.negative);
+    if (options_.count_passages) {
+      // Models without passages keep the layout they had before them.
+      out->Put<uint32_t>(e.passed_to_praise);
+      out->Put<uint32_t>(e.passed_to_scolding);
+    }
   }
 }
 
@@ -360,6 +390,10 @@ Status RewardModel::LoadEntries(detail::ByteReader* in) {
         !in->Get(&c.negative)) {
       return truncated("final entry", i, n);
     }
+    if (options_.count_passages &&
+        (!in->Get(&c.passed_to_praise) || !in->Get(&c.passed_to_scolding))) {
+      return truncated("final entry", i, n);
+    }
     if (has_previous > 1 || action < -1) {
       return bad("final entry", i, "has a malformed transition key");
     }
@@ -379,6 +413,10 @@ uint64_t RewardModel::Fingerprint() const {
   for (const auto& [h, c] : finals_) {
     sum +=
         Mix64(Mix64(h ^ c.id) + (static_cast<uint64_t>(c.positive) << 32) + c.negative);
+    if (c.passed_to_praise != 0 || c.passed_to_scolding != 0) {
+      sum += Mix64(Mix64(c.id) + (static_cast<uint64_t>(c.passed_to_praise) << 32) +
+                   c.passed_to_scolding);
+    }
   }
   return sum;
 }

@@ -33,6 +33,7 @@
 
 #include <cstdint>
 #include <optional>
+#include <span>
 #include <string_view>
 #include <unordered_map>
 #include <vector>
@@ -83,6 +84,15 @@ struct RewardOptions {
   // person judges their own demonstration. Applied by the learner and the
   // dream, which know who chose each action.
   bool finals_judge_commands = true;
+  // Beyond the thesis: an episode that went through a final entry's key
+  // without ending there, and was then judged the other way, counts against
+  // the entry (RecordPassages): a scolded step that later episodes passed on
+  // their way to praise is not a failure after all. A final entry keeps its
+  // verdict only while that verdict's count exceeds these passages; then it is
+  // no final entry, and the step's value is learnt from what follows it. So a
+  // step two situations share settles at what it earns on the whole instead
+  // of at -1 from its first scolding. Needs resolve_by_evidence.
+  bool count_passages = false;
 };
 
 struct Reward {
@@ -116,6 +126,10 @@ struct RewardEntry {
   uint32_t remote_control = 0;  // times reached by a person's command
   uint32_t positive = 0;        // praise evidence
   uint32_t negative = 0;        // scolding evidence
+  // Episodes that passed the key and were then praised / scolded
+  // (RewardOptions::count_passages).
+  uint32_t passed_to_praise = 0;
+  uint32_t passed_to_scolding = 0;
   // What the entry gives now: r_rc, or the final entry's value. (Lookup checks
   // finals first, so a final entry on the same key overrides an r_rc one.)
   double reward = 0.0;
@@ -144,6 +158,11 @@ class RewardModel {
   }
   // Records praise (positive) or scolding (negative) of t. Returns the entry id.
   uint64_t RecordFinal(const TransitionKey& t, bool positive);
+  // With count_passages: an episode went through the final keys `hashes`
+  // (FinalKeyHash values, each counted once) before it was praised or scolded
+  // somewhere else. Entries filed under one of them count the passage; two
+  // keys sharing a 64-bit hash would both count it.
+  void RecordPassages(std::span<const uint64_t> hashes, bool praised);
   // The reward of one praise or scolding heard once (what a new final entry is
   // worth): +-1 with verdict values, +-1 / (1 + final_prior) with mean values.
   Reward SingleJudgement(bool positive) const;
@@ -189,6 +208,8 @@ class RewardModel {
     TransitionKey key;
     uint32_t positive = 0;
     uint32_t negative = 0;
+    uint32_t passed_to_praise = 0;
+    uint32_t passed_to_scolding = 0;
   };
   struct RcCounts {
     uint64_t id;

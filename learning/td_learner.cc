@@ -373,7 +373,8 @@ void TdLearner::Commit(int index, ActionSource source, bool greedy) {
 }
 
 void TdLearner::NotePath(const TransitionKey& t) {
-  if (!reward_.options().skip_revisited_finals || path_.size() >= kMaxPath) return;
+  const RewardOptions& o = reward_.options();
+  if (!(o.skip_revisited_finals || o.count_passages) || path_.size() >= kMaxPath) return;
   path_.push_back(reward_.FinalKeyHash(t));
 }
 
@@ -439,6 +440,16 @@ StatusOr<FeedbackResult> TdLearner::Feedback(bool positive) {
   result.episode = episode_;
   result.state = current_;
   result.revisited = Revisited(key);
+  if (reward_.options().count_passages) {
+    // Every key the episode went through before the one judged now.
+    const uint64_t judged = reward_.FinalKeyHash(key);
+    std::vector<uint64_t> passed;
+    passed.reserve(path_.size());
+    for (uint64_t h : path_) {
+      if (h != judged) passed.push_back(h);
+    }
+    reward_.RecordPassages(passed, positive);
+  }
   if (result.revisited) {
     result.reward = reward_.SingleJudgement(positive);
   } else {

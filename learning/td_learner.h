@@ -12,7 +12,9 @@
 // kMaxPath steps) and stores praise or scolding as a final entry only when the
 // judged key is not on the path before the last step; otherwise the feedback
 // still ends the episode and is learnt as the last transition's reward, and
-// FeedbackResult::revisited says why no entry was recorded.
+// FeedbackResult::revisited says why no entry was recorded. With
+// RewardOptions::count_passages the path also tells the reward model which
+// final keys an episode went through before praise or scolding ended it.
 // With LearnerConfig::fill_unvisited a state that has learnt nothing is valued
 // by its learnt neighbours along the named sensors, wherever the learner reads a
 // state's values (choosing, Act's greediness, targets, QValues, Explain), and a

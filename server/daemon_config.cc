@@ -236,6 +236,7 @@ Status ParseLearner(const toml::table& t, learning::LearnerConfig* c,
   AIBO_RETURN_IF_ERROR(
       Get(t, "finals_judge_commands", p, &c->reward.finals_judge_commands));
   AIBO_RETURN_IF_ERROR(Get(t, "untried_below_taught", p, &c->untried_below_taught));
+  AIBO_RETURN_IF_ERROR(Get(t, "count_passages", p, &c->reward.count_passages));
   if (const toml::array* a = t.get_as<toml::array>("actions")) {
     std::vector<std::string> names;
     for (const auto& e : *a) {
@@ -495,6 +496,7 @@ std::string DaemonConfigToToml(const DaemonConfig& c) {
       {"confirm_finals", str(l.reward.confirm_finals)},
       {"finals_judge_commands", flag(l.reward.finals_judge_commands)},
       {"untried_below_taught", flag(l.untried_below_taught)},
+      {"count_passages", flag(l.reward.count_passages)},
       {"fill_unvisited", fill},
   };
   o << "[learner]\n"
@@ -593,6 +595,7 @@ std::vector<std::string> RestartChanges(const DaemonConfig& a, const DaemonConfi
   if (ra.finals_judge_commands != rb.finals_judge_commands) {
     out.push_back("learner.finals_judge_commands");
   }
+  if (ra.count_passages != rb.count_passages) out.push_back("learner.count_passages");
   if (a.learner.untried_below_taught != b.learner.untried_below_taught) {
     out.push_back("learner.untried_below_taught");
   }

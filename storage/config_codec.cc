@@ -113,6 +113,7 @@ std::vector<std::pair<std::string, std::string>> Fields(const LearnerConfig& c) 
   if (!c.reward.finals_judge_commands)
     f.emplace_back("reward.finals_judge_commands", "0");
   if (c.untried_below_taught) f.emplace_back("untried_below_taught", "1");
+  if (c.reward.count_passages) f.emplace_back("reward.count_passages", "1");
   f.emplace_back("preference.step", D(c.preference.step));
   // Written only when on; as sensor indices, in the order given.
   if (!c.fill_unvisited.empty()) {
@@ -360,6 +361,10 @@ StatusOr<LearnerConfig> ParseConfig(std::string_view text) {
   if (auto it = kv.find("reward.finals_judge_commands"); it != kv.end()) {
     if (it->second != "0") return Bad("reward.finals_judge_commands", it->second);
     c.reward.finals_judge_commands = false;
+  }
+  if (auto it = kv.find("reward.count_passages"); it != kv.end()) {
+    if (it->second != "1") return Bad("reward.count_passages", it->second);
+    c.reward.count_passages = true;
   }
   if (auto it = kv.find("untried_below_taught"); it != kv.end()) {
     if (it->second != "1") return Bad("untried_below_taught", it->second);

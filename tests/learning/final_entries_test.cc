@@ -170,5 +170,78 @@ TEST(FinalEntriesTest, TheDreamJudgesAPersonsCommandAsTheLiveLearnerDoes) {
   EXPECT_LT(kept, 0.2 + 0.9 * 1.0);
 }
 
+TEST(FinalEntriesTest, EpisodesThatWentOnPastAScoldedStepToPraiseOutvoteIt) {
+  LearnerConfig c = Tiny();
+  c.reward.confirm_finals = 2;  // so the once-scolded step does not end episode 2
+  c.reward.count_passages = true;
+  auto l = Make(c);
+  ASSERT_TRUE(SitAndSeeTheBall(*l, ActionSource::kPolicy).ok());
+  ASSERT_TRUE(l->Scold().ok());  // (no ball, sit, ball): negative 1
+  // Episode 2 sits there too, goes on, stands, and is praised.
+  auto passed = SitAndSeeTheBall(*l, ActionSource::kPolicy);
+  ASSERT_TRUE(passed.ok());
+  EXPECT_EQ(passed->reward.kind, RewardKind::kNegativeFinal);
+  EXPECT_FALSE(passed->episode_ended);
+  ASSERT_TRUE(l->Act(kStand, ActionSource::kPolicy).ok());
+  ASSERT_TRUE(l->Observe(kBall).ok());
+  ASSERT_TRUE(l->Praise().ok());
+  bool found = false;
+  for (const RewardEntry& e : l->reward_model().List()) {
+    if (!(e.key.action == 0 && e.key.has_previous)) continue;  // the sit entry
+    found = true;
+    EXPECT_EQ(e.negative, 1u);
+    EXPECT_EQ(e.passed_to_praise, 1u);
+    EXPECT_EQ(e.kind, RewardKind::kNone) << "1 scolding, 1 passage on to praise";
+  }
+  EXPECT_TRUE(found);
+  // The next time the robot sits there, the step is no final state.
+  auto again = SitAndSeeTheBall(*l, ActionSource::kPolicy);
+  ASSERT_TRUE(again.ok());
+  EXPECT_EQ(again->reward.kind, RewardKind::kNone);
+  // The counts are saved with the learner.
+  auto copy = Make(c);
+  ASSERT_TRUE(copy->LoadState(l->SaveState()).ok());
+  EXPECT_EQ(copy->reward_model().Fingerprint(), l->reward_model().Fingerprint());
+  EXPECT_EQ(copy->reward_model().List()[0].passed_to_praise +
+                copy->reward_model().List()[1].passed_to_praise,
+            1u);
+  // Without the option the scolding stands.
+  c.reward.count_passages = false;
+  auto thesis = Make(c);
+  ASSERT_TRUE(SitAndSeeTheBall(*thesis, ActionSource::kPolicy).ok());
+  ASSERT_TRUE(thesis->Scold().ok());
+  ASSERT_TRUE(SitAndSeeTheBall(*thesis, ActionSource::kPolicy).ok());
+  ASSERT_TRUE(thesis->Act(kStand, ActionSource::kPolicy).ok());
+  ASSERT_TRUE(thesis->Observe(kBall).ok());
+  ASSERT_TRUE(thesis->Praise().ok());
+  auto still = SitAndSeeTheBall(*thesis, ActionSource::kPolicy);
+  ASSERT_TRUE(still.ok());
+  EXPECT_EQ(still->reward.kind, RewardKind::kNegativeFinal);
+}
+
+TEST(FinalEntriesTest, PassagesAreCountedOncePerEpisodeAndNeedEvidenceCounts) {
+  RewardOptions o;
+  o.final_key = FinalKey::kTransition;
+  o.resolve_by_evidence = true;
+  o.count_passages = true;
+  RewardModel m(o);
+  const TransitionKey t{true, 1, 0, 2};
+  m.RecordFinal(t, false);
+  m.RecordFinal(t, false);
+  const uint64_t h = m.FinalKeyHash(t);
+  const uint64_t twice[] = {h, h};
+  m.RecordPassages(twice, /*praised=*/true);
+  EXPECT_EQ(m.List()[0].passed_to_praise, 1u);
+  EXPECT_EQ(m.Lookup(t).kind, RewardKind::kNegativeFinal) << "2 scoldings, 1 passage";
+  m.RecordPassages(twice, true);
+  EXPECT_EQ(m.Lookup(t).kind, RewardKind::kNone) << "2 scoldings, 2 passages";
+  m.RecordPassages(twice, /*praised=*/false);
+  EXPECT_EQ(m.List()[0].passed_to_scolding, 1u);
+  LearnerConfig c = Tiny();
+  c.reward.resolve_by_evidence = false;
+  c.reward.count_passages = true;
+  EXPECT_EQ(ValidateConfig(c).code(), StatusCode::kInvalidArgument);
+}
+
 }  // namespace
 }  // namespace aibo::learning
