@@ -3,7 +3,8 @@
 // results table and plot.
 //
 //   aibo-teacher run SCENARIO [--seeds 20] [--jobs N] [--learner baseline]
-//                             [--set key=value ...] [--name NAME] [--out DIR]
+//                             [--set key=value ...] [--feedback-delay MS]
+//                             [--wrong-feedback RATE] [--name NAME] [--out DIR]
 //   aibo-teacher report SCENARIO [--name NAME] [--out DIR] [--baseline NAME]
 //   aibo-teacher check SCENARIO [--set key=value ...] [--aibod PATH]
 #include <limits.h>
@@ -36,6 +37,14 @@ std::string BesideSelf(const char* relative) {
   return exe.substr(0, exe.rfind('/') + 1) + relative;
 }
 
+// Flags that stand for one --set each; their errors name the flag.
+struct Shorthand {
+  const char* flag;
+  const char* key;
+  const char* help;
+  std::string value;
+};
+
 int Fail(const aibo::Status& s) {
   std::fprintf(stderr, "aibo-teacher: %s\n", s.ToString().c_str());
   return s.code() == aibo::StatusCode::kInvalidArgument ? 2 : 1;
@@ -46,8 +55,17 @@ int Fail(const aibo::Status& s) {
 int main(int argc, char** argv) {
   CLI::App app{"aibo-teacher: a scripted person running the thesis's experiments"};
   app.require_subcommand(1);
-  std::string scenario_path, name, out_dir = "experiments/results", learner, baseline;
-  std::vector<std::string> overrides;
+  std::string scenario_path, name, out_dir = "experiments/results", baseline;
+  std::vector<std::string> sets;
+  Shorthand shorthands[] = {
+      {"--learner", "learner.kind", "td or baseline (sets learner.kind)", ""},
+      {"--feedback-delay", "teacher.feedback_delay_ms",
+       "MS between the judged step and the feedback (sets teacher.feedback_delay_ms; "
+       "needs a finite world.speed)",
+       ""},
+      {"--wrong-feedback", "teacher.wrong_feedback",
+       "RATE of reversed final feedback, 0..1 (sets teacher.wrong_feedback)", ""},
+  };
   RunOptions run;
   run.jobs = std::max(1u, std::thread::hardware_concurrency() / 2);
   run.binaries.aibod = BesideSelf(AIBO_TEACHER_AIBOD_REL);
@@ -64,8 +82,8 @@ int main(int argc, char** argv) {
     c->add_option("--baseline", baseline,
                   "baseline results to compare with (default: SCENARIO-baseline)");
     if (with_overrides) {
-      c->add_option("--set", overrides, "override a scenario value: dotted.key=value");
-      c->add_option("--learner", learner, "td or baseline (sets learner.kind)");
+      c->add_option("--set", sets, "override a scenario value: dotted.key=value");
+      for (Shorthand& f : shorthands) c->add_option(f.flag, f.value, f.help);
     }
   };
   CLI::App* run_cmd = app.add_subcommand("run", "run the scenario over many seeds");
@@ -90,7 +108,12 @@ int main(int argc, char** argv) {
                         "aibod executable that checks the [learner]");
   CLI11_PARSE(app, argc, argv);
 
-  if (!learner.empty()) overrides.push_back("learner.kind=" + learner);
+  std::vector<Override> overrides(sets.begin(), sets.end());
+  for (const Shorthand& f : shorthands) {
+    if (f.value.empty()) continue;
+    overrides.emplace_back(std::string(f.key) + "=" + f.value,
+                           std::string(f.flag) + " " + f.value);
+  }
   aibo::StatusOr<Scenario> scenario = LoadScenario(scenario_path, overrides);
   if (!scenario.ok()) return Fail(scenario.status());
   if (name.empty()) name = DefaultResultName(*scenario);

@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <fstream>
+#include <map>
 #include <set>
 #include <sstream>
 
@@ -18,19 +19,32 @@ StatusOr<int> ActionIdByName(std::string_view name) {
   return static_cast<int>(id);
 }
 
+// Where the text came from, and the fields the command line set: an error in
+// one names how it was given ("--feedback-delay -5"), not a line of the file.
+struct Source {
+  std::string origin;
+  std::map<std::string, std::string> given_as;  // Table::Field -> Override::given_as()
+};
+
 // Reads one TOML table, remembering which keys were used so that any other
 // key is refused with its line.
 class Table {
  public:
-  Table(const toml::table& t, std::string origin, std::string path)
-      : t_(t), origin_(std::move(origin)), path_(std::move(path)) {}
+  Table(const toml::table& t, const Source& source, std::string path)
+      : t_(t), source_(source), path_(std::move(path)) {}
 
   Status Error(const toml::node* at, std::string_view key,
                const std::string& what) const {
-    std::string where = origin_;
-    const toml::node* n = at != nullptr ? at : &t_;
-    if (n->source().begin.line > 0) where += ":" + std::to_string(n->source().begin.line);
-    return InvalidArgumentError(where + ": " + Field(key) + ": " + what);
+    const std::string field = Field(key);
+    std::string where = source_.origin;
+    if (auto given = source_.given_as.find(field); given != source_.given_as.end()) {
+      where += ": " + given->second;
+    } else {
+      const toml::node* n = at != nullptr ? at : &t_;
+      if (n->source().begin.line > 0)
+        where += ":" + std::to_string(n->source().begin.line);
+    }
+    return InvalidArgumentError(where + ": " + field + ": " + what);
   }
   std::string Field(std::string_view key) const {
     return path_.empty() ? std::string(key) : path_ + "." + std::string(key);
@@ -135,7 +149,7 @@ class Table {
       const std::string path = Field(key) + "[" + std::to_string(i) + "]";
       if (t == nullptr)
         return Error(&e, key, "entry " + std::to_string(i) + " is not a table");
-      Table sub(*t, origin_, path);
+      Table sub(*t, source_, path);
       AIBO_RETURN_IF_ERROR(read(sub, i));
       AIBO_RETURN_IF_ERROR(sub.Finish());
       ++i;
@@ -152,7 +166,7 @@ class Table {
     }
     const toml::table* t = n->as_table();
     if (t == nullptr) return Error(n, key, "expected a table");
-    Table sub(*t, origin_, Field(key));
+    Table sub(*t, source_, Field(key));
     AIBO_RETURN_IF_ERROR(read(sub));
     return sub.Finish();
   }
@@ -168,11 +182,11 @@ class Table {
     return Status::Ok();
   }
   const toml::table& raw() const { return t_; }
-  const std::string& origin() const { return origin_; }
+  const Source& source() const { return source_; }
 
  private:
   const toml::table& t_;
-  std::string origin_;
+  const Source& source_;
   std::string path_;
   std::set<std::string> used_;
 };
@@ -206,7 +220,7 @@ Status ParseLearner(Table& t, Scenario* s) {
   AIBO_RETURN_IF_ERROR(t.Required("sensors"));
   s->learner_kind = "td";
   {
-    Table probe(t.raw(), t.origin(), "learner");
+    Table probe(t.raw(), t.source(), "learner");
     AIBO_RETURN_IF_ERROR(probe.Get("kind", &s->learner_kind));
   }
   if (s->learner_kind != "td" && s->learner_kind != "baseline") {
@@ -215,7 +229,7 @@ Status ParseLearner(Table& t, Scenario* s) {
   }
   s->actions.clear();
   if (t.Has("actions")) {
-    Table probe(t.raw(), t.origin(), "learner");
+    Table probe(t.raw(), t.source(), "learner");
     AIBO_RETURN_IF_ERROR(probe.GetActions("actions", &s->actions));
   } else {
     for (int i = 0; i < learning::kNumActions; ++i) s->actions.push_back(i);
@@ -228,7 +242,7 @@ Status ParseLearner(Table& t, Scenario* s) {
   for (size_t i = 0; i < sensors->size(); ++i) {
     const toml::table* st = sensors->get(i)->as_table();
     if (st == nullptr) return t.Error(sensors->get(i), "sensors", "not a table");
-    Table sensor(*st, t.origin(), "learner.sensors[" + std::to_string(i) + "]");
+    Table sensor(*st, t.source(), "learner.sensors[" + std::to_string(i) + "]");
     for (const char* k : kSensorKeys) (void)sensor.Node(k);
     AIBO_RETURN_IF_ERROR(sensor.Required("name"));
     AIBO_RETURN_IF_ERROR(sensor.Finish());
@@ -486,10 +500,13 @@ Status ParseThesis(Table& t, ThesisResults* r) {
 // Sets root[dotted path] = value for one "path=value" override. A numeric
 // part after an array of tables picks its element, counting from 0
 // ("protocol.phase.2.rbf=false", "world.ball.0.distance_mm=[400, 1400]").
-Status ApplyOverride(toml::table* root, const std::string& spec) {
+// Returns the field it set as Table::Field names it ("protocol.phase[2].rbf").
+StatusOr<std::string> ApplyOverride(toml::table* root, const Override& o) {
+  const std::string& spec = o.key_value;
+  const std::string flag = o.given_as();
   const size_t eq = spec.find('=');
   if (eq == std::string::npos || eq == 0) {
-    return InvalidArgumentError("--set '" + spec + "': expected dotted.key=value");
+    return InvalidArgumentError(flag + ": expected dotted.key=value");
   }
   const std::string path = spec.substr(0, eq);
   const std::string value = spec.substr(eq + 1);
@@ -501,16 +518,17 @@ Status ApplyOverride(toml::table* root, const std::string& spec) {
     parsed.insert("v", value);  // a bare word: a string
   }
   toml::table* at = root;
+  std::string field;
   size_t start = 0;
   for (;;) {
     const size_t dot = path.find('.', start);
     const std::string key =
         path.substr(start, dot == std::string::npos ? dot : dot - start);
-    if (key.empty())
-      return InvalidArgumentError("--set '" + spec + "': empty key in path");
+    if (key.empty()) return InvalidArgumentError(flag + ": empty key in path");
+    field += (field.empty() ? "" : ".") + key;
     if (dot == std::string::npos) {
       at->insert_or_assign(key, *parsed.get("v"));
-      return Status::Ok();
+      return field;
     }
     toml::node* next = at->get(key);
     if (next == nullptr) {
@@ -529,17 +547,18 @@ Status ApplyOverride(toml::table* root, const std::string& spec) {
       if (numeric) i = std::stoul(index);
       if (!numeric || end == std::string::npos || i >= list->size() ||
           !list->get(i)->is_table()) {
-        return InvalidArgumentError("--set '" + spec + "': '" + key + "' has " +
-                                    std::to_string(list->size()) +
-                                    " tables; expected " + key + ".<0.." +
-                                    std::to_string(list->size()) + ">.<key>");
+        return InvalidArgumentError(flag + ": '" + key + "' has " +
+                                    std::to_string(list->size()) + " tables; expected " +
+                                    key + ".<0.." + std::to_string(list->size()) +
+                                    ">.<key>");
       }
       at = list->get(i)->as_table();
+      field += "[" + std::to_string(i) + "]";
       start = end + 1;
       continue;
     }
     if (!next->is_table()) {
-      return InvalidArgumentError("--set '" + spec + "': '" + key + "' is not a table");
+      return InvalidArgumentError(flag + ": '" + key + "' is not a table");
     }
     at = next->as_table();
     start = dot + 1;
@@ -578,8 +597,12 @@ int Protocol::evaluation_episodes() const {
   return 0;
 }
 
+std::string Override::given_as() const {
+  return flag.empty() ? "--set " + key_value : flag;
+}
+
 StatusOr<Scenario> ParseScenario(std::string_view text, std::string_view origin,
-                                 const std::vector<std::string>& overrides) {
+                                 const std::vector<Override>& overrides) {
   toml::table root;
   try {
     root = toml::parse(text, origin);
@@ -588,9 +611,13 @@ StatusOr<Scenario> ParseScenario(std::string_view text, std::string_view origin,
     m << origin << ":" << e.source().begin.line << ": " << e.description();
     return InvalidArgumentError(m.str());
   }
-  for (const std::string& o : overrides) AIBO_RETURN_IF_ERROR(ApplyOverride(&root, o));
+  Source source{std::string(origin), {}};
+  for (const Override& o : overrides) {
+    AIBO_ASSIGN_OR_RETURN(const std::string field, ApplyOverride(&root, o));
+    source.given_as[field] = o.given_as();
+  }
   Scenario s;
-  Table t(root, std::string(origin), "");
+  Table t(root, source, "");
   AIBO_RETURN_IF_ERROR(t.Required("name"));
   AIBO_RETURN_IF_ERROR(t.Get("name", &s.name));
   if (s.name.empty() || s.name.find_first_of("/ \\") != std::string::npos) {
@@ -616,8 +643,10 @@ StatusOr<Scenario> ParseScenario(std::string_view text, std::string_view origin,
   if (s.world.speed == 0 && s.teacher.feedback_delay_ms > 0) {
     return t.Error(root.at_path("teacher.feedback_delay_ms").node(),
                    "teacher.feedback_delay_ms",
-                   "a delay needs a finite world.speed; at \"max\" the world waits for "
-                   "every judgement, so a delay cannot make feedback late");
+                   "a delay needs a finite world.speed, and the scenario runs at "
+                   "\"max\", where the world waits for every judgement, so a delay "
+                   "cannot make feedback late; give a speed too, e.g. --set "
+                   "world.speed=25");
   }
   // Every action a rule wants must be one the learner may choose.
   for (const Rule& r : s.behaviour.rules) {
@@ -637,7 +666,7 @@ StatusOr<Scenario> ParseScenario(std::string_view text, std::string_view origin,
 }
 
 StatusOr<Scenario> LoadScenario(const std::string& path,
-                                const std::vector<std::string>& overrides) {
+                                const std::vector<Override>& overrides) {
   std::ifstream in(path);
   if (!in) return NotFoundError("scenario: cannot read '" + path + "'");
   std::stringstream text;

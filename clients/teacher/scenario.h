@@ -159,14 +159,30 @@ struct Scenario {
   ThesisResults thesis;
 };
 
-// `overrides` are "dotted.key=value" with a TOML value (a bare word is taken
-// as a string), applied before validation, e.g. "protocol.rounds=2",
-// "learner.kind=baseline". `origin` names the text in errors.
+// One scenario value set from the command line: "dotted.key=value" with a
+// TOML value (a bare word is taken as a string), e.g. "protocol.rounds=2",
+// "learner.kind=baseline". A numeric part after an array of tables picks its
+// element, counting from 0 ("protocol.phase.2.rbf=false").
+struct Override {
+  Override(std::string kv, std::string given = "")
+      : key_value(std::move(kv)), flag(std::move(given)) {}
+  Override(const char* kv) : key_value(kv) {}
+  std::string key_value;
+  // The flag that stood for it ("--feedback-delay -5"); empty: --set.
+  std::string flag;
+  // How it was given, for errors: `flag`, or "--set <key_value>".
+  std::string given_as() const;
+};
+
+// `overrides` are applied in order before validation. `origin` names the
+// text in errors; an error in an overridden field names the override instead
+// of a line ("x.toml: --wrong-feedback 2: teacher.wrong_feedback: must be in
+// 0..1").
 StatusOr<Scenario> ParseScenario(std::string_view text, std::string_view origin,
-                                 const std::vector<std::string>& overrides = {});
+                                 const std::vector<Override>& overrides = {});
 // NOT_FOUND when the file cannot be read; otherwise as ParseScenario.
 StatusOr<Scenario> LoadScenario(const std::string& path,
-                                const std::vector<std::string>& overrides = {});
+                                const std::vector<Override>& overrides = {});
 
 }  // namespace aibo::teacher
 

@@ -173,6 +173,34 @@ TEST(ScenarioTest, OverridesApplyBeforeValidation) {
   EXPECT_FALSE(ParseScenario(kValid, "x.toml", {"no-equals-sign"}).ok());
 }
 
+// An error in a value the command line set names how it was given, not a
+// line of the file: the flag that stands for it, or the --set.
+TEST(ScenarioTest, AnOverriddenValueThatIsWrongNamesItsFlag) {
+  struct Case {
+    Override given;
+    std::string message;
+  };
+  for (const Case& c : {
+           Case{Override("teacher.feedback_delay_ms=-5", "--feedback-delay -5"),
+                "x.toml: --feedback-delay -5: teacher.feedback_delay_ms: must be >= 0"},
+           Case{"teacher.wrong_feedback=2",
+                "x.toml: --set teacher.wrong_feedback=2: teacher.wrong_feedback: must "
+                "be in 0..1"},
+           Case{"protocol.phase.0.episodes=0",
+                "--set protocol.phase.0.episodes=0: protocol.phase[0].episodes"},
+           Case{Override("teacher.feedback_delay_ms=300", "--feedback-delay 300"),
+                "--feedback-delay 300: teacher.feedback_delay_ms: a delay needs a "
+                "finite world.speed"},
+           Case{Override("teacher.feedback_delay_ms=300", "--feedback-delay 300"),
+                "e.g. --set world.speed=25"},
+       }) {
+    auto s = ParseScenario(kValid, "x.toml", {c.given});
+    ASSERT_FALSE(s.ok()) << c.message;
+    EXPECT_NE(s.status().message().find(c.message), std::string::npos)
+        << s.status().message();
+  }
+}
+
 TEST(ScenarioTest, TheTeacherMayRemoveWrongEndings) {
   auto plain = ParseScenario(kValid, "x.toml");
   ASSERT_TRUE(plain.ok()) << plain.status().ToString();

@@ -51,6 +51,16 @@ std::string KeptDir(const std::string& err) {
   return err.substr(at + mark.size(), end - at - mark.size());
 }
 
+// Runs aibo-teacher with `args`, expecting it to exit with `code` and say
+// `message` on standard error (written to `err_path`).
+void ExpectRefusal(const std::vector<std::string>& args, const std::string& err_path,
+                   int code, const std::string& message) {
+  EXPECT_EQ(RunTeacher(args, err_path), code) << message;
+  auto err = ReadFile(err_path);
+  ASSERT_TRUE(err.ok());
+  EXPECT_NE(err->find(message), std::string::npos) << *err;
+}
+
 TEST(TeacherRunTest, SmallScenarioLearnsAndWritesTableAndPlot) {
   const std::string out = MakeTempDir();
   ASSERT_FALSE(out.empty());
@@ -183,6 +193,34 @@ TEST(TeacherRunTest, ALearnerAibodRefusesIsReportedBeforeAnythingStarts) {
   err = ReadFile(err_path);
   ASSERT_TRUE(err.ok());
   EXPECT_NE(err->find("no-such-aibod"), std::string::npos) << *err;
+  std::filesystem::remove_all(out);
+}
+
+// The shorthands for --set name themselves when their value is refused.
+TEST(TeacherRunTest, FeedbackFlagsAreValidatedAsTheirSet) {
+  const std::string out = MakeTempDir();
+  ASSERT_FALSE(out.empty());
+  const std::string err_path = out + "/stderr";
+  EXPECT_EQ(RunTeacher({"check", SmallScenario(), "--feedback-delay", "300",
+                        "--wrong-feedback", "0.1"},
+                       err_path),
+            0);
+  struct Case {
+    std::vector<std::string> args;
+    std::string message;
+  };
+  for (const Case& c :
+       {Case{{"--wrong-feedback", "2"},
+             "--wrong-feedback 2: teacher.wrong_feedback: must be in 0..1"},
+        Case{{"--feedback-delay", "-5"},
+             "--feedback-delay -5: teacher.feedback_delay_ms: must be >= 0"},
+        Case{{"--feedback-delay", "300", "--set", "world.speed=\"max\""},
+             "--feedback-delay 300: teacher.feedback_delay_ms: a delay needs a finite "
+             "world.speed"}}) {
+    std::vector<std::string> args = {"check", SmallScenario()};
+    args.insert(args.end(), c.args.begin(), c.args.end());
+    ExpectRefusal(args, err_path, 2, c.message);
+  }
   std::filesystem::remove_all(out);
 }
 
