@@ -191,15 +191,19 @@ Status SeedRun::Dream(const DreamSettings& d) {
   }
   const grpc::Status s = stream->Finish();
   if (!s.ok()) {
+    // Only an aibod built without dreaming lacks the call; otherwise it says
+    // what it refused (aibo-teacher check asks it about every phase first).
+    const std::string why = s.error_code() == grpc::StatusCode::UNIMPLEMENTED
+                                ? "; this aibod cannot dream - rebuild it, or remove "
+                                  "the dream phase from the scenario"
+                                : "";
     return FailedPreconditionError(
-        "dream phase: aibod refused StartDreaming (" + FromGrpcStatus(s).ToString() +
-        "); this aibod cannot dream - rebuild it, or remove the dream phase from the "
-        "scenario");
+        "aibod refused StartDreaming: " + FromGrpcStatus(s).ToString() + why);
   }
   if (!done)
-    return FailedPreconditionError("dream phase: the progress stream ended before done");
+    return FailedPreconditionError("the dream's progress stream ended before done");
   if (last.phase() == "failed") {
-    return FailedPreconditionError("dream phase: dreaming failed: " + last.message());
+    return FailedPreconditionError("dreaming failed: " + last.message());
   }
   return SetMode("idle");
 }

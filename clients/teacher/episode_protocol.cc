@@ -267,8 +267,10 @@ StatusOr<SeedResult> SeedRun::Run() {
       const Phase& ph = p.phases[i];
       if (ph.kind == PhaseKind::kDream) {
         // The baseline (AIBO Explorer's way) has nothing to dream over.
-        if (p.dream && s_.learner_kind != "baseline")
-          AIBO_RETURN_IF_ERROR(Dream(ph.dream));
+        if (p.dream && s_.learner_kind != "baseline") {
+          AIBO_RETURN_IF_ERROR(Dream(ph.dream).WithContext(
+              "round " + std::to_string(round) + ", " + PhaseField(i, ph.kind)));
+        }
         continue;
       }
       for (int e = 0; e < ph.episodes; ++e) {

@@ -451,7 +451,11 @@ Status ParseProtocol(Table& t, Protocol* p) {
     if (phase.kind == PhaseKind::kDream) {
       int64_t sweeps = 0;
       AIBO_RETURN_IF_ERROR(ph.Get("sweeps", &sweeps));
-      phase.dream.sweeps = static_cast<uint32_t>(std::max<int64_t>(0, sweeps));
+      // aibod's StartDreaming takes at most this many.
+      if (sweeps < 0 || sweeps > 100000000) {
+        return ph.Error(ph.raw().get("sweeps"), "sweeps", "must be in 0..100000000");
+      }
+      phase.dream.sweeps = static_cast<uint32_t>(sweeps);
       for (auto [key, field] : {std::pair{"rbf", &phase.dream.rbf},
                                 std::pair{"model_replay", &phase.dream.model_replay},
                                 std::pair{"fading_memory", &phase.dream.fading_memory}}) {
@@ -583,6 +587,11 @@ std::string_view PhaseKindName(PhaseKind kind) {
   return "teach";
 }
 
+std::string PhaseField(size_t index, PhaseKind kind) {
+  return "protocol.phase[" + std::to_string(index) + "] (" +
+         std::string(PhaseKindName(kind)) + ")";
+}
+
 int Protocol::StartOf(int round) const {
   if (round >= 1 && round <= static_cast<int>(round_start.size())) {
     return round_start[round - 1] - 1;
@@ -617,6 +626,7 @@ StatusOr<Scenario> ParseScenario(std::string_view text, std::string_view origin,
     source.given_as[field] = o.given_as();
   }
   Scenario s;
+  s.origin = std::string(origin);
   Table t(root, source, "");
   AIBO_RETURN_IF_ERROR(t.Required("name"));
   AIBO_RETURN_IF_ERROR(t.Get("name", &s.name));

@@ -126,6 +126,8 @@ struct Phase {
   int episodes = 0;
   DreamSettings dream;
 };
+// How errors name the phase at 0-based `index`: "protocol.phase[3] (dream)".
+std::string PhaseField(size_t index, PhaseKind kind);
 
 struct Protocol {
   int rounds = 5;
@@ -147,7 +149,8 @@ struct ThesisResults {
 };
 
 struct Scenario {
-  std::string name;  // results are written as <name>.csv etc.
+  std::string origin;  // the file (or text) it was read from, for errors
+  std::string name;    // results are written as <name>.csv etc.
   std::string title;
   std::string learner_kind;  // td | baseline
   std::string learner_toml;  // "[learner]\n..." for aibod's config

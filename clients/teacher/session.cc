@@ -3,6 +3,7 @@
 #include "clients/teacher/session.h"
 
 #include <chrono>
+#include <cstdio>
 #include <filesystem>
 #include <memory>
 #include <thread>
@@ -30,7 +31,11 @@ std::string AibodConfig(const Scenario& s, uint64_t seed) {
          s.learner_toml;
 }
 
-Status CheckAibodConfig(const Scenario& s, const std::string& aibod) {
+namespace {
+
+// Runs `aibod --print-config` on `config`. OK when aibod takes it;
+// INVALID_ARGUMENT with aibod's own last words when it refuses it.
+Status AibodTakes(const std::string& aibod, const std::string& config) {
   AIBO_ASSIGN_OR_RETURN(const std::string dir, MakeTempDir("aibo-teacher-check-"));
   struct RemoveDir {
     std::string path;
@@ -40,7 +45,7 @@ Status CheckAibodConfig(const Scenario& s, const std::string& aibod) {
     }
   } remove_dir{dir};
   const std::string config_path = dir + "/aibod.toml", log_path = dir + "/aibod.log";
-  AIBO_RETURN_IF_ERROR(WriteFile(config_path, AibodConfig(s, 1)));
+  AIBO_RETURN_IF_ERROR(WriteFile(config_path, config));
   // The printed config goes to the pipe, which is never read: it fits in it.
   AIBO_ASSIGN_OR_RETURN(
       std::unique_ptr<ChildProcess> p,
@@ -65,9 +70,58 @@ Status CheckAibodConfig(const Scenario& s, const std::string& aibod) {
   }
   if (why.empty()) why = "exit code " + std::to_string(code);
   // aibod exits 2 on a config it refuses.
-  if (code == 2)
-    return InvalidArgumentError("aibod refuses the scenario's config: " + why);
+  if (code == 2) return InvalidArgumentError(why);
   return InternalError(aibod + " --print-config failed: " + why);
+}
+
+// A dream phase's options as aibod's [dreaming] defaults: what StartDreaming
+// would override them with (server/brain_dreaming.cc), so that aibod checks
+// them against the learner as it would when the dream starts.
+std::string DreamingToml(const DreamSettings& d) {
+  std::string t = "\n[dreaming]\n";
+  if (d.sweeps > 0) t += "max_passes = " + std::to_string(d.sweeps) + "\n";
+  auto flag = [&t](const char* key, const std::optional<bool>& v) {
+    if (v) t += std::string(key) + (*v ? " = true\n" : " = false\n");
+  };
+  flag("rbf", d.rbf);
+  flag("model_replay", d.model_replay);
+  flag("fading_memory", d.fading_memory);
+  if (!d.rbf_width.empty()) {
+    t += "rbf_width = [";
+    for (size_t i = 0; i < d.rbf_width.size(); ++i) {
+      char buf[32];
+      std::snprintf(buf, sizeof buf, "%s%.17g", i > 0 ? ", " : "", d.rbf_width[i]);
+      t += buf;
+    }
+    t += "]\n";
+  }
+  return t;
+}
+
+}  // namespace
+
+Status CheckAibodConfig(const Scenario& s, const std::string& aibod) {
+  const std::string config = AibodConfig(s, 1);
+  Status learner = AibodTakes(aibod, config);
+  if (learner.code() == StatusCode::kInvalidArgument)
+    return InvalidArgumentError("aibod refuses the scenario's config: " +
+                                learner.message());
+  AIBO_RETURN_IF_ERROR(learner);
+  for (size_t i = 0; i < s.protocol.phases.size(); ++i) {
+    const Phase& ph = s.protocol.phases[i];
+    if (ph.kind != PhaseKind::kDream) continue;
+    Status dream = AibodTakes(aibod, config + DreamingToml(ph.dream));
+    if (dream.code() == StatusCode::kInvalidArgument) {
+      std::string why = dream.message();
+      for (const char* prefix : {"dreaming: ", "dreaming."}) {
+        if (why.rfind(prefix, 0) == 0) why = why.substr(std::string(prefix).size());
+      }
+      return InvalidArgumentError(s.origin + ": " + PhaseField(i, ph.kind) + ": " + why +
+                                  " (aibod refuses it for this learner)");
+    }
+    AIBO_RETURN_IF_ERROR(dream);
+  }
+  return Status::Ok();
 }
 
 int EpisodesPerSeed(const Scenario& s) {

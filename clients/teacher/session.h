@@ -73,9 +73,15 @@ std::string AibodConfig(const Scenario& scenario, uint64_t seed);
 
 // Asks aibod itself (`aibod --print-config`) whether it takes the config a
 // seed would run with, so a [learner] it refuses (a sensor name misspelt in
-// fill_unvisited, alpha out of range) is reported before any process starts.
-// INVALID_ARGUMENT with aibod's own message; NOT_FOUND when `aibod` does not
-// exist; INTERNAL when it fails otherwise.
+// fill_unvisited, alpha out of range) is reported before any process starts;
+// then, once per dream phase, whether it takes that phase's options for this
+// learner (an rbf_width with one width too few, a negative width), as the
+// phase's StartDreaming would ask it to. Every dream phase is checked, also
+// those a run skips (the baseline learner, protocol.dream = false).
+// INVALID_ARGUMENT with aibod's own message (for a phase, after the scenario
+// file and the phase: "x.toml: protocol.phase[3] (dream): rbf_width lists 3
+// widths for 5 sensors ..."); NOT_FOUND when `aibod` does not exist; INTERNAL
+// when it fails otherwise.
 Status CheckAibodConfig(const Scenario& scenario, const std::string& aibod);
 
 // UNAVAILABLE / DEADLINE_EXCEEDED when a process does not come up (naming its

@@ -201,6 +201,26 @@ TEST(ScenarioTest, AnOverriddenValueThatIsWrongNamesItsFlag) {
   }
 }
 
+TEST(ScenarioTest, ADreamPhaseTakesItsOptions) {
+  const std::string dream = std::string(kValid) +
+                            "\n[[protocol.phase]]\nkind = \"dream\"\nsweeps = 7\n"
+                            "rbf = true\nrbf_width = [0.5]\n";
+  auto s = ParseScenario(dream, "x.toml");
+  ASSERT_TRUE(s.ok()) << s.status().ToString();
+  ASSERT_EQ(s->protocol.phases.size(), 3u);
+  EXPECT_EQ(s->protocol.phases[2].dream.sweeps, 7u);
+  EXPECT_EQ(s->protocol.phases[2].dream.rbf, std::optional<bool>(true));
+  EXPECT_EQ(s->protocol.phases[2].dream.rbf_width, std::vector<double>{0.5});
+  EXPECT_EQ(PhaseField(2, PhaseKind::kDream), "protocol.phase[2] (dream)");
+  EXPECT_EQ(s->origin, "x.toml");
+  auto negative = ParseScenario(dream, "x.toml", {"protocol.phase.2.sweeps=-1"});
+  ASSERT_FALSE(negative.ok());
+  EXPECT_NE(negative.status().message().find("protocol.phase[2].sweeps: must be in "
+                                             "0..100000000"),
+            std::string::npos)
+      << negative.status().message();
+}
+
 TEST(ScenarioTest, TheTeacherMayRemoveWrongEndings) {
   auto plain = ParseScenario(kValid, "x.toml");
   ASSERT_TRUE(plain.ok()) << plain.status().ToString();

@@ -224,6 +224,44 @@ TEST(TeacherRunTest, FeedbackFlagsAreValidatedAsTheirSet) {
   std::filesystem::remove_all(out);
 }
 
+// The small scenario with a dream phase after its evaluation, as phase 3.
+std::string WithDreamPhase(const std::string& dir, const std::string& rbf_width) {
+  auto text = ReadFile(SmallScenario());
+  if (!text.ok()) return "";
+  const std::string path = dir + "/dreaming.toml";
+  const std::string dream =
+      "\n[[protocol.phase]]\nkind = \"dream\"\nrbf = true\nrbf_width = " + rbf_width +
+      "\n";
+  return WriteFile(path, *text + dream).ok() ? path : "";
+}
+
+// A dream phase whose options the learner cannot take is refused by `check`
+// and by `run` before any seed starts, naming the file, the phase and why.
+TEST(TeacherRunTest, ADreamPhaseTheLearnerRefusesIsReportedBeforeAnythingStarts) {
+  const std::string out = MakeTempDir();
+  ASSERT_FALSE(out.empty());
+  const std::string err_path = out + "/stderr";
+  const std::string good = WithDreamPhase(out, "[0.5]");
+  ASSERT_FALSE(good.empty());
+  EXPECT_EQ(RunTeacher({"check", good}, err_path), 0);
+
+  const std::string bad = WithDreamPhase(out, "[1, 2, 3]");
+  ASSERT_FALSE(bad.empty());
+  const std::string why =
+      bad + ": protocol.phase[3] (dream): rbf_width lists 3 widths for 1 sensors";
+  ExpectRefusal({"check", bad}, err_path, 2, why);
+  ExpectRefusal({"run", bad, "--seeds", "1", "--out", out, "--no-progress"}, err_path, 2,
+                why);
+  auto err = ReadFile(err_path);
+  ASSERT_TRUE(err.ok());
+  EXPECT_EQ(err->find("seed 1"), std::string::npos) << "no seed started: " << *err;
+  EXPECT_FALSE(std::filesystem::exists(out + "/small_sequence.csv"));
+
+  ExpectRefusal({"check", WithDreamPhase(out, "[-1]")}, err_path, 2,
+                "protocol.phase[3] (dream): rbf_width entries must be finite and >= 0");
+  std::filesystem::remove_all(out);
+}
+
 // A teacher who reverses every praise and scolding stores a negative final
 // entry at the end of the first demonstration; the second demonstration ends
 // there by itself, and the person, who disagrees, deletes the entry.
