@@ -169,6 +169,13 @@ StatusOr<std::vector<RoundRow>> ParseCsv(const std::string& text,
   return rows;
 }
 
+StatusOr<std::vector<RoundRow>> LoadResults(const std::string& path) {
+  AIBO_ASSIGN_OR_RETURN(const std::string text, ReadFile(path));
+  AIBO_ASSIGN_OR_RETURN(std::vector<RoundRow> rows, ParseCsv(text, path));
+  if (rows.empty()) return InvalidArgumentError(path + ": no result rows");
+  return rows;
+}
+
 std::vector<RoundSummary> Summarize(const std::vector<RoundRow>& rows) {
   std::map<int, RoundSummary> by_round;
   std::map<int, std::vector<SeedTrials>> seeds;

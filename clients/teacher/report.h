@@ -70,6 +70,10 @@ std::string ToCsv(const std::vector<RoundRow>& rows);
 // INVALID_ARGUMENT naming the line for a malformed row or header.
 StatusOr<std::vector<RoundRow>> ParseCsv(const std::string& text,
                                          const std::string& origin);
+// Reads and parses the results file at `path`: NOT_FOUND naming it when it
+// cannot be read; INVALID_ARGUMENT naming it when it is not a results CSV
+// (ParseCsv's errors) or holds no rows.
+StatusOr<std::vector<RoundRow>> LoadResults(const std::string& path);
 
 // Per round, pooled over seeds.
 struct RoundSummary {

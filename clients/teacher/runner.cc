@@ -39,8 +39,7 @@ std::string DefaultResultName(const Scenario& s) {
 Status WriteReports(const Scenario& s, const std::string& out_dir,
                     const std::string& name, const std::string& baseline) {
   const std::string base = out_dir + "/" + name;
-  AIBO_ASSIGN_OR_RETURN(std::string csv, ReadFile(base + ".csv"));
-  AIBO_ASSIGN_OR_RETURN(std::vector<RoundRow> rows, ParseCsv(csv, base + ".csv"));
+  AIBO_ASSIGN_OR_RETURN(std::vector<RoundRow> rows, LoadResults(base + ".csv"));
   ReportInput in;
   const std::string baseline_name = baseline.empty() ? s.name + "-baseline" : baseline;
   const bool is_baseline = s.learner_kind == "baseline" || name == s.name + "-baseline";
@@ -52,10 +51,8 @@ Status WriteReports(const Scenario& s, const std::string& out_dir,
   if (is_baseline) {
     in.ours_label = "baseline";
   } else if (std::filesystem::exists(out_dir + "/" + baseline_name + ".csv")) {
-    AIBO_ASSIGN_OR_RETURN(std::string b,
-                          ReadFile(out_dir + "/" + baseline_name + ".csv"));
     AIBO_ASSIGN_OR_RETURN(std::vector<RoundRow> brows,
-                          ParseCsv(b, out_dir + "/" + baseline_name + ".csv"));
+                          LoadResults(out_dir + "/" + baseline_name + ".csv"));
     in.baseline = Summarize(brows);
   }
   in.thesis = s.thesis.ours;

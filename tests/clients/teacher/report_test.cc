@@ -132,6 +132,30 @@ TEST(CsvTest, ReadsResultsWrittenBeforeDemonstrationsWereCounted) {
   EXPECT_NE(mixed.status().message().find("expected 11 fields"), std::string::npos);
 }
 
+// A results file is read whole; a missing one, one that is not a results CSV
+// and one with no rows are refused naming the file.
+TEST(CsvTest, LoadResultsNamesTheFileItRefuses) {
+  auto dir = MakeTempDir("load-results-");
+  ASSERT_TRUE(dir.ok()) << dir.status().ToString();
+  const std::string good = *dir + "/good.csv", empty = *dir + "/empty.csv",
+                    other = *dir + "/other.csv";
+  ASSERT_TRUE(WriteFile(good, ToCsv(Rows())).ok());
+  ASSERT_TRUE(WriteFile(empty, CsvHeader() + "\n").ok());
+  ASSERT_TRUE(WriteFile(other, "name,value\nx,1\n").ok());
+  auto rows = LoadResults(good);
+  ASSERT_TRUE(rows.ok()) << rows.status().ToString();
+  EXPECT_EQ(rows->size(), 4u);
+  auto missing = LoadResults(*dir + "/missing.csv");
+  EXPECT_EQ(missing.status().code(), StatusCode::kNotFound);
+  EXPECT_NE(missing.status().message().find("missing.csv"), std::string::npos);
+  for (const std::string& bad : {empty, other}) {
+    auto r = LoadResults(bad);
+    EXPECT_EQ(r.status().code(), StatusCode::kInvalidArgument) << bad;
+    EXPECT_NE(r.status().message().find(bad), std::string::npos) << r.status().message();
+  }
+  std::filesystem::remove_all(*dir);
+}
+
 ReportInput Input() {
   ReportInput in;
   in.title = "Learning <test>";
