@@ -9,6 +9,7 @@ pkg_check_modules(TOMLPP REQUIRED IMPORTED_TARGET tomlplusplus)
 
 add_library(aibo_teacher STATIC
   condition.cc scenario.cc judge.cc policy_choice.cc endings.cc report.cc
+  seed_difference.cc compare.cc
   session.cc processes.cc aibod_client.cc world_client.cc scripted_person.cc
   episode_protocol.cc runner.cc)
 aibo_module_headers(aibo_teacher clients/teacher)

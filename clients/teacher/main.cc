@@ -7,6 +7,7 @@
 //                             [--wrong-feedback RATE] [--name NAME] [--out DIR]
 //   aibo-teacher report SCENARIO [--name NAME] [--out DIR] [--baseline NAME]
 //   aibo-teacher check SCENARIO [--set key=value ...] [--aibod PATH]
+//   aibo-teacher compare A B [--out DIR]
 #include <limits.h>
 #include <pthread.h>
 #include <signal.h>
@@ -19,6 +20,7 @@
 #include <thread>
 #include <vector>
 
+#include "clients/teacher/compare.h"
 #include "clients/teacher/runner.h"
 #include "clients/teacher/scenario.h"
 #include "clients/teacher/session.h"
@@ -106,7 +108,26 @@ int main(int argc, char** argv) {
   add_common(check_cmd, true);
   check_cmd->add_option("--aibod", run.binaries.aibod,
                         "aibod executable that checks the [learner]");
+  CLI::App* compare_cmd = app.add_subcommand(
+      "compare", "two runs' results side by side, with the difference per round");
+  std::string compare_a, compare_b;
+  compare_cmd->add_option("A", compare_a, "results: a path to NAME.csv, or NAME in --out")
+      ->required();
+  compare_cmd->add_option("B", compare_b, "results: a path to NAME.csv, or NAME in --out")
+      ->required();
+  compare_cmd->add_option("--out", out_dir, "results directory")->capture_default_str();
   CLI11_PARSE(app, argc, argv);
+
+  if (compare_cmd->parsed()) {
+    const std::string path_a = ResultsPath(compare_a, out_dir);
+    const std::string path_b = ResultsPath(compare_b, out_dir);
+    aibo::StatusOr<std::vector<RoundRow>> a = LoadResults(path_a);
+    if (!a.ok()) return Fail(a.status().WithContext("compare A"));
+    aibo::StatusOr<std::vector<RoundRow>> b = LoadResults(path_b);
+    if (!b.ok()) return Fail(b.status().WithContext("compare B"));
+    std::printf("%s", ComparisonTable(Compare(*a, *b), path_a, path_b).c_str());
+    return 0;
+  }
 
   std::vector<Override> overrides(sets.begin(), sets.end());
   for (const Shorthand& f : shorthands) {

@@ -2,7 +2,7 @@
 # and a small scenario run end to end on the real processes.
 aibo_add_test_binary(teacher_test
   SOURCES condition_test.cc scenario_test.cc judge_test.cc policy_choice_test.cc
-          endings_test.cc report_test.cc
+          endings_test.cc report_test.cc seed_difference_test.cc compare_test.cc
           runner_test.cc teacher_run_test.cc
   LIBS aibo_teacher aibo_actions aibo_proto aibo_child_process)
 target_compile_definitions(teacher_test PRIVATE

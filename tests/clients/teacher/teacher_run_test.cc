@@ -16,14 +16,21 @@
 namespace aibo::teacher {
 namespace {
 
-// Runs aibo-teacher; its standard error goes to `stderr_path` when given.
-// -1 when it could not start or a signal ended it.
-int RunTeacher(std::vector<std::string> args, const std::string& stderr_path = "") {
+// Runs aibo-teacher; its standard error goes to `stderr_path` and its
+// standard output to `stdout_path` when given. -1 when it could not start or
+// a signal ended it.
+int RunTeacher(std::vector<std::string> args, const std::string& stderr_path = "",
+               const std::string& stdout_path = "") {
   ChildOptions o;
   o.args = std::move(args);
   if (!stderr_path.empty()) {
     std::filesystem::remove(stderr_path);  // stderr is appended to it
     o.stderr_path = stderr_path;
+  }
+  if (!stdout_path.empty()) {
+    std::filesystem::remove(stdout_path);
+    o.stdout_to = ChildOptions::Stdout::kFile;
+    o.stdout_path = stdout_path;
   }
   StatusOr<std::unique_ptr<ChildProcess>> teacher =
       ChildProcess::Start(AIBO_TEACHER_BIN, std::move(o));
@@ -259,6 +266,48 @@ TEST(TeacherRunTest, ADreamPhaseTheLearnerRefusesIsReportedBeforeAnythingStarts)
 
   ExpectRefusal({"check", WithDreamPhase(out, "[-1]")}, err_path, 2,
                 "protocol.phase[3] (dream): rbf_width entries must be finite and >= 0");
+  std::filesystem::remove_all(out);
+}
+
+// `compare` on two results files the test writes: by name in --out, and by
+// path; a missing file and one that is not results are refused naming them.
+TEST(TeacherRunTest, CompareShowsTwoRunsSideBySide) {
+  const std::string out = MakeTempDir();
+  ASSERT_FALSE(out.empty());
+  const std::string err_path = out + "/stderr", out_path = out + "/stdout";
+  // A: 1, 2, 3 of 4; B: 2, 4, 3 of 4 (compare_test.cc works the figures).
+  auto rows = [](std::vector<int> successes) {
+    std::vector<RoundRow> v;
+    for (size_t i = 0; i < successes.size(); ++i) {
+      RoundRow r;
+      r.seed = i + 1;
+      r.round = 1;
+      r.successes = successes[i];
+      r.evaluations = 4;
+      v.push_back(r);
+    }
+    return ToCsv(v);
+  };
+  ASSERT_TRUE(WriteFile(out + "/a.csv", rows({1, 2, 3})).ok());
+  ASSERT_TRUE(WriteFile(out + "/b.csv", rows({2, 4, 3})).ok());
+  ASSERT_TRUE(WriteFile(out + "/notes.csv", "just some notes\n").ok());
+
+  ASSERT_EQ(
+      RunTeacher({"compare", "a", out + "/b.csv", "--out", out}, err_path, out_path), 0);
+  auto table = ReadFile(out_path);
+  ASSERT_TRUE(table.ok());
+  EXPECT_NE(table->find("A: " + out + "/a.csv (3 seeds, K = 4, 1 round)"),
+            std::string::npos)
+      << *table;
+  EXPECT_NE(table->find("    1    50.0%    75.0%   +25.0%   [-31.7%, +81.7%]   [-37.1%, "
+                        "+87.1%]"),
+            std::string::npos)
+      << *table;
+
+  ExpectRefusal({"compare", "a", "missing", "--out", out}, err_path, 1,
+                "compare B: cannot read '" + out + "/missing.csv'");
+  ExpectRefusal({"compare", out + "/notes.csv", "b", "--out", out}, err_path, 2,
+                "compare A: " + out + "/notes.csv:1: expected the header");
   std::filesystem::remove_all(out);
 }
 

@@ -1,0 +1,54 @@
+// Compare: two runs' results side by side, round by round (`aibo-teacher
+// compare A B`): each run's pooled success rate, the difference B - A of the
+// mean per-seed success fractions and its 95% interval over seeds
+// (seed_difference.h): Welch's, and the paired one as well when both runs ran
+// the same seeds. Rounds only one run has are left out, and the table says so.
+//
+// Pure functions over values.
+#ifndef AIBO_CLIENTS_TEACHER_COMPARE_H_
+#define AIBO_CLIENTS_TEACHER_COMPARE_H_
+
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "clients/teacher/report.h"
+#include "clients/teacher/seed_difference.h"
+
+namespace aibo::teacher {
+
+// Where a results argument points: itself when it ends in ".csv", else
+// <out_dir>/<arg>.csv.
+std::string ResultsPath(const std::string& arg, const std::string& out_dir);
+
+struct RunShape {
+  int seeds = 0;             // distinct seeds
+  int rounds = 0;            // distinct rounds
+  int k_min = 0, k_max = 0;  // evaluations per seed and round
+};
+RunShape ShapeOf(const std::vector<RoundRow>& rows);
+
+struct RoundComparison {
+  int round = 0;
+  RoundSummary a, b;  // pooled over seeds (Summarize)
+  SeedDifference welch;
+  std::optional<SeedDifference> paired;  // when both ran the same seeds
+};
+
+struct Comparison {
+  RunShape a, b;
+  std::vector<RoundComparison> rounds;  // the rounds both runs have, in order
+  std::vector<int> only_a, only_b;      // rounds left out
+};
+
+// Compares run b with run a. A seed row with no evaluations counts in the
+// pooled rate but not among the seeds of the interval.
+Comparison Compare(const std::vector<RoundRow>& a, const std::vector<RoundRow>& b);
+
+// The comparison as a text table, the runs named by `name_a` and `name_b`.
+std::string ComparisonTable(const Comparison& c, const std::string& name_a,
+                            const std::string& name_b);
+
+}  // namespace aibo::teacher
+
+#endif  // AIBO_CLIENTS_TEACHER_COMPARE_H_
