@@ -42,6 +42,7 @@ std::string BesideSelf(const char* relative) {
 // Flags that stand for one --set each; their errors name the flag.
 struct Shorthand {
   const char* flag;
+  const char* value_name;  // in --help
   const char* key;
   const char* help;
   std::string value;
@@ -60,12 +61,12 @@ int main(int argc, char** argv) {
   std::string scenario_path, name, out_dir = "experiments/results", baseline;
   std::vector<std::string> sets;
   Shorthand shorthands[] = {
-      {"--learner", "learner.kind", "td or baseline (sets learner.kind)", ""},
-      {"--feedback-delay", "teacher.feedback_delay_ms",
+      {"--learner", "KIND", "learner.kind", "td or baseline (sets learner.kind)", ""},
+      {"--feedback-delay", "MS", "teacher.feedback_delay_ms",
        "MS between the judged step and the feedback (sets teacher.feedback_delay_ms; "
        "needs a finite world.speed)",
        ""},
-      {"--wrong-feedback", "teacher.wrong_feedback",
+      {"--wrong-feedback", "RATE", "teacher.wrong_feedback",
        "RATE of reversed final feedback, 0..1 (sets teacher.wrong_feedback)", ""},
   };
   RunOptions run;
@@ -85,7 +86,8 @@ int main(int argc, char** argv) {
                   "baseline results to compare with (default: SCENARIO-baseline)");
     if (with_overrides) {
       c->add_option("--set", sets, "override a scenario value: dotted.key=value");
-      for (Shorthand& f : shorthands) c->add_option(f.flag, f.value, f.help);
+      for (Shorthand& f : shorthands)
+        c->add_option(f.flag, f.value, f.help)->type_name(f.value_name);
     }
   };
   CLI::App* run_cmd = app.add_subcommand("run", "run the scenario over many seeds");
