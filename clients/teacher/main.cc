@@ -3,9 +3,11 @@
 // results table and plot.
 //
 //   aibo-teacher run SCENARIO [--seeds 20] [--jobs N] [--learner baseline]
-//                             [--set key=value ...] [--name NAME] [--out DIR]
+//                             [--set key=value ...] [--feedback-delay MS]
+//                             [--wrong-feedback RATE] [--name NAME] [--out DIR]
 //   aibo-teacher report SCENARIO [--name NAME] [--out DIR] [--baseline NAME]
 //   aibo-teacher check SCENARIO [--set key=value ...] [--aibod PATH]
+//   aibo-teacher compare A B [--out DIR]
 #include <limits.h>
 #include <pthread.h>
 #include <signal.h>
@@ -18,6 +20,7 @@
 #include <thread>
 #include <vector>
 
+#include "clients/teacher/compare.h"
 #include "clients/teacher/runner.h"
 #include "clients/teacher/scenario.h"
 #include "clients/teacher/session.h"
@@ -36,6 +39,15 @@ std::string BesideSelf(const char* relative) {
   return exe.substr(0, exe.rfind('/') + 1) + relative;
 }
 
+// Flags that stand for one --set each; their errors name the flag.
+struct Shorthand {
+  const char* flag;
+  const char* value_name;  // in --help
+  const char* key;
+  const char* help;
+  std::string value;
+};
+
 int Fail(const aibo::Status& s) {
   std::fprintf(stderr, "aibo-teacher: %s\n", s.ToString().c_str());
   return s.code() == aibo::StatusCode::kInvalidArgument ? 2 : 1;
@@ -46,8 +58,17 @@ int Fail(const aibo::Status& s) {
 int main(int argc, char** argv) {
   CLI::App app{"aibo-teacher: a scripted person running the thesis's experiments"};
   app.require_subcommand(1);
-  std::string scenario_path, name, out_dir = "experiments/results", learner, baseline;
-  std::vector<std::string> overrides;
+  std::string scenario_path, name, out_dir = "experiments/results", baseline;
+  std::vector<std::string> sets;
+  Shorthand shorthands[] = {
+      {"--learner", "KIND", "learner.kind", "td or baseline (sets learner.kind)", ""},
+      {"--feedback-delay", "MS", "teacher.feedback_delay_ms",
+       "MS between the judged step and the feedback (sets teacher.feedback_delay_ms; "
+       "needs a finite world.speed)",
+       ""},
+      {"--wrong-feedback", "RATE", "teacher.wrong_feedback",
+       "RATE of reversed final feedback, 0..1 (sets teacher.wrong_feedback)", ""},
+  };
   RunOptions run;
   run.jobs = std::max(1u, std::thread::hardware_concurrency() / 2);
   run.binaries.aibod = BesideSelf(AIBO_TEACHER_AIBOD_REL);
@@ -64,8 +85,9 @@ int main(int argc, char** argv) {
     c->add_option("--baseline", baseline,
                   "baseline results to compare with (default: SCENARIO-baseline)");
     if (with_overrides) {
-      c->add_option("--set", overrides, "override a scenario value: dotted.key=value");
-      c->add_option("--learner", learner, "td or baseline (sets learner.kind)");
+      c->add_option("--set", sets, "override a scenario value: dotted.key=value");
+      for (Shorthand& f : shorthands)
+        c->add_option(f.flag, f.value, f.help)->type_name(f.value_name);
     }
   };
   CLI::App* run_cmd = app.add_subcommand("run", "run the scenario over many seeds");
@@ -93,9 +115,33 @@ int main(int argc, char** argv) {
   add_common(check_cmd, true);
   check_cmd->add_option("--aibod", run.binaries.aibod,
                         "aibod executable that checks the [learner]");
+  CLI::App* compare_cmd = app.add_subcommand(
+      "compare", "two runs' results side by side, with the difference per round");
+  std::string compare_a, compare_b;
+  compare_cmd->add_option("A", compare_a, "results: a path to NAME.csv, or NAME in --out")
+      ->required();
+  compare_cmd->add_option("B", compare_b, "results: a path to NAME.csv, or NAME in --out")
+      ->required();
+  compare_cmd->add_option("--out", out_dir, "results directory")->capture_default_str();
   CLI11_PARSE(app, argc, argv);
 
-  if (!learner.empty()) overrides.push_back("learner.kind=" + learner);
+  if (compare_cmd->parsed()) {
+    const std::string path_a = ResultsPath(compare_a, out_dir);
+    const std::string path_b = ResultsPath(compare_b, out_dir);
+    aibo::StatusOr<std::vector<RoundRow>> a = LoadResults(path_a);
+    if (!a.ok()) return Fail(a.status().WithContext("compare A"));
+    aibo::StatusOr<std::vector<RoundRow>> b = LoadResults(path_b);
+    if (!b.ok()) return Fail(b.status().WithContext("compare B"));
+    std::printf("%s", ComparisonTable(Compare(*a, *b), path_a, path_b).c_str());
+    return 0;
+  }
+
+  std::vector<Override> overrides(sets.begin(), sets.end());
+  for (const Shorthand& f : shorthands) {
+    if (f.value.empty()) continue;
+    overrides.emplace_back(std::string(f.key) + "=" + f.value,
+                           std::string(f.flag) + " " + f.value);
+  }
   aibo::StatusOr<Scenario> scenario = LoadScenario(scenario_path, overrides);
   if (!scenario.ok()) return Fail(scenario.status());
   if (name.empty()) name = DefaultResultName(*scenario);

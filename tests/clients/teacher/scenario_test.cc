@@ -173,6 +173,54 @@ TEST(ScenarioTest, OverridesApplyBeforeValidation) {
   EXPECT_FALSE(ParseScenario(kValid, "x.toml", {"no-equals-sign"}).ok());
 }
 
+// An error in a value the command line set names how it was given, not a
+// line of the file: the flag that stands for it, or the --set.
+TEST(ScenarioTest, AnOverriddenValueThatIsWrongNamesItsFlag) {
+  struct Case {
+    Override given;
+    std::string message;
+  };
+  for (const Case& c : {
+           Case{Override("teacher.feedback_delay_ms=-5", "--feedback-delay -5"),
+                "x.toml: --feedback-delay -5: teacher.feedback_delay_ms: must be >= 0"},
+           Case{"teacher.wrong_feedback=2",
+                "x.toml: --set teacher.wrong_feedback=2: teacher.wrong_feedback: must "
+                "be in 0..1"},
+           Case{"protocol.phase.0.episodes=0",
+                "--set protocol.phase.0.episodes=0: protocol.phase[0].episodes"},
+           Case{Override("teacher.feedback_delay_ms=300", "--feedback-delay 300"),
+                "--feedback-delay 300: teacher.feedback_delay_ms: a delay needs a "
+                "finite world.speed"},
+           Case{Override("teacher.feedback_delay_ms=300", "--feedback-delay 300"),
+                "e.g. --set world.speed=25"},
+       }) {
+    auto s = ParseScenario(kValid, "x.toml", {c.given});
+    ASSERT_FALSE(s.ok()) << c.message;
+    EXPECT_NE(s.status().message().find(c.message), std::string::npos)
+        << s.status().message();
+  }
+}
+
+TEST(ScenarioTest, ADreamPhaseTakesItsOptions) {
+  const std::string dream = std::string(kValid) +
+                            "\n[[protocol.phase]]\nkind = \"dream\"\nsweeps = 7\n"
+                            "rbf = true\nrbf_width = [0.5]\n";
+  auto s = ParseScenario(dream, "x.toml");
+  ASSERT_TRUE(s.ok()) << s.status().ToString();
+  ASSERT_EQ(s->protocol.phases.size(), 3u);
+  EXPECT_EQ(s->protocol.phases[2].dream.sweeps, 7u);
+  EXPECT_EQ(s->protocol.phases[2].dream.rbf, std::optional<bool>(true));
+  EXPECT_EQ(s->protocol.phases[2].dream.rbf_width, std::vector<double>{0.5});
+  EXPECT_EQ(PhaseField(2, PhaseKind::kDream), "protocol.phase[2] (dream)");
+  EXPECT_EQ(s->origin, "x.toml");
+  auto negative = ParseScenario(dream, "x.toml", {"protocol.phase.2.sweeps=-1"});
+  ASSERT_FALSE(negative.ok());
+  EXPECT_NE(negative.status().message().find("protocol.phase[2].sweeps: must be in "
+                                             "0..100000000"),
+            std::string::npos)
+      << negative.status().message();
+}
+
 TEST(ScenarioTest, TheTeacherMayRemoveWrongEndings) {
   auto plain = ParseScenario(kValid, "x.toml");
   ASSERT_TRUE(plain.ok()) << plain.status().ToString();

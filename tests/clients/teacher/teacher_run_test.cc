@@ -16,14 +16,21 @@
 namespace aibo::teacher {
 namespace {
 
-// Runs aibo-teacher; its standard error goes to `stderr_path` when given.
-// -1 when it could not start or a signal ended it.
-int RunTeacher(std::vector<std::string> args, const std::string& stderr_path = "") {
+// Runs aibo-teacher; its standard error goes to `stderr_path` and its
+// standard output to `stdout_path` when given. -1 when it could not start or
+// a signal ended it.
+int RunTeacher(std::vector<std::string> args, const std::string& stderr_path = "",
+               const std::string& stdout_path = "") {
   ChildOptions o;
   o.args = std::move(args);
   if (!stderr_path.empty()) {
     std::filesystem::remove(stderr_path);  // stderr is appended to it
     o.stderr_path = stderr_path;
+  }
+  if (!stdout_path.empty()) {
+    std::filesystem::remove(stdout_path);
+    o.stdout_to = ChildOptions::Stdout::kFile;
+    o.stdout_path = stdout_path;
   }
   StatusOr<std::unique_ptr<ChildProcess>> teacher =
       ChildProcess::Start(AIBO_TEACHER_BIN, std::move(o));
@@ -49,6 +56,16 @@ std::string KeptDir(const std::string& err) {
   if (at == std::string::npos) return "";
   const size_t end = err.find('\n', at);
   return err.substr(at + mark.size(), end - at - mark.size());
+}
+
+// Runs aibo-teacher with `args`, expecting it to exit with `code` and say
+// `message` on standard error (written to `err_path`).
+void ExpectRefusal(const std::vector<std::string>& args, const std::string& err_path,
+                   int code, const std::string& message) {
+  EXPECT_EQ(RunTeacher(args, err_path), code) << message;
+  auto err = ReadFile(err_path);
+  ASSERT_TRUE(err.ok());
+  EXPECT_NE(err->find(message), std::string::npos) << *err;
 }
 
 TEST(TeacherRunTest, SmallScenarioLearnsAndWritesTableAndPlot) {
@@ -183,6 +200,114 @@ TEST(TeacherRunTest, ALearnerAibodRefusesIsReportedBeforeAnythingStarts) {
   err = ReadFile(err_path);
   ASSERT_TRUE(err.ok());
   EXPECT_NE(err->find("no-such-aibod"), std::string::npos) << *err;
+  std::filesystem::remove_all(out);
+}
+
+// The shorthands for --set name themselves when their value is refused.
+TEST(TeacherRunTest, FeedbackFlagsAreValidatedAsTheirSet) {
+  const std::string out = MakeTempDir();
+  ASSERT_FALSE(out.empty());
+  const std::string err_path = out + "/stderr";
+  EXPECT_EQ(RunTeacher({"check", SmallScenario(), "--feedback-delay", "300",
+                        "--wrong-feedback", "0.1"},
+                       err_path),
+            0);
+  struct Case {
+    std::vector<std::string> args;
+    std::string message;
+  };
+  for (const Case& c :
+       {Case{{"--wrong-feedback", "2"},
+             "--wrong-feedback 2: teacher.wrong_feedback: must be in 0..1"},
+        Case{{"--feedback-delay", "-5"},
+             "--feedback-delay -5: teacher.feedback_delay_ms: must be >= 0"},
+        Case{{"--feedback-delay", "300", "--set", "world.speed=\"max\""},
+             "--feedback-delay 300: teacher.feedback_delay_ms: a delay needs a finite "
+             "world.speed"}}) {
+    std::vector<std::string> args = {"check", SmallScenario()};
+    args.insert(args.end(), c.args.begin(), c.args.end());
+    ExpectRefusal(args, err_path, 2, c.message);
+  }
+  std::filesystem::remove_all(out);
+}
+
+// The small scenario with a dream phase after its evaluation, as phase 3.
+std::string WithDreamPhase(const std::string& dir, const std::string& rbf_width) {
+  auto text = ReadFile(SmallScenario());
+  if (!text.ok()) return "";
+  const std::string path = dir + "/dreaming.toml";
+  const std::string dream =
+      "\n[[protocol.phase]]\nkind = \"dream\"\nrbf = true\nrbf_width = " + rbf_width +
+      "\n";
+  return WriteFile(path, *text + dream).ok() ? path : "";
+}
+
+// A dream phase whose options the learner cannot take is refused by `check`
+// and by `run` before any seed starts, naming the file, the phase and why.
+TEST(TeacherRunTest, ADreamPhaseTheLearnerRefusesIsReportedBeforeAnythingStarts) {
+  const std::string out = MakeTempDir();
+  ASSERT_FALSE(out.empty());
+  const std::string err_path = out + "/stderr";
+  const std::string good = WithDreamPhase(out, "[0.5]");
+  ASSERT_FALSE(good.empty());
+  EXPECT_EQ(RunTeacher({"check", good}, err_path), 0);
+
+  const std::string bad = WithDreamPhase(out, "[1, 2, 3]");
+  ASSERT_FALSE(bad.empty());
+  const std::string why =
+      bad + ": protocol.phase[3] (dream): rbf_width lists 3 widths for 1 sensors";
+  ExpectRefusal({"check", bad}, err_path, 2, why);
+  ExpectRefusal({"run", bad, "--seeds", "1", "--out", out, "--no-progress"}, err_path, 2,
+                why);
+  auto err = ReadFile(err_path);
+  ASSERT_TRUE(err.ok());
+  EXPECT_EQ(err->find("seed 1"), std::string::npos) << "no seed started: " << *err;
+  EXPECT_FALSE(std::filesystem::exists(out + "/small_sequence.csv"));
+
+  ExpectRefusal({"check", WithDreamPhase(out, "[-1]")}, err_path, 2,
+                "protocol.phase[3] (dream): rbf_width entries must be finite and >= 0");
+  std::filesystem::remove_all(out);
+}
+
+// `compare` on two results files the test writes: by name in --out, and by
+// path; a missing file and one that is not results are refused naming them.
+TEST(TeacherRunTest, CompareShowsTwoRunsSideBySide) {
+  const std::string out = MakeTempDir();
+  ASSERT_FALSE(out.empty());
+  const std::string err_path = out + "/stderr", out_path = out + "/stdout";
+  // A: 1, 2, 3 of 4; B: 2, 4, 3 of 4 (compare_test.cc works the figures).
+  auto rows = [](std::vector<int> successes) {
+    std::vector<RoundRow> v;
+    for (size_t i = 0; i < successes.size(); ++i) {
+      RoundRow r;
+      r.seed = i + 1;
+      r.round = 1;
+      r.successes = successes[i];
+      r.evaluations = 4;
+      v.push_back(r);
+    }
+    return ToCsv(v);
+  };
+  ASSERT_TRUE(WriteFile(out + "/a.csv", rows({1, 2, 3})).ok());
+  ASSERT_TRUE(WriteFile(out + "/b.csv", rows({2, 4, 3})).ok());
+  ASSERT_TRUE(WriteFile(out + "/notes.csv", "just some notes\n").ok());
+
+  ASSERT_EQ(
+      RunTeacher({"compare", "a", out + "/b.csv", "--out", out}, err_path, out_path), 0);
+  auto table = ReadFile(out_path);
+  ASSERT_TRUE(table.ok());
+  EXPECT_NE(table->find("A: " + out + "/a.csv (3 seeds, K = 4, 1 round)"),
+            std::string::npos)
+      << *table;
+  EXPECT_NE(table->find("    1    50.0%    75.0%   +25.0%   [-31.7%, +81.7%]   [-37.1%, "
+                        "+87.1%]"),
+            std::string::npos)
+      << *table;
+
+  ExpectRefusal({"compare", "a", "missing", "--out", out}, err_path, 1,
+                "compare B: cannot read '" + out + "/missing.csv'");
+  ExpectRefusal({"compare", out + "/notes.csv", "b", "--out", out}, err_path, 2,
+                "compare A: " + out + "/notes.csv:1: expected the header");
   std::filesystem::remove_all(out);
 }
 
