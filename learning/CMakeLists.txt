@@ -9,6 +9,7 @@ aibo_module_headers(aibo_actions learning)
 target_compile_options(aibo_actions PRIVATE ${AIBO_WARNINGS})
 
 add_library(aibo_learning
+  ambiguity.cc
   discretizer.cc
   detail/dream_encoding.cc
   detail/dream_kernels.cc

@@ -1,6 +1,7 @@
 aibo_add_test_binary(learning_test
   SOURCES
     actions_test.cc
+    ambiguity_test.cc
     discretizer_test.cc
     state_space_test.cc
     q_table_test.cc
