@@ -6,6 +6,7 @@ find_package(nlohmann_json 3.2 REQUIRED)
 add_library(aibo_storage
   config_codec.cc
   dream_episodes.cc
+  judged_steps.cc
   detail/file_checks.cc
   detail/lock_file.cc
   detail/reads.cc
