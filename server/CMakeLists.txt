@@ -10,6 +10,7 @@ find_package(gRPC CONFIG REQUIRED)
 
 add_library(aibo_server
   brain.cc
+  brain_ambiguity.cc
   brain_dreaming.cc
   brain_feedback.cc
   brain_query.cc

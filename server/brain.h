@@ -151,6 +151,12 @@ class Brain {
   std::vector<RewardEntryInfo> RewardEntries() const;
   // NOT_FOUND for an unknown id; on success `committed` reports the commit.
   Status DeleteRewardEntry(uint64_t id, Committed committed = {});
+  // What Policy.ListAmbiguities answers: a function that reads the log
+  // (blocking, on any thread; it keeps what it reads alive by itself) and finds
+  // the final entries judged both ways, in the reward model and state space as
+  // they are now (copied here). FAILED_PRECONDITION without a store.
+  using AmbiguityQuery = std::function<StatusOr<AmbiguityList>()>;
+  StatusOr<AmbiguityQuery> Ambiguities() const;
   // The stored episodes; FAILED_PRECONDITION without a store.
   StatusOr<std::vector<StoredEpisode>> Episodes() const;
   // Re-derives the learner without the episode (blocking; durable on return).
@@ -219,6 +225,8 @@ class Brain {
   // "praise: " or "scold: " + `cause`) and fills `update`'s answer to `seq`.
   void AnnounceFeedback(const learning::FeedbackResult& r, bool positive,
                         const std::string& cause, uint64_t seq, TeleopUpdate* update);
+  // Publishes AmbiguityFound when feedback `r` made its entry two-sided.
+  void AnnounceAmbiguity(const learning::FeedbackResult& r, bool positive);
   // FAILED_PRECONDITION naming `what` while a dream runs.
   Status RefuseWhileDreaming(const std::string& what) const;
   void OnDreamProgress(uint64_t id, const DreamJobProgress& progress);

@@ -66,6 +66,7 @@ void Brain::AnnounceFeedback(const learning::FeedbackResult& r, bool positive,
       .fetch_add(1);
   PublishReward(r.episode, r.state, r.reward,
                 (positive ? "praise: " : "scold: ") + cause);
+  AnnounceAmbiguity(r, positive);
   update->seq = seq;
   update->kind =
       TeleopUpdate::Feedback{r.episode, r.state, r.reward_entry, r.reward.kind};

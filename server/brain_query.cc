@@ -6,17 +6,6 @@ namespace aibo::server {
 
 using learning::ActionId;
 
-namespace {
-
-RewardEntryInfo Resolve(const learning::RewardEntry& e,
-                        const learning::ActionSet& actions) {
-  return RewardEntryInfo{e, e.keyed_on_transition && e.key.action >= 0
-                                ? static_cast<int>(actions.at(e.key.action))
-                                : -1};
-}
-
-}  // namespace
-
 StatusInfo Brain::Summary() const {
   StatusInfo s;
   s.mode = mode_;
@@ -159,7 +148,7 @@ StatusOr<PolicyAnswer> Brain::Query(const PolicyQuery& query) {
   PolicyAnswer answer;
   const learning::ActionSet& actions = driver_->learner().actions();
   for (int i = 0; i < actions.size(); ++i) answer.actions.push_back(actions.at(i));
-  for (const auto& e : ex->rewards) answer.rewards.push_back(Resolve(e, actions));
+  for (const auto& e : ex->rewards) answer.rewards.push_back(RewardEntryInfo::Of(e, actions));
   answer.explanation = std::move(*ex);
   answer.explanation.rewards.clear();
   return answer;
@@ -168,7 +157,7 @@ StatusOr<PolicyAnswer> Brain::Query(const PolicyQuery& query) {
 std::vector<RewardEntryInfo> Brain::RewardEntries() const {
   std::vector<RewardEntryInfo> out;
   for (const auto& e : driver_->learner().reward_model().List()) {
-    out.push_back(Resolve(e, driver_->learner().actions()));
+    out.push_back(RewardEntryInfo::Of(e, driver_->learner().actions()));
   }
   return out;
 }

@@ -14,6 +14,7 @@
 #include <vector>
 
 #include "common/status.h"
+#include "learning/ambiguity.h"
 #include "learning/learner.h"
 #include "server/mode.h"
 
@@ -188,6 +189,26 @@ struct PolicyQuery {
 struct RewardEntryInfo {
   learning::RewardEntry entry;
   int action_id = -1;
+
+  // `e` with its action column resolved through `actions`.
+  static RewardEntryInfo Of(const learning::RewardEntry& e,
+                            const learning::ActionSet& actions) {
+    return RewardEntryInfo{e, e.keyed_on_transition && e.key.action >= 0
+                                  ? static_cast<int>(actions.at(e.key.action))
+                                  : -1};
+  }
+};
+
+// A final entry judged both ways (Policy.ListAmbiguities); `entry` is
+// report.entry with its action resolved.
+struct AmbiguityInfo {
+  RewardEntryInfo entry;
+  learning::AmbiguityReport report;
+};
+struct AmbiguityList {
+  std::vector<AmbiguityInfo> ambiguities;
+  uint64_t judgements = 0;  // read from the log
+  uint64_t skipped = 0;     // in episodes recorded under another configuration
 };
 
 struct PolicyAnswer {
@@ -283,9 +304,16 @@ struct LinkChanged {
   bool lost = false;
   std::string peer;
 };
-using BrainEvent =
-    std::variant<SensorFrame, StateChanged, ActionChosen, RewardGiven, ModeChanged,
-                 EpisodeEnded, DreamingChanged, FaultReported, LinkChanged>;
+// A praise or scolding made a final entry two-sided.
+struct AmbiguityFound {
+  uint64_t episode = 0;
+  RewardEntryInfo entry;
+  std::string cause;  // "praise" or "scold"
+  std::string message;
+};
+using BrainEvent = std::variant<SensorFrame, StateChanged, ActionChosen, RewardGiven,
+                                ModeChanged, EpisodeEnded, DreamingChanged, FaultReported,
+                                LinkChanged, AmbiguityFound>;
 
 // Where the brain's events go (the EventHub). Called on the brain's strand.
 class EventPublisher {

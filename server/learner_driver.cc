@@ -56,6 +56,7 @@ class UnrecordedDriver final : public LearnerDriver {
     return FailedPreconditionError("episode " + std::to_string(id) + ": " + kNoStore);
   }
   ExportFn Exporter() const override { return nullptr; }
+  JudgedStepsFn JudgedSteps() const override { return nullptr; }
   Status SetParams(const learning::LiveParams& next, DriverAck done) override {
     return Acked(learner_->SetLiveParams(next), done);
   }

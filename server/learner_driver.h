@@ -24,6 +24,7 @@
 #include <vector>
 
 #include "common/status.h"
+#include "learning/ambiguity.h"
 #include "learning/dreamer.h"
 #include "learning/learner_config.h"
 
@@ -56,6 +57,16 @@ struct DreamSource {
 // May be called from any thread and keeps what it reads alive by itself.
 using ExportFn = std::function<Status(std::string_view format, std::ostream* out)>;
 
+// Reads the log's judged steps (storage/judged_steps.h) into `finder` and says
+// how many it read and skipped. May be called from any thread and keeps what
+// it reads alive by itself.
+struct JudgedStepCount {
+  uint64_t judgements = 0;
+  uint64_t skipped = 0;  // in episodes recorded under another configuration
+};
+using JudgedStepsFn =
+    std::function<StatusOr<JudgedStepCount>(learning::AmbiguityFinder* finder)>;
+
 class LearnerDriver {
  public:
   virtual ~LearnerDriver() = default;
@@ -86,6 +97,8 @@ class LearnerDriver {
   virtual Status DeleteEpisode(uint64_t id) = 0;
   // Null when nothing is stored.
   virtual ExportFn Exporter() const = 0;
+  // Null when nothing is stored.
+  virtual JudgedStepsFn JudgedSteps() const = 0;
   // Learner::SetLiveParams, recorded so recovery changes them at the same point.
   virtual Status SetParams(const learning::LiveParams& next, DriverAck done) = 0;
 

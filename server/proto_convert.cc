@@ -299,6 +299,12 @@ v1::Event ToProto(const BrainEvent& event) {
           e.mutable_link()->set_linked(k.linked);
           e.mutable_link()->set_lost(k.lost);
           e.mutable_link()->set_peer(k.peer);
+        } else if constexpr (std::is_same_v<K, AmbiguityFound>) {
+          auto* a = e.mutable_ambiguity();
+          a->set_episode(k.episode);
+          ToProto(k.entry, a->mutable_entry());
+          a->set_cause(k.cause);
+          a->set_message(k.message);
         }
       },
       event);
@@ -368,6 +374,45 @@ void ToProto(const RewardEntryInfo& info, v1::RewardEntry* out) {
   out->set_positive(e.positive);
   out->set_negative(e.negative);
   out->set_reward(e.reward);
+}
+
+void ToProto(const AmbiguityList& list, v1::ListAmbiguitiesReply* out) {
+  for (const AmbiguityInfo& info : list.ambiguities) {
+    const learning::AmbiguityReport& r = info.report;
+    auto* a = out->add_ambiguities();
+    ToProto(info.entry, a->mutable_entry());
+    for (int b : r.bins) a->add_bins(b);
+    for (ActionId m : r.memory) SetAction(m, a->add_memory());
+    a->set_praised(r.praised);
+    a->set_scolded(r.scolded);
+    const auto history = [](const learning::JudgedHistory& h, v1::JudgedHistory* to) {
+      to->set_episode(h.episode);
+      for (ActionId id : h.actions) SetAction(id, to->add_actions());
+    };
+    history(r.praised_history, a->mutable_praised_history());
+    history(r.scolded_history, a->mutable_scolded_history());
+    for (const learning::SensorSeparation& s : r.sensors) {
+      auto* to = a->add_sensors();
+      to->set_sensor(s.name);
+      to->set_previous_frame(s.previous_frame);
+      to->set_praised_min(s.praised_min);
+      to->set_praised_max(s.praised_max);
+      to->set_scolded_min(s.scolded_min);
+      to->set_scolded_max(s.scolded_max);
+      to->set_order(static_cast<v1::SensorSeparation::Order>(s.order));
+      to->set_edge(s.edge);
+      to->set_margin(s.margin);
+    }
+    if (r.best >= 0) {
+      const learning::SensorSeparation& best = r.sensors[r.best];
+      a->set_best_sensor(best.name);
+      a->set_best_previous_frame(best.previous_frame);
+      a->set_suggested_edge(best.edge);
+    }
+    a->set_explanation(r.text);
+  }
+  out->set_judgements(list.judgements);
+  out->set_skipped(list.skipped);
 }
 
 }  // namespace aibo::server

@@ -30,6 +30,7 @@ void ToProto(const StatusInfo& status, aibo::v1::StatusReply* out);
 void ToProto(const ParamsInfo& params, aibo::v1::LearnerParams* out);
 void ToProto(const PolicyAnswer& answer, aibo::v1::PolicyAnswer* out);
 void ToProto(const RewardEntryInfo& entry, aibo::v1::RewardEntry* out);
+void ToProto(const AmbiguityList& list, aibo::v1::ListAmbiguitiesReply* out);
 
 }  // namespace aibo::server
 

@@ -10,6 +10,7 @@
 #include "common/thread_annotations.h"
 #include "storage/dream_episodes.h"
 #include "storage/export.h"
+#include "storage/judged_steps.h"
 #include "storage/recorder.h"
 #include "storage/sqlite_store.h"
 
@@ -150,6 +151,14 @@ class RecordedDriver final : public LearnerDriver {
       if (format == "episodes_csv") return storage::ExportEpisodesCsv(*store, out);
       return InvalidArgumentError("format: '" + std::string(format) +
                                   "' is not one of jsonl, csv, episodes_csv");
+    };
+  }
+  JudgedStepsFn JudgedSteps() const override {
+    std::shared_ptr<storage::Store> store = store_;
+    return [store](learning::AmbiguityFinder* finder) -> StatusOr<JudgedStepCount> {
+      AIBO_ASSIGN_OR_RETURN(storage::JudgedStepStats s,
+                            storage::CollectJudgedSteps(*store, finder));
+      return JudgedStepCount{s.judgements, s.skipped};
     };
   }
   Status SetParams(const learning::LiveParams& next, DriverAck done) override {

@@ -499,6 +499,26 @@ class PolicyService final : public v1::Policy::CallbackService {
       if (!s.ok()) done(s);
     });
   }
+  grpc::ServerUnaryReactor* ListAmbiguities(grpc::CallbackServerContext* ctx,
+                                            const v1::ListAmbiguitiesRequest*,
+                                            v1::ListAmbiguitiesReply* reply) override {
+    grpc::ServerUnaryReactor* reactor = ctx->DefaultReactor();
+    Status auth = Authorize(d_, ctx, Role::kViewer);
+    if (!auth.ok()) {
+      reactor->Finish(ToGrpcStatus(auth));
+      return reactor;
+    }
+    // As Export: the query is taken on the strand; the log is read here,
+    // through the store's own connections, so the brain keeps running.
+    std::promise<StatusOr<Brain::AmbiguityQuery>> taken;
+    std::future<StatusOr<Brain::AmbiguityQuery>> query = taken.get_future();
+    d_.brain->Post([this, &taken] { taken.set_value(d_.brain->Ambiguities()); });
+    StatusOr<Brain::AmbiguityQuery> run = query.get();
+    StatusOr<AmbiguityList> list = run.ok() ? (*run)() : run.status();
+    if (list.ok()) ToProto(*list, reply);
+    reactor->Finish(ToGrpcStatus(list.status()));
+    return reactor;
+  }
   grpc::ServerUnaryReactor* ListEpisodes(grpc::CallbackServerContext* ctx,
                                          const v1::ListEpisodesRequest*,
                                          v1::ListEpisodesReply* reply) override {

@@ -187,6 +187,16 @@ TEST_F(ServerServicesTest, TheBrainsErrorsKeepTheirCodesAndMessages) {
   EXPECT_EQ(no_export.error_message(),
             "export: this aibod keeps no experience store (set state_dir in the config "
             "file)");
+
+  v1::ListAmbiguitiesReply ambiguities;
+  grpc::Status no_log = policy_->ListAmbiguities(
+      As("viewerobot-token-01234567-0123456").get(), {}, &ambiguities);
+  EXPECT_EQ(no_log.error_code(), grpc::StatusCode::FAILED_PRECONDITION);
+  EXPECT_EQ(no_log.error_message(),
+            "ambiguities are read from the experience log, and this aibod keeps no "
+            "experience store (set state_dir in the config file)");
+  grpc::Status anonymous = policy_->ListAmbiguities(As("").get(), {}, &ambiguities);
+  EXPECT_EQ(anonymous.error_code(), grpc::StatusCode::UNAUTHENTICATED);
 }
 
 TEST_F(ServerServicesTest, ASecondRobotLinkIsRefusedNamingTheHolder) {
