@@ -7,6 +7,7 @@ find_package(gRPC CONFIG REQUIRED)
 add_library(aibo_aiboctl STATIC
   aiboctl.cc
   detail/cli.cc
+  detail/cmd_ambiguities.cc
   detail/cmd_dream.cc
   detail/cmd_episodes.cc
   detail/cmd_export.cc

@@ -404,4 +404,33 @@ std::optional<aibo::v1::Event> FakeDashboard::Next(
   return inbox.WaitFor(pred);
 }
 
+void TeachSitDownAndJudge(FakeRobot& robot, FakeTeleop& teleop,
+                          const std::function<bool()>& frame_taken, int first,
+                          int distance, bool praise, uint64_t seq) {
+  robot.Frame(0, 800, seq);
+  ASSERT_TRUE(frame_taken());
+  const int path[] = {first, kSitDown};
+  const int distances[] = {600, distance};
+  for (int i = 0; i < 2; ++i) {
+    teleop.Command(path[i], seq + 1 + i);
+    auto cmd = robot.NextAction();
+    ASSERT_TRUE(cmd);
+    ASSERT_EQ(cmd->action().action().id(), path[i]);
+    robot.Finished(cmd->action().command_id());
+    robot.Frame(1, distances[i], seq + 1 + i);
+    ASSERT_TRUE(
+        teleop.Next([](const aibo::v1::TeleopUpdate& u) { return u.has_step(); }));
+  }
+  if (praise) {
+    teleop.Praise(seq + 3);
+  } else {
+    teleop.Scold(seq + 3);
+  }
+  auto fb = teleop.Next([](const aibo::v1::TeleopUpdate& u) {
+    return u.has_feedback() || u.has_rejected();
+  });
+  ASSERT_TRUE(fb);
+  ASSERT_TRUE(fb->has_feedback()) << fb->DebugString();
+}
+
 }  // namespace aibo::testing

@@ -207,6 +207,16 @@ class FakeDashboard {
   Inbox<aibo::v1::Event> inbox;
 };
 
+// One episode a person teaches and judges, in teach mode: from (no ball,
+// 800 mm) the person commands `first` and the robot reaches (ball, 600 mm),
+// then sit_down to (ball, `distance`), then praise or scolding (of the ending,
+// when the robot ended the episode itself: give aibod a wide
+// ending_feedback_ms). `frame_taken` waits until aibod has taken the first
+// frame (its state event, the one without a transition). ASSERTs each answer.
+void TeachSitDownAndJudge(FakeRobot& robot, FakeTeleop& teleop,
+                          const std::function<bool()>& frame_taken, int first,
+                          int distance, bool praise, uint64_t seq);
+
 }  // namespace aibo::testing
 
 #endif  // AIBO_TESTS_INTEGRATION_DAEMON_HARNESS_H_

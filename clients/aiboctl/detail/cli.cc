@@ -51,7 +51,11 @@ Cli::Cli()
   CLI::App* why =
       app_.add_subcommand("why", "Why the robot would act as it does in a state");
   state_options(why);
-  Add(why, "why", CmdWhy);
+  why->add_flag("--ambiguous", s.ambiguous,
+                "Instead: the states praised after one history and scolded after "
+                "another, and the sensor that differed");
+  Add(why, "why",
+      [](Session& x) { return x.settings().ambiguous ? CmdWhyAmbiguous(x) : CmdWhy(x); });
 
   CLI::App* episodes = app_.add_subcommand("episodes", "Recorded episodes");
   episodes->require_subcommand(1);

@@ -31,6 +31,8 @@ std::string_view EventKind(const v1::Event& e) {
       return "fault";
     case v1::Event::kLink:
       return "link";
+    case v1::Event::kAmbiguity:
+      return "ambiguity";
     default:
       return "unknown";
   }

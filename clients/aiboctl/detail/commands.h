@@ -30,6 +30,10 @@ CommandResult CmdHealth(Session& s);
 CommandResult CmdPolicy(Session& s);
 CommandResult CmdWhy(Session& s);
 
+// cmd_ambiguities.cc: why --ambiguous, the states judged both ways. Usage
+// error when --state or --memory is given too.
+CommandResult CmdWhyAmbiguous(Session& s);
+
 // cmd_rewards.cc
 CommandResult CmdRewardsList(Session& s);
 CommandResult CmdRewardsDelete(Session& s);

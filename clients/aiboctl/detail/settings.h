@@ -29,6 +29,7 @@ struct Settings {
   std::string mode;
   std::string state;
   std::string memory;
+  bool ambiguous = false;  // why --ambiguous
   uint64_t id = 0;
   uint32_t sweeps = 0;                    // 0: aibod's configured pass limit
   double tolerance = -1;                  // < 0: configured

@@ -241,6 +241,16 @@ TEST_F(AiboctlTest, WhyPrintsTheExplanation) {
                 (j["explanation"].get<std::string>().ends_with('\n') ? "" : "\n"));
 }
 
+TEST_F(AiboctlTest, WhyAmbiguousSaysWhenThereAreNone) {
+  Result r = Ctl(With({"-o", "json", "why", "--ambiguous"}));
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_EQ(json::parse(r.out),
+            json({{"ambiguities", json::array()}, {"judgements", 0}, {"skipped", 0}}));
+  Result text = Ctl(With({"why", "--ambiguous"}));
+  ASSERT_EQ(text.code, 0) << text.err;
+  EXPECT_EQ(text.out, "no ambiguous states (0 judgements read)\n");
+}
+
 TEST_F(AiboctlTest, RewardsList) {
   Result r = Ctl(With({"-o", "json", "rewards", "list"}));
   ASSERT_EQ(r.code, 0) << r.err;
@@ -432,6 +442,9 @@ TEST(AiboctlUsageTest, ProblemsFoundAfterParsingExitTwoWithTheirMessage) {
        "aiboctl status: error: cannot read --ca-file '" + missing + "'\n"},
       {{"export", "-f", unwritable},
        "aiboctl export: error: export: cannot write '" + unwritable + "'\n"},
+      {{"why", "--ambiguous", "--state", "Distance=400"},
+       "aiboctl why: error: why --ambiguous lists every state judged both ways; it "
+       "takes no --state or --memory\n"},
       {{"params", "set"},
        "aiboctl params set: error: params set: nothing to set; give at least one of "
        "--alpha, --gamma, --lambda, --beta, --r-rc, --memory-length, --reset-table\n"},
