@@ -129,6 +129,9 @@ struct AibodLink::Impl {
       case v1::Event::kFault:
         m->Append("faults", std::move(json));
         break;
+      case v1::Event::kAmbiguity:
+        m->Append("ambiguities", std::move(json));
+        break;
       case v1::Event::kLink:
         m->Set("robot_link", std::move(json));
         Want(&Impl::want_status);

@@ -37,7 +37,7 @@ function connect() {
   };
 }
 
-const LISTS = { rewards: 50, faults: 20 };
+const LISTS = { rewards: 50, faults: 20, ambiguities: 20 };
 function apply(type, data) {
   if (type === 'snapshot') {
     for (const k of Object.keys(S)) delete S[k];
@@ -76,6 +76,7 @@ const RENDERERS = [
   [['policy'], () => drawQChart()],
   [['rewards'], () => renderRewards()],
   [['faults'], () => renderFaults()],
+  [['ambiguities'], () => renderAmbiguities()],
   [['dreaming'], () => renderDreaming()],
   [['episodes'], () => drawCurve()],
   [['yard'], () => drawYard()],
@@ -184,37 +185,49 @@ function renderAction() {
   }
 }
 
-function renderRewards() {
-  const list = $('rewards');
-  const items = (S.rewards || []).slice().reverse();
+// Redraws list `id` from the newest entries of S[id] (newest first) when it
+// changed; `item(entry, li)` fills one line.
+function renderList(id, emptyText, item) {
+  const list = $(id);
+  const items = (S[id] || []).slice().reverse();
   const key = items.length ? items[0].seq + ':' + items.length : 'none';
   if (list.dataset.key === key) return;
   list.dataset.key = key;
-  list.innerHTML = items.length ? '' : '<span class="empty">none yet</span>';
+  list.innerHTML = items.length ? '' : `<span class="empty">${emptyText}</span>`;
   for (const e of items) {
-    const r = e.reward || {};
     const li = document.createElement('li');
-    const kind = shortEnum(r.kind, 'REWARD_KIND_').replace(/_/g, ' ');
-    const value = num(r.value) > 0 ? `+${fmt(r.value, 2)}` : fmt(r.value, 2);
-    li.textContent = `${value} ${kind} · ${r.cause || '–'} · state ${r.state} · episode ${r.episode}`;
-    li.className = num(r.value) > 0 ? 'pos' : num(r.value) < 0 ? 'neg' : '';
+    item(e, li);
     list.appendChild(li);
   }
 }
 
+function renderRewards() {
+  renderList('rewards', 'none yet', (e, li) => {
+    const r = e.reward || {};
+    const kind = shortEnum(r.kind, 'REWARD_KIND_').replace(/_/g, ' ');
+    const value = num(r.value) > 0 ? `+${fmt(r.value, 2)}` : fmt(r.value, 2);
+    li.textContent = `${value} ${kind} · ${r.cause || '–'} · state ${r.state} · episode ${r.episode}`;
+    li.className = num(r.value) > 0 ? 'pos' : num(r.value) < 0 ? 'neg' : '';
+  });
+}
+
 function renderFaults() {
-  const list = $('faults');
-  const items = (S.faults || []).slice().reverse();
-  const key = items.length ? items[0].seq + ':' + items.length : 'none';
-  if (list.dataset.key === key) return;
-  list.dataset.key = key;
-  list.innerHTML = items.length ? '' : '<span class="empty">none</span>';
-  for (const e of items) {
+  renderList('faults', 'none', (e, li) => {
     const f = e.fault || {};
-    const li = document.createElement('li');
     li.textContent = `${f.what}: ${f.message}`;
-    list.appendChild(li);
-  }
+  });
+}
+
+// Feedback that made a state two-sided: praised and scolded, so the robot
+// cannot tell the situations apart; `aiboctl why --ambiguous` has the details.
+function renderAmbiguities() {
+  renderList('ambiguities', 'none', (e, li) => {
+    const a = e.ambiguity || {};
+    const entry = a.entry || {};
+    li.textContent = `state ${entry.state} (entry ${entry.id}): praised ${entry.positive || 0}×, scolded ${entry.negative || 0}× · episode ${a.episode}`;
+    li.title = a.message || '';
+    li.className = 'neg';
+  });
 }
 
 function renderDreaming() {

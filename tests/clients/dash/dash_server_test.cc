@@ -455,6 +455,8 @@ class DashWithAibodTest : public ::testing::Test {
   static testing::DaemonOptions WithTokens(const std::string& dir) {
     testing::DaemonOptions o;
     o.extra_args = {"--token-file", WriteTokenFile(dir)};
+    // Feedback after an ending the robot reached itself judges it, however slow.
+    o.root_toml = "ending_feedback_ms = 600000";
     return o;
   }
   void SetUp() override {
@@ -561,6 +563,36 @@ TEST_F(DashWithAibodTest, EventsReachEveryPageWithThePolicyForTheNewState) {
     EXPECT_TRUE(
         c->Next("status", [](const json& s) { return At(s, "/mode") == "teach"; }));
   }
+}
+
+TEST_F(DashWithAibodTest, AStateJudgedBothWaysIsListed) {
+  WaitForSnapshot(Connected);
+  WsClient page(port_);
+  ASSERT_TRUE(page.Next("snapshot"));
+  testing::FakeRobot robot(daemon_.channel(), kRobot);
+  auto control = aibo::v1::Control::NewStub(daemon_.channel());
+  ASSERT_TRUE(testing::SetModeOn(control.get(), "teach", kOperator).ok());
+  testing::FakeTeleop teleop(daemon_.channel(), kOperator);
+  ASSERT_TRUE(
+      teleop.Next([](const aibo::v1::TeleopUpdate& u) { return u.has_accepted(); }));
+  const auto frame_taken = [&page] {
+    return page
+        .Next("state", [](const json& e) { return At(e, "/state/transition") != true; })
+        .has_value();
+  };
+  // Praised at 350 mm, scolded at 450 mm: one Distance bin, one state.
+  testing::TeachSitDownAndJudge(robot, teleop, frame_taken, testing::kWalkForward, 350,
+                                true, 10);
+  testing::TeachSitDownAndJudge(robot, teleop, frame_taken, testing::kTurnLeft, 450,
+                                false, 20);
+  auto found = page.Next(
+      "ambiguities", [](const json& e) { return At(e, "/ambiguity/cause") == "scold"; });
+  ASSERT_TRUE(found);
+  EXPECT_EQ(At((*found)["data"], "/ambiguity/entry/positive"), 1);
+  const json snap = WaitForSnapshot([](const json& s) {
+    return At(s, "/ambiguities/0/ambiguity/entry/negative") == 1;
+  });
+  EXPECT_EQ(At(snap, "/ambiguities").size(), 1u) << snap.dump();
 }
 
 TEST_F(DashWithAibodTest, ShowsWhenAibodGoesAway) {
