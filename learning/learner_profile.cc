@@ -96,13 +96,11 @@ Status FixedByProfile(LearnerProfile profile, std::string_view key) {
                               "\"; remove it, or set profile = \"custom\" to choose it");
 }
 
-std::vector<std::string> OrderedSensors(const LearnerConfig& config) {
+std::vector<std::string> FillSensors(const LearnerConfig& config) {
   std::vector<std::string> out;
   for (const SensorSpec& s : config.sensors) {
-    const Discretizer& d = s.discretizer;
-    if (d.continuous() || (d.kind() == Discretizer::Kind::kInteger && d.radix() >= 3)) {
-      out.push_back(s.name);
-    }
+    // A name given twice is the state space's error to report, not the fill's.
+    if (std::find(out.begin(), out.end(), s.name) == out.end()) out.push_back(s.name);
   }
   return out;
 }
@@ -150,7 +148,7 @@ void ApplyProfile(LearnerProfile profile,
   reward.finals_judge_commands = false;
   config->untried_below_taught = true;
   reward.count_passages = true;
-  if (!gave("fill_unvisited")) config->fill_unvisited = OrderedSensors(*config);
+  if (!gave("fill_unvisited")) config->fill_unvisited = FillSensors(*config);
 }
 
 void ApplyDreamProfile(LearnerProfile profile, DreamOptions* options) {

@@ -13,11 +13,13 @@
 //    entry (finals_judge_commands false), untried actions ranked below the
 //    taught ones where the person has commanded (untried_below_taught),
 //    final entries outvoted by the episodes that went on past them to the
-//    other verdict (count_passages), and
-//    states that learnt nothing
-//    valued by their neighbours along every ordered sensor (OrderedSensors) -
-//    unless the task names the sensors itself, since which sensors have
-//    neighbours that are the same situation is the task's to say. Its dreams
+//    other verdict (count_passages), and states that learnt nothing valued
+//    by their learnt neighbours along every sensor (FillSensors) - unless the
+//    task names the sensors itself. Every sensor, not only the ordered ones:
+//    for a state with no values at all, what the state one bin away learnt is
+//    a better guess than the uniform choice of the initial values, also when
+//    that bin is another situation (measured: the behaviour sequence's
+//    unvisited ball states, experiments/NOTEBOOK.md). Its dreams
 //    (ApplyDreamProfile) replay the stored episodes and then sweep the learnt
 //    model, with no RBF blend and no fading memory: a blend assumes the
 //    behaviour changes smoothly across bins, which a new behaviour need not.
@@ -61,16 +63,14 @@ std::span<const std::string_view> LearnerProfileKeys(LearnerProfile profile);
 // profile fixes `key`; OK otherwise.
 Status FixedByProfile(LearnerProfile profile, std::string_view key);
 
-// The sensors whose bins lie along one axis with neighbours that are nearby
-// situations: every continuous discretizer (equal width, edges, log,
-// quantile), and integers of three values or more. Not a value map, nor a
-// two-valued integer such as Pink_Ball, whose other bin is another situation.
-std::vector<std::string> OrderedSensors(const LearnerConfig& config);
+// The sensors the recommended profile fills unvisited states along when the
+// task names none: all of them, in the task's order.
+std::vector<std::string> FillSensors(const LearnerConfig& config);
 
 // Sets every parameter the profile fixes in *config; the task (kind, sensors,
 // actions, memory_length) is kept. `gave(key)` says whether the configuration
 // set a [learner] key itself: with kRecommended, fill_unvisited becomes
-// OrderedSensors unless it gave its own; with kThesis, alpha, beta, r_rc and
+// FillSensors unless it gave its own; with kThesis, alpha, beta, r_rc and
 // instant_replays take 5.3's values (0.3, 50, 0.1, 1) unless given.
 void ApplyProfile(LearnerProfile profile,
                   const std::function<bool(std::string_view key)>& gave,

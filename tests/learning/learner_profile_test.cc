@@ -1,4 +1,4 @@
-// The learner profiles: what each fixes, which sensors count as ordered, and
+// The learner profiles: what each fixes, which sensors they fill along, and
 // that the thesis profile with a test's own alpha, beta, r_rc and instant
 // learning is that test's thesis learner (thesis_settings.h).
 #include "learning/learner_profile.h"
@@ -48,12 +48,11 @@ TEST(LearnerProfileTest, EachProfileFixesItsKeysAndCustomNone) {
       << s.ToString();
 }
 
-TEST(LearnerProfileTest, OrderedSensorsAreTheContinuousOnesAndIntegersOfThreeOrMore) {
+TEST(LearnerProfileTest, TheRecommendedFillTakesEverySensorInTheTasksOrder) {
   LearnerConfig c = AndysTestConfig();
-  c.sensors.push_back({"Head_Pan", *Discretizer::Integer(-1, 1), {}});
-  // Pink_Ball (0/1) and the voice's value map are other situations.
-  EXPECT_EQ(OrderedSensors(c), (std::vector<std::string>{"Pink_Ball_D", "Pink_Ball_H",
-                                                         "Distance", "Head_Pan"}));
+  EXPECT_EQ(FillSensors(c),
+            (std::vector<std::string>{"Pink_Ball", "Pink_Ball_D", "Pink_Ball_H",
+                                      "AU_Voice_ID", "Distance"}));
 }
 
 TEST(LearnerProfileTest, TheThesisProfileWithATestsOwnValuesIsThatTestsLearner) {
@@ -99,7 +98,7 @@ TEST(LearnerProfileTest, TheRecommendedProfileKeepsTheTaskAndItsOwnFill) {
   EXPECT_EQ(c.policy.beta, 50);
   EXPECT_EQ(c.reward.confirm_finals, 2);
   EXPECT_FALSE(c.reward.finals_judge_commands);
-  EXPECT_EQ(c.fill_unvisited, OrderedSensors(c));
+  EXPECT_EQ(c.fill_unvisited, FillSensors(c));
   c.fill_unvisited = {"Distance"};
   ApplyProfile(LearnerProfile::kRecommended, Gave({"fill_unvisited"}), &c);
   EXPECT_EQ(c.fill_unvisited, std::vector<std::string>{"Distance"});

@@ -147,8 +147,8 @@ max = 2
   EXPECT_FALSE(c.learner.reward.finals_judge_commands);
   EXPECT_TRUE(c.learner.untried_below_taught);
   EXPECT_TRUE(c.learner.reward.count_passages);
-  // Pink_Ball's two values are two situations, not neighbours.
-  EXPECT_EQ(c.learner.fill_unvisited, (std::vector<std::string>{"Distance", "Head_Pan"}));
+  EXPECT_EQ(c.learner.fill_unvisited,
+            (std::vector<std::string>{"Pink_Ball", "Distance", "Head_Pan"}));
   EXPECT_TRUE(c.dreaming.model_replay);
   EXPECT_FALSE(c.dreaming.rbf);
   // The printed config shows the profile's values commented out and reads back.
