@@ -1,7 +1,9 @@
 // Online step cost of the learning core: observe + choose + update with traces,
 // memory 3 over 24 actions, on tables of 10^5 .. 10^8 stored values, for Watkins
 // Q(lambda) and SARSA(lambda) (Q(lambda) also with fill_unvisited along both
-// walk sensors); and the same work done by a reference learner
+// walk sensors, and with the recommended profile: fill, transition-keyed
+// entries, confirmed finals, untried actions below taught ones, passages
+// counted); and the same work done by a reference learner
 // written the straightforward way (std::unordered_map rows, a std::vector of
 // trace entries, softmax with std::exp), for the ratio.
 //
@@ -22,6 +24,7 @@
 #include <vector>
 
 #include "learning/learner_config.h"
+#include "learning/learner_profile.h"
 #include "learning/rng.h"
 #include "learning/td_learner.h"
 
@@ -54,8 +57,11 @@ struct World {
   int bins;
 };
 
-// fill: states that learnt nothing borrow their neighbours' values along X and Y.
-LearnerConfig BenchConfig(Algorithm algorithm, int bins, bool fill) {
+// kFill: states that learnt nothing borrow their neighbours' values along X and
+// Y; kRecommended: the recommended profile over the same task (fill along X, Y).
+enum class Variant { kPlain, kFill, kRecommended };
+
+LearnerConfig BenchConfig(Algorithm algorithm, int bins, Variant variant) {
   LearnerConfig c;
   c.sensors = {{"X", *Discretizer::EqualWidth(0, 1, bins), {}},
                {"Y", *Discretizer::EqualWidth(0, 1, bins), {}},
@@ -65,7 +71,12 @@ LearnerConfig BenchConfig(Algorithm algorithm, int bins, bool fill) {
   c.td.algorithm = algorithm;
   c.policy.beta = 50;
   c.td.instant_replays = 1;
-  if (fill) c.fill_unvisited = {"X", "Y"};
+  if (variant != Variant::kPlain) c.fill_unvisited = {"X", "Y"};
+  if (variant == Variant::kRecommended) {
+    ApplyProfile(
+        LearnerProfile::kRecommended,
+        [](std::string_view key) { return key == "fill_unvisited"; }, &c);
+  }
   return c;
 }
 
@@ -286,10 +297,10 @@ double WarmThenTime(World& world, long warmup, StepFn step, FeedbackFn feedback,
   return std::chrono::duration<double>(Clock::now() - t0).count();
 }
 
-Figures RunOurs(Algorithm algorithm, int bins, bool fill, long warmup, long steps,
+Figures RunOurs(Algorithm algorithm, int bins, Variant variant, long warmup, long steps,
                 double overhead) {
   const size_t heap0 = HeapInUse();
-  auto made = MakeLearner(BenchConfig(algorithm, bins, fill), {.seed = 42});
+  auto made = MakeLearner(BenchConfig(algorithm, bins, variant), {.seed = 42});
   Learner& l = **made;
   World world(7, bins);
   Choice choice;
@@ -388,7 +399,7 @@ int main(int argc, char** argv) {
     const long warmup =
         static_cast<long>(possible * -std::log(1 - std::min(0.9, states / possible)));
     for (Algorithm algo : {Algorithm::kWatkinsQ, Algorithm::kSarsa}) {
-      const Figures ours = RunOurs(algo, bins, false, warmup, steps, overhead);
+      const Figures ours = RunOurs(algo, bins, Variant::kPlain, warmup, steps, overhead);
       const Figures ref =
           with_reference ? RunReference(algo, bins, warmup, steps, overhead) : Figures{};
       const char* name = algo == Algorithm::kWatkinsQ ? "Q(l)" : "SARSA(l)";
@@ -402,11 +413,14 @@ int main(int argc, char** argv) {
       if (algo == Algorithm::kWatkinsQ) {
         // The same life with fill_unvisited along X and Y: a new state's row is
         // read from up to four neighbours first.
-        const Figures fill = RunOurs(algo, bins, true, warmup, steps, overhead);
-        std::printf("%-7s %-6.0e %-9s %12zu %7.0fns %7.0fns %12.0f %7.1f %9.2f %7.2fx\n",
-                    name, target, "ours+fill", fill.values, fill.median_ns, fill.p99_ns,
-                    fill.steps_per_s, fill.live_traces, fill.bytes_per_value,
-                    ref.median_ns / fill.median_ns);
+        for (Variant v : {Variant::kFill, Variant::kRecommended}) {
+          const Figures f = RunOurs(algo, bins, v, warmup, steps, overhead);
+          std::printf(
+              "%-7s %-6.0e %-9s %12zu %7.0fns %7.0fns %12.0f %7.1f %9.2f %7.2fx\n", name,
+              target, v == Variant::kFill ? "ours+fill" : "ours+rec", f.values,
+              f.median_ns, f.p99_ns, f.steps_per_s, f.live_traces, f.bytes_per_value,
+              ref.median_ns / f.median_ns);
+        }
       }
       std::fflush(stdout);
     }
