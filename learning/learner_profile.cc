@@ -148,7 +148,14 @@ void ApplyProfile(LearnerProfile profile,
   reward.finals_judge_commands = false;
   config->untried_below_taught = true;
   reward.count_passages = true;
-  if (!gave("fill_unvisited")) config->fill_unvisited = FillSensors(*config);
+  if (!gave("fill_unvisited")) {
+    // Neighbours need mixed-radix keys; a space too large for them (hashed
+    // keys) fills nothing rather than being refused.
+    StatusOr<StateSpace> space =
+        StateSpace::Create(config->sensors, config->actions, config->memory_length);
+    config->fill_unvisited.clear();
+    if (space.ok() && !space->hashed()) config->fill_unvisited = FillSensors(*config);
+  }
 }
 
 void ApplyDreamProfile(LearnerProfile profile, DreamOptions* options) {

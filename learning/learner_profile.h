@@ -64,7 +64,8 @@ std::span<const std::string_view> LearnerProfileKeys(LearnerProfile profile);
 Status FixedByProfile(LearnerProfile profile, std::string_view key);
 
 // The sensors the recommended profile fills unvisited states along when the
-// task names none: all of them, in the task's order.
+// task names none: all of them, in the task's order (none when the state
+// space is too large for mixed-radix keys, which neighbours need).
 std::vector<std::string> FillSensors(const LearnerConfig& config);
 
 // Sets every parameter the profile fixes in *config; the task (kind, sensors,

@@ -87,6 +87,19 @@ TEST(LearnerProfileTest, TheThesisProfileWithATestsOwnValuesIsThatTestsLearner) 
   }
 }
 
+TEST(LearnerProfileTest, ASpaceTooLargeForNeighboursIsFilledAlongNothingNotRefused) {
+  LearnerConfig c = AndysTestConfig();
+  c.sensors.clear();
+  for (int i = 0; i < 20; ++i) {
+    c.sensors.push_back(
+        {"s" + std::to_string(i), *Discretizer::EqualWidth(0, 1, 100), {}});
+  }
+  ApplyProfile(LearnerProfile::kRecommended, Gave({}), &c);
+  EXPECT_TRUE(c.fill_unvisited.empty());
+  auto learner = MakeLearner(c, {});
+  EXPECT_TRUE(learner.ok()) << learner.status().ToString();
+}
+
 TEST(LearnerProfileTest, TheRecommendedProfileKeepsTheTaskAndItsOwnFill) {
   LearnerConfig c = AndysTestConfig(2);
   c.td.alpha = 0.9;
