@@ -58,8 +58,25 @@ struct World {
 };
 
 // kFill: states that learnt nothing borrow their neighbours' values along X and
-// Y; kRecommended: the recommended profile over the same task (fill along X, Y).
-enum class Variant { kPlain, kFill, kRecommended };
+// Y; kBefore: aibod's defaults before the profile existed (fill, transition-
+// keyed finals and commands, evidence counts, no revisited finals); and
+// kRecommended: the recommended profile over the same task, which adds
+// confirmed finals, untried actions below taught ones and passages.
+enum class Variant { kPlain, kFill, kBefore, kRecommended };
+
+const char* VariantName(Variant v) {
+  switch (v) {
+    case Variant::kPlain:
+      return "ours";
+    case Variant::kFill:
+      return "ours+fill";
+    case Variant::kBefore:
+      return "ours+prev";
+    case Variant::kRecommended:
+      break;
+  }
+  return "ours+rec";
+}
 
 LearnerConfig BenchConfig(Algorithm algorithm, int bins, Variant variant) {
   LearnerConfig c;
@@ -72,6 +89,13 @@ LearnerConfig BenchConfig(Algorithm algorithm, int bins, Variant variant) {
   c.policy.beta = 50;
   c.td.instant_replays = 1;
   if (variant != Variant::kPlain) c.fill_unvisited = {"X", "Y"};
+  if (variant == Variant::kBefore) {
+    c.reward.remote_control_reward = 0.2;
+    c.reward.final_key = FinalKey::kTransition;
+    c.reward.rc_key = FinalKey::kTransition;
+    c.reward.resolve_by_evidence = true;
+    c.reward.skip_revisited_finals = true;
+  }
   if (variant == Variant::kRecommended) {
     ApplyProfile(
         LearnerProfile::kRecommended,
@@ -413,13 +437,12 @@ int main(int argc, char** argv) {
       if (algo == Algorithm::kWatkinsQ) {
         // The same life with fill_unvisited along X and Y: a new state's row is
         // read from up to four neighbours first.
-        for (Variant v : {Variant::kFill, Variant::kRecommended}) {
+        for (Variant v : {Variant::kFill, Variant::kBefore, Variant::kRecommended}) {
           const Figures f = RunOurs(algo, bins, v, warmup, steps, overhead);
           std::printf(
               "%-7s %-6.0e %-9s %12zu %7.0fns %7.0fns %12.0f %7.1f %9.2f %7.2fx\n", name,
-              target, v == Variant::kFill ? "ours+fill" : "ours+rec", f.values,
-              f.median_ns, f.p99_ns, f.steps_per_s, f.live_traces, f.bytes_per_value,
-              ref.median_ns / f.median_ns);
+              target, VariantName(v), f.values, f.median_ns, f.p99_ns, f.steps_per_s,
+              f.live_traces, f.bytes_per_value, ref.median_ns / f.median_ns);
         }
       }
       std::fflush(stdout);

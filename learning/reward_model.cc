@@ -163,11 +163,18 @@ uint64_t RewardModel::RecordFinal(const TransitionKey& t, bool positive) {
   return counts->id;
 }
 
-void RewardModel::RecordPassages(std::span<const uint64_t> hashes, bool praised) {
-  if (!options_.count_passages) return;
-  std::vector<uint64_t> once(hashes.begin(), hashes.end());
-  std::sort(once.begin(), once.end());
-  once.erase(std::unique(once.begin(), once.end()), once.end());
+void RewardModel::RecordPassages(std::span<const uint64_t> hashes, uint64_t judged,
+                                 bool praised) {
+  if (!options_.count_passages || finals_.empty()) return;
+  // Most keys on a path have no final entry: look them up first, and count
+  // each of the few that have one once.
+  std::vector<uint64_t> once;
+  for (uint64_t h : hashes) {
+    if (h != judged && finals_.count(h) != 0 &&
+        std::find(once.begin(), once.end(), h) == once.end()) {
+      once.push_back(h);
+    }
+  }
   for (uint64_t h : once) {
     auto [begin, end] = finals_.equal_range(h);
     for (auto it = begin; it != end; ++it) {

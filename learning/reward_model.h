@@ -160,9 +160,9 @@ class RewardModel {
   uint64_t RecordFinal(const TransitionKey& t, bool positive);
   // With count_passages: an episode went through the final keys `hashes`
   // (FinalKeyHash values, each counted once) before it was praised or scolded
-  // somewhere else. Entries filed under one of them count the passage; two
-  // keys sharing a 64-bit hash would both count it.
-  void RecordPassages(std::span<const uint64_t> hashes, bool praised);
+  // at `judged`, which does not count as passed. Entries filed under one of
+  // them count the passage; two keys sharing a 64-bit hash would both count it.
+  void RecordPassages(std::span<const uint64_t> hashes, uint64_t judged, bool praised);
   // The reward of one praise or scolding heard once (what a new final entry is
   // worth): +-1 with verdict values, +-1 / (1 + final_prior) with mean values.
   Reward SingleJudgement(bool positive) const;

@@ -113,14 +113,30 @@ Status TdLearner::ReplaceTable(QTable table) {
 
 double TdLearner::MaxQ(StateKey s) const {
   const float* row = q_.Find(s);
-  if ((!fill_.empty() && !Learnt(row)) || Taught(row)) {
+  if (!fill_.empty() && !Learnt(row)) {
     float q[64];
     const std::span<float> out(q, q_.num_actions());
-    RowOrInitial(s, out);
+    FillFromNeighbours(s, out);
     return *std::max_element(out.begin(), out.end());
   }
   if (row == nullptr) return q_.initial_value();
+  if (Taught(row)) return TaughtMax(row);
   return *std::max_element(row, row + q_.num_actions());
+}
+
+double TdLearner::TaughtMax(const float* row) const {
+  // RankUntriedBelowTaught puts the untried actions below every other value,
+  // so the maximum is the tried actions' unless none was tried.
+  const float initial = q_.initial_value();
+  bool tried = false;
+  float best = 0;
+  for (int a = 0; a < q_.num_actions(); ++a) {
+    if (row[a] == initial) continue;
+    best = tried ? std::max(best, row[a]) : row[a];
+    tried = true;
+  }
+  if (tried) return best;
+  return initial - std::max(0.0, reward_.options().remote_control_reward);
 }
 
 double TdLearner::QAt(StateKey s, int action) const {
@@ -253,8 +269,9 @@ StatusOr<StepResult> TdLearner::Observe(std::span<const double> raw) {
   const bool final = reward.terminal();
   NotePath(TransitionKey{true, p.from, p.action, next});
   const double max_next =
-      next_row != nullptr && (fill_.empty() || Learnt(next_row)) && !Taught(next_row)
-          ? *std::max_element(next_row, next_row + q_.num_actions())
+      next_row != nullptr && (fill_.empty() || Learnt(next_row))
+          ? (Taught(next_row) ? TaughtMax(next_row)
+                              : *std::max_element(next_row, next_row + q_.num_actions()))
           : MaxQ(next);
   const float gl = static_cast<float>(params_.gamma * params_.lambda);
   const float decay = params_.algorithm == Algorithm::kWatkinsQ && !p.greedy ? 0.0f : gl;
@@ -441,14 +458,8 @@ StatusOr<FeedbackResult> TdLearner::Feedback(bool positive) {
   result.state = current_;
   result.revisited = Revisited(key);
   if (reward_.options().count_passages) {
-    // Every key the episode went through before the one judged now.
-    const uint64_t judged = reward_.FinalKeyHash(key);
-    std::vector<uint64_t> passed;
-    passed.reserve(path_.size());
-    for (uint64_t h : path_) {
-      if (h != judged) passed.push_back(h);
-    }
-    reward_.RecordPassages(passed, positive);
+    // Every key the episode went through, but the one judged now.
+    reward_.RecordPassages(path_, reward_.FinalKeyHash(key), positive);
   }
   if (result.revisited) {
     result.reward = reward_.SingleJudgement(positive);

@@ -149,6 +149,8 @@ class TdLearner final : public Learner {
   // With untried_below_taught: lowers the untried actions in `values`, the
   // values read for a state a person commanded from (see LearnerConfig).
   void RankUntriedBelowTaught(std::span<float> values) const;
+  // The largest value RankUntriedBelowTaught leaves in `row`, without a copy.
+  double TaughtMax(const float* row) const;
   bool Taught(const float* row) const {
     return untried_below_taught_ && row != nullptr && (QTable::Marks(row) & kTaughtMark);
   }

@@ -230,12 +230,13 @@ TEST(FinalEntriesTest, PassagesAreCountedOncePerEpisodeAndNeedEvidenceCounts) {
   m.RecordFinal(t, false);
   const uint64_t h = m.FinalKeyHash(t);
   const uint64_t twice[] = {h, h};
-  m.RecordPassages(twice, /*praised=*/true);
+  m.RecordPassages(twice, /*judged=*/0, /*praised=*/true);
   EXPECT_EQ(m.List()[0].passed_to_praise, 1u);
   EXPECT_EQ(m.Lookup(t).kind, RewardKind::kNegativeFinal) << "2 scoldings, 1 passage";
-  m.RecordPassages(twice, true);
+  m.RecordPassages(twice, 0, true);
+  m.RecordPassages(twice, /*judged=*/h, true);  // judged there: no passage
   EXPECT_EQ(m.Lookup(t).kind, RewardKind::kNone) << "2 scoldings, 2 passages";
-  m.RecordPassages(twice, /*praised=*/false);
+  m.RecordPassages(twice, 0, /*praised=*/false);
   EXPECT_EQ(m.List()[0].passed_to_scolding, 1u);
   LearnerConfig c = Tiny();
   c.reward.resolve_by_evidence = false;
