@@ -125,9 +125,15 @@ Status SeedRun::PrepareWorld(const BallPlacement* ball) {
     AIBO_RETURN_IF_ERROR(PlaceBall(BallPlacement{}));
   }
   // The learner's state must be the world's as it is now: a few fresh frames.
+  // In lockstep an action aibod sent just before the mode changed may be held
+  // by the world, and the bridge sends no frame until it finishes: PumpStep
+  // releases it (it belongs to no step the person judges; a stray episode is
+  // ended below).
   auto fresh = [&]() -> Status {
     const uint64_t states = states_;
-    if (!Pump([&] { return states_ >= states + 3; }, milliseconds(20000))) {
+    AIBO_ASSIGN_OR_RETURN(const bool got, PumpStep([&] { return states_ >= states + 3; },
+                                                   milliseconds(20000)));
+    if (!got) {
       return DeadlineExceededError(
           "no sensor frames after resetting the world (logs in " + dir_ + ")");
     }
