@@ -220,12 +220,12 @@ bool RewardModel::Rewards(StateKey state) const {
   return false;
 }
 
-StatusOr<StateKey> RewardModel::StateOf(uint64_t id) const {
+StatusOr<RewardEntry> RewardModel::Entry(uint64_t id) const {
   for (const auto& [h, c] : rc_) {
-    if (c.id == id) return c.key.state;
+    if (c.id == id) return ToEntry(c);
   }
   for (const auto& [h, c] : finals_) {
-    if (c.id == id) return c.key.state;
+    if (c.id == id) return ToEntry(c);
   }
   return NotFoundError("no reward entry has id " + std::to_string(id));
 }

@@ -179,8 +179,8 @@ class RewardModel {
   // True when a person's command from `state` is recorded (rc_key kTransition
   // only: state-keyed remote-control entries do not say where they came from).
   bool Teaches(StateKey state) const;
-  // The state an entry rewards reaching, or NOT_FOUND.
-  StatusOr<StateKey> StateOf(uint64_t id) const;
+  // The entry with this id, or NOT_FOUND naming the id.
+  StatusOr<RewardEntry> Entry(uint64_t id) const;
   // Entries that involve `state` (as the state reached or as the previous state).
   std::vector<RewardEntry> EntriesFor(StateKey state) const;
 

@@ -427,18 +427,15 @@ Status TdLearner::MarkFromRewards(const RewardModel& reward, QTable* q) {
 }
 
 Status TdLearner::RemoveRewardEntry(uint64_t id) {
-  const std::vector<RewardEntry> entries = reward_.List();
-  const auto removed = std::find_if(entries.begin(), entries.end(),
-                                    [id](const RewardEntry& e) { return e.id == id; });
-  if (removed == entries.end()) return reward_.Remove(id);  // NOT_FOUND, in its words
+  AIBO_ASSIGN_OR_RETURN(const RewardEntry removed, reward_.Entry(id));
   AIBO_RETURN_IF_ERROR(reward_.Remove(id));
   auto clear = [this](StateKey state, uint32_t bit) {
     if (float* row = q_.FindMutable(state))
       QTable::SetMarks(row, QTable::Marks(row) & ~bit);
   };
-  if (!reward_.Rewards(removed->key.state)) clear(removed->key.state, kRewardMark);
-  if (removed->key.has_previous && !reward_.Teaches(removed->key.previous)) {
-    clear(removed->key.previous, kTaughtMark);
+  if (!reward_.Rewards(removed.key.state)) clear(removed.key.state, kRewardMark);
+  if (removed.key.has_previous && !reward_.Teaches(removed.key.previous)) {
+    clear(removed.key.previous, kTaughtMark);
   }
   return Status::Ok();
 }
