@@ -16,6 +16,7 @@ add_library(aibo_learning
   detail/dream_sweeping.cc
   dreamer.cc
   eligibility_traces.cc
+  feedback_delay.cc
   learner_config.cc
   learner_profile.cc
   policy.cc

@@ -37,6 +37,30 @@ class ManualClock final : public Clock {
   int64_t now_;
 };
 
+// A clock that reads another (or the wall clock) until told to show a
+// recorded time: a learner rebuilt from its log sees each event at the time
+// it was recorded, so whatever it learns from times (a person's delay) is
+// learnt again exactly.
+class ReplayClock final : public Clock {
+ public:
+  explicit ReplayClock(const Clock* live = nullptr) : live_(live) {}
+  int64_t NowMicros() const override {
+    if (replaying_) return recorded_;
+    return live_ != nullptr ? live_->NowMicros() : wall_.NowMicros();
+  }
+  void ShowRecorded(int64_t micros) {
+    replaying_ = true;
+    recorded_ = micros;
+  }
+  void ShowLive() { replaying_ = false; }
+
+ private:
+  const Clock* live_;
+  SystemClock wall_;
+  bool replaying_ = false;
+  int64_t recorded_ = 0;
+};
+
 }  // namespace aibo::learning
 
 #endif  // AIBO_LEARNING_CLOCK_H_

@@ -86,7 +86,11 @@ struct StepResult {
 // What praise or scolding did.
 struct FeedbackResult {
   uint64_t episode = 0;
-  StateKey state = 0;              // the state judged (the current state)
+  StateKey state = 0;              // the state judged
+  // How many steps before the current one the judged step is (0 unless the
+  // learner credits a person's delay: LearnerConfig::feedback_delay).
+  uint32_t steps_back = 0;
+  int64_t time_micros = 0;         // the learner's clock when it was given
   uint64_t reward_entry = 0;       // id of the final entry recorded (0: none)
   // No entry was recorded: the judged state (or transition) had been reached
   // earlier in the episode (RewardOptions::skip_revisited_finals).

@@ -103,6 +103,7 @@ Status ValidateConfig(const LearnerConfig& c) {
         "reward.count_passages weighs passages against evidence counts; it needs "
         "reward.resolve_by_evidence = true");
   }
+  AIBO_RETURN_IF_ERROR(ValidateFeedbackDelay(c.feedback_delay, "feedback_delay_ms"));
   if (c.untried_below_taught && c.reward.rc_key != FinalKey::kTransition) {
     return InvalidArgumentError(
         "untried_below_taught needs reward.rc_key = transition: the remote-control "

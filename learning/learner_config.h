@@ -15,6 +15,7 @@
 #include "learning/actions.h"
 #include "learning/clock.h"
 #include "learning/eligibility_traces.h"
+#include "learning/feedback_delay.h"
 #include "learning/learner.h"
 #include "learning/policy.h"
 #include "learning/reward_model.h"
@@ -71,6 +72,11 @@ struct LearnerConfig {
   // can still teach a new action there. Needs reward.rc_key kTransition (the
   // entries that say where a command was given).
   bool untried_below_taught = false;
+  // Beyond the thesis (the td learner only): how late the person's praise and
+  // scolding come after the step they judge (FeedbackDelay). Off: they judge
+  // the step at which they arrive. A person's property, not a learning one: no
+  // profile fixes it.
+  FeedbackDelay feedback_delay;
 };
 
 // OK, or INVALID_ARGUMENT naming the field: "td.alpha must be in (0, 1], got 1.5".

@@ -21,7 +21,8 @@ TdLearner::TdLearner(StateSpace space, const LearnerConfig& config,
       rng_(options.seed),
       clock_(options.clock),
       bins_(space_.num_sensors(), 0),
-      memory_(space_.memory_length()) {
+      memory_(space_.memory_length()),
+      delay_(config.feedback_delay) {
   pending_.memory_before = memory_;
   // MakeLearner refuses fill_unvisited over hashed keys, which have no neighbours.
   for (const std::string& name : config.fill_unvisited) {
@@ -247,7 +248,14 @@ StatusOr<StepResult> TdLearner::Observe(std::span<const double> raw) {
     // changing while the robot waits. The state moves; nothing is learnt.
     result.previous = has_state_ ? current_ : next;
     result.step = step_;
-    if (!has_state_) NotePath(TransitionKey{false, 0, -1, next});
+    if (!has_state_) {
+      NotePath(TransitionKey{false, 0, -1, next});
+      NoteRecent(TransitionKey{false, 0, -1, next}, result.time_micros, 0);
+    } else if (next != current_) {
+      NoteRecent(last_.valid ? TransitionKey{true, last_.previous, last_.action, next}
+                             : TransitionKey{false, 0, -1, next},
+                 result.time_micros, path_.size());
+    }
     current_ = next;
     has_state_ = true;
     return result;
@@ -267,6 +275,8 @@ StatusOr<StepResult> TdLearner::Observe(std::span<const double> raw) {
   // A final entry not confirmed enough to end the episode is a reward on a
   // step the episode goes on from (RewardOptions::confirm_finals).
   const bool final = reward.terminal();
+  NoteRecent(TransitionKey{true, p.from, p.action, next}, result.time_micros,
+             path_.size());
   NotePath(TransitionKey{true, p.from, p.action, next});
   const double max_next =
       next_row != nullptr && (fill_.empty() || Learnt(next_row))
@@ -395,13 +405,24 @@ void TdLearner::NotePath(const TransitionKey& t) {
   path_.push_back(reward_.FinalKeyHash(t));
 }
 
-bool TdLearner::Revisited(const TransitionKey& t) const {
-  if (!reward_.options().skip_revisited_finals || path_.empty()) return false;
-  const uint64_t h = reward_.FinalKeyHash(t);
+void TdLearner::NoteRecent(const TransitionKey& key, int64_t arrived,
+                           uint64_t path_before) {
+  if (!delay_.on()) return;
+  if (recent_.size() >= kMaxRecent) recent_.erase(recent_.begin());
+  recent_.push_back(Recent{key, arrived, path_before});
+}
+
+size_t TdLearner::PathBeforeCurrent(const TransitionKey& t) const {
   // The last step is the one judged (unless frames without an action came
   // after it, when the key judged is not on the path yet).
-  const auto end = path_.back() == h ? path_.end() - 1 : path_.end();
-  return std::find(path_.begin(), end, h) != end;
+  return !path_.empty() && path_.back() == reward_.FinalKeyHash(t) ? path_.size() - 1
+                                                                    : path_.size();
+}
+
+bool TdLearner::Revisited(const TransitionKey& t, size_t before) const {
+  if (!reward_.options().skip_revisited_finals || path_.empty()) return false;
+  const auto end = path_.begin() + static_cast<std::ptrdiff_t>(std::min(before, path_.size()));
+  return std::find(path_.begin(), end, reward_.FinalKeyHash(t)) != end;
 }
 
 void TdLearner::Mark(StateKey state, uint32_t bit) {
@@ -447,25 +468,41 @@ StatusOr<FeedbackResult> TdLearner::Feedback(bool positive) {
         "episode " + std::to_string(episode_) + " has no observed state to " +
         (positive ? "praise" : "scold") + " (it has just ended or not begun)");
   }
-  const TransitionKey key =
-      last_.valid ? TransitionKey{true, last_.previous, last_.action, current_}
-                  : TransitionKey{false, 0, -1, current_};
   FeedbackResult result;
   result.episode = episode_;
-  result.state = current_;
-  result.revisited = Revisited(key);
+  result.time_micros = Now();
+  TransitionKey key =
+      last_.valid ? TransitionKey{true, last_.previous, last_.action, current_}
+                  : TransitionKey{false, 0, -1, current_};
+  size_t before = PathBeforeCurrent(key);
+  DelayCredit credit;
+  if (delay_.on() && !recent_.empty()) {
+    std::vector<int64_t> arrivals(recent_.size());
+    for (size_t k = 0; k < recent_.size(); ++k) arrivals[k] = recent_[k].arrived;
+    credit = AssignDelayCredit(delay_, arrivals, result.time_micros);
+    result.steps_back = static_cast<uint32_t>(recent_.size() - 1 - credit.judged);
+    if (result.steps_back > 0) {
+      key = recent_[credit.judged].key;
+      before = recent_[credit.judged].path_before;
+    }
+  }
+  result.state = key.state;
+  result.revisited = Revisited(key, before);
   if (reward_.options().count_passages) {
-    // Every key the episode went through, but the one judged now.
-    reward_.RecordPassages(path_, reward_.FinalKeyHash(key), positive);
+    // Every key the episode went through before the one judged.
+    reward_.RecordPassages(std::span(path_.data(), std::min(before, path_.size())),
+                           reward_.FinalKeyHash(key), positive);
   }
   if (result.revisited) {
     result.reward = reward_.SingleJudgement(positive);
   } else {
     result.reward_entry = reward_.RecordFinal(key, positive);
-    MarkRewardState(current_);
+    MarkRewardState(key.state);
     result.reward = reward_.Lookup(key);
   }
-  if (last_.valid) {
+  if (result.steps_back > 0) {
+    AIBO_RETURN_IF_ERROR(LearnDelayedFinal(key, result.reward, &result));
+  } else if (last_.valid) {
     result.learnt_transition = true;
     if (!last_.applied) {
       result.td_error =
@@ -479,9 +516,43 @@ StatusOr<FeedbackResult> TdLearner::Feedback(bool positive) {
     last_.applied = true;
     Replay(last_.previous, last_.action, result.reward, true, current_);
   }
+  if (!credit.credit.empty()) {
+    AIBO_RETURN_IF_ERROR(SpreadCredit(credit, result.reward.value));
+  }
   EndEpisode(positive ? Outcome::kSuccess : Outcome::kFailure);
   if (q_.growth_failed()) return q_.status();
   return result;
+}
+
+Status TdLearner::LearnDelayedFinal(const TransitionKey& judged, const Reward& reward,
+                                    FeedbackResult* result) {
+  // The robot went on after the judged step: its last step learns what it
+  // would have without the feedback.
+  if (last_.valid && !last_.applied) {
+    Update(last_.previous, last_.action, last_.reward + params_.gamma * MaxQ(current_),
+           last_.decay);
+    last_.applied = true;
+  }
+  if (!judged.has_previous) return Status::Ok();  // the episode's first state
+  float* row = RowToLearn(judged.previous);
+  if (row == nullptr) return q_.status();
+  result->td_error = reward.value - row[judged.action];
+  row[judged.action] += static_cast<float>(params_.alpha * result->td_error);
+  result->learnt_transition = true;
+  Replay(judged.previous, judged.action, reward, true, judged.state);
+  return Status::Ok();
+}
+
+Status TdLearner::SpreadCredit(const DelayCredit& credit, double reward) {
+  for (size_t k = 0; k < recent_.size(); ++k) {
+    const TransitionKey& t = recent_[k].key;
+    if (k == credit.judged || credit.credit[k] <= 0 || !t.has_previous) continue;
+    float* row = RowToLearn(t.previous);
+    if (row == nullptr) return q_.status();
+    row[t.action] +=
+        static_cast<float>(params_.alpha * credit.credit[k] * (reward - row[t.action]));
+  }
+  return Status::Ok();
 }
 
 void TdLearner::EndEpisode(Outcome) {
@@ -495,6 +566,7 @@ void TdLearner::EndEpisode(Outcome) {
   pending_.active = false;
   last_ = Last{};
   path_.clear();
+  recent_.clear();
   ending_ = Ending{};
   ++episode_;
   step_ = 0;

@@ -15,6 +15,18 @@
 // FeedbackResult::revisited says why no entry was recorded. With
 // RewardOptions::count_passages the path also tells the reward model which
 // final keys an episode went through before praise or scolding ended it.
+// With LearnerConfig::feedback_delay the learner keeps the episode's last
+// kMaxRecent steps with their arrival times (the clock's), and praise or
+// scolding judges the step AssignDelayCredit picks, not necessarily the
+// current one: its key gets the final entry (and the revisited and passage
+// checks, against the path before it). When that step is the current one the
+// final reward is learnt as without a delay; when it is earlier, the steps
+// after it were the robot going on, so the pending update is applied as it
+// would have been and the judged transition learns the final reward by one
+// update towards it (and the instant replays), as a judged ending does. Every
+// other credited step's transition moves towards the final reward by its
+// share: Q += alpha * credit * (reward - Q). A step older than the kept ones
+// gets no credit.
 // With LearnerConfig::fill_unvisited a state that has learnt nothing is valued
 // by its learnt neighbours along the named sensors, wherever the learner reads a
 // state's values (choosing, Act's greediness, targets, QValues, Explain), and a
@@ -38,6 +50,7 @@ namespace aibo::learning {
 class TdLearner final : public Learner {
  public:
   static constexpr size_t kMaxPath = 65536;
+  static constexpr size_t kMaxRecent = 64;
 
   // REQUIRES: config passed ValidateConfig; space built from it. Build it with
   // MakeLearner, which also refuses fill_unvisited over hashed keys.
@@ -119,6 +132,12 @@ class TdLearner final : public Learner {
     float decay = 0;  // trace decay its (deferred) update applies
   };
 
+  struct Recent {  // a step of the episode, kept for a delayed judgement
+    TransitionKey key;       // as Feedback would judge it then
+    int64_t arrived = 0;     // the clock when it was observed
+    uint64_t path_before = 0;  // path_ entries before this step's own
+  };
+
   struct Ending {  // the last episode the robot ended itself (JudgeEnding)
     bool open = false;
     uint64_t episode = 0;
@@ -126,6 +145,14 @@ class TdLearner final : public Learner {
   };
 
   StatusOr<FeedbackResult> Feedback(bool positive);
+  // Feedback's learning when the judged step is `judged`, before the current
+  // one, and the other credited steps' shares (feedback_delay).
+  Status LearnDelayedFinal(const TransitionKey& judged, const Reward& reward,
+                           FeedbackResult* result);
+  Status SpreadCredit(const DelayCredit& credit, double reward);
+  // Keeps a step for a delayed judgement (feedback_delay on), the oldest
+  // dropped past kMaxRecent.
+  void NoteRecent(const TransitionKey& key, int64_t arrived, uint64_t path_before);
   // The reward of the pending step's arrival at `next` (next_row: its row, or
   // null), with a person's command judged as RewardOptions says.
   Reward StepReward(const Pending& p, StateKey next, const float* next_row) const;
@@ -134,8 +161,12 @@ class TdLearner final : public Learner {
                   RewardOptions* reward) const;
   Status CheckCanAct() const;
   void NotePath(const TransitionKey& t);
-  // True when the key judged now was reached earlier in this episode.
-  bool Revisited(const TransitionKey& t) const;
+  // True when the key judged now was reached earlier in this episode: among
+  // the first `before` steps of the path.
+  bool Revisited(const TransitionKey& t, size_t before) const;
+  // The path entries before the current step's own (the whole path when the
+  // current key is not its last entry: frames without an action came since).
+  size_t PathBeforeCurrent(const TransitionKey& t) const;
   void Commit(int index, ActionSource source, bool greedy);
   // The bits of a row's marks word (QTable::Marks), derived from the reward
   // model: the state has reward entries; a person commanded from it.
@@ -201,6 +232,8 @@ class TdLearner final : public Learner {
   // state, then every transition. Kept only with skip_revisited_finals.
   std::vector<uint64_t> path_;
   Ending ending_;
+  FeedbackDelay delay_;
+  std::vector<Recent> recent_;  // kept only with delay_ on
   std::vector<int> fill_;  // sensor indices of LearnerConfig::fill_unvisited
 };
 

@@ -12,6 +12,7 @@ constexpr char kStateMagic[8] = {'A', 'I', 'B', 'O', 'T', 'D', 'L', '1'};
 constexpr uint8_t kParamsTag = 'P';
 constexpr uint8_t kPathTag = 'E';
 constexpr uint8_t kEndingTag = 'J';
+constexpr uint8_t kRecentTag = 'R';
 
 void PutMemory(detail::ByteWriter* w, const ShortTermMemory& m) {
   for (int i = 0; i < ShortTermMemory::kMaxLength; ++i) {
@@ -86,6 +87,19 @@ std::string TdLearner::SaveState() const {
     w.Put<uint8_t>(kPathTag);
     w.Put<uint64_t>(path_.size());
     for (uint64_t h : path_) w.Put<uint64_t>(h);
+  }
+  // The steps kept for a delayed judgement, when there are any.
+  if (!recent_.empty()) {
+    w.Put<uint8_t>(kRecentTag);
+    w.Put<uint64_t>(recent_.size());
+    for (const Recent& k : recent_) {
+      w.Put<uint8_t>(k.key.has_previous);
+      w.Put<uint64_t>(k.key.previous);
+      w.Put<int32_t>(k.key.action);
+      w.Put<uint64_t>(k.key.state);
+      w.Put<int64_t>(k.arrived);
+      w.Put<uint64_t>(k.path_before);
+    }
   }
   // An ending open to judgement, when there is one.
   if (ending_.open) {
@@ -187,8 +201,10 @@ Status TdLearner::LoadState(std::string_view bytes) {
     }
     live = p;
   }
-  // Optional blocks, each at most once and in this order: the path, the ending.
+  // Optional blocks, each at most once and in this order: the path, the recent
+  // steps, the ending.
   std::vector<uint64_t> path;
+  std::vector<Recent> recent;
   Ending ending;
   uint8_t tag = 0;
   if (r.remaining() != 0 && !r.Get(&tag)) return truncated();
@@ -200,6 +216,27 @@ Status TdLearner::LoadState(std::string_view bytes) {
     path.resize(steps);
     for (uint64_t& h : path) {
       if (!r.Get(&h)) return truncated();
+    }
+    tag = 0;
+    if (r.remaining() != 0 && !r.Get(&tag)) return truncated();
+  }
+  if (tag == kRecentTag) {
+    uint64_t steps = 0;
+    if (!r.Get(&steps) || steps > kMaxRecent) {
+      return DataLossError("learner state has a malformed recent steps block");
+    }
+    recent.resize(steps);
+    for (Recent& k : recent) {
+      uint8_t has_previous = 0;
+      if (!r.Get(&has_previous) || !r.Get(&k.key.previous) || !r.Get(&k.key.action) ||
+          !r.Get(&k.key.state) || !r.Get(&k.arrived) || !r.Get(&k.path_before)) {
+        return truncated();
+      }
+      k.key.has_previous = has_previous != 0;
+      if (has_previous > 1 || (k.key.has_previous ? k.key.action < 0 || k.key.action >= n
+                                                  : k.key.action != -1)) {
+        return DataLossError("learner state has a recent step with an action out of range");
+      }
     }
     tag = 0;
     if (r.remaining() != 0 && !r.Get(&tag)) return truncated();
@@ -217,7 +254,7 @@ Status TdLearner::LoadState(std::string_view bytes) {
   }
   if (tag != 0) {
     return DataLossError(
-        "learner state has a malformed episode path or ending block "
+        "learner state has a malformed episode path, recent steps or ending block "
         "(unknown tag " +
         std::to_string(tag) + ")");
   }
@@ -246,6 +283,7 @@ Status TdLearner::LoadState(std::string_view bytes) {
   }
   rng_.SetState(rng);
   path_ = std::move(path);
+  recent_ = std::move(recent);
   ending_ = ending;
   episode_ = episode;
   step_ = step;

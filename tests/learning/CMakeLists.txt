@@ -10,6 +10,7 @@ aibo_add_test_binary(learning_test
     reward_model_test.cc
     td_learner_test.cc
     dreamer_test.cc
+    feedback_delay_test.cc
     final_entries_test.cc
     learner_profile_test.cc
     untried_below_taught_test.cc

@@ -76,8 +76,9 @@ TEST(UntriedBelowTaughtTest, TheRankingSurvivesSaveAndLoadAndGoesWithTheCommands
   ASSERT_TRUE(copy->LoadState(l->SaveState()).ok());
   EXPECT_EQ(Values(*copy, kNoBall), Values(*l, kNoBall));
   for (const RewardEntry& e : l->reward_model().List()) {
-    if (e.kind == RewardKind::kRemoteControl)
+    if (e.kind == RewardKind::kRemoteControl) {
       ASSERT_TRUE(l->RemoveRewardEntry(e.id).ok());
+    }
   }
   EXPECT_EQ(Values(*l, kNoBall), (std::vector<float>{-0.5f, 0.0f, 0.0f}));
   EXPECT_EQ(l->RemoveRewardEntry(999).code(), StatusCode::kNotFound);
