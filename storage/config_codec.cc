@@ -114,6 +114,10 @@ std::vector<std::pair<std::string, std::string>> Fields(const LearnerConfig& c) 
     f.emplace_back("reward.finals_judge_commands", "0");
   if (c.untried_below_taught) f.emplace_back("untried_below_taught", "1");
   if (c.reward.count_passages) f.emplace_back("reward.count_passages", "1");
+  if (c.feedback_delay.on()) {
+    f.emplace_back("feedback_delay.min_ms", std::to_string(c.feedback_delay.min_ms));
+    f.emplace_back("feedback_delay.max_ms", std::to_string(c.feedback_delay.max_ms));
+  }
   f.emplace_back("preference.step", D(c.preference.step));
   // Written only when on; as sensor indices, in the order given.
   if (!c.fill_unvisited.empty()) {
@@ -365,6 +369,10 @@ StatusOr<LearnerConfig> ParseConfig(std::string_view text) {
   if (auto it = kv.find("reward.count_passages"); it != kv.end()) {
     if (it->second != "1") return Bad("reward.count_passages", it->second);
     c.reward.count_passages = true;
+  }
+  if (kv.count("feedback_delay.max_ms") != 0) {
+    AIBO_RETURN_IF_ERROR(get_int("feedback_delay.min_ms", &c.feedback_delay.min_ms));
+    AIBO_RETURN_IF_ERROR(get_int("feedback_delay.max_ms", &c.feedback_delay.max_ms));
   }
   if (auto it = kv.find("untried_below_taught"); it != kv.end()) {
     if (it->second != "1") return Bad("untried_below_taught", it->second);

@@ -108,6 +108,8 @@ void LogWriter::Feedback(bool positive, const learning::FeedbackResult& f,
   r.outcome = positive ? learning::Outcome::kSuccess : learning::Outcome::kFailure;
   r.target = f.reward_entry;
   r.state = f.state;
+  // The time the learner judged at, so a replay judges at it too.
+  if (f.time_micros != 0) r.time_micros = f.time_micros;
   Append(std::move(r), f.reward_entry, std::move(done));
 }
 

@@ -23,6 +23,13 @@ StatusOr<RecoveryStats> Recover(Store* store, learning::Learner* learner,
   }
   RecoveryStats stats;
   Replayer replayer(learner, std::move(deleted));
+  replayer.set_clock(options.clock);
+  struct ShowLive {
+    learning::ReplayClock* clock;
+    ~ShowLive() {
+      if (clock != nullptr) clock->ShowLive();
+    }
+  } show_live{options.clock};
   replayer.set_dream_source(
       [store](uint64_t upto) { return CollectDreamEpisodes(*store, upto); });
   std::optional<Snapshot> snap;
@@ -69,7 +76,9 @@ StatusOr<std::unique_ptr<Recorder>> Recorder::Create(
 Status Recorder::Rebuild(const RecoverOptions& options) {
   AIBO_ASSIGN_OR_RETURN(std::unique_ptr<learning::Learner> fresh,
                         learning::MakeLearner(store_->config(), learner_options_));
-  AIBO_ASSIGN_OR_RETURN(RecoveryStats stats, Recover(store_, fresh.get(), options));
+  RecoverOptions replaying = options;
+  replaying.clock = clock_.get();
+  AIBO_ASSIGN_OR_RETURN(RecoveryStats stats, Recover(store_, fresh.get(), replaying));
   AIBO_ASSIGN_OR_RETURN(
       std::unique_ptr<LogWriter> writer,
       LogWriter::Create(store_, fresh.get(), stats.anchors, options_.writer));

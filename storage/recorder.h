@@ -45,6 +45,9 @@ struct RecoverOptions {
   // Replays the whole log even when a snapshot could be used (verification,
   // benchmarks).
   bool ignore_snapshots = false;
+  // The learner's clock: shown each record's time while it is replayed, then
+  // the live time again (not owned; null: the learner reads its own clock).
+  learning::ReplayClock* clock = nullptr;
 };
 
 struct RecoveryStats {
@@ -123,10 +126,18 @@ class Recorder {
  private:
   Recorder(Store* store, learning::LearnerOptions learner_options,
            RecorderOptions options)
-      : store_(store), learner_options_(learner_options), options_(std::move(options)) {}
+      : store_(store),
+        clock_(std::make_unique<learning::ReplayClock>(learner_options.clock)),
+        learner_options_(learner_options),
+        options_(std::move(options)) {
+    learner_options_.clock = clock_.get();
+  }
   Status Rebuild(const RecoverOptions& options);
 
   Store* store_;
+  // The learner's clock: the caller's (or the wall clock), showing the
+  // recorded times while the learner is rebuilt from the log.
+  std::unique_ptr<learning::ReplayClock> clock_;
   learning::LearnerOptions learner_options_;
   RecorderOptions options_;
   std::unique_ptr<learning::Learner> learner_;

@@ -133,6 +133,7 @@ Status Replayer::Apply(const LogRecord& record, bool strict) {
     ++stats_.deleted;
     return Status::Ok();
   }
+  if (clock_ != nullptr) clock_->ShowRecorded(record.time_micros);
   Status s = Call(record);
   if (!s.ok()) {
     if (strict) {
@@ -155,7 +156,8 @@ Status Replayer::ApplyAll(std::span<const LogRecord> records, bool strict) {
   return Status::Ok();
 }
 
-Status ReplayInto(learning::Learner* learner, std::span<const LogRecord> records) {
+Status ReplayInto(learning::Learner* learner, std::span<const LogRecord> records,
+                  learning::ReplayClock* clock) {
   std::unordered_set<uint64_t> deleted;
   for (const LogRecord& r : records) {
     if (r.kind == RecordKind::kDeleteEpisode) deleted.insert(r.target);
@@ -171,6 +173,7 @@ Status ReplayInto(learning::Learner* learner, std::span<const LogRecord> records
         }
         return builder.Finish();
       });
+  replayer.set_clock(clock);
   return replayer.ApplyAll(records, /*strict=*/true);
 }
 

@@ -20,6 +20,7 @@
 #include <unordered_set>
 
 #include "common/status.h"
+#include "learning/clock.h"
 #include "learning/learner.h"
 #include "storage/dream_episodes.h"
 #include "storage/log_record.h"
@@ -50,6 +51,9 @@ class Replayer {
   // Where a dream record finds the episodes it dreamt over (records 1..target);
   // without one a dream record is refused (FAILED_PRECONDITION).
   void set_dream_source(DreamEpisodeSource source) { dream_source_ = std::move(source); }
+  // The learner's clock, shown each record's time before the record is
+  // applied (not owned; null: the learner reads its own clock).
+  void set_clock(learning::ReplayClock* clock) { clock_ = clock; }
 
   const ReplayStats& stats() const { return stats_; }
   // Reward entry id -> seq of the record that created it, for entries created
@@ -75,13 +79,16 @@ class Replayer {
   std::unordered_map<uint64_t, uint64_t> by_anchor_;  // creating seq -> entry id
   uint64_t next_id_ = 1;  // mirrors the reward model's id counter
   DreamEpisodeSource dream_source_;
+  learning::ReplayClock* clock_ = nullptr;
   ReplayStats stats_;
 };
 
 // A fresh Replayer over `records`, strict; episodes deleted by any of the
 // records are skipped (as recovery does), and dream records dream over the
-// episodes among `records`.
-Status ReplayInto(learning::Learner* learner, std::span<const LogRecord> records);
+// episodes among `records`. `clock`, when the learner reads it, is shown each
+// record's time (Replayer::set_clock).
+Status ReplayInto(learning::Learner* learner, std::span<const LogRecord> records,
+                  learning::ReplayClock* clock = nullptr);
 
 }  // namespace aibo::storage
 

@@ -86,6 +86,24 @@ TEST(storage_ConfigCodecTest, FillUnvisitedWritesSensorIndicesOnlyWhenOn) {
       << refused.status().message();
 }
 
+TEST(storage_ConfigCodecTest, AFeedbackDelayIsWrittenOnlyWhenOnAndRederivable) {
+  LearnerConfig c = testing::TestConfig();
+  const std::string off = EncodeConfig(c);
+  EXPECT_EQ(off.find("feedback_delay"), std::string::npos);
+  c.feedback_delay = {200, 2000};
+  const std::string on = EncodeConfig(c);
+  EXPECT_NE(on.find("feedback_delay.min_ms=200\n"), std::string::npos) << on;
+  EXPECT_NE(on.find("feedback_delay.max_ms=2000\n"), std::string::npos) << on;
+  auto parsed = ParseConfig(on);
+  ASSERT_TRUE(parsed.ok()) << parsed.status().ToString();
+  EXPECT_EQ(parsed->feedback_delay.min_ms, 200);
+  EXPECT_EQ(parsed->feedback_delay.max_ms, 2000);
+  // The log keeps every record's time: a new delay re-derives from it.
+  ConfigDiff d = DiffConfigs(off, on);
+  EXPECT_FALSE(d.equal);
+  EXPECT_TRUE(d.rederivable);
+}
+
 TEST(storage_ConfigCodecTest, VerdictFinalValuesWriteNoLineAndMeanOnesAreChecked) {
   LearnerConfig c = testing::TestConfig();
   const std::string text = EncodeConfig(c);

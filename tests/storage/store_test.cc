@@ -148,6 +148,58 @@ TEST_F(storage_StoreTest, RecoveryFromSnapshotEqualsCleanReplayAndTheLiveLearner
   ExpectSameLearning((*rec)->learner(), *CleanReplay(*store, TestConfig()));
 }
 
+TEST_F(storage_StoreTest, RecoveryCreditsAPersonsDelayAtTheRecordedTimes) {
+  learning::LearnerConfig delayed = TestConfig();
+  delayed.feedback_delay = {200, 2000};
+  learning::ManualClock clock(1'700'000'000'000'000);
+  learning::Rng gaps(3);
+  // Steps 50-800 ms apart, so feedback often judges a step before the last.
+  auto drive = [&](Recorder* rec, int steps) {
+    World world(1);
+    for (int i = 0; i < steps; ++i) {
+      clock.Advance(static_cast<int64_t>(50'000 + gaps.Next() % 750'000));
+      ASSERT_TRUE(world.Step(rec, {}).ok());
+    }
+  };
+  uint64_t live = 0;
+  {
+    auto store = SqliteStore::Open(Path("delayed.db"), delayed, FastOptions());
+    ASSERT_TRUE(store.ok());
+    RecorderOptions ro;
+    ro.writer.snapshot_every = 700;
+    auto rec = Recorder::Create(store->get(), {.clock = &clock}, ro);
+    ASSERT_TRUE(rec.ok());
+    drive(rec->get(), 2000);
+    live = (*rec)->learner().Fingerprint();
+    ASSERT_TRUE((*store)->Flush().ok());
+  }
+  // The same person without the delay credited learns something else.
+  {
+    auto store = SqliteStore::Open(Path("prompt.db"), TestConfig(), FastOptions());
+    ASSERT_TRUE(store.ok());
+    auto rec = Recorder::Create(store->get(), {.clock = &clock});
+    ASSERT_TRUE(rec.ok());
+    gaps = learning::Rng(3);
+    drive(rec->get(), 2000);
+    EXPECT_NE((*rec)->learner().Fingerprint(), live);
+  }
+  auto store = SqliteStore::Open(Path("delayed.db"), delayed, FastOptions());
+  ASSERT_TRUE(store.ok());
+  clock.Advance(3'600'000'000);  // recovered an hour later
+  auto rec = Recorder::Create(store->get(), {.clock = &clock});
+  ASSERT_TRUE(rec.ok()) << rec.status().ToString();
+  EXPECT_TRUE((*rec)->recovery().used_snapshot);
+  EXPECT_EQ((*rec)->learner().Fingerprint(), live);
+  learning::ReplayClock replay_clock;
+  ExpectSameLearning((*rec)->learner(),
+                     *CleanReplay(**store, delayed, true, &replay_clock));
+  // After the replay the learner reads the live clock again.
+  ASSERT_TRUE((*rec)->Observe(std::vector<double>{1, 400}, {}).ok());
+  auto f = (*rec)->Praise({});
+  ASSERT_TRUE(f.ok()) << f.status().ToString();
+  EXPECT_EQ(f->time_micros, clock.NowMicros());
+}
+
 TEST_F(storage_StoreTest, RecoveryKeepsTheEpisodePathOfSkippedRevisitedFinals) {
   // A snapshot taken mid-episode must carry the episode's path: scolding after
   // recovery, at a state passed before the snapshot, is no final state.

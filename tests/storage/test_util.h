@@ -51,14 +51,16 @@ inline std::vector<LogRecord> ReadAll(const Store& store) {
   return out;
 }
 
-// A learner built from `config` that replayed the whole log from the start.
+// A learner built from `config` that replayed the whole log from the start;
+// with `clock` (which must outlive it), reading the records' times from it.
 inline std::unique_ptr<learning::Learner> CleanReplay(
-    const Store& store, const learning::LearnerConfig& config, bool strict = true) {
-  auto learner = learning::MakeLearner(config, {});
+    const Store& store, const learning::LearnerConfig& config, bool strict = true,
+    learning::ReplayClock* clock = nullptr) {
+  auto learner = learning::MakeLearner(config, {.clock = clock});
   EXPECT_TRUE(learner.ok());
   std::vector<LogRecord> records = ReadAll(store);
   if (strict) {
-    Status s = ReplayInto(learner->get(), records);
+    Status s = ReplayInto(learner->get(), records, clock);
     EXPECT_TRUE(s.ok()) << s.ToString();
   } else {
     std::unordered_set<uint64_t> deleted;
