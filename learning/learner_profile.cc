@@ -48,6 +48,7 @@ const std::vector<std::string_view>& ThesisKeys() {
       }
     }
     k.push_back("fill_unvisited");
+    k.push_back("feedback_delay_ms");
     return k;
   }();
   return keys;
@@ -129,6 +130,7 @@ void ApplyProfile(LearnerProfile profile,
     config->untried_below_taught = false;
     reward.count_passages = false;
     config->fill_unvisited.clear();
+    config->feedback_delay = FeedbackDelay{};
     // Section 5.3.2's values, where the configuration does not give the test's.
     if (!gave("alpha")) td.alpha = 0.3;
     if (!gave("beta")) policy.beta = 50.0;
@@ -148,6 +150,7 @@ void ApplyProfile(LearnerProfile profile,
   reward.finals_judge_commands = false;
   config->untried_below_taught = true;
   reward.count_passages = true;
+  if (!gave("feedback_delay_ms")) config->feedback_delay = kPersonDelay;
   if (!gave("fill_unvisited")) {
     // Neighbours need mixed-radix keys; a space too large for them (hashed
     // keys) fills nothing rather than being refused.

@@ -15,7 +15,10 @@
 //    final entries outvoted by the episodes that went on past them to the
 //    other verdict (count_passages), and states that learnt nothing valued
 //    by their learnt neighbours along every sensor (FillSensors) - unless the
-//    task names the sensors itself. Every sensor, not only the ordered ones:
+//    task names the sensors itself; and a person's praise and scolding
+//    credited for a delay of 0.2-2 s (kPersonDelay), unless the configuration
+//    says how late its person is (feedback_delay_ms: a person's property, not
+//    a learning parameter). Every sensor, not only the ordered ones:
 //    for a state with no values at all, what the state one bin away learnt is
 //    a better guess than the uniform choice of the initial values, also when
 //    that bin is another situation (measured: the behaviour sequence's
@@ -25,7 +28,7 @@
 //    behaviour changes smoothly across bins, which a new behaviour need not.
 //  - kThesis is the thesis's learner (chapters 3-5): state-keyed final and
 //    remote-control rewards, negative precedence, no evidence counts, no
-//    neighbour values. The thesis itself changed alpha, beta, r_rc and
+//    neighbour values, feedback judging the step it arrives at. The thesis itself changed alpha, beta, r_rc and
 //    instant learning from test to test (5.2.3, 5.3.2, 5.4.2), so those stay
 //    the configuration's to give (its defaults: 5.3's); everything else is
 //    fixed. Dreaming is left to the configuration (the thesis dreamt with and

@@ -159,6 +159,7 @@ void SetCustomDefaults(learning::LearnerConfig* c) {
   c->reward = built_in.reward;
   c->fill_unvisited.clear();
   c->untried_below_taught = built_in.untried_below_taught;
+  c->feedback_delay = built_in.feedback_delay;
   c->td.alpha = 0.3;
   c->policy.beta = 50;
   c->reward.remote_control_reward = 0.1;
@@ -250,6 +251,16 @@ Status ParseLearner(const toml::table& t, learning::LearnerConfig* c,
   }
   AIBO_RETURN_IF_ERROR((GetList<std::string, std::string>(
       t, "fill_unvisited", "learner.", "sensor names", &c->fill_unvisited)));
+  if (t.contains("feedback_delay_ms")) {
+    std::vector<int> ms;
+    AIBO_RETURN_IF_ERROR(GetIntList(t, "feedback_delay_ms", p, &ms));
+    if (ms.size() != 2) {
+      return InvalidArgumentError(
+          "learner.feedback_delay_ms: expected [min, max] in milliseconds, got " +
+          std::to_string(ms.size()) + " numbers");
+    }
+    c->feedback_delay = learning::FeedbackDelay{ms[0], ms[1]};
+  }
   if (const toml::array* a = t.get_as<toml::array>("sensors")) {
     c->sensors.clear();
     int i = 0;
@@ -498,6 +509,8 @@ std::string DaemonConfigToToml(const DaemonConfig& c) {
       {"untried_below_taught", flag(l.untried_below_taught)},
       {"count_passages", flag(l.reward.count_passages)},
       {"fill_unvisited", fill},
+      {"feedback_delay_ms", List(std::vector<int>{l.feedback_delay.min_ms,
+                                                  l.feedback_delay.max_ms})},
   };
   o << "[learner]\n"
     << "profile = " << Quote(std::string(learning::LearnerProfileName(c.learner_profile)))
@@ -602,6 +615,10 @@ std::vector<std::string> RestartChanges(const DaemonConfig& a, const DaemonConfi
   if (a.learner_profile != b.learner_profile) out.push_back("learner.profile");
   if (a.learner.fill_unvisited != b.learner.fill_unvisited) {
     out.push_back("learner.fill_unvisited");
+  }
+  if (a.learner.feedback_delay.min_ms != b.learner.feedback_delay.min_ms ||
+      a.learner.feedback_delay.max_ms != b.learner.feedback_delay.max_ms) {
+    out.push_back("learner.feedback_delay_ms");
   }
   if (a.learner.memory_length != b.learner.memory_length) {
     out.push_back("learner.memory_length");

@@ -193,8 +193,9 @@ class Table {
 };
 
 // The [learner] keys beside the learning parameters (learner_profile.h).
-const char* const kLearnerTaskKeys[] = {"profile",        "kind",    "memory_length",
-                                        "fill_unvisited", "actions", "sensors"};
+// feedback_delay_ms is the person's: how late their feedback comes.
+const char* const kLearnerTaskKeys[] = {"profile", "kind",    "memory_length", "fill_unvisited",
+                                        "actions", "sensors", "feedback_delay_ms"};
 const char* const kSensorKeys[] = {"name",          "kind",    "min",     "max",
                                    "bins",          "edges",   "samples", "map",
                                    "default_class", "classes", "mask"};
@@ -232,13 +233,24 @@ Status ParseLearner(Table& t, Scenario* s) {
     AIBO_RETURN_IF_ERROR(sensor.Required("name"));
     AIBO_RETURN_IF_ERROR(sensor.Finish());
   }
-  AIBO_RETURN_IF_ERROR(t.Finish());
+  return t.Finish();
+}
+
+// aibod's [learner]: the scenario's. A scripted person who judges at once is
+// not the person the recommended profile's delay credit describes
+// (learning::kPersonDelay), so unless the scenario says how late its person
+// is, aibod is told there is no delay to credit.
+std::string LearnerToml(toml::table learner, const TeacherSettings& person) {
+  const std::string profile = learner["profile"].value_or(std::string("recommended"));
+  if (person.feedback_delay_ms == 0 && profile == "recommended" &&
+      !learner.contains("feedback_delay_ms")) {
+    learner.insert("feedback_delay_ms", toml::array{0, 0});
+  }
   toml::table root;
-  root.insert("learner", t.raw());
+  root.insert("learner", std::move(learner));
   std::ostringstream out;
   out << toml::toml_formatter(root) << "\n";
-  s->learner_toml = out.str();
-  return Status::Ok();
+  return out.str();
 }
 
 Status ParseWorld(Table& t, World* w) {
@@ -643,6 +655,7 @@ StatusOr<Scenario> ParseScenario(std::string_view text, std::string_view origin,
                    "cannot make feedback late; give a speed too, e.g. --set "
                    "world.speed=25");
   }
+  s.learner_toml = LearnerToml(*root.get_as<toml::table>("learner"), s.teacher);
   // Every action a rule wants must be one the learner may choose.
   for (const Rule& r : s.behaviour.rules) {
     std::vector<int> wanted = r.sequence;

@@ -63,6 +63,11 @@ TEST(ServerDaemonConfigTest, BadFieldsAreNamed) {
       {"[learner]\nprofile = \"thesis\"\nfinal_key = \"transition\"\n",
        "learner.final_key is fixed by profile \"thesis\""},
       {"[learner]\nprofile = \"custom\"\nconfirm_finals = -1\n", "confirm_finals"},
+      {"[learner]\nfeedback_delay_ms = [200]\n",
+       "learner.feedback_delay_ms: expected [min, max] in milliseconds, got 1 numbers"},
+      {"[learner]\nfeedback_delay_ms = [900, 300]\n", "feedback_delay_ms must satisfy"},
+      {"[learner]\nprofile = \"thesis\"\nfeedback_delay_ms = [0, 0]\n",
+       "learner.feedback_delay_ms is fixed by profile \"thesis\""},
       {"[dreaming]\nrbf = true\n", "dreaming.rbf is fixed by [learner] profile"},
       {"[learner]\nfill_unvisited = \"Pink_Ball\"\n", "learner.fill_unvisited"},
       {"[learner]\nfill_unvisited = [1]\n", "learner.fill_unvisited"},
@@ -151,10 +156,19 @@ max = 2
             (std::vector<std::string>{"Pink_Ball", "Distance", "Head_Pan"}));
   EXPECT_TRUE(c.dreaming.model_replay);
   EXPECT_FALSE(c.dreaming.rbf);
+  EXPECT_EQ(c.learner.feedback_delay.min_ms, learning::kPersonDelay.min_ms);
+  EXPECT_EQ(c.learner.feedback_delay.max_ms, learning::kPersonDelay.max_ms);
+  // The person's delay is theirs to give, under any profile but the thesis's.
+  DaemonConfig prompt = DefaultDaemonConfig();
+  ASSERT_TRUE(ParseDaemonConfig("[learner]\nfeedback_delay_ms = [0, 0]\n", &prompt).ok());
+  EXPECT_FALSE(prompt.learner.feedback_delay.on());
+  EXPECT_EQ(RestartChanges(DefaultDaemonConfig(), prompt),
+            std::vector<std::string>{"learner.feedback_delay_ms"});
   // The printed config shows the profile's values commented out and reads back.
   const std::string text = DaemonConfigToToml(c);
   EXPECT_NE(text.find("profile = \"recommended\""), std::string::npos) << text;
   EXPECT_NE(text.find("# beta = 50  # the profile's"), std::string::npos) << text;
+  EXPECT_NE(text.find("\nfeedback_delay_ms = [200, 2000]\n"), std::string::npos) << text;
   DaemonConfig back = DefaultDaemonConfig();
   ASSERT_TRUE(ParseDaemonConfig(text, &back).ok()) << text;
   EXPECT_EQ(DaemonConfigToToml(back), text);
@@ -175,6 +189,7 @@ TEST(ServerDaemonConfigTest, TheThesisAndCustomProfilesKeepTheirOwnMeaning) {
   EXPECT_EQ(thesis.learner.policy.beta, 9);                     // given
   EXPECT_EQ(thesis.learner.reward.remote_control_reward, 0.1);  // 5.3's
   EXPECT_FALSE(thesis.dreaming.model_replay);
+  EXPECT_FALSE(thesis.learner.feedback_delay.on());
   // custom: what a [learner] meant before profiles existed.
   DaemonConfig custom = DefaultDaemonConfig();
   ASSERT_TRUE(
@@ -189,6 +204,7 @@ TEST(ServerDaemonConfigTest, TheThesisAndCustomProfilesKeepTheirOwnMeaning) {
   EXPECT_TRUE(custom.learner.fill_unvisited.empty());
   EXPECT_FALSE(custom.learner.untried_below_taught);
   EXPECT_FALSE(custom.dreaming.model_replay);
+  EXPECT_FALSE(custom.learner.feedback_delay.on());
 }
 
 TEST(ServerDaemonConfigTest, LiveChangesAreListed) {

@@ -259,6 +259,27 @@ TEST(ScenarioTest, AFeedbackDelayNeedsAFiniteSpeed) {
                   .ok());
 }
 
+TEST(ScenarioTest, AibodIsToldThatAPromptPersonHasNoDelayToCredit) {
+  const std::string none = "feedback_delay_ms = [ 0, 0 ]";
+  auto prompt = ParseScenario(kValid, "x.toml");
+  ASSERT_TRUE(prompt.ok()) << prompt.status().ToString();
+  EXPECT_NE(prompt->learner_toml.find(none), std::string::npos) << prompt->learner_toml;
+  // A late person is the one the recommended profile's default describes.
+  auto late = ParseScenario(kValid, "x.toml",
+                            {"world.speed=10", "teacher.feedback_delay_ms=300"});
+  ASSERT_TRUE(late.ok());
+  EXPECT_EQ(late->learner_toml.find("feedback_delay_ms"), std::string::npos)
+      << late->learner_toml;
+  // The scenario's own word, and the other profiles, stand.
+  auto own = ParseScenario(kValid, "x.toml", {"learner.feedback_delay_ms=[500, 900]"});
+  ASSERT_TRUE(own.ok()) << own.status().ToString();
+  EXPECT_NE(own->learner_toml.find("feedback_delay_ms = [ 500, 900 ]"), std::string::npos)
+      << own->learner_toml;
+  auto custom = ParseScenario(kValid, "x.toml", {"learner.profile=\"custom\""});
+  ASSERT_TRUE(custom.ok());
+  EXPECT_EQ(custom->learner_toml.find("feedback_delay_ms"), std::string::npos);
+}
+
 TEST(ScenarioTest, TheTeacherMayJudgeEndings) {
   auto plain = ParseScenario(kValid, "x.toml");
   ASSERT_TRUE(plain.ok()) << plain.status().ToString();
