@@ -6,9 +6,11 @@
 // comes some time d after it, d uniform on [min_ms, max_ms]. Given feedback at
 // time T and the arrival times t_0 < ... < t_n of the episode's recent steps,
 // step k's credit is proportional to the delay density at T - t_k: the steps
-// that arrived within the window [T - max, T - min] share the credit equally,
-// and the latest of them is the step judged (the most likely one, ties going
-// to the most recent). When no step arrived within the window, the step judged
+// that arrived within the window [T - max, T - min] share the credit equally.
+// They are equally likely to be the step judged; the one judged is the one
+// whose delay is nearest the mean delay, (min + max) / 2, which errs least
+// about when the judged moment was (ties go to the later step). When no
+// step arrived within the window, the step judged
 // is the one the robot was in when the window began - the latest arrival at
 // least `min_ms` before the feedback, or the oldest step when every step is
 // younger - and it alone has the credit.
