@@ -103,6 +103,12 @@ Status ValidateConfig(const LearnerConfig& c) {
         "reward.count_passages weighs passages against evidence counts; it needs "
         "reward.resolve_by_evidence = true");
   }
+  if (c.reward.weigh_by_consistency &&
+      (!c.reward.resolve_by_evidence || c.reward.final_value != FinalValue::kVerdict)) {
+    return InvalidArgumentError(
+        "reward.weigh_by_consistency weighs verdicts decided by evidence counts; it needs "
+        "reward.resolve_by_evidence = true and final_value = verdict");
+  }
   AIBO_RETURN_IF_ERROR(ValidateFeedbackDelay(c.feedback_delay, "feedback_delay_ms"));
   if (c.untried_below_taught && c.reward.rc_key != FinalKey::kTransition) {
     return InvalidArgumentError(

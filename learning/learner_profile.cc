@@ -11,7 +11,7 @@ namespace {
 // Every learning parameter by its [learner] name; the recommended profile
 // fixes them all. fill_unvisited is not among them: it names sensors, which
 // is the task's to say (ApplyProfile fills the default).
-constexpr std::array<std::string_view, 19> kLearningKeys = {
+constexpr std::array<std::string_view, 20> kLearningKeys = {
     "algorithm",
     "alpha",
     "gamma",
@@ -31,6 +31,7 @@ constexpr std::array<std::string_view, 19> kLearningKeys = {
     "finals_judge_commands",
     "untried_below_taught",
     "count_passages",
+    "weigh_by_consistency",
 };
 // What the thesis set per test (5.2.3, 5.3.2, 5.4.2): not fixed by its profile.
 constexpr std::array<std::string_view, 4> kThesisPerTest = {"alpha", "beta", "r_rc",
@@ -129,6 +130,7 @@ void ApplyProfile(LearnerProfile profile,
     reward.finals_judge_commands = true;
     config->untried_below_taught = false;
     reward.count_passages = false;
+    reward.weigh_by_consistency = false;
     config->fill_unvisited.clear();
     config->feedback_delay = FeedbackDelay{};
     // Section 5.3.2's values, where the configuration does not give the test's.
@@ -150,6 +152,7 @@ void ApplyProfile(LearnerProfile profile,
   reward.finals_judge_commands = false;
   config->untried_below_taught = true;
   reward.count_passages = true;
+  reward.weigh_by_consistency = true;
   if (!gave("feedback_delay_ms")) config->feedback_delay = kPersonDelay;
   if (!gave("fill_unvisited")) {
     // Neighbours need mixed-radix keys; a space too large for them (hashed

@@ -13,7 +13,9 @@
 //    entry (finals_judge_commands false), untried actions ranked below the
 //    taught ones where the person has commanded (untried_below_taught),
 //    final entries outvoted by the episodes that went on past them to the
-//    other verdict (count_passages), and states that learnt nothing valued
+//    other verdict (count_passages), final evidence weighed by how
+//    consistent the person's own feedback has been (weigh_by_consistency),
+//    and states that learnt nothing valued
 //    by their learnt neighbours along every sensor (FillSensors) - unless the
 //    task names the sensors itself; and a person's praise and scolding
 //    credited for a delay of 0.2-2 s (kPersonDelay), unless the configuration

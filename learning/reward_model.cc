@@ -1,6 +1,7 @@
 #include "learning/reward_model.h"
 
 #include <algorithm>
+#include <cmath>
 
 #include "learning/detail/hash.h"
 
@@ -69,6 +70,16 @@ const RewardModel::RcCounts* RewardModel::FindRc(const TransitionKey& t) const {
   return FindKeyed(rc_, RcHash(t), t, options_.rc_key == FinalKey::kTransition);
 }
 
+namespace {
+
+// How many judgements the verdict leads by.
+int64_t Lead(uint32_t positive, uint32_t negative, RewardKind verdict) {
+  return verdict == RewardKind::kPositiveFinal ? int64_t{positive} - negative
+                                               : int64_t{negative} - positive;
+}
+
+}  // namespace
+
 RewardKind RewardModel::Verdict(const FinalCounts& c) const {
   if (options_.resolve_by_evidence || options_.final_value == FinalValue::kMean) {
     RewardKind verdict = RewardKind::kNone;
@@ -97,16 +108,51 @@ double RewardModel::Value(const FinalCounts& c, RewardKind verdict) const {
             c.negative * options_.negative_reward) /
            (c.positive + c.negative + options_.final_prior);
   }
-  return verdict == RewardKind::kPositiveFinal ? options_.positive_reward
-                                               : options_.negative_reward;
+  const double full = verdict == RewardKind::kPositiveFinal ? options_.positive_reward
+                                                            : options_.negative_reward;
+  if (!options_.weigh_by_consistency) return full;
+  return full * ConsistencyWeight(consistency_, Lead(c.positive, c.negative, verdict));
 }
 
 bool RewardModel::Ends(const FinalCounts& c, RewardKind verdict) const {
-  if (options_.confirm_finals <= 0) return true;
-  const int64_t margin = verdict == RewardKind::kPositiveFinal
-                             ? int64_t{c.positive} - c.negative
-                             : int64_t{c.negative} - c.positive;
-  return margin >= options_.confirm_finals;
+  if (lead_to_end_ <= 0) return true;
+  return Lead(c.positive, c.negative, verdict) >= lead_to_end_;
+}
+
+double RewardModel::ConsistencyWeight(double consistency, int64_t lead) {
+  if (lead <= 0) return 0.0;
+  // (C^d - (1-C)^d) / (C^d + (1-C)^d) = tanh(d/2 * ln(C / (1-C))).
+  return std::tanh(0.5 * static_cast<double>(lead) *
+                   std::log(consistency / (1.0 - consistency)));
+}
+
+double RewardModel::Consistency() const {
+  const double wrong = (1.0 + static_cast<double>(disagreements_)) /
+                       (10.0 + static_cast<double>(judgements_));
+  return std::clamp(1.0 - wrong, 0.6, 0.99);
+}
+
+void RewardModel::CountConsistency(const FinalCounts& c, int sign) {
+  const uint64_t n = uint64_t{c.positive} + c.negative;
+  if (n < 2) return;
+  const uint64_t minority = std::min(c.positive, c.negative);
+  if (sign > 0) {
+    judgements_ += n;
+    disagreements_ += minority;
+  } else {
+    judgements_ -= n;
+    disagreements_ -= minority;
+  }
+}
+
+void RewardModel::Reweigh() {
+  consistency_ = Consistency();
+  lead_to_end_ = std::max(options_.confirm_finals, 0);
+  if (!options_.weigh_by_consistency) return;
+  // The smallest lead d with P = C^d / (C^d + (1-C)^d) >= 0.95, i.e.
+  // d >= ln(19) / ln(C / (1-C)).
+  const double d = std::log(19.0) / std::log(consistency_ / (1.0 - consistency_));
+  lead_to_end_ = std::max(lead_to_end_, static_cast<int>(std::ceil(d - 1e-9)));
 }
 
 Reward RewardModel::FinalReward(const FinalCounts& c, RewardKind verdict) const {
@@ -159,7 +205,10 @@ uint64_t RewardModel::RecordFinal(const TransitionKey& t, bool positive) {
   if (counts == nullptr) {
     counts = &finals_.emplace(h, FinalCounts{next_id_++, key})->second;
   }
+  CountConsistency(*counts, -1);
   (positive ? counts->positive : counts->negative)++;
+  CountConsistency(*counts, +1);
+  Reweigh();
   return counts->id;
 }
 
@@ -192,7 +241,9 @@ Status RewardModel::Remove(uint64_t id) {
   }
   for (auto it = finals_.begin(); it != finals_.end(); ++it) {
     if (it->second.id == id) {
+      CountConsistency(it->second, -1);
       finals_.erase(it);
+      Reweigh();
       return Status::Ok();
     }
   }
@@ -340,7 +391,12 @@ void RewardModel::Save(detail::ByteWriter* out) const {
 Status RewardModel::Load(detail::ByteReader* in) {
   Clear();
   Status s = LoadEntries(in);
-  if (!s.ok()) Clear();
+  if (!s.ok()) {
+    Clear();
+    return s;
+  }
+  for (const auto& [h, c] : finals_) CountConsistency(c, +1);
+  Reweigh();
   return s;
 }
 
@@ -432,6 +488,8 @@ void RewardModel::Clear() {
   rc_.clear();
   finals_.clear();
   next_id_ = 1;
+  judgements_ = disagreements_ = 0;
+  Reweigh();
 }
 
 }  // namespace aibo::learning

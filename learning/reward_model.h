@@ -93,6 +93,21 @@ struct RewardOptions {
   // step two situations share settles at what it earns on the whole instead
   // of at -1 from its first scolding. Needs resolve_by_evidence.
   bool count_passages = false;
+  // Beyond the thesis, after Advise (Griffith et al. 2013): a final entry's
+  // evidence is weighed by how consistent this person's final feedback is.
+  // Each judgement is taken to be right with probability C, estimated from
+  // the disagreements the entries hold: the minority judgements of every
+  // entry judged at least twice, over all their judgements, with a prior of
+  // one disagreement in ten judgements (C = 0.9 before any are seen):
+  //   C = 1 - (1 + minority) / (10 + judgements), within [0.6, 0.99].
+  // An entry whose verdict leads by d judgements is right with probability
+  // P = C^d / (C^d + (1-C)^d); it is worth its verdict's reward times
+  // 2P - 1 (+-0.8 for one praise at C = 0.9), and it ends episodes by itself
+  // only once P >= 0.95 as well as its lead meeting confirm_finals - so a
+  // person often wrong, or states that two situations share, need more
+  // judgements before the robot trusts them. Needs resolve_by_evidence and
+  // verdict values.
+  bool weigh_by_consistency = false;
 };
 
 struct Reward {
@@ -139,12 +154,15 @@ struct RewardEntry {
 
 class RewardModel {
  public:
-  explicit RewardModel(RewardOptions options = {}) : options_(options) {}
+  explicit RewardModel(RewardOptions options = {}) : options_(options) { Reweigh(); }
 
   const RewardOptions& options() const { return options_; }
   // Changes r_rc and the final rewards; keying changes are refused by the
   // learner's configuration check, not here.
-  void set_options(const RewardOptions& options) { options_ = options; }
+  void set_options(const RewardOptions& options) {
+    options_ = options;
+    Reweigh();
+  }
 
   // The reward for reaching t.state by t.action from t.previous.
   Reward Lookup(const TransitionKey& t) const;
@@ -163,6 +181,15 @@ class RewardModel {
   // at `judged`, which does not count as passed. Entries filed under one of
   // them count the passage; two keys sharing a 64-bit hash would both count it.
   void RecordPassages(std::span<const uint64_t> hashes, uint64_t judged, bool praised);
+  // The estimated probability that this person's final feedback is right
+  // (weigh_by_consistency), whether or not the option is on.
+  double Consistency() const;
+  // The lead a final entry needs to end an episode by itself: confirm_finals,
+  // or more when weigh_by_consistency says the person is less consistent.
+  int LeadToEnd() const { return lead_to_end_; }
+  // 2P - 1 for an entry whose verdict leads by `lead` judgements, for a person
+  // right with probability `consistency`.
+  static double ConsistencyWeight(double consistency, int64_t lead);
   // The reward of one praise or scolding heard once (what a new final entry is
   // worth): +-1 with verdict values, +-1 / (1 + final_prior) with mean values.
   Reward SingleJudgement(bool positive) const;
@@ -223,6 +250,11 @@ class RewardModel {
   Reward FinalReward(const FinalCounts& c, RewardKind verdict) const;
   uint64_t FinalHash(const TransitionKey& t) const;
   uint64_t RcHash(const TransitionKey& t) const;
+  // Adds (sign +1) or takes away (-1) an entry's judgements and disagreements
+  // from the consistency estimate, then Reweigh()s.
+  void CountConsistency(const FinalCounts& c, int sign);
+  // Recomputes consistency_ and lead_to_end_ from the counts and options.
+  void Reweigh();
   TransitionKey RcKey(const TransitionKey& t) const;
   RewardEntry ToEntry(const RcCounts& c) const;
   const RcCounts* FindRc(const TransitionKey& t) const;
@@ -234,6 +266,12 @@ class RewardModel {
   std::unordered_multimap<uint64_t, RcCounts> rc_;
   // Keyed by a hash of the (state or transition) key; the stored key is compared.
   std::unordered_multimap<uint64_t, FinalCounts> finals_;
+  // Over the entries judged at least twice: their judgements, and the
+  // minority ones among them (weigh_by_consistency).
+  uint64_t judgements_ = 0;
+  uint64_t disagreements_ = 0;
+  double consistency_ = 0.9;
+  int lead_to_end_ = 0;
 };
 
 }  // namespace aibo::learning

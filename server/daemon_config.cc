@@ -238,6 +238,8 @@ Status ParseLearner(const toml::table& t, learning::LearnerConfig* c,
       Get(t, "finals_judge_commands", p, &c->reward.finals_judge_commands));
   AIBO_RETURN_IF_ERROR(Get(t, "untried_below_taught", p, &c->untried_below_taught));
   AIBO_RETURN_IF_ERROR(Get(t, "count_passages", p, &c->reward.count_passages));
+  AIBO_RETURN_IF_ERROR(
+      Get(t, "weigh_by_consistency", p, &c->reward.weigh_by_consistency));
   if (const toml::array* a = t.get_as<toml::array>("actions")) {
     std::vector<std::string> names;
     for (const auto& e : *a) {
@@ -508,6 +510,7 @@ std::string DaemonConfigToToml(const DaemonConfig& c) {
       {"finals_judge_commands", flag(l.reward.finals_judge_commands)},
       {"untried_below_taught", flag(l.untried_below_taught)},
       {"count_passages", flag(l.reward.count_passages)},
+      {"weigh_by_consistency", flag(l.reward.weigh_by_consistency)},
       {"fill_unvisited", fill},
       {"feedback_delay_ms", List(std::vector<int>{l.feedback_delay.min_ms,
                                                   l.feedback_delay.max_ms})},
@@ -609,6 +612,9 @@ std::vector<std::string> RestartChanges(const DaemonConfig& a, const DaemonConfi
     out.push_back("learner.finals_judge_commands");
   }
   if (ra.count_passages != rb.count_passages) out.push_back("learner.count_passages");
+  if (ra.weigh_by_consistency != rb.weigh_by_consistency) {
+    out.push_back("learner.weigh_by_consistency");
+  }
   if (a.learner.untried_below_taught != b.learner.untried_below_taught) {
     out.push_back("learner.untried_below_taught");
   }

@@ -114,6 +114,7 @@ std::vector<std::pair<std::string, std::string>> Fields(const LearnerConfig& c) 
     f.emplace_back("reward.finals_judge_commands", "0");
   if (c.untried_below_taught) f.emplace_back("untried_below_taught", "1");
   if (c.reward.count_passages) f.emplace_back("reward.count_passages", "1");
+  if (c.reward.weigh_by_consistency) f.emplace_back("reward.weigh_by_consistency", "1");
   if (c.feedback_delay.on()) {
     f.emplace_back("feedback_delay.min_ms", std::to_string(c.feedback_delay.min_ms));
     f.emplace_back("feedback_delay.max_ms", std::to_string(c.feedback_delay.max_ms));
@@ -369,6 +370,10 @@ StatusOr<LearnerConfig> ParseConfig(std::string_view text) {
   if (auto it = kv.find("reward.count_passages"); it != kv.end()) {
     if (it->second != "1") return Bad("reward.count_passages", it->second);
     c.reward.count_passages = true;
+  }
+  if (auto it = kv.find("reward.weigh_by_consistency"); it != kv.end()) {
+    if (it->second != "1") return Bad("reward.weigh_by_consistency", it->second);
+    c.reward.weigh_by_consistency = true;
   }
   if (kv.count("feedback_delay.max_ms") != 0) {
     AIBO_RETURN_IF_ERROR(get_int("feedback_delay.min_ms", &c.feedback_delay.min_ms));

@@ -11,6 +11,7 @@ aibo_add_test_binary(learning_test
     td_learner_test.cc
     dreamer_test.cc
     feedback_delay_test.cc
+    consistency_test.cc
     final_entries_test.cc
     learner_profile_test.cc
     untried_below_taught_test.cc

@@ -152,6 +152,7 @@ max = 2
   EXPECT_FALSE(c.learner.reward.finals_judge_commands);
   EXPECT_TRUE(c.learner.untried_below_taught);
   EXPECT_TRUE(c.learner.reward.count_passages);
+  EXPECT_TRUE(c.learner.reward.weigh_by_consistency);
   EXPECT_EQ(c.learner.fill_unvisited,
             (std::vector<std::string>{"Pink_Ball", "Distance", "Head_Pan"}));
   EXPECT_TRUE(c.dreaming.model_replay);
@@ -186,6 +187,7 @@ TEST(ServerDaemonConfigTest, TheThesisAndCustomProfilesKeepTheirOwnMeaning) {
   EXPECT_TRUE(thesis.learner.fill_unvisited.empty());
   EXPECT_FALSE(thesis.learner.untried_below_taught);
   EXPECT_FALSE(thesis.learner.reward.count_passages);
+  EXPECT_FALSE(thesis.learner.reward.weigh_by_consistency);
   EXPECT_EQ(thesis.learner.policy.beta, 9);                     // given
   EXPECT_EQ(thesis.learner.reward.remote_control_reward, 0.1);  // 5.3's
   EXPECT_FALSE(thesis.dreaming.model_replay);
