@@ -61,7 +61,8 @@ struct World {
 // Y; kBefore: aibod's defaults before the profile existed (fill, transition-
 // keyed finals and commands, evidence counts, no revisited finals); and
 // kRecommended: the recommended profile over the same task, which adds
-// confirmed finals, untried actions below taught ones and passages.
+// confirmed finals, untried actions below taught ones, passages, evidence
+// weighed by consistency and a person's delay (0.2-2 s; a step is 100 ms).
 enum class Variant { kPlain, kFill, kBefore, kRecommended };
 
 const char* VariantName(Variant v) {
@@ -324,7 +325,12 @@ double WarmThenTime(World& world, long warmup, StepFn step, FeedbackFn feedback,
 Figures RunOurs(Algorithm algorithm, int bins, Variant variant, long warmup, long steps,
                 double overhead) {
   const size_t heap0 = HeapInUse();
-  auto made = MakeLearner(BenchConfig(algorithm, bins, variant), {.seed = 42});
+  // 100 ms a step, so the recommended profile's delay credit keeps its steps.
+  struct StepClock final : learning::Clock {
+    int64_t NowMicros() const override { return now += 100'000; }
+    mutable int64_t now = 0;
+  } clock;
+  auto made = MakeLearner(BenchConfig(algorithm, bins, variant), {.seed = 42, .clock = &clock});
   Learner& l = **made;
   World world(7, bins);
   Choice choice;

@@ -75,7 +75,8 @@ struct LearnerConfig {
   // Beyond the thesis (the td learner only): how late the person's praise and
   // scolding come after the step they judge (FeedbackDelay). Off: they judge
   // the step at which they arrive. A person's property, not a learning one: no
-  // profile fixes it.
+  // profile fixes it. Measured on LearnerOptions::clock; a learner without a
+  // clock credits no delay.
   FeedbackDelay feedback_delay;
 };
 

@@ -22,7 +22,8 @@ TdLearner::TdLearner(StateSpace space, const LearnerConfig& config,
       clock_(options.clock),
       bins_(space_.num_sensors(), 0),
       memory_(space_.memory_length()),
-      delay_(config.feedback_delay) {
+      // Without a clock every step arrives at 0: there is no delay to measure.
+      delay_(options.clock != nullptr ? config.feedback_delay : FeedbackDelay{}) {
   pending_.memory_before = memory_;
   // MakeLearner refuses fill_unvisited over hashed keys, which have no neighbours.
   for (const std::string& name : config.fill_unvisited) {

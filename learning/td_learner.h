@@ -15,7 +15,8 @@
 // FeedbackResult::revisited says why no entry was recorded. With
 // RewardOptions::count_passages the path also tells the reward model which
 // final keys an episode went through before praise or scolding ended it.
-// With LearnerConfig::feedback_delay the learner keeps the episode's last
+// With LearnerConfig::feedback_delay (and a clock: LearnerOptions::clock;
+// without one no delay is credited) the learner keeps the episode's last
 // kMaxRecent steps with their arrival times (the clock's), and praise or
 // scolding judges the step AssignDelayCredit picks, not necessarily the
 // current one: its key gets the final entry (and the revisited and passage
