@@ -1,6 +1,5 @@
 #include "learning/feedback_delay.h"
 
-#include <cstdlib>
 #include <string>
 
 namespace aibo::learning {
@@ -29,20 +28,14 @@ DelayCredit AssignDelayCredit(const FeedbackDelay& delay,
   }
   const int64_t newest = feedback_micros - int64_t{delay.min_ms} * 1000;
   const int64_t oldest = feedback_micros - int64_t{delay.max_ms} * 1000;
-  // The moment the mean delay points to, in microseconds (doubled: exact).
-  const int64_t twice_mean = 2 * feedback_micros - int64_t{delay.min_ms + delay.max_ms} * 1000;
   size_t within = 0;
-  int64_t nearest = 0;
   for (size_t k = 0; k < n; ++k) {
     const int64_t t = arrivals_micros[k];
-    if (t < oldest || t > newest) continue;
-    out.credit[k] = 1.0;
-    const int64_t off = std::abs(2 * t - twice_mean);
-    if (within == 0 || off <= nearest) {
+    if (t >= oldest && t <= newest) {
+      out.credit[k] = 1.0;
       out.judged = k;
-      nearest = off;
+      ++within;
     }
-    ++within;
   }
   if (within > 0) {
     for (double& c : out.credit) c /= static_cast<double>(within);

@@ -7,10 +7,12 @@
 // time T and the arrival times t_0 < ... < t_n of the episode's recent steps,
 // step k's credit is proportional to the delay density at T - t_k: the steps
 // that arrived within the window [T - max, T - min] share the credit equally.
-// They are equally likely to be the step judged; the one judged is the one
-// whose delay is nearest the mean delay, (min + max) / 2, which errs least
-// about when the judged moment was (ties go to the later step). When no
-// step arrived within the window, the step judged
+// They are equally likely to be the step judged; the one judged is the latest
+// of them: the feedback moves back only as far as the shortest delay forces.
+// (Measured: judging the one nearest the mean delay instead judged a step
+// before the person's last command when they praised their own demonstration
+// a second later - the learning test fell from 96% to 26-34%,
+// experiments/NOTEBOOK.md.) When no step arrived within the window, the step judged
 // is the one the robot was in when the window began - the latest arrival at
 // least `min_ms` before the feedback, or the oldest step when every step is
 // younger - and it alone has the credit.

@@ -45,13 +45,10 @@ TEST_P(DelayCreditTest, JudgesTheLatestStepWithinTheWindowAndSharesTheCredit) {
 INSTANTIATE_TEST_SUITE_P(
     Cases, DelayCreditTest,
     ::testing::Values(
-        // Window [3000 - 2000, 3000 - 200] = [1000, 2800]: three arrivals;
-        // the mean delay, 1100 ms, points to 1900.
-        CreditCase{"uniform 0.2-2 s", {200, 2000}, {0, 1000, 1900, 2500}, 3000, 2,
+        // Window [3000 - 2000, 3000 - 200] = [1000, 2800]: three arrivals,
+        // the latest judged.
+        CreditCase{"uniform 0.2-2 s", {200, 2000}, {0, 1000, 1900, 2500}, 3000, 3,
                    {0, 1.0 / 3, 1.0 / 3, 1.0 / 3}},
-        // 1600 and 2000 are 200 ms either side of 1800: the later is judged.
-        CreditCase{"a tie goes to the later step", {200, 2000}, {0, 1600, 2000}, 2900, 2,
-                   {0, 0.5, 0.5}},
         // 100 ms after the last arrival, too quick to be about it; the one
         // before came 2.9 s earlier, before the window: the robot was there.
         CreditCase{"none within: the state at the window's start", {200, 2000},
@@ -117,25 +114,23 @@ class DelayedLearnerTest : public ::testing::Test {
 TEST_F(DelayedLearnerTest, PraiseJudgesTheStepItsDelayPointsToAndSharesItsCredit) {
   auto l = Make({200, 2000});
   ThreeSteps(*l);
-  // Praise at 1600: window [-400, 1400] holds the arrivals at 0, 500 and 1000,
-  // 1/3 each; the mean delay, 1100 ms, points to 500: (no ball, sit, ball),
-  // two steps back, is judged.
+  // Praise at 1600: window [-400, 1400] holds the arrivals at 0, 500 and 1000;
+  // the latest, (ball, stand, ball), is judged, one step back; 1/3 each.
   At(1600);
   auto f = l->Praise();
   ASSERT_TRUE(f.ok()) << f.status().ToString();
-  EXPECT_EQ(f->steps_back, 2u);
+  EXPECT_EQ(f->steps_back, 1u);
   EXPECT_EQ(f->time_micros, 1600 * kMs);
   ASSERT_EQ(l->reward_model().List().size(), 1u);
   const RewardEntry e = l->reward_model().List()[0];
-  EXPECT_EQ(e.key.action, l->actions().IndexOf(kSit));
-  EXPECT_NE(e.key.previous, e.key.state) << "from no ball to the ball, not (ball, sit)";
+  EXPECT_EQ(e.key.action, l->actions().IndexOf(kStand));
   EXPECT_EQ(e.kind, RewardKind::kPositiveFinal);
-  // The judged transition: Q(no ball, sit) = 0 + 0.5 * (1 - 0) = 0.5.
-  EXPECT_NEAR(Q(*l, kNoBall, kSit), 0.5, 1e-6);
-  // Its credited neighbour (ball, stand): 0 + 0.5 * 1/3 * (1 - 0) = 1/6. The
+  // The judged transition: Q(ball, stand) = 0 + 0.5 * (1 - 0) = 0.5.
+  EXPECT_NEAR(Q(*l, kBall, kStand), 0.5, 1e-6);
+  // Its credited neighbour (no ball, sit): 0 + 0.5 * 1/3 * (1 - 0) = 1/6. The
   // first state has no transition; the last step, (ball, sit), after the
-  // window, keeps its bootstrapped 0 + 0.9 * 0.
-  EXPECT_NEAR(Q(*l, kBall, kStand), 1.0 / 6, 1e-6);
+  // judged one, keeps its bootstrapped 0 + 0.9 * 0.
+  EXPECT_NEAR(Q(*l, kNoBall, kSit), 1.0 / 6, 1e-6);
   EXPECT_NEAR(Q(*l, kBall, kSit), 0.0, 1e-6);
 }
 
@@ -174,7 +169,7 @@ TEST_F(DelayedLearnerTest, TheKeptStepsSurviveASavedState) {
   ASSERT_TRUE(live->Praise().ok());
   auto f = restored->Praise();
   ASSERT_TRUE(f.ok());
-  EXPECT_EQ(f->steps_back, 2u);
+  EXPECT_EQ(f->steps_back, 1u);
   EXPECT_EQ(restored->Fingerprint(), live->Fingerprint());
   EXPECT_EQ(restored->SaveState(), live->SaveState());
 }
