@@ -145,7 +145,7 @@ StatusOr<long> ParseGetValue(std::string_view line) {
   const char* end = s.data() + s.size();
   const auto [ptr, ec] = std::from_chars(s.data(), end, value);
   if (s.empty() || ec != std::errc() || ptr != end) {
-    return InvalidArgumentError("not a GET value line: " + EscapeForLog(line));
+    return InvalidArgumentError("not a GET value line: " + QuoteForError(line));
   }
   return value;
 }
@@ -164,6 +164,11 @@ std::string EscapeForLog(std::string_view bytes) {
     }
   }
   return out;
+}
+
+std::string QuoteForError(std::string_view bytes) {
+  if (bytes.size() <= kMaxQuotedBytes) return EscapeForLog(bytes);
+  return EscapeForLog(bytes.substr(0, kMaxQuotedBytes)) + "...";
 }
 
 }  // namespace aibo::rcode

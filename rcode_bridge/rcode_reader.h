@@ -114,6 +114,13 @@ StatusOr<long> ParseGetValue(std::string_view line);
 // Makes a line printable for logs: control and non-ASCII bytes become \xNN.
 std::string EscapeForLog(std::string_view bytes);
 
+// Error messages quote at most this many bytes of what a peer sent.
+inline constexpr size_t kMaxQuotedBytes = 64;
+
+// What an error message may quote of bytes a peer sent: the first
+// kMaxQuotedBytes, escaped as EscapeForLog does, and "..." when more was cut.
+std::string QuoteForError(std::string_view bytes);
+
 }  // namespace aibo::rcode
 
 #endif  // AIBO_RCODE_BRIDGE_RCODE_READER_H_

@@ -185,7 +185,7 @@ class RobotClient::Impl {
           const std::optional<int> i = ToInt(*v);
           if (!i)
             return InvalidArgumentError("value of " + std::string(var) +
-                                        " does not fit an int: " + e.text);
+                                        " does not fit an int: " + QuoteForError(e.text));
           return *i;
         }
       }
@@ -281,7 +281,8 @@ class RobotClient::Impl {
   static Status NotConnected() { return UnavailableError("not connected to the robot"); }
 
   static Status RobotError(std::string_view sent, const ReaderEvent& e) {
-    return InvalidArgumentError("robot rejected '" + std::string(sent) + "': " + e.text);
+    return InvalidArgumentError("robot rejected '" + std::string(sent) +
+                                "': " + QuoteForError(e.text));
   }
 
   void Close() {
@@ -377,7 +378,7 @@ class RobotClient::Impl {
         reader_.Close(&tail);
         std::string cut;
         for (const ReaderEvent& e : tail) {
-          if (e.kind == EventKind::kTruncated) cut = EscapeForLog(e.text);
+          if (e.kind == EventKind::kTruncated) cut = QuoteForError(e.text);
         }
         Close();
         if (!cut.empty()) {

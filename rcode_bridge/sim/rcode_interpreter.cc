@@ -26,8 +26,13 @@ std::optional<long> ParseInt(std::string_view s) {
   return v;
 }
 
+// A name or value the client sent, as the robot's errors quote it: "[FOO]".
+std::string Bracketed(std::string_view sent) {
+  return "[" + rcode::QuoteForError(sent) + "]";
+}
+
 std::string NotDefined(std::string_view name) {
-  return "[" + std::string(name) + "] is not defined.";
+  return Bracketed(name) + " is not defined.";
 }
 
 // One printf conversion of a PRINT format: "%[-0][width](d|x)".
@@ -193,7 +198,7 @@ void RcodeInterpreter::Play(const std::vector<Token>& tokens, std::string* out) 
     const auto v = ParseInt(tokens[i].text);
     if (!v) {
       if (kind == "ACTION" && name == "SEARCH" && i == 3) break;  // SEARCH:PINK_BALL
-      return WriteError("[" + tokens[i].text + "] is not a number", out);
+      return WriteError(Bracketed(tokens[i].text) + " is not a number", out);
     }
     args.push_back(*v);
   }
@@ -344,9 +349,9 @@ void RcodeInterpreter::Set(const std::vector<Token>& tokens, std::string* out) {
   if (tokens.size() != 3) return WriteError("SET takes <variable>:<value>", out);
   const std::string& name = tokens[1].text;
   const std::string upper = Upper(name);
-  if (SensorByName(name)) return WriteError("[" + name + "] is read-only.", out);
+  if (SensorByName(name)) return WriteError(Bracketed(name) + " is read-only.", out);
   if (!std::isalpha(static_cast<unsigned char>(name.front()))) {
-    return WriteError("[" + name + "] is not a variable name", out);
+    return WriteError(Bracketed(name) + " is not a variable name", out);
   }
   long value = 0;
   bool known = false;

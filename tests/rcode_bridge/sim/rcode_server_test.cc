@@ -65,7 +65,8 @@ TEST_F(RcodeServerTest, OverlongLineIsAnErrorAndTheSessionGoesOn) {
   auto c = Connected();
   c->SendLine(std::string(126, 'A'));  // 127 bytes with the newline: fine
   EXPECT_EQ(c->NextText(), std::string(126, 'A'));
-  EXPECT_EQ(c->NextText(), "ERROR: [" + std::string(126, 'A') + "] is not defined.");
+  // The error quotes at most 64 bytes of it.
+  EXPECT_EQ(c->NextText(), "ERROR: [" + std::string(64, 'A') + "...] is not defined.");
   c->SendLine("GET:" + std::string(200, 'W'));
   EXPECT_EQ(c->NextText(), "ERROR: line too long (at most 127 bytes with the newline)");
   EXPECT_EQ(c->Query("GET:Wait"), "0");
