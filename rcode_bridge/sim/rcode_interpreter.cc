@@ -2,7 +2,9 @@
 
 #include <cctype>
 #include <charconv>
+#include <cstdint>
 #include <cstdio>
+#include <limits>
 #include <optional>
 
 namespace aibo::sim {
@@ -18,12 +20,22 @@ std::string Upper(std::string_view s) {
   return out;
 }
 
-std::optional<long> ParseInt(std::string_view s) {
-  long v = 0;
-  const char* end = s.data() + s.size();
-  const auto [ptr, ec] = std::from_chars(s.data(), end, v);
-  if (s.empty() || ec != std::errc() || ptr != end) return std::nullopt;
-  return v;
+// R-CODE integers are 32-bit (inferred: the ERS-210 runs R-CODE on a 32-bit
+// CPU, and the bridge reads every value as an int).
+constexpr long kMinInt = std::numeric_limits<int32_t>::min();
+constexpr long kMaxInt = std::numeric_limits<int32_t>::max();
+
+enum class Literal { kNotANumber, kNumber, kOutOfRange };
+
+// Reads a decimal integer literal into *value.
+Literal ParseInt(std::string_view s, long* value) {
+  const std::string_view digits = s.starts_with('-') ? s.substr(1) : s;
+  if (digits.empty() || digits.find_first_not_of("0123456789") != std::string_view::npos)
+    return Literal::kNotANumber;
+  const auto [ptr, ec] = std::from_chars(s.data(), s.data() + s.size(), *value);
+  if (ec != std::errc() || *value < kMinInt || *value > kMaxInt)
+    return Literal::kOutOfRange;
+  return Literal::kNumber;
 }
 
 // A name or value the client sent, as the robot's errors quote it: "[FOO]".
@@ -33,6 +45,11 @@ std::string Bracketed(std::string_view sent) {
 
 std::string NotDefined(std::string_view name) {
   return Bracketed(name) + " is not defined.";
+}
+
+std::string OutOfRange(std::string_view number) {
+  return Bracketed(number) + " is out of range (" + std::to_string(kMinInt) + ".." +
+         std::to_string(kMaxInt) + ")";
 }
 
 // One printf conversion of a PRINT format: "%[-0][width](d|x)".
@@ -195,20 +212,27 @@ void RcodeInterpreter::Play(const std::vector<Token>& tokens, std::string* out) 
   const std::string name = Upper(tokens[2].text);
   std::vector<long> args;
   for (size_t i = 3; i < tokens.size(); ++i) {
-    const auto v = ParseInt(tokens[i].text);
-    if (!v) {
+    long v = 0;
+    const Literal parsed = ParseInt(tokens[i].text, &v);
+    if (parsed == Literal::kOutOfRange)
+      return WriteError(OutOfRange(tokens[i].text), out);
+    if (parsed == Literal::kNotANumber) {
       if (kind == "ACTION" && name == "SEARCH" && i == 3) break;  // SEARCH:PINK_BALL
       return WriteError(Bracketed(tokens[i].text) + " is not a number", out);
     }
-    args.push_back(*v);
+    args.push_back(v);
   }
   std::optional<Action> action;
   if (kind == "MWCID") {
-    if (tokens.size() != 3 || !ParseInt(tokens[2].text) ||
-        *ParseInt(tokens[2].text) < 0) {
+    long id = -1;
+    const Literal parsed =
+        tokens.size() == 3 ? ParseInt(tokens[2].text, &id) : Literal::kNotANumber;
+    if (parsed == Literal::kOutOfRange)
+      return WriteError(OutOfRange(tokens[2].text), out);
+    if (parsed == Literal::kNotANumber || id < 0) {
       return WriteError("PLAY:MWCID takes one id >= 0", out);
     }
-    action = Action::Song(static_cast<int>(*ParseInt(tokens[2].text)));
+    action = Action::Song(static_cast<int>(id));
   } else if (kind != "ACTION") {
     return WriteError(NotDefined(tokens[1].text), out);
   } else {
@@ -255,42 +279,46 @@ void RcodeInterpreter::Play(const std::vector<Token>& tokens, std::string* out) 
   if (!s.ok()) WriteError(s.message(), out);
 }
 
-bool RcodeInterpreter::Resolve(World& world, std::string_view name, long* value) {
-  if (const auto literal = ParseInt(name)) {
-    *value = *literal;
-    return true;
+Status RcodeInterpreter::Resolve(World& world, std::string_view name, long* value) {
+  switch (ParseInt(name, value)) {
+    case Literal::kNumber:
+      return Status::Ok();
+    case Literal::kOutOfRange:
+      return OutOfRangeError(OutOfRange(name));
+    case Literal::kNotANumber:
+      break;
   }
   if (const auto sensor = SensorByName(name)) {
     *value = world.ReadSensor(*sensor);
-    return true;
+    return Status::Ok();
   }
   const std::string upper = Upper(name);
   if (upper == "AUTORESET") {
     *value = world.auto_reset() ? 1 : 0;
-    return true;
+    return Status::Ok();
   }
   if (upper == "DEBUG") {
     *value = debug_ ? 1 : 0;
-    return true;
+    return Status::Ok();
   }
   const auto it = user_vars_.find(upper);
-  if (it == user_vars_.end()) return false;
+  if (it == user_vars_.end()) return NotFoundError(NotDefined(name));
   *value = it->second;
-  return true;
+  return Status::Ok();
 }
 
 void RcodeInterpreter::Get(const std::vector<Token>& tokens, std::string* out) {
   if (tokens.size() != 2) return WriteError("GET takes one variable", out);
   const std::string& name = tokens[1].text;
   long value = 0;
-  bool known = false;
-  auto read = [&](World& w) { known = Resolve(w, name, &value); };
+  Status resolved;
+  auto read = [&](World& w) { resolved = Resolve(w, name, &value); };
   if (SensorByName(name)) {
     control_->WithWorldForRead(read);
   } else {
     control_->WithWorld(read);
   }
-  if (!known) return WriteError(NotDefined(name), out);
+  if (!resolved.ok()) return WriteError(resolved.message(), out);
   WriteLine((debug_ ? "<GET> " : "") + std::to_string(value), out);
 }
 
@@ -316,10 +344,10 @@ void RcodeInterpreter::Print(const std::vector<Token>& tokens, std::string* out)
   for (size_t i = 2; i < tokens.size(); ++i)
     reads_robot |= SensorByName(tokens[i].text).has_value();
   std::vector<long> values(count);
-  std::string unknown;
+  Status resolved;
   auto read = [&](World& w) {
-    for (size_t i = 0; i < count && unknown.empty(); ++i) {
-      if (!Resolve(w, tokens[i + 2].text, &values[i])) unknown = tokens[i + 2].text;
+    for (size_t i = 0; i < count && resolved.ok(); ++i) {
+      resolved = Resolve(w, tokens[i + 2].text, &values[i]);
     }
   };
   if (reads_robot) {
@@ -327,7 +355,7 @@ void RcodeInterpreter::Print(const std::vector<Token>& tokens, std::string* out)
   } else {
     control_->WithWorld(read);
   }
-  if (!unknown.empty()) return WriteError(NotDefined(unknown), out);
+  if (!resolved.ok()) return WriteError(resolved.message(), out);
   std::string line;
   size_t pos = 0, next_value = 0;
   for (const Conversion& c : conversions) {
@@ -354,17 +382,17 @@ void RcodeInterpreter::Set(const std::vector<Token>& tokens, std::string* out) {
     return WriteError(Bracketed(name) + " is not a variable name", out);
   }
   long value = 0;
-  bool known = false;
+  Status resolved;
   auto apply = [&](World& w) {
-    known = Resolve(w, tokens[2].text, &value);
-    if (known && upper == "AUTORESET") w.set_auto_reset(value != 0);
+    resolved = Resolve(w, tokens[2].text, &value);
+    if (resolved.ok() && upper == "AUTORESET") w.set_auto_reset(value != 0);
   };
   if (SensorByName(tokens[2].text)) {
     control_->WithWorldForRead(apply);
   } else {
     control_->WithWorld(apply);
   }
-  if (!known) return WriteError(NotDefined(tokens[2].text), out);
+  if (!resolved.ok()) return WriteError(resolved.message(), out);
   if (upper == "AUTORESET") return;
   if (upper == "DEBUG") {
     debug_ = value != 0;

@@ -56,7 +56,9 @@ class RcodeInterpreter {
   void Print(const std::vector<Token>& tokens, std::string* out);
   void Set(const std::vector<Token>& tokens, std::string* out);
   // The value of a variable or integer literal read under the world lock.
-  bool Resolve(World& world, std::string_view name, long* value);
+  // Errors (their messages are the robot's ERROR text): NOT_FOUND for an
+  // unknown variable, OUT_OF_RANGE for a literal outside 32 bits.
+  Status Resolve(World& world, std::string_view name, long* value);
   static void WriteLine(std::string_view line, std::string* out);
   static void WriteError(std::string_view message, std::string* out);
 

@@ -4,6 +4,7 @@
 #include <array>
 #include <cctype>
 #include <cmath>
+#include <cstdio>
 #include <limits>
 #include <numbers>
 #include <string>
@@ -31,6 +32,13 @@ double NormalizeDeg(double deg) {
   if (deg > 180.0) deg -= 360.0;
   if (deg <= -180.0) deg += 360.0;
   return deg;
+}
+
+// A number for an error message: "5000", "-12.5", "9e+18".
+std::string Num(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%g", v);
+  return buf;
 }
 
 double DistanceToSegment(Point p, Point a, Point b) {
@@ -170,11 +178,16 @@ Status World::Enqueue(const Action& action) {
   if (!Finite(action.a) || !Finite(action.b)) {
     return InvalidArgumentError("action argument is not a finite number");
   }
-  if (action.kind == Action::Kind::kWalk &&
-      (action.b < 0 || action.b > options_.robot.max_walk_mm)) {
-    return InvalidArgumentError(
-        "walk distance must be 0.." +
-        std::to_string(static_cast<int>(options_.robot.max_walk_mm)) + " mm");
+  const RobotOptions& r = options_.robot;
+  if (action.kind == Action::Kind::kWalk && (action.b < 0 || action.b > r.max_walk_mm)) {
+    return InvalidArgumentError("walk distance " + Num(action.b) + " mm is outside 0.." +
+                                Num(r.max_walk_mm) + " mm");
+  }
+  // Also keeps the turn's duration far inside SimMillis.
+  if (action.kind == Action::Kind::kTurn && std::abs(action.a) > r.max_turn_deg) {
+    return InvalidArgumentError("turn angle " + Num(action.a) + " deg is outside -" +
+                                Num(r.max_turn_deg) + ".." + Num(r.max_turn_deg) +
+                                " deg");
   }
   if (action.kind == Action::Kind::kSong && action.song_id < 0) {
     return InvalidArgumentError("song id must not be negative");

@@ -98,6 +98,7 @@ struct RobotOptions {
   double ir_min_mm = 100.0;  // Distance spans 100..900
   double ir_max_mm = 900.0;
   double max_walk_mm = 10000.0;  // longer WALK requests are refused
+  double max_turn_deg = 3600.0;  // TURN requests beyond +-ten turns are refused
 };
 
 struct WorldOptions {
@@ -199,7 +200,7 @@ struct GroundTruth {
   int pending_actions = 0;                     // the Wait variable
   std::optional<Action::Kind> running_action;  // nullopt = idle
   int songs_started = 0;
-  int last_song_id = -1;  // -1 = none yet
+  int last_song_id = -1;     // -1 = none yet
   bool action_held = false;  // set by SimControl: lockstep holds the pending actions
 };
 
@@ -213,7 +214,8 @@ class World {
   // --- Actions ---
 
   // Queues an action behind the running one. Errors: INVALID_ARGUMENT for a
-  // non-finite argument, a negative or too long walk, or a negative song id.
+  // non-finite argument, a negative or too long walk, a turn beyond
+  // max_turn_deg, or a negative song id, naming the value.
   // Head targets outside the joint limits are clamped, as the robot does.
   Status Enqueue(const Action& action);
   // STOP_WALK: ends a running walk where the robot stands and drops queued

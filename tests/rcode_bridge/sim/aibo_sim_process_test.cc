@@ -101,6 +101,26 @@ TEST(AiboSimProcessTest, ServesRcodeOnAnEphemeralPortAndStopsOnSigterm) {
   EXPECT_EQ(sim.ExitCodeAfter(SIGTERM), 0);
 }
 
+TEST(AiboSimProcessTest, NumbersOutOfRangeAreErrorsNamingThemAndTheRobotGoesOn) {
+  AiboSimProcess sim;
+  ASSERT_TRUE(sim.Start({"--port", "0", "--speed", "max", "--noise", "0"}));
+  const uint16_t port = PortFrom(sim.ReadLine());
+  ASSERT_NE(port, 0);
+  RcodeTestClient c;
+  ASSERT_TRUE(c.Connect(port));
+  ASSERT_EQ(c.ReadBanner().back(), "<ACK>");
+  EXPECT_EQ(c.Command("PLAY:ACTION:TURN:9000000000000000000"),
+            "ERROR: [9000000000000000000] is out of range (-2147483648..2147483647)");
+  EXPECT_EQ(c.Command("PLAY:ACTION:TURN:1000000"),
+            "ERROR: turn angle 1e+06 deg is outside -3600..3600 deg");
+  EXPECT_EQ(c.Command("PLAY:MWCID:4294967296"),
+            "ERROR: [4294967296] is out of range (-2147483648..2147483647)");
+  EXPECT_EQ(c.Query("GET:Wait"), "0");
+  EXPECT_EQ(c.Command("PLAY:ACTION:TURN:30"), "");
+  EXPECT_EQ(c.Query("GET:Wait"), "0");
+  EXPECT_EQ(sim.ExitCodeAfter(SIGTERM), 0);
+}
+
 TEST(AiboSimProcessTest, ServesSimWorldOverGrpcWhenAskedAndStopsOnSigterm) {
   AiboSimProcess sim;
   ASSERT_TRUE(sim.Start({"--port", "0", "--control-listen", "127.0.0.1:0", "--speed",

@@ -145,7 +145,7 @@ TEST_F(RcodeInterpreterTest, PlayErrors) {
       {"PLAY:ACTION:WALK:0",
        "ERROR: PLAY:ACTION:WALK takes <direction deg>:<distance mm>\r\n"},
       {"PLAY:ACTION:WALK:0:far", "ERROR: [far] is not a number\r\n"},
-      {"PLAY:ACTION:WALK:0:-5", "ERROR: walk distance must be 0..10000 mm\r\n"},
+      {"PLAY:ACTION:WALK:0:-5", "ERROR: walk distance -5 mm is outside 0..10000 mm\r\n"},
       {"PLAY:ACTION:SIT:1", "ERROR: PLAY:ACTION:SIT takes no arguments\r\n"},
       {"PLAY:ACTION:SEARCH:BLUE_BALL", "ERROR: [BLUE_BALL] is not defined.\r\n"},
       {"PLAY:MWCID:x", "ERROR: PLAY:MWCID takes one id >= 0\r\n"},
@@ -154,6 +154,28 @@ TEST_F(RcodeInterpreterTest, PlayErrors) {
       {"JUMP:HIGH", "ERROR: [JUMP] is not defined.\r\n"},
   });
   EXPECT_EQ(PendingActions(), 0);
+}
+
+TEST_F(RcodeInterpreterTest, NumbersOutsideTheirRangeAreErrorsNamingThem) {
+  const std::string int32 = " is out of range (-2147483648..2147483647)\r\n";
+  ExpectReplies({
+      {"PLAY:ACTION:TURN:9000000000000000000", "ERROR: [9000000000000000000]" + int32},
+      {"PLAY:ACTION:TURN:-99999999999999999999999",
+       "ERROR: [-99999999999999999999999]" + int32},
+      {"PLAY:ACTION:TURN:3601",
+       "ERROR: turn angle 3601 deg is outside -3600..3600 deg\r\n"},
+      {"PLAY:MWCID:4294967296", "ERROR: [4294967296]" + int32},
+      {"PLAY:MWCID:-1", "ERROR: PLAY:MWCID takes one id >= 0\r\n"},
+      {"SET:x:2147483648", "ERROR: [2147483648]" + int32},
+      {"PRINT:\"%d\":-2147483649", "ERROR: [-2147483649]" + int32},
+      {"GET:Wait", "0\r\n"},
+      {"PLAY:ACTION:TURN:-3600", ""},
+      {"PLAY:MWCID:2147483647", ""},
+      {"GET:Wait", "0\r\n"},  // max speed: a read finishes them
+      {"SET:x:-2147483648", ""},
+      {"GET:x", "-2147483648\r\n"},
+  });
+  EXPECT_EQ(control_.GetGroundTruth()->last_song_id, 2147483647);
 }
 
 TEST_F(RcodeInterpreterTest, StopAndBreakCommands) {

@@ -444,6 +444,11 @@ TEST(WorldActionTest, BadArgumentsAreRefused) {
   EXPECT_EQ(w.Enqueue(Action::Walk(0, 1e6)).code(), StatusCode::kInvalidArgument);
   EXPECT_EQ(w.Enqueue(Action::Turn(std::nan(""))).code(), StatusCode::kInvalidArgument);
   EXPECT_EQ(w.Enqueue(Action::Song(-1)).code(), StatusCode::kInvalidArgument);
+  // A turn whose duration would overflow is refused, naming the angle.
+  const Status huge = w.Enqueue(Action::Turn(9e18));
+  EXPECT_EQ(huge.code(), StatusCode::kInvalidArgument);
+  EXPECT_EQ(huge.message(), "turn angle 9e+18 deg is outside -3600..3600 deg");
+  EXPECT_EQ(w.Enqueue(Action::Turn(-1e300)).code(), StatusCode::kInvalidArgument);
   EXPECT_EQ(w.pending_actions(), 0);
 }
 
