@@ -69,6 +69,14 @@ int main(int argc, char** argv) {
   app.add_option("--control-listen", control_listen,
                  "serve the gRPC SimWorld control service on HOST:PORT (loopback only; "
                  "port 0 picks a free one); off unless given");
+  size_t max_variables = 0, max_queued_actions = 0;
+  app.add_option("--max-variables", max_variables,
+                 "user variables SET may create (default 1000); more is an ERROR line")
+      ->check(CLI::PositiveNumber);
+  app.add_option("--max-queued-actions", max_queued_actions,
+                 "actions queued behind the running one (default 64); more is an "
+                 "ERROR line")
+      ->check(CLI::PositiveNumber);
   app.add_flag("-v,--verbose", verbose, "log every connection event");
   CLI11_PARSE(app, argc, argv);
 
@@ -103,6 +111,10 @@ int main(int argc, char** argv) {
   if (app.count("--noise")) config.noise_scale = noise;
   config.world.noise = aibo::sim::NoiseOptions{}.Scaled(config.noise_scale);
   if (busy_lab) config.world.busy_lab.enabled = true;
+  if (app.count("--max-variables"))
+    config.server.interpreter.max_user_variables = max_variables;
+  if (app.count("--max-queued-actions"))
+    config.world.max_queued_actions = max_queued_actions;
   if (app.count("--start-hour")) config.world.clock_start_s = int64_t{start_hour} * 3600;
   const std::pair<const std::vector<std::string>*, ScriptedEvent::Kind> scripted[] = {
       {&say_at, ScriptedEvent::Kind::kSay},

@@ -398,6 +398,12 @@ void RcodeInterpreter::Set(const std::vector<Token>& tokens, std::string* out) {
     debug_ = value != 0;
     return;
   }
+  if (!user_vars_.contains(upper) && user_vars_.size() >= options_.max_user_variables) {
+    return WriteError("variable table is full (" +
+                          std::to_string(options_.max_user_variables) + " variables); " +
+                          Bracketed(name) + " is not set",
+                      out);
+  }
   user_vars_[upper] = value;
 }
 

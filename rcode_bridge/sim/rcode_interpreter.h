@@ -25,6 +25,9 @@ struct InterpreterOptions {
   // Banner lines before "<READY>".
   std::vector<std::string> banner = {"AIBO ERS-210 R-CODE (aibo-sim, simulated)",
                                      "No authentication (NOAUTH)"};
+  // User variables SET may create; a SET of a new one past this is an ERROR
+  // line (they outlive connections, so a client cannot grow them unbounded).
+  size_t max_user_variables = 1000;
 };
 
 class RcodeInterpreter {

@@ -192,6 +192,11 @@ Status World::Enqueue(const Action& action) {
   if (action.kind == Action::Kind::kSong && action.song_id < 0) {
     return InvalidArgumentError("song id must not be negative");
   }
+  if (queue_.size() >= options_.max_queued_actions) {
+    return ResourceExhaustedError("action queue is full (" +
+                                  std::to_string(options_.max_queued_actions) +
+                                  " actions)");
+  }
   queue_.push_back(action);
   if (!running_) StartNext();
   return Status::Ok();

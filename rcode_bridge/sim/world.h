@@ -114,6 +114,9 @@ struct WorldOptions {
   int64_t clock_start_s = 14 * 3600;
   double brightness_day = 150.0;  // 07:00-19:00
   double brightness_night = 40.0;
+  // Actions queued behind the running one; Enqueue refuses more (a client
+  // cannot grow the queue without bound).
+  size_t max_queued_actions = 64;
 };
 
 // A high-level R-CODE action (PLAY:ACTION:... or PLAY:MWCID:...).
@@ -215,7 +218,8 @@ class World {
 
   // Queues an action behind the running one. Errors: INVALID_ARGUMENT for a
   // non-finite argument, a negative or too long walk, a turn beyond
-  // max_turn_deg, or a negative song id, naming the value.
+  // max_turn_deg, or a negative song id, naming the value; RESOURCE_EXHAUSTED
+  // when max_queued_actions are already queued.
   // Head targets outside the joint limits are clamped, as the robot does.
   Status Enqueue(const Action& action);
   // STOP_WALK: ends a running walk where the robot stands and drops queued

@@ -14,12 +14,14 @@
 
 #include "aibo/v1/sim.grpc.pb.h"
 #include "common/child_process.h"
+#include "tests/rcode_bridge/proc_status.h"
 #include "tests/rcode_bridge/sim/rcode_test_client.h"
 
 namespace aibo {
 namespace {
 
 using aibo::testing::RcodeTestClient;
+using aibo::testing::VmRssKib;
 
 class AiboSimProcess {
  public:
@@ -33,6 +35,8 @@ class AiboSimProcess {
     child_ = std::move(*c);
     return true;
   }
+
+  pid_t pid() const { return child_->pid(); }
 
   // The next stdout line, or "" after timeout or EOF.
   std::string ReadLine(std::chrono::milliseconds timeout = std::chrono::seconds(10)) {
@@ -118,6 +122,60 @@ TEST(AiboSimProcessTest, NumbersOutOfRangeAreErrorsNamingThemAndTheRobotGoesOn) 
   EXPECT_EQ(c.Query("GET:Wait"), "0");
   EXPECT_EQ(c.Command("PLAY:ACTION:TURN:30"), "");
   EXPECT_EQ(c.Query("GET:Wait"), "0");
+  EXPECT_EQ(sim.ExitCodeAfter(SIGTERM), 0);
+}
+
+// Sends `count` lines made by line(i), in batches each followed by a fence
+// comment, and returns how many replies started with `error` (-1 when a
+// batch's fence did not come back).
+template <typename MakeLine>
+long SendCountingErrors(RcodeTestClient& c, long count, MakeLine line,
+                        std::string_view error) {
+  constexpr long kBatch = 2000;
+  long errors = 0;
+  for (long first = 0; first < count; first += kBatch) {
+    std::string batch;
+    for (long i = first; i < std::min(count, first + kBatch); ++i)
+      batch += line(i) + "\n";
+    c.Send(batch + "// fence\n");
+    const long n = c.CountUntil("// fence", error);
+    if (n < 0) return -1;
+    errors += n;
+  }
+  return errors;
+}
+
+TEST(AiboSimProcessTest, VariablesAndQueuedActionsAreCappedAndCostNoMemory) {
+  AiboSimProcess sim;
+  ASSERT_TRUE(sim.Start({"--port", "0", "--speed", "1", "--noise", "0"}));
+  const uint16_t port = PortFrom(sim.ReadLine());
+  ASSERT_NE(port, 0);
+  const long idle_kib = VmRssKib(sim.pid());
+  ASSERT_GT(idle_kib, 0);
+  {
+    RcodeTestClient c;
+    ASSERT_TRUE(c.Connect(port));
+    ASSERT_EQ(c.ReadBanner().back(), "<ACK>");
+    // Uncapped, 300,000 variables cost the simulator about 23 MB.
+    const std::string full = "ERROR: variable table is full (1000 variables); ";
+    EXPECT_EQ(
+        SendCountingErrors(
+            c, 300000, [](long i) { return "SET:v" + std::to_string(i) + ":1"; }, full),
+        299000);
+    EXPECT_EQ(c.Command("SET:another:1"), full + "[another] is not set");
+    EXPECT_EQ(c.Query("GET:v999"), "1");
+    // At real speed the first SIT runs for seconds: 64 queue behind it.
+    EXPECT_EQ(SendCountingErrors(
+                  c, 20000, [](long) { return std::string("PLAY:ACTION:SIT"); },
+                  "ERROR: action queue is full (64 actions)"),
+              20000 - 65);
+    EXPECT_EQ(c.Query("GET:Wait"), "65");
+    EXPECT_LT(VmRssKib(sim.pid()) - idle_kib, 8 * 1024);
+    c.SendLine("@DISS");
+  }
+  std::this_thread::sleep_for(std::chrono::milliseconds(300));
+  // The variables belong to the robot and stay, but 1000 are small.
+  EXPECT_LT(VmRssKib(sim.pid()), idle_kib * 11 / 10) << "idle " << idle_kib << " KiB";
   EXPECT_EQ(sim.ExitCodeAfter(SIGTERM), 0);
 }
 

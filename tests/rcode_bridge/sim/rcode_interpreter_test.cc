@@ -178,6 +178,38 @@ TEST_F(RcodeInterpreterTest, NumbersOutsideTheirRangeAreErrorsNamingThem) {
   EXPECT_EQ(control_.GetGroundTruth()->last_song_id, 2147483647);
 }
 
+TEST(RcodeInterpreterCapsTest, FullVariableTableAndActionQueueAreErrorsNamingThem) {
+  WorldOptions wo;
+  wo.max_queued_actions = 2;
+  SimControl control(wo, SimControlOptions{.speed = 0.0});
+  InterpreterOptions io;
+  io.max_user_variables = 2;
+  RcodeInterpreter interpreter(&control, io);
+  auto reply = [&](const std::string& line) {
+    std::string out;
+    interpreter.HandleLine(line, &out);
+    return out.substr(std::min(out.size(), line.size() + 2));  // past the echo
+  };
+  EXPECT_EQ(reply("SET:a:1"), "");
+  EXPECT_EQ(reply("SET:b:2"), "");
+  EXPECT_EQ(reply("SET:c:3"),
+            "ERROR: variable table is full (2 variables); [c] is not set\r\n");
+  EXPECT_EQ(reply("SET:A:4"), "");      // an existing one may change
+  EXPECT_EQ(reply("SET:Debug:0"), "");  // the robot's own are not counted
+  EXPECT_EQ(reply("GET:a"), "4\r\n");
+  EXPECT_EQ(reply("GET:c"), "ERROR: [c] is not defined.\r\n");
+  EXPECT_EQ(reply("!!!"), "\x06");  // stop and reset frees the table
+  EXPECT_EQ(reply("SET:c:3"), "");
+
+  EXPECT_EQ(reply("PLAY:ACTION:SIT"), "");  // running
+  EXPECT_EQ(reply("PLAY:ACTION:STAND"), "");
+  EXPECT_EQ(reply("PLAY:ACTION:LIE"), "");
+  EXPECT_EQ(reply("PLAY:ACTION:SIT"), "ERROR: action queue is full (2 actions)\r\n");
+  EXPECT_EQ(control.WithWorld([](World& w) { return w.pending_actions(); }), 3);
+  EXPECT_EQ(reply("GET:Wait"), "0\r\n");  // max speed: a read finishes them
+  EXPECT_EQ(reply("PLAY:ACTION:SIT"), "");
+}
+
 TEST_F(RcodeInterpreterTest, StopAndBreakCommands) {
   ExpectReplies({{"PLAY:ACTION:SIT", ""}, {"STOP", ""}});
   EXPECT_EQ(PendingActions(), 0);

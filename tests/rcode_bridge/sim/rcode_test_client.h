@@ -143,6 +143,22 @@ class RcodeTestClient {
     return next;
   }
 
+  // Reads lines up to and including one equal to `last` and returns how many
+  // start with `counted` on the way; -1 when `last` does not come in time.
+  long CountUntil(std::string_view last, std::string_view counted,
+                  std::chrono::milliseconds timeout = std::chrono::seconds(10)) {
+    const auto deadline = std::chrono::steady_clock::now() + timeout;
+    long n = 0;
+    while (true) {
+      const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(
+          deadline - std::chrono::steady_clock::now());
+      const std::optional<rcode::ReaderEvent> e = Next(left);
+      if (!e) return -1;
+      if (e->text == last) return n;
+      if (e->text.starts_with(counted)) ++n;
+    }
+  }
+
   bool closed() const { return closed_; }
 
  private:

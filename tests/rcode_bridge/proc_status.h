@@ -1,0 +1,46 @@
+// What /proc says about a process a test started (aibo-sim, rcode-bridge):
+// its resident memory and its open descriptors, for tests that a peer cannot
+// grow a process's memory or exhaust its descriptors. Linux only.
+#ifndef AIBO_TESTS_RCODE_BRIDGE_PROC_STATUS_H_
+#define AIBO_TESTS_RCODE_BRIDGE_PROC_STATUS_H_
+
+#include <sys/types.h>
+
+#include <filesystem>
+#include <fstream>
+#include <string>
+#include <system_error>
+
+namespace aibo::testing {
+
+// VmRSS of pid in KiB, from /proc/PID/status; -1 when it cannot be read.
+inline long VmRssKib(pid_t pid) {
+  std::ifstream status("/proc/" + std::to_string(pid) + "/status");
+  std::string key;
+  while (status >> key) {
+    if (key == "VmRSS:") {
+      long kib = -1;
+      status >> kib;
+      return kib;
+    }
+    status.ignore(1 << 16, '\n');
+  }
+  return -1;
+}
+
+// How many descriptors pid has open; -1 when /proc/PID/fd cannot be read.
+inline int OpenFds(pid_t pid) {
+  std::error_code ec;
+  std::filesystem::directory_iterator it("/proc/" + std::to_string(pid) + "/fd", ec);
+  if (ec) return -1;
+  int n = 0;
+  for (; it != std::filesystem::directory_iterator(); it.increment(ec)) {
+    if (ec) return -1;
+    ++n;
+  }
+  return n;
+}
+
+}  // namespace aibo::testing
+
+#endif  // AIBO_TESTS_RCODE_BRIDGE_PROC_STATUS_H_
