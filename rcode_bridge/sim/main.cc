@@ -12,6 +12,8 @@
 #include <spdlog/spdlog.h>
 
 #include <CLI/CLI.hpp>
+#include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <iostream>
 #include <memory>
@@ -77,6 +79,16 @@ int main(int argc, char** argv) {
                  "actions queued behind the running one (default 64); more is an "
                  "ERROR line")
       ->check(CLI::PositiveNumber);
+  size_t reply_buffer_kib = 0;
+  double idle_timeout_s = 0;
+  app.add_option("--reply-buffer-kib", reply_buffer_kib,
+                 "replies held for a client that is not reading them, in KiB (default "
+                 "256); past it the client's lines wait")
+      ->check(CLI::Range(size_t{1}, size_t{1} << 30));
+  app.add_option("--idle-timeout", idle_timeout_s,
+                 "seconds without a line (or with replies unread) before a client is "
+                 "closed (default 60; 0 = never)")
+      ->check(CLI::Range(0.0, 1e6));
   app.add_flag("-v,--verbose", verbose, "log every connection event");
   CLI11_PARSE(app, argc, argv);
 
@@ -111,6 +123,12 @@ int main(int argc, char** argv) {
   if (app.count("--noise")) config.noise_scale = noise;
   config.world.noise = aibo::sim::NoiseOptions{}.Scaled(config.noise_scale);
   if (busy_lab) config.world.busy_lab.enabled = true;
+  if (app.count("--reply-buffer-kib"))
+    config.server.max_unsent_reply_bytes = reply_buffer_kib * 1024;
+  if (app.count("--idle-timeout")) {
+    config.server.idle_timeout =
+        std::chrono::milliseconds(std::llround(idle_timeout_s * 1000.0));
+  }
   if (app.count("--max-variables"))
     config.server.interpreter.max_user_variables = max_variables;
   if (app.count("--max-queued-actions"))

@@ -1,10 +1,13 @@
 #include "rcode_bridge/sim/rcode_server.h"
 
 #include <spdlog/spdlog.h>
+#include <sys/socket.h>
 
 #include <array>
 #include <atomic>
 #include <boost/asio.hpp>
+#include <cstdio>
+#include <string>
 #include <thread>
 #include <utility>
 #include <vector>
@@ -22,6 +25,21 @@ constexpr std::string_view kBusyLine = "ERROR: busy, another client is connected
 
 // Content bytes of a client line: 127 with the newline.
 constexpr size_t kClientMaxContentBytes = rcode::kClientMaxLineBytes - 1;
+
+using Clock = std::chrono::steady_clock;
+
+// "60 s", "1.5 s".
+std::string Seconds(std::chrono::milliseconds ms) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%g s", static_cast<double>(ms.count()) / 1000.0);
+  return buf;
+}
+
+// Writes what the socket takes at once, never blocking: a last word before a
+// close.
+void SendIfRoom(int fd, std::string_view bytes) {
+  (void)::send(fd, bytes.data(), bytes.size(), MSG_DONTWAIT | MSG_NOSIGNAL);
+}
 
 }  // namespace
 
@@ -64,14 +82,19 @@ namespace detail {
 // One client connection. Lives as long as an I/O operation holds it.
 class Session : public std::enable_shared_from_this<Session> {
  public:
-  Session(tcp::socket socket, RcodeInterpreter* interpreter)
+  Session(tcp::socket socket, RcodeInterpreter* interpreter,
+          const RcodeServerOptions* options)
       : socket_(std::move(socket)),
         interpreter_(interpreter),
-        reader_(rcode::ReaderOptions{kClientMaxContentBytes}) {}
+        options_(options),
+        reader_(rcode::ReaderOptions{kClientMaxContentBytes}),
+        idle_timer_(socket_.get_executor()) {}
 
   void Start() {
+    last_line_ = Clock::now();
     Send(interpreter_->Connect());
     Read();
+    ArmIdleTimer();
   }
 
   // True once the client has gone or said @DISS: a new client may connect.
@@ -79,6 +102,7 @@ class Session : public std::enable_shared_from_this<Session> {
 
   void Close() {
     done_ = true;
+    idle_timer_.cancel();
     boost::system::error_code ec;
     socket_.shutdown(tcp::socket::shutdown_both, ec);
     socket_.close(ec);
@@ -112,10 +136,12 @@ class Session : public std::enable_shared_from_this<Session> {
       switch (e.kind) {
         case rcode::EventKind::kLine:
         case rcode::EventKind::kError:
+          last_line_ = Clock::now();
           keep_open = interpreter_->HandleLine(e.text, &out);
           break;
         case rcode::EventKind::kOverlong:
         case rcode::EventKind::kBinary:
+          last_line_ = Clock::now();
           interpreter_->HandleFramingError(e, &out);
           break;
         case rcode::EventKind::kControl:
@@ -132,7 +158,48 @@ class Session : public std::enable_shared_from_this<Session> {
       if (!writing_) Close();
       return;
     }
+    if (unsent() >= options_->max_unsent_reply_bytes) {
+      // Read on once the client has taken its replies (see OnWritten).
+      reading_paused_ = true;
+      return;
+    }
     Read();
+  }
+
+  size_t unsent() const { return pending_.size() + writing_buf_.size(); }
+
+  void ArmIdleTimer() {
+    if (options_->idle_timeout.count() <= 0) return;
+    idle_timer_.expires_at(last_line_ + options_->idle_timeout);
+    idle_timer_.async_wait([self = shared_from_this()](boost::system::error_code ec) {
+      if (!ec) self->OnIdleTimer();
+    });
+  }
+
+  void OnIdleTimer() {
+    if (done_) return;
+    if (Clock::now() < last_line_ + options_->idle_timeout) return ArmIdleTimer();
+    const std::string idle = Seconds(options_->idle_timeout);
+    if (reading_paused_) {
+      spdlog::warn("R-CODE client closed: its replies went unread for {} ({} bytes held)",
+                   idle, unsent());
+    } else {
+      spdlog::info("R-CODE client closed: no line for {}", idle);
+      if (!writing_) {
+        SendIfRoom(socket_.native_handle(),
+                   "ERROR: no line for " + idle + ", closing\r\n");
+      }
+    }
+    Close();
+  }
+
+  void OnWritten() {
+    writing_buf_.clear();
+    WriteNext();
+    if (reading_paused_ && !done_ && unsent() < options_->max_unsent_reply_bytes) {
+      reading_paused_ = false;
+      Read();
+    }
   }
 
   void Send(std::string bytes) {
@@ -152,22 +219,28 @@ class Session : public std::enable_shared_from_this<Session> {
                       [self = shared_from_this()](boost::system::error_code ec, size_t) {
                         self->writing_ = false;
                         if (ec) {
+                          if (ec != asio::error::operation_aborted)
+                            spdlog::info("R-CODE client gone: {}", ec.message());
                           self->Close();
                           return;
                         }
-                        self->WriteNext();
+                        self->OnWritten();
                       });
   }
 
   tcp::socket socket_;
   RcodeInterpreter* const interpreter_;  // shared by all sessions, one at a time
+  const RcodeServerOptions* const options_;
   rcode::LineReader reader_;
+  asio::steady_timer idle_timer_;
+  Clock::time_point last_line_;
   std::array<char, 4096> buf_;
   std::vector<rcode::ReaderEvent> events_;
   std::string pending_;      // replies not yet handed to the socket
   std::string writing_buf_;  // the one write in flight
   bool writing_ = false;
   bool close_after_write_ = false;
+  bool reading_paused_ = false;  // unsent replies over the bound
   bool done_ = false;
 };
 
@@ -178,6 +251,9 @@ Status RcodeServer::Impl::Listen() {
     return InvalidArgumentError(
         "aibo-sim binds 127.0.0.1 only (it has no authentication), not " +
         options_.bind_address);
+  }
+  if (options_.max_unsent_reply_bytes == 0) {
+    return InvalidArgumentError("max_unsent_reply_bytes must be at least 1");
   }
   boost::system::error_code ec;
   const tcp::endpoint endpoint(asio::ip::make_address_v4("127.0.0.1"), options_.port);
@@ -210,7 +286,8 @@ void RcodeServer::Impl::DoAccept() {
       Refuse(std::move(socket));
     } else {
       spdlog::info("R-CODE client connected");
-      auto session = std::make_shared<detail::Session>(std::move(socket), &interpreter_);
+      auto session =
+          std::make_shared<detail::Session>(std::move(socket), &interpreter_, &options_);
       active_ = session;
       session->Start();
     }

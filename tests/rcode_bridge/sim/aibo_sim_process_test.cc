@@ -80,6 +80,12 @@ uint16_t PortFrom(const std::string& line, std::string_view prefix = kRcodeLine)
   return static_cast<uint16_t>(std::stoi(line.substr(prefix.size())));
 }
 
+// Starts sim with args (which say --port 0) and returns the R-CODE port it
+// prints; 0 when it did not start.
+uint16_t Serve(AiboSimProcess& sim, std::vector<std::string> args) {
+  return sim.Start(std::move(args)) ? PortFrom(sim.ReadLine()) : 0;
+}
+
 TEST(AiboSimProcessTest, ServesRcodeOnAnEphemeralPortAndStopsOnSigterm) {
   AiboSimProcess sim;
   ASSERT_TRUE(sim.Start({"--port", "0", "--speed", "max", "--seed", "3", "--noise", "0",
@@ -89,8 +95,7 @@ TEST(AiboSimProcessTest, ServesRcodeOnAnEphemeralPortAndStopsOnSigterm) {
   ASSERT_NE(port, 0) << "stdout said: " << line;
 
   RcodeTestClient c;
-  ASSERT_TRUE(c.Connect(port));
-  ASSERT_EQ(c.ReadBanner().back(), "<ACK>");
+  ASSERT_TRUE(c.ConnectPastBanner(port));
   EXPECT_EQ(c.Command("PLAY:ACTION:WALK:0:100"), "");
   EXPECT_EQ(c.Query("GET:Wait"), "0");
   // Start (750, 250) facing the back wall, walked to 350: the ball 450 mm ahead
@@ -107,12 +112,10 @@ TEST(AiboSimProcessTest, ServesRcodeOnAnEphemeralPortAndStopsOnSigterm) {
 
 TEST(AiboSimProcessTest, NumbersOutOfRangeAreErrorsNamingThemAndTheRobotGoesOn) {
   AiboSimProcess sim;
-  ASSERT_TRUE(sim.Start({"--port", "0", "--speed", "max", "--noise", "0"}));
-  const uint16_t port = PortFrom(sim.ReadLine());
+  const uint16_t port = Serve(sim, {"--port", "0", "--speed", "max", "--noise", "0"});
   ASSERT_NE(port, 0);
   RcodeTestClient c;
-  ASSERT_TRUE(c.Connect(port));
-  ASSERT_EQ(c.ReadBanner().back(), "<ACK>");
+  ASSERT_TRUE(c.ConnectPastBanner(port));
   EXPECT_EQ(c.Command("PLAY:ACTION:TURN:9000000000000000000"),
             "ERROR: [9000000000000000000] is out of range (-2147483648..2147483647)");
   EXPECT_EQ(c.Command("PLAY:ACTION:TURN:1000000"),
@@ -147,15 +150,13 @@ long SendCountingErrors(RcodeTestClient& c, long count, MakeLine line,
 
 TEST(AiboSimProcessTest, VariablesAndQueuedActionsAreCappedAndCostNoMemory) {
   AiboSimProcess sim;
-  ASSERT_TRUE(sim.Start({"--port", "0", "--speed", "1", "--noise", "0"}));
-  const uint16_t port = PortFrom(sim.ReadLine());
+  const uint16_t port = Serve(sim, {"--port", "0", "--speed", "1", "--noise", "0"});
   ASSERT_NE(port, 0);
   const long idle_kib = VmRssKib(sim.pid());
   ASSERT_GT(idle_kib, 0);
   {
     RcodeTestClient c;
-    ASSERT_TRUE(c.Connect(port));
-    ASSERT_EQ(c.ReadBanner().back(), "<ACK>");
+    ASSERT_TRUE(c.ConnectPastBanner(port));
     // Uncapped, 300,000 variables cost the simulator about 23 MB.
     const std::string full = "ERROR: variable table is full (1000 variables); ";
     EXPECT_EQ(
@@ -176,6 +177,63 @@ TEST(AiboSimProcessTest, VariablesAndQueuedActionsAreCappedAndCostNoMemory) {
   std::this_thread::sleep_for(std::chrono::milliseconds(300));
   // The variables belong to the robot and stay, but 1000 are small.
   EXPECT_LT(VmRssKib(sim.pid()), idle_kib * 11 / 10) << "idle " << idle_kib << " KiB";
+  EXPECT_EQ(sim.ExitCodeAfter(SIGTERM), 0);
+}
+
+TEST(AiboSimProcessTest, AClientThatDoesNotReadIsHeldBackAndLosesNoReply) {
+  AiboSimProcess sim;
+  const uint16_t port =
+      Serve(sim, {"--port", "0", "--speed", "max", "--reply-buffer-kib", "64"});
+  ASSERT_NE(port, 0);
+  const long idle_kib = VmRssKib(sim.pid());
+  {
+    RcodeTestClient c;
+    ASSERT_TRUE(c.ConnectPastBanner(port));
+    // Unbounded, the simulator read all 40 MB and held 70 MB of replies.
+    constexpr std::string_view kLine = "GET:Distance\n";
+    const size_t sent = c.SendUntilStalled(kLine, 40'000'000, std::chrono::seconds(1));
+    EXPECT_LT(sent, 40'000'000u) << "the simulator read everything";
+    EXPECT_LT(VmRssKib(sim.pid()) - idle_kib, 16 * 1024);
+    // Every whole line sent is answered once the client reads: echo and value.
+    const long lines = static_cast<long>(sent / kLine.size());
+    long echoes = 0, values = 0;
+    while (echoes + values < 2 * lines) {
+      const auto e = c.Next(std::chrono::seconds(10));
+      if (!e) break;
+      (e->text == "GET:Distance" ? echoes : values) += 1;
+    }
+    EXPECT_EQ(echoes, lines);
+    EXPECT_EQ(values, lines);
+  }
+  std::this_thread::sleep_for(std::chrono::milliseconds(300));
+  EXPECT_LT(VmRssKib(sim.pid()), idle_kib * 11 / 10) << "idle " << idle_kib << " KiB";
+  EXPECT_EQ(sim.ExitCodeAfter(SIGTERM), 0);
+}
+
+TEST(AiboSimProcessTest, IdleClientsAndClientsThatStopReadingAreClosed) {
+  AiboSimProcess sim;
+  const uint16_t port = Serve(sim, {"--port", "0", "--speed", "max", "--idle-timeout",
+                                    "0.5", "--reply-buffer-kib", "16"});
+  ASSERT_NE(port, 0);
+  RcodeTestClient busy;
+  ASSERT_TRUE(busy.ConnectPastBanner(port));
+  for (int i = 0; i < 8; ++i) {  // a line every 200 ms keeps it connected
+    ASSERT_EQ(busy.Query("GET:Wait"), "0");
+    std::this_thread::sleep_for(std::chrono::milliseconds(200));
+  }
+  EXPECT_EQ(busy.NextText(std::chrono::seconds(5)), "ERROR: no line for 0.5 s, closing");
+  EXPECT_EQ(busy.NextText(), "<none>");
+  EXPECT_TRUE(busy.closed());
+
+  RcodeTestClient deaf;
+  ASSERT_TRUE(deaf.ConnectPastBanner(port));
+  deaf.SendUntilStalled("GET:Distance\n", 40'000'000, std::chrono::seconds(1));
+  while (deaf.Next(std::chrono::seconds(5))) {  // the replies it was sent, then the close
+  }
+  EXPECT_TRUE(deaf.closed());
+  RcodeTestClient next;  // the slot is free again once the deaf one is dropped
+  ASSERT_TRUE(next.ConnectPastBanner(port));
+  EXPECT_EQ(next.Query("GET:Wait"), "0");
   EXPECT_EQ(sim.ExitCodeAfter(SIGTERM), 0);
 }
 

@@ -5,6 +5,7 @@
 #define AIBO_TESTS_RCODE_BRIDGE_SIM_RCODE_TEST_CLIENT_H_
 
 #include <poll.h>
+#include <sys/socket.h>
 
 #include <boost/asio.hpp>
 #include <chrono>
@@ -33,11 +34,40 @@ class RcodeTestClient {
     return !ec;
   }
 
+  // Connect() and ReadBanner() through its final ACK.
+  bool ConnectPastBanner(uint16_t port) {
+    return Connect(port) && ReadBanner().back() == "<ACK>";
+  }
+
   void Send(std::string_view bytes) {
     boost::system::error_code ec;
     boost::asio::write(socket_, boost::asio::buffer(bytes.data(), bytes.size()), ec);
   }
   void SendLine(std::string_view line) { Send(std::string(line) + "\n"); }
+
+  // Sends `unit` over and over without reading, until max_bytes are sent or
+  // the peer has taken nothing for `stall`; returns the bytes sent (the last
+  // unit may be cut).
+  size_t SendUntilStalled(std::string_view unit, size_t max_bytes,
+                          std::chrono::milliseconds stall) {
+    std::string chunk;
+    while (chunk.size() < 64 * 1024) chunk += unit;
+    size_t sent = 0, offset = 0;
+    auto last_progress = std::chrono::steady_clock::now();
+    while (sent < max_bytes && std::chrono::steady_clock::now() - last_progress < stall) {
+      const ssize_t n = ::send(socket_.native_handle(), chunk.data() + offset,
+                               chunk.size() - offset, MSG_DONTWAIT | MSG_NOSIGNAL);
+      if (n <= 0) {
+        pollfd p{socket_.native_handle(), POLLOUT, 0};
+        ::poll(&p, 1, 10);
+        continue;
+      }
+      sent += static_cast<size_t>(n);
+      offset = (offset + static_cast<size_t>(n)) % chunk.size();
+      last_progress = std::chrono::steady_clock::now();
+    }
+    return sent;
+  }
 
   // The next event, or nullopt when none comes within timeout. After the peer
   // closes, the rest of the stream and then nullopt, with closed() true.
