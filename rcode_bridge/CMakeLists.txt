@@ -20,7 +20,8 @@ add_library(aibo_sim
   sim/sim_control.cc
   sim/sim_config.cc
   sim/rcode_interpreter.cc
-  sim/rcode_server.cc)
+  sim/rcode_server.cc
+  sim/detail/spare_descriptor.cc)
 aibo_module_headers(aibo_sim rcode_bridge)
 target_link_libraries(aibo_sim
   PUBLIC aibo_common aibo_rcode

@@ -1,7 +1,6 @@
 #include "rcode_bridge/sim/rcode_server.h"
 
 #include <spdlog/spdlog.h>
-#include <sys/socket.h>
 
 #include <array>
 #include <atomic>
@@ -13,6 +12,7 @@
 #include <vector>
 
 #include "rcode_bridge/rcode_reader.h"
+#include "rcode_bridge/sim/detail/spare_descriptor.h"
 
 namespace aibo::sim {
 
@@ -22,6 +22,10 @@ using tcp = asio::ip::tcp;
 namespace {
 
 constexpr std::string_view kBusyLine = "ERROR: busy, another client is connected\r\n";
+constexpr std::string_view kNoDescriptorsLine =
+    "ERROR: busy, out of file descriptors\r\n";
+// A failed accept that shedding cannot clear is retried after this.
+constexpr std::chrono::milliseconds kAcceptRetry{100};
 
 // Content bytes of a client line: 127 with the newline.
 constexpr size_t kClientMaxContentBytes = rcode::kClientMaxLineBytes - 1;
@@ -33,12 +37,6 @@ std::string Seconds(std::chrono::milliseconds ms) {
   char buf[32];
   std::snprintf(buf, sizeof buf, "%g s", static_cast<double>(ms.count()) / 1000.0);
   return buf;
-}
-
-// Writes what the socket takes at once, never blocking: a last word before a
-// close.
-void SendIfRoom(int fd, std::string_view bytes) {
-  (void)::send(fd, bytes.data(), bytes.size(), MSG_DONTWAIT | MSG_NOSIGNAL);
 }
 
 }  // namespace
@@ -53,6 +51,7 @@ class RcodeServer::Impl {
       : options_(std::move(options)),
         work_(asio::make_work_guard(io_)),
         acceptor_(io_),
+        accept_retry_(io_),
         interpreter_(control, options_.interpreter) {}
 
   Status Listen();
@@ -64,12 +63,17 @@ class RcodeServer::Impl {
 
  private:
   void DoAccept();
+  void OnAcceptError(const boost::system::error_code& ec);
   void Refuse(tcp::socket socket);
 
   const RcodeServerOptions options_;
   asio::io_context io_;
   asio::executor_work_guard<asio::io_context::executor_type> work_;
   tcp::acceptor acceptor_;
+  asio::steady_timer accept_retry_;
+  detail::SpareDescriptor spare_;          // see OnAcceptError
+  bool accept_failing_ = false;            // logged once until an accept succeeds
+  uint64_t shed_ = 0;                      // connections turned away meanwhile
   RcodeInterpreter interpreter_;           // used on the I/O thread only
   std::weak_ptr<detail::Session> active_;  // the connected client, if any
   std::thread thread_;
@@ -272,12 +276,13 @@ Status RcodeServer::Impl::Listen() {
 
 void RcodeServer::Impl::DoAccept() {
   acceptor_.async_accept([this](boost::system::error_code ec, tcp::socket socket) {
-    if (ec) {
-      if (ec != asio::error::operation_aborted) {
-        spdlog::warn("R-CODE accept failed: {}", ec.message());
-        DoAccept();
-      }
-      return;
+    if (!acceptor_.is_open() || ec == asio::error::operation_aborted) return;  // Stop()
+    if (ec) return OnAcceptError(ec);
+    if (accept_failing_) {
+      spdlog::info("R-CODE accept works again; {} connection(s) turned away meanwhile",
+                   shed_);
+      accept_failing_ = false;
+      shed_ = 0;
     }
     boost::system::error_code opt_ec;
     socket.set_option(tcp::no_delay(true), opt_ec);  // one small line per round trip
@@ -291,6 +296,32 @@ void RcodeServer::Impl::DoAccept() {
       active_ = session;
       session->Start();
     }
+    DoAccept();
+  });
+}
+
+// Out of descriptors, the pending connection is taken with the spare and told
+// so, and the next is accepted at once; anything else (or no spare) is
+// retried after kAcceptRetry. Either way the loop never spins.
+void RcodeServer::Impl::OnAcceptError(const boost::system::error_code& ec) {
+  if (!accept_failing_) {
+    spdlog::warn("R-CODE accept failed: {}; turning connections away until it works",
+                 ec.message());
+    accept_failing_ = true;
+  }
+  const bool out_of_descriptors =
+      ec == asio::error::no_descriptors ||
+      ec == boost::system::errc::too_many_files_open_in_system;
+  if (out_of_descriptors &&
+      spare_.ShedOne(acceptor_.native_handle(), kNoDescriptorsLine)) {
+    ++shed_;
+    DoAccept();
+    return;
+  }
+  accept_retry_.expires_after(kAcceptRetry);
+  accept_retry_.async_wait([this](boost::system::error_code e) {
+    if (e || !acceptor_.is_open()) return;
+    spare_.Reserve();
     DoAccept();
   });
 }
@@ -311,6 +342,7 @@ void RcodeServer::Impl::Stop() {
   asio::post(io_, [this] {
     boost::system::error_code ec;
     acceptor_.close(ec);
+    accept_retry_.cancel();
     if (const auto active = active_.lock()) active->Close();
   });
   work_.reset();

@@ -8,6 +8,7 @@
 
 #include <filesystem>
 #include <fstream>
+#include <set>
 #include <string>
 #include <system_error>
 
@@ -28,16 +29,27 @@ inline long VmRssKib(pid_t pid) {
   return -1;
 }
 
-// How many descriptors pid has open; -1 when /proc/PID/fd cannot be read.
-inline int OpenFds(pid_t pid) {
+// The descriptors pid has open, by number; empty when /proc/PID/fd cannot be
+// read.
+inline std::set<int> OpenFdNumbers(pid_t pid) {
+  std::set<int> fds;
   std::error_code ec;
   std::filesystem::directory_iterator it("/proc/" + std::to_string(pid) + "/fd", ec);
-  if (ec) return -1;
-  int n = 0;
-  for (; it != std::filesystem::directory_iterator(); it.increment(ec)) {
-    if (ec) return -1;
-    ++n;
+  for (; !ec && it != std::filesystem::directory_iterator(); it.increment(ec)) {
+    fds.insert(std::stoi(it->path().filename().string()));
   }
+  return fds;
+}
+
+// How many descriptors pid has open; 0 when /proc/PID/fd cannot be read.
+inline int OpenFds(pid_t pid) { return static_cast<int>(OpenFdNumbers(pid).size()); }
+
+// The number the kernel gives pid's next descriptor (the lowest free one): a
+// descriptor limit of this leaves pid none to open.
+inline int LowestFreeFd(pid_t pid) {
+  const std::set<int> fds = OpenFdNumbers(pid);
+  int n = 0;
+  while (fds.contains(n)) ++n;
   return n;
 }
 

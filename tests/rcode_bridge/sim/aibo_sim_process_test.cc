@@ -3,6 +3,7 @@
 #include <grpcpp/grpcpp.h>
 #include <gtest/gtest.h>
 #include <signal.h>
+#include <sys/resource.h>
 
 #include <chrono>
 #include <memory>
@@ -20,6 +21,8 @@
 namespace aibo {
 namespace {
 
+using aibo::testing::LowestFreeFd;
+using aibo::testing::OpenFds;
 using aibo::testing::RcodeTestClient;
 using aibo::testing::VmRssKib;
 
@@ -233,6 +236,47 @@ TEST(AiboSimProcessTest, IdleClientsAndClientsThatStopReadingAreClosed) {
   EXPECT_TRUE(deaf.closed());
   RcodeTestClient next;  // the slot is free again once the deaf one is dropped
   ASSERT_TRUE(next.ConnectPastBanner(port));
+  EXPECT_EQ(next.Query("GET:Wait"), "0");
+  EXPECT_EQ(sim.ExitCodeAfter(SIGTERM), 0);
+}
+
+// Sets pid's descriptor limit (soft; the hard one stays), saying whether it could.
+bool LimitDescriptors(pid_t pid, rlim_t soft) {
+  rlimit old{};
+  if (prlimit(pid, RLIMIT_NOFILE, nullptr, &old) != 0) return false;
+  const rlimit lowered{soft, old.rlim_max};
+  return prlimit(pid, RLIMIT_NOFILE, &lowered, nullptr) == 0;
+}
+
+TEST(AiboSimProcessTest, OutOfDescriptorsTurnsClientsAwayAndServesAgainAtOnce) {
+  AiboSimProcess sim;
+  const uint16_t port = Serve(sim, {"--port", "0", "--speed", "max"});
+  ASSERT_NE(port, 0);
+  auto first = std::make_unique<RcodeTestClient>();
+  ASSERT_TRUE(first->ConnectPastBanner(port));
+  // No descriptor left for another connection.
+  const int fds = OpenFds(sim.pid());
+  ASSERT_GT(fds, 0);
+  ASSERT_TRUE(LimitDescriptors(sim.pid(), static_cast<rlim_t>(LowestFreeFd(sim.pid()))));
+  // Unguarded, each of these hung unanswered while the accept loop spun.
+  for (int i = 0; i < 10; ++i) {
+    RcodeTestClient flood;
+    ASSERT_TRUE(flood.Connect(port));
+    EXPECT_EQ(flood.NextText(std::chrono::seconds(2)),
+              "ERROR: busy, out of file descriptors");
+    EXPECT_EQ(flood.NextText(std::chrono::seconds(2)), "<none>");
+    EXPECT_TRUE(flood.closed());
+  }
+  EXPECT_EQ(OpenFds(sim.pid()), fds);
+  EXPECT_EQ(first->Query("GET:Wait"), "0");
+  first->SendLine("@DISS");
+  first.reset();
+
+  // Its descriptor is free: the next client is served within a second.
+  RcodeTestClient next;
+  ASSERT_TRUE(next.Connect(port));
+  EXPECT_NE(next.NextText(std::chrono::seconds(1)), "<none>");
+  EXPECT_EQ(next.ReadBanner().back(), "<ACK>");
   EXPECT_EQ(next.Query("GET:Wait"), "0");
   EXPECT_EQ(sim.ExitCodeAfter(SIGTERM), 0);
 }
