@@ -116,10 +116,20 @@ class RobotClient::Impl {
 
     const auto deadline = Clock::now() + options_.banner_timeout;
     bool ready = false;
+    uint64_t lines = 0;
+    std::string last;  // the last banner line, for the error message
     while (true) {
       StatusOr<ReaderEvent> e =
           NextEvent(deadline, "<READY> banner", options_.banner_timeout);
-      if (!e.ok()) return e.status().WithContext("connecting to " + where);
+      if (!e.ok()) {
+        std::string seen;
+        if (lines > 0) {
+          seen = " (after " + std::to_string(lines) + " banner lines, the last '" +
+                 QuoteForError(last) + "')";
+        }
+        return Status(e.status().code(), e.status().message() + seen)
+            .WithContext("connecting to " + where);
+      }
       if (e->kind == EventKind::kControl) {
         if (ready && e->control == ControlByte::kAck) return Status::Ok();
         continue;
@@ -128,7 +138,11 @@ class RobotClient::Impl {
         ready = true;
         continue;
       }
-      banner_.push_back(e->kind == EventKind::kLine ? e->text : EscapeForLog(e->text));
+      ++lines;
+      last = std::move(e->text);
+      if (banner_.size() < options_.max_banner_lines) {
+        banner_.push_back(e->kind == EventKind::kLine ? last : EscapeForLog(last));
+      }
     }
   }
 

@@ -6,7 +6,10 @@
 // this header.
 //
 // Protocol handling:
-//  - Connect() waits for the banner ending in "<READY>" and the ACK byte.
+//  - Connect() waits for the banner ending in "<READY>" and the ACK byte. It
+//    keeps the first max_banner_lines lines and only counts the rest, so a
+//    robot that talks without end before "<READY>" costs no memory (lines are
+//    cut at the reader's 200 bytes, as the robot cuts its own).
 //  - Control bytes (ACK/SYN/NAK) are stripped wherever they fall (LineReader);
 //    SYN and NAK are queued as events, ACK is dropped.
 //  - Every sent line is echoed; the client skips lines up to the echo of its
@@ -47,6 +50,8 @@ struct RobotClientOptions {
   std::chrono::milliseconds connect_timeout{3000};
   // From connect to "<READY>" + ACK.
   std::chrono::milliseconds banner_timeout{5000};
+  // Banner lines kept for banner(); later ones are counted, not kept.
+  size_t max_banner_lines = 16;
   // No byte at all for this long while a reply is awaited: the robot is gone.
   std::chrono::milliseconds silence_timeout{2000};
   // From sending a request to its complete reply (bounds a robot that keeps
@@ -83,7 +88,8 @@ class RobotClient {
 
   // Connects and waits for the banner. Closes any previous connection first.
   // Errors: UNAVAILABLE (refused, unresolvable, timed out, closed or silent
-  // before "<READY>"+ACK).
+  // before "<READY>"+ACK; the message counts the banner lines seen and quotes
+  // at most 64 bytes of the last).
   Status Connect();
 
   // Sends "@DISS" (best effort) and closes. Idempotent.
@@ -91,7 +97,8 @@ class RobotClient {
 
   bool connected() const;
 
-  // The banner lines of the current connection, "<READY>" excluded.
+  // The first max_banner_lines banner lines of the current connection,
+  // "<READY>" excluded.
   const std::vector<std::string>& banner() const;
 
   // Sends one statement that prints nothing when it succeeds (PLAY, SET, CLR,

@@ -13,11 +13,13 @@
 #include "rcode_bridge/action_map.h"
 #include "rcode_bridge/sim/rcode_server.h"
 #include "rcode_bridge/sim/sim_control.h"
+#include "tests/rcode_bridge/fake_robot.h"
 #include "tests/rcode_bridge/sim/quiet_sim.h"
 
 namespace aibo::rcode {
 namespace {
 
+using aibo::testing::FakeRobot;
 namespace asio = boost::asio;
 using asio::ip::tcp;
 using std::chrono::milliseconds;
@@ -145,56 +147,6 @@ TEST_F(RobotClientSimTest, DisconnectThenCallsAreUnavailableAndReconnectWorks) {
 
 // --- Against a misbehaving robot ---------------------------------------------
 
-// Accepts one connection on 127.0.0.1 and runs script on it in a thread.
-class FakeRobot {
- public:
-  using Script = std::function<void(tcp::socket&)>;
-  explicit FakeRobot(Script script)
-      : acceptor_(io_, tcp::endpoint(asio::ip::make_address_v4("127.0.0.1"), 0)) {
-    port_ = acceptor_.local_endpoint().port();
-    thread_ = std::thread([this, script = std::move(script)] {
-      tcp::socket socket(io_);
-      boost::system::error_code ec;
-      acceptor_.accept(socket, ec);
-      if (ec) return;
-      script(socket);
-      socket.close(ec);
-    });
-  }
-  ~FakeRobot() {
-    boost::system::error_code ec;
-    acceptor_.close(ec);
-    thread_.join();
-  }
-  uint16_t port() const { return port_; }
-
-  static void Write(tcp::socket& s, std::string_view bytes) {
-    boost::system::error_code ec;
-    asio::write(s, asio::buffer(bytes.data(), bytes.size()), ec);
-  }
-  // The next line from the client (without LF); "" when it closed.
-  static std::string ReadLine(tcp::socket& s, asio::streambuf& buf) {
-    boost::system::error_code ec;
-    const size_t n = asio::read_until(s, buf, '\n', ec);
-    if (ec) return "";
-    std::string line(asio::buffers_begin(buf.data()),
-                     asio::buffers_begin(buf.data()) + static_cast<long>(n) - 1);
-    buf.consume(n);
-    return line;
-  }
-  // Blocks until the client closes.
-  static void WaitForClose(tcp::socket& s, asio::streambuf& buf) {
-    while (!ReadLine(s, buf).empty()) {
-    }
-  }
-
- private:
-  asio::io_context io_;
-  tcp::acceptor acceptor_;
-  uint16_t port_ = 0;
-  std::thread thread_;
-};
-
 constexpr std::string_view kBanner = "R-CODE fake\r\n<READY>\r\n\x06";
 
 TEST(RobotClientFakeTest, RefusedConnection) {
@@ -225,6 +177,28 @@ TEST(RobotClientFakeTest, SlowBannerWithControlBytesInsideIsAccepted) {
   const Status st = c.Connect();
   ASSERT_TRUE(st.ok()) << st.ToString();
   EXPECT_EQ(c.banner(), (std::vector<std::string>{"AIBO ERS-210", "mem 1"}));
+}
+
+TEST(RobotClientFakeTest, EndlessBannerIsCountedNotKept) {
+  FakeRobot robot([](tcp::socket& s) {
+    for (int i = 0; i < 1000; ++i)
+      FakeRobot::Write(s, "line " + std::to_string(i) + "\r\n");
+    FakeRobot::Write(s, std::string(100'000, 'x'));  // one line past the reader's limit
+    FakeRobot::Write(s, "\r\n");
+    asio::streambuf buf;
+    FakeRobot::WaitForClose(s, buf);
+  });
+  RobotClientOptions o = Options(robot.port());
+  o.banner_timeout = milliseconds(500);
+  o.max_banner_lines = 3;
+  RobotClient c(o);
+  const Status st = c.Connect();
+  EXPECT_EQ(st.code(), StatusCode::kUnavailable);
+  EXPECT_NE(st.message().find("(after 1001 banner lines, the last '" +
+                              std::string(64, 'x') + "...')"),
+            std::string::npos)
+      << st.message();
+  EXPECT_EQ(c.banner(), (std::vector<std::string>{"line 0", "line 1", "line 2"}));
 }
 
 TEST(RobotClientFakeTest, SilentBannerIsUnavailable) {
