@@ -25,6 +25,9 @@ struct InterpreterOptions {
   // Banner lines before "<READY>".
   std::vector<std::string> banner = {"AIBO ERS-210 R-CODE (aibo-sim, simulated)",
                                      "No authentication (NOAUTH)"};
+  // User variables SET may create; a SET of a new one past this is an ERROR
+  // line (they outlive connections, so a client cannot grow them unbounded).
+  size_t max_user_variables = 1000;
 };
 
 class RcodeInterpreter {
@@ -56,7 +59,9 @@ class RcodeInterpreter {
   void Print(const std::vector<Token>& tokens, std::string* out);
   void Set(const std::vector<Token>& tokens, std::string* out);
   // The value of a variable or integer literal read under the world lock.
-  bool Resolve(World& world, std::string_view name, long* value);
+  // Errors (their messages are the robot's ERROR text): NOT_FOUND for an
+  // unknown variable, OUT_OF_RANGE for a literal outside 32 bits.
+  Status Resolve(World& world, std::string_view name, long* value);
   static void WriteLine(std::string_view line, std::string* out);
   static void WriteError(std::string_view message, std::string* out);
 

@@ -5,11 +5,14 @@
 #include <array>
 #include <atomic>
 #include <boost/asio.hpp>
+#include <cstdio>
+#include <string>
 #include <thread>
 #include <utility>
 #include <vector>
 
 #include "rcode_bridge/rcode_reader.h"
+#include "rcode_bridge/sim/detail/spare_descriptor.h"
 
 namespace aibo::sim {
 
@@ -19,9 +22,22 @@ using tcp = asio::ip::tcp;
 namespace {
 
 constexpr std::string_view kBusyLine = "ERROR: busy, another client is connected\r\n";
+constexpr std::string_view kNoDescriptorsLine =
+    "ERROR: busy, out of file descriptors\r\n";
+// A failed accept that shedding cannot clear is retried after this.
+constexpr std::chrono::milliseconds kAcceptRetry{100};
 
 // Content bytes of a client line: 127 with the newline.
 constexpr size_t kClientMaxContentBytes = rcode::kClientMaxLineBytes - 1;
+
+using Clock = std::chrono::steady_clock;
+
+// "60 s", "1.5 s".
+std::string Seconds(std::chrono::milliseconds ms) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%g s", static_cast<double>(ms.count()) / 1000.0);
+  return buf;
+}
 
 }  // namespace
 
@@ -35,6 +51,7 @@ class RcodeServer::Impl {
       : options_(std::move(options)),
         work_(asio::make_work_guard(io_)),
         acceptor_(io_),
+        accept_retry_(io_),
         interpreter_(control, options_.interpreter) {}
 
   Status Listen();
@@ -46,12 +63,17 @@ class RcodeServer::Impl {
 
  private:
   void DoAccept();
+  void OnAcceptError(const boost::system::error_code& ec);
   void Refuse(tcp::socket socket);
 
   const RcodeServerOptions options_;
   asio::io_context io_;
   asio::executor_work_guard<asio::io_context::executor_type> work_;
   tcp::acceptor acceptor_;
+  asio::steady_timer accept_retry_;
+  detail::SpareDescriptor spare_;          // see OnAcceptError
+  bool accept_failing_ = false;            // logged once until an accept succeeds
+  uint64_t shed_ = 0;                      // connections turned away meanwhile
   RcodeInterpreter interpreter_;           // used on the I/O thread only
   std::weak_ptr<detail::Session> active_;  // the connected client, if any
   std::thread thread_;
@@ -64,14 +86,19 @@ namespace detail {
 // One client connection. Lives as long as an I/O operation holds it.
 class Session : public std::enable_shared_from_this<Session> {
  public:
-  Session(tcp::socket socket, RcodeInterpreter* interpreter)
+  Session(tcp::socket socket, RcodeInterpreter* interpreter,
+          const RcodeServerOptions* options)
       : socket_(std::move(socket)),
         interpreter_(interpreter),
-        reader_(rcode::ReaderOptions{kClientMaxContentBytes}) {}
+        options_(options),
+        reader_(rcode::ReaderOptions{kClientMaxContentBytes}),
+        idle_timer_(socket_.get_executor()) {}
 
   void Start() {
+    last_line_ = Clock::now();
     Send(interpreter_->Connect());
     Read();
+    ArmIdleTimer();
   }
 
   // True once the client has gone or said @DISS: a new client may connect.
@@ -79,6 +106,7 @@ class Session : public std::enable_shared_from_this<Session> {
 
   void Close() {
     done_ = true;
+    idle_timer_.cancel();
     boost::system::error_code ec;
     socket_.shutdown(tcp::socket::shutdown_both, ec);
     socket_.close(ec);
@@ -112,10 +140,12 @@ class Session : public std::enable_shared_from_this<Session> {
       switch (e.kind) {
         case rcode::EventKind::kLine:
         case rcode::EventKind::kError:
+          last_line_ = Clock::now();
           keep_open = interpreter_->HandleLine(e.text, &out);
           break;
         case rcode::EventKind::kOverlong:
         case rcode::EventKind::kBinary:
+          last_line_ = Clock::now();
           interpreter_->HandleFramingError(e, &out);
           break;
         case rcode::EventKind::kControl:
@@ -132,7 +162,48 @@ class Session : public std::enable_shared_from_this<Session> {
       if (!writing_) Close();
       return;
     }
+    if (unsent() >= options_->max_unsent_reply_bytes) {
+      // Read on once the client has taken its replies (see OnWritten).
+      reading_paused_ = true;
+      return;
+    }
     Read();
+  }
+
+  size_t unsent() const { return pending_.size() + writing_buf_.size(); }
+
+  void ArmIdleTimer() {
+    if (options_->idle_timeout.count() <= 0) return;
+    idle_timer_.expires_at(last_line_ + options_->idle_timeout);
+    idle_timer_.async_wait([self = shared_from_this()](boost::system::error_code ec) {
+      if (!ec) self->OnIdleTimer();
+    });
+  }
+
+  void OnIdleTimer() {
+    if (done_) return;
+    if (Clock::now() < last_line_ + options_->idle_timeout) return ArmIdleTimer();
+    const std::string idle = Seconds(options_->idle_timeout);
+    if (reading_paused_) {
+      spdlog::warn("R-CODE client closed: its replies went unread for {} ({} bytes held)",
+                   idle, unsent());
+    } else {
+      spdlog::info("R-CODE client closed: no line for {}", idle);
+      if (!writing_) {
+        SendIfRoom(socket_.native_handle(),
+                   "ERROR: no line for " + idle + ", closing\r\n");
+      }
+    }
+    Close();
+  }
+
+  void OnWritten() {
+    writing_buf_.clear();
+    WriteNext();
+    if (reading_paused_ && !done_ && unsent() < options_->max_unsent_reply_bytes) {
+      reading_paused_ = false;
+      Read();
+    }
   }
 
   void Send(std::string bytes) {
@@ -152,22 +223,28 @@ class Session : public std::enable_shared_from_this<Session> {
                       [self = shared_from_this()](boost::system::error_code ec, size_t) {
                         self->writing_ = false;
                         if (ec) {
+                          if (ec != asio::error::operation_aborted)
+                            spdlog::info("R-CODE client gone: {}", ec.message());
                           self->Close();
                           return;
                         }
-                        self->WriteNext();
+                        self->OnWritten();
                       });
   }
 
   tcp::socket socket_;
   RcodeInterpreter* const interpreter_;  // shared by all sessions, one at a time
+  const RcodeServerOptions* const options_;
   rcode::LineReader reader_;
+  asio::steady_timer idle_timer_;
+  Clock::time_point last_line_;
   std::array<char, 4096> buf_;
   std::vector<rcode::ReaderEvent> events_;
   std::string pending_;      // replies not yet handed to the socket
   std::string writing_buf_;  // the one write in flight
   bool writing_ = false;
   bool close_after_write_ = false;
+  bool reading_paused_ = false;  // unsent replies over the bound
   bool done_ = false;
 };
 
@@ -178,6 +255,9 @@ Status RcodeServer::Impl::Listen() {
     return InvalidArgumentError(
         "aibo-sim binds 127.0.0.1 only (it has no authentication), not " +
         options_.bind_address);
+  }
+  if (options_.max_unsent_reply_bytes == 0) {
+    return InvalidArgumentError("max_unsent_reply_bytes must be at least 1");
   }
   boost::system::error_code ec;
   const tcp::endpoint endpoint(asio::ip::make_address_v4("127.0.0.1"), options_.port);
@@ -196,12 +276,13 @@ Status RcodeServer::Impl::Listen() {
 
 void RcodeServer::Impl::DoAccept() {
   acceptor_.async_accept([this](boost::system::error_code ec, tcp::socket socket) {
-    if (ec) {
-      if (ec != asio::error::operation_aborted) {
-        spdlog::warn("R-CODE accept failed: {}", ec.message());
-        DoAccept();
-      }
-      return;
+    if (!acceptor_.is_open() || ec == asio::error::operation_aborted) return;  // Stop()
+    if (ec) return OnAcceptError(ec);
+    if (accept_failing_) {
+      spdlog::info("R-CODE accept works again; {} connection(s) turned away meanwhile",
+                   shed_);
+      accept_failing_ = false;
+      shed_ = 0;
     }
     boost::system::error_code opt_ec;
     socket.set_option(tcp::no_delay(true), opt_ec);  // one small line per round trip
@@ -210,10 +291,37 @@ void RcodeServer::Impl::DoAccept() {
       Refuse(std::move(socket));
     } else {
       spdlog::info("R-CODE client connected");
-      auto session = std::make_shared<detail::Session>(std::move(socket), &interpreter_);
+      auto session =
+          std::make_shared<detail::Session>(std::move(socket), &interpreter_, &options_);
       active_ = session;
       session->Start();
     }
+    DoAccept();
+  });
+}
+
+// Out of descriptors, the pending connection is taken with the spare and told
+// so, and the next is accepted at once; anything else (or no spare) is
+// retried after kAcceptRetry. Either way the loop never spins.
+void RcodeServer::Impl::OnAcceptError(const boost::system::error_code& ec) {
+  if (!accept_failing_) {
+    spdlog::warn("R-CODE accept failed: {}; turning connections away until it works",
+                 ec.message());
+    accept_failing_ = true;
+  }
+  const bool out_of_descriptors =
+      ec == asio::error::no_descriptors ||
+      ec == boost::system::errc::too_many_files_open_in_system;
+  if (out_of_descriptors &&
+      spare_.ShedOne(acceptor_.native_handle(), kNoDescriptorsLine)) {
+    ++shed_;
+    DoAccept();
+    return;
+  }
+  accept_retry_.expires_after(kAcceptRetry);
+  accept_retry_.async_wait([this](boost::system::error_code e) {
+    if (e || !acceptor_.is_open()) return;
+    spare_.Reserve();
     DoAccept();
   });
 }
@@ -234,6 +342,7 @@ void RcodeServer::Impl::Stop() {
   asio::post(io_, [this] {
     boost::system::error_code ec;
     acceptor_.close(ec);
+    accept_retry_.cancel();
     if (const auto active = active_.lock()) active->Close();
   });
   work_.reset();

@@ -3,6 +3,7 @@
 #include <grpcpp/grpcpp.h>
 #include <gtest/gtest.h>
 #include <signal.h>
+#include <sys/resource.h>
 
 #include <chrono>
 #include <memory>
@@ -14,12 +15,16 @@
 
 #include "aibo/v1/sim.grpc.pb.h"
 #include "common/child_process.h"
+#include "tests/rcode_bridge/proc_status.h"
 #include "tests/rcode_bridge/sim/rcode_test_client.h"
 
 namespace aibo {
 namespace {
 
+using aibo::testing::LowestFreeFd;
+using aibo::testing::OpenFds;
 using aibo::testing::RcodeTestClient;
+using aibo::testing::VmRssKib;
 
 class AiboSimProcess {
  public:
@@ -33,6 +38,8 @@ class AiboSimProcess {
     child_ = std::move(*c);
     return true;
   }
+
+  pid_t pid() const { return child_->pid(); }
 
   // The next stdout line, or "" after timeout or EOF.
   std::string ReadLine(std::chrono::milliseconds timeout = std::chrono::seconds(10)) {
@@ -76,6 +83,12 @@ uint16_t PortFrom(const std::string& line, std::string_view prefix = kRcodeLine)
   return static_cast<uint16_t>(std::stoi(line.substr(prefix.size())));
 }
 
+// Starts sim with args (which say --port 0) and returns the R-CODE port it
+// prints; 0 when it did not start.
+uint16_t Serve(AiboSimProcess& sim, std::vector<std::string> args) {
+  return sim.Start(std::move(args)) ? PortFrom(sim.ReadLine()) : 0;
+}
+
 TEST(AiboSimProcessTest, ServesRcodeOnAnEphemeralPortAndStopsOnSigterm) {
   AiboSimProcess sim;
   ASSERT_TRUE(sim.Start({"--port", "0", "--speed", "max", "--seed", "3", "--noise", "0",
@@ -85,8 +98,7 @@ TEST(AiboSimProcessTest, ServesRcodeOnAnEphemeralPortAndStopsOnSigterm) {
   ASSERT_NE(port, 0) << "stdout said: " << line;
 
   RcodeTestClient c;
-  ASSERT_TRUE(c.Connect(port));
-  ASSERT_EQ(c.ReadBanner().back(), "<ACK>");
+  ASSERT_TRUE(c.ConnectPastBanner(port));
   EXPECT_EQ(c.Command("PLAY:ACTION:WALK:0:100"), "");
   EXPECT_EQ(c.Query("GET:Wait"), "0");
   // Start (750, 250) facing the back wall, walked to 350: the ball 450 mm ahead
@@ -98,6 +110,174 @@ TEST(AiboSimProcessTest, ServesRcodeOnAnEphemeralPortAndStopsOnSigterm) {
   ASSERT_TRUE(second.Connect(port));
   EXPECT_EQ(second.NextText(), "ERROR: busy, another client is connected");
 
+  EXPECT_EQ(sim.ExitCodeAfter(SIGTERM), 0);
+}
+
+TEST(AiboSimProcessTest, NumbersOutOfRangeAreErrorsNamingThemAndTheRobotGoesOn) {
+  AiboSimProcess sim;
+  const uint16_t port = Serve(sim, {"--port", "0", "--speed", "max", "--noise", "0"});
+  ASSERT_NE(port, 0);
+  RcodeTestClient c;
+  ASSERT_TRUE(c.ConnectPastBanner(port));
+  EXPECT_EQ(c.Command("PLAY:ACTION:TURN:9000000000000000000"),
+            "ERROR: [9000000000000000000] is out of range (-2147483648..2147483647)");
+  EXPECT_EQ(c.Command("PLAY:ACTION:TURN:1000000"),
+            "ERROR: turn angle 1e+06 deg is outside -3600..3600 deg");
+  EXPECT_EQ(c.Command("PLAY:MWCID:4294967296"),
+            "ERROR: [4294967296] is out of range (-2147483648..2147483647)");
+  EXPECT_EQ(c.Query("GET:Wait"), "0");
+  EXPECT_EQ(c.Command("PLAY:ACTION:TURN:30"), "");
+  EXPECT_EQ(c.Query("GET:Wait"), "0");
+  EXPECT_EQ(sim.ExitCodeAfter(SIGTERM), 0);
+}
+
+// Sends `count` lines made by line(i), in batches each followed by a fence
+// comment, and returns how many replies started with `error` (-1 when a
+// batch's fence did not come back).
+template <typename MakeLine>
+long SendCountingErrors(RcodeTestClient& c, long count, MakeLine line,
+                        std::string_view error) {
+  constexpr long kBatch = 2000;
+  long errors = 0;
+  for (long first = 0; first < count; first += kBatch) {
+    std::string batch;
+    for (long i = first; i < std::min(count, first + kBatch); ++i)
+      batch += line(i) + "\n";
+    c.Send(batch + "// fence\n");
+    const long n = c.CountUntil("// fence", error);
+    if (n < 0) return -1;
+    errors += n;
+  }
+  return errors;
+}
+
+TEST(AiboSimProcessTest, VariablesAndQueuedActionsAreCappedAndCostNoMemory) {
+  AiboSimProcess sim;
+  const uint16_t port = Serve(sim, {"--port", "0", "--speed", "1", "--noise", "0"});
+  ASSERT_NE(port, 0);
+  const long idle_kib = VmRssKib(sim.pid());
+  ASSERT_GT(idle_kib, 0);
+  {
+    RcodeTestClient c;
+    ASSERT_TRUE(c.ConnectPastBanner(port));
+    // Uncapped, 300,000 variables cost the simulator about 23 MB.
+    const std::string full = "ERROR: variable table is full (1000 variables); ";
+    EXPECT_EQ(
+        SendCountingErrors(
+            c, 300000, [](long i) { return "SET:v" + std::to_string(i) + ":1"; }, full),
+        299000);
+    EXPECT_EQ(c.Command("SET:another:1"), full + "[another] is not set");
+    EXPECT_EQ(c.Query("GET:v999"), "1");
+    // At real speed the first SIT runs for seconds: 64 queue behind it.
+    EXPECT_EQ(SendCountingErrors(
+                  c, 20000, [](long) { return std::string("PLAY:ACTION:SIT"); },
+                  "ERROR: action queue is full (64 actions)"),
+              20000 - 65);
+    EXPECT_EQ(c.Query("GET:Wait"), "65");
+    EXPECT_LT(VmRssKib(sim.pid()) - idle_kib, 8 * 1024);
+    c.SendLine("@DISS");
+  }
+  std::this_thread::sleep_for(std::chrono::milliseconds(300));
+  // The variables belong to the robot and stay, but 1000 are small.
+  EXPECT_LT(VmRssKib(sim.pid()), idle_kib * 11 / 10) << "idle " << idle_kib << " KiB";
+  EXPECT_EQ(sim.ExitCodeAfter(SIGTERM), 0);
+}
+
+TEST(AiboSimProcessTest, AClientThatDoesNotReadIsHeldBackAndLosesNoReply) {
+  AiboSimProcess sim;
+  const uint16_t port =
+      Serve(sim, {"--port", "0", "--speed", "max", "--reply-buffer-kib", "64"});
+  ASSERT_NE(port, 0);
+  const long idle_kib = VmRssKib(sim.pid());
+  {
+    RcodeTestClient c;
+    ASSERT_TRUE(c.ConnectPastBanner(port));
+    // Unbounded, the simulator read all 40 MB and held 70 MB of replies.
+    constexpr std::string_view kLine = "GET:Distance\n";
+    const size_t sent = c.SendUntilStalled(kLine, 40'000'000, std::chrono::seconds(1));
+    EXPECT_LT(sent, 40'000'000u) << "the simulator read everything";
+    EXPECT_LT(VmRssKib(sim.pid()) - idle_kib, 16 * 1024);
+    // Every whole line sent is answered once the client reads: echo and value.
+    const long lines = static_cast<long>(sent / kLine.size());
+    long echoes = 0, values = 0;
+    while (echoes + values < 2 * lines) {
+      const auto e = c.Next(std::chrono::seconds(10));
+      if (!e) break;
+      (e->text == "GET:Distance" ? echoes : values) += 1;
+    }
+    EXPECT_EQ(echoes, lines);
+    EXPECT_EQ(values, lines);
+  }
+  std::this_thread::sleep_for(std::chrono::milliseconds(300));
+  EXPECT_LT(VmRssKib(sim.pid()), idle_kib * 11 / 10) << "idle " << idle_kib << " KiB";
+  EXPECT_EQ(sim.ExitCodeAfter(SIGTERM), 0);
+}
+
+TEST(AiboSimProcessTest, IdleClientsAndClientsThatStopReadingAreClosed) {
+  AiboSimProcess sim;
+  const uint16_t port = Serve(sim, {"--port", "0", "--speed", "max", "--idle-timeout",
+                                    "0.5", "--reply-buffer-kib", "16"});
+  ASSERT_NE(port, 0);
+  RcodeTestClient busy;
+  ASSERT_TRUE(busy.ConnectPastBanner(port));
+  for (int i = 0; i < 8; ++i) {  // a line every 200 ms keeps it connected
+    ASSERT_EQ(busy.Query("GET:Wait"), "0");
+    std::this_thread::sleep_for(std::chrono::milliseconds(200));
+  }
+  EXPECT_EQ(busy.NextText(std::chrono::seconds(5)), "ERROR: no line for 0.5 s, closing");
+  EXPECT_EQ(busy.NextText(), "<none>");
+  EXPECT_TRUE(busy.closed());
+
+  RcodeTestClient deaf;
+  ASSERT_TRUE(deaf.ConnectPastBanner(port));
+  deaf.SendUntilStalled("GET:Distance\n", 40'000'000, std::chrono::seconds(1));
+  while (deaf.Next(std::chrono::seconds(5))) {  // the replies it was sent, then the close
+  }
+  EXPECT_TRUE(deaf.closed());
+  RcodeTestClient next;  // the slot is free again once the deaf one is dropped
+  ASSERT_TRUE(next.ConnectPastBanner(port));
+  EXPECT_EQ(next.Query("GET:Wait"), "0");
+  EXPECT_EQ(sim.ExitCodeAfter(SIGTERM), 0);
+}
+
+// Sets pid's descriptor limit (soft; the hard one stays), saying whether it could.
+bool LimitDescriptors(pid_t pid, rlim_t soft) {
+  rlimit old{};
+  if (prlimit(pid, RLIMIT_NOFILE, nullptr, &old) != 0) return false;
+  const rlimit lowered{soft, old.rlim_max};
+  return prlimit(pid, RLIMIT_NOFILE, &lowered, nullptr) == 0;
+}
+
+TEST(AiboSimProcessTest, OutOfDescriptorsTurnsClientsAwayAndServesAgainAtOnce) {
+  AiboSimProcess sim;
+  const uint16_t port = Serve(sim, {"--port", "0", "--speed", "max"});
+  ASSERT_NE(port, 0);
+  auto first = std::make_unique<RcodeTestClient>();
+  ASSERT_TRUE(first->ConnectPastBanner(port));
+  // No descriptor left for another connection.
+  const int fds = OpenFds(sim.pid());
+  ASSERT_GT(fds, 0);
+  ASSERT_TRUE(LimitDescriptors(sim.pid(), static_cast<rlim_t>(LowestFreeFd(sim.pid()))));
+  // Unguarded, each of these hung unanswered while the accept loop spun.
+  for (int i = 0; i < 10; ++i) {
+    RcodeTestClient flood;
+    ASSERT_TRUE(flood.Connect(port));
+    EXPECT_EQ(flood.NextText(std::chrono::seconds(2)),
+              "ERROR: busy, out of file descriptors");
+    EXPECT_EQ(flood.NextText(std::chrono::seconds(2)), "<none>");
+    EXPECT_TRUE(flood.closed());
+  }
+  EXPECT_EQ(OpenFds(sim.pid()), fds);
+  EXPECT_EQ(first->Query("GET:Wait"), "0");
+  first->SendLine("@DISS");
+  first.reset();
+
+  // Its descriptor is free: the next client is served within a second.
+  RcodeTestClient next;
+  ASSERT_TRUE(next.Connect(port));
+  EXPECT_NE(next.NextText(std::chrono::seconds(1)), "<none>");
+  EXPECT_EQ(next.ReadBanner().back(), "<ACK>");
+  EXPECT_EQ(next.Query("GET:Wait"), "0");
   EXPECT_EQ(sim.ExitCodeAfter(SIGTERM), 0);
 }
 
