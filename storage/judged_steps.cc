@@ -28,7 +28,10 @@ Status JudgedStepReader::Add(const LogRecord& r) {
     if (judges) ++stats_.skipped;
     return Status::Ok();
   }
-  if (r.in_episode() && r.episode != episode_.id) episode_ = Episode{r.episode};
+  if (r.in_episode() && r.episode != episode_.id) {
+    episode_ = Episode{};
+    episode_.id = r.episode;
+  }
   Episode& e = episode_;
   Status s = Status::Ok();
   switch (r.kind) {
