@@ -25,6 +25,7 @@ add_library(aibo_learning
   reward_model.cc
   state_space.cc
   td_learner.cc
+  td_learner_feedback.cc
   td_learner_state.cc
   thesis_settings.cc
 )

@@ -37,6 +37,12 @@ auto FindKeyed(Map& map, uint64_t hash, const TransitionKey& t, bool transition)
   return nullptr;
 }
 
+// How many judgements the verdict leads by.
+int64_t Lead(uint32_t positive, uint32_t negative, RewardKind verdict) {
+  return verdict == RewardKind::kPositiveFinal ? int64_t{positive} - negative
+                                               : int64_t{negative} - positive;
+}
+
 }  // namespace
 
 std::string_view RewardKindName(RewardKind kind) {
@@ -69,16 +75,6 @@ TransitionKey RewardModel::RcKey(const TransitionKey& t) const {
 const RewardModel::RcCounts* RewardModel::FindRc(const TransitionKey& t) const {
   return FindKeyed(rc_, RcHash(t), t, options_.rc_key == FinalKey::kTransition);
 }
-
-namespace {
-
-// How many judgements the verdict leads by.
-int64_t Lead(uint32_t positive, uint32_t negative, RewardKind verdict) {
-  return verdict == RewardKind::kPositiveFinal ? int64_t{positive} - negative
-                                               : int64_t{negative} - positive;
-}
-
-}  // namespace
 
 RewardKind RewardModel::Verdict(const FinalCounts& c) const {
   if (options_.resolve_by_evidence || options_.final_value == FinalValue::kMean) {
