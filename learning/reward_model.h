@@ -184,6 +184,10 @@ class RewardModel {
   // The estimated probability that this person's final feedback is right
   // (weigh_by_consistency), whether or not the option is on.
   double Consistency() const;
+  // What Consistency() is estimated from: the judgements of the entries
+  // judged at least twice, and the minority ones among them.
+  uint64_t repeated_judgements() const { return judgements_; }
+  uint64_t disagreements() const { return disagreements_; }
   // The lead a final entry needs to end an episode by itself: confirm_finals,
   // or more when weigh_by_consistency says the person is less consistent.
   int LeadToEnd() const { return lead_to_end_; }

@@ -20,6 +20,10 @@ StatusInfo Brain::Summary() const {
   s.remote_control_entries = rm.num_remote_control();
   s.positive_final_entries = rm.num_positive();
   s.negative_final_entries = rm.num_negative();
+  s.person_consistency = rm.Consistency();
+  s.repeated_judgements = rm.repeated_judgements();
+  s.disagreements = rm.disagreements();
+  s.lead_to_end = rm.LeadToEnd();
   s.store_health = driver_->Health();
   s.uptime_s =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - started_).count();

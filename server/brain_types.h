@@ -148,6 +148,13 @@ struct StatusInfo {
   uint64_t remote_control_entries = 0;
   uint64_t positive_final_entries = 0;
   uint64_t negative_final_entries = 0;
+  // How consistent the person's praise and scolding are (RewardModel::Consistency)
+  // and the counts it is estimated from; the lead a final entry needs to end
+  // an episode by itself.
+  double person_consistency = 0;
+  uint64_t repeated_judgements = 0;
+  uint64_t disagreements = 0;
+  int lead_to_end = 0;
   std::string store_health;
   double uptime_s = 0;
   std::string teleop_holder;  // empty: no lease

@@ -327,6 +327,11 @@ void ToProto(const StatusInfo& s, v1::StatusReply* out) {
   out->set_teleop_holder(s.teleop_holder);
   out->set_fingerprint(s.fingerprint);
   out->set_steps_total(s.steps_total);
+  v1::PersonConsistency* c = out->mutable_person();
+  c->set_consistency(s.person_consistency);
+  c->set_repeated_judgements(s.repeated_judgements);
+  c->set_disagreements(s.disagreements);
+  c->set_lead_to_end(s.lead_to_end);
 }
 
 void ToProto(const ParamsInfo& p, v1::LearnerParams* out) {

@@ -313,6 +313,16 @@ void TeachAnEndingTheRobotThenReachesItself(FakeRobot& robot, FakeTeleop& teleop
   ASSERT_TRUE(dash.Next([](const v1::Event& e) { return e.has_state(); }));
 }
 
+// One entry praised once and scolded once: of its 2 judgements 1 is the
+// minority, so the consistency is 1 - (1 + 1) / (10 + 2); the harness's
+// custom profile confirms nothing, so one judgement ends an episode.
+void ExpectOneDisagreement(const v1::PersonConsistency& p) {
+  EXPECT_EQ(p.repeated_judgements(), 2u);
+  EXPECT_EQ(p.disagreements(), 1u);
+  EXPECT_NEAR(p.consistency(), 1.0 - 2.0 / 12.0, 1e-12);
+  EXPECT_LE(p.lead_to_end(), 1);
+}
+
 TEST(DaemonIntegrationTest,
      FeedbackRightAfterTheRobotEndedAnEpisodeItselfJudgesThatEnding) {
   TempDir state("aibod-test-state");
@@ -349,6 +359,8 @@ TEST(DaemonIntegrationTest,
     EXPECT_EQ(status.episode(), running);
     EXPECT_EQ(status.positive_final_entries(), 0u);  // the same entry, now negative
     EXPECT_EQ(status.negative_final_entries(), 1u);
+    // Praised once and scolded once: the person disagreed with themselves.
+    ExpectOneDisagreement(status.person());
 
     // A second judgement of the same ending is refused, naming it.
     teleop.Praise(41);
@@ -382,6 +394,7 @@ TEST(DaemonIntegrationTest,
     Client client(daemon.channel());
     EXPECT_EQ(client.Status().fingerprint(), fingerprint);
     EXPECT_EQ(client.Status().negative_final_entries(), 1u);
+    ExpectOneDisagreement(client.Status().person());
     EXPECT_EQ(daemon.Stop(), 0);
   }
 }

@@ -75,7 +75,9 @@ TEST(ConsistencyTest, APersonWhoDisagreesWithThemselvesNeedsALongerLead) {
   // Removing the entry that disagreed most takes its disagreements away:
   // 1 - (1 + 1) / (10 + 6).
   for (const RewardEntry& e : m.List()) {
-    if (e.positive == 3 && e.negative == 2) ASSERT_TRUE(m.Remove(e.id).ok());
+    if (e.positive == 3 && e.negative == 2) {
+      ASSERT_TRUE(m.Remove(e.id).ok());
+    }
   }
   EXPECT_NEAR(m.Consistency(), 1 - 2.0 / 16, 1e-12);
   EXPECT_EQ(m.LeadToEnd(), 2);

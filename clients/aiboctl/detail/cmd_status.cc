@@ -48,6 +48,11 @@ CommandResult CmdStatus(Session& s) {
              {{"remote_control", r.remote_control_entries()},
               {"positive_final", r.positive_final_entries()},
               {"negative_final", r.negative_final_entries()}}},
+            {"person",
+             {{"consistency", r.person().consistency()},
+              {"repeated_judgements", r.person().repeated_judgements()},
+              {"disagreements", r.person().disagreements()},
+              {"lead_to_end", r.person().lead_to_end()}}},
             {"store_health", r.store_health()},
             {"teleop_holder", r.teleop_holder()},
             {"uptime_s", r.uptime_s()},
@@ -68,6 +73,15 @@ CommandResult CmdStatus(Session& s) {
   row("reward states") << "remote control " << r.remote_control_entries()
                        << ", positive final " << r.positive_final_entries()
                        << ", negative final " << r.negative_final_entries() << '\n';
+  const v1::PersonConsistency& p = r.person();
+  row("person") << "consistency " << std::fixed << std::setprecision(2) << p.consistency()
+                << std::defaultfloat << " (" << p.disagreements() << " of "
+                << p.repeated_judgements() << " repeated judgements disagreed)\n";
+  row("") << "a final state ends an episode by itself "
+          << (p.lead_to_end() <= 1
+                  ? std::string("once judged")
+                  : "once its verdict leads by " + std::to_string(p.lead_to_end()))
+          << '\n';
   row("store") << r.store_health() << '\n';
   row("teleop") << (r.teleop_holder().empty() ? "(free)" : r.teleop_holder()) << '\n';
   row("uptime") << std::fixed << std::setprecision(1) << r.uptime_s() << " s\n";

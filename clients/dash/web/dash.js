@@ -120,6 +120,8 @@ function renderStatus() {
   text('count-rc', s.remote_control_entries);
   text('count-pos', s.positive_final_entries);
   text('count-neg', s.negative_final_entries);
+  const c = s.person;
+  if (c) text('person', `person's consistency ${fmt(c.consistency, 2)} (${c.disagreements} of ${c.repeated_judgements} repeated judgements disagreed)`);
   const p = S.params;
   if (p) text('params', `α ${fmt(p.alpha)} γ ${fmt(p.gamma)} λ ${fmt(p.lambda)} β ${fmt(p.beta)} r_rc ${fmt(p.remote_control_reward)} memory ${p.memory_length ?? '–'} actions`);
 }

@@ -131,6 +131,9 @@ TEST_F(AiboctlTest, StatusText) {
   EXPECT_THAT(r.out, HasSubstr("mode"));
   EXPECT_THAT(r.out, HasSubstr("table states"));
   EXPECT_THAT(r.out, HasSubstr("store"));
+  // Nothing judged yet: the prior of one wrong judgement in ten.
+  EXPECT_THAT(r.out, HasSubstr("consistency 0.90 (0 of 0 repeated judgements disagreed)"));
+  EXPECT_THAT(r.out, HasSubstr("ends an episode by itself once"));
   EXPECT_EQ(r.err, "");
 }
 
@@ -143,6 +146,9 @@ TEST_F(AiboctlTest, StatusJson) {
   EXPECT_FALSE(j["robot"]["linked"].get<bool>());
   EXPECT_TRUE(j["table_states"].is_number_unsigned());
   EXPECT_TRUE(j["reward_entries"]["positive_final"].is_number());
+  EXPECT_DOUBLE_EQ(j["person"]["consistency"].get<double>(), 0.9);
+  EXPECT_EQ(j["person"]["repeated_judgements"], 0);
+  EXPECT_TRUE(j["person"]["lead_to_end"].is_number_integer());
   EXPECT_TRUE(j["fingerprint"].is_string());
   EXPECT_TRUE(j["uptime_s"].is_number());
 }

@@ -206,6 +206,8 @@ async function main() {
     await until('a finished episode on the learning curve', async () =>
       /succeeded/.test(await page.textContent('#curve-text')), 60000, 200);
     await until('a reward in the list', async () => (await page.$$('#rewards li')).length > 0, 30000, 200);
+    await until("the person's consistency", async () =>
+      /consistency 0\.\d\d \(\d+ of \d+ repeated/.test(await page.textContent('#person')));
     log(`reward entries ${await page.textContent('#count-rc')} / ${await page.textContent('#count-pos')} / ${await page.textContent('#count-neg')}; ${await page.textContent('#curve-text')}`);
 
     // Ten tabs at once, all live; a mode switched in one shows in all.
