@@ -1,8 +1,10 @@
-// What the process benchmarks share: starting a real binary and waiting for
-// the port it writes to its --port-file. Header-only; for bench/ alone.
+// What the process benchmarks share: starting a real binary, waiting for the
+// port it writes to its --port-file, and the percentiles they print.
+// Header-only; for bench/ alone.
 #ifndef AIBO_BENCH_BENCH_PROCESS_H_
 #define AIBO_BENCH_BENCH_PROCESS_H_
 
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <fstream>
@@ -42,6 +44,15 @@ inline int WaitForPortFile(const std::string& path, ChildProcess* owner,
     std::this_thread::sleep_for(std::chrono::milliseconds(10));
   }
   return -1;
+}
+
+// The p-quantile (0..1) of `v` by nearest rank; 0 when `v` is empty.
+inline double Percentile(std::vector<double> v, double p) {
+  if (v.empty()) return 0;
+  std::sort(v.begin(), v.end());
+  const size_t i = std::min(
+      v.size() - 1, static_cast<size_t>(p * static_cast<double>(v.size() - 1) + 0.5));
+  return v[i];
 }
 
 }  // namespace aibo::bench

@@ -48,14 +48,9 @@ Seen Look(aibo::sim::SimControl& sim) {
   return {gt->running_action.has_value(), gt->pending_actions, gt->songs_started};
 }
 
-double Percentile(std::vector<double> v, double p) {
-  std::sort(v.begin(), v.end());
-  const size_t i = std::min(
-      v.size() - 1, static_cast<size_t>(p * static_cast<double>(v.size() - 1) + 0.5));
-  return v[i];
-}
-
 }  // namespace
+
+using aibo::bench::Percentile;
 
 int main(int argc, char** argv) {
   int iterations = 200;
