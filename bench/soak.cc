@@ -794,7 +794,8 @@ int main(int argc, char** argv) {
     }
     if (Clock::now() - last_progress >= std::chrono::seconds(60)) {
       last_progress = Clock::now();
-      const Sampler::Sample now = sampler.samples()[sampler.Mark("progress")];
+      const size_t mark = sampler.Mark("progress");
+      const Sampler::Sample now = sampler.samples()[mark];
       const Teleop::Stats t = teleop.stats();
       std::printf(
           "%5.0f s: VmRSS aibod %.1f, rcode-bridge %.1f, aibo-sim %.1f MiB; "
