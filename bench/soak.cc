@@ -20,7 +20,9 @@
 // Usage: soak [--minutes 10] [--idle-s 60] [--active-s 40] [--subscribers 50]
 //             [--slow-every 10] [--teleop-hz 50] [--frame-rate 30]
 //             [--sim-speed 10] [--sample-s 5] [--lease-ms 2000]
-//             [--action-timeout-ms 5000] [--no-timing-targets] [--keep]
+//             [--action-timeout-ms 5000] [--memory-length M]
+//             [--no-timing-targets] [--keep]
+// SIGINT or SIGTERM ends the soak early; it still prints what it measured.
 #include <grpcpp/grpcpp.h>
 #include <signal.h>
 
@@ -30,6 +32,7 @@
 #include <condition_variable>
 #include <cstdio>
 #include <cstdlib>
+#include <exception>
 #include <filesystem>
 #include <fstream>
 #include <map>
@@ -69,6 +72,7 @@ struct Options {
   double sample_s = 5;
   int lease_ms = 2000;
   int action_timeout_ms = 5000;
+  int memory_length = -1;  // -1: deploy/aibod.toml's
   bool timing_targets = true;
   bool keep = false;
 };
@@ -123,6 +127,8 @@ std::optional<Options> ParseArgs(int argc, char** argv) {
       o.lease_ms = std::max(100, static_cast<int>(*v));
     else if (a == "--action-timeout-ms")
       o.action_timeout_ms = static_cast<int>(*v);
+    else if (a == "--memory-length")
+      o.memory_length = static_cast<int>(*v);
     else {
       std::fprintf(stderr, "soak: unknown option %s (see the top of bench/soak.cc)\n",
                    a.c_str());
@@ -246,14 +252,14 @@ class Subscriber {
     ctx_.TryCancel();
     if (thread_.joinable()) thread_.join();
   }
-  uint64_t received() const { return received_.load(); }
-  uint64_t dropped() const { return dropped_.load(); }
-  uint64_t unreported() const { return unreported_.load(); }
-  bool slow() const { return slow_; }
-  // How the stream ended before Stop(); empty while it has not.
-  std::string ended() {
+  struct Figures {
+    uint64_t received, dropped, unreported;
+    bool slow;
+    std::string ended;  // how the stream ended before Stop(); empty if it did not
+  };
+  Figures figures() {
     std::lock_guard<std::mutex> lock(mu_);
-    return ended_;
+    return {received_.load(), dropped_.load(), unreported_.load(), slow_, ended_};
   }
 
  private:
@@ -662,7 +668,50 @@ std::string Dream(v1::Control::Stub* control, bool* installed) {
          (last.message().empty() ? "" : ": " + last.message());
 }
 
+// What the learner holds, for reading memory growth against.
+v1::StatusReply LearnerStatus(v1::Control::Stub* control) {
+  grpc::ClientContext ctx;
+  ctx.set_deadline(std::chrono::system_clock::now() + std::chrono::seconds(10));
+  v1::StatusReply reply;
+  (void)control->GetStatus(&ctx, v1::GetStatusRequest(), &reply);
+  return reply;
+}
+
+// deploy/aibod.toml with its learner's memory_length set to `m` (a small
+// state space fills its table early, so later growth is not the learning's),
+// written to `path`; false (having said why) when it cannot be.
+bool WriteConfig(const std::string& path, int m) {
+  std::ifstream in(AIBOD_CONFIG);
+  std::ostringstream out;
+  bool set = false;
+  for (std::string line; std::getline(in, line);) {
+    if (line.rfind("memory_length", 0) == 0) {
+      line = "memory_length = " + std::to_string(m);
+      set = true;
+    }
+    out << line << '\n';
+  }
+  if (!set) {
+    std::fprintf(stderr, "soak: %s has no memory_length line to set\n", AIBOD_CONFIG);
+    return false;
+  }
+  std::ofstream(path) << out.str();
+  return true;
+}
+
 double Mib(long kib) { return static_cast<double>(kib) / 1024.0; }
+
+// Set by SIGINT or SIGTERM: the soak ends early and reports what it has.
+std::atomic<bool> g_interrupted{false};
+void OnSignal(int) { g_interrupted.store(true); }
+
+// The children's pids, for the terminate handler: the ChildProcess
+// destructors stop them on every other way out.
+std::vector<pid_t> g_children;
+void KillChildren() {
+  for (pid_t p : g_children) kill(p, SIGKILL);
+  std::abort();
+}
 
 }  // namespace
 
@@ -670,6 +719,11 @@ int main(int argc, char** argv) {
   const std::optional<Options> parsed = ParseArgs(argc, argv);
   if (!parsed) return 2;
   const Options& o = *parsed;
+  struct sigaction sa = {};
+  sa.sa_handler = OnSignal;
+  sigaction(SIGINT, &sa, nullptr);
+  sigaction(SIGTERM, &sa, nullptr);
+  std::set_terminate(KillChildren);
   char tmpl[] = "/tmp/aibo-soak-XXXXXX";
   if (mkdtemp(tmpl) == nullptr) {
     std::perror("mkdtemp");
@@ -681,14 +735,21 @@ int main(int argc, char** argv) {
   std::unique_ptr<aibo::ChildProcess> sim = Start(
       AIBO_SIM_BIN,
       Logged(dir, "aibo-sim", {"--port", "0", "--speed", o.sim_speed, "--seed", "1"}));
+  if (sim) g_children.push_back(sim->pid());
   const std::string robot = WaitForListening(dir + "/aibo-sim.out", sim.get());
+  std::string config = AIBOD_CONFIG;
+  if (o.memory_length >= 0) {
+    config = dir + "/aibod.toml";
+    if (!WriteConfig(config, o.memory_length)) return 2;
+  }
   std::unique_ptr<aibo::ChildProcess> aibod = Start(
       AIBOD_BIN,
       Logged(dir, "aibod",
-             {"--config", AIBOD_CONFIG, "--log-level", "warn", "--state-dir",
-              dir + "/state", "--listen", "127.0.0.1:0", "--port-file", dir + "/port",
-              "--metrics-listen", "off", "--lease-timeout-ms", std::to_string(o.lease_ms),
+             {"--config", config, "--log-level", "warn", "--state-dir", dir + "/state",
+              "--listen", "127.0.0.1:0", "--port-file", dir + "/port", "--metrics-listen",
+              "off", "--lease-timeout-ms", std::to_string(o.lease_ms),
               "--action-timeout-ms", std::to_string(o.action_timeout_ms)}));
+  if (aibod) g_children.push_back(aibod->pid());
   const int port =
       aibo::bench::WaitForPortFile(dir + "/port", aibod.get(), std::chrono::seconds(30));
   if (robot.empty() || port <= 0) {
@@ -703,6 +764,7 @@ int main(int argc, char** argv) {
                    {"--robot", robot, "--aibod", address, "--actions", ACTIONS_FILE,
                     "--frame-rate", std::to_string(o.frame_rate)}));
   if (bridge == nullptr) return 2;
+  g_children.push_back(bridge->pid());
   std::vector<aibo::ChildProcess*> procs = {aibod.get(), bridge.get(), sim.get()};
   const std::vector<std::string> names = {"aibod", "rcode-bridge", "aibo-sim"};
   auto all_running = [&] {
@@ -739,13 +801,13 @@ int main(int argc, char** argv) {
   bool failed_early = !teleop.WaitAccepted(std::chrono::seconds(10));
   if (failed_early) std::fprintf(stderr, "soak: the teleop lease was not granted\n");
 
-  // Sleeps `s` seconds, or until a process dies.
+  // Sleeps `s` seconds; false when a process died or a signal came first.
   auto hold = [&](double s) {
     const auto until = Clock::now() + std::chrono::duration_cast<Clock::duration>(
                                           std::chrono::duration<double>(s));
-    while (Clock::now() < until && all_running())
+    while (Clock::now() < until && all_running() && !g_interrupted.load())
       std::this_thread::sleep_for(milliseconds(200));
-    return all_running();
+    return all_running() && !g_interrupted.load();
   };
 
   // The idle phase.
@@ -766,10 +828,11 @@ int main(int argc, char** argv) {
                                            std::chrono::duration<double>(o.minutes * 60));
   const double active_s = std::min(o.active_s, std::max(1.0, o.minutes * 30));
   int dreams = 0, dreams_installed = 0;
+  v1::StatusReply learner_start = LearnerStatus(control.get());
   std::vector<std::string> dream_problems;
   std::string mode_problem;
   auto last_progress = Clock::now();
-  while (!failed_early && Clock::now() < soak_end) {
+  while (!failed_early && !g_interrupted.load() && Clock::now() < soak_end) {
     probe.SetPhase(1);
     teleop.Resume();
     const double left = std::chrono::duration<double>(soak_end - Clock::now()).count();
@@ -782,7 +845,10 @@ int main(int argc, char** argv) {
       const std::string what = Dream(control.get(), &installed);
       ++dreams;
       if (installed) {
-        if (++dreams_installed == 1) start_mark = sampler.Mark("after the first dream");
+        if (++dreams_installed == 1) {
+          start_mark = sampler.Mark("after the first dream");
+          learner_start = LearnerStatus(control.get());
+        }
       } else if (dream_problems.size() < 3) {
         dream_problems.push_back(what);
       }
@@ -809,8 +875,14 @@ int main(int argc, char** argv) {
   probe.SetPhase(-1);
   teleop.Settle(std::chrono::seconds(30));
   const size_t end_mark = sampler.Mark("soak ends");
+  const v1::StatusReply learner_end = LearnerStatus(control.get());
   const bool alive = all_running();
-  for (auto& sub : subscribers) sub->Stop();
+  std::vector<Subscriber::Figures> figures;
+  for (auto& sub : subscribers) {
+    sub->Stop();
+    figures.push_back(sub->figures());
+  }
+  subscribers.clear();  // their connections close too, as closed tabs' do
   std::this_thread::sleep_for(std::chrono::seconds(3));
   const size_t after_mark = sampler.Mark("3 s after the subscribers left");
   probe.Stop();
@@ -850,6 +922,15 @@ int main(int argc, char** argv) {
   std::printf("(start: %s at %.0f s; end at %.0f s; growth = end / start - 1)\n",
               samples[start_mark].mark.c_str(), samples[start_mark].t_s,
               samples[end_mark].t_s);
+  std::printf(
+      "learner from start to end: %llu -> %llu states in the table, %llu -> "
+      "%llu steps, episode %llu -> %llu\n",
+      (unsigned long long)learner_start.table_states(),
+      (unsigned long long)learner_end.table_states(),
+      (unsigned long long)learner_start.steps_total(),
+      (unsigned long long)learner_end.steps_total(),
+      (unsigned long long)learner_start.episode(),
+      (unsigned long long)learner_end.episode());
 
   const LatencyProbe::Samples idle = probe.Take(0), soak = probe.Take(1);
   std::printf(
@@ -909,17 +990,17 @@ int main(int argc, char** argv) {
 
   uint64_t unreported = 0;
   std::printf("\nevents per subscriber (received/dropped; s = slow reader):\n");
-  for (size_t i = 0; i < subscribers.size(); ++i) {
-    const Subscriber& s = *subscribers[i];
-    unreported += s.unreported();
-    std::printf("%2zu%s %7llu/%-6llu%s", i, s.slow() ? "s" : " ",
-                (unsigned long long)s.received(), (unsigned long long)s.dropped(),
+  for (size_t i = 0; i < figures.size(); ++i) {
+    const Subscriber::Figures& f = figures[i];
+    unreported += f.unreported;
+    std::printf("%2zu%s %7llu/%-6llu%s", i, f.slow ? "s" : " ",
+                (unsigned long long)f.received, (unsigned long long)f.dropped,
                 i % 5 == 4 ? "\n" : "  ");
   }
-  if (subscribers.size() % 5 != 0) std::printf("\n");
-  for (size_t i = 0; i < subscribers.size(); ++i) {
-    const std::string e = subscribers[i]->ended();
-    if (!e.empty()) std::printf("subscriber %zu ended early: %s\n", i, e.c_str());
+  if (figures.size() % 5 != 0) std::printf("\n");
+  for (size_t i = 0; i < figures.size(); ++i) {
+    if (!figures[i].ended.empty())
+      std::printf("subscriber %zu ended early: %s\n", i, figures[i].ended.c_str());
   }
   std::printf("sequence gaps not reported as dropped: %llu\n",
               (unsigned long long)unreported);
@@ -936,6 +1017,10 @@ int main(int argc, char** argv) {
     }
   }
   if (!alive) std::printf("a process died during the soak (logs in %s)\n", dir.c_str());
+  if (g_interrupted.load()) {
+    std::printf("interrupted: the figures cover the soak up to the signal\n");
+    ok = false;
+  }
   std::printf("\n%s: commands lost %llu (target 0)", ok ? "PASS" : "FAIL",
               (unsigned long long)t.lost);
   if (o.timing_targets)
