@@ -13,9 +13,9 @@
 // not start): no teleop command lost, VmRSS of each process at the end within
 // 5% of the soak's start (the first sample after the first dream), p99 frame ->
 // command in aibod within 2x the idle phase's, every gap in a subscriber's event
-// sequence reported as dropped, the processes alive and exiting 0.
-// --no-timing-targets judges only the last three and the commands (the smoke
-// test: a 20 s soak on a loaded machine cannot judge RSS or p99).
+// sequence reported as dropped, a dream installed, the processes alive and
+// exiting 0. --no-timing-targets leaves out the RSS and p99 targets (the
+// smoke test: a 20 s soak on a loaded machine cannot judge them).
 //
 // Usage: soak [--minutes 10] [--idle-s 60] [--active-s 40] [--subscribers 50]
 //             [--slow-every 10] [--teleop-hz 50] [--frame-rate 30]
