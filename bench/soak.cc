@@ -21,7 +21,7 @@
 //             [--slow-every 10] [--teleop-hz 50] [--frame-rate 30]
 //             [--sim-speed 10] [--sample-s 5] [--lease-ms 2000]
 //             [--action-timeout-ms 5000] [--memory-length M]
-//             [--no-timing-targets] [--keep]
+//             [--no-dreams] [--no-timing-targets] [--keep]
 // SIGINT or SIGTERM ends the soak early; it still prints what it measured.
 #include <grpcpp/grpcpp.h>
 #include <signal.h>
@@ -75,6 +75,7 @@ struct Options {
   int memory_length = -1;  // -1: deploy/aibod.toml's
   bool timing_targets = true;
   bool keep = false;
+  bool dreams = true;
 };
 
 // Options from argv; nullopt (having said why) on a bad one.
@@ -96,6 +97,10 @@ std::optional<Options> ParseArgs(int argc, char** argv) {
     }
     if (a == "--keep") {
       o.keep = true;
+      continue;
+    }
+    if (a == "--no-dreams") {
+      o.dreams = false;
       continue;
     }
     if (a == "--sim-speed" && i + 1 < argc) {
@@ -837,6 +842,7 @@ int main(int argc, char** argv) {
     teleop.Resume();
     const double left = std::chrono::duration<double>(soak_end - Clock::now()).count();
     if (!hold(std::min(active_s, std::max(0.0, left)))) break;
+    if (!o.dreams) continue;
     probe.SetPhase(-1);
     teleop.Settle(std::chrono::seconds(30));
     grpc::Status s = SetMode(control.get(), "offline");
@@ -983,7 +989,7 @@ int main(int argc, char** argv) {
     std::printf("  not installed: %s\n", p.c_str());
   if (!mode_problem.empty())
     std::printf("  mode change refused: %s\n", mode_problem.c_str());
-  if (dreams_installed == 0) ok = false;
+  if (o.dreams && dreams_installed == 0) ok = false;
   for (const auto& [what, f] : probe.Faults())
     std::printf("aibod fault %s x%d, first: %s\n", what.c_str(), f.first,
                 f.second.c_str());
