@@ -12,3 +12,8 @@ target_link_libraries(aibo_grpc_status INTERFACE aibo_common gRPC::grpc++)
 add_library(aibo_child_process STATIC child_process.cc)
 target_link_libraries(aibo_child_process PUBLIC aibo_common)
 target_compile_options(aibo_child_process PRIVATE ${AIBO_WARNINGS})
+
+# The one way a process quotes what a peer sent (errors, logs).
+add_library(aibo_quote STATIC quote.cc)
+target_link_libraries(aibo_quote PUBLIC aibo_common)
+target_compile_options(aibo_quote PRIVATE ${AIBO_WARNINGS})

@@ -11,7 +11,7 @@ pkg_check_modules(TOMLPP REQUIRED IMPORTED_TARGET tomlplusplus)
 # Framing of R-CODE byte streams; no I/O, reusable by the bridge.
 add_library(aibo_rcode rcode_reader.cc)
 aibo_module_headers(aibo_rcode rcode_bridge)
-target_link_libraries(aibo_rcode PUBLIC aibo_common)
+target_link_libraries(aibo_rcode PUBLIC aibo_common aibo_quote)
 target_compile_options(aibo_rcode PRIVATE ${AIBO_WARNINGS})
 
 # The world model, its control API, the R-CODE interpreter and TCP server.

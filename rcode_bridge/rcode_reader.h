@@ -19,6 +19,7 @@
 #include <string_view>
 #include <vector>
 
+#include "common/quote.h"
 #include "common/status.h"
 
 namespace aibo::rcode {
@@ -111,15 +112,11 @@ StatusOr<std::string> BuildPrintLine(std::string_view format,
 // Debug variable is set. Errors: INVALID_ARGUMENT when it is neither.
 StatusOr<long> ParseGetValue(std::string_view line);
 
-// Makes a line printable for logs: control and non-ASCII bytes become \xNN.
-std::string EscapeForLog(std::string_view bytes);
-
-// Error messages quote at most this many bytes of what a peer sent.
-inline constexpr size_t kMaxQuotedBytes = 64;
-
-// What an error message may quote of bytes a peer sent: the first
-// kMaxQuotedBytes, escaped as EscapeForLog does, and "..." when more was cut.
-std::string QuoteForError(std::string_view bytes);
+// EscapeForLog, QuoteForError and kMaxQuotedBytes are the project's one way
+// of quoting a peer (common/quote.h); named here for the R-CODE code using them.
+using ::aibo::EscapeForLog;
+using ::aibo::kMaxQuotedBytes;
+using ::aibo::QuoteForError;
 
 }  // namespace aibo::rcode
 

@@ -255,18 +255,5 @@ TEST(RcodeLineBuilderTest, ParseGetValue) {
   EXPECT_FALSE(ParseGetValue("ERROR: [X] is not defined.").ok());
 }
 
-TEST(RcodeLineBuilderTest, EscapeForLog) {
-  EXPECT_EQ(EscapeForLog(std::string("a\x06\r\xff", 4)), "a\\x06\\x0D\\xFF");
-}
-
-TEST(RcodeLineBuilderTest, QuoteForErrorKeepsAtMost64BytesOfThePeer) {
-  EXPECT_EQ(QuoteForError(std::string(64, 'x')), std::string(64, 'x'));
-  EXPECT_EQ(QuoteForError(std::string(65, 'x')), std::string(64, 'x') + "...");
-  // Cut before escaping: 64 bytes of the peer, however long their escapes.
-  std::string escaped;
-  for (int i = 0; i < 64; ++i) escaped += "\\x01";
-  EXPECT_EQ(QuoteForError(std::string(100, '\x01')), escaped + "...");
-}
-
 }  // namespace
 }  // namespace aibo::rcode
