@@ -77,8 +77,12 @@ class ActionSet {
   int size() const { return static_cast<int>(actions_.size()); }
   ActionId at(int index) const { return actions_[index]; }
   const std::vector<ActionId>& actions() const { return actions_; }
-  // Column index of id, or -1 when it is not enabled.
-  int IndexOf(ActionId id) const { return index_[static_cast<int>(id)]; }
+  // Column index of id, or -1 when it is not enabled or not one of the 24 (an
+  // id cast from a stored or received integer may be anything).
+  int IndexOf(ActionId id) const {
+    const int i = static_cast<int>(id);
+    return i >= 0 && i < kNumActions ? index_[i] : -1;
+  }
   bool Contains(ActionId id) const { return IndexOf(id) >= 0; }
 
   friend bool operator==(const ActionSet& a, const ActionSet& b) {

@@ -22,7 +22,7 @@ add_library(aibo_storage
   sqlite_store.cc
 )
 target_link_libraries(aibo_storage
-  PUBLIC aibo_learning aibo_common
+  PUBLIC aibo_learning aibo_common aibo_quote
   PRIVATE SQLite::SQLite3 nlohmann_json::nlohmann_json Threads::Threads)
 aibo_module_headers(aibo_storage storage)
 target_compile_options(aibo_storage PRIVATE ${AIBO_WARNINGS})

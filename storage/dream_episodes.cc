@@ -75,7 +75,8 @@ StatusOr<std::vector<learning::DreamEpisode>> CollectDreamEpisodes(const Store& 
   DreamEpisodeBuilder builder(std::move(deleted));
   Status s = store.ReadLog(0, [&](const LogRecord& r) -> Status {
     if (r.seq > upto_seq) return CancelledError("");  // read far enough
-    builder.Add(r);
+    // What a salvaging recovery skipped, every dream skips too (CheckRecord).
+    if (CheckRecord(r, store.config()).ok()) builder.Add(r);
     return Status::Ok();
   });
   if (!s.ok() && s.code() != StatusCode::kCancelled) return s;

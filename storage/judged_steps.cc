@@ -97,8 +97,10 @@ StatusOr<JudgedStepStats> CollectJudgedSteps(const Store& store,
     if (e.deleted || e.config_hash != store.config_hash()) skipped.insert(e.id);
   }
   JudgedStepReader reader(finder, store.config().actions, std::move(skipped));
-  AIBO_RETURN_IF_ERROR(
-      store.ReadLog(0, [&](const LogRecord& r) { return reader.Add(r); }));
+  AIBO_RETURN_IF_ERROR(store.ReadLog(0, [&](const LogRecord& r) {
+    // A damaged record (one a salvaging recovery skipped) judges nothing.
+    return CheckRecord(r, store.config()).ok() ? reader.Add(r) : Status::Ok();
+  }));
   return reader.stats();
 }
 

@@ -16,6 +16,7 @@
 
 #include "common/status.h"
 #include "learning/learner.h"
+#include "learning/learner_config.h"
 
 namespace aibo::storage {
 
@@ -72,6 +73,11 @@ struct LogRecord {
   // kSetParams, kDream: the parameters / dream options (record_payload.h).
   std::string payload;
 
+  // Set by the store's reader when a stored field does not decode (a blob of
+  // a length no value fits, a number outside its enum): what is wrong, with
+  // the other fields as far as they decoded. Empty for a sound record.
+  std::string damage;
+
   // False for the records that change the learner outside any episode: they
   // open no episode, and deleting the episode they were made during leaves them.
   // A judgement of an ending is made during the next episode but belongs to the
@@ -87,6 +93,25 @@ struct LogRecord {
            kind == RecordKind::kScold || (kind == RecordKind::kFrame && final);
   }
 };
+
+// The stored integer forms of the enums, checked: INVALID_ARGUMENT naming the
+// field and the value when it is not one of the enum's.
+StatusOr<RecordKind> RecordKindFromInt(int64_t value);
+StatusOr<learning::ActionId> RecordActionFromInt(int64_t value);
+StatusOr<learning::ActionSource> RecordSourceFromInt(int64_t value);
+StatusOr<learning::Outcome> RecordOutcomeFromInt(int64_t value);
+StatusOr<learning::RewardKind> RecordRewardKindFromInt(int64_t value);
+
+// Whether `record` can be replayed by a learner built from `config` at all:
+// DATA_LOSS naming the record (seq and kind) and what is wrong for a record
+// the reader marked damaged, a frame whose values are not one finite number
+// per sensor of the config, or an action (an act, or the action a frame's
+// transition completed) the config does not enable, or a parameter or dream
+// payload that does not decode (record_payload.h). Such a record was never
+// written by a learner under any config the store accepts (the sensors and
+// actions cannot change), so it is damage, not a re-derivation's refusal.
+// Pure; thread-safe.
+Status CheckRecord(const LogRecord& record, const learning::LearnerConfig& config);
 
 }  // namespace aibo::storage
 

@@ -6,6 +6,8 @@
 #include <map>
 #include <vector>
 
+#include "common/quote.h"
+
 namespace aibo::storage {
 namespace {
 
@@ -30,7 +32,7 @@ StatusOr<std::map<std::string, std::string, std::less<>>> Pairs(std::string_view
     std::string_view pair = text.substr(i, end - i);
     const size_t eq = pair.find('=');
     if (eq == std::string_view::npos || eq == 0) {
-      return InvalidArgumentError(std::string(what) + ": '" + std::string(pair) +
+      return InvalidArgumentError(std::string(what) + ": '" + QuoteForError(pair) +
                                   "' is not key=value");
     }
     std::string key(pair.substr(0, eq));

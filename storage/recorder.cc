@@ -51,7 +51,15 @@ StatusOr<RecoveryStats> Recover(Store* store, learning::Learner* learner,
     AIBO_ASSIGN_OR_RETURN(total, store->CountRecords(after));
   }
   AIBO_RETURN_IF_ERROR(store->ReadLog(after, [&](const LogRecord& r) -> Status {
-    AIBO_RETURN_IF_ERROR(replayer.Apply(r, /*strict=*/false));
+    // Damage is told apart from a re-derivation's refusals (counted in
+    // stats.replay) before the learner sees the record: a damaged one could
+    // otherwise be replayed as something it never was.
+    if (Status damaged = CheckRecord(r, store->config()); !damaged.ok()) {
+      if (!options.salvage) return damaged;
+      if (stats.salvaged++ == 0) stats.first_salvaged = damaged.message();
+    } else {
+      AIBO_RETURN_IF_ERROR(replayer.Apply(r, /*strict=*/false));
+    }
     ++stats.replayed;
     if (options.progress &&
         stats.replayed % std::max<uint64_t>(1, options.progress_every) == 0) {
@@ -86,7 +94,7 @@ Status Recorder::Rebuild(const RecoverOptions& options) {
   writer_ = std::move(writer);
   recovery_ = std::move(stats);
   // What was replayed need not be replayed again next time.
-  if (recovery_.replayed > 0) writer_->Snapshot();
+  if (recovery_.replayed > 0 && store_->read_only_reason().empty()) writer_->Snapshot();
   return Status::Ok();
 }
 
@@ -169,6 +177,7 @@ Status Recorder::DeleteEpisode(uint64_t episode, const RecoverOptions& options) 
 Status Recorder::Resync() { return Rebuild(options_.recover); }
 
 Status Recorder::Close() {
+  if (!store_->read_only_reason().empty()) return Status::Ok();  // nothing to keep
   std::promise<Status> p;
   std::future<Status> f = p.get_future();
   writer_->Snapshot([&p](const Status& s) { p.set_value(s); });

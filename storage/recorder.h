@@ -48,6 +48,11 @@ struct RecoverOptions {
   // The learner's clock: shown each record's time while it is replayed, then
   // the live time again (not owned; null: the learner reads its own clock).
   learning::ReplayClock* clock = nullptr;
+  // Recovery is strict: a record CheckRecord refuses (it does not decode, or
+  // names a sensor count, value or action the config cannot hold) stops it
+  // with that DATA_LOSS. With `salvage` such records are skipped instead and
+  // counted in RecoveryStats::salvaged; nothing is removed from the log.
+  bool salvage = false;
 };
 
 struct RecoveryStats {
@@ -56,11 +61,15 @@ struct RecoveryStats {
   uint64_t replayed = 0;   // records read after the snapshot
   bool rederived = false;  // the whole log replayed under a changed config
   ReplayStats replay;
+  uint64_t salvaged = 0;       // damaged records skipped (RecoverOptions::salvage)
+  std::string first_salvaged;  // why the first of them was skipped
   std::unordered_map<uint64_t, uint64_t> anchors;  // see Replayer
 };
 
 // REQUIRES: `learner` is fresh and built from store->config(). Clears an
-// append error in the store (Store::Resume) before reading.
+// append error in the store (Store::Resume) before reading. DATA_LOSS naming
+// the first damaged record (see RecoverOptions::salvage), the store's error
+// when it cannot be read.
 StatusOr<RecoveryStats> Recover(Store* store, learning::Learner* learner,
                                 const RecoverOptions& options = {});
 

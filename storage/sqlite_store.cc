@@ -2,6 +2,7 @@
 
 #include <sys/stat.h>
 
+#include <cstdio>
 #include <utility>
 
 #include "storage/config_codec.h"
@@ -85,9 +86,22 @@ class SqliteStoreImpl final : public Store {
     AIBO_ASSIGN_OR_RETURN(config_changed_,
                           detail::CheckConfigChange(path_, file.config_text, text));
 
-    const int flags = SQLITE_OPEN_READWRITE | (exists ? 0 : SQLITE_OPEN_CREATE);
+    // A file its owner may not write is meant to be left alone, also by root,
+    // whom the kernel would let write it.
+    if (exists && (st.st_mode & (S_IWUSR | S_IWGRP | S_IWOTH)) == 0) {
+      char mode[8];
+      std::snprintf(mode, sizeof mode, "%04o", static_cast<unsigned>(st.st_mode & 07777));
+      read_only_ = "store " + path_ + " is read-only (mode " + mode + ")";
+    }
+    const int flags = !read_only_.empty()
+                          ? SQLITE_OPEN_READONLY
+                          : SQLITE_OPEN_READWRITE | (exists ? 0 : SQLITE_OPEN_CREATE);
     AIBO_ASSIGN_OR_RETURN(std::unique_ptr<Db> db,
                           Db::Open(path_, flags, options_.busy_timeout_ms));
+    if (read_only_.empty() && sqlite3_db_readonly(db->get(), "main") == 1) {
+      read_only_ = "store " + path_ + " is read-only (SQLite cannot open it for writing)";
+    }
+    if (!read_only_.empty()) return InitReadOnly(std::move(db), file, text);
     AIBO_RETURN_IF_ERROR(db->Exec("PRAGMA journal_mode=WAL"));
     AIBO_RETURN_IF_ERROR(db->Exec(options_.durable ? "PRAGMA synchronous=FULL"
                                                    : "PRAGMA synchronous=NORMAL"));
@@ -119,7 +133,30 @@ class SqliteStoreImpl final : public Store {
     return Status::Ok();
   }
 
+  // The rest of Init for a store that cannot be written: nothing may need
+  // writing, and no writer thread starts.
+  Status InitReadOnly(std::unique_ptr<Db> db, const detail::CheckedFile& file,
+                      const std::string& text) {
+    if (file.schema_version < kSchemaVersion) {
+      return FailedPreconditionError(
+          read_only_ + ": schema version " + std::to_string(file.schema_version) +
+          " needs migrating to " + std::to_string(kSchemaVersion) + ", which writes it");
+    }
+    if (file.config_text != text) {
+      return FailedPreconditionError(
+          read_only_ +
+          ": it was recorded under another learner config, and recording "
+          "the new one writes it");
+    }
+    AIBO_ASSIGN_OR_RETURN(
+        int64_t max_seq,
+        detail::QueryInt(db.get(), "SELECT IFNULL(MAX(seq), 0) FROM log"));
+    read_only_seq_ = static_cast<uint64_t>(max_seq);
+    return Status::Ok();
+  }
+
   const learning::LearnerConfig& config() const override { return config_; }
+  const std::string& read_only_reason() const override { return read_only_; }
   uint64_t config_hash() const override { return hash_; }
   bool config_changed() const override { return config_changed_; }
   StatusOr<std::vector<StoredConfig>> Configs() const override {
@@ -127,16 +164,29 @@ class SqliteStoreImpl final : public Store {
   }
 
   uint64_t Append(LogRecord record, AckCallback done) override {
+    if (!writer_) {
+      if (done) done(FailedPreconditionError(read_only_));
+      return read_only_seq_;
+    }
     return writer_->Append(std::move(record), std::move(done));
   }
   void WriteSnapshot(Snapshot snapshot, AckCallback done) override {
+    if (!writer_) {
+      if (done) done(FailedPreconditionError(read_only_));
+      return;
+    }
     writer_->WriteSnapshot(std::move(snapshot), std::move(done));
   }
-  Status Flush() override { return writer_->Flush(); }
-  uint64_t last_seq() const override { return writer_->last_seq(); }
-  uint64_t committed_seq() const override { return writer_->committed_seq(); }
-  Status Resume() override { return writer_->Resume(); }
+  Status Flush() override { return writer_ ? writer_->Flush() : Status::Ok(); }
+  uint64_t last_seq() const override {
+    return writer_ ? writer_->last_seq() : read_only_seq_;
+  }
+  uint64_t committed_seq() const override {
+    return writer_ ? writer_->committed_seq() : read_only_seq_;
+  }
+  Status Resume() override { return writer_ ? writer_->Resume() : Status::Ok(); }
   Status SetPageLimit(uint64_t pages) override {
+    if (!writer_) return Status::Ok();  // nothing is written
     return writer_->Run([pages](Db* db) { return ApplyPageLimit(db, pages); });
   }
 
@@ -169,6 +219,8 @@ class SqliteStoreImpl final : public Store {
   const detail::Reads reads_;
   uint64_t hash_ = 0;
   bool config_changed_ = false;
+  std::string read_only_;       // see read_only_reason(); no writer_ when set
+  uint64_t read_only_seq_ = 0;  // the last record, when read-only
   // Declared before the writer, so the lock outlives the write connection.
   std::unique_ptr<detail::LockFile> lock_;
   std::unique_ptr<detail::Writer> writer_;

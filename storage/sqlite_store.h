@@ -47,7 +47,11 @@ class SqliteStore {
   // Errors name the file: DATA_LOSS for a corrupt, truncated or foreign file;
   // FAILED_PRECONDITION for a newer schema, a lock held by another process
   // (with its pid), or a config the log cannot be re-derived under (naming the
-  // field). In all these cases the file is left untouched.
+  // field). In all these cases the file is left untouched. A file that cannot
+  // be written (no write permission in its mode - honoured also for root - or
+  // one SQLite opens read-only) opens read-only (Store::read_only_reason);
+  // FAILED_PRECONDITION when it would need writing first (a migration, a
+  // changed config).
   static StatusOr<std::unique_ptr<Store>> Open(const std::string& path,
                                                const learning::LearnerConfig& config,
                                                const StoreOptions& options = {});

@@ -81,6 +81,13 @@ class Store {
   virtual bool config_changed() const = 0;
   virtual StatusOr<std::vector<StoredConfig>> Configs() const = 0;
 
+  // Empty when the store can be written; otherwise why it cannot (the file has
+  // no write permission, or SQLite could open it for reading only). Such a
+  // store is opened read-only and never writes its file: Append and
+  // WriteSnapshot fail at once (through `done`) with FAILED_PRECONDITION
+  // carrying the reason; reads work.
+  virtual const std::string& read_only_reason() const = 0;
+
   // Queues `record` (its seq is assigned here, in call order) and returns the
   // seq. `done` runs once it is committed or has failed. After a failed commit
   // the store refuses further appends with the same error until Resume(): the

@@ -1,6 +1,7 @@
 #include "storage/detail/reads.h"
 
 #include <cstring>
+#include <type_traits>
 #include <utility>
 
 #include "storage/detail/schema.h"
@@ -51,30 +52,43 @@ Status Reads::ReadLog(uint64_t after_seq,
   while (true) {
     AIBO_ASSIGN_OR_RETURN(bool row, q.Step());
     if (!row) break;
+    r.damage.clear();
+    // A field that does not decode is named in r.damage, never cast or
+    // truncated into a value the record did not hold; recovery decides.
+    auto decoded = [&r](auto result, auto* field) {
+      if (result.ok()) {
+        *field = *result;
+        return;
+      }
+      *field = {};  // not the previous row's value
+      if (r.damage.empty()) r.damage = result.status().message();
+    };
+    auto blob = [&r](std::string_view bytes, auto* out, const char* field) {
+      using T = typename std::remove_pointer_t<decltype(out)>::value_type;
+      out->resize(bytes.size() / sizeof(T));
+      if (!out->empty()) std::memcpy(out->data(), bytes.data(), out->size() * sizeof(T));
+      if (bytes.size() % sizeof(T) != 0 && r.damage.empty()) {
+        r.damage = std::string(field) + " blob of " + std::to_string(bytes.size()) +
+                   " bytes is not a whole number of " + std::to_string(sizeof(T)) +
+                   "-byte values";
+      }
+    };
     r.seq = q.UInt(0);
-    r.kind = static_cast<RecordKind>(q.Int(1));
+    decoded(RecordKindFromInt(q.Int(1)), &r.kind);
     r.episode = q.UInt(2);
     r.step = static_cast<uint32_t>(q.Int(3));
     r.time_micros = q.Int(4);
-    std::string_view raw = q.Blob(5);
-    r.raw.resize(raw.size() / sizeof(double));
-    if (!raw.empty())
-      std::memcpy(r.raw.data(), raw.data(), r.raw.size() * sizeof(double));
+    blob(q.Blob(5), &r.raw, "raw");
     r.transition = q.Int(6) != 0;
     r.previous = q.UInt(7);
     r.state = q.UInt(8);
     r.reward = q.Double(9);
-    r.reward_kind = static_cast<learning::RewardKind>(q.Int(10));
+    decoded(RecordRewardKindFromInt(q.Int(10)), &r.reward_kind);
     r.final = q.Int(11) != 0;
-    r.action = static_cast<learning::ActionId>(q.Int(12));
-    r.source = static_cast<learning::ActionSource>(q.Int(13));
-    std::string_view probs = q.Blob(14);
-    r.probabilities.resize(probs.size() / sizeof(float));
-    if (!probs.empty()) {
-      std::memcpy(r.probabilities.data(), probs.data(),
-                  r.probabilities.size() * sizeof(float));
-    }
-    r.outcome = static_cast<learning::Outcome>(q.Int(15));
+    decoded(RecordActionFromInt(q.Int(12)), &r.action);
+    decoded(RecordSourceFromInt(q.Int(13)), &r.source);
+    blob(q.Blob(14), &r.probabilities, "probabilities");
+    decoded(RecordOutcomeFromInt(q.Int(15)), &r.outcome);
     r.target = q.UInt(16);
     r.anchor_seq = q.UInt(17);
     r.payload = q.Text(18);

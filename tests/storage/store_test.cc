@@ -19,18 +19,13 @@ namespace {
 
 using testing::CleanReplay;
 using testing::ExpectSameLearning;
+using testing::FastOptions;
 using testing::FileBytes;
 using ::testing::HasSubstr;
 using testing::ReadAll;
 using testing::SuccessfulEpisode;
 using testing::TestConfig;
 using testing::World;
-
-StoreOptions FastOptions() {
-  StoreOptions o;
-  o.max_batch_delay = std::chrono::milliseconds(1);
-  return o;
-}
 
 // Collects acknowledgements from the writer thread.
 struct Acks {

@@ -16,6 +16,7 @@
 
 #include "learning/learner_config.h"
 #include "storage/replay.h"
+#include "storage/sqlite_store.h"
 #include "storage/store.h"
 
 namespace aibo::storage::testing {
@@ -33,6 +34,13 @@ class TempDirTest : public ::testing::Test {
 
   std::filesystem::path dir_;
 };
+
+// Durable settings with a 1 ms batching window, so tests do not wait for it.
+inline StoreOptions FastOptions() {
+  StoreOptions o;
+  o.max_batch_delay = std::chrono::milliseconds(1);
+  return o;
+}
 
 inline std::string FileBytes(const std::string& path) {
   std::ifstream in(path, std::ios::binary);
