@@ -30,7 +30,7 @@ add_library(aibo_server
   services.cc
 )
 target_link_libraries(aibo_server
-  PUBLIC aibo_learning aibo_proto Boost::headers spdlog::spdlog
+  PUBLIC aibo_learning aibo_proto aibo_quote Boost::headers spdlog::spdlog
   PRIVATE aibo_grpc_status PkgConfig::TOMLPP gRPC::grpc++_reflection Threads::Threads)
 aibo_module_headers(aibo_server server)
 target_compile_options(aibo_server PRIVATE ${AIBO_WARNINGS})

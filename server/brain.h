@@ -33,6 +33,7 @@
 #ifndef AIBO_SERVER_BRAIN_H_
 #define AIBO_SERVER_BRAIN_H_
 
+#include <array>
 #include <boost/asio/io_context.hpp>
 #include <boost/asio/post.hpp>
 #include <boost/asio/steady_timer.hpp>
@@ -85,6 +86,9 @@ struct BrainOptions {
   std::vector<int> praise_voice_ids;
   std::vector<int> scold_voice_ids;
   bool touch_feedback = true;  // head pat praises, back press scolds
+  // A touch of a sensor this soon after its last report is the same press held
+  // (one feedback per press); 0: every report counts.
+  std::chrono::milliseconds touch_debounce{500};
   // Feedback this soon after the robot ended an episode itself, before the
   // episode begun since has completed a step, judges that ending
   // (Learner::JudgeEnding); 0: never.
@@ -247,6 +251,9 @@ class Brain {
   void Fault(const std::string& what, const std::string& message, uint64_t command_id);
   void PublishLink();
   int64_t NowMicros() const;
+  // True when a report of `sensor` continues a press already counted (within
+  // touch_debounce of its last report); notes the report either way.
+  bool TouchHeld(BridgeEvent::Touch::Sensor sensor);
 
   boost::asio::strand<boost::asio::io_context::executor_type> strand_;
   BrainOptions options_;
@@ -293,6 +300,9 @@ class Brain {
   };
   std::optional<SelfEnding> self_ending_;
   bool in_frame_ = false;  // NextAction runs in answer to a frame (latency metric)
+  // When each touch sensor (BridgeEvent::Touch::Sensor) was last reported (the
+  // clock's micros).
+  std::array<std::optional<int64_t>, 4> last_touch_micros_;
 };
 
 }  // namespace aibo::server

@@ -3,6 +3,7 @@
 
 #include <algorithm>
 
+#include "common/quote.h"
 #include "server/brain.h"
 #include "server/dream_job.h"
 
@@ -47,7 +48,8 @@ Status Brain::StartDream(const DreamRequest& req, DreamObserver observer) {
   }
   for (const std::string& m : req.modes) {
     StatusOr<Mode> mode = ModeFromName(m);
-    if (!mode.ok()) return InvalidArgumentError("modes: unknown mode '" + m + "'");
+    if (!mode.ok())
+      return InvalidArgumentError("modes: unknown mode '" + QuoteForError(m) + "'");
     o.filter.modes.push_back(m);
   }
   if (req.rbf) o.rbf = *req.rbf;

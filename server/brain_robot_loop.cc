@@ -54,7 +54,7 @@ void Brain::OnBridgeMessage(RobotChannel* channel, const BridgeEvent& m) {
   } else if (const auto* finished = std::get_if<BridgeEvent::Finished>(&m.kind)) {
     OnFinished(finished->command_id, finished->ok, finished->error);
   } else if (const auto* touch = std::get_if<BridgeEvent::Touch>(&m.kind)) {
-    if (!options_.touch_feedback) return;
+    if (!options_.touch_feedback || TouchHeld(touch->sensor)) return;
     using Sensor = BridgeEvent::Touch::Sensor;
     if (touch->sensor == Sensor::kHead && TakesFeedback(mode_)) {
       (void)Feedback(true, "head pat", 0);
@@ -80,6 +80,15 @@ void Brain::OnBridgeMessage(RobotChannel* channel, const BridgeEvent& m) {
     robot_lost_ = false;
     PublishLink();
   }
+}
+
+bool Brain::TouchHeld(BridgeEvent::Touch::Sensor sensor) {
+  std::optional<int64_t>& last = last_touch_micros_[static_cast<size_t>(sensor)];
+  const int64_t now = NowMicros();
+  const bool held =
+      last.has_value() && now - *last < options_.touch_debounce.count() * 1000;
+  last = now;
+  return held;
 }
 
 void Brain::OnFrame(const SensorFrame& frame) {

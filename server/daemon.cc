@@ -238,6 +238,7 @@ int RunDaemon(const DaemonConfig& start_config, const std::string& config_path,
   bo.praise_voice_ids = config.praise_voice_ids;
   bo.scold_voice_ids = config.scold_voice_ids;
   bo.touch_feedback = config.touch_feedback;
+  bo.touch_debounce = std::chrono::milliseconds(config.touch_debounce_ms);
   bo.ending_feedback = std::chrono::milliseconds(config.ending_feedback_ms);
   StatusOr<Mode> initial = ModeFromName(config.mode);
   if (!initial.ok()) {
@@ -254,6 +255,8 @@ int RunDaemon(const DaemonConfig& start_config, const std::string& config_path,
     ro.state_dir = config.state_dir;
     ro.snapshot_every = config.snapshot_every;
     ro.max_pages = config.store_max_pages;
+    ro.salvage = config.salvage;
+    ro.metrics = &metrics;
     // `progress` outlives the brain, which may recover again (after a failed
     // commit) long after start-up; the start-up server is gone by then.
     ro.recovery_progress = [&progress](uint64_t done, uint64_t total) {

@@ -5,6 +5,9 @@
 #include <fstream>
 #include <sstream>
 
+#include "common/quote.h"
+#include "server/security.h"
+
 namespace aibo::server {
 namespace {
 
@@ -324,6 +327,7 @@ Status ParseDaemonConfig(std::string_view text, DaemonConfig* c) {
   AIBO_RETURN_IF_ERROR(Get(root, "log_level", "", &c->log_level));
   AIBO_RETURN_IF_ERROR(Get(root, "mode", "", &c->mode));
   AIBO_RETURN_IF_ERROR(Get(root, "metrics_listen", "", &c->metrics_listen));
+  AIBO_RETURN_IF_ERROR(Get(root, "metrics_public", "", &c->metrics_public));
   AIBO_RETURN_IF_ERROR(Get(root, "lease_timeout_ms", "", &c->lease_timeout_ms));
   AIBO_RETURN_IF_ERROR(Get(root, "action_timeout_ms", "", &c->action_timeout_ms));
   AIBO_RETURN_IF_ERROR(Get(root, "event_queue", "", &c->event_queue));
@@ -340,6 +344,7 @@ Status ParseDaemonConfig(std::string_view text, DaemonConfig* c) {
     c->store_max_pages = static_cast<uint64_t>(max_pages);
   }
   AIBO_RETURN_IF_ERROR(Get(root, "touch_feedback", "", &c->touch_feedback));
+  AIBO_RETURN_IF_ERROR(Get(root, "touch_debounce_ms", "", &c->touch_debounce_ms));
   AIBO_RETURN_IF_ERROR(Get(root, "ending_feedback_ms", "", &c->ending_feedback_ms));
   AIBO_RETURN_IF_ERROR(GetIntList(root, "praise_voice_ids", "", &c->praise_voice_ids));
   AIBO_RETURN_IF_ERROR(GetIntList(root, "scold_voice_ids", "", &c->scold_voice_ids));
@@ -395,6 +400,7 @@ Status ValidateDaemonConfig(const DaemonConfig& c) {
   AIBO_RETURN_IF_ERROR(range("action_timeout_ms", c.action_timeout_ms, 10, 600000));
   AIBO_RETURN_IF_ERROR(range("event_queue", c.event_queue, 1, 1 << 20));
   AIBO_RETURN_IF_ERROR(range("ending_feedback_ms", c.ending_feedback_ms, 0, 600000));
+  AIBO_RETURN_IF_ERROR(range("touch_debounce_ms", c.touch_debounce_ms, 0, 60000));
   AIBO_RETURN_IF_ERROR(range("max_message_bytes", c.max_message_bytes, 1024, 64 << 20));
   // SQLite's largest max_page_count.
   if (c.store_max_pages > 4294967294ull) {
@@ -407,6 +413,13 @@ Status ValidateDaemonConfig(const DaemonConfig& c) {
   for (const char* l : kLevels) level_ok = level_ok || c.log_level == l;
   if (!level_ok)
     return InvalidArgumentError("log_level: unknown level '" + c.log_level + "'");
+  if (!c.metrics_listen.empty() && !c.metrics_public &&
+      !IsLoopbackAddress(c.metrics_listen)) {
+    return InvalidArgumentError(
+        "metrics_listen: '" + QuoteForError(c.metrics_listen) +
+        "' is not a loopback address, and /metrics has no authentication; set "
+        "metrics_public = true to serve it to other hosts anyway");
+  }
   if (c.security.tls_cert.empty() != c.security.tls_key.empty()) {
     return InvalidArgumentError("security: tls_cert and tls_key go together");
   }
@@ -431,6 +444,7 @@ std::string DaemonConfigToToml(const DaemonConfig& c) {
     << "log_level = " << Quote(c.log_level) << "\n"
     << "mode = " << Quote(c.mode) << "\n"
     << "metrics_listen = " << Quote(c.metrics_listen) << "\n"
+    << "metrics_public = " << (c.metrics_public ? "true" : "false") << "\n"
     << "lease_timeout_ms = " << c.lease_timeout_ms << "\n"
     << "action_timeout_ms = " << c.action_timeout_ms << "\n"
     << "event_queue = " << c.event_queue << "\n"
@@ -439,6 +453,7 @@ std::string DaemonConfigToToml(const DaemonConfig& c) {
     << "snapshot_every = " << c.snapshot_every << "\n"
     << "store_max_pages = " << c.store_max_pages << "\n"
     << "touch_feedback = " << (c.touch_feedback ? "true" : "false") << "\n"
+    << "touch_debounce_ms = " << c.touch_debounce_ms << "\n"
     << "ending_feedback_ms = " << c.ending_feedback_ms << "\n"
     << "praise_voice_ids = " << List(c.praise_voice_ids) << "\n"
     << "scold_voice_ids = " << List(c.scold_voice_ids) << "\n\n"
@@ -584,6 +599,8 @@ std::vector<std::string> RestartChanges(const DaemonConfig& a, const DaemonConfi
   if (a.store_max_pages != b.store_max_pages) out.push_back("store_max_pages");
   if (a.ending_feedback_ms != b.ending_feedback_ms) out.push_back("ending_feedback_ms");
   if (a.metrics_listen != b.metrics_listen) out.push_back("metrics_listen");
+  if (a.metrics_public != b.metrics_public) out.push_back("metrics_public");
+  if (a.touch_debounce_ms != b.touch_debounce_ms) out.push_back("touch_debounce_ms");
   if (a.security.tls_cert != b.security.tls_cert ||
       a.security.tls_key != b.security.tls_key ||
       a.security.token_file != b.security.token_file) {

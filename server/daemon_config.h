@@ -30,6 +30,9 @@ struct DaemonConfig {
   std::string log_level = "info";
   std::string mode = "idle";                      // the mode at start-up
   std::string metrics_listen = "127.0.0.1:9464";  // empty: no /metrics
+  // /metrics has no authentication: a metrics_listen that is not loopback is
+  // refused unless this says the metrics may be public.
+  bool metrics_public = false;
   std::string metrics_port_file;
   int lease_timeout_ms = 500;
   int action_timeout_ms = 5000;
@@ -43,11 +46,19 @@ struct DaemonConfig {
   std::vector<int> praise_voice_ids;
   std::vector<int> scold_voice_ids;
   bool touch_feedback = true;
+  // A touch of the same sensor within this long of the last one is the same
+  // touch held (the bridge reports a held flag in every frame): one praise or
+  // scolding per press, not one per frame. 0: every report counts.
+  int touch_debounce_ms = 500;
   // Praise or scolding this soon after the robot ended an episode itself, and
   // before the episode begun since has completed a step, judges that ending
   // (Learner::JudgeEnding), not the running episode; 0: never.
   int ending_feedback_ms = 1500;
   SecurityConfig security;
+  // --salvage only (no config key, so a file cannot leave it on): recovery
+  // skips log records that do not decode or name what the learner lacks, and
+  // store_health counts them, instead of refusing to start (DATA_LOSS).
+  bool salvage = false;
   // [learner] profile: which learning parameters are fixed (learner_profile.h).
   // Applied to `learner` and `dreaming` by ParseDaemonConfig.
   learning::LearnerProfile learner_profile = learning::LearnerProfile::kRecommended;

@@ -21,6 +21,7 @@ int main(int argc, char** argv) {
   int lease_timeout_ms = 0, action_timeout_ms = 0;
   int64_t store_max_pages = -1;
   bool print_config = false;
+  bool salvage = false;
   app.add_option("--config", config_path, "TOML config file");
   app.add_option("--listen", listen, "gRPC address host:port (port 0 picks one)");
   app.add_option("--port-file", port_file, "write the bound gRPC port here");
@@ -38,6 +39,9 @@ int main(int argc, char** argv) {
                  "cap the store at this many database pages (0: no cap)")
       ->check(CLI::Range(int64_t{0}, int64_t{4294967294}));
   app.add_flag("--print-config", print_config, "print the effective config and exit");
+  app.add_flag("--salvage", salvage,
+               "start from a store with damaged log records: skip them (counted in "
+               "store_health) instead of refusing to start");
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -71,6 +75,7 @@ int main(int argc, char** argv) {
     if (lease_timeout_ms > 0) c->lease_timeout_ms = lease_timeout_ms;
     if (action_timeout_ms > 0) c->action_timeout_ms = action_timeout_ms;
     if (store_max_pages >= 0) c->store_max_pages = static_cast<uint64_t>(store_max_pages);
+    c->salvage = salvage;
   };
   apply_flags(&config);
   aibo::Status valid = aibo::server::ValidateDaemonConfig(config);

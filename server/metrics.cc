@@ -14,6 +14,12 @@ void Counter(const std::string& name, const std::string& help, const std::string
       name + (labels.empty() ? "" : "{" + labels + "}") + " " + std::to_string(v) + "\n";
 }
 
+void Gauge(const std::string& name, const std::string& help, uint64_t v,
+           std::string* out) {
+  *out += "# HELP " + name + " " + help + "\n# TYPE " + name + " gauge\n" + name + " " +
+          std::to_string(v) + "\n";
+}
+
 std::string Num(double v) {
   char buf[32];
   std::snprintf(buf, sizeof buf, "%g", v);
@@ -71,10 +77,16 @@ std::string Metrics::RenderPrometheus() const {
           rejected_frames.load(), true, &out);
   Counter("aibo_dropped_events_total", "Events dropped from slow subscribers' queues.",
           "", dropped_events ? dropped_events() : 0, true, &out);
-  out += "# HELP aibo_event_subscribers Events subscribers attached.\n";
-  out += "# TYPE aibo_event_subscribers gauge\n";
-  out +=
-      "aibo_event_subscribers " + std::to_string(subscribers ? subscribers() : 0) + "\n";
+  Counter("aibo_store_rebuilds_total",
+          "Rebuilds of the learner from the log after a failed store commit.", "",
+          store_rebuilds.load(), true, &out);
+  Gauge("aibo_store_salvaged_records",
+        "Damaged log records skipped by a --salvage recovery.",
+        store_salvaged_records.load(), &out);
+  Gauge("aibo_store_read_only", "1 when the experience store opened read-only.",
+        store_read_only.load(), &out);
+  Gauge("aibo_event_subscribers", "Events subscribers attached.",
+        subscribers ? subscribers() : 0, &out);
   step_latency.Render("aibo_step_latency_seconds",
                       "Sensor frame in to next action command out, in the brain.", &out);
   store_append.Render(

@@ -41,6 +41,12 @@ struct Metrics {
   std::atomic<uint64_t> episodes_aborted{0};
   std::atomic<uint64_t> action_timeouts{0};
   std::atomic<uint64_t> rejected_frames{0};
+  // The experience store: rebuilds of the learner from the log after a failed
+  // commit, damaged records a --salvage recovery skipped, and whether the
+  // store opened read-only (1) or not (0).
+  std::atomic<uint64_t> store_rebuilds{0};
+  std::atomic<uint64_t> store_salvaged_records{0};
+  std::atomic<uint64_t> store_read_only{0};
   Histogram step_latency;  // frame in -> learnt and next command out
   Histogram store_append;  // time handing one event to the store
   // Read at render time (the event hub owns these numbers).

@@ -2,6 +2,8 @@
 
 #include <string>
 
+#include "common/quote.h"
+
 namespace aibo::server {
 
 std::string_view ModeName(Mode mode) {
@@ -25,7 +27,7 @@ StatusOr<Mode> ModeFromName(std::string_view name) {
        {Mode::kIdle, Mode::kTeach, Mode::kOnline, Mode::kCombined, Mode::kOffline}) {
     if (ModeName(m) == name) return m;
   }
-  return InvalidArgumentError("mode: unknown mode '" + std::string(name) +
+  return InvalidArgumentError("mode: unknown mode '" + QuoteForError(name) +
                               "' (expected idle, teach, online, combined or offline)");
 }
 

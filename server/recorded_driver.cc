@@ -2,11 +2,15 @@
 
 #include <spdlog/spdlog.h>
 
+#include <algorithm>
 #include <atomic>
+#include <chrono>
 #include <filesystem>
 #include <future>
 
 #include "common/mutex.h"
+#include "common/quote.h"
+#include "common/rate_limiter.h"
 #include "common/thread_annotations.h"
 #include "storage/dream_episodes.h"
 #include "storage/export.h"
@@ -25,6 +29,7 @@ class StoreHealth {
   void Failed(const Status& s) EXCLUDES(mu_) {
     MutexLock lock(&mu_);
     error_ = s.ToString();
+    last_ = s;
     has_error_.store(true);
     behind_.store(true);
   }
@@ -32,6 +37,7 @@ class StoreHealth {
   void Set(const Status& s) EXCLUDES(mu_) {
     MutexLock lock(&mu_);
     error_ = s.ToString();
+    last_ = s;
     has_error_.store(true);
   }
   // A commit succeeded: the store works again.
@@ -40,19 +46,35 @@ class StoreHealth {
     MutexLock lock(&mu_);
     if (behind_.load()) return;  // a commit queued before the failure
     error_.clear();
+    last_ = Status::Ok();
     has_error_.store(false);
   }
   // True once after a failed commit: the caller must rebuild the learner.
   bool TakeBehind() { return behind_.exchange(false); }
   void SetBehind() { behind_.store(true); }
+  bool has_error() const { return has_error_.load(); }
+  // The error shown (OK when none).
+  Status last() const EXCLUDES(mu_) {
+    MutexLock lock(&mu_);
+    return last_;
+  }
+  // Shown while there is no error: "read_only: <why>", or what a salvaging
+  // recovery skipped. Set once, before any acknowledgement runs.
+  void SetStanding(std::string standing) EXCLUDES(mu_) {
+    MutexLock lock(&mu_);
+    standing_ = std::move(standing);
+  }
   std::string Get() const EXCLUDES(mu_) {
     MutexLock lock(&mu_);
-    return error_.empty() ? "ok" : error_;
+    if (!error_.empty()) return error_;
+    return standing_.empty() ? "ok" : standing_;
   }
 
  private:
   mutable Mutex mu_;
   std::string error_ GUARDED_BY(mu_);
+  Status last_ GUARDED_BY(mu_);
+  std::string standing_ GUARDED_BY(mu_);
   std::atomic<bool> has_error_{false};
   std::atomic<bool> behind_{false};
 };
@@ -60,10 +82,25 @@ class StoreHealth {
 class RecordedDriver final : public LearnerDriver {
  public:
   RecordedDriver(std::shared_ptr<storage::Store> store,
-                 std::unique_ptr<storage::Recorder> recorder)
+                 std::unique_ptr<storage::Recorder> recorder,
+                 const RecordedDriverOptions& options)
       : store_(std::move(store)),
         recorder_(std::move(recorder)),
-        health_(std::make_shared<StoreHealth>()) {}
+        health_(std::make_shared<StoreHealth>()),
+        options_(options) {
+    const storage::RecoveryStats& r = recorder_->recovery();
+    if (!store_->read_only_reason().empty()) {
+      health_->SetStanding("read_only: " + store_->read_only_reason());
+    } else if (r.salvaged > 0) {
+      health_->SetStanding("ok, salvaged: " + std::to_string(r.salvaged) +
+                           " damaged log records skipped (first: " + r.first_salvaged +
+                           ")");
+    }
+    if (options_.metrics != nullptr) {
+      options_.metrics->store_salvaged_records.store(r.salvaged);
+      options_.metrics->store_read_only.store(store_->read_only_reason().empty() ? 0 : 1);
+    }
+  }
 
   ~RecordedDriver() override {
     recorder_.reset();
@@ -149,7 +186,7 @@ class RecordedDriver final : public LearnerDriver {
       if (format == "jsonl") return storage::ExportJsonl(*store, out);
       if (format == "csv") return storage::ExportTransitionsCsv(*store, out);
       if (format == "episodes_csv") return storage::ExportEpisodesCsv(*store, out);
-      return InvalidArgumentError("format: '" + std::string(format) +
+      return InvalidArgumentError("format: '" + QuoteForError(format) +
                                   "' is not one of jsonl, csv, episodes_csv");
     };
   }
@@ -205,21 +242,54 @@ class RecordedDriver final : public LearnerDriver {
 
  private:
   // After a failed commit the learner is ahead of the log: rebuilds it from
-  // what the log holds before anything else changes it.
+  // what the log holds before anything else changes it, then leaves the store
+  // alone for the back-off (see recorded_driver.h). A read-only store refuses.
   Status CatchUp() {
-    if (!health_->TakeBehind()) return Status::Ok();
-    Status s = recorder_->Resync();
-    if (!s.ok()) {
-      health_->Set(s);
-      health_->SetBehind();
-      return s.WithContext(
-          "the learner is ahead of the store after a failed commit "
-          "and could not be rebuilt from it");
+    if (!store_->read_only_reason().empty()) {
+      return FailedPreconditionError(store_->read_only_reason() +
+                                     ": nothing can be learnt until it can be "
+                                     "written (make it writable and restart aibod)");
     }
-    spdlog::warn(
-        "store: a commit failed ({}); the learner was rebuilt from the log "
-        "({} records replayed)",
-        health_->Get(), recorder_->recovery().replayed);
+    const auto now = std::chrono::steady_clock::now();
+    if (health_->TakeBehind()) {
+      // The learner goes back to what the log holds at once; only the store is
+      // left alone until retry_at_.
+      backoff_ = backoff_.count() == 0
+                     ? options_.commit_backoff_initial
+                     : std::min(backoff_ * 2, options_.commit_backoff_max);
+      retry_at_ = now + backoff_;
+      if (options_.metrics != nullptr) options_.metrics->store_rebuilds.fetch_add(1);
+      Status s = recorder_->Resync();
+      const RateLimiter::Verdict told = warnings_.Take(now);
+      if (told.suppressed > 0) {
+        spdlog::warn("store: {} similar warnings suppressed", told.suppressed);
+      }
+      if (!s.ok()) {
+        health_->Set(s);
+        health_->SetBehind();
+        return s.WithContext(
+            "the learner is ahead of the store after a failed commit "
+            "and could not be rebuilt from it");
+      }
+      if (told.log) {
+        spdlog::warn(
+            "store: a commit failed ({}); the learner was rebuilt from the log "
+            "({} records replayed); the store is tried again in {} ms",
+            health_->Get(), recorder_->recovery().replayed, backoff_.count());
+      }
+    } else if (!health_->has_error()) {  // a commit succeeded since: no back-off
+      backoff_ = std::chrono::milliseconds(0);
+      retry_at_ = {};
+    }
+    if (now < retry_at_) {
+      const Status last = health_->last();
+      const auto left =
+          std::chrono::duration_cast<std::chrono::milliseconds>(retry_at_ - now);
+      return Status(
+          last.ok() ? StatusCode::kUnavailable : last.code(),
+          "store: " + (last.ok() ? std::string("a commit failed") : last.message()) +
+              "; the store is tried again in " + std::to_string(left.count()) + " ms");
+    }
     return Status::Ok();
   }
 
@@ -240,6 +310,12 @@ class RecordedDriver final : public LearnerDriver {
   std::shared_ptr<storage::Store> store_;
   std::unique_ptr<storage::Recorder> recorder_;
   std::shared_ptr<StoreHealth> health_;
+  const RecordedDriverOptions options_;
+  // The back-off after a failed commit (the strand's, as every call).
+  std::chrono::milliseconds backoff_{0};
+  std::chrono::steady_clock::time_point retry_at_;
+  // Five warnings about failed commits per minute, then a count.
+  RateLimiter warnings_{5, std::chrono::minutes(1)};
 };
 
 }  // namespace
@@ -262,16 +338,32 @@ StatusOr<std::unique_ptr<LearnerDriver>> OpenRecordedDriver(
                         storage::SqliteStore::Open(path, config, so));
   storage::RecorderOptions ro;
   ro.recover.progress = options.recovery_progress;
+  ro.recover.salvage = options.salvage;
   ro.writer.snapshot_every = options.snapshot_every;
   ro.writer.clock = lo.clock;
-  AIBO_ASSIGN_OR_RETURN(std::unique_ptr<storage::Recorder> recorder,
-                        storage::Recorder::Create(store.get(), lo, ro));
+  StatusOr<std::unique_ptr<storage::Recorder>> made =
+      storage::Recorder::Create(store.get(), lo, ro);
+  if (!made.ok() && made.status().code() == StatusCode::kDataLoss) {
+    return DataLossError(made.status().message() +
+                         "; start aibod with --salvage to skip damaged records (they "
+                         "stay in the log) and count them in store_health");
+  }
+  if (!made.ok()) return made.status();
+  std::unique_ptr<storage::Recorder> recorder = std::move(*made);
   const storage::RecoveryStats& r = recorder->recovery();
   spdlog::info("store {}: recovered from {} (seq {}), {} records replayed{}", path,
                r.used_snapshot ? "a snapshot" : "the log alone", r.snapshot_seq,
                r.replayed, r.rederived ? ", re-derived under a changed config" : "");
+  if (r.salvaged > 0) {
+    spdlog::warn("store {}: --salvage skipped {} damaged log records (first: {})", path,
+                 r.salvaged, r.first_salvaged);
+  }
+  if (!store->read_only_reason().empty()) {
+    spdlog::warn("{}: serving what it holds; nothing new is learnt",
+                 store->read_only_reason());
+  }
   return std::unique_ptr<LearnerDriver>(
-      new RecordedDriver(std::move(store), std::move(recorder)));
+      new RecordedDriver(std::move(store), std::move(recorder), options));
 }
 
 }  // namespace aibo::server

@@ -10,12 +10,26 @@
 // A failed commit (a full disk, the page cap) leaves the learner ahead of the
 // log. The next call that would change the learner first rebuilds it from the
 // log (storage::Recorder::Resync), so the learner never keeps what the log
-// lost and nothing acknowledged is forgotten; if the store still cannot
-// commit, that call's acknowledgement fails the same way. The health string
-// keeps the error until a later commit succeeds.
+// lost and nothing acknowledged is forgotten. Then the store is left alone for
+// a back-off (commit_backoff_initial, doubling after each further failure up
+// to commit_backoff_max): calls that would change the learner meanwhile are
+// refused with the store's error, so a full disk costs one rebuild per
+// back-off, not one per frame. A commit that succeeds ends the back-off. The
+// health string keeps the error until a later commit succeeds; the warning
+// about it is rate-limited.
+//
+// A store that cannot be written (storage::Store::read_only_reason) opens
+// read-only: the learner is recovered from it, reads work, health says
+// "read_only: <why>", and every call that would change the learner is refused
+// with FAILED_PRECONDITION saying why.
+//
+// Recovery is strict: a damaged log record stops it (DATA_LOSS naming the
+// record) unless `salvage` is set, which skips such records and keeps saying
+// how many in the health string and in Metrics::store_salvaged_records.
 #ifndef AIBO_SERVER_RECORDED_DRIVER_H_
 #define AIBO_SERVER_RECORDED_DRIVER_H_
 
+#include <chrono>
 #include <cstdint>
 #include <functional>
 #include <memory>
@@ -23,6 +37,7 @@
 
 #include "common/status.h"
 #include "server/learner_driver.h"
+#include "server/metrics.h"
 
 namespace aibo::server {
 
@@ -35,6 +50,14 @@ struct RecordedDriverOptions {
   // Called during recovery with the records replayed so far and in all (on the
   // opening thread, every few thousand records); may be empty.
   std::function<void(uint64_t done, uint64_t total)> recovery_progress;
+  // Skip damaged log records at recovery instead of refusing to start.
+  bool salvage = false;
+  // After a failed commit, how long calls that would change the learner are
+  // refused before the store is tried again (doubling to the max).
+  std::chrono::milliseconds commit_backoff_initial{250};
+  std::chrono::milliseconds commit_backoff_max{30000};
+  // Where the store's state is shown on /metrics (not owned; may be null).
+  Metrics* metrics = nullptr;
 };
 
 // Opens (or creates) the store and recovers the learner from it. Errors name

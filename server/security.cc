@@ -1,9 +1,13 @@
 #include "server/security.h"
 
+#include <arpa/inet.h>
 #include <sys/stat.h>
 
+#include <cstdio>
 #include <fstream>
 #include <sstream>
+
+#include "common/quote.h"
 
 namespace aibo::server {
 
@@ -24,9 +28,13 @@ StatusOr<TokenAuth> TokenAuth::LoadFile(const std::string& path) {
   if (::stat(path.c_str(), &st) != 0) {
     return NotFoundError("security.token_file: cannot read '" + path + "'");
   }
-  if ((st.st_mode & S_IROTH) != 0) {
-    return FailedPreconditionError("security.token_file: '" + path +
-                                   "' is world-readable; chmod o-rwx it");
+  // A token is a password: anyone who may read the file may act with it.
+  if ((st.st_mode & (S_IRWXG | S_IRWXO)) != 0) {
+    char mode[8];
+    std::snprintf(mode, sizeof mode, "%04o", static_cast<unsigned>(st.st_mode & 07777));
+    return FailedPreconditionError(
+        "security.token_file: '" + path + "' has mode " + mode +
+        "; group and others must have no access (chmod 600 it)");
   }
   std::ifstream in(path);
   if (!in) return NotFoundError("security.token_file: cannot open '" + path + "'");
@@ -46,11 +54,11 @@ StatusOr<TokenAuth> TokenAuth::Parse(std::string_view text) {
     const auto hash = line.find('#');
     if (hash != std::string::npos) line.resize(hash);
     std::istringstream fields(line);
-    std::string role, token, extra;
+    std::string role, token, grant, extra;
     if (!(fields >> role)) continue;
     const std::string where = "security.token_file line " + std::to_string(number);
-    if (!(fields >> token) || (fields >> extra)) {
-      return InvalidArgumentError(where + ": expected '<role> <token>'");
+    if (!(fields >> token) || ((fields >> grant) && (fields >> extra))) {
+      return InvalidArgumentError(where + ": expected '<role> <token> [export]'");
     }
     Role r;
     if (role == "viewer") {
@@ -60,27 +68,48 @@ StatusOr<TokenAuth> TokenAuth::Parse(std::string_view text) {
     } else if (role == "robot") {
       r = Role::kRobot;
     } else {
-      return InvalidArgumentError(where + ": unknown role '" + role +
+      return InvalidArgumentError(where + ": unknown role '" + QuoteForError(role) +
                                   "' (viewer, operator or robot)");
     }
     if (token.size() < 16) {
       return InvalidArgumentError(where + ": token shorter than 16 characters");
     }
-    auth.tokens_[token] = r;
+    if (!grant.empty() && grant != "export") {
+      return InvalidArgumentError(where + ": unknown grant '" + QuoteForError(grant) +
+                                  "' (the one grant is export)");
+    }
+    if (!grant.empty() && r == Role::kRobot) {
+      return InvalidArgumentError(where + ": a robot token cannot be granted export");
+    }
+    auth.tokens_[token] = Holder{r, r == Role::kOperator || !grant.empty()};
   }
   if (auth.tokens_.empty()) return InvalidArgumentError("security.token_file: no tokens");
   return auth;
 }
 
-Status TokenAuth::Check(std::string_view authorization, Role needed) const {
-  if (!enabled_) return Status::Ok();
-  constexpr std::string_view kBearer = "Bearer ";
-  if (authorization.substr(0, kBearer.size()) != kBearer) {
+StatusOr<TokenAuth::Holder> TokenAuth::Find(std::string_view authorization) const {
+  // RFC 6750: the scheme "Bearer" in any case, then one or more spaces.
+  constexpr std::string_view kScheme = "bearer";
+  bool scheme =
+      authorization.size() > kScheme.size() && authorization[kScheme.size()] == ' ';
+  for (size_t i = 0; scheme && i < kScheme.size(); ++i) {
+    const char c = authorization[i];
+    scheme = (c >= 'A' && c <= 'Z' ? c - 'A' + 'a' : c) == kScheme[i];
+  }
+  if (!scheme) {
     return UnauthenticatedError("authorization: missing 'Bearer <token>' metadata");
   }
-  const auto it = tokens_.find(std::string(authorization.substr(kBearer.size())));
+  std::string_view token = authorization.substr(kScheme.size());
+  while (!token.empty() && token.front() == ' ') token.remove_prefix(1);
+  const auto it = tokens_.find(std::string(token));
   if (it == tokens_.end()) return UnauthenticatedError("authorization: unknown token");
-  const Role have = it->second;
+  return it->second;
+}
+
+Status TokenAuth::Check(std::string_view authorization, Role needed) const {
+  if (!enabled_) return Status::Ok();
+  AIBO_ASSIGN_OR_RETURN(Holder holder, Find(authorization));
+  const Role have = holder.role;
   const bool ok = have == needed || (have == Role::kOperator && needed == Role::kViewer);
   if (!ok) {
     return PermissionDeniedError("authorization: this call needs the " +
@@ -90,25 +119,47 @@ Status TokenAuth::Check(std::string_view authorization, Role needed) const {
   return Status::Ok();
 }
 
+Status TokenAuth::CheckExport(std::string_view authorization) const {
+  AIBO_RETURN_IF_ERROR(Check(authorization, Role::kViewer));
+  if (!enabled_) return Status::Ok();
+  AIBO_ASSIGN_OR_RETURN(Holder holder, Find(authorization));
+  if (holder.may_export) return Status::Ok();
+  return PermissionDeniedError(
+      "authorization: exporting the raw log needs an operator token or a viewer "
+      "token granted export in the token file ('viewer <token> export')");
+}
+
 bool IsLoopbackAddress(std::string_view address) {
   std::string_view host = address;
   if (!host.empty() && host.front() == '[') {
     const auto close = host.find(']');
     if (close == std::string_view::npos) return false;
+    const std::string_view rest = host.substr(close + 1);
+    if (!rest.empty() && rest.front() != ':') return false;
     host = host.substr(1, close - 1);
-  } else {
-    const auto colon = host.rfind(':');
-    if (colon != std::string_view::npos) host = host.substr(0, colon);
+  } else if (host.find(':') == host.rfind(':')) {
+    // One colon at most: "host:port" or a bare host; more is a bare IPv6 address.
+    host = host.substr(0, host.find(':'));
   }
-  if (host == "localhost" || host == "::1") return true;
-  return host.substr(0, 4) == "127.";
+  if (host == "localhost") return true;
+  const std::string text(host);
+  in_addr v4{};
+  if (::inet_pton(AF_INET, text.c_str(), &v4) == 1) {
+    return (ntohl(v4.s_addr) >> 24) == 127;
+  }
+  in6_addr v6{};
+  if (::inet_pton(AF_INET6, text.c_str(), &v6) == 1) {
+    if (IN6_IS_ADDR_LOOPBACK(&v6)) return true;
+    return IN6_IS_ADDR_V4MAPPED(&v6) && v6.s6_addr[12] == 127;
+  }
+  return false;
 }
 
 Status CheckListenPolicy(std::string_view address, bool tls, bool tokens) {
   if (IsLoopbackAddress(address)) return Status::Ok();
   if (tls && tokens) return Status::Ok();
   return FailedPreconditionError(
-      "listen: '" + std::string(address) + "' is not a loopback address; it needs " +
+      "listen: '" + QuoteForError(address) + "' is not a loopback address; it needs " +
       (tls ? "" : "TLS (security.tls_cert, security.tls_key)") +
       (!tls && !tokens ? " and " : "") +
       (tokens ? "" : "a token file (security.token_file)"));

@@ -1,10 +1,14 @@
 // Security: bearer tokens with roles, and the rules for which listen addresses
 // need TLS.
 //
-// A token file holds one "<role> <token>" per line (# comments); it must not be
-// readable by others. Roles: viewer (Policy reads, Events, status), operator
-// (everything a viewer may, plus Teleop, modes, parameters, deletions), robot
-// (RobotLink only). Immutable after load; safe to share between threads.
+// A token file holds one "<role> <token> [export]" per line (# comments); it
+// must be readable by its owner only (mode 0600 or 0400). Roles: viewer
+// (Policy reads, Events, status), operator (everything a viewer may, plus
+// Teleop, modes, parameters, deletions, Export), robot (RobotLink only). The
+// grant `export` on a viewer line lets that viewer export the raw log too; a
+// viewer without it may not (the log holds every sensor frame). Files of
+// "<role> <token>" lines read as before. Immutable after load; safe to share
+// between threads.
 #ifndef AIBO_SERVER_SECURITY_H_
 #define AIBO_SERVER_SECURITY_H_
 
@@ -23,24 +27,38 @@ class TokenAuth {
  public:
   // Open access: every call allowed (loopback without a token file).
   TokenAuth() = default;
-  // FAILED_PRECONDITION for a world-readable file, INVALID_ARGUMENT naming the
-  // line for a malformed one, NOT_FOUND for a missing one.
+  // FAILED_PRECONDITION naming the file and its mode when group or others may
+  // read or write it, INVALID_ARGUMENT naming the line for a malformed one,
+  // NOT_FOUND for a missing one.
   static StatusOr<TokenAuth> LoadFile(const std::string& path);
   static StatusOr<TokenAuth> Parse(std::string_view text);
 
   bool enabled() const { return enabled_; }
-  // `authorization` is the metadata value ("Bearer <token>"), empty if absent.
-  // UNAUTHENTICATED for a missing or unknown token, PERMISSION_DENIED naming
-  // the role needed for a token of another role.
+  // `authorization` is the metadata value ("Bearer <token>", the scheme in any
+  // case as RFC 6750 allows), empty if absent. UNAUTHENTICATED for a missing
+  // or unknown token, PERMISSION_DENIED naming the role needed for a token of
+  // another role.
   Status Check(std::string_view authorization, Role needed) const;
+  // As Check for exporting the raw log: an operator, or a viewer whose line
+  // grants `export`; PERMISSION_DENIED saying so for another viewer.
+  Status CheckExport(std::string_view authorization) const;
 
  private:
+  struct Holder {
+    Role role = Role::kViewer;
+    bool may_export = false;
+  };
+  // The holder of the token in `authorization`; UNAUTHENTICATED as Check.
+  StatusOr<Holder> Find(std::string_view authorization) const;
+
   bool enabled_ = false;
-  std::unordered_map<std::string, Role> tokens_;
+  std::unordered_map<std::string, Holder> tokens_;
 };
 
-// "127.0.0.1:50051" -> true; "[::1]:1", "localhost:1" too. False for anything
-// that may be reachable from another host.
+// True when `address` ("host:port", "[v6]:port", or a bare host) names this
+// host only: an IPv4 address in 127.0.0.0/8, ::1 (also IPv4-mapped
+// ::ffff:127.x.y.z), or exactly "localhost". Parsed as an address, not matched
+// as a prefix: "127.no-such-host.invalid" is a host name and is not loopback.
 bool IsLoopbackAddress(std::string_view address);
 
 // OK, or FAILED_PRECONDITION saying what is missing, for listening on

@@ -30,12 +30,16 @@ namespace {
 
 namespace v1 = aibo::v1;
 
-Status Authorize(const ServiceDeps& d, grpc::CallbackServerContext* ctx, Role role) {
+// The call's "authorization" metadata value; empty when it has none.
+std::string_view AuthorizationOf(grpc::CallbackServerContext* ctx) {
   const auto& md = ctx->client_metadata();
   const auto it = md.find("authorization");
-  std::string_view value;
-  if (it != md.end()) value = std::string_view(it->second.data(), it->second.size());
-  return d.auth->Check(value, role);
+  if (it == md.end()) return {};
+  return std::string_view(it->second.data(), it->second.size());
+}
+
+Status Authorize(const ServiceDeps& d, grpc::CallbackServerContext* ctx, Role role) {
+  return d.auth->Check(AuthorizationOf(ctx), role);
 }
 
 // Runs `body` on the brain's strand and finishes the unary call with its Status.
@@ -440,7 +444,7 @@ class ControlService final : public v1::Control::CallbackService {
   }
   grpc::ServerWriteReactor<v1::ExportChunk>* Export(
       grpc::CallbackServerContext* ctx, const v1::ExportRequest* request) override {
-    Status auth = Authorize(d_, ctx, Role::kViewer);
+    Status auth = d_.auth->CheckExport(AuthorizationOf(ctx));
     if (!auth.ok())
       return new detail::FinishedWriter<v1::ExportChunk>(ToGrpcStatus(auth));
     // The exporter is taken on the strand; the export itself reads committed data

@@ -4,6 +4,8 @@
 #include <string>
 #include <variant>
 
+#include "common/quote.h"
+
 namespace aibo::server {
 
 Status ValuesFrom(const learning::StateSpace& space,
@@ -28,7 +30,8 @@ Status ValuesFrom(const learning::StateSpace& space,
       if (!std::isfinite(*real)) return InvalidArgumentError(where + " is infinite");
       (*raw)[i] = *real;
     } else if (const auto* text = std::get_if<std::string>(&found->value)) {
-      return InvalidArgumentError(where + " is not a number: '" + *text + "'");
+      return InvalidArgumentError(where + " is not a number: '" + QuoteForError(*text) +
+                                  "'");
     } else {
       return InvalidArgumentError(where + " has no value");
     }

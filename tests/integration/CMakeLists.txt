@@ -1,5 +1,6 @@
 # Integration tests: the real aibod, started on a free loopback port.
 find_package(gRPC CONFIG REQUIRED)
+find_package(SQLite3 REQUIRED)
 
 # The real aibod on a free port, and the stand-in clients that drive it; the
 # client and integration tests share it.
@@ -13,9 +14,9 @@ add_dependencies(aibo_daemon_harness aibod)
 
 aibo_add_test_binary(integration_test
   SOURCES integration_test.cc ambiguity_test.cc bridge_e2e_test.cc tls_test.cc
-          startup_test.cc store_full_test.cc
+          startup_test.cc store_full_test.cc rules_test.cc
   LIBS aibo_daemon_harness aibo_proto gRPC::grpc++ aibo_server aibo_client_common
-       aibo_child_process)
+       aibo_child_process SQLite::SQLite3)
 target_compile_definitions(integration_test PRIVATE
   AIBOD_BIN="$<TARGET_FILE:aibod>"
   AIBOCTL_BIN="$<TARGET_FILE:aiboctl>"

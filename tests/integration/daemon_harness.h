@@ -132,6 +132,10 @@ class Daemon {
   std::shared_ptr<grpc::Channel> channel_;
 };
 
+// One plain HTTP/1.1 GET of `path` on 127.0.0.1:`port` (e.g. /metrics): the
+// whole response, headers included; empty when it cannot connect.
+std::string HttpGet(int port, const std::string& path);
+
 // Adds `authorization: Bearer token` when token is non-empty.
 void SetToken(grpc::ClientContext* ctx, const std::string& token);
 

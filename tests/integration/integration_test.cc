@@ -789,26 +789,6 @@ TEST(DaemonIntegrationTest, TokensCarryRoles) {
   EXPECT_EQ(daemon.Stop(), 0);
 }
 
-std::string HttpGet(int port, const std::string& path) {
-  const int fd = socket(AF_INET, SOCK_STREAM, 0);
-  sockaddr_in addr{};
-  addr.sin_family = AF_INET;
-  addr.sin_port = htons(static_cast<uint16_t>(port));
-  addr.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
-  if (connect(fd, reinterpret_cast<sockaddr*>(&addr), sizeof addr) != 0) {
-    close(fd);
-    return "";
-  }
-  const std::string req = "GET " + path + " HTTP/1.1\r\nHost: 127.0.0.1\r\n\r\n";
-  (void)!write(fd, req.data(), req.size());
-  std::string out;
-  char buf[4096];
-  ssize_t n;
-  while ((n = read(fd, buf, sizeof buf)) > 0) out.append(buf, static_cast<size_t>(n));
-  close(fd);
-  return out;
-}
-
 TEST(DaemonIntegrationTest, MetricsCountStepsAndActions) {
   Daemon daemon;
   ASSERT_TRUE(daemon.ok());
@@ -945,7 +925,8 @@ TEST(DaemonIntegrationTest, AcknowledgedEventsSurviveKillNine) {
         EXPECT_DOUBLE_EQ(e.reward(), 0.2);
       } else {
         ++finals;
-        EXPECT_DOUBLE_EQ(e.reward(), e.kind() == v1::REWARD_KIND_POSITIVE_FINAL ? 1.0 : -1.0);
+        EXPECT_DOUBLE_EQ(e.reward(),
+                         e.kind() == v1::REWARD_KIND_POSITIVE_FINAL ? 1.0 : -1.0);
       }
     }
     EXPECT_GE(finals, 1);
@@ -1084,7 +1065,6 @@ TEST(DaemonIntegrationTest, EpisodesAreListedShownExportedAndDeleted) {
   EXPECT_EQ(step->step().step(), 1u);
   EXPECT_EQ(daemon.Stop(), 0);
 }
-
 
 v1::LearnerParams GetParams(Client& client) {
   grpc::ClientContext ctx;
@@ -1313,9 +1293,9 @@ TEST(DaemonIntegrationTest, ATeleopStopHaltsTheRobotAndLearnsNothing) {
   ASSERT_TRUE(idle);
   EXPECT_EQ(idle->stopped().command_id(), 0u);
   EXPECT_FALSE(idle->stopped().dropped_queued());
-  EXPECT_FALSE(robot.inbox.WaitFor(
-      [](const v1::RobotCommand& c) { return c.has_action(); },
-      std::chrono::milliseconds(300)));
+  EXPECT_FALSE(
+      robot.inbox.WaitFor([](const v1::RobotCommand& c) { return c.has_action(); },
+                          std::chrono::milliseconds(300)));
   v1::StatusReply now = client.Status();
   EXPECT_EQ(now.step(), 0u);
   EXPECT_EQ(now.remote_control_entries(), 0u);

@@ -138,7 +138,9 @@ TEST(DaemonStoreFullTest, ARefusedCommitIsReportedAndNothingAcknowledgedIsLost) 
     bool praise_refused = false;
     for (int round = 0; round < 200 && !praise_refused; ++round) {
       robot.Frame(round % 2, 300 + (round * 71) % 500, frame++);
-      ASSERT_TRUE(dash.Next([](const v1::Event& e) { return e.has_state(); }));
+      // Observed, or refused while the store is left alone after a failure.
+      ASSERT_TRUE(
+          dash.Next([](const v1::Event& e) { return e.has_state() || e.has_fault(); }));
       const uint64_t praise = ++seq;
       teleop.Praise(praise);
       // A refused frame answers with seq 0; wait for the praise's own answer.

@@ -30,6 +30,9 @@ TEST(ServerDaemonConfigTest, PrintedConfigReadsBackTheSame) {
   ASSERT_TRUE(LoadDaemonConfigFile(AIBO_DEPLOY_CONFIG, &c).ok());
   c.lease_timeout_ms = 321;
   c.ending_feedback_ms = 2500;
+  c.touch_debounce_ms = 750;
+  c.metrics_listen = "0.0.0.0:9464";
+  c.metrics_public = true;
   c.learner.fill_unvisited = {"Pink_Ball_D", "Distance"};
   const std::string text = DaemonConfigToToml(c);
   DaemonConfig back = DefaultDaemonConfig();
@@ -38,6 +41,9 @@ TEST(ServerDaemonConfigTest, PrintedConfigReadsBackTheSame) {
   EXPECT_EQ(DaemonConfigToToml(back), text);
   EXPECT_EQ(back.lease_timeout_ms, 321);
   EXPECT_EQ(back.ending_feedback_ms, 2500);
+  EXPECT_EQ(back.touch_debounce_ms, 750);
+  EXPECT_TRUE(back.metrics_public);
+  EXPECT_TRUE(ValidateDaemonConfig(back).ok()) << ValidateDaemonConfig(back).ToString();
   EXPECT_EQ(back.learner.fill_unvisited, c.learner.fill_unvisited);
   EXPECT_TRUE(LiveChanges(c, back).empty());
   EXPECT_TRUE(RestartChanges(c, back).empty());
@@ -85,6 +91,11 @@ TEST(ServerDaemonConfigTest, BadFieldsAreNamed) {
       {"ending_feedback_ms = -1\n", "ending_feedback_ms"},
       {"ending_feedback_ms = \"soon\"\n", "ending_feedback_ms"},
       {"log_level = \"loud\"\n", "log_level"},
+      {"touch_debounce_ms = -1\n", "touch_debounce_ms"},
+      {"metrics_listen = \"0.0.0.0:9464\"\n",
+       "metrics_listen: '0.0.0.0:9464' is not a loopback address, and /metrics has no "
+       "authentication; set metrics_public = true"},
+      {"metrics_listen = \"127.no-such-host.invalid:9464\"\n", "metrics_public = true"},
       {"listen = 5\n", "listen"},
       {"this is not toml", "config"},
   };

@@ -178,7 +178,7 @@ TEST_F(ServerServicesTest, TheBrainsErrorsKeepTheirCodesAndMessages) {
   EXPECT_EQ(alpha.error_code(), grpc::StatusCode::INVALID_ARGUMENT);
   EXPECT_EQ(alpha.error_message().rfind("params: ", 0), 0u) << alpha.error_message();
 
-  auto ctx = As("viewerobot-token-01234567-0123456");
+  auto ctx = As("operatorobot-token-01234567-0123");
   auto reader = control_->Export(ctx.get(), {});
   v1::ExportChunk chunk;
   EXPECT_FALSE(reader->Read(&chunk));
