@@ -150,6 +150,33 @@ StatusOr<long> ParseGetValue(std::string_view line) {
   return value;
 }
 
+StatusOr<std::vector<int>> ParsePrintValues(std::string_view line, size_t count) {
+  std::vector<int> values;
+  size_t pos = 0;
+  while (pos < line.size()) {
+    while (pos < line.size() && (line[pos] == ' ' || line[pos] == '\t')) ++pos;
+    if (pos == line.size()) break;
+    size_t end = pos;
+    while (end < line.size() && line[end] != ' ' && line[end] != '\t') ++end;
+    int v = 0;
+    const char* last = line.data() + end;
+    const auto [ptr, ec] = std::from_chars(line.data() + pos, last, v);
+    if (ec != std::errc() || ptr != last) {
+      return InvalidArgumentError("not a PRINT value line (value " +
+                                  std::to_string(values.size() + 1) +
+                                  " is not an int): " + QuoteForError(line));
+    }
+    values.push_back(v);
+    pos = end;
+  }
+  if (values.size() != count) {
+    return InvalidArgumentError("not a PRINT value line (" +
+                                std::to_string(values.size()) + " values, not " +
+                                std::to_string(count) + "): " + QuoteForError(line));
+  }
+  return values;
+}
+
 std::string EscapeForLog(std::string_view bytes) {
   std::string out;
   out.reserve(bytes.size());

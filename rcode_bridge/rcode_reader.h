@@ -111,6 +111,12 @@ StatusOr<std::string> BuildPrintLine(std::string_view format,
 // Debug variable is set. Errors: INVALID_ARGUMENT when it is neither.
 StatusOr<long> ParseGetValue(std::string_view line);
 
+// Parses the value line of a PRINT reply of `count` "%d" values: exactly
+// `count` decimal integers, each fitting an int, separated by blanks (spaces
+// or tabs). Errors: INVALID_ARGUMENT quoting at most kMaxQuotedBytes of the
+// line when it is anything else.
+StatusOr<std::vector<int>> ParsePrintValues(std::string_view line, size_t count);
+
 // Makes a line printable for logs: control and non-ASCII bytes become \xNN.
 std::string EscapeForLog(std::string_view bytes);
 

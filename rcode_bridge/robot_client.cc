@@ -2,7 +2,6 @@
 
 #include <array>
 #include <boost/asio.hpp>
-#include <charconv>
 #include <deque>
 #include <limits>
 #include <optional>
@@ -39,29 +38,6 @@ std::optional<int> ToInt(long v) {
   if (v < std::numeric_limits<int>::min() || v > std::numeric_limits<int>::max())
     return std::nullopt;
   return static_cast<int>(v);
-}
-
-// Parses exactly `count` blank-separated decimal integers.
-std::optional<std::vector<int>> ParseValues(std::string_view line, size_t count) {
-  std::vector<int> values;
-  size_t pos = 0;
-  while (pos < line.size()) {
-    while (pos < line.size() && (line[pos] == ' ' || line[pos] == '\t')) ++pos;
-    if (pos == line.size()) break;
-    size_t end = pos;
-    while (end < line.size() && line[end] != ' ' && line[end] != '\t') ++end;
-    long v = 0;
-    const char* first = line.data() + pos;
-    const char* last = line.data() + end;
-    const auto [ptr, ec] = std::from_chars(first, last, v);
-    if (ec != std::errc() || ptr != last) return std::nullopt;
-    const std::optional<int> i = ToInt(v);
-    if (!i) return std::nullopt;
-    values.push_back(*i);
-    pos = end;
-  }
-  if (values.size() != count) return std::nullopt;
-  return values;
 }
 
 }  // namespace
@@ -256,7 +232,8 @@ class RobotClient::Impl {
           break;
         }
         if (e.kind == EventKind::kLine) {
-          if (auto v = ParseValues(e.text, chunk.count)) {
+          if (const StatusOr<std::vector<int>> v = ParsePrintValues(e.text, chunk.count);
+              v.ok()) {
             std::copy(v->begin(), v->end(),
                       values.begin() + static_cast<long>(chunk.first));
             break;

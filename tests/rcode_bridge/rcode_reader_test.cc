@@ -3,6 +3,7 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -253,6 +254,21 @@ TEST(RcodeLineBuilderTest, ParseGetValue) {
   EXPECT_FALSE(ParseGetValue("").ok());
   EXPECT_FALSE(ParseGetValue("12ab").ok());
   EXPECT_FALSE(ParseGetValue("ERROR: [X] is not defined.").ok());
+}
+
+TEST(RcodeLineBuilderTest, ParsePrintValuesTakesExactlyCountInts) {
+  EXPECT_EQ(ParsePrintValues("1 -2\t 30", 3).value(), (std::vector<int>{1, -2, 30}));
+  EXPECT_EQ(ParsePrintValues("  7  ", 1).value(), std::vector<int>{7});
+  EXPECT_FALSE(ParsePrintValues("1 2", 3).ok());
+  EXPECT_FALSE(ParsePrintValues("1 2 3", 2).ok());
+  EXPECT_FALSE(ParsePrintValues("", 1).ok());
+  EXPECT_FALSE(ParsePrintValues("1 x", 2).ok());
+  EXPECT_FALSE(ParsePrintValues("2147483648", 1).ok());  // past an int
+  EXPECT_EQ(ParsePrintValues("-2147483648", 1).value(),
+            std::vector<int>{std::numeric_limits<int>::min()});
+  const Status s = ParsePrintValues("Stopped." + std::string(300, 'x'), 1).status();
+  EXPECT_EQ(s.code(), StatusCode::kInvalidArgument);
+  EXPECT_LT(s.message().size(), 150u) << s.message();
 }
 
 TEST(RcodeLineBuilderTest, EscapeForLog) {
