@@ -15,11 +15,20 @@ add_custom_command(
   COMMENT "Embedding the dashboard's web assets"
   VERBATIM)
 
-add_library(aibo_dash STATIC
-  fan_out.cc dash_model.cc dash_server.cc aibod_link.cc ${AIBO_DASH_ASSETS_CC})
+# Request handling apart from sockets (detail/http_handler.h), with the page,
+# so the HTTP fuzzer (fuzz/) needs neither gRPC nor a network.
+add_library(aibo_dash_http STATIC
+  detail/http_handler.cc host_port.cc ${AIBO_DASH_ASSETS_CC})
+aibo_module_headers(aibo_dash_http clients/dash)
+target_link_libraries(aibo_dash_http
+  PUBLIC aibo_common Boost::headers
+  PRIVATE nlohmann_json::nlohmann_json)
+target_compile_options(aibo_dash_http PRIVATE ${AIBO_WARNINGS})
+
+add_library(aibo_dash STATIC fan_out.cc dash_model.cc dash_server.cc aibod_link.cc)
 aibo_module_headers(aibo_dash clients/dash)
 target_link_libraries(aibo_dash
-  PUBLIC aibo_common
+  PUBLIC aibo_common aibo_dash_http
   PRIVATE aibo_client_common aibo_grpc_status aibo_proto gRPC::grpc++ Boost::headers
           nlohmann_json::nlohmann_json Threads::Threads)
 target_compile_options(aibo_dash PRIVATE ${AIBO_WARNINGS})

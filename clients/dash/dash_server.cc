@@ -4,14 +4,13 @@
 #include <boost/beast/core.hpp>
 #include <boost/beast/http.hpp>
 #include <boost/beast/websocket.hpp>
-#include <charconv>
 #include <chrono>
 #include <nlohmann/json.hpp>
 #include <optional>
 #include <thread>
 
 #include "clients/dash/dash_model.h"
-#include "clients/dash/web_assets.h"
+#include "clients/dash/detail/http_handler.h"
 
 namespace aibo::dash {
 namespace {
@@ -21,68 +20,12 @@ namespace beast = boost::beast;
 namespace http = beast::http;
 namespace websocket = beast::websocket;
 using tcp = asio::ip::tcp;
-using Request = http::request<http::string_body>;
-using Response = http::response<http::string_body>;
-
-constexpr size_t kBodyLimit = 64 * 1024;
-constexpr char kModes[] = "idle, teach, online, combined or offline";
-
-http::status HttpStatusFor(StatusCode code) {
-  switch (code) {
-    case StatusCode::kInvalidArgument:
-    case StatusCode::kOutOfRange:
-      return http::status::bad_request;
-    case StatusCode::kUnauthenticated:
-      return http::status::unauthorized;
-    case StatusCode::kPermissionDenied:
-      return http::status::forbidden;
-    case StatusCode::kNotFound:
-      return http::status::not_found;
-    case StatusCode::kFailedPrecondition:
-    case StatusCode::kAborted:
-    case StatusCode::kAlreadyExists:
-      return http::status::conflict;
-    case StatusCode::kUnavailable:
-    case StatusCode::kDeadlineExceeded:
-      return http::status::service_unavailable;
-    default:
-      return http::status::internal_server_error;
-  }
-}
-
-std::string ErrorJson(std::string_view message, std::string_view code = "") {
-  nlohmann::json j = {{"error", std::string(message)}};
-  if (!code.empty()) j["code"] = std::string(code);
-  return j.dump();
-}
-
-std::string_view View(beast::string_view s) { return {s.data(), s.size()}; }
-
-// The host part of a Host header ("127.0.0.1:8080", "[::1]:80", "localhost").
-std::string_view HostOf(std::string_view header) {
-  if (!header.empty() && header.front() == '[') {
-    const auto close = header.find(']');
-    return close == std::string_view::npos ? header : header.substr(1, close - 1);
-  }
-  return header.substr(0, header.find(':'));
-}
-
-// A browser's Origin ("http://127.0.0.1:8080") names the Host it was sent to
-// when the request comes from the dashboard's own page.
-bool SameOrigin(std::string_view origin, std::string_view host) {
-  for (std::string_view scheme : {"http://", "https://"}) {
-    if (origin.substr(0, scheme.size()) == scheme) {
-      origin.remove_prefix(scheme.size());
-      return !host.empty() &&
-             beast::iequals(beast::string_view(origin.data(), origin.size()),
-                            beast::string_view(host.data(), host.size()));
-    }
-  }
-  return false;
-}
+using detail::Request;
+using detail::Response;
 
 struct Shared {
   DashServerOptions options;
+  detail::HttpHandlerOptions handler;
   asio::io_context io{1};
   asio::thread_pool blocking{1};  // aibod calls that may take a while
 };
@@ -191,7 +134,7 @@ class HttpSession : public std::enable_shared_from_this<HttpSession> {
 
   void Read() {
     parser_.emplace();
-    parser_->body_limit(kBodyLimit);
+    detail::LimitRequestParser(&*parser_);
     stream_.expires_after(std::chrono::seconds(60));
     http::async_read(
         stream_, buffer_, *parser_,
@@ -207,145 +150,49 @@ class HttpSession : public std::enable_shared_from_this<HttpSession> {
     }
     if (ec) {
       // Not HTTP we understand: say why and close.
-      keep_alive_ = false;
-      Send(Make(ec == http::error::body_limit ? http::status::payload_too_large
-                                              : http::status::bad_request,
-                ErrorJson("bad request: " + ec.message())));
+      Send(detail::ParseErrorResponse(ec, version_));
       return;
     }
     Request request = parser_->release();
     keep_alive_ = request.keep_alive();
     version_ = request.version();
-    if (!shared_->options.allow_remote) {
-      const std::string_view host = HostOf(View(request[http::field::host]));
-      if (!IsLoopbackHost(host)) {
-        Send(Make(http::status::forbidden,
-                  ErrorJson("Host '" + std::string(host) +
-                            "' is not a loopback name; this dashboard serves "
-                            "127.0.0.1/localhost only (aibo-dash --allow-remote "
-                            "serves others)")));
+    detail::HttpAction action = detail::HandleRequest(request, shared_->handler);
+    switch (action.kind) {
+      case detail::HttpAction::Kind::kRespond:
+        Send(std::move(action.response));
         return;
-      }
-    }
-    // Another site's page may not drive the dashboard through the user's
-    // browser: WebSockets and POSTs from pages of other origins are refused.
-    const bool from_page =
-        websocket::is_upgrade(request) || request.method() == http::verb::post;
-    if (from_page && request.find(http::field::origin) != request.end() &&
-        !SameOrigin(View(request[http::field::origin]),
-                    View(request[http::field::host]))) {
-      Send(Make(http::status::forbidden,
-                ErrorJson("Origin '" + std::string(View(request[http::field::origin])) +
-                          "' is not this dashboard's page")));
-      return;
-    }
-    const std::string_view target = View(request.target());
-    const std::string_view path = target.substr(0, target.find('?'));
-    if (websocket::is_upgrade(request)) {
-      if (path != "/ws") {
-        Send(Make(http::status::not_found, ErrorJson("WebSocket is at /ws")));
+      case detail::HttpAction::Kind::kUpgrade:
+        std::make_shared<WsSession>(stream_.release_socket(), shared_)
+            ->Run(std::move(request));
         return;
-      }
-      std::make_shared<WsSession>(stream_.release_socket(), shared_)
-          ->Run(std::move(request));
-      return;
-    }
-    if (path == "/ws") {
-      Send(Make(http::status::bad_request,
-                ErrorJson("/ws takes a WebSocket upgrade request")));
-      return;
-    }
-    if (path == "/api/mode") {
-      if (request.method() != http::verb::post) {
-        Send(Make(http::status::method_not_allowed,
-                  ErrorJson("/api/mode takes POST {\"mode\": ...}"), "POST"));
+      case detail::HttpAction::Kind::kSetMode:
+        SetMode(std::move(action.mode), std::move(action.authorization));
         return;
-      }
-      SetMode(request);
-      return;
-    }
-    if (request.method() != http::verb::get && request.method() != http::verb::head) {
-      Send(Make(http::status::method_not_allowed,
-                ErrorJson(std::string(path) + " takes GET"), "GET, HEAD"));
-      return;
-    }
-    if (path == "/api/snapshot") {
-      Send(Make(http::status::ok, shared_->options.snapshot()));
-      return;
-    }
-    if (const WebAsset* asset = FindWebAsset(path)) {
-      Response r = Make(http::status::ok, std::string(asset->body));
-      r.set(http::field::content_type, std::string(asset->content_type));
-      if (request.method() == http::verb::head) {
-        r.prepare_payload();
-        r.body().clear();
-        r.keep_alive(keep_alive_);
-        Send(std::move(r), /*prepared=*/true);
+      case detail::HttpAction::Kind::kClose:
+        Shutdown();
         return;
-      }
-      Send(std::move(r));
-      return;
     }
-    Send(Make(http::status::not_found,
-              ErrorJson("no such page '" + std::string(path) +
-                        "'; try /, /api/snapshot, /api/mode or /ws")));
   }
 
-  void SetMode(const Request& request) {
-    nlohmann::json body;
-    try {
-      body = nlohmann::json::parse(request.body());
-    } catch (const nlohmann::json::exception& e) {
-      Send(Make(http::status::bad_request,
-                ErrorJson(std::string("body is not JSON (") + e.what() +
-                          "); send {\"mode\": \"teach\"}")));
-      return;
-    }
-    if (!body.is_object() || !body.contains("mode") || !body["mode"].is_string() ||
-        body["mode"].get<std::string>().empty()) {
-      Send(Make(http::status::bad_request,
-                ErrorJson(std::string("body must be {\"mode\": NAME} with NAME one of ") +
-                          kModes)));
-      return;
-    }
-    std::string mode = body["mode"].get<std::string>();
-    std::string authorization(View(request[http::field::authorization]));
+  void SetMode(std::string mode, std::string authorization) {
     asio::post(shared_->blocking, [self = shared_from_this(), mode = std::move(mode),
                                    authorization = std::move(authorization)] {
       StatusOr<std::string> reply = self->shared_->options.set_mode(mode, authorization);
       asio::post(self->stream_.get_executor(), [self, reply = std::move(reply)] {
-        if (reply.ok()) {
-          self->Send(self->Make(http::status::ok, *reply));
-        } else {
-          self->Send(self->Make(HttpStatusFor(reply.status().code()),
-                                ErrorJson(reply.status().message(),
-                                          StatusCodeName(reply.status().code()))));
-        }
+        self->Send(detail::ModeResponse(reply, self->version_, self->keep_alive_));
       });
     });
   }
 
-  Response Make(http::status status, std::string body, std::string_view allow = "") {
-    Response r{status, version_};
-    r.set(http::field::server, "aibo-dash");
-    r.set(http::field::content_type, "application/json");
-    r.set(http::field::cache_control, "no-store");
-    if (!allow.empty()) r.set(http::field::allow, std::string(allow));
-    r.body() = std::move(body);
-    return r;
-  }
-
-  void Send(Response response, bool prepared = false) {
-    if (!prepared) {
-      response.keep_alive(keep_alive_);
-      response.prepare_payload();
-    }
+  // `response` is complete; its keep-alive decides whether to read on.
+  void Send(Response response) {
     response_ = std::make_shared<Response>(std::move(response));
     http::async_write(stream_, *response_,
                       [self = shared_from_this()](beast::error_code ec, size_t) {
+                        const bool keep_alive = self->response_->keep_alive();
                         self->response_.reset();
                         if (ec) return;
-                        if (!self->keep_alive_) {
+                        if (!keep_alive) {
                           self->Shutdown();
                           return;
                         }
@@ -363,6 +210,7 @@ class HttpSession : public std::enable_shared_from_this<HttpSession> {
   beast::flat_buffer buffer_;
   std::optional<http::request_parser<http::string_body>> parser_;
   std::shared_ptr<Response> response_;
+  // Of the last request, for the mode reply and for parse errors after it.
   bool keep_alive_ = false;
   unsigned version_ = 11;
 };
@@ -389,6 +237,8 @@ struct DashServer::Impl {
 
 DashServer::DashServer(DashServerOptions options) : impl_(std::make_unique<Impl>()) {
   impl_->shared.options = std::move(options);
+  impl_->shared.handler = {impl_->shared.options.allow_remote,
+                           impl_->shared.options.snapshot};
 }
 
 DashServer::~DashServer() { Stop(); }
@@ -434,36 +284,6 @@ void DashServer::Stop() {
   impl_->shared.io.stop();
   if (impl_->thread.joinable()) impl_->thread.join();
   impl_->shared.blocking.join();
-}
-
-StatusOr<HostPort> ParseHostPort(std::string_view text, std::string_view flag) {
-  const std::string f(flag);
-  const auto colon = text.rfind(':');
-  if (colon == std::string_view::npos || colon == 0) {
-    return InvalidArgumentError(f + ": expected HOST:PORT (e.g. 127.0.0.1:8080), got '" +
-                                std::string(text) + "'");
-  }
-  HostPort hp;
-  std::string_view host = text.substr(0, colon);
-  if (host.size() >= 2 && host.front() == '[' && host.back() == ']') {
-    host = host.substr(1, host.size() - 2);
-  }
-  hp.host = std::string(host);
-  const std::string_view port = text.substr(colon + 1);
-  const auto [end, ec] = std::from_chars(port.data(), port.data() + port.size(), hp.port);
-  if (ec != std::errc() || end != port.data() + port.size() || hp.port < 0 ||
-      hp.port > 65535) {
-    return InvalidArgumentError(f + ": port '" + std::string(port) + "' in '" +
-                                std::string(text) + "' is not a number 0..65535");
-  }
-  return hp;
-}
-
-bool IsLoopbackHost(std::string_view host) {
-  if (host == "localhost") return true;
-  beast::error_code ec;
-  const auto ip = asio::ip::make_address(std::string(host), ec);
-  return !ec && ip.is_loopback();
 }
 
 }  // namespace aibo::dash

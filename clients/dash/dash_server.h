@@ -29,6 +29,7 @@
 #include <string_view>
 
 #include "clients/dash/fan_out.h"
+#include "clients/dash/host_port.h"
 #include "common/status.h"
 
 namespace aibo::dash {
@@ -65,17 +66,6 @@ class DashServer {
   struct Impl;
   std::unique_ptr<Impl> impl_;
 };
-
-// "host:port" ([v6]:port too) -> its parts; INVALID_ARGUMENT naming what is
-// wrong. `flag` names the option in messages.
-struct HostPort {
-  std::string host;
-  int port = 0;
-};
-StatusOr<HostPort> ParseHostPort(std::string_view text, std::string_view flag);
-
-// 127.0.0.0/8, ::1 and "localhost".
-bool IsLoopbackHost(std::string_view host);
 
 }  // namespace aibo::dash
 
