@@ -8,6 +8,13 @@ pkg_check_modules(SYSTEMD IMPORTED_TARGET libsystemd)
 find_package(CLI11 CONFIG QUIET)
 find_package(gRPC CONFIG REQUIRED)
 
+# aibod's TOML config on its own, so the config fuzzer (fuzz/) needs neither
+# gRPC nor the brain.
+add_library(aibo_daemon_config daemon_config.cc)
+target_link_libraries(aibo_daemon_config PUBLIC aibo_learning PRIVATE PkgConfig::TOMLPP)
+aibo_module_headers(aibo_daemon_config server)
+target_compile_options(aibo_daemon_config PRIVATE ${AIBO_WARNINGS})
+
 add_library(aibo_server
   brain.cc
   brain_ambiguity.cc
@@ -18,7 +25,6 @@ add_library(aibo_server
   brain_teleop.cc
   learner_driver.cc
   daemon.cc
-  daemon_config.cc
   dream_job.cc
   detail/metrics_http.cc
   detail/sensor_values.cc
@@ -30,7 +36,7 @@ add_library(aibo_server
   services.cc
 )
 target_link_libraries(aibo_server
-  PUBLIC aibo_learning aibo_proto Boost::headers spdlog::spdlog
+  PUBLIC aibo_daemon_config aibo_learning aibo_proto Boost::headers spdlog::spdlog
   PRIVATE aibo_grpc_status PkgConfig::TOMLPP gRPC::grpc++_reflection Threads::Threads)
 aibo_module_headers(aibo_server server)
 target_compile_options(aibo_server PRIVATE ${AIBO_WARNINGS})

@@ -7,14 +7,22 @@ find_package(gRPC CONFIG REQUIRED)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(TOMLPP REQUIRED IMPORTED_TARGET tomlplusplus)
 
+# Scenario files and the conditions in them, alone, for the scenario fuzzer
+# (fuzz/), which needs no processes or gRPC.
+add_library(aibo_scenario STATIC condition.cc scenario.cc)
+aibo_module_headers(aibo_scenario clients/teacher)
+target_link_libraries(aibo_scenario
+  PUBLIC aibo_common PRIVATE aibo_actions aibo_learning PkgConfig::TOMLPP)
+target_compile_options(aibo_scenario PRIVATE ${AIBO_WARNINGS})
+
 add_library(aibo_teacher STATIC
-  condition.cc scenario.cc judge.cc policy_choice.cc endings.cc report.cc
+  judge.cc policy_choice.cc endings.cc report.cc
   seed_difference.cc compare.cc
   session.cc processes.cc aibod_client.cc world_client.cc scripted_person.cc
   episode_protocol.cc runner.cc)
 aibo_module_headers(aibo_teacher clients/teacher)
 target_link_libraries(aibo_teacher
-  PUBLIC aibo_common
+  PUBLIC aibo_common aibo_scenario
   PRIVATE aibo_actions aibo_child_process aibo_client_common aibo_grpc_status aibo_learning
           aibo_proto
           gRPC::grpc++ PkgConfig::TOMLPP Threads::Threads)
