@@ -39,10 +39,12 @@ http::status HttpStatusFor(StatusCode code) {
   }
 }
 
+// Messages quote what a client sent, which need not be UTF-8: invalid bytes
+// become U+FFFD instead of an exception that would end the server's thread.
 std::string ErrorJson(std::string_view message, std::string_view code = "") {
   nlohmann::json j = {{"error", std::string(message)}};
   if (!code.empty()) j["code"] = std::string(code);
-  return j.dump();
+  return j.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace);
 }
 
 std::string_view View(beast::string_view s) { return {s.data(), s.size()}; }

@@ -223,6 +223,24 @@ TEST_F(DashServerTest, BadRequestsGetAStatusAndAMessage) {
   EXPECT_EQ(r.status, 413);
 }
 
+// A path, Host or Origin that is not UTF-8 is quoted in the error as U+FFFD;
+// it once threw out of the server's thread and ended aibo-dash.
+TEST_F(DashServerTest, BytesThatAreNotUtf8GetAnErrorAndTheServerStaysUp) {
+  const int port = Start();
+  Reply r = Http(port, http::verb::get, "/caf\xff\xfe");
+  EXPECT_EQ(r.status, 404);
+  EXPECT_NE(r.Json()["error"].get<std::string>().find("caf\uFFFD"), std::string::npos)
+      << r.body;
+  r = Http(port, http::verb::get, "/", "", {}, "\xc3(:80");
+  EXPECT_EQ(r.status, 403);
+  EXPECT_TRUE(r.Json().is_object()) << r.body;
+  r = Http(port, http::verb::post, "/api/mode", R"({"mode":"teach"})",
+           {{"Origin", "http://\xe2\x82"}});
+  EXPECT_EQ(r.status, 403);
+  EXPECT_TRUE(r.Json().is_object()) << r.body;
+  EXPECT_EQ(Http(port, http::verb::get, "/").status, 200);
+}
+
 TEST_F(DashServerTest, ModeErrorsMapToHttpStatuses) {
   const int port = Start();
   Reply r = Http(port, http::verb::post, "/api/mode", R"({"mode":"teach"})");
