@@ -16,6 +16,19 @@ endif()
 
 option(AIBO_BUILD_TESTS "Build the GoogleTest suites" ON)
 option(AIBO_BUILD_BENCH "Build the benchmarks under bench/" ON)
+# libFuzzer targets under fuzz/ (clang only; deploy/fuzz.sh builds them in
+# build-fuzz/). Every library is instrumented for the fuzzer and built with
+# ASan and UBSan, so build them in a tree of their own.
+option(AIBO_BUILD_FUZZERS "Build the libFuzzer targets under fuzz/" OFF)
+if(AIBO_BUILD_FUZZERS)
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    message(FATAL_ERROR "AIBO_BUILD_FUZZERS needs clang (-DCMAKE_CXX_COMPILER=clang++)")
+  endif()
+  # UBSan must stop the run, or libFuzzer would report nothing.
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined
+                      -fno-sanitize-recover=all -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=address,undefined)
+endif()
 
 # Warnings apply to our own targets only (generated protobuf code is exempt).
 set(AIBO_WARNINGS -Wall -Wextra -Wpedantic)
@@ -34,6 +47,9 @@ foreach(module proto clients/common storage server rcode_bridge clients)
   endif()
 endforeach()
 
+if(AIBO_BUILD_FUZZERS)
+  add_subdirectory(fuzz)
+endif()
 if(AIBO_BUILD_TESTS)
   enable_testing()
   find_package(GTest REQUIRED)

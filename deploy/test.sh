@@ -1,10 +1,12 @@
 #!/usr/bin/env bash
 # The whole test suite on a fresh Debian 12 machine: installs what is needed,
 # builds every target once, runs every test through ctest, builds every
-# program again with clang's thread-safety analysis as an error, then teaches
-# the recommended profile's rows on 3 seeds each through the whole stack
-# (experiments/run-all --quick: about 7 minutes on 2 cores; it checks that the
-# runs complete, not their figures, and writes nothing to experiments/results).
+# program again with clang's thread-safety analysis as an error, builds the
+# libFuzzer targets and runs each for 30 s over its corpus (deploy/fuzz.sh),
+# then teaches the recommended profile's rows on 3 seeds each through the
+# whole stack (experiments/run-all --quick: about 7 minutes on 2 cores; it
+# checks that the runs complete, not their figures, and writes nothing to
+# experiments/results).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash deploy/install-deps.sh
@@ -13,4 +15,5 @@ cd build
 ctest --output-on-failure --timeout 900 -j"$(nproc 2>/dev/null || echo 2)"
 cd ..
 bash deploy/thread-safety.sh
+bash deploy/fuzz.sh
 experiments/run-all --quick --jobs "$(nproc 2>/dev/null || echo 2)"
