@@ -29,6 +29,8 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
     Check(r[http::field::content_type] == "application/json",
           "an error that is not JSON");
     Check(r.body().starts_with("{\"error\":"), "an error body without \"error\"");
+    // Quotes are cut at 64 bytes, each byte at most a 6-byte JSON escape.
+    Check(r.body().size() <= 1024, "an error quotes too much of the request");
   }
   return 0;
 }

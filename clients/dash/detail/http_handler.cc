@@ -39,6 +39,14 @@ http::status HttpStatusFor(StatusCode code) {
   }
 }
 
+// Error messages quote at most this many bytes of what a client sent.
+constexpr size_t kMaxQuotedBytes = 64;
+
+std::string Quote(std::string_view sent) {
+  if (sent.size() <= kMaxQuotedBytes) return std::string(sent);
+  return std::string(sent.substr(0, kMaxQuotedBytes)) + "...";
+}
+
 // Messages quote what a client sent, which need not be UTF-8: invalid bytes
 // become U+FFFD instead of an exception that would end the server's thread.
 std::string ErrorJson(std::string_view message, std::string_view code = "") {
@@ -107,7 +115,7 @@ HttpAction HandleRequest(const Request& request, const HttpHandlerOptions& optio
     const std::string_view host = HostOf(View(request[http::field::host]));
     if (!IsLoopbackHost(host)) {
       return respond(http::status::forbidden,
-                     ErrorJson("Host '" + std::string(host) +
+                     ErrorJson("Host '" + Quote(host) +
                                "' is not a loopback name; this dashboard serves "
                                "127.0.0.1/localhost only (aibo-dash --allow-remote "
                                "serves others)"));
@@ -119,10 +127,9 @@ HttpAction HandleRequest(const Request& request, const HttpHandlerOptions& optio
       websocket::is_upgrade(request) || request.method() == http::verb::post;
   if (from_page && request.find(http::field::origin) != request.end() &&
       !SameOrigin(View(request[http::field::origin]), View(request[http::field::host]))) {
-    return respond(
-        http::status::forbidden,
-        ErrorJson("Origin '" + std::string(View(request[http::field::origin])) +
-                  "' is not this dashboard's page"));
+    return respond(http::status::forbidden,
+                   ErrorJson("Origin '" + Quote(View(request[http::field::origin])) +
+                             "' is not this dashboard's page"));
   }
   const std::string_view target = View(request.target());
   const std::string_view path = target.substr(0, target.find('?'));
@@ -166,7 +173,7 @@ HttpAction HandleRequest(const Request& request, const HttpHandlerOptions& optio
   }
   if (request.method() != http::verb::get && request.method() != http::verb::head) {
     return respond(http::status::method_not_allowed,
-                   ErrorJson(std::string(path) + " takes GET"), "GET, HEAD");
+                   ErrorJson(Quote(path) + " takes GET"), "GET, HEAD");
   }
   if (path == "/api/snapshot") return respond(http::status::ok, options.snapshot());
   if (const WebAsset* asset = FindWebAsset(path)) {
@@ -177,7 +184,7 @@ HttpAction HandleRequest(const Request& request, const HttpHandlerOptions& optio
     return Respond(std::move(r));
   }
   return respond(http::status::not_found,
-                 ErrorJson("no such page '" + std::string(path) +
+                 ErrorJson("no such page '" + Quote(path) +
                            "'; try /, /api/snapshot, /api/mode or /ws"));
 }
 

@@ -241,6 +241,25 @@ TEST_F(DashServerTest, BytesThatAreNotUtf8GetAnErrorAndTheServerStaysUp) {
   EXPECT_EQ(Http(port, http::verb::get, "/").status, 200);
 }
 
+TEST_F(DashServerTest, ErrorsQuoteAtMost64BytesOfTheRequest) {
+  const int port = Start();
+  const std::string long_name(4000, 'p');
+  Reply r = Http(port, http::verb::get, "/" + long_name);
+  EXPECT_EQ(r.status, 404);
+  EXPECT_NE(r.body.find("/" + std::string(63, 'p') + "..."), std::string::npos) << r.body;
+  EXPECT_LT(r.body.size(), 300u);
+  r = Http(port, http::verb::get, "/", "", {}, long_name + ".example");
+  EXPECT_EQ(r.status, 403);
+  EXPECT_LT(r.body.size(), 300u);
+  r = Http(port, http::verb::post, "/api/mode", R"({"mode":"teach"})",
+           {{"Origin", "http://" + long_name}});
+  EXPECT_EQ(r.status, 403);
+  EXPECT_LT(r.body.size(), 300u);
+  r = Http(port, http::verb::put, "/" + long_name);
+  EXPECT_EQ(r.status, 405);
+  EXPECT_LT(r.body.size(), 300u);
+}
+
 TEST_F(DashServerTest, ModeErrorsMapToHttpStatuses) {
   const int port = Start();
   Reply r = Http(port, http::verb::post, "/api/mode", R"({"mode":"teach"})");
