@@ -1,8 +1,10 @@
 #include "storage/record_payload.h"
 
 #include <cerrno>
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <limits>
 #include <map>
 #include <vector>
 
@@ -17,7 +19,7 @@ std::string Num(double v) {
 
 // key -> value, refusing duplicates and malformed pairs.
 StatusOr<std::map<std::string, std::string, std::less<>>> Pairs(std::string_view text,
-                                                                 std::string_view what) {
+                                                                std::string_view what) {
   std::map<std::string, std::string, std::less<>> out;
   size_t i = 0;
   while (i < text.size()) {
@@ -54,7 +56,11 @@ class Reader {
   Status Int(std::string_view key, int* out) {
     double d = 0;
     AIBO_RETURN_IF_ERROR(Double(key, &d));
-    if (d != static_cast<double>(static_cast<int>(d))) return Bad(key, "an integer");
+    // Range first: converting a double outside int's range is undefined.
+    constexpr double kMin = std::numeric_limits<int>::min();
+    constexpr double kMax = std::numeric_limits<int>::max();
+    if (!(d >= kMin && d <= kMax) || d != std::trunc(d))
+      return Bad(key, "an integer in -2147483648..2147483647");
     *out = static_cast<int>(d);
     return Status::Ok();
   }
@@ -196,7 +202,8 @@ StatusOr<learning::DreamOptions> DecodeDreamOptions(std::string_view text) {
       }
     }
     if (!known) {
-      return InvalidArgumentError("dream payload: outcomes: unknown outcome '" + name + "'");
+      return InvalidArgumentError("dream payload: outcomes: unknown outcome '" + name +
+                                  "'");
     }
   }
   AIBO_RETURN_IF_ERROR(r.List("modes", &o.filter.modes));

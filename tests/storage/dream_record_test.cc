@@ -17,9 +17,9 @@
 namespace aibo::storage {
 namespace {
 
-using ::testing::HasSubstr;
 using testing::CleanReplay;
 using testing::ExpectSameLearning;
+using ::testing::HasSubstr;
 using testing::ReadAll;
 using testing::SuccessfulEpisode;
 using testing::TestConfig;
@@ -115,7 +115,8 @@ TEST_F(storage_DreamRecordTest, ParamChangesAndDreamsReplayFromTheLogAlone) {
   auto rec = Recorder::Create(store.get(), {}, ro);
   ASSERT_TRUE(rec.ok()) << rec.status().ToString();
   EXPECT_FALSE((*rec)->recovery().used_snapshot);
-  EXPECT_EQ((*rec)->recovery().replay.skipped, 0u) << (*rec)->recovery().replay.first_skip;
+  EXPECT_EQ((*rec)->recovery().replay.skipped, 0u)
+      << (*rec)->recovery().replay.first_skip;
   EXPECT_EQ((*rec)->learner().Fingerprint(), live);
   EXPECT_DOUBLE_EQ((*rec)->learner().live_params()->alpha, 0.5);
   EXPECT_DOUBLE_EQ((*rec)->learner().live_params()->remote_control_reward, 0.25);
@@ -151,7 +152,8 @@ TEST_F(storage_DreamRecordTest, DeletingAnEpisodeDreamsAgainWithoutIt) {
   const uint64_t before = (*rec)->learner().Fingerprint();
   ASSERT_TRUE((*rec)->DeleteEpisode(victim).ok());
   EXPECT_NE((*rec)->learner().Fingerprint(), before);
-  EXPECT_EQ((*rec)->recovery().replay.skipped, 0u) << (*rec)->recovery().replay.first_skip;
+  EXPECT_EQ((*rec)->recovery().replay.skipped, 0u)
+      << (*rec)->recovery().replay.first_skip;
   ExpectSameLearning((*rec)->learner(), *CleanReplay(*store, TestConfig()));
 }
 
@@ -192,7 +194,8 @@ TEST(storage_RecordPayloadTest, RoundTripsAndNamesWhatIsWrong) {
   };
   for (const Case& c : std::vector<Case>{
            {"alpha=0.1 gamma=0.2 lambda=0.3 beta=9 epsilon=0.1", "r_rc is missing"},
-           {"alpha=x gamma=0.2 lambda=0.3 beta=9 epsilon=0.1 r_rc=1", "alpha is not a number"},
+           {"alpha=x gamma=0.2 lambda=0.3 beta=9 epsilon=0.1 r_rc=1",
+            "alpha is not a number"},
            {"alpha=0.1 gamma=0.2 lambda=0.3 beta=9 epsilon=0.1 r_rc=1 colour=red",
             "unknown key 'colour'"},
            {"alpha=0.1 alpha=0.2", "alpha given twice"},
@@ -201,6 +204,19 @@ TEST(storage_RecordPayloadTest, RoundTripsAndNamesWhatIsWrong) {
     auto r = DecodeLiveParams(c.text);
     EXPECT_EQ(r.status().code(), StatusCode::kInvalidArgument) << c.text;
     EXPECT_THAT(r.status().message(), HasSubstr(c.names)) << c.text;
+  }
+  // Counts past an int are refused, not converted (undefined behaviour,
+  // found by fuzz/record_payload_fuzzer.cc; UBSan builds catch a regression).
+  for (const char* count : {"4.6e89", "2147483648", "-2147483649", "nan", "1.5"}) {
+    std::string big = EncodeDreamOptions(o);
+    const size_t at = big.find("planning_updates=") + 17;
+    big.replace(at, big.find(' ', at) - at, count);
+    auto b = DecodeDreamOptions(big);
+    EXPECT_EQ(b.status().code(), StatusCode::kInvalidArgument) << count;
+    EXPECT_THAT(
+        b.status().message(),
+        HasSubstr("planning_updates is not an integer in -2147483648..2147483647"))
+        << count;
   }
   std::string bad = EncodeDreamOptions(o);
   bad.replace(bad.find("outcomes=success"), 16, "outcomes=maybe");
