@@ -223,6 +223,43 @@ TEST_F(DashServerTest, BadRequestsGetAStatusAndAMessage) {
   EXPECT_EQ(r.status, 413);
 }
 
+// A path, Host or Origin that is not UTF-8 is quoted in the error as U+FFFD;
+// it once threw out of the server's thread and ended aibo-dash.
+TEST_F(DashServerTest, BytesThatAreNotUtf8GetAnErrorAndTheServerStaysUp) {
+  const int port = Start();
+  Reply r = Http(port, http::verb::get, "/caf\xff\xfe");
+  EXPECT_EQ(r.status, 404);
+  EXPECT_NE(r.Json()["error"].get<std::string>().find("caf\uFFFD"), std::string::npos)
+      << r.body;
+  r = Http(port, http::verb::get, "/", "", {}, "\xc3(:80");
+  EXPECT_EQ(r.status, 403);
+  EXPECT_TRUE(r.Json().is_object()) << r.body;
+  r = Http(port, http::verb::post, "/api/mode", R"({"mode":"teach"})",
+           {{"Origin", "http://\xe2\x82"}});
+  EXPECT_EQ(r.status, 403);
+  EXPECT_TRUE(r.Json().is_object()) << r.body;
+  EXPECT_EQ(Http(port, http::verb::get, "/").status, 200);
+}
+
+TEST_F(DashServerTest, ErrorsQuoteAtMost64BytesOfTheRequest) {
+  const int port = Start();
+  const std::string long_name(4000, 'p');
+  Reply r = Http(port, http::verb::get, "/" + long_name);
+  EXPECT_EQ(r.status, 404);
+  EXPECT_NE(r.body.find("/" + std::string(63, 'p') + "..."), std::string::npos) << r.body;
+  EXPECT_LT(r.body.size(), 300u);
+  r = Http(port, http::verb::get, "/", "", {}, long_name + ".example");
+  EXPECT_EQ(r.status, 403);
+  EXPECT_LT(r.body.size(), 300u);
+  r = Http(port, http::verb::post, "/api/mode", R"({"mode":"teach"})",
+           {{"Origin", "http://" + long_name}});
+  EXPECT_EQ(r.status, 403);
+  EXPECT_LT(r.body.size(), 300u);
+  r = Http(port, http::verb::put, "/" + long_name);
+  EXPECT_EQ(r.status, 405);
+  EXPECT_LT(r.body.size(), 300u);
+}
+
 TEST_F(DashServerTest, ModeErrorsMapToHttpStatuses) {
   const int port = Start();
   Reply r = Http(port, http::verb::post, "/api/mode", R"({"mode":"teach"})");
