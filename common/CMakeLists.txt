@@ -12,3 +12,9 @@ target_link_libraries(aibo_grpc_status INTERFACE aibo_common gRPC::grpc++)
 add_library(aibo_child_process STATIC child_process.cc)
 target_link_libraries(aibo_child_process PUBLIC aibo_common)
 target_compile_options(aibo_child_process PRIVATE ${AIBO_WARNINGS})
+
+# The descriptor an accept loop keeps in reserve for running out (EMFILE);
+# aibo-sim's R-CODE server and aibo-dash use it.
+add_library(aibo_spare_descriptor STATIC spare_descriptor.cc)
+target_link_libraries(aibo_spare_descriptor PUBLIC aibo_common)
+target_compile_options(aibo_spare_descriptor PRIVATE ${AIBO_WARNINGS})

@@ -20,12 +20,12 @@ add_library(aibo_sim
   sim/sim_control.cc
   sim/sim_config.cc
   sim/rcode_interpreter.cc
-  sim/rcode_server.cc
-  sim/detail/spare_descriptor.cc)
+  sim/rcode_server.cc)
 aibo_module_headers(aibo_sim rcode_bridge)
 target_link_libraries(aibo_sim
   PUBLIC aibo_common aibo_rcode
-  PRIVATE Boost::headers Threads::Threads spdlog::spdlog PkgConfig::TOMLPP)
+  PRIVATE aibo_spare_descriptor Boost::headers Threads::Threads spdlog::spdlog
+          PkgConfig::TOMLPP)
 target_compile_options(aibo_sim PRIVATE ${AIBO_WARNINGS})
 
 # The robot side of the bridge: the R-CODE client, the action map and the

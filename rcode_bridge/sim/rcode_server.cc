@@ -11,8 +11,8 @@
 #include <utility>
 #include <vector>
 
+#include "common/spare_descriptor.h"
 #include "rcode_bridge/rcode_reader.h"
-#include "rcode_bridge/sim/detail/spare_descriptor.h"
 
 namespace aibo::sim {
 
@@ -71,7 +71,7 @@ class RcodeServer::Impl {
   asio::executor_work_guard<asio::io_context::executor_type> work_;
   tcp::acceptor acceptor_;
   asio::steady_timer accept_retry_;
-  detail::SpareDescriptor spare_;          // see OnAcceptError
+  SpareDescriptor spare_;                  // see OnAcceptError
   bool accept_failing_ = false;            // logged once until an accept succeeds
   uint64_t shed_ = 0;                      // connections turned away meanwhile
   RcodeInterpreter interpreter_;           // used on the I/O thread only

@@ -1,17 +1,17 @@
-// SpareDescriptor: one file descriptor an accept loop holds in reserve. When
-// the process runs out of descriptors (EMFILE, or ENFILE system-wide) a
-// listening socket keeps reporting its pending connection and accept() keeps
-// failing: the loop spins and the client hangs unanswered. Giving the spare
-// up lets the loop take that connection off the backlog, tell it why and close
-// it, then take the spare back.
+// SpareDescriptor: one file descriptor an accept loop holds in reserve (aibo-sim's
+// R-CODE server and aibo-dash use it). When the process runs out of descriptors
+// (EMFILE, or ENFILE system-wide) a listening socket keeps reporting its pending
+// connection and accept() keeps failing: the loop spins and the client hangs
+// unanswered. Giving the spare up lets the loop take that connection off the
+// backlog, tell it why and close it, then take the spare back.
 //
 // Thread-safety: one owner (the accept loop's thread).
-#ifndef AIBO_RCODE_BRIDGE_SIM_DETAIL_SPARE_DESCRIPTOR_H_
-#define AIBO_RCODE_BRIDGE_SIM_DETAIL_SPARE_DESCRIPTOR_H_
+#ifndef AIBO_COMMON_SPARE_DESCRIPTOR_H_
+#define AIBO_COMMON_SPARE_DESCRIPTOR_H_
 
 #include <string_view>
 
-namespace aibo::sim::detail {
+namespace aibo {
 
 // Writes what the socket fd takes at once, never blocking or raising SIGPIPE:
 // a last word before a close.
@@ -43,6 +43,6 @@ class SpareDescriptor {
   int fd_ = -1;
 };
 
-}  // namespace aibo::sim::detail
+}  // namespace aibo
 
-#endif  // AIBO_RCODE_BRIDGE_SIM_DETAIL_SPARE_DESCRIPTOR_H_
+#endif  // AIBO_COMMON_SPARE_DESCRIPTOR_H_

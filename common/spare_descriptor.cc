@@ -1,11 +1,11 @@
-#include "rcode_bridge/sim/detail/spare_descriptor.h"
+#include "common/spare_descriptor.h"
 
 #include <fcntl.h>
 #include <poll.h>
 #include <sys/socket.h>
 #include <unistd.h>
 
-namespace aibo::sim::detail {
+namespace aibo {
 
 void SendIfRoom(int fd, std::string_view bytes) {
   (void)::send(fd, bytes.data(), bytes.size(), MSG_DONTWAIT | MSG_NOSIGNAL);
@@ -40,4 +40,4 @@ bool SpareDescriptor::ShedOne(int listen_fd, std::string_view farewell) {
   return shed;
 }
 
-}  // namespace aibo::sim::detail
+}  // namespace aibo
