@@ -20,7 +20,8 @@ add_library(aibo_dash STATIC
 aibo_module_headers(aibo_dash clients/dash)
 target_link_libraries(aibo_dash
   PUBLIC aibo_common
-  PRIVATE aibo_client_common aibo_grpc_status aibo_proto gRPC::grpc++ Boost::headers
+  PRIVATE aibo_client_common aibo_grpc_status aibo_spare_descriptor aibo_proto gRPC::grpc++
+          Boost::headers
           nlohmann_json::nlohmann_json Threads::Threads)
 target_compile_options(aibo_dash PRIVATE ${AIBO_WARNINGS})
 

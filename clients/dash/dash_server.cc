@@ -1,5 +1,6 @@
 #include "clients/dash/dash_server.h"
 
+#include <atomic>
 #include <boost/asio.hpp>
 #include <boost/beast/core.hpp>
 #include <boost/beast/http.hpp>
@@ -9,9 +10,11 @@
 #include <nlohmann/json.hpp>
 #include <optional>
 #include <thread>
+#include <utility>
 
 #include "clients/dash/dash_model.h"
 #include "clients/dash/web_assets.h"
+#include "common/spare_descriptor.h"
 
 namespace aibo::dash {
 namespace {
@@ -26,6 +29,9 @@ using Response = http::response<http::string_body>;
 
 constexpr size_t kBodyLimit = 64 * 1024;
 constexpr char kModes[] = "idle, teach, online, combined or offline";
+// How long the accept loop waits after an error it cannot shed a connection
+// for: long enough not to spin, short enough that service resumes at once.
+constexpr auto kAcceptRetry = std::chrono::milliseconds(50);
 
 http::status HttpStatusFor(StatusCode code) {
   switch (code) {
@@ -81,22 +87,61 @@ bool SameOrigin(std::string_view origin, std::string_view host) {
   return false;
 }
 
+// A whole 503 reply written straight to a socket the server will not serve.
+std::string BusyReply(std::string_view why) {
+  const std::string body = ErrorJson(why);
+  return "HTTP/1.1 503 Service Unavailable\r\nServer: aibo-dash\r\n"
+         "Content-Type: application/json\r\nRetry-After: 1\r\nConnection: close\r\n"
+         "Content-Length: " +
+         std::to_string(body.size()) + "\r\n\r\n" + body;
+}
+
 struct Shared {
   DashServerOptions options;
   asio::io_context io{1};
   asio::thread_pool blocking{1};  // aibod calls that may take a while
+  std::atomic<size_t> connections{0};
+  std::atomic<uint64_t> turned_away{0};
+};
+
+// Counts one open connection for as long as it lives; it moves with the
+// socket when an HTTP connection becomes a WebSocket. Sessions may end on the
+// blocking pool's thread (a mode change holds one), hence the atomic.
+class ConnectionSlot {
+ public:
+  explicit ConnectionSlot(std::atomic<size_t>* count) : count_(count) { ++*count_; }
+  ~ConnectionSlot() {
+    if (count_ != nullptr) --*count_;
+  }
+  ConnectionSlot(ConnectionSlot&& other) noexcept
+      : count_(std::exchange(other.count_, nullptr)) {}
+  ConnectionSlot(const ConnectionSlot&) = delete;
+  ConnectionSlot& operator=(const ConnectionSlot&) = delete;
+  ConnectionSlot& operator=(ConnectionSlot&&) = delete;
+
+ private:
+  std::atomic<size_t>* count_;
 };
 
 class WsSession : public std::enable_shared_from_this<WsSession> {
  public:
-  WsSession(tcp::socket socket, Shared* shared)
-      : ws_(std::move(socket)), shared_(shared) {}
+  WsSession(tcp::socket socket, Shared* shared, ConnectionSlot slot)
+      : ws_(std::move(socket)),
+        shared_(shared),
+        slot_(std::move(slot)),
+        send_timer_(ws_.get_executor()) {}
   ~WsSession() {
     if (subscriber_) shared_->options.fan_out->Unsubscribe(subscriber_);
   }
 
   void Run(Request request) {
-    ws_.set_option(websocket::stream_base::timeout::suggested(beast::role_type::server));
+    // A page that answers no ping within idle_timeout is gone; one that sends
+    // more than max_message_bytes in a message is refused before it is kept.
+    auto timeout = websocket::stream_base::timeout::suggested(beast::role_type::server);
+    timeout.idle_timeout = shared_->options.idle_timeout;
+    timeout.keep_alive_pings = true;
+    ws_.set_option(timeout);
+    ws_.read_message_max(shared_->options.max_message_bytes);
     ws_.text(true);
     ws_.async_accept(request, [self = shared_from_this()](beast::error_code ec) {
       if (!ec) self->OnAccept();
@@ -140,9 +185,12 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
     pending_ = std::move(after_);
     after_.reset();
     writing_ = true;
+    ArmSendTimer();
     ws_.async_write(asio::buffer(*current_),
                     [self = shared_from_this()](beast::error_code ec, size_t) {
                       self->writing_ = false;
+                      ++self->writes_done_;
+                      self->send_timer_.cancel();
                       self->current_.reset();
                       if (ec) {
                         self->Close();
@@ -150,6 +198,18 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
                       }
                       self->Pump();
                     });
+  }
+
+  // A page that takes no message for send_timeout stopped reading: dropped,
+  // so it holds neither its queue nor a connection.
+  void ArmSendTimer() {
+    send_timer_.expires_after(shared_->options.send_timeout);
+    send_timer_.async_wait(
+        [weak = weak_from_this(), write = writes_done_](beast::error_code ec) {
+          auto self = weak.lock();
+          if (ec || !self || !self->writing_ || self->writes_done_ != write) return;
+          self->Close();
+        });
   }
 
   // The page sends nothing we need; reading notices when it goes away.
@@ -167,6 +227,7 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
   void Close() {
     if (closed_) return;
     closed_ = true;
+    send_timer_.cancel();
     if (subscriber_) {
       shared_->options.fan_out->Unsubscribe(subscriber_);
       subscriber_.reset();
@@ -177,22 +238,27 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
 
   websocket::stream<beast::tcp_stream> ws_;
   Shared* shared_;
+  ConnectionSlot slot_;
+  asio::steady_timer send_timer_;
   std::shared_ptr<FanOut::Subscriber> subscriber_;
   FanOut::Message current_, pending_, after_;
   beast::flat_buffer in_;
   bool writing_ = false;
   bool closed_ = false;
+  uint64_t writes_done_ = 0;  // tells a stale send timer from the current one
 };
 
 class HttpSession : public std::enable_shared_from_this<HttpSession> {
  public:
-  HttpSession(tcp::socket socket, Shared* shared)
-      : stream_(std::move(socket)), shared_(shared) {}
+  HttpSession(tcp::socket socket, Shared* shared, ConnectionSlot slot)
+      : stream_(std::move(socket)), shared_(shared), slot_(std::move(slot)) {}
 
   void Read() {
     parser_.emplace();
     parser_->body_limit(kBodyLimit);
-    stream_.expires_after(std::chrono::seconds(60));
+    // The whole request within idle_timeout, so a slow or idle client cannot
+    // keep its connection.
+    stream_.expires_after(shared_->options.idle_timeout);
     http::async_read(
         stream_, buffer_, *parser_,
         [self = shared_from_this()](beast::error_code ec, size_t) { self->OnRead(ec); });
@@ -246,8 +312,9 @@ class HttpSession : public std::enable_shared_from_this<HttpSession> {
         Send(Make(http::status::not_found, ErrorJson("WebSocket is at /ws")));
         return;
       }
-      std::make_shared<WsSession>(stream_.release_socket(), shared_)
+      std::make_shared<WsSession>(stream_.release_socket(), shared_, std::move(*slot_))
           ->Run(std::move(request));
+      slot_.reset();
       return;
     }
     if (path == "/ws") {
@@ -341,6 +408,7 @@ class HttpSession : public std::enable_shared_from_this<HttpSession> {
       response.prepare_payload();
     }
     response_ = std::make_shared<Response>(std::move(response));
+    stream_.expires_after(shared_->options.send_timeout);  // a client that does not read
     http::async_write(stream_, *response_,
                       [self = shared_from_this()](beast::error_code ec, size_t) {
                         self->response_.reset();
@@ -360,6 +428,7 @@ class HttpSession : public std::enable_shared_from_this<HttpSession> {
 
   beast::tcp_stream stream_;
   Shared* shared_;
+  std::optional<ConnectionSlot> slot_;
   beast::flat_buffer buffer_;
   std::optional<http::request_parser<http::string_body>> parser_;
   std::shared_ptr<Response> response_;
@@ -372,16 +441,58 @@ class HttpSession : public std::enable_shared_from_this<HttpSession> {
 struct DashServer::Impl {
   Shared shared;
   tcp::acceptor acceptor{shared.io};
+  asio::steady_timer accept_retry{shared.io};
+  SpareDescriptor spare;  // see OnAcceptError
+  const std::string too_many =
+      BusyReply("too many connections; aibo-dash --max-connections sets how many");
+  const std::string no_descriptors = BusyReply("out of file descriptors; try again");
   std::thread thread;
   bool stopped = false;
 
   void Accept() {
     acceptor.async_accept([this](beast::error_code ec, tcp::socket socket) {
-      if (ec) return;
-      // Small messages go out at once, not after the page's delayed ACK.
-      beast::error_code ignored;
-      socket.set_option(tcp::no_delay(true), ignored);
-      std::make_shared<HttpSession>(std::move(socket), &shared)->Read();
+      if (ec == asio::error::operation_aborted || !acceptor.is_open()) return;
+      if (ec) {
+        OnAcceptError(ec);
+        return;
+      }
+      if (shared.connections.load() >= shared.options.max_connections) {
+        TurnAway(&socket, too_many);
+      } else {
+        // Small messages go out at once, not after the page's delayed ACK.
+        beast::error_code ignored;
+        socket.set_option(tcp::no_delay(true), ignored);
+        std::make_shared<HttpSession>(std::move(socket), &shared,
+                                      ConnectionSlot(&shared.connections))
+            ->Read();
+      }
+      Accept();
+    });
+  }
+
+  void TurnAway(tcp::socket* socket, const std::string& reply) {
+    ++shared.turned_away;  // counted before the peer can see the close
+    SendIfRoom(socket->native_handle(), reply);
+    beast::error_code ignored;
+    socket->close(ignored);
+  }
+
+  // Out of descriptors, the pending connection is taken with the spare and
+  // answered 503, and the next is accepted at once; anything else (or no
+  // spare) is retried after kAcceptRetry. The loop neither spins nor ends.
+  void OnAcceptError(const beast::error_code& ec) {
+    const bool out_of_descriptors =
+        ec == asio::error::no_descriptors ||
+        ec == boost::system::errc::too_many_files_open_in_system;
+    if (out_of_descriptors && spare.ShedOne(acceptor.native_handle(), no_descriptors)) {
+      ++shared.turned_away;
+      Accept();
+      return;
+    }
+    accept_retry.expires_after(kAcceptRetry);
+    accept_retry.async_wait([this](beast::error_code e) {
+      if (e || !acceptor.is_open()) return;
+      spare.Reserve();
       Accept();
     });
   }
@@ -398,6 +509,12 @@ StatusOr<int> DashServer::Start() {
   if (!o.fan_out || !o.snapshot || !o.set_mode) {
     return InvalidArgumentError(
         "DashServer: fan_out, snapshot and set_mode are required");
+  }
+  if (o.client_queue == 0 || o.max_message_bytes == 0 || o.max_connections == 0 ||
+      o.idle_timeout.count() <= 0 || o.send_timeout.count() <= 0) {
+    return InvalidArgumentError(
+        "DashServer: client_queue, max_message_bytes, max_connections, idle_timeout "
+        "and send_timeout must be positive");
   }
   StatusOr<HostPort> hp = ParseHostPort(o.listen, "--listen");
   if (!hp.ok()) return hp.status();
@@ -435,6 +552,10 @@ void DashServer::Stop() {
   if (impl_->thread.joinable()) impl_->thread.join();
   impl_->shared.blocking.join();
 }
+
+size_t DashServer::connections() const { return impl_->shared.connections.load(); }
+
+uint64_t DashServer::turned_away() const { return impl_->shared.turned_away.load(); }
 
 StatusOr<HostPort> ParseHostPort(std::string_view text, std::string_view flag) {
   const std::string f(flag);

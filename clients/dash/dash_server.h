@@ -10,6 +10,16 @@
 //                           of its own ({"type":"dropped"} says how many a
 //                           slow client lost)
 //
+// Every peer is bounded: a WebSocket message from a page larger than
+// max_message_bytes closes that connection (1009, "message too big") before
+// it is buffered; a page that takes no message for send_timeout (it stopped
+// reading) is dropped; a connection that sends no whole request (HTTP) or
+// answers no ping (WebSocket) within idle_timeout is closed; past
+// max_connections a new connection is answered 503 and closed. When the
+// process runs out of descriptors the accept loop turns connections away with
+// 503 (through a spare descriptor, common/spare_descriptor.h) and serves
+// again as soon as descriptors free.
+//
 // Errors are JSON {"error": "..."} with a status that fits: 400 for a body
 // that is not what the route takes, 401/403 for a missing or weak token, 404,
 // 405, 409 for a mode change aibod refused, 503 when aibod is unreachable.
@@ -19,9 +29,11 @@
 // come from the dashboard's own page (same scheme-less host:port as Host).
 //
 // Start and Stop from one thread; the callbacks run on the server's threads.
+// REQUIRES: every limit >= 1.
 #ifndef AIBO_CLIENTS_DASH_DASH_SERVER_H_
 #define AIBO_CLIENTS_DASH_DASH_SERVER_H_
 
+#include <chrono>
 #include <cstddef>
 #include <functional>
 #include <memory>
@@ -44,7 +56,11 @@ struct DashServerOptions {
   std::function<StatusOr<std::string>(const std::string& mode,
                                       const std::string& authorization)>
       set_mode;
-  size_t client_queue = 256;  // messages queued per WebSocket client
+  size_t client_queue = 256;             // messages queued per WebSocket client
+  size_t max_message_bytes = 64 * 1024;  // largest WebSocket message a page may send
+  size_t max_connections = 128;          // open HTTP and WebSocket connections
+  std::chrono::milliseconds idle_timeout{60000};
+  std::chrono::milliseconds send_timeout{30000};
 };
 
 class DashServer {
@@ -60,6 +76,11 @@ class DashServer {
   StatusOr<int> Start();
   // Closes every connection and joins the threads. Idempotent.
   void Stop();
+
+  // Connections open now, and those turned away so far (over max_connections
+  // or out of descriptors). Any thread.
+  size_t connections() const;
+  uint64_t turned_away() const;
 
  private:
   struct Impl;

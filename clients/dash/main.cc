@@ -3,6 +3,8 @@
 #include <signal.h>
 
 #include <CLI/CLI.hpp>
+#include <chrono>
+#include <cstdint>
 #include <cstdlib>
 #include <fstream>
 #include <iostream>
@@ -45,6 +47,9 @@ int main(int argc, char** argv) {
   std::string token_file, sim, yard = "1500x1500";
   bool allow_remote = false;
   size_t client_queue = 256;
+  size_t max_message_bytes = 64 * 1024;
+  size_t max_connections = 128;
+  double idle_timeout_s = 60, send_timeout_s = 30;
   app.add_option("--listen", listen, "HTTP address host:port (port 0 picks one)")
       ->capture_default_str();
   app.add_option("--port-file", port_file, "write the bound HTTP port here");
@@ -60,6 +65,22 @@ int main(int argc, char** argv) {
   app.add_option("--client-queue", client_queue, "messages queued per open page")
       ->capture_default_str()
       ->check(CLI::PositiveNumber);
+  app.add_option("--max-message-bytes", max_message_bytes,
+                 "largest WebSocket message a page may send; larger ones close it")
+      ->capture_default_str()
+      ->check(CLI::PositiveNumber);
+  app.add_option("--max-connections", max_connections,
+                 "open HTTP and WebSocket connections; more are answered 503")
+      ->capture_default_str()
+      ->check(CLI::PositiveNumber);
+  app.add_option("--idle-timeout", idle_timeout_s,
+                 "seconds a connection may take to send a request or answer a ping")
+      ->capture_default_str()
+      ->check(CLI::Range(0.001, 86400.0));
+  app.add_option("--send-timeout", send_timeout_s,
+                 "seconds a page may leave a message unread before it is dropped")
+      ->capture_default_str()
+      ->check(CLI::Range(0.001, 86400.0));
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -93,6 +114,13 @@ int main(int argc, char** argv) {
   server_options.allow_remote = allow_remote;
   server_options.fan_out = &fan_out;
   server_options.client_queue = client_queue;
+  server_options.max_message_bytes = max_message_bytes;
+  server_options.max_connections = max_connections;
+  const auto ms = [](double s) {
+    return std::chrono::milliseconds(static_cast<int64_t>(s * 1000));
+  };
+  server_options.idle_timeout = ms(idle_timeout_s);
+  server_options.send_timeout = ms(send_timeout_s);
   server_options.snapshot = [&model] { return model.Snapshot(); };
   server_options.set_mode = [&link](const std::string& mode, const std::string& auth) {
     return link.SetMode(mode, auth);

@@ -1,9 +1,11 @@
-// What /proc says about a process a test started (aibo-sim, rcode-bridge):
-// its resident memory and its open descriptors, for tests that a peer cannot
-// grow a process's memory or exhaust its descriptors. Linux only.
+// What /proc says about a process a test started (aibo-sim, rcode-bridge,
+// aibo-dash): its resident memory and its open descriptors, for tests that a
+// peer cannot grow a process's memory or exhaust its descriptors; and a way to
+// lower its descriptor limit. Linux only.
 #ifndef AIBO_TESTS_RCODE_BRIDGE_PROC_STATUS_H_
 #define AIBO_TESTS_RCODE_BRIDGE_PROC_STATUS_H_
 
+#include <sys/resource.h>
 #include <sys/types.h>
 
 #include <filesystem>
@@ -39,6 +41,15 @@ inline std::set<int> OpenFdNumbers(pid_t pid) {
     fds.insert(std::stoi(it->path().filename().string()));
   }
   return fds;
+}
+
+// Sets pid's descriptor limit (soft; the hard one stays), saying whether it
+// could: a test's way to run a process out of descriptors.
+inline bool LimitDescriptors(pid_t pid, rlim_t soft) {
+  rlimit old{};
+  if (prlimit(pid, RLIMIT_NOFILE, nullptr, &old) != 0) return false;
+  const rlimit lowered{soft, old.rlim_max};
+  return prlimit(pid, RLIMIT_NOFILE, &lowered, nullptr) == 0;
 }
 
 // How many descriptors pid has open; 0 when /proc/PID/fd cannot be read.

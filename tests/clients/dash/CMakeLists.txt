@@ -5,7 +5,7 @@ find_package(gRPC CONFIG REQUIRED)
 find_package(Boost REQUIRED)
 find_package(nlohmann_json CONFIG REQUIRED)
 aibo_add_test_binary(dash_test
-  SOURCES fan_out_test.cc dash_model_test.cc dash_server_test.cc
+  SOURCES fan_out_test.cc dash_model_test.cc dash_server_test.cc dash_flood_test.cc
   LIBS aibo_daemon_harness aibo_dash aibo_proto aibo_child_process gRPC::grpc++ Boost::headers
        nlohmann_json::nlohmann_json)
 target_compile_definitions(dash_test PRIVATE

@@ -26,6 +26,7 @@
 #include "clients/dash/dash_model.h"
 #include "clients/dash/fan_out.h"
 #include "common/child_process.h"
+#include "tests/clients/dash/dash_test_client.h"
 #include "tests/integration/daemon_harness.h"
 
 namespace aibo::dash {
@@ -42,52 +43,6 @@ using std::chrono::milliseconds;
 constexpr char kOperator[] = "operator-secret-0123456789";
 constexpr char kViewer[] = "viewer-secret-0123456789";
 constexpr char kRobot[] = "robot-secret-0123456789";
-
-struct Reply {
-  int status = 0;
-  std::string content_type;
-  std::string allow;
-  std::string body;
-  json Json() const { return json::parse(body, nullptr, /*allow_exceptions=*/false); }
-};
-
-// One request on a fresh connection; status 0 when the server does not
-// answer within 10 s (so a broken server fails the test instead of hanging it).
-Reply Http(int port, http::verb verb, const std::string& target,
-           const std::string& body = "",
-           const std::map<std::string, std::string>& headers = {},
-           const std::string& host = "") {
-  asio::io_context io;
-  beast::tcp_stream stream(io);
-  http::request<http::string_body> req{verb, target, 11};
-  req.set(http::field::host, host.empty() ? "127.0.0.1:" + std::to_string(port) : host);
-  for (const auto& [k, v] : headers) req.set(k, v);
-  req.body() = body;
-  req.prepare_payload();
-  beast::flat_buffer buffer;
-  http::response<http::string_body> res;
-  Reply reply;
-  const auto timeout = std::chrono::seconds(10);
-  stream.expires_after(timeout);
-  stream.async_connect(
-      {asio::ip::make_address("127.0.0.1"), static_cast<unsigned short>(port)},
-      [&](beast::error_code ec) {
-        if (ec) return;
-        stream.expires_after(timeout);
-        http::async_write(stream, req, [&](beast::error_code ec, size_t) {
-          if (ec) return;
-          stream.expires_after(timeout);
-          http::async_read(stream, buffer, res, [&](beast::error_code ec, size_t) {
-            if (ec) return;
-            reply = {static_cast<int>(res.result_int()),
-                     std::string(res[http::field::content_type]),
-                     std::string(res[http::field::allow]), res.body()};
-          });
-        });
-      });
-  io.run();
-  return reply;
-}
 
 // A WebSocket client on /ws whose reader thread queues every message; a
 // "slow" one does not read until told to.
@@ -370,6 +325,84 @@ TEST_F(DashServerTest, ASlowClientDropsItsOwnOldestMessagesAndNeverSlowsTheOther
   }
   EXPECT_GT(dropped, 0u);
   EXPECT_EQ(received + dropped, static_cast<uint64_t>(kMessages));
+}
+
+TEST_F(DashServerTest, PastTheConnectionCapANewConnectionIsAnswered503) {
+  options_.max_connections = 3;
+  const int port = Start();
+  std::vector<int> held;
+  for (int i = 0; i < 3; ++i) held.push_back(ConnectRaw(port));
+  for (int i = 0; i < 200 && server_->connections() < 3; ++i)
+    std::this_thread::sleep_for(milliseconds(10));
+  ASSERT_EQ(server_->connections(), 3u);
+  const int extra = ConnectRaw(port);
+  ASSERT_GE(extra, 0);
+  bool closed = false;
+  const std::string reply = ReadUntilClosed(extra, milliseconds(10000), &closed);
+  ::close(extra);
+  EXPECT_TRUE(closed);
+  EXPECT_NE(reply.find("503"), std::string::npos) << reply;
+  EXPECT_NE(reply.find("--max-connections"), std::string::npos) << reply;
+  EXPECT_GE(server_->turned_away(), 1u);
+  for (int fd : held) ::close(fd);
+  // The slots free with the connections.
+  Reply page;
+  for (int i = 0; i < 100 && page.status != 200; ++i) {
+    page = Http(port, http::verb::get, "/");
+    if (page.status != 200) std::this_thread::sleep_for(milliseconds(50));
+  }
+  EXPECT_EQ(page.status, 200);
+}
+
+TEST_F(DashServerTest, AConnectionThatSendsNoRequestIsClosedAfterTheIdleTimeout) {
+  options_.idle_timeout = milliseconds(300);
+  const int port = Start();
+  const int fd = ConnectRaw(port);
+  ASSERT_GE(fd, 0);
+  ASSERT_EQ(::send(fd, "GET / HTTP/1.1\r\n", 16, 0), 16);  // and never the rest
+  bool closed = false;
+  ReadUntilClosed(fd, milliseconds(10000), &closed);
+  ::close(fd);
+  EXPECT_TRUE(closed) << "a half-sent request kept its connection";
+}
+
+TEST_F(DashServerTest, APageThatStopsReadingIsDroppedAfterTheSendTimeout) {
+  options_.send_timeout = milliseconds(500);
+  const int port = Start();
+  WsClient slow(port, /*read_now=*/false);
+  for (int i = 0; i < 200 && fan_.subscribers() < 1; ++i)
+    std::this_thread::sleep_for(milliseconds(10));
+  ASSERT_EQ(fan_.subscribers(), 1u);
+  // Far more than the socket buffers hold, so a write stays unfinished.
+  const std::string pad(256 * 1024, 'x');
+  for (int i = 0; i < 200 && fan_.subscribers() > 0; ++i) {
+    fan_.Publish(DashModel::Envelope("tick", json{{"i", i}, {"pad", pad}}.dump()));
+    std::this_thread::sleep_for(milliseconds(10));
+  }
+  for (int i = 0; i < 1000 && fan_.subscribers() > 0; ++i)
+    std::this_thread::sleep_for(milliseconds(10));
+  EXPECT_EQ(fan_.subscribers(), 0u) << "a page that reads nothing is still served";
+  for (int i = 0; i < 1000 && server_->connections() > 0; ++i)
+    std::this_thread::sleep_for(milliseconds(10));
+  EXPECT_EQ(server_->connections(), 0u);
+}
+
+TEST_F(DashServerTest, AWebSocketMessageOverTheLimitClosesThatConnectionOnly) {
+  options_.max_message_bytes = 1024;
+  const int port = Start();
+  asio::io_context io;
+  websocket::stream<tcp::socket> ws(io);
+  ws.next_layer().connect(
+      {asio::ip::make_address("127.0.0.1"), static_cast<unsigned short>(port)});
+  ws.handshake("127.0.0.1:" + std::to_string(port), "/ws");
+  beast::flat_buffer buffer;
+  ws.read(buffer);  // the snapshot
+  ws.write(asio::buffer(std::string(2048, 'x')));
+  beast::error_code ec;
+  for (int i = 0; i < 10 && !ec; ++i) ws.read(buffer, ec);
+  EXPECT_EQ(ec, websocket::error::closed) << ec.message();
+  EXPECT_EQ(ws.reason().code, websocket::close_code::too_big);
+  EXPECT_EQ(Http(port, http::verb::get, "/").status, 200);
 }
 
 // --- with the real aibod ---
@@ -742,17 +775,8 @@ TEST(DashBinaryTest, ServesOnAFreePortAndStopsOnSigterm) {
   const std::string dir = std::filesystem::temp_directory_path() /
                           ("aibo-dash-bin-" + std::to_string(getpid()));
   std::filesystem::create_directories(dir);
-  const std::string port_file = dir + "/port";
-  ChildOptions o;
-  o.args = {"--listen", "127.0.0.1:0", "--port-file", port_file, "--addr", "127.0.0.1:1"};
-  StatusOr<std::unique_ptr<ChildProcess>> dash = ChildProcess::Start(AIBO_DASH_BIN, o);
-  ASSERT_TRUE(dash.ok()) << dash.status().ToString();
-  int port = 0;
-  for (int i = 0; i < 200 && port == 0; ++i) {
-    std::ifstream in(port_file);
-    in >> port;
-    if (port == 0) std::this_thread::sleep_for(milliseconds(25));
-  }
+  StatusOr<std::unique_ptr<ChildProcess>> dash = UnavailableError("not started");
+  const int port = StartDashBinary(AIBO_DASH_BIN, dir, {}, &dash);
   ASSERT_GT(port, 0);
   EXPECT_EQ(Http(port, http::verb::get, "/").status, 200);
   // aibod is not there: the snapshot says so.

@@ -21,6 +21,7 @@
 namespace aibo {
 namespace {
 
+using aibo::testing::LimitDescriptors;
 using aibo::testing::LowestFreeFd;
 using aibo::testing::OpenFds;
 using aibo::testing::RcodeTestClient;
@@ -238,14 +239,6 @@ TEST(AiboSimProcessTest, IdleClientsAndClientsThatStopReadingAreClosed) {
   ASSERT_TRUE(next.ConnectPastBanner(port));
   EXPECT_EQ(next.Query("GET:Wait"), "0");
   EXPECT_EQ(sim.ExitCodeAfter(SIGTERM), 0);
-}
-
-// Sets pid's descriptor limit (soft; the hard one stays), saying whether it could.
-bool LimitDescriptors(pid_t pid, rlim_t soft) {
-  rlimit old{};
-  if (prlimit(pid, RLIMIT_NOFILE, nullptr, &old) != 0) return false;
-  const rlimit lowered{soft, old.rlim_max};
-  return prlimit(pid, RLIMIT_NOFILE, &lowered, nullptr) == 0;
 }
 
 TEST(AiboSimProcessTest, OutOfDescriptorsTurnsClientsAwayAndServesAgainAtOnce) {
