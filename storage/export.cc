@@ -152,9 +152,8 @@ StatusOr<LogRecord> RecordFromJson(const json& j, const learning::LearnerConfig&
   return r;
 }
 
-}  // namespace
-
-Status ExportJsonl(const Store& store, std::ostream* out, const ExportOptions& options) {
+Status ExportJsonlFrom(const Store& store, std::ostream* out,
+                       const ExportOptions& options) {
   AIBO_ASSIGN_OR_RETURN(std::unordered_set<uint64_t> deleted, Deleted(store));
   json c;
   c["type"] = "config";
@@ -177,6 +176,7 @@ Status ExportJsonl(const Store& store, std::ostream* out, const ExportOptions& o
   }
   const learning::LearnerConfig& config = store.config();
   Status s = store.ReadLog(0, [&](const LogRecord& r) {
+    if (!out->good()) return UnavailableError("export stream failed");
     const bool of_deleted =
         (r.in_episode() && deleted.count(r.episode)) ||
         (r.kind == RecordKind::kJudgeEnding && deleted.count(r.target));
@@ -192,14 +192,16 @@ Status ExportJsonl(const Store& store, std::ostream* out, const ExportOptions& o
   return out->good() ? Status::Ok() : UnavailableError("export stream failed");
 }
 
-Status ExportTransitionsCsv(const Store& store, std::ostream* out,
-                            const ExportOptions& options) {
+Status ExportTransitionsCsvFrom(const Store& store, std::ostream* out,
+                                const ExportOptions& options) {
   AIBO_ASSIGN_OR_RETURN(std::unordered_set<uint64_t> deleted, Deleted(store));
   const learning::LearnerConfig& config = store.config();
   *out << "seq,episode,step,time_us";
   for (const learning::SensorSpec& s : config.sensors) *out << "," << s.name;
   *out << ",transition,previous,state,action,source,reward,reward_kind,final\n";
   Status s = store.ReadLog(0, [&](const LogRecord& r) {
+    // A stream that failed (its reader went away) ends the pass at once.
+    if (!out->good()) return UnavailableError("export stream failed");
     if (r.kind != RecordKind::kFrame) return Status::Ok();
     if (deleted.count(r.episode) && !options.include_deleted) return Status::Ok();
     *out << r.seq << "," << r.episode << "," << r.step << "," << r.time_micros;
@@ -217,8 +219,8 @@ Status ExportTransitionsCsv(const Store& store, std::ostream* out,
   return out->good() ? Status::Ok() : UnavailableError("export stream failed");
 }
 
-Status ExportEpisodesCsv(const Store& store, std::ostream* out,
-                         const ExportOptions& options) {
+Status ExportEpisodesCsvFrom(const Store& store, std::ostream* out,
+                             const ExportOptions& options) {
   AIBO_ASSIGN_OR_RETURN(std::vector<EpisodeInfo> episodes, store.Episodes());
   *out << "episode,start_us,end_us,outcome,mode,transitions,deleted\n";
   for (const EpisodeInfo& e : episodes) {
@@ -229,6 +231,27 @@ Status ExportEpisodesCsv(const Store& store, std::ostream* out,
          << "," << (e.deleted ? 1 : 0) << "\n";
   }
   return out->good() ? Status::Ok() : UnavailableError("export stream failed");
+}
+
+}  // namespace
+
+// Each export reads one state of the store, so its episode lines and records
+// agree while the writer goes on.
+Status ExportJsonl(const Store& store, std::ostream* out, const ExportOptions& options) {
+  return store.ReadConsistent(
+      [&](const Store& view) { return ExportJsonlFrom(view, out, options); });
+}
+
+Status ExportTransitionsCsv(const Store& store, std::ostream* out,
+                            const ExportOptions& options) {
+  return store.ReadConsistent(
+      [&](const Store& view) { return ExportTransitionsCsvFrom(view, out, options); });
+}
+
+Status ExportEpisodesCsv(const Store& store, std::ostream* out,
+                         const ExportOptions& options) {
+  return store.ReadConsistent(
+      [&](const Store& view) { return ExportEpisodesCsvFrom(view, out, options); });
 }
 
 Status ImportJsonl(std::istream* in, Store* store) {

@@ -5,6 +5,9 @@
 // ImportJsonl reads exactly that back. CSV: one row per observed frame with a
 // column per sensor, and one row per episode.
 // The functions only read from (or append to) the Store; thread-safe as it is.
+// Each export writes as it reads, so `out` may stream (Control.Export sends it
+// in chunks); once `out` fails the export stops at the next record with
+// UNAVAILABLE.
 #ifndef AIBO_STORAGE_EXPORT_H_
 #define AIBO_STORAGE_EXPORT_H_
 

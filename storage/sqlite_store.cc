@@ -60,16 +60,49 @@ Status ActivateConfig(Db* db, uint64_t hash, const std::string& text, uint64_t f
   return s;
 }
 
+// The Store's read methods, through Reads: the store's and its consistent
+// view's (below).
+class ReadsStore : public Store {
+ public:
+  explicit ReadsStore(detail::Reads reads) : reads_(std::move(reads)) {}
+  StatusOr<std::vector<StoredConfig>> Configs() const override {
+    return reads_.Configs();
+  }
+  Status ReadLog(uint64_t after_seq,
+                 const std::function<Status(const LogRecord&)>& fn) const override {
+    return reads_.ReadLog(after_seq, fn);
+  }
+  StatusOr<uint64_t> CountRecords(uint64_t after_seq) const override {
+    return reads_.CountRecords(after_seq);
+  }
+  StatusOr<std::optional<Snapshot>> LatestSnapshot(uint64_t config_hash,
+                                                   uint64_t min_seq) const override {
+    return reads_.LatestSnapshot(config_hash, min_seq);
+  }
+  StatusOr<std::vector<Snapshot>> ListSnapshots() const override {
+    return reads_.ListSnapshots();
+  }
+  StatusOr<std::vector<EpisodeInfo>> Episodes() const override {
+    return reads_.Episodes();
+  }
+  StatusOr<std::vector<learning::RewardEntry>> RewardEntries() const override {
+    return reads_.RewardEntries();
+  }
+
+ protected:
+  const detail::Reads reads_;
+};
+
 // Opening (checks, migration, config) here; writes go to the Writer, reads to
 // Reads.
-class SqliteStoreImpl final : public Store {
+class SqliteStoreImpl final : public ReadsStore {
  public:
   SqliteStoreImpl(std::string path, learning::LearnerConfig config, StoreOptions options)
-      : path_(std::move(path)),
+      : ReadsStore(detail::Reads(path, options.busy_timeout_ms)),
+        path_(std::move(path)),
         config_(std::move(config)),
         options_(options),
-        clock_(options.clock != nullptr ? options.clock : &kSystemClock),
-        reads_(path_, options.busy_timeout_ms) {}
+        clock_(options.clock != nullptr ? options.clock : &kSystemClock) {}
 
   Status Init(std::unique_ptr<detail::LockFile> lock) {
     lock_ = std::move(lock);
@@ -122,9 +155,6 @@ class SqliteStoreImpl final : public Store {
   const learning::LearnerConfig& config() const override { return config_; }
   uint64_t config_hash() const override { return hash_; }
   bool config_changed() const override { return config_changed_; }
-  StatusOr<std::vector<StoredConfig>> Configs() const override {
-    return reads_.Configs();
-  }
 
   uint64_t Append(LogRecord record, AckCallback done) override {
     return writer_->Append(std::move(record), std::move(done));
@@ -140,39 +170,60 @@ class SqliteStoreImpl final : public Store {
     return writer_->Run([pages](Db* db) { return ApplyPageLimit(db, pages); });
   }
 
-  Status ReadLog(uint64_t after_seq,
-                 const std::function<Status(const LogRecord&)>& fn) const override {
-    return reads_.ReadLog(after_seq, fn);
-  }
-  StatusOr<uint64_t> CountRecords(uint64_t after_seq) const override {
-    return reads_.CountRecords(after_seq);
-  }
-  StatusOr<std::optional<Snapshot>> LatestSnapshot(uint64_t config_hash,
-                                                   uint64_t min_seq) const override {
-    return reads_.LatestSnapshot(config_hash, min_seq);
-  }
-  StatusOr<std::vector<Snapshot>> ListSnapshots() const override {
-    return reads_.ListSnapshots();
-  }
-  StatusOr<std::vector<EpisodeInfo>> Episodes() const override {
-    return reads_.Episodes();
-  }
-  StatusOr<std::vector<learning::RewardEntry>> RewardEntries() const override {
-    return reads_.RewardEntries();
-  }
+  Status ReadConsistent(const std::function<Status(const Store&)>& fn) const override;
 
  private:
   const std::string path_;
   learning::LearnerConfig config_;
   const StoreOptions options_;
   const learning::Clock* const clock_;
-  const detail::Reads reads_;
   uint64_t hash_ = 0;
   bool config_changed_ = false;
   // Declared before the writer, so the lock outlives the write connection.
   std::unique_ptr<detail::LockFile> lock_;
   std::unique_ptr<detail::Writer> writer_;
 };
+
+// SqliteStoreImpl::ReadConsistent's view: the store's reads over one
+// connection in a read transaction; writes refused.
+class ReadView final : public ReadsStore {
+ public:
+  ReadView(const Store& store, Db* pinned)
+      : ReadsStore(detail::Reads(pinned)), store_(store) {}
+
+  const learning::LearnerConfig& config() const override { return store_.config(); }
+  uint64_t config_hash() const override { return store_.config_hash(); }
+  bool config_changed() const override { return store_.config_changed(); }
+  uint64_t Append(LogRecord, AckCallback done) override {
+    done(Refused());
+    return 0;
+  }
+  void WriteSnapshot(Snapshot, AckCallback done) override { done(Refused()); }
+  Status Flush() override { return Refused(); }
+  uint64_t last_seq() const override { return store_.last_seq(); }
+  uint64_t committed_seq() const override { return store_.committed_seq(); }
+  Status Resume() override { return Refused(); }
+  Status ReadConsistent(const std::function<Status(const Store&)>& fn) const override {
+    return fn(*this);  // it is one already
+  }
+  Status SetPageLimit(uint64_t) override { return Refused(); }
+
+ private:
+  static Status Refused() {
+    return FailedPreconditionError("a consistent read of the store cannot write to it");
+  }
+  const Store& store_;
+};
+
+Status SqliteStoreImpl::ReadConsistent(
+    const std::function<Status(const Store&)>& fn) const {
+  AIBO_ASSIGN_OR_RETURN(std::unique_ptr<Db> db,
+                        Db::Open(path_, SQLITE_OPEN_READONLY, options_.busy_timeout_ms));
+  // Deferred: the first read takes the snapshot every later read then sees.
+  AIBO_RETURN_IF_ERROR(db->Exec("BEGIN"));
+  ReadView view(*this, db.get());
+  return fn(view);
+}
 
 }  // namespace
 

@@ -115,6 +115,14 @@ class Store {
                                                            uint64_t min_seq) const = 0;
   virtual StatusOr<std::vector<Snapshot>> ListSnapshots() const = 0;
   virtual StatusOr<std::vector<EpisodeInfo>> Episodes() const = 0;
+  // Runs `fn` with a view of the store whose reads (ReadLog, Episodes, ...)
+  // all see one committed state of it, in one read transaction on one
+  // connection: an export's episode lines and records agree however the
+  // writer goes on. The view is valid inside `fn` only, on this thread; it
+  // refuses writes (FAILED_PRECONDITION). Returns fn's status, or the error of
+  // opening the connection.
+  virtual Status ReadConsistent(
+      const std::function<Status(const Store& view)>& fn) const = 0;
   // The reward entries stored with the newest snapshot.
   virtual StatusOr<std::vector<learning::RewardEntry>> RewardEntries() const = 0;
 

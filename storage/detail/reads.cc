@@ -22,12 +22,15 @@ learning::Outcome OutcomeFromText(const std::string& s) {
 
 }  // namespace
 
-StatusOr<std::unique_ptr<Db>> Reads::Open() const {
-  return Db::Open(path_, SQLITE_OPEN_READONLY, busy_timeout_ms_);
+StatusOr<std::shared_ptr<Db>> Reads::Open() const {
+  if (pinned_ != nullptr) return std::shared_ptr<Db>(pinned_, [](Db*) {});
+  AIBO_ASSIGN_OR_RETURN(std::unique_ptr<Db> db,
+                        Db::Open(path_, SQLITE_OPEN_READONLY, busy_timeout_ms_));
+  return std::shared_ptr<Db>(std::move(db));
 }
 
 StatusOr<std::vector<StoredConfig>> Reads::Configs() const {
-  AIBO_ASSIGN_OR_RETURN(std::unique_ptr<Db> db, Open());
+  AIBO_ASSIGN_OR_RETURN(std::shared_ptr<Db> db, Open());
   AIBO_ASSIGN_OR_RETURN(
       Stmt q, Stmt::Prepare(db.get(),
                             "SELECT hash, text, first_seq, created_us FROM configs "
@@ -43,8 +46,8 @@ StatusOr<std::vector<StoredConfig>> Reads::Configs() const {
 
 Status Reads::ReadLog(uint64_t after_seq,
                       const std::function<Status(const LogRecord&)>& fn) const {
-  AIBO_ASSIGN_OR_RETURN(std::unique_ptr<Db> db, Open());
-  AIBO_RETURN_IF_ERROR(db->Exec("BEGIN"));
+  AIBO_ASSIGN_OR_RETURN(std::shared_ptr<Db> db, Open());
+  if (pinned_ == nullptr) AIBO_RETURN_IF_ERROR(db->Exec("BEGIN"));  // else it is in one
   AIBO_ASSIGN_OR_RETURN(Stmt q, Stmt::Prepare(db.get(), kSelectLog));
   q.BindU(1, after_seq);
   LogRecord r;
@@ -84,7 +87,7 @@ Status Reads::ReadLog(uint64_t after_seq,
 }
 
 StatusOr<uint64_t> Reads::CountRecords(uint64_t after_seq) const {
-  AIBO_ASSIGN_OR_RETURN(std::unique_ptr<Db> db, Open());
+  AIBO_ASSIGN_OR_RETURN(std::shared_ptr<Db> db, Open());
   AIBO_ASSIGN_OR_RETURN(
       Stmt q, Stmt::Prepare(db.get(), "SELECT COUNT(*) FROM log WHERE seq > ?1"));
   q.BindU(1, after_seq);
@@ -94,7 +97,7 @@ StatusOr<uint64_t> Reads::CountRecords(uint64_t after_seq) const {
 
 StatusOr<std::optional<Snapshot>> Reads::LatestSnapshot(uint64_t config_hash,
                                                         uint64_t min_seq) const {
-  AIBO_ASSIGN_OR_RETURN(std::unique_ptr<Db> db, Open());
+  AIBO_ASSIGN_OR_RETURN(std::shared_ptr<Db> db, Open());
   AIBO_ASSIGN_OR_RETURN(
       Stmt q,
       Stmt::Prepare(db.get(),
@@ -116,7 +119,7 @@ StatusOr<std::optional<Snapshot>> Reads::LatestSnapshot(uint64_t config_hash,
 }
 
 StatusOr<std::vector<Snapshot>> Reads::ListSnapshots() const {
-  AIBO_ASSIGN_OR_RETURN(std::unique_ptr<Db> db, Open());
+  AIBO_ASSIGN_OR_RETURN(std::shared_ptr<Db> db, Open());
   AIBO_ASSIGN_OR_RETURN(
       Stmt q, Stmt::Prepare(db.get(),
                             "SELECT id, covers_seq, config_hash, created_us, "
@@ -136,7 +139,7 @@ StatusOr<std::vector<Snapshot>> Reads::ListSnapshots() const {
 }
 
 StatusOr<std::vector<EpisodeInfo>> Reads::Episodes() const {
-  AIBO_ASSIGN_OR_RETURN(std::unique_ptr<Db> db, Open());
+  AIBO_ASSIGN_OR_RETURN(std::shared_ptr<Db> db, Open());
   AIBO_ASSIGN_OR_RETURN(
       Stmt q, Stmt::Prepare(db.get(),
                             "SELECT id, start_us, end_us, outcome, mode, config_hash, "
@@ -165,7 +168,7 @@ StatusOr<std::vector<EpisodeInfo>> Reads::Episodes() const {
 }
 
 StatusOr<std::vector<learning::RewardEntry>> Reads::RewardEntries() const {
-  AIBO_ASSIGN_OR_RETURN(std::unique_ptr<Db> db, Open());
+  AIBO_ASSIGN_OR_RETURN(std::shared_ptr<Db> db, Open());
   AIBO_ASSIGN_OR_RETURN(
       Stmt q,
       Stmt::Prepare(db.get(),

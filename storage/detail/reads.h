@@ -1,6 +1,9 @@
 // Reads: the Store's read methods, each on its own read-only connection, so
-// they see committed data only and never wait for the writer thread.
-// Thread-safety: const and stateless past construction; safe from any thread.
+// they see committed data only and never wait for the writer thread; or, made
+// over one connection in a read transaction (Store::ReadConsistent), all on it,
+// so they see one state of the store.
+// Thread-safety: const and stateless past construction; safe from any thread,
+// except over a pinned connection, which belongs to its caller's thread.
 #ifndef AIBO_STORAGE_DETAIL_READS_H_
 #define AIBO_STORAGE_DETAIL_READS_H_
 
@@ -22,6 +25,9 @@ class Reads {
  public:
   Reads(std::string path, int busy_timeout_ms)
       : path_(std::move(path)), busy_timeout_ms_(busy_timeout_ms) {}
+  // Every read on `pinned` (not owned), which is in a read transaction.
+  explicit Reads(Db* pinned)
+      : path_(pinned->path()), busy_timeout_ms_(0), pinned_(pinned) {}
 
   // As the Store methods of the same names.
   StatusOr<std::vector<StoredConfig>> Configs() const;
@@ -37,10 +43,12 @@ class Reads {
   StatusOr<std::vector<learning::RewardEntry>> RewardEntries() const;
 
  private:
-  StatusOr<std::unique_ptr<Db>> Open() const;
+  // A fresh read-only connection, or the pinned one (not deleted).
+  StatusOr<std::shared_ptr<Db>> Open() const;
 
   const std::string path_;
   const int busy_timeout_ms_;
+  Db* const pinned_ = nullptr;
 };
 
 }  // namespace aibo::storage::detail

@@ -122,6 +122,43 @@ TEST_F(storage_StoreTest, AcknowledgedRecordsReadBackInOrder) {
   EXPECT_FALSE(episodes->front().finished);
 }
 
+TEST_F(storage_StoreTest, AConsistentReadSeesOneStateWhileTheWriterGoesOn) {
+  auto store = Open();
+  auto append = [&](uint64_t episode, int n) {
+    for (int i = 0; i < n; ++i) {
+      LogRecord r;
+      r.kind = RecordKind::kFrame;
+      r.episode = episode;
+      r.raw = {0, 100.0 + i};
+      ASSERT_TRUE(store->Append(r).get().ok());
+    }
+  };
+  append(1, 50);
+  Status s = store->ReadConsistent([&](const Store& view) -> Status {
+    AIBO_ASSIGN_OR_RETURN(std::vector<EpisodeInfo> before, view.Episodes());
+    EXPECT_EQ(before.size(), 1u);
+    // The writer commits a new episode meanwhile: the view does not see it,
+    // the store does.
+    append(2, 30);
+    AIBO_ASSIGN_OR_RETURN(uint64_t records, view.CountRecords(0));
+    EXPECT_EQ(records, 50u);
+    AIBO_ASSIGN_OR_RETURN(std::vector<EpisodeInfo> after, view.Episodes());
+    EXPECT_EQ(after.size(), 1u);
+    uint64_t read = 0;
+    AIBO_RETURN_IF_ERROR(view.ReadLog(0, [&](const LogRecord&) {
+      ++read;
+      return Status::Ok();
+    }));
+    EXPECT_EQ(read, 50u);
+    EXPECT_EQ(*store->CountRecords(0), 80u);
+    // A view only reads.
+    EXPECT_EQ(const_cast<Store&>(view).Flush().code(), StatusCode::kFailedPrecondition);
+    return Status::Ok();
+  });
+  EXPECT_TRUE(s.ok()) << s.ToString();
+  ASSERT_EQ(store->Episodes()->size(), 2u);
+}
+
 TEST_F(storage_StoreTest, RecoveryFromSnapshotEqualsCleanReplayAndTheLiveLearner) {
   uint64_t live = 0;
   {
@@ -211,7 +248,8 @@ TEST_F(storage_StoreTest, RecoveryKeepsTheEpisodePathOfSkippedRevisitedFinals) {
     auto rec = Recorder::Create(store.get(), {});
     ASSERT_TRUE(rec.ok());
     ASSERT_TRUE((*rec)->Observe(a).ok());
-    ASSERT_TRUE((*rec)->Act(learning::ActionId::kSitDown, learning::ActionSource::kPolicy).ok());
+    ASSERT_TRUE(
+        (*rec)->Act(learning::ActionId::kSitDown, learning::ActionSource::kPolicy).ok());
     ASSERT_TRUE((*rec)->Observe(b).ok());
     (*rec)->Snapshot();
     ASSERT_TRUE(store->Flush().ok());
@@ -594,11 +632,14 @@ TEST_F(storage_StoreTest, LogWriterBesideADaemonOwnedLearnerRecoversTheSameLearn
         ASSERT_TRUE(f.ok());
         (*writer)->Feedback(true, *f);
       } else if (i % 5 == 0) {
-        ASSERT_TRUE(l->Act(learning::ActionId::kSitDown, learning::ActionSource::kPerson).ok());
-        (*writer)->Action(learning::ActionId::kSitDown, learning::ActionSource::kPerson, {});
+        ASSERT_TRUE(
+            l->Act(learning::ActionId::kSitDown, learning::ActionSource::kPerson).ok());
+        (*writer)->Action(learning::ActionId::kSitDown, learning::ActionSource::kPerson,
+                          {});
       } else {
         ASSERT_TRUE(l->ChooseInto(&choice).ok());
-        (*writer)->Action(choice.action, learning::ActionSource::kPolicy, choice.probabilities);
+        (*writer)->Action(choice.action, learning::ActionSource::kPolicy,
+                          choice.probabilities);
       }
     }
     live = l->Fingerprint();
