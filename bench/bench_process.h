@@ -44,6 +44,34 @@ inline int WaitForPortFile(const std::string& path, ChildProcess* owner,
   return -1;
 }
 
+// The two-sensor learner the daemon benchmarks run (Pink_Ball 0/1, Distance in
+// four bins, memory 3), written as dir/aibod.toml; its path.
+inline std::string WriteTwoSensorConfig(const std::string& dir) {
+  const std::string path = dir + "/aibod.toml";
+  std::ofstream(path) << "log_level = \"warn\"\n[learner]\nmemory_length = 3\n"
+                      << "[[learner.sensors]]\nname = \"Pink_Ball\"\n"
+                      << "kind = \"integer\"\nmin = 0\nmax = 1\n"
+                      << "[[learner.sensors]]\nname = \"Distance\"\n"
+                      << "kind = \"edges\"\nmin = 100\nmax = 900\n"
+                      << "edges = [300, 500, 700]\n";
+  return path;
+}
+
+// aibod (`bin`) with `config`, on a free loopback port, its store in
+// dir/state, no /metrics. Its port goes to *port; null (having said so on
+// stderr) when it did not start.
+inline std::unique_ptr<ChildProcess> StartAibod(const std::string& bin,
+                                                const std::string& dir,
+                                                const std::string& config, int* port) {
+  std::unique_ptr<ChildProcess> aibod = Spawn(
+      bin, {"--config", config, "--listen", "127.0.0.1:0", "--port-file", dir + "/port",
+            "--metrics-listen", "off", "--state-dir", dir + "/state"});
+  *port = WaitForPortFile(dir + "/port", aibod.get());
+  if (*port > 0) return aibod;
+  std::fprintf(stderr, "aibod did not start\n");
+  return nullptr;
+}
+
 }  // namespace aibo::bench
 
 #endif  // AIBO_BENCH_BENCH_PROCESS_H_

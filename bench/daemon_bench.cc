@@ -30,24 +30,10 @@ int main(int argc, char** argv) {
   const int iterations = argc > 1 ? std::atoi(argv[1]) : 20000;
   char tmpl[] = "/tmp/aibod-bench-XXXXXX";
   const std::string dir = mkdtemp(tmpl);
-  {
-    std::ofstream(dir + "/aibod.toml")
-        << "log_level = \"warn\"\n[learner]\nmemory_length = 3\n"
-        << "[[learner.sensors]]\nname = \"Pink_Ball\"\n"
-        << "kind = \"integer\"\nmin = 0\nmax = 1\n"
-        << "[[learner.sensors]]\nname = \"Distance\"\n"
-        << "kind = \"edges\"\nmin = 100\nmax = 900\n"
-        << "edges = [300, 500, 700]\n";
-  }
-  const std::unique_ptr<aibo::ChildProcess> aibod = aibo::bench::Spawn(
-      AIBOD_BIN,
-      {"--config", dir + "/aibod.toml", "--listen", "127.0.0.1:0", "--port-file",
-       dir + "/port", "--metrics-listen", "off", "--state-dir", dir + "/state"});
-  const int port = aibo::bench::WaitForPortFile(dir + "/port", aibod.get());
-  if (port <= 0) {
-    std::fprintf(stderr, "aibod did not start\n");
-    return 1;
-  }
+  int port = 0;
+  const std::unique_ptr<aibo::ChildProcess> aibod = aibo::bench::StartAibod(
+      AIBOD_BIN, dir, aibo::bench::WriteTwoSensorConfig(dir), &port);
+  if (aibod == nullptr) return 1;
   auto channel = grpc::CreateChannel("127.0.0.1:" + std::to_string(port),
                                      grpc::InsecureChannelCredentials());
 

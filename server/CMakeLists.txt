@@ -23,11 +23,13 @@ add_library(aibo_server
   detail/metrics_http.cc
   detail/sensor_values.cc
   event_hub.cc
+  export_stream.cc
   metrics.cc
   mode.cc
   proto_convert.cc
   security.cc
   services.cc
+  store_reader.cc
 )
 target_link_libraries(aibo_server
   PUBLIC aibo_learning aibo_proto Boost::headers spdlog::spdlog
@@ -58,4 +60,11 @@ if(AIBO_BUILD_BENCH)
   target_compile_options(daemon_bench PRIVATE ${AIBO_WARNINGS})
   target_compile_definitions(daemon_bench PRIVATE AIBOD_BIN="$<TARGET_FILE:aibod>")
   add_dependencies(daemon_bench aibod)
+  # GetStatus latency with and without viewers reading the store.
+  add_executable(store_reads_bench ${PROJECT_SOURCE_DIR}/bench/store_reads_bench.cc)
+  target_link_libraries(store_reads_bench PRIVATE aibo_proto aibo_bench_process
+                        gRPC::grpc++)
+  target_compile_options(store_reads_bench PRIVATE ${AIBO_WARNINGS})
+  target_compile_definitions(store_reads_bench PRIVATE AIBOD_BIN="$<TARGET_FILE:aibod>")
+  add_dependencies(store_reads_bench aibod)
 endif()

@@ -157,8 +157,10 @@ class Brain {
   // they are now (copied here). FAILED_PRECONDITION without a store.
   using AmbiguityQuery = std::function<StatusOr<AmbiguityList>()>;
   StatusOr<AmbiguityQuery> Ambiguities() const;
-  // The stored episodes; FAILED_PRECONDITION without a store.
-  StatusOr<std::vector<StoredEpisode>> Episodes() const;
+  // What reads the stored episodes (on any thread; it keeps the store alive by
+  // itself, so viewers read off the strand). Never null; without a store it
+  // answers FAILED_PRECONDITION.
+  EpisodesFn Episodes() const { return driver_->Episodes(); }
   // Re-derives the learner without the episode (blocking; durable on return).
   // NOT_FOUND, or FAILED_PRECONDITION for the episode in progress, naming it.
   Status DeleteEpisode(uint64_t id);

@@ -148,7 +148,8 @@ StatusOr<PolicyAnswer> Brain::Query(const PolicyQuery& query) {
   PolicyAnswer answer;
   const learning::ActionSet& actions = driver_->learner().actions();
   for (int i = 0; i < actions.size(); ++i) answer.actions.push_back(actions.at(i));
-  for (const auto& e : ex->rewards) answer.rewards.push_back(RewardEntryInfo::Of(e, actions));
+  for (const auto& e : ex->rewards)
+    answer.rewards.push_back(RewardEntryInfo::Of(e, actions));
   answer.explanation = std::move(*ex);
   answer.explanation.rewards.clear();
   return answer;
@@ -168,10 +169,6 @@ Status Brain::DeleteRewardEntry(uint64_t id, Committed committed) {
   Status s = driver_->RemoveRewardEntry(id, OnCommit(std::move(committed)));
   if (!s.ok()) return Status(s.code(), "id: " + s.message());
   return Status::Ok();
-}
-
-StatusOr<std::vector<StoredEpisode>> Brain::Episodes() const {
-  return driver_->Episodes();
 }
 
 Status Brain::DeleteEpisode(uint64_t id) {

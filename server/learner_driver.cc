@@ -1,6 +1,5 @@
 #include "server/learner_driver.h"
 
-
 namespace aibo::server {
 namespace {
 
@@ -49,8 +48,10 @@ class UnrecordedDriver final : public LearnerDriver {
   Status RemoveRewardEntry(uint64_t id, DriverAck done) override {
     return Acked(learner_->RemoveRewardEntry(id), done);
   }
-  StatusOr<std::vector<StoredEpisode>> Episodes() const override {
-    return FailedPreconditionError(kNoStore);
+  EpisodesFn Episodes() const override {
+    return [] {
+      return StatusOr<std::vector<StoredEpisode>>(FailedPreconditionError(kNoStore));
+    };
   }
   Status DeleteEpisode(uint64_t id) override {
     return FailedPreconditionError("episode " + std::to_string(id) + ": " + kNoStore);

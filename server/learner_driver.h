@@ -52,6 +52,11 @@ struct DreamSource {
   std::function<StatusOr<std::vector<learning::DreamEpisode>>()> load;
 };
 
+// Reads the stored episodes, oldest first, without deleted ones;
+// FAILED_PRECONDITION when nothing is stored. May be called from any thread
+// and keeps what it reads alive by itself.
+using EpisodesFn = std::function<StatusOr<std::vector<StoredEpisode>>()>;
+
 // Writes the log in `format` ("jsonl", "csv": one row per frame,
 // "episodes_csv": one row per episode); INVALID_ARGUMENT for another format.
 // May be called from any thread and keeps what it reads alive by itself.
@@ -88,9 +93,8 @@ class LearnerDriver {
   virtual Status Interrupt(DriverAck done) = 0;
   virtual Status RemoveRewardEntry(uint64_t id, DriverAck done) = 0;
 
-  // The stored episodes, oldest first, without deleted ones. FAILED_PRECONDITION
-  // when nothing is stored.
-  virtual StatusOr<std::vector<StoredEpisode>> Episodes() const = 0;
+  // What reads the stored episodes; never null.
+  virtual EpisodesFn Episodes() const = 0;
   // Strikes a finished episode from the log and re-derives the learner without
   // it (blocking, durable on return). NOT_FOUND / FAILED_PRECONDITION (the
   // episode in progress, or nothing is stored) naming the episode.

@@ -57,6 +57,25 @@ class StoreHealth {
   std::atomic<bool> behind_{false};
 };
 
+// The stored episodes without deleted ones, as LearnerDriver::Episodes reads them.
+StatusOr<std::vector<StoredEpisode>> StoredEpisodes(const storage::Store& store) {
+  AIBO_ASSIGN_OR_RETURN(std::vector<storage::EpisodeInfo> all, store.Episodes());
+  std::vector<StoredEpisode> out;
+  for (const storage::EpisodeInfo& e : all) {
+    if (e.deleted) continue;
+    StoredEpisode s;
+    s.id = e.id;
+    s.transitions = e.transitions;
+    s.outcome = e.outcome;
+    s.finished = e.finished;
+    s.mode = e.mode;
+    s.start_micros = e.start_micros;
+    s.end_micros = e.end_micros;
+    out.push_back(std::move(s));
+  }
+  return out;
+}
+
 class RecordedDriver final : public LearnerDriver {
  public:
   RecordedDriver(std::shared_ptr<storage::Store> store,
@@ -114,22 +133,9 @@ class RecordedDriver final : public LearnerDriver {
     AIBO_RETURN_IF_ERROR(CatchUp());
     return recorder_->RemoveRewardEntry(id, Ack(std::move(done)));
   }
-  StatusOr<std::vector<StoredEpisode>> Episodes() const override {
-    AIBO_ASSIGN_OR_RETURN(std::vector<storage::EpisodeInfo> all, store_->Episodes());
-    std::vector<StoredEpisode> out;
-    for (const storage::EpisodeInfo& e : all) {
-      if (e.deleted) continue;
-      StoredEpisode s;
-      s.id = e.id;
-      s.transitions = e.transitions;
-      s.outcome = e.outcome;
-      s.finished = e.finished;
-      s.mode = e.mode;
-      s.start_micros = e.start_micros;
-      s.end_micros = e.end_micros;
-      out.push_back(std::move(s));
-    }
-    return out;
+  EpisodesFn Episodes() const override {
+    std::shared_ptr<storage::Store> store = store_;
+    return [store] { return StoredEpisodes(*store); };
   }
   Status DeleteEpisode(uint64_t id) override {
     AIBO_RETURN_IF_ERROR(CatchUp());

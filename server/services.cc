@@ -1,12 +1,9 @@
 #include "server/services.h"
 
-#include <algorithm>
 #include <deque>
 #include <functional>
-#include <future>
 #include <memory>
 #include <optional>
-#include <sstream>
 #include <string>
 #include <vector>
 
@@ -22,8 +19,10 @@
 #include "server/detail/finished.h"
 #include "server/detail/stream.h"
 #include "server/event_hub.h"
+#include "server/export_stream.h"
 #include "server/proto_convert.h"
 #include "server/security.h"
+#include "server/store_reader.h"
 
 namespace aibo::server {
 namespace {
@@ -73,6 +72,20 @@ grpc::ServerUnaryReactor* OnStrandDeferred(const ServiceDeps& d,
   return reactor;
 }
 
+// Runs a viewer's read of the store off the strand: `take` runs on the strand
+// and returns what reads (a function that keeps the store alive), then
+// `read(taken)` runs on a reader thread and its Status finishes the call. The
+// brain only hands a pointer over, and gRPC's threads never wait for a read.
+template <typename Take, typename Read>
+grpc::ServerUnaryReactor* OffStrand(const ServiceDeps& d, StoreReader* reader,
+                                    grpc::CallbackServerContext* ctx, Role role,
+                                    Take take, Read read) {
+  return OnStrandDeferred(d, ctx, role, [reader, take, read](Done done) {
+    Status queued = reader->Post([taken = take(), read, done] { done(read(taken)); });
+    if (!queued.ok()) done(queued);
+  });
+}
+
 void FillEpisode(const StoredEpisode& e, v1::EpisodeSummary* out) {
   out->set_id(e.id);
   out->set_steps(static_cast<uint32_t>(e.transitions));
@@ -82,36 +95,6 @@ void FillEpisode(const StoredEpisode& e, v1::EpisodeSummary* out) {
   out->set_start_micros(e.start_micros);
   out->set_end_micros(e.end_micros);
 }
-
-// Streams a finished export in chunks, one write in flight.
-class ExportWriter final : public grpc::ServerWriteReactor<v1::ExportChunk> {
- public:
-  explicit ExportWriter(std::string data) : data_(std::move(data)) { WriteNext(); }
-  void OnWriteDone(bool ok) override {
-    if (!ok) {
-      Finish(grpc::Status(grpc::StatusCode::UNAVAILABLE, "export: write failed"));
-      return;
-    }
-    WriteNext();
-  }
-  void OnDone() override { delete this; }
-
- private:
-  static constexpr size_t kChunk = 64 * 1024;
-  void WriteNext() {
-    if (offset_ >= data_.size()) {
-      Finish(grpc::Status::OK);
-      return;
-    }
-    const size_t n = std::min(kChunk, data_.size() - offset_);
-    chunk_.set_data(data_.substr(offset_, n));
-    offset_ += n;
-    StartWrite(&chunk_);
-  }
-  std::string data_;
-  size_t offset_ = 0;
-  v1::ExportChunk chunk_;
-};
 
 // --- RobotLink and Teleop ---
 
@@ -351,7 +334,8 @@ class DreamStream final : public grpc::ServerWriteReactor<v1::DreamProgress> {
 
 class ControlService final : public v1::Control::CallbackService {
  public:
-  explicit ControlService(ServiceDeps d) : d_(d) {}
+  ControlService(ServiceDeps d, std::shared_ptr<StoreReader> reader)
+      : d_(d), reader_(std::move(reader)) {}
 
   grpc::ServerUnaryReactor* GetMode(grpc::CallbackServerContext* ctx,
                                     const v1::GetModeRequest*,
@@ -443,34 +427,38 @@ class ControlService final : public v1::Control::CallbackService {
     Status auth = Authorize(d_, ctx, Role::kViewer);
     if (!auth.ok())
       return new detail::FinishedWriter<v1::ExportChunk>(ToGrpcStatus(auth));
-    // The exporter is taken on the strand; the export itself reads committed data
-    // through the store's own connections, here, so the brain keeps running.
-    std::promise<ExportFn> taken;
-    std::future<ExportFn> exporter = taken.get_future();
-    d_.brain->Post([this, &taken] { taken.set_value(d_.brain->Exporter()); });
-    ExportFn fn = exporter.get();
-    if (!fn) {
-      return new detail::FinishedWriter<v1::ExportChunk>(grpc::Status(
-          grpc::StatusCode::FAILED_PRECONDITION,
-          "export: this aibod keeps no experience store (set state_dir in the config "
-          "file)"));
-    }
+    // The exporter is taken on the strand; the export runs on a reader thread
+    // and streams as the client takes its chunks, so neither the brain nor
+    // gRPC's threads wait for it, and it is never held whole in memory.
     const std::string format = request->format().empty() ? "jsonl" : request->format();
-    std::ostringstream out;
-    Status s = fn(format, &out);
-    if (!s.ok()) return new detail::FinishedWriter<v1::ExportChunk>(ToGrpcStatus(s));
-    return new ExportWriter(std::move(out).str());
+    auto* stream = new ExportStream();
+    d_.brain->Post([this, stream, format] {
+      ExportFn fn = d_.brain->Exporter();
+      if (!fn) {
+        stream->Fail(grpc::Status(
+            grpc::StatusCode::FAILED_PRECONDITION,
+            "export: this aibod keeps no experience store (set state_dir in the config "
+            "file)"));
+        return;
+      }
+      Status queued =
+          reader_->PostLong([stream, fn, format] { stream->Produce(fn, format); });
+      if (!queued.ok()) stream->Fail(ToGrpcStatus(queued));
+    });
+    return stream;
   }
 
  private:
   ServiceDeps d_;
+  std::shared_ptr<StoreReader> reader_;
 };
 
 // --- Policy ---
 
 class PolicyService final : public v1::Policy::CallbackService {
  public:
-  explicit PolicyService(ServiceDeps d) : d_(d) {}
+  PolicyService(ServiceDeps d, std::shared_ptr<StoreReader> reader)
+      : d_(d), reader_(std::move(reader)) {}
 
   grpc::ServerUnaryReactor* Query(grpc::CallbackServerContext* ctx,
                                   const v1::PolicyQuery* query,
@@ -502,48 +490,46 @@ class PolicyService final : public v1::Policy::CallbackService {
   grpc::ServerUnaryReactor* ListAmbiguities(grpc::CallbackServerContext* ctx,
                                             const v1::ListAmbiguitiesRequest*,
                                             v1::ListAmbiguitiesReply* reply) override {
-    grpc::ServerUnaryReactor* reactor = ctx->DefaultReactor();
-    Status auth = Authorize(d_, ctx, Role::kViewer);
-    if (!auth.ok()) {
-      reactor->Finish(ToGrpcStatus(auth));
-      return reactor;
-    }
-    // As Export: the query is taken on the strand; the log is read here,
-    // through the store's own connections, so the brain keeps running.
-    std::promise<StatusOr<Brain::AmbiguityQuery>> taken;
-    std::future<StatusOr<Brain::AmbiguityQuery>> query = taken.get_future();
-    d_.brain->Post([this, &taken] { taken.set_value(d_.brain->Ambiguities()); });
-    StatusOr<Brain::AmbiguityQuery> run = query.get();
-    StatusOr<AmbiguityList> list = run.ok() ? (*run)() : run.status();
-    if (list.ok()) ToProto(*list, reply);
-    reactor->Finish(ToGrpcStatus(list.status()));
-    return reactor;
+    // The query (with copies of the reward model and state space) is taken
+    // on the strand; the whole log is read on a reader thread.
+    return OffStrand(
+        d_, reader_.get(), ctx, Role::kViewer, [this] { return d_.brain->Ambiguities(); },
+        [reply](const StatusOr<Brain::AmbiguityQuery>& query) -> Status {
+          if (!query.ok()) return query.status();
+          AIBO_ASSIGN_OR_RETURN(AmbiguityList list, (*query)());
+          ToProto(list, reply);
+          return Status::Ok();
+        });
   }
   grpc::ServerUnaryReactor* ListEpisodes(grpc::CallbackServerContext* ctx,
                                          const v1::ListEpisodesRequest*,
                                          v1::ListEpisodesReply* reply) override {
-    return OnStrand(d_, ctx, Role::kViewer, [this, reply] {
-      AIBO_ASSIGN_OR_RETURN(std::vector<StoredEpisode> all, d_.brain->Episodes());
-      for (const StoredEpisode& e : all) FillEpisode(e, reply->add_episodes());
-      return Status::Ok();
-    });
+    return OffStrand(
+        d_, reader_.get(), ctx, Role::kViewer, [this] { return d_.brain->Episodes(); },
+        [reply](const EpisodesFn& episodes) -> Status {
+          AIBO_ASSIGN_OR_RETURN(std::vector<StoredEpisode> all, episodes());
+          for (const StoredEpisode& e : all) FillEpisode(e, reply->add_episodes());
+          return Status::Ok();
+        });
   }
   grpc::ServerUnaryReactor* GetEpisode(grpc::CallbackServerContext* ctx,
                                        const v1::GetEpisodeRequest* request,
                                        v1::Episode* reply) override {
-    return OnStrand(d_, ctx, Role::kViewer, [this, request, reply] {
-      const std::string name = "id: episode " + std::to_string(request->id());
-      StatusOr<std::vector<StoredEpisode>> all = d_.brain->Episodes();
-      if (!all.ok())
-        return Status(all.status().code(), name + ": " + all.status().message());
-      for (const StoredEpisode& e : *all) {
-        if (e.id == request->id()) {
-          FillEpisode(e, reply->mutable_summary());
-          return Status::Ok();
-        }
-      }
-      return NotFoundError(name + " is not in the log");
-    });
+    return OffStrand(
+        d_, reader_.get(), ctx, Role::kViewer, [this] { return d_.brain->Episodes(); },
+        [request, reply](const EpisodesFn& episodes) -> Status {
+          const std::string name = "id: episode " + std::to_string(request->id());
+          StatusOr<std::vector<StoredEpisode>> all = episodes();
+          if (!all.ok())
+            return Status(all.status().code(), name + ": " + all.status().message());
+          for (const StoredEpisode& e : *all) {
+            if (e.id == request->id()) {
+              FillEpisode(e, reply->mutable_summary());
+              return Status::Ok();
+            }
+          }
+          return NotFoundError(name + " is not in the log");
+        });
   }
   grpc::ServerUnaryReactor* DeleteEpisode(grpc::CallbackServerContext* ctx,
                                           const v1::DeleteEpisodeRequest* request,
@@ -555,6 +541,7 @@ class PolicyService final : public v1::Policy::CallbackService {
 
  private:
   ServiceDeps d_;
+  std::shared_ptr<StoreReader> reader_;
 };
 
 // --- Events ---
@@ -671,8 +658,11 @@ std::vector<std::unique_ptr<grpc::Service>> MakeServices(const ServiceDeps& deps
   std::vector<std::unique_ptr<grpc::Service>> services;
   services.push_back(std::make_unique<RobotLinkService>(deps));
   services.push_back(std::make_unique<TeleopService>(deps));
-  services.push_back(std::make_unique<ControlService>(deps));
-  services.push_back(std::make_unique<PolicyService>(deps));
+  // Viewers' store reads share one set of reader threads; the services keep
+  // it, so it is joined when they go, after the server stopped.
+  auto reader = std::make_shared<StoreReader>();
+  services.push_back(std::make_unique<ControlService>(deps, reader));
+  services.push_back(std::make_unique<PolicyService>(deps, reader));
   services.push_back(std::make_unique<EventsService>(deps));
   return services;
 }

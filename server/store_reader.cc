@@ -1,0 +1,49 @@
+#include "server/store_reader.h"
+
+#include <algorithm>
+#include <boost/asio/post.hpp>
+#include <string>
+#include <utility>
+
+namespace aibo::server {
+
+StoreReader::StoreReader(StoreReaderOptions options)
+    : options_(options), pool_(static_cast<size_t>(std::max(2, options.threads))) {}
+
+StoreReader::~StoreReader() { pool_.join(); }
+
+Status StoreReader::Admit(bool is_long) {
+  const size_t threads = static_cast<size_t>(std::max(2, options_.threads));
+  if (is_long && ++long_pending_ > threads - 1) {
+    --long_pending_;
+    return ResourceExhaustedError("store reads: " + std::to_string(threads - 1) +
+                                  " exports run already; try again when one ends");
+  }
+  if (++pending_ > threads + options_.max_waiting) {
+    --pending_;
+    if (is_long) --long_pending_;
+    return ResourceExhaustedError("store reads: " + std::to_string(options_.max_waiting) +
+                                  " reads wait already; try again shortly");
+  }
+  return Status::Ok();
+}
+
+Status StoreReader::Queue(std::function<void()> read, bool is_long) {
+  AIBO_RETURN_IF_ERROR(Admit(is_long));
+  boost::asio::post(pool_, [this, read = std::move(read), is_long] {
+    read();
+    if (is_long) --long_pending_;
+    --pending_;
+  });
+  return Status::Ok();
+}
+
+Status StoreReader::Post(std::function<void()> read) {
+  return Queue(std::move(read), /*is_long=*/false);
+}
+
+Status StoreReader::PostLong(std::function<void()> read) {
+  return Queue(std::move(read), /*is_long=*/true);
+}
+
+}  // namespace aibo::server
