@@ -138,7 +138,9 @@ TEST(StoreReadsTest, ListingsAndExportsGoOnWhileTheBrainWrites) {
   std::vector<std::thread> readers;
   std::atomic<int> failures{0}, inconsistent{0};
   std::atomic<uint64_t> most_records{0};
-  for (int t = 0; t < 3; ++t) {
+  // Two, as many exports as aibod runs at once (a third would be refused
+  // with RESOURCE_EXHAUSTED, by design).
+  for (int t = 0; t < 2; ++t) {
     readers.emplace_back([&] {
       auto policy = v1::Policy::NewStub(daemon.channel());
       for (int i = 0; i < 8; ++i) {
