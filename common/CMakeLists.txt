@@ -17,3 +17,9 @@ target_compile_options(aibo_child_process PRIVATE ${AIBO_WARNINGS})
 add_library(aibo_quote STATIC quote.cc)
 target_link_libraries(aibo_quote PUBLIC aibo_common)
 target_compile_options(aibo_quote PRIVATE ${AIBO_WARNINGS})
+
+# The descriptor an accept loop keeps in reserve for running out (EMFILE);
+# aibo-sim's R-CODE server and aibo-dash use it.
+add_library(aibo_spare_descriptor STATIC spare_descriptor.cc)
+target_link_libraries(aibo_spare_descriptor PUBLIC aibo_common)
+target_compile_options(aibo_spare_descriptor PRIVATE ${AIBO_WARNINGS})
