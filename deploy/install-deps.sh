@@ -5,6 +5,8 @@ set -euo pipefail
 
 packages=(
   build-essential cmake ninja-build ccache pkg-config git clang
+  # clang's sanitizer runtimes and llvm-symbolizer, for deploy/sanitizers.sh
+  libclang-rt-14-dev llvm
   libgrpc++-dev libprotobuf-dev protobuf-compiler protobuf-compiler-grpc
   libboost-dev libboost-system-dev
   libsqlite3-dev sqlite3

@@ -5,7 +5,8 @@ function(aibo_add_test_binary name)
   target_link_libraries(${name} PRIVATE ${T_LIBS} GTest::gtest GTest::gmock GTest::gtest_main)
   target_compile_options(${name} PRIVATE ${AIBO_WARNINGS})
   aibo_module_headers(${name} tests)
-  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
+  # Labelled with the binary's name, so a stage can pick binaries (ctest -L).
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600 LABELS ${name})
 endfunction()
 
 foreach(dir common learning storage server rcode_bridge clients integration experiments docs)

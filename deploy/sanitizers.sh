@@ -1,0 +1,99 @@
+#!/usr/bin/env bash
+# The sanitizer stages CI runs after the normal suite, each in its own tree:
+#   asan  AddressSanitizer + UndefinedBehaviorSanitizer (with LeakSanitizer) in
+#         build-asan/, and the whole ctest suite under it;
+#   tsan  ThreadSanitizer in build-tsan/, and the test binaries whose code
+#         under test runs threads of its own (TSAN_BINARIES below).
+# Every program is built sanitized, so the aibod, rcode-bridge, aibo-sim and
+# aibo-dash processes the tests start are checked too. Their reports go to
+# files in a fresh directory (log_path) rather than to a stderr that a test may
+# read or discard, and the stage fails if any file appears there, printing it.
+# Suppressions (deploy/sanitizers/*.supp) name only frames inside Debian's
+# uninstrumented libraries, never ours.
+# Usage: deploy/sanitizers.sh asan|tsan [extra ctest arguments, e.g. -R Store]
+set -euo pipefail
+cd "$(dirname "$0")/.."
+kind=${1:-}
+[ $# -gt 0 ] && shift
+jobs=$(nproc 2>/dev/null || echo 2)
+supp=$PWD/deploy/sanitizers
+
+case "$kind" in
+  asan)
+    sanitize="-fsanitize=address,undefined -fno-sanitize-recover=undefined"
+    targets=()
+    select=()
+    ;;
+  tsan)
+    sanitize="-fsanitize=thread"
+    # TSAN_BINARIES: the primitives the daemon's threads share (common: Inbox,
+    # Mutex, ChildProcess), the store's writer thread, aibod's brain strand,
+    # gRPC callback threads, dream job and /metrics thread, the bridge's
+    # reader thread and aibo-sim's server thread, and the real processes
+    # together. The learning core's tests are left out (its one pool is a
+    # parallel-for over disjoint ranges), and so are the clients'.
+    binaries=(common_test storage_test server_test rcode_bridge_test integration_test)
+    targets=(--target "${binaries[@]}")
+    select=(-L "^($(IFS='|'; echo "${binaries[*]}"))\$")
+    ;;
+  *)
+    echo "usage: deploy/sanitizers.sh asan|tsan [ctest arguments...]" >&2
+    exit 2
+    ;;
+esac
+tree=build-$kind
+
+# clang, as build-tsa/ (thread-safety.sh): one compiler for every analysis
+# tree. RelWithDebInfo's flags are replaced, not added to: -O1 keeps the
+# slowdown near 2x (TSan 5-10x), line tables are enough for the reports'
+# file:line, and without -DNDEBUG every assert() is checked too.
+cmake -S . -B "$tree" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo \
+  -DCMAKE_CXX_COMPILER=clang++ \
+  -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -gline-tables-only -fno-omit-frame-pointer $sanitize" \
+  -DCMAKE_EXE_LINKER_FLAGS="$sanitize" -DCMAKE_SHARED_LINKER_FLAGS="$sanitize" \
+  -DAIBO_BUILD_BENCH=OFF >/dev/null
+cmake --build "$tree" -j"$jobs" "${targets[@]}"
+
+reports=$(mktemp -d "${TMPDIR:-/tmp}/aibo-$kind-reports.XXXXXX")
+# One log_path for every tool: UBSan shares ASan's runtime and its common flags.
+log="log_path=$reports/report"
+export ASAN_OPTIONS="$log:detect_leaks=1:check_initialization_order=1"
+export UBSAN_OPTIONS="$log:print_stacktrace=1"
+export LSAN_OPTIONS="suppressions=$supp/lsan.supp"
+export TSAN_OPTIONS="$log:suppressions=$supp/tsan.supp:second_deadlock_stack=1"
+
+# First prove the stage can fail: a program built with the same flags that
+# does what this sanitizer must catch has to leave a report file behind.
+probe=$(mktemp -d)
+trap 'rm -rf "$probe"' EXIT
+case "$kind" in
+  asan) bad='int main(int argc, char**) { int* p = new int[4]; p[argc + 3] = 1; delete[] p; }' ;;
+  tsan) bad='#include <thread>
+int n;
+int main() { std::thread t([] { ++n; }); ++n; t.join(); }' ;;
+esac
+echo "$bad" >"$probe/bad.cc"
+clang++ -std=c++20 -O1 -g $sanitize "$probe/bad.cc" -o "$probe/bad"
+if "$probe/bad" 2>/dev/null || [ -z "$(find "$reports" -type f)" ]; then
+  echo "sanitizers.sh $kind: the probe left no report in $reports; the stage cannot fail" >&2
+  exit 1
+fi
+rm -f "$reports"/*
+
+failed=0
+(cd "$tree" && ctest --output-on-failure --timeout 900 -j"$jobs" "${select[@]}" "$@") || failed=1
+mapfile -t found < <(find "$reports" -type f | sort)
+for f in "${found[@]}"; do
+  echo "==== sanitizers.sh $kind: report $f"
+  cat "$f"
+done
+if [ ${#found[@]} -gt 0 ]; then
+  echo "sanitizers.sh $kind: ${#found[@]} sanitizer report(s), kept in $reports" >&2
+  exit 1
+fi
+rm -rf "$reports"
+if [ "$failed" -ne 0 ]; then
+  echo "sanitizers.sh $kind: tests failed" >&2
+  exit 1
+fi
+echo "sanitizers.sh $kind: clean"
