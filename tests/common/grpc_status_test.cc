@@ -22,14 +22,19 @@ TEST(GrpcStatusTest, OkMapsToOk) {
 }
 
 TEST(GrpcStatusTest, ANonCanonicalCodeBecomesUnknown) {
-  const Status s = FromGrpcStatus(grpc::Status(static_cast<grpc::StatusCode>(42), "odd"));
-  EXPECT_EQ(s.code(), StatusCode::kUnknown);
-  EXPECT_EQ(s.message(), "odd");
+  // grpc::StatusCode's enumerators run from -1 to 16, so its values are -32..31:
+  // a code outside those cannot even be made without undefined behaviour.
+  for (const int code : {17, 31, -1, -32}) {
+    const Status s =
+        FromGrpcStatus(grpc::Status(static_cast<grpc::StatusCode>(code), "odd"));
+    EXPECT_EQ(s.code(), StatusCode::kUnknown) << code;
+    EXPECT_EQ(s.message(), "odd");
+  }
 }
 
 TEST(GrpcStatusTest, WhatPrefixesAFailure) {
-  const Status s = FromGrpcStatus(grpc::Status(grpc::StatusCode::UNAVAILABLE, "down"),
-                                  "GetStatus");
+  const Status s =
+      FromGrpcStatus(grpc::Status(grpc::StatusCode::UNAVAILABLE, "down"), "GetStatus");
   EXPECT_EQ(s, UnavailableError("GetStatus: down"));
 }
 
