@@ -16,6 +16,7 @@ namespace aibo {
 namespace {
 
 using aibo::testing::FakeRobot;
+using aibo::testing::kRssMeasuresOurCode;
 using aibo::testing::VmRssKib;
 using std::chrono::milliseconds;
 
@@ -54,9 +55,11 @@ TEST(RcodeBridgeProcessTest, ARobotThatTalksWithoutEndBeforeReadyCostsNoMemory) 
   }
   ASSERT_TRUE(talked) << "the bridge did not read what the robot sent";
   peak_kib = std::max(peak_kib, VmRssKib(pid));
-  EXPECT_LT(peak_kib - idle_kib, 16 * 1024) << "idle " << idle_kib << " KiB";
+  if (kRssMeasuresOurCode)
+    EXPECT_LT(peak_kib - idle_kib, 16 * 1024) << "idle " << idle_kib << " KiB";
   std::this_thread::sleep_for(milliseconds(600));  // the robot has gone
-  EXPECT_LT(VmRssKib(pid), idle_kib * 11 / 10) << "idle " << idle_kib << " KiB";
+  if (kRssMeasuresOurCode)
+    EXPECT_LT(VmRssKib(pid), idle_kib * 11 / 10) << "idle " << idle_kib << " KiB";
   EXPECT_TRUE((*bridge)->Running());
   EXPECT_EQ((*bridge)->Stop(), 0);
 }

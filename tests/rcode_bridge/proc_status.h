@@ -14,6 +14,25 @@
 
 namespace aibo::testing {
 
+// Whether a process's resident memory measures our code. Under AddressSanitizer
+// freed blocks wait in a quarantine (up to 256 MB) before they are unmapped,
+// and every block carries redzones and shadow; ThreadSanitizer adds shadow too.
+// There the tests skip their memory bounds, which the normal build checks,
+// and check everything else.
+#if defined(__has_feature)
+#if __has_feature(address_sanitizer) || __has_feature(thread_sanitizer)
+#define AIBO_TESTS_SANITIZED_ALLOCATOR 1
+#endif
+#endif
+#if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
+#define AIBO_TESTS_SANITIZED_ALLOCATOR 1
+#endif
+#ifdef AIBO_TESTS_SANITIZED_ALLOCATOR
+inline constexpr bool kRssMeasuresOurCode = false;
+#else
+inline constexpr bool kRssMeasuresOurCode = true;
+#endif
+
 // VmRSS of pid in KiB, from /proc/PID/status; -1 when it cannot be read.
 inline long VmRssKib(pid_t pid) {
   std::ifstream status("/proc/" + std::to_string(pid) + "/status");

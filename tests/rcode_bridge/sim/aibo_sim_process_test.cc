@@ -21,6 +21,7 @@
 namespace aibo {
 namespace {
 
+using aibo::testing::kRssMeasuresOurCode;
 using aibo::testing::LowestFreeFd;
 using aibo::testing::OpenFds;
 using aibo::testing::RcodeTestClient;
@@ -174,12 +175,13 @@ TEST(AiboSimProcessTest, VariablesAndQueuedActionsAreCappedAndCostNoMemory) {
                   "ERROR: action queue is full (64 actions)"),
               20000 - 65);
     EXPECT_EQ(c.Query("GET:Wait"), "65");
-    EXPECT_LT(VmRssKib(sim.pid()) - idle_kib, 8 * 1024);
+    if (kRssMeasuresOurCode) EXPECT_LT(VmRssKib(sim.pid()) - idle_kib, 8 * 1024);
     c.SendLine("@DISS");
   }
   std::this_thread::sleep_for(std::chrono::milliseconds(300));
   // The variables belong to the robot and stay, but 1000 are small.
-  EXPECT_LT(VmRssKib(sim.pid()), idle_kib * 11 / 10) << "idle " << idle_kib << " KiB";
+  if (kRssMeasuresOurCode)
+    EXPECT_LT(VmRssKib(sim.pid()), idle_kib * 11 / 10) << "idle " << idle_kib << " KiB";
   EXPECT_EQ(sim.ExitCodeAfter(SIGTERM), 0);
 }
 
@@ -196,7 +198,7 @@ TEST(AiboSimProcessTest, AClientThatDoesNotReadIsHeldBackAndLosesNoReply) {
     constexpr std::string_view kLine = "GET:Distance\n";
     const size_t sent = c.SendUntilStalled(kLine, 40'000'000, std::chrono::seconds(1));
     EXPECT_LT(sent, 40'000'000u) << "the simulator read everything";
-    EXPECT_LT(VmRssKib(sim.pid()) - idle_kib, 16 * 1024);
+    if (kRssMeasuresOurCode) EXPECT_LT(VmRssKib(sim.pid()) - idle_kib, 16 * 1024);
     // Every whole line sent is answered once the client reads: echo and value.
     const long lines = static_cast<long>(sent / kLine.size());
     long echoes = 0, values = 0;
@@ -209,7 +211,8 @@ TEST(AiboSimProcessTest, AClientThatDoesNotReadIsHeldBackAndLosesNoReply) {
     EXPECT_EQ(values, lines);
   }
   std::this_thread::sleep_for(std::chrono::milliseconds(300));
-  EXPECT_LT(VmRssKib(sim.pid()), idle_kib * 11 / 10) << "idle " << idle_kib << " KiB";
+  if (kRssMeasuresOurCode)
+    EXPECT_LT(VmRssKib(sim.pid()), idle_kib * 11 / 10) << "idle " << idle_kib << " KiB";
   EXPECT_EQ(sim.ExitCodeAfter(SIGTERM), 0);
 }
 
