@@ -4,7 +4,10 @@
 # program again with clang's thread-safety analysis as an error, then teaches
 # the recommended profile's rows on 3 seeds each through the whole stack
 # (experiments/run-all --quick: about 7 minutes on 2 cores; it checks that the
-# runs complete, not their figures, and writes nothing to experiments/results).
+# runs complete, not their figures, and writes nothing to experiments/results),
+# and last builds and runs the whole suite again under AddressSanitizer +
+# UBSan in its own tree (deploy/sanitizers.sh asan; docs/TESTING.md says what
+# each stage costs, and why the ThreadSanitizer stage is not here yet).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash deploy/install-deps.sh
@@ -14,3 +17,4 @@ ctest --output-on-failure --timeout 900 -j"$(nproc 2>/dev/null || echo 2)"
 cd ..
 bash deploy/thread-safety.sh
 experiments/run-all --quick --jobs "$(nproc 2>/dev/null || echo 2)"
+bash deploy/sanitizers.sh asan
