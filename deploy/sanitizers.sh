@@ -59,8 +59,9 @@ reports=$(mktemp -d "${TMPDIR:-/tmp}/aibo-$kind-reports.XXXXXX")
 log="log_path=$reports/report"
 export ASAN_OPTIONS="$log:detect_leaks=1:check_initialization_order=1"
 export UBSAN_OPTIONS="$log:print_stacktrace=1"
-export LSAN_OPTIONS="suppressions=$supp/lsan.supp"
-export TSAN_OPTIONS="$log:suppressions=$supp/tsan.supp:second_deadlock_stack=1"
+# A used suppression is not a report: its summary is not printed.
+export LSAN_OPTIONS="suppressions=$supp/lsan.supp:print_suppressions=0"
+export TSAN_OPTIONS="$log:suppressions=$supp/tsan.supp:print_suppressions=0:second_deadlock_stack=1"
 
 # First prove the stage can fail: a program built with the same flags that
 # does what this sanitizer must catch has to leave a report file behind.
