@@ -96,13 +96,15 @@ Daemon::Daemon(DaemonOptions options) {
   args.insert(args.end(), options.extra_args.begin(), options.extra_args.end());
   child_ = Spawn(args);
   if (!child_) return;
+  const auto read_metrics_port = [this] {
+    if (std::filesystem::exists(dir_.Path("metrics_port")))
+      metrics_port_ = std::atoi(ReadAll(dir_.Path("metrics_port")).c_str());
+  };
   const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(20);
   while (std::chrono::steady_clock::now() < deadline) {
     if (std::filesystem::exists(dir_.Path("port"))) {
       port_ = std::atoi(ReadAll(dir_.Path("port")).c_str());
-      if (std::filesystem::exists(dir_.Path("metrics_port"))) {
-        metrics_port_ = std::atoi(ReadAll(dir_.Path("metrics_port")).c_str());
-      }
+      read_metrics_port();
       break;
     }
     if (!running()) return;
@@ -120,8 +122,12 @@ Daemon::Daemon(DaemonOptions options) {
   // The port is bound before the store is recovered; aibod serves once health
   // says so.
   while (std::chrono::steady_clock::now() < deadline) {
-    if (CheckHealth(channel_, nullptr, std::chrono::seconds(1)) == Health::kServing)
+    if (CheckHealth(channel_, nullptr, std::chrono::seconds(1)) == Health::kServing) {
+      // A slow start writes the port file for its start-up server, before the
+      // metrics server listens; aibod writes the metrics port before it serves.
+      read_metrics_port();
       return;
+    }
     if (!running()) break;
     std::this_thread::sleep_for(std::chrono::milliseconds(10));
   }
