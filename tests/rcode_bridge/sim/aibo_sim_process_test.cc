@@ -22,6 +22,7 @@ namespace aibo {
 namespace {
 
 using aibo::testing::LimitDescriptors;
+using aibo::testing::kRssMeasuresOurCode;
 using aibo::testing::LowestFreeFd;
 using aibo::testing::OpenFds;
 using aibo::testing::RcodeTestClient;
@@ -175,12 +176,13 @@ TEST(AiboSimProcessTest, VariablesAndQueuedActionsAreCappedAndCostNoMemory) {
                   "ERROR: action queue is full (64 actions)"),
               20000 - 65);
     EXPECT_EQ(c.Query("GET:Wait"), "65");
-    EXPECT_LT(VmRssKib(sim.pid()) - idle_kib, 8 * 1024);
+    if (kRssMeasuresOurCode) EXPECT_LT(VmRssKib(sim.pid()) - idle_kib, 8 * 1024);
     c.SendLine("@DISS");
   }
   std::this_thread::sleep_for(std::chrono::milliseconds(300));
   // The variables belong to the robot and stay, but 1000 are small.
-  EXPECT_LT(VmRssKib(sim.pid()), idle_kib * 11 / 10) << "idle " << idle_kib << " KiB";
+  if (kRssMeasuresOurCode)
+    EXPECT_LT(VmRssKib(sim.pid()), idle_kib * 11 / 10) << "idle " << idle_kib << " KiB";
   EXPECT_EQ(sim.ExitCodeAfter(SIGTERM), 0);
 }
 
@@ -197,7 +199,7 @@ TEST(AiboSimProcessTest, AClientThatDoesNotReadIsHeldBackAndLosesNoReply) {
     constexpr std::string_view kLine = "GET:Distance\n";
     const size_t sent = c.SendUntilStalled(kLine, 40'000'000, std::chrono::seconds(1));
     EXPECT_LT(sent, 40'000'000u) << "the simulator read everything";
-    EXPECT_LT(VmRssKib(sim.pid()) - idle_kib, 16 * 1024);
+    if (kRssMeasuresOurCode) EXPECT_LT(VmRssKib(sim.pid()) - idle_kib, 16 * 1024);
     // Every whole line sent is answered once the client reads: echo and value.
     const long lines = static_cast<long>(sent / kLine.size());
     long echoes = 0, values = 0;
@@ -210,7 +212,8 @@ TEST(AiboSimProcessTest, AClientThatDoesNotReadIsHeldBackAndLosesNoReply) {
     EXPECT_EQ(values, lines);
   }
   std::this_thread::sleep_for(std::chrono::milliseconds(300));
-  EXPECT_LT(VmRssKib(sim.pid()), idle_kib * 11 / 10) << "idle " << idle_kib << " KiB";
+  if (kRssMeasuresOurCode)
+    EXPECT_LT(VmRssKib(sim.pid()), idle_kib * 11 / 10) << "idle " << idle_kib << " KiB";
   EXPECT_EQ(sim.ExitCodeAfter(SIGTERM), 0);
 }
 
