@@ -259,6 +259,7 @@ class ReadView final : public ReadsStore {
     return fn(*this);  // it is one already
   }
   Status SetPageLimit(uint64_t) override { return Refused(); }
+  const std::string& read_only_reason() const override { return store_.read_only_reason(); }
 
  private:
   static Status Refused() {
