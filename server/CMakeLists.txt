@@ -10,8 +10,16 @@ find_package(gRPC CONFIG REQUIRED)
 
 # aibod's TOML config on its own, so the config fuzzer (fuzz/) needs neither
 # gRPC nor the brain.
+# Who may connect and how (tokens, the loopback check): no gRPC, so the
+# config's validation and its fuzzer can use it.
+add_library(aibo_security security.cc)
+target_link_libraries(aibo_security PUBLIC aibo_common PRIVATE aibo_quote)
+aibo_module_headers(aibo_security server)
+target_compile_options(aibo_security PRIVATE ${AIBO_WARNINGS})
+
 add_library(aibo_daemon_config daemon_config.cc)
-target_link_libraries(aibo_daemon_config PUBLIC aibo_learning PRIVATE PkgConfig::TOMLPP)
+target_link_libraries(aibo_daemon_config PUBLIC aibo_learning
+                      PRIVATE aibo_quote aibo_security PkgConfig::TOMLPP)
 aibo_module_headers(aibo_daemon_config server)
 target_compile_options(aibo_daemon_config PRIVATE ${AIBO_WARNINGS})
 
@@ -33,12 +41,12 @@ add_library(aibo_server
   metrics.cc
   mode.cc
   proto_convert.cc
-  security.cc
   services.cc
   store_reader.cc
 )
 target_link_libraries(aibo_server
-  PUBLIC aibo_daemon_config aibo_learning aibo_proto aibo_quote Boost::headers spdlog::spdlog
+  PUBLIC aibo_daemon_config aibo_learning aibo_proto aibo_quote aibo_security Boost::headers
+         spdlog::spdlog
   PRIVATE aibo_grpc_status PkgConfig::TOMLPP gRPC::grpc++_reflection Threads::Threads)
 aibo_module_headers(aibo_server server)
 target_compile_options(aibo_server PRIVATE ${AIBO_WARNINGS})

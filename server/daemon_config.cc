@@ -2,6 +2,7 @@
 
 #include <toml++/toml.h>
 
+#include <cstdio>
 #include <fstream>
 #include <sstream>
 
@@ -280,9 +281,18 @@ Status ParseLearner(const toml::table& t, learning::LearnerConfig* c,
   return Status::Ok();
 }
 
+// A TOML basic string: quotes and backslashes escaped, and control
+// characters as \uXXXX, which TOML forbids raw in a basic string.
 std::string Quote(const std::string& s) {
   std::string out = "\"";
   for (char ch : s) {
+    const auto b = static_cast<unsigned char>(ch);
+    if (b < 0x20 || b == 0x7f) {
+      char buf[7];
+      std::snprintf(buf, sizeof buf, "\\u%04X", b);
+      out += buf;
+      continue;
+    }
     if (ch == '"' || ch == '\\') out += '\\';
     out += ch;
   }

@@ -51,6 +51,19 @@ TEST(ServerDaemonConfigTest, PrintedConfigReadsBackTheSame) {
   EXPECT_EQ(RestartChanges(c, back), std::vector<std::string>{"learner.fill_unvisited"});
 }
 
+// Found by fuzz/daemon_config_fuzzer: a string holding a control character
+// was printed raw, and TOML refuses that, so --print-config's output did not
+// read back.
+TEST(ServerDaemonConfigTest, PrintedStringsWithControlCharactersReadBack) {
+  DaemonConfig c = DefaultDaemonConfig();
+  c.port_file = std::string("a\rb" "\x01" "c\\d\"e" "\x7f");
+  const std::string text = DaemonConfigToToml(c);
+  DaemonConfig back = DefaultDaemonConfig();
+  Status s = ParseDaemonConfig(text, &back);
+  ASSERT_TRUE(s.ok()) << s.ToString() << "\n" << text;
+  EXPECT_EQ(back.port_file, c.port_file);
+}
+
 TEST(ServerDaemonConfigTest, BadFieldsAreNamed) {
   struct Case {
     const char* toml;

@@ -437,7 +437,11 @@ TEST_F(DashServerTest, AWebSocketMessageOverTheLimitClosesThatConnectionOnly) {
   ws.write(asio::buffer(std::string(2048, 'x')));
   beast::error_code ec;
   for (int i = 0; i < 10 && !ec; ++i) ws.read(buffer, ec);
-  EXPECT_EQ(ec, websocket::error::closed) << ec.message();
+  // The close frame says why. Beast's client then tears the connection down
+  // itself, and that shutdown may find the server already gone (ENOTCONN):
+  // either way the page was told.
+  EXPECT_TRUE(ec == websocket::error::closed || ec == asio::error::not_connected)
+      << ec.message();
   EXPECT_EQ(ws.reason().code, websocket::close_code::too_big);
   EXPECT_EQ(Http(port, http::verb::get, "/").status, 200);
 }
