@@ -124,6 +124,17 @@ Comparison Compare(const std::vector<RoundRow>& a, const std::vector<RoundRow>& 
   for (const auto& [round, summary] : sb) {
     if (!sa.count(round)) c.only_b.push_back(round);
   }
+  // Every round's paired or Welch interval again, wide enough to hold for
+  // all of them at once.
+  if (!c.rounds.empty())
+    c.all_rounds_level = 1 - 0.05 / static_cast<double>(c.rounds.size());
+  for (RoundComparison& r : c.rounds) {
+    const auto& seeds_a = at(fa, r.round);
+    const auto& seeds_b = at(fb, r.round);
+    r.all_rounds =
+        r.paired ? PairedDifference(Values(seeds_a), Values(seeds_b), c.all_rounds_level)
+                 : WelchDifference(Values(seeds_a), Values(seeds_b), c.all_rounds_level);
+  }
   return c;
 }
 
@@ -140,17 +151,27 @@ std::string ComparisonTable(const Comparison& c, const std::string& name_a,
   o += paired ? ", and the paired one over the per-seed\ndifferences (both ran the "
                 "same seeds)"
               : " (the runs' seeds differ: no paired interval)";
-  o += ".\n\n";
+  o += ".\n";
+  const std::string all_level = Percent(c.all_rounds_level);
+  if (c.rounds.size() > 1) {
+    o += "The last column holds for all " + std::to_string(c.rounds.size()) +
+         " rounds at once (each at " + all_level +
+         "): at 95% each,\none round outside by chance alone is common, also "
+         "between two runs of one\nconfiguration.\n";
+  }
+  o += "\n";
   const size_t w = 17;
   o += "round" + Right("A", 9) + Right("B", 9) + Right("B - A", 9) +
        Right("95% Welch", w + 2);
   if (paired) o += Right("95% paired", w + 2);
+  if (c.rounds.size() > 1) o += Right("all rounds", w + 2);
   o += "\n";
   for (const RoundComparison& r : c.rounds) {
     o += Right(std::to_string(r.round), 5) + Right(Percent(r.a.rate), 9) +
          Right(Percent(r.b.rate), 9) + Right(Signed(r.welch.difference), 9) +
          Right(IntervalText(r.welch), w + 2);
     if (paired) o += Right(IntervalText(*r.paired), w + 2);
+    if (c.rounds.size() > 1) o += Right(IntervalText(r.all_rounds), w + 2);
     o += "\n";
   }
   if (!c.only_a.empty())

@@ -2,7 +2,12 @@
 // compare A B`): each run's pooled success rate, the difference B - A of the
 // mean per-seed success fractions and its 95% interval over seeds
 // (seed_difference.h): Welch's, and the paired one as well when both runs ran
-// the same seeds. Rounds only one run has are left out, and the table says so.
+// the same seeds. A last interval holds for all the rounds compared at once
+// (Bonferroni: each round's at 1 - 0.05 / rounds), since with five rounds at
+// 95% each about one comparison in four shows a round outside by chance alone
+// - also two runs of one configuration on the same seeds, which the real
+// processes' timing makes differ. Rounds only one run has are left out, and
+// the table says so.
 //
 // Pure functions over values.
 #ifndef AIBO_CLIENTS_TEACHER_COMPARE_H_
@@ -33,12 +38,18 @@ struct RoundComparison {
   RoundSummary a, b;  // pooled over seeds (Summarize)
   SeedDifference welch;
   std::optional<SeedDifference> paired;  // when both ran the same seeds
+  // The paired interval (Welch's when the seeds differ) at
+  // Comparison::all_rounds_level.
+  SeedDifference all_rounds;
 };
 
 struct Comparison {
   RunShape a, b;
   std::vector<RoundComparison> rounds;  // the rounds both runs have, in order
   std::vector<int> only_a, only_b;      // rounds left out
+  // 1 - 0.05 / rounds.size(): the level at which every round's all_rounds
+  // interval holds together with 95% confidence.
+  double all_rounds_level = 0.95;
 };
 
 // Compares run b with run a. A seed row with no evaluations counts in the

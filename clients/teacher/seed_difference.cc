@@ -54,13 +54,14 @@ MeanVariance Moments(const std::vector<double>& x) {
   return m;
 }
 
-void SetInterval(SeedDifference* d) {
+void SetInterval(double level, SeedDifference* d) {
   d->has_interval = true;
   if (d->standard_error == 0) {
     d->ci = {d->difference, d->difference};
     return;
   }
-  const double half = StudentTQuantile(0.975, d->degrees_of_freedom) * d->standard_error;
+  const double half =
+      StudentTQuantile((1 + level) / 2, d->degrees_of_freedom) * d->standard_error;
   d->ci = {d->difference - half, d->difference + half};
 }
 
@@ -77,8 +78,8 @@ double StudentTQuantile(double p, double df) {
   return (lo + hi) / 2;
 }
 
-SeedDifference WelchDifference(const std::vector<double>& a,
-                               const std::vector<double>& b) {
+SeedDifference WelchDifference(const std::vector<double>& a, const std::vector<double>& b,
+                               double level) {
   SeedDifference d;
   if (a.empty() || b.empty()) return d;
   const MeanVariance ma = Moments(a), mb = Moments(b);
@@ -92,12 +93,12 @@ SeedDifference WelchDifference(const std::vector<double>& a,
                            (va * va / static_cast<double>(a.size() - 1) +
                             vb * vb / static_cast<double>(b.size() - 1));
   }
-  SetInterval(&d);
+  SetInterval(level, &d);
   return d;
 }
 
 SeedDifference PairedDifference(const std::vector<double>& a,
-                                const std::vector<double>& b) {
+                                const std::vector<double>& b, double level) {
   std::vector<double> diff(a.size());
   for (size_t i = 0; i < a.size(); ++i) diff[i] = b[i] - a[i];
   SeedDifference d;
@@ -107,7 +108,7 @@ SeedDifference PairedDifference(const std::vector<double>& a,
   if (diff.size() < 2) return d;
   d.standard_error = std::sqrt(m.variance / static_cast<double>(diff.size()));
   d.degrees_of_freedom = static_cast<double>(diff.size() - 1);
-  SetInterval(&d);
+  SetInterval(level, &d);
   return d;
 }
 

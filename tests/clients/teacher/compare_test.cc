@@ -55,6 +55,41 @@ TEST(CompareTest, RoundsSideBySideWithTheDifferenceOverSeeds) {
   EXPECT_DOUBLE_EQ(r2.welch.ci.high, 0.0);
 }
 
+// Two rounds compared: each all-rounds interval is at 1 - 0.05 / 2 = 97.5%.
+// Round 1's paired differences 0.25, 0.5, 0 have mean 0.25 and standard error
+// 0.25 / sqrt(3); with 2 degrees of freedom t(p) = (2p - 1) / sqrt(2p(1 - p)),
+// so t(0.9875) = 0.975 / sqrt(0.0246875) = 6.205350 and the half-width is
+// 0.895672 (the 95% one, t(0.975) = 4.302653, is 0.621034).
+TEST(CompareTest, TheAllRoundsIntervalHoldsForEveryRoundAtOnce) {
+  const Comparison c = Compare(RunA(), RunB());
+  EXPECT_DOUBLE_EQ(c.all_rounds_level, 0.975);
+  ASSERT_EQ(c.rounds.size(), 2u);
+  EXPECT_NEAR(c.rounds[0].all_rounds.difference, 0.25, 1e-12);
+  EXPECT_NEAR(c.rounds[0].all_rounds.ci.low, 0.25 - 0.895672, 1e-5);
+  EXPECT_NEAR(c.rounds[0].all_rounds.ci.high, 0.25 + 0.895672, 1e-5);
+  EXPECT_DOUBLE_EQ(c.rounds[1].all_rounds.ci.low, 0.0);
+  EXPECT_DOUBLE_EQ(c.rounds[1].all_rounds.ci.high, 0.0);
+
+  const std::string t = ComparisonTable(c, "a.csv", "b.csv");
+  EXPECT_NE(t.find("all 2 rounds at once (each at 97.5%)"), std::string::npos) << t;
+  EXPECT_NE(t.find("[-37.1%, +87.1%]  [-64.6%, +114.6%]"), std::string::npos) << t;
+
+  // Other seeds: the all-rounds interval is Welch's, widened the same way.
+  std::vector<RoundRow> other = RunB();
+  for (RoundRow& r : other) r.seed += 10;
+  const Comparison w = Compare(RunA(), other);
+  ASSERT_FALSE(w.rounds.empty());
+  EXPECT_FALSE(w.rounds[0].paired.has_value());
+  EXPECT_LT(w.rounds[0].all_rounds.ci.low, w.rounds[0].welch.ci.low);
+  EXPECT_GT(w.rounds[0].all_rounds.ci.high, w.rounds[0].welch.ci.high);
+
+  // One round: nothing to hold together, no column.
+  const std::string one =
+      ComparisonTable(Compare({Row(1, 1, 2), Row(2, 1, 3)}, {Row(1, 1, 3), Row(2, 1, 4)}),
+                      "a", "b");
+  EXPECT_EQ(one.find("all rounds"), std::string::npos) << one;
+}
+
 TEST(CompareTest, TheTableSaysWhatItPrints) {
   const std::string t = ComparisonTable(Compare(RunA(), RunB()), "a.csv", "b.csv");
   EXPECT_NE(t.find("A: a.csv (3 seeds, K = 4, 2 rounds)"), std::string::npos) << t;

@@ -15,6 +15,9 @@ TEST(SeedDifferenceTest, StudentTQuantilesMatchTheTable) {
   EXPECT_NEAR(StudentTQuantile(0.975, 4), 2.776445, 1e-5);
   EXPECT_NEAR(StudentTQuantile(0.975, 10), 2.228139, 1e-5);
   EXPECT_NEAR(StudentTQuantile(0.975, 1e6), 1.959966, 1e-5);
+  // The 99% two-sided quantiles (a Bonferroni level for five rounds).
+  EXPECT_NEAR(StudentTQuantile(0.995, 4), 4.604095, 1e-5);
+  EXPECT_NEAR(StudentTQuantile(0.995, 9), 3.249836, 1e-5);
   EXPECT_NEAR(StudentTQuantile(0.025, 4), -2.776445, 1e-5);
   EXPECT_NEAR(StudentTQuantile(0.5, 3), 0.0, 1e-9);
 }
