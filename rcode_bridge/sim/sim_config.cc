@@ -2,9 +2,13 @@
 
 #include <toml++/toml.h>
 
+#include <algorithm>
 #include <charconv>
 #include <cmath>
 #include <filesystem>
+#include <initializer_list>
+
+#include "common/quote.h"
 
 namespace aibo::sim {
 
@@ -35,6 +39,21 @@ Status ReadNumber(const toml::table& t, std::string_view key, double* out) {
   return Status::Ok();
 }
 
+// Reads an integer in [min, max] at key into *out if present; the error names
+// the key as `what` (e.g. "limits.max_variables") and the range.
+Status ReadInteger(const toml::table& t, std::string_view key, std::string_view what,
+                   int64_t min, int64_t max, int64_t* out) {
+  const toml::node* node = t.get(key);
+  if (node == nullptr) return Status::Ok();
+  const std::optional<int64_t> v = node->value_exact<int64_t>();
+  if (!v || *v < min || *v > max) {
+    return InvalidArgumentError("'" + std::string(what) + "' must be an integer " +
+                                std::to_string(min) + ".." + std::to_string(max));
+  }
+  *out = *v;
+  return Status::Ok();
+}
+
 Status ReadBool(const toml::table& t, std::string_view key, bool* out) {
   const toml::node* node = t.get(key);
   if (node == nullptr) return Status::Ok();
@@ -45,9 +64,37 @@ Status ReadBool(const toml::table& t, std::string_view key, bool* out) {
   return Status::Ok();
 }
 
-const toml::table* Section(const toml::table& root, std::string_view name) {
+// INVALID_ARGUMENT naming the first key of t that is not one of `known` (a
+// misspelt limit would otherwise be ignored without a word); `where` is the
+// table's name ("" for the top level).
+Status KnownKeys(const toml::table& t, std::string_view where,
+                 std::initializer_list<std::string_view> known) {
+  for (const auto& [key, node] : t) {
+    if (std::find(known.begin(), known.end(), key.str()) != known.end()) continue;
+    std::string list;
+    for (std::string_view k : known) list += (list.empty() ? "" : ", ") + std::string(k);
+    const std::string name = where.empty()
+                                 ? std::string(key.str())
+                                 : std::string(where) + "." + std::string(key.str());
+    return InvalidArgumentError(
+        "unknown key '" + QuoteForError(name) + "' (known " +
+        (where.empty() ? "at the top" : "in [" + std::string(where) + "]") + ": " + list +
+        ")");
+  }
+  return Status::Ok();
+}
+
+// The table `name` of root, or nullptr when absent; INVALID_ARGUMENT when it
+// is not a table or holds a key not in `known`.
+StatusOr<const toml::table*> Section(const toml::table& root, std::string_view name,
+                                     std::initializer_list<std::string_view> known) {
   const toml::node* node = root.get(name);
-  return node == nullptr ? nullptr : node->as_table();
+  if (node == nullptr) return static_cast<const toml::table*>(nullptr);
+  const toml::table* t = node->as_table();
+  if (t == nullptr)
+    return InvalidArgumentError("'" + std::string(name) + "' must be a table");
+  AIBO_RETURN_IF_ERROR(KnownKeys(*t, name, known));
+  return t;
 }
 
 Status ParseEvent(const toml::table& t, ScriptedEvent* e) {
@@ -87,7 +134,33 @@ Status ParseEvent(const toml::table& t, ScriptedEvent* e) {
   return InvalidArgumentError("event needs say, touch, ball or remove_ball");
 }
 
+// [limits]: what one client may make the simulator hold (the flags of the
+// same names override them).
+Status ApplyLimits(const toml::table& l, SimConfig* c) {
+  int64_t variables = static_cast<int64_t>(c->server.interpreter.max_user_variables);
+  AIBO_RETURN_IF_ERROR(ReadInteger(l, "max_variables", "limits.max_variables", 1,
+                                   int64_t{1} << 32, &variables));
+  c->server.interpreter.max_user_variables = static_cast<size_t>(variables);
+  int64_t queued = static_cast<int64_t>(c->world.max_queued_actions);
+  AIBO_RETURN_IF_ERROR(ReadInteger(l, "max_queued_actions", "limits.max_queued_actions",
+                                   1, int64_t{1} << 32, &queued));
+  c->world.max_queued_actions = static_cast<size_t>(queued);
+  int64_t kib = static_cast<int64_t>(c->server.max_unsent_reply_bytes / 1024);
+  AIBO_RETURN_IF_ERROR(ReadInteger(l, "reply_buffer_kib", "limits.reply_buffer_kib", 1,
+                                   int64_t{1} << 30, &kib));
+  c->server.max_unsent_reply_bytes = static_cast<size_t>(kib) * 1024;
+  double idle_s = static_cast<double>(c->server.idle_timeout.count()) / 1000.0;
+  AIBO_RETURN_IF_ERROR(ReadNumber(l, "idle_timeout_s", &idle_s));
+  if (idle_s < 0 || idle_s > 1e6)
+    return InvalidArgumentError("'limits.idle_timeout_s' must be 0..1e6 (0 = never)");
+  c->server.idle_timeout = std::chrono::milliseconds(std::llround(idle_s * 1000.0));
+  return Status::Ok();
+}
+
 Status ApplyTable(const toml::table& root, SimConfig* c) {
+  AIBO_RETURN_IF_ERROR(KnownKeys(root, "",
+                                 {"seed", "speed", "server", "limits", "yard", "ball",
+                                  "robot", "noise", "busy_lab", "clock", "event"}));
   if (const toml::node* seed = root.get("seed")) {
     const auto v = seed->value<int64_t>();
     if (!v || *v < 0) return InvalidArgumentError("'seed' must be an integer >= 0");
@@ -104,25 +177,35 @@ Status ApplyTable(const toml::table& root, SimConfig* c) {
       c->speed = *v;
     }
   }
-  if (const toml::table* s = Section(root, "server")) {
-    if (const toml::node* port = s->get("port")) {
-      const auto v = port->value<int64_t>();
-      if (!v || *v < 0 || *v > 65535)
-        return InvalidArgumentError("'server.port' must be 0..65535");
-      c->server.port = static_cast<uint16_t>(*v);
-    }
+  AIBO_ASSIGN_OR_RETURN(const toml::table* s, Section(root, "server", {"port", "bind"}));
+  if (s != nullptr) {
+    int64_t port = c->server.port;
+    AIBO_RETURN_IF_ERROR(ReadInteger(*s, "port", "server.port", 0, 65535, &port));
+    c->server.port = static_cast<uint16_t>(port);
     if (const toml::node* bind = s->get("bind")) {
       const auto v = bind->value<std::string>();
       if (!v) return InvalidArgumentError("'server.bind' must be a string");
       c->server.bind_address = *v;
     }
   }
-  if (const toml::table* y = Section(root, "yard")) {
+  AIBO_ASSIGN_OR_RETURN(const toml::table* l,
+                        Section(root, "limits",
+                                {"max_variables", "max_queued_actions",
+                                 "reply_buffer_kib", "idle_timeout_s"}));
+  if (l != nullptr) {
+    AIBO_RETURN_IF_ERROR(ApplyLimits(*l, c));
+  }
+  AIBO_ASSIGN_OR_RETURN(
+      const toml::table* y,
+      Section(root, "yard", {"width_mm", "depth_mm", "wall_height_mm"}));
+  if (y != nullptr) {
     AIBO_RETURN_IF_ERROR(ReadNumber(*y, "width_mm", &c->world.yard.width_mm));
     AIBO_RETURN_IF_ERROR(ReadNumber(*y, "depth_mm", &c->world.yard.depth_mm));
     AIBO_RETURN_IF_ERROR(ReadNumber(*y, "wall_height_mm", &c->world.yard.wall_height_mm));
   }
-  if (const toml::table* b = Section(root, "ball")) {
+  AIBO_ASSIGN_OR_RETURN(const toml::table* b,
+                        Section(root, "ball", {"present", "x_mm", "y_mm"}));
+  if (b != nullptr) {
     bool present = c->world.ball.has_value();
     AIBO_RETURN_IF_ERROR(ReadBool(*b, "present", &present));
     Point p = c->world.ball.value_or(WorldOptions{}.ball.value());
@@ -130,28 +213,36 @@ Status ApplyTable(const toml::table& root, SimConfig* c) {
     AIBO_RETURN_IF_ERROR(ReadNumber(*b, "y_mm", &p.y_mm));
     c->world.ball = present ? std::optional<Point>(p) : std::nullopt;
   }
-  if (const toml::table* r = Section(root, "robot")) {
+  AIBO_ASSIGN_OR_RETURN(const toml::table* r,
+                        Section(root, "robot", {"x_mm", "y_mm", "heading_deg"}));
+  if (r != nullptr) {
     Pose& p = c->world.robot.start_pose;
     AIBO_RETURN_IF_ERROR(ReadNumber(*r, "x_mm", &p.x_mm));
     AIBO_RETURN_IF_ERROR(ReadNumber(*r, "y_mm", &p.y_mm));
     AIBO_RETURN_IF_ERROR(ReadNumber(*r, "heading_deg", &p.heading_deg));
   }
-  if (const toml::table* n = Section(root, "noise")) {
+  AIBO_ASSIGN_OR_RETURN(const toml::table* n, Section(root, "noise", {"scale"}));
+  if (n != nullptr) {
     AIBO_RETURN_IF_ERROR(ReadNumber(*n, "scale", &c->noise_scale));
     if (c->noise_scale < 0) return InvalidArgumentError("'noise.scale' must be >= 0");
   }
-  if (const toml::table* b = Section(root, "busy_lab")) {
+  AIBO_ASSIGN_OR_RETURN(
+      const toml::table* busy,
+      Section(root, "busy_lab",
+              {"enabled", "ball_moves_per_minute", "false_voices_per_minute"}));
+  if (busy != nullptr) {
     BusyLabOptions& bl = c->world.busy_lab;
-    AIBO_RETURN_IF_ERROR(ReadBool(*b, "enabled", &bl.enabled));
+    AIBO_RETURN_IF_ERROR(ReadBool(*busy, "enabled", &bl.enabled));
     AIBO_RETURN_IF_ERROR(
-        ReadNumber(*b, "ball_moves_per_minute", &bl.ball_moves_per_minute));
+        ReadNumber(*busy, "ball_moves_per_minute", &bl.ball_moves_per_minute));
     AIBO_RETURN_IF_ERROR(
-        ReadNumber(*b, "false_voices_per_minute", &bl.false_voices_per_minute));
+        ReadNumber(*busy, "false_voices_per_minute", &bl.false_voices_per_minute));
     if (bl.ball_moves_per_minute < 0 || bl.false_voices_per_minute < 0) {
       return InvalidArgumentError("busy_lab rates must be >= 0");
     }
   }
-  if (const toml::table* k = Section(root, "clock")) {
+  AIBO_ASSIGN_OR_RETURN(const toml::table* k, Section(root, "clock", {"start_hour"}));
+  if (k != nullptr) {
     double hour = static_cast<double>(c->world.clock_start_s) / 3600.0;
     AIBO_RETURN_IF_ERROR(ReadNumber(*k, "start_hour", &hour));
     if (hour < 0 || hour >= 24)
@@ -165,6 +256,8 @@ Status ApplyTable(const toml::table& root, SimConfig* c) {
     for (const toml::node& node : *list) {
       const toml::table* t = node.as_table();
       if (t == nullptr) return InvalidArgumentError("each [[event]] must be a table");
+      AIBO_RETURN_IF_ERROR(
+          KnownKeys(*t, "event", {"at_s", "say", "touch", "ball", "remove_ball"}));
       ScriptedEvent e;
       AIBO_RETURN_IF_ERROR(ParseEvent(*t, &e));
       c->script.push_back(e);

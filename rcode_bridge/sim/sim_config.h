@@ -6,6 +6,8 @@
 //   seed = 7
 //   speed = 4.0            # or "max"
 //   [server]   port = 21002   bind = "127.0.0.1"
+//   [limits]   max_variables = 1000   max_queued_actions = 64
+//              reply_buffer_kib = 256   idle_timeout_s = 60   # 0 = never
 //   [yard]     width_mm = 1500.0   depth_mm = 1500.0   wall_height_mm = 300.0
 //   [ball]     present = true   x_mm = 1100.0   y_mm = 1150.0
 //   [robot]    x_mm = 750.0   y_mm = 250.0   heading_deg = 90.0

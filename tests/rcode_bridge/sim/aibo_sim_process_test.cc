@@ -6,6 +6,7 @@
 #include <sys/resource.h>
 
 #include <chrono>
+#include <cstdio>
 #include <memory>
 #include <optional>
 #include <string>
@@ -21,8 +22,8 @@
 namespace aibo {
 namespace {
 
-using aibo::testing::LimitDescriptors;
 using aibo::testing::kRssMeasuresOurCode;
+using aibo::testing::LimitDescriptors;
 using aibo::testing::LowestFreeFd;
 using aibo::testing::OpenFds;
 using aibo::testing::RcodeTestClient;
@@ -176,13 +177,57 @@ TEST(AiboSimProcessTest, VariablesAndQueuedActionsAreCappedAndCostNoMemory) {
                   "ERROR: action queue is full (64 actions)"),
               20000 - 65);
     EXPECT_EQ(c.Query("GET:Wait"), "65");
-    if (kRssMeasuresOurCode) EXPECT_LT(VmRssKib(sim.pid()) - idle_kib, 8 * 1024);
+    if (kRssMeasuresOurCode) {
+      EXPECT_LT(VmRssKib(sim.pid()) - idle_kib, 8 * 1024);
+    }
     c.SendLine("@DISS");
   }
   std::this_thread::sleep_for(std::chrono::milliseconds(300));
   // The variables belong to the robot and stay, but 1000 are small.
-  if (kRssMeasuresOurCode)
+  if (kRssMeasuresOurCode) {
     EXPECT_LT(VmRssKib(sim.pid()), idle_kib * 11 / 10) << "idle " << idle_kib << " KiB";
+  }
+  EXPECT_EQ(sim.ExitCodeAfter(SIGTERM), 0);
+}
+
+// The limits come from the config file's [limits] too, and a flag overrides
+// the file's value.
+TEST(AiboSimProcessTest, TheConfigFileSetsTheLimitsAndFlagsOverrideIt) {
+  const std::string path = ::testing::TempDir() + "aibo_sim_limits.toml";
+  {
+    std::FILE* f = std::fopen(path.c_str(), "w");
+    ASSERT_NE(f, nullptr);
+    std::fputs("[limits]\nmax_variables = 2\nmax_queued_actions = 1\n", f);
+    std::fclose(f);
+  }
+  {
+    AiboSimProcess sim;
+    const uint16_t port =
+        Serve(sim, {"--port", "0", "--speed", "1", "--noise", "0", "--config", path});
+    ASSERT_NE(port, 0);
+    RcodeTestClient c;
+    ASSERT_TRUE(c.ConnectPastBanner(port));
+    EXPECT_EQ(c.Command("SET:a:1"), "");
+    EXPECT_EQ(c.Command("SET:b:1"), "");
+    EXPECT_EQ(c.Command("SET:c:1"),
+              "ERROR: variable table is full (2 variables); [c] is not set");
+    EXPECT_EQ(c.Command("PLAY:ACTION:SIT"), "");  // runs
+    EXPECT_EQ(c.Command("PLAY:ACTION:SIT"), "");  // queued
+    EXPECT_EQ(c.Command("PLAY:ACTION:SIT"), "ERROR: action queue is full (1 actions)");
+    c.SendLine("@DISS");
+    EXPECT_EQ(sim.ExitCodeAfter(SIGTERM), 0);
+  }
+  AiboSimProcess sim;
+  const uint16_t port = Serve(
+      sim, {"--port", "0", "--speed", "1", "--config", path, "--max-variables", "3"});
+  ASSERT_NE(port, 0);
+  RcodeTestClient c;
+  ASSERT_TRUE(c.ConnectPastBanner(port));
+  for (const char* line : {"SET:a:1", "SET:b:1", "SET:c:1"})
+    EXPECT_EQ(c.Command(line), "");
+  EXPECT_EQ(c.Command("SET:d:1"),
+            "ERROR: variable table is full (3 variables); [d] is not set");
+  c.SendLine("@DISS");
   EXPECT_EQ(sim.ExitCodeAfter(SIGTERM), 0);
 }
 
@@ -199,7 +244,9 @@ TEST(AiboSimProcessTest, AClientThatDoesNotReadIsHeldBackAndLosesNoReply) {
     constexpr std::string_view kLine = "GET:Distance\n";
     const size_t sent = c.SendUntilStalled(kLine, 40'000'000, std::chrono::seconds(1));
     EXPECT_LT(sent, 40'000'000u) << "the simulator read everything";
-    if (kRssMeasuresOurCode) EXPECT_LT(VmRssKib(sim.pid()) - idle_kib, 16 * 1024);
+    if (kRssMeasuresOurCode) {
+      EXPECT_LT(VmRssKib(sim.pid()) - idle_kib, 16 * 1024);
+    }
     // Every whole line sent is answered once the client reads: echo and value.
     const long lines = static_cast<long>(sent / kLine.size());
     long echoes = 0, values = 0;
@@ -212,8 +259,9 @@ TEST(AiboSimProcessTest, AClientThatDoesNotReadIsHeldBackAndLosesNoReply) {
     EXPECT_EQ(values, lines);
   }
   std::this_thread::sleep_for(std::chrono::milliseconds(300));
-  if (kRssMeasuresOurCode)
+  if (kRssMeasuresOurCode) {
     EXPECT_LT(VmRssKib(sim.pid()), idle_kib * 11 / 10) << "idle " << idle_kib << " KiB";
+  }
   EXPECT_EQ(sim.ExitCodeAfter(SIGTERM), 0);
 }
 

@@ -55,6 +55,11 @@ seed = 7
 speed = "max"
 [server]
 port = 0
+[limits]
+max_variables = 12
+max_queued_actions = 3
+reply_buffer_kib = 32
+idle_timeout_s = 0.25
 [yard]
 width_mm = 2000
 depth_mm = 1800.5
@@ -88,6 +93,10 @@ remove_ball = true
   EXPECT_EQ(c.world.seed, 7u);
   EXPECT_EQ(c.speed, 0.0);
   EXPECT_EQ(c.server.port, 0);
+  EXPECT_EQ(c.server.interpreter.max_user_variables, 12u);
+  EXPECT_EQ(c.world.max_queued_actions, 3u);
+  EXPECT_EQ(c.server.max_unsent_reply_bytes, 32u * 1024);
+  EXPECT_EQ(c.server.idle_timeout, std::chrono::milliseconds(250));
   EXPECT_DOUBLE_EQ(c.world.yard.width_mm, 2000);
   EXPECT_DOUBLE_EQ(c.world.yard.depth_mm, 1800.5);
   ASSERT_TRUE(c.world.ball.has_value());
@@ -114,6 +123,10 @@ TEST(SimConfigTest, KeysNotInTheFileKeepTheirValues) {
   EXPECT_EQ(c.speed, 3);
   EXPECT_FALSE(c.world.ball.has_value());
   EXPECT_EQ(c.server.port, kDefaultRcodePort);
+  const SimConfig defaults;
+  EXPECT_EQ(c.server.interpreter.max_user_variables,
+            defaults.server.interpreter.max_user_variables);
+  EXPECT_EQ(c.server.idle_timeout, defaults.server.idle_timeout);
 }
 
 TEST(SimConfigTest, Errors) {
@@ -132,6 +145,28 @@ TEST(SimConfigTest, Errors) {
             StatusCode::kInvalidArgument);
   EXPECT_EQ(LoadTomlConfig(WriteTemp("ev.toml", "[[event]]\nat_s = 1\n"), &c).code(),
             StatusCode::kInvalidArgument);
+  // Each limit names itself and its range; a float is no count.
+  for (const auto& [text, named] : std::vector<std::pair<std::string, std::string>>{
+           {"[limits]\nmax_variables = 0\n",
+            "'limits.max_variables' must be an integer 1.."},
+           {"[limits]\nmax_queued_actions = 2.5\n", "'limits.max_queued_actions'"},
+           {"[limits]\nreply_buffer_kib = 0\n", "'limits.reply_buffer_kib'"},
+           {"[limits]\nidle_timeout_s = -1\n", "'limits.idle_timeout_s' must be 0..1e6"},
+           {"[limits]\nidle_timeout_s = \"long\"\n", "idle_timeout_s"},
+           {"[server]\nport = 21002.5\n", "'server.port' must be an integer 0..65535"},
+           // A misspelt key is refused naming it and the keys its table knows.
+           {"[limits]\nmax_variable = 2\n",
+            "unknown key 'limits.max_variable' (known in [limits]: max_variables, "
+            "max_queued_actions, reply_buffer_kib, idle_timeout_s)"},
+           {"[limit]\nmax_variables = 2\n",
+            "unknown key 'limit' (known at the top: seed,"},
+           {"limits = 3\n", "'limits' must be a table"},
+           {"[[event]]\nat_s = 1\nsay = 3\nsaid = 4\n", "unknown key 'event.said'"},
+       }) {
+    const Status s = LoadTomlConfig(WriteTemp("limits.toml", text), &c);
+    EXPECT_EQ(s.code(), StatusCode::kInvalidArgument) << text;
+    EXPECT_NE(s.message().find(named), std::string::npos) << s.message();
+  }
 }
 
 }  // namespace
