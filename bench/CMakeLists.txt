@@ -18,7 +18,10 @@ target_compile_options(dream_bench PRIVATE ${AIBO_WARNINGS})
 # subscribers, a teleop client and dreams (docs/BENCHMARKS.md).
 if(TARGET aibod AND TARGET rcode-bridge AND TARGET aibo-sim)
   find_package(gRPC CONFIG REQUIRED)
-  add_executable(soak soak.cc)
+  add_executable(soak
+    soak/main.cc soak/options.cc soak/soak_common.cc soak/processes.cc
+    soak/control.cc soak/latency_probe.cc soak/subscriber.cc
+    soak/teleop_person.cc soak/sampler.cc soak/report.cc)
   target_link_libraries(soak PRIVATE aibo_proto aibo_bench_process aibo_actions
                                      gRPC::grpc++ Threads::Threads)
   # tests/rcode_bridge/proc_status.h: how the tests read VmRSS and descriptors.
