@@ -57,7 +57,11 @@ cmake --build "$tree" -j"$jobs" "${targets[@]}"
 reports=$(mktemp -d "${TMPDIR:-/tmp}/aibo-$kind-reports.XXXXXX")
 # One log_path for every tool: UBSan shares ASan's runtime and its common flags.
 log="log_path=$reports/report"
-export ASAN_OPTIONS="$log:detect_leaks=1:check_initialization_order=1"
+# allocator_may_return_null: a failed allocation returns null, as glibc's
+# nothrow new does, so the code that reports one is what is tested
+# (QTableTest.AnAllocationThatFailsIsReportedNotThrown asks for petabytes);
+# ASan's default aborts the process instead.
+export ASAN_OPTIONS="$log:detect_leaks=1:check_initialization_order=1:allocator_may_return_null=1"
 export UBSAN_OPTIONS="$log:print_stacktrace=1"
 # A used suppression is not a report: its summary is not printed.
 export LSAN_OPTIONS="suppressions=$supp/lsan.supp:print_suppressions=0"
@@ -83,11 +87,20 @@ rm -f "$reports"/*
 
 failed=0
 (cd "$tree" && ctest --output-on-failure --timeout 900 -j"$jobs" "${select[@]}" "$@") || failed=1
-mapfile -t found < <(find "$reports" -type f | sort)
-for f in "${found[@]}"; do
+# A file that holds nothing but allocator_may_return_null's warnings (a
+# refused allocation that our code was handed null for, as intended above)
+# is printed but is no report; any other line makes it one.
+failed_allocation='^(==[0-9]+==)?WARNING: AddressSanitizer failed to allocate 0x[0-9a-f]+ bytes$'
+found=()
+while IFS= read -r f; do
+  if ! grep -qvE "$failed_allocation|^$" "$f"; then
+    echo "sanitizers.sh $kind: a refused allocation, handed back as null: $(cat "$f")"
+    continue
+  fi
+  found+=("$f")
   echo "==== sanitizers.sh $kind: report $f"
   cat "$f"
-done
+done < <(find "$reports" -type f | sort)
 if [ ${#found[@]} -gt 0 ]; then
   echo "sanitizers.sh $kind: ${#found[@]} sanitizer report(s), kept in $reports" >&2
   exit 1

@@ -23,6 +23,12 @@ struct SdlPads::Impl {
   ~Impl() {
     for (Pad& p : pads) SDL_GameControllerClose(p.controller);
     SDL_QuitSubSystem(SDL_INIT_GAMECONTROLLER);
+    // SDL keeps its hints until SDL_Quit (once no subsystem is left: another
+    // part of the process may still hold one), and the error buffer of a
+    // thread it did not create until that thread calls SDL_TLSCleanup; the
+    // pads are opened and closed on one thread, so both are freed here.
+    if (SDL_WasInit(SDL_INIT_EVERYTHING) == 0) SDL_Quit();
+    SDL_TLSCleanup();
   }
 
   // Opens the controller at a device index; true when it became the active pad.

@@ -302,6 +302,7 @@ class JoyEndToEndTest : public ::testing::Test {
   void TearDown() override {
     if (joy_.joinable()) StopJoy();
     SDL_QuitSubSystem(SDL_INIT_GAMECONTROLLER);
+    if (SDL_WasInit(SDL_INIT_EVERYTHING) == 0) SDL_Quit();  // as aibo-joy does
     robot_.reset();
     EXPECT_EQ(daemon_.Stop(), 0);
   }
