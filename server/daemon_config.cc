@@ -5,6 +5,7 @@
 #include <cstdio>
 #include <fstream>
 #include <sstream>
+#include <utility>
 
 #include "common/quote.h"
 #include "server/security.h"
@@ -13,6 +14,19 @@ namespace aibo::server {
 namespace {
 
 using learning::Discretizer;
+
+// The [limits] keys with their ranges: one list parses, checks, prints and
+// compares them, so a key added here is handled everywhere.
+struct LimitField {
+  const char* name;
+  int LimitsConfig::*field;
+  int min;
+  int max;
+};
+constexpr LimitField kLimitFields[] = {
+    {"stream_queue_messages", &LimitsConfig::stream_queue_messages, 1, 1 << 20},
+    {"stream_queue_bytes", &LimitsConfig::stream_queue_bytes, 1024, 1 << 30},
+};
 
 template <typename T>
 Status Get(const toml::table& t, std::string_view key, std::string_view path, T* out) {
@@ -25,6 +39,11 @@ Status Get(const toml::table& t, std::string_view key, std::string_view path, T*
     }
   } else if constexpr (std::is_integral_v<T>) {
     if (auto v = n->value<int64_t>()) {
+      // Refused rather than wrapped: 4294967306 is not 10.
+      if (!std::in_range<T>(*v)) {
+        return InvalidArgumentError(std::string(path) + std::string(key) + ": " +
+                                    std::to_string(*v) + " is out of range");
+      }
       *out = static_cast<T>(*v);
       return Status::Ok();
     }
@@ -365,6 +384,20 @@ Status ParseDaemonConfig(std::string_view text, DaemonConfig* c) {
         Get(*s, "tls_client_ca", "security.", &c->security.tls_client_ca));
     AIBO_RETURN_IF_ERROR(Get(*s, "token_file", "security.", &c->security.token_file));
   }
+  if (const toml::table* t = root.get_as<toml::table>("limits")) {
+    // A misspelt limit would otherwise leave its default in force unseen.
+    for (const auto& [key, value] : *t) {
+      bool known = false;
+      for (const LimitField& f : kLimitFields) known = known || key.str() == f.name;
+      if (!known) {
+        return InvalidArgumentError("limits." + QuoteForError(std::string(key.str())) +
+                                    ": unknown key");
+      }
+    }
+    for (const LimitField& f : kLimitFields) {
+      AIBO_RETURN_IF_ERROR(Get(*t, f.name, "limits.", &(c->limits.*f.field)));
+    }
+  }
   const toml::table* l = root.get_as<toml::table>("learner");
   if (l != nullptr) {
     AIBO_RETURN_IF_ERROR(ParseLearner(*l, &c->learner, &c->learner_profile));
@@ -412,6 +445,10 @@ Status ValidateDaemonConfig(const DaemonConfig& c) {
   AIBO_RETURN_IF_ERROR(range("ending_feedback_ms", c.ending_feedback_ms, 0, 600000));
   AIBO_RETURN_IF_ERROR(range("touch_debounce_ms", c.touch_debounce_ms, 0, 60000));
   AIBO_RETURN_IF_ERROR(range("max_message_bytes", c.max_message_bytes, 1024, 64 << 20));
+  for (const LimitField& f : kLimitFields) {
+    const std::string name = std::string("limits.") + f.name;
+    AIBO_RETURN_IF_ERROR(range(name.c_str(), c.limits.*f.field, f.min, f.max));
+  }
   // SQLite's largest max_page_count.
   if (c.store_max_pages > 4294967294ull) {
     return InvalidArgumentError("store_max_pages must be at most 4294967294, got " +
@@ -472,6 +509,10 @@ std::string DaemonConfigToToml(const DaemonConfig& c) {
     << "tls_key = " << Quote(c.security.tls_key) << "\n"
     << "tls_client_ca = " << Quote(c.security.tls_client_ca) << "\n"
     << "token_file = " << Quote(c.security.token_file) << "\n\n";
+  o << "[limits]\n";
+  for (const LimitField& f : kLimitFields)
+    o << f.name << " = " << c.limits.*f.field << "\n";
+  o << "\n";
   {
     const learning::DreamOptions& d = c.dreaming;
     std::ostringstream w;
@@ -537,8 +578,8 @@ std::string DaemonConfigToToml(const DaemonConfig& c) {
       {"count_passages", flag(l.reward.count_passages)},
       {"weigh_by_consistency", flag(l.reward.weigh_by_consistency)},
       {"fill_unvisited", fill},
-      {"feedback_delay_ms", List(std::vector<int>{l.feedback_delay.min_ms,
-                                                  l.feedback_delay.max_ms})},
+      {"feedback_delay_ms",
+       List(std::vector<int>{l.feedback_delay.min_ms, l.feedback_delay.max_ms})},
   };
   o << "[learner]\n"
     << "profile = " << Quote(std::string(learning::LearnerProfileName(c.learner_profile)))
@@ -611,6 +652,10 @@ std::vector<std::string> RestartChanges(const DaemonConfig& a, const DaemonConfi
   if (a.metrics_listen != b.metrics_listen) out.push_back("metrics_listen");
   if (a.metrics_public != b.metrics_public) out.push_back("metrics_public");
   if (a.touch_debounce_ms != b.touch_debounce_ms) out.push_back("touch_debounce_ms");
+  for (const LimitField& f : kLimitFields) {
+    if (a.limits.*f.field != b.limits.*f.field)
+      out.push_back(std::string("limits.") + f.name);
+  }
   if (a.security.tls_cert != b.security.tls_cert ||
       a.security.tls_key != b.security.tls_key ||
       a.security.token_file != b.security.token_file) {

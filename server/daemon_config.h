@@ -23,6 +23,13 @@ struct SecurityConfig {
   std::string token_file;     // "<role> <token>" lines; not world-readable
 };
 
+// [limits]: what one peer may hold (deploy/aibod.toml documents each key).
+// Restart to change.
+struct LimitsConfig {
+  int stream_queue_messages = 256;   // unread replies per RobotLink/Teleop stream
+  int stream_queue_bytes = 1 << 20;  // their serialized bytes
+};
+
 struct DaemonConfig {
   std::string listen = "127.0.0.1:50051";
   std::string port_file;  // when set, the bound port is written here once listening
@@ -55,6 +62,7 @@ struct DaemonConfig {
   // (Learner::JudgeEnding), not the running episode; 0: never.
   int ending_feedback_ms = 1500;
   SecurityConfig security;
+  LimitsConfig limits;
   // --salvage only (no config key, so a file cannot leave it on): recovery
   // skips log records that do not decode or name what the learner lacks, and
   // store_health counts them, instead of refusing to start (DATA_LOSS).

@@ -34,6 +34,7 @@ TEST(ServerDaemonConfigTest, PrintedConfigReadsBackTheSame) {
   c.metrics_listen = "0.0.0.0:9464";
   c.metrics_public = true;
   c.learner.fill_unvisited = {"Pink_Ball_D", "Distance"};
+  c.limits.stream_queue_messages = 17;
   const std::string text = DaemonConfigToToml(c);
   DaemonConfig back = DefaultDaemonConfig();
   Status s = ParseDaemonConfig(text, &back);
@@ -43,6 +44,7 @@ TEST(ServerDaemonConfigTest, PrintedConfigReadsBackTheSame) {
   EXPECT_EQ(back.ending_feedback_ms, 2500);
   EXPECT_EQ(back.touch_debounce_ms, 750);
   EXPECT_TRUE(back.metrics_public);
+  EXPECT_EQ(back.limits.stream_queue_messages, 17);
   EXPECT_TRUE(ValidateDaemonConfig(back).ok()) << ValidateDaemonConfig(back).ToString();
   EXPECT_EQ(back.learner.fill_unvisited, c.learner.fill_unvisited);
   EXPECT_TRUE(LiveChanges(c, back).empty());
@@ -56,7 +58,11 @@ TEST(ServerDaemonConfigTest, PrintedConfigReadsBackTheSame) {
 // read back.
 TEST(ServerDaemonConfigTest, PrintedStringsWithControlCharactersReadBack) {
   DaemonConfig c = DefaultDaemonConfig();
-  c.port_file = std::string("a\rb" "\x01" "c\\d\"e" "\x7f");
+  c.port_file = std::string(
+      "a\rb"
+      "\x01"
+      "c\\d\"e"
+      "\x7f");
   const std::string text = DaemonConfigToToml(c);
   DaemonConfig back = DefaultDaemonConfig();
   Status s = ParseDaemonConfig(text, &back);
@@ -110,6 +116,13 @@ TEST(ServerDaemonConfigTest, BadFieldsAreNamed) {
        "authentication; set metrics_public = true"},
       {"metrics_listen = \"127.no-such-host.invalid:9464\"\n", "metrics_public = true"},
       {"listen = 5\n", "listen"},
+      {"[limits]\nstream_queue_messages = 0\n",
+       "limits.stream_queue_messages must be in 1..1048576, got 0"},
+      {"[limits]\nstream_queue_bytes = \"lots\"\n",
+       "limits.stream_queue_bytes: wrong type"},
+      {"[limits]\nstream_queue_byte = 4096\n", "limits.stream_queue_byte: unknown key"},
+      // Refused, not wrapped to 10 (2^32 + 10).
+      {"lease_timeout_ms = 4294967306\n", "lease_timeout_ms: 4294967306 is out of range"},
       {"this is not toml", "config"},
   };
   for (const Case& c : cases) {
@@ -242,6 +255,10 @@ TEST(ServerDaemonConfigTest, LiveChangesAreListed) {
   b.listen = "127.0.0.1:1";
   EXPECT_EQ(LiveChanges(a, b), (std::vector<std::string>{"log_level", "learner.beta"}));
   EXPECT_EQ(RestartChanges(a, b), (std::vector<std::string>{"listen", "learner.alpha"}));
+  DaemonConfig limited = a;
+  limited.limits.stream_queue_bytes = 4096;
+  EXPECT_EQ(RestartChanges(a, limited),
+            std::vector<std::string>{"limits.stream_queue_bytes"});
   // The reward model's options are read when the learner is built: a reload
   // says they need a restart rather than dropping them silently.
   DaemonConfig c = a;
