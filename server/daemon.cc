@@ -298,7 +298,7 @@ int RunDaemon(const DaemonConfig& start_config, const std::string& config_path,
   // The running server binds the start-up server's port beside it (or the
   // configured address); then the start-up server closes, its clients
   // reconnect to this one, and health turns SERVING.
-  ServiceDeps deps{brain.get(), &hub, &auth};
+  ServiceDeps deps{brain.get(), &hub, &auth, &metrics, config.limits};
   std::vector<std::unique_ptr<grpc::Service>> services = MakeServices(deps);
   const std::string address =
       starting != nullptr ? WithPort(config.listen, port) : config.listen;

@@ -77,6 +77,11 @@ std::string Metrics::RenderPrometheus() const {
           rejected_frames.load(), true, &out);
   Counter("aibo_dropped_events_total", "Events dropped from slow subscribers' queues.",
           "", dropped_events ? dropped_events() : 0, true, &out);
+  Counter("aibo_dropped_streams_total",
+          "Streams cancelled because their client stopped reading.",
+          "stream=\"robot_link\"", dropped_robot_links.load(), true, &out);
+  Counter("aibo_dropped_streams_total", "", "stream=\"teleop\"", dropped_teleops.load(),
+          false, &out);
   Counter("aibo_store_rebuilds_total",
           "Rebuilds of the learner from the log after a failed store commit.", "",
           store_rebuilds.load(), true, &out);

@@ -41,6 +41,9 @@ struct Metrics {
   std::atomic<uint64_t> episodes_aborted{0};
   std::atomic<uint64_t> action_timeouts{0};
   std::atomic<uint64_t> rejected_frames{0};
+  // Streams cancelled because their client stopped reading (detail/stream.h).
+  std::atomic<uint64_t> dropped_robot_links{0};
+  std::atomic<uint64_t> dropped_teleops{0};
   // The experience store: rebuilds of the learner from the log after a failed
   // commit, damaged records a --salvage recovery skipped, and whether the
   // store opened read-only (1) or not (0).

@@ -1,10 +1,13 @@
 #include "server/services.h"
 
+#include <atomic>
+#include <cstdint>
 #include <deque>
 #include <functional>
 #include <memory>
 #include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "aibo/v1/control.grpc.pb.h"
@@ -20,6 +23,7 @@
 #include "server/detail/stream.h"
 #include "server/event_hub.h"
 #include "server/export_stream.h"
+#include "server/metrics.h"
 #include "server/proto_convert.h"
 #include "server/security.h"
 #include "server/store_reader.h"
@@ -39,6 +43,12 @@ std::string_view AuthorizationOf(grpc::CallbackServerContext* ctx) {
 
 Status Authorize(const ServiceDeps& d, grpc::CallbackServerContext* ctx, Role role) {
   return d.auth->Check(AuthorizationOf(ctx), role);
+}
+
+// A counter of d's metrics, or null when nothing is counted.
+std::atomic<uint64_t>* Counter(const ServiceDeps& d,
+                               std::atomic<uint64_t> Metrics::*field) {
+  return d.metrics == nullptr ? nullptr : &(d.metrics->*field);
 }
 
 // Runs `body` on the brain's strand and finishes the unary call with its Status.
@@ -109,8 +119,11 @@ void FillEpisode(const StoredEpisode& e, v1::EpisodeSummary* out) {
 template <typename Request, typename Response, typename Channel, typename Hooks>
 class AttachedStream : public detail::BidiStream<Request, Response>, public Channel {
  public:
-  AttachedStream(Brain* brain, std::string peer)
-      : brain_(brain), peer_(std::move(peer)) {}
+  AttachedStream(Brain* brain, grpc::CallbackServerContext* ctx,
+                 detail::QueueLimits limits)
+      : detail::BidiStream<Request, Response>(std::move(limits), ctx),
+        brain_(brain),
+        peer_(ctx->peer()) {}
   // Attaches and starts reading; called once the most derived stream is built,
   // since the brain may call its channel methods on the strand at once.
   void Start() {
@@ -133,6 +146,11 @@ class AttachedStream : public detail::BidiStream<Request, Response>, public Chan
   void OnReadsDone() override {
     brain_->Post([this] { this->FinishOnce(grpc::Status::OK); });
   }
+  // A client that does not read loses its channel now (the robot link, the
+  // lease), not once its cancelled call has ended.
+  void OnDropped() override {
+    brain_->Post([this] { Hooks::Detach(brain_, this); });
+  }
   void OnStreamDone() override {
     brain_->Post([this] {
       Hooks::Detach(brain_, this);
@@ -145,13 +163,19 @@ class AttachedStream : public detail::BidiStream<Request, Response>, public Chan
 };
 
 // The stream `Stream` for an authorized caller, or one refused with why.
+// `what` names it in a drop's status; `dropped` counts its drops.
 template <typename Stream, typename Request, typename Response>
-grpc::ServerBidiReactor<Request, Response>* OpenAttached(const ServiceDeps& d,
-                                                         grpc::CallbackServerContext* ctx,
-                                                         Role role) {
+grpc::ServerBidiReactor<Request, Response>* OpenAttached(
+    const ServiceDeps& d, grpc::CallbackServerContext* ctx, Role role, std::string what,
+    std::atomic<uint64_t> Metrics::*dropped) {
   Status auth = Authorize(d, ctx, role);
   if (!auth.ok()) return new detail::FinishedBidi<Request, Response>(ToGrpcStatus(auth));
-  auto* stream = new Stream(d.brain, ctx->peer());
+  detail::QueueLimits limits;
+  limits.max_messages = static_cast<size_t>(d.limits.stream_queue_messages);
+  limits.max_bytes = static_cast<size_t>(d.limits.stream_queue_bytes);
+  limits.what = std::move(what);
+  limits.dropped = Counter(d, dropped);
+  auto* stream = new Stream(d.brain, ctx, std::move(limits));
   stream->Start();
   return stream;
 }
@@ -180,7 +204,7 @@ class RobotLinkService final : public v1::RobotLink::CallbackService {
   grpc::ServerBidiReactor<v1::BridgeMessage, v1::RobotCommand>* Connect(
       grpc::CallbackServerContext* ctx) override {
     return OpenAttached<RobotLinkStream, v1::BridgeMessage, v1::RobotCommand>(
-        d_, ctx, Role::kRobot);
+        d_, ctx, Role::kRobot, "RobotLink", &Metrics::dropped_robot_links);
   }
 
  private:
@@ -212,7 +236,7 @@ class TeleopService final : public v1::Teleop::CallbackService {
   grpc::ServerBidiReactor<v1::TeleopRequest, v1::TeleopUpdate>* Drive(
       grpc::CallbackServerContext* ctx) override {
     return OpenAttached<TeleopStream, v1::TeleopRequest, v1::TeleopUpdate>(
-        d_, ctx, Role::kOperator);
+        d_, ctx, Role::kOperator, "Teleop", &Metrics::dropped_teleops);
   }
 
  private:

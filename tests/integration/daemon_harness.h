@@ -122,6 +122,8 @@ class Daemon {
   static int RunToExit(const std::vector<std::string>& args);
   // True while the process has not exited (reaps it when it has).
   bool running();
+  // The process id; 0 once stopped.
+  pid_t pid() const { return child_ ? child_->pid() : 0; }
 
  private:
   TempDir dir_;

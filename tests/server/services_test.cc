@@ -44,7 +44,7 @@ class ServerServicesTest : public ::testing::Test {
     brain_ = std::move(*brain);
     io_thread_ = std::thread([this] { io_.run(); });
 
-    services_ = MakeServices(ServiceDeps{brain_.get(), &hub_, &auth_});
+    services_ = MakeServices(ServiceDeps{brain_.get(), &hub_, &auth_, &metrics_, {}});
     grpc::ServerBuilder builder;
     for (const auto& s : services_) builder.RegisterService(s.get());
     server_ = builder.BuildAndStart();

@@ -1,0 +1,160 @@
+// What one peer can cost the real aibod: a client that stops reading, frames
+// larger than a sensor frame needs, too many streams. Each test is a probe of
+// issue #26's table at a smaller size, against the aibod binary on loopback;
+// memory is aibod's VmRSS from /proc, with bounds far from what the probe took
+// before the limits (tens of MB more than the limits allow).
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cstdio>
+#include <functional>
+#include <memory>
+#include <sstream>
+#include <string>
+#include <thread>
+
+#include "tests/integration/daemon_harness.h"
+#include "tests/rcode_bridge/proc_status.h"
+
+namespace aibo::testing {
+namespace {
+
+namespace v1 = aibo::v1;
+using std::chrono::milliseconds;
+using std::chrono::seconds;
+using ::testing::HasSubstr;
+using Clock = std::chrono::steady_clock;
+
+// No probe may raise aibod's memory by more than this (issue #26's target).
+constexpr long kPerPeerBoundKib = 64 * 1024;
+
+// The value of the first /metrics sample line starting with `sample`
+// ("aibo_dropped_streams_total{stream=\"robot_link\"}"); -1 when absent.
+long MetricValue(const Daemon& daemon, const std::string& sample) {
+  std::istringstream text(HttpGet(daemon.metrics_port(), "/metrics"));
+  std::string line;
+  while (std::getline(text, line)) {
+    if (line.rfind(sample + " ", 0) == 0)
+      return std::stol(line.substr(sample.size() + 1));
+  }
+  return -1;
+}
+
+// Polls `done` every 50 ms until it holds or `timeout` passes.
+bool WaitUntil(const std::function<bool()>& done, milliseconds timeout) {
+  const auto deadline = Clock::now() + timeout;
+  while (Clock::now() < deadline) {
+    if (done()) return true;
+    std::this_thread::sleep_for(milliseconds(50));
+  }
+  return done();
+}
+
+// aibod's resident memory, settled: the least of a few samples.
+long SettledRssKib(pid_t pid) {
+  long least = VmRssKib(pid);
+  for (int i = 0; i < 5; ++i) {
+    std::this_thread::sleep_for(milliseconds(100));
+    least = std::min(least, VmRssKib(pid));
+  }
+  return least;
+}
+
+DaemonOptions WithLimits(const std::string& limits) {
+  DaemonOptions o;
+  o.extra_toml = "\n[limits]\n" + limits;
+  return o;
+}
+
+// A robot-role client that writes `frames` frames made by `frame` on its own
+// thread and reads nothing until told.
+class UnreadRobot {
+ public:
+  UnreadRobot(Daemon& daemon, int frames, std::function<v1::BridgeMessage(int)> frame)
+      : stub_(v1::RobotLink::NewStub(daemon.channel())) {
+    ctx_.set_deadline(std::chrono::system_clock::now() + seconds(120));
+    stream_ = stub_->Connect(&ctx_);
+    writer_ = std::thread([this, frames, frame = std::move(frame)] {
+      for (int i = 0; i < frames; ++i) {
+        if (!stream_->Write(frame(i))) break;
+      }
+      written_ = true;
+    });
+  }
+  ~UnreadRobot() {
+    ctx_.TryCancel();
+    writer_.join();
+  }
+  bool written() const { return written_.load(); }
+  // Reads whatever is queued and the final status.
+  grpc::Status ReadToEnd() {
+    v1::RobotCommand c;
+    while (stream_->Read(&c)) {
+    }
+    return stream_->Finish();
+  }
+
+ private:
+  std::unique_ptr<v1::RobotLink::Stub> stub_;
+  grpc::ClientContext ctx_;
+  std::unique_ptr<grpc::ClientReaderWriter<v1::BridgeMessage, v1::RobotCommand>> stream_;
+  std::atomic<bool> written_{false};
+  std::thread writer_;
+};
+
+TEST(DaemonLimitsTest, ARobotClientThatStopsReadingIsDroppedAndItsMemoryReturns) {
+  // 20,000 frames, each refused (a 2 kB value that is not a number, and no
+  // Distance): 40 MB in, 20,000 rejections out for a client that reads none.
+  Daemon daemon(WithLimits("stream_queue_messages = 64\nstream_queue_bytes = 65536\n"));
+  ASSERT_TRUE(daemon.ok());
+  const std::string text(2000, 'x');
+  const long idle = SettledRssKib(daemon.pid());
+  ASSERT_GT(idle, 0);
+  long peak = idle;
+  const std::string dropped = "aibo_dropped_streams_total{stream=\"robot_link\"}";
+  {
+    UnreadRobot robot(daemon, 20000, [&](int i) {
+      v1::BridgeMessage m;
+      m.mutable_frame()->set_seq(static_cast<uint64_t>(i));
+      auto* b = m.mutable_frame()->add_values();
+      b->set_name("Pink_Ball");
+      b->set_unparsed(text);
+      return m;
+    });
+    ASSERT_TRUE(WaitUntil(
+        [&] {
+          peak = std::max(peak, VmRssKib(daemon.pid()));
+          return MetricValue(daemon, dropped) >= 1 || robot.written();
+        },
+        seconds(120)));
+    // A last chance for a drop decided as the last frame went in.
+    const bool was_dropped =
+        WaitUntil([&] { return MetricValue(daemon, dropped) >= 1; }, seconds(5));
+    peak = std::max(peak, VmRssKib(daemon.pid()));
+    ASSERT_TRUE(was_dropped) << "a client that reads nothing was never dropped";
+    // No status can reach it behind a write it never reads: it is cancelled.
+    const grpc::Status end = robot.ReadToEnd();
+    EXPECT_EQ(end.error_code(), grpc::StatusCode::CANCELLED) << end.error_message();
+  }
+  // And the robot link is free again for the next robot, at once.
+  EXPECT_FALSE(StatusOf(v1::Control::NewStub(daemon.channel()).get()).robot_linked());
+  // Gone with the peer: the same as idle, give or take the allocator's own.
+  long after = 0;
+  (void)WaitUntil(
+      [&] {
+        after = SettledRssKib(daemon.pid());
+        return after <= idle + idle / 10 + 8 * 1024;
+      },
+      seconds(10));
+  std::printf("unread robot: idle %ld KiB, peak %ld KiB, after %ld KiB\n", idle, peak,
+              after);
+  if (!kRssMeasuresOurCode) return;
+  EXPECT_LT(peak - idle, kPerPeerBoundKib) << "idle " << idle << " KiB, peak " << peak;
+  EXPECT_LE(after, idle + idle / 10 + 8 * 1024) << "idle " << idle << " KiB";
+}
+
+}  // namespace
+}  // namespace aibo::testing
