@@ -226,9 +226,11 @@ int RunDaemon(const DaemonConfig& start_config, const std::string& config_path,
   boost::asio::io_context io(1);
   auto work = boost::asio::make_work_guard(io);
   Metrics metrics;
-  EventHub hub(static_cast<size_t>(config.event_queue));
+  EventHub hub(static_cast<size_t>(config.event_queue),
+               static_cast<size_t>(config.limits.event_queue_bytes));
   metrics.subscribers = [&hub] { return hub.subscribers(); };
   metrics.dropped_events = [&hub] { return hub.dropped_total(); };
+  metrics.stalled_subscribers = [&hub] { return hub.stalled_total(); };
 
   BrainOptions bo;
   bo.learner = config.learner;

@@ -13,11 +13,17 @@ bool EventHub::Subscriber::Pop(aibo::v1::Event* out) {
     waiting_ = true;
     return false;
   }
-  *out = *queue_.front();
+  *out = *queue_.front().event;
+  queued_bytes_ -= queue_.front().bytes;
   queue_.pop_front();
   out->set_dropped_before(dropped_);
   dropped_ = 0;
   return true;
+}
+
+bool EventHub::Subscriber::stalled() const {
+  MutexLock lock(&mu_);
+  return stalled_;
 }
 
 std::shared_ptr<EventHub::Subscriber> EventHub::Subscribe(bool skip_frames,
@@ -25,6 +31,7 @@ std::shared_ptr<EventHub::Subscriber> EventHub::Subscribe(bool skip_frames,
   auto s = std::make_shared<Subscriber>();
   s->skip_frames_ = skip_frames;
   s->wake_ = std::move(wake);
+  s->capacity_bytes_ = capacity_bytes_;
   MutexLock lock(&mu_);
   s->capacity_ = capacity_;
   subscribers_.push_back(s);
@@ -49,23 +56,47 @@ void EventHub::Publish(aibo::v1::Event event) {
     targets = subscribers_;
   }
   const bool is_frame = event.has_frame();
+  const size_t bytes = event.ByteSizeLong();
   auto shared = std::make_shared<const aibo::v1::Event>(std::move(event));
+  std::vector<std::shared_ptr<Subscriber>> stalled;
   for (const auto& s : targets) {
     if (is_frame && s->skip_frames_) continue;
     bool wake = false;
     {
       MutexLock lock(&s->mu_);
-      if (s->queue_.size() >= s->capacity_) {
+      if (s->stalled_) continue;
+      uint64_t dropped = 0;
+      while (!s->queue_.empty() && (s->queue_.size() >= s->capacity_ ||
+                                    s->queued_bytes_ + bytes > s->capacity_bytes_)) {
+        s->queued_bytes_ -= s->queue_.front().bytes;
         s->queue_.pop_front();
-        ++s->dropped_;
-        s->dropped_total_.fetch_add(1);
-        dropped_total_.fetch_add(1);
+        ++dropped;
       }
-      s->queue_.push_back(shared);
-      wake = s->waiting_;
-      s->waiting_ = false;
+      s->dropped_ += dropped;
+      s->dropped_total_.fetch_add(dropped);
+      dropped_total_.fetch_add(dropped);
+      if (s->dropped_ >= s->capacity_) {
+        // Nothing taken while a whole queue went by: it has stopped reading.
+        s->stalled_ = true;
+        std::deque<Subscriber::Queued>().swap(s->queue_);
+        s->queued_bytes_ = 0;
+        stalled.push_back(s);
+        wake = true;
+      } else {
+        s->queue_.push_back({shared, bytes});
+        s->queued_bytes_ += bytes;
+        wake = s->waiting_;
+        s->waiting_ = false;
+      }
     }
     if (wake && s->wake_) s->wake_();
+  }
+  if (stalled.empty()) return;
+  stalled_total_.fetch_add(stalled.size());
+  MutexLock lock(&mu_);
+  for (const auto& s : stalled) {
+    subscribers_.erase(std::remove(subscribers_.begin(), subscribers_.end(), s),
+                       subscribers_.end());
   }
 }
 

@@ -1,7 +1,14 @@
 // EventHub: fans dashboard events out to subscribers, each through its own
-// bounded queue. Publishing never blocks on a subscriber: when a queue is full
-// its oldest event is dropped and counted, and the count travels with the next
-// event that subscriber receives (Event.dropped_before).
+// queue, bounded by a count and by bytes. Publishing never blocks on a
+// subscriber: when a queue is full its oldest events are dropped and counted,
+// and the count travels with the next event that subscriber receives
+// (Event.dropped_before). A subscriber that takes nothing while a whole
+// queue's worth (`capacity` events) is dropped has stopped reading: it is
+// stalled (its queue freed, no more events for it, woken once so that its
+// stream can end) and counted in stalled_total().
+//
+// Events are shared between the queues, so subscribers that lag together hold
+// one copy of each event.
 //
 // Thread-safe: Publish from the brain's strand, Subscribe/Pop/Unsubscribe from
 // gRPC threads. A subscriber's `wake` callback runs on the publishing thread,
@@ -32,22 +39,34 @@ class EventHub final : public EventPublisher {
     // publish.
     bool Pop(aibo::v1::Event* out) EXCLUDES(mu_);
     uint64_t dropped_total() const { return dropped_total_.load(); }
+    // True once the subscriber stopped reading (see above); Pop then finds
+    // nothing.
+    bool stalled() const EXCLUDES(mu_);
 
    private:
     friend class EventHub;
-    Mutex mu_;
-    std::deque<std::shared_ptr<const aibo::v1::Event>> queue_ GUARDED_BY(mu_);
-    uint64_t dropped_ GUARDED_BY(mu_) = 0;
+    struct Queued {
+      std::shared_ptr<const aibo::v1::Event> event;
+      size_t bytes;  // its serialized size
+    };
+    mutable Mutex mu_;
+    std::deque<Queued> queue_ GUARDED_BY(mu_);
+    size_t queued_bytes_ GUARDED_BY(mu_) = 0;
+    uint64_t dropped_ GUARDED_BY(mu_) = 0;  // since the last Pop
     bool waiting_ GUARDED_BY(mu_) = true;
+    bool stalled_ GUARDED_BY(mu_) = false;
     // Set by Subscribe before the subscriber is shared; read-only after.
     size_t capacity_ = 0;
+    size_t capacity_bytes_ = 0;
     bool skip_frames_ = false;
     std::function<void()> wake_;
     std::atomic<uint64_t> dropped_total_{0};
   };
 
-  // REQUIRES: capacity >= 1.
-  explicit EventHub(size_t capacity) : capacity_(capacity) {}
+  // REQUIRES: capacity >= 1. capacity_bytes bounds the serialized size of a
+  // subscriber's queue (an event larger than it is queued alone).
+  explicit EventHub(size_t capacity, size_t capacity_bytes = 1 << 20)
+      : capacity_(capacity), capacity_bytes_(capacity_bytes) {}
 
   // `wake` is called when an event arrives for a subscriber whose last Pop
   // found the queue empty.
@@ -62,14 +81,18 @@ class EventHub final : public EventPublisher {
 
   size_t subscribers() const EXCLUDES(mu_);
   uint64_t dropped_total() const { return dropped_total_.load(); }
+  uint64_t stalled_total() const { return stalled_total_.load(); }
+  // For subscribers that come later.
   void set_capacity(size_t capacity) EXCLUDES(mu_);
 
  private:
   mutable Mutex mu_;
   std::vector<std::shared_ptr<Subscriber>> subscribers_ GUARDED_BY(mu_);
   size_t capacity_ GUARDED_BY(mu_);
+  const size_t capacity_bytes_;
   uint64_t seq_ GUARDED_BY(mu_) = 0;
   std::atomic<uint64_t> dropped_total_{0};
+  std::atomic<uint64_t> stalled_total_{0};
 };
 
 }  // namespace aibo::server

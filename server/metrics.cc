@@ -82,6 +82,8 @@ std::string Metrics::RenderPrometheus() const {
           "stream=\"robot_link\"", dropped_robot_links.load(), true, &out);
   Counter("aibo_dropped_streams_total", "", "stream=\"teleop\"", dropped_teleops.load(),
           false, &out);
+  Counter("aibo_dropped_streams_total", "", "stream=\"events\"",
+          stalled_subscribers ? stalled_subscribers() : 0, false, &out);
   Counter("aibo_store_rebuilds_total",
           "Rebuilds of the learner from the log after a failed store commit.", "",
           store_rebuilds.load(), true, &out);

@@ -55,6 +55,7 @@ struct Metrics {
   // Read at render time (the event hub owns these numbers).
   std::function<uint64_t()> subscribers;
   std::function<uint64_t()> dropped_events;
+  std::function<uint64_t()> stalled_subscribers;  // Events streams dropped
 
   std::string RenderPrometheus() const;
 };

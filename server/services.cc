@@ -19,6 +19,7 @@
 #include "common/mutex.h"
 #include "common/thread_annotations.h"
 #include "server/brain.h"
+#include "server/detail/call_canceller.h"
 #include "server/detail/finished.h"
 #include "server/detail/stream.h"
 #include "server/event_hub.h"
@@ -576,26 +577,41 @@ class PolicyService final : public v1::Policy::CallbackService {
 
 // A subscriber's event stream, one write in flight. The hub wakes it on the
 // publishing thread; its wake callback holds the state only weakly, so a
-// publish after the call ended does nothing. Finish is called outside the
-// state's lock: a finish that completes at once runs OnDone there, which
-// takes it.
+// publish after the call ended does nothing. A subscriber the hub found
+// stalled (it read nothing while a whole queue went by) is ended with
+// RESOURCE_EXHAUSTED. Finish is called outside the state's lock: a finish that
+// completes at once runs OnDone there, which takes it.
 class EventsStream final : public grpc::ServerWriteReactor<v1::Event> {
  public:
-  EventsStream(EventHub* hub, bool skip_frames)
+  EventsStream(EventHub* hub, bool skip_frames, grpc::CallbackServerContext* ctx)
       : hub_(hub), state_(std::make_shared<State>()) {
     std::weak_ptr<State> weak = state_;
+    state_->canceller = std::make_unique<detail::CallCanceller>(ctx);
     subscriber_ = hub_->Subscribe(skip_frames, [weak] {
-      if (auto s = weak.lock()) {
+      auto s = weak.lock();
+      if (!s) return;
+      std::optional<grpc::Status> finish;
+      EventsStream* stream;
+      bool cancel;
+      {
         MutexLock lock(&s->mu);
-        s->PumpLocked();
+        finish = s->PumpLocked();
+        stream = s->stream;
+        cancel = std::exchange(s->cancel_due, false);
       }
+      if (cancel) s->canceller->Cancel();
+      if (finish) stream->Finish(*finish);
     });
-    MutexLock lock(&state_->mu);
-    state_->stream = this;
-    state_->subscriber = subscriber_;
-    // Tells the client it is subscribed: events from now on reach it.
-    StartSendInitialMetadata();
-    state_->PumpLocked();
+    std::optional<grpc::Status> finish;
+    {
+      MutexLock lock(&state_->mu);
+      state_->stream = this;
+      state_->subscriber = subscriber_;
+      // Tells the client it is subscribed: events from now on reach it.
+      StartSendInitialMetadata();
+      finish = state_->PumpLocked();
+    }
+    if (finish) Finish(*finish);
   }
   void OnSendInitialMetadataDone(bool) override {}
 
@@ -605,11 +621,11 @@ class EventsStream final : public grpc::ServerWriteReactor<v1::Event> {
       MutexLock lock(&state_->mu);
       state_->writing = false;
       if (state_->pending_finish) {
-        finish = grpc::Status::CANCELLED;
+        finish = *state_->pending_finish;
       } else if (!ok) {
         finish = state_->FinishLocked(grpc::Status::OK);
       } else {
-        state_->PumpLocked();
+        finish = state_->PumpLocked();
       }
     }
     if (finish) Finish(*finish);
@@ -633,13 +649,25 @@ class EventsStream final : public grpc::ServerWriteReactor<v1::Event> {
 
  private:
   struct State {
-    // Starts the next write if an event is queued.
-    void PumpLocked() REQUIRES(mu) {
-      if (stream == nullptr || writing || finishing) return;
-      if (subscriber->Pop(&event)) {
+    // Starts the next write if an event is queued; the status to finish with
+    // now (see FinishLocked) when the hub found the subscriber stalled.
+    std::optional<grpc::Status> PumpLocked() REQUIRES(mu) {
+      if (stream == nullptr || finishing) return std::nullopt;
+      if (!writing && subscriber->Pop(&event)) {
         writing = true;
         stream->StartWrite(&event);
+        return std::nullopt;
       }
+      if (!subscriber->stalled()) return std::nullopt;
+      // Its write in flight would never complete: cancel it (the client sees
+      // CANCELLED), then finish with why.
+      if (writing) cancel_due = true;
+      return FinishLocked(grpc::Status(
+          grpc::StatusCode::RESOURCE_EXHAUSTED,
+          "Events: the subscriber read nothing while " +
+              std::to_string(subscriber->dropped_total()) +
+              " events were dropped (event_queue, limits.event_queue_bytes); "
+              "subscription dropped"));
     }
     // The status to finish with now (the caller calls Finish after releasing
     // mu), or none when the call is finishing already or once the write in
@@ -648,17 +676,19 @@ class EventsStream final : public grpc::ServerWriteReactor<v1::Event> {
       if (finishing) return std::nullopt;
       finishing = true;
       if (!writing) return status;
-      pending_finish = true;
+      pending_finish = status;
       return std::nullopt;
     }
 
     Mutex mu;
-    EventsStream* stream GUARDED_BY(mu) = nullptr;  // null until built, and once over
+    std::unique_ptr<detail::CallCanceller> canceller;  // set before the state is shared
+    bool cancel_due GUARDED_BY(mu) = false;            // TryCancel once mu is released
+    EventsStream* stream GUARDED_BY(mu) = nullptr;     // null until built, and once over
     std::shared_ptr<EventHub::Subscriber> subscriber GUARDED_BY(mu);
     v1::Event event GUARDED_BY(mu);  // the write in flight
     bool writing GUARDED_BY(mu) = false;
     bool finishing GUARDED_BY(mu) = false;
-    bool pending_finish GUARDED_BY(mu) = false;
+    std::optional<grpc::Status> pending_finish GUARDED_BY(mu);
   };
 
   EventHub* hub_;
@@ -673,7 +703,7 @@ class EventsService final : public v1::Events::CallbackService {
       grpc::CallbackServerContext* ctx, const v1::SubscribeRequest* request) override {
     Status auth = Authorize(d_, ctx, Role::kViewer);
     if (!auth.ok()) return new detail::FinishedWriter<v1::Event>(ToGrpcStatus(auth));
-    return new EventsStream(d_.hub, request->skip_frames());
+    return new EventsStream(d_.hub, request->skip_frames(), ctx);
   }
 
  private:

@@ -25,6 +25,7 @@
 
 #include "common/mutex.h"
 #include "common/thread_annotations.h"
+#include "server/detail/call_canceller.h"
 
 namespace aibo::server::detail {
 
@@ -41,14 +42,14 @@ class BidiStream : public grpc::ServerBidiReactor<Request, Response> {
  public:
   // `ctx` is the call's, to cancel it; null: the queue is unbounded.
   explicit BidiStream(QueueLimits limits = {}, grpc::CallbackServerContext* ctx = nullptr)
-      : limits_(std::move(limits)), ctx_(ctx) {}
+      : limits_(std::move(limits)), bounded_(ctx != nullptr), canceller_(ctx) {}
 
   void Send(const Response& response) EXCLUDES(mu_) {
     {
       MutexLock lock(&mu_);
       if (finishing_) return;
       const size_t bytes = response.ByteSizeLong();
-      if (ctx_ == nullptr || !writing_ ||
+      if (!bounded_ || !writing_ ||
           (queue_.size() < limits_.max_messages &&
            queued_bytes_ + bytes <= limits_.max_bytes)) {
         queue_.push_back(response);
@@ -68,7 +69,7 @@ class BidiStream : public grpc::ServerBidiReactor<Request, Response> {
     }
     if (limits_.dropped != nullptr) limits_.dropped->fetch_add(1);
     OnDropped();
-    ctx_->TryCancel();
+    canceller_.Cancel();
   }
 
   void FinishOnce(const grpc::Status& status) EXCLUDES(mu_) {
@@ -142,7 +143,8 @@ class BidiStream : public grpc::ServerBidiReactor<Request, Response> {
   // Not recursive: writes never complete inline, and a Finish that does runs
   // only OnStreamDone, which must not take it.
   const QueueLimits limits_;
-  grpc::CallbackServerContext* const ctx_;
+  const bool bounded_;
+  const CallCanceller canceller_;
   Mutex mu_;
   std::deque<Response> queue_ GUARDED_BY(mu_);
   size_t queued_bytes_ GUARDED_BY(mu_) = 0;  // serialized size of queue_

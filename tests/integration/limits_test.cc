@@ -156,5 +156,72 @@ TEST(DaemonLimitsTest, ARobotClientThatStopsReadingIsDroppedAndItsMemoryReturns)
   EXPECT_LE(after, idle + idle / 10 + 8 * 1024) << "idle " << idle << " KiB";
 }
 
+// An Events subscriber that reads nothing until told.
+class UnreadSubscriber {
+ public:
+  explicit UnreadSubscriber(Daemon& daemon)
+      : stub_(v1::Events::NewStub(daemon.channel())) {
+    ctx_.set_deadline(std::chrono::system_clock::now() + seconds(120));
+    reader_ = stub_->Subscribe(&ctx_, v1::SubscribeRequest());
+    reader_->WaitForInitialMetadata();  // subscribed from here on
+  }
+  ~UnreadSubscriber() { ctx_.TryCancel(); }
+  grpc::Status ReadToEnd() {
+    v1::Event e;
+    while (reader_->Read(&e)) {
+    }
+    return reader_->Finish();
+  }
+
+ private:
+  std::unique_ptr<v1::Events::Stub> stub_;
+  grpc::ClientContext ctx_;
+  std::unique_ptr<grpc::ClientReader<v1::Event>> reader_;
+};
+
+TEST(DaemonLimitsTest, AnEventsSubscriberThatStopsReadingIsBoundedByBytesThenDropped) {
+  // Frames of 60 kB (a value that is not a number): each is an event. With
+  // the count bound alone, 1,024 of them (60 MB) would wait for a dashboard
+  // that reads nothing.
+  Daemon daemon;
+  ASSERT_TRUE(daemon.ok());
+  const long idle = SettledRssKib(daemon.pid());
+  long peak = idle;
+  UnreadSubscriber dashboard(daemon);
+  FakeRobot robot(daemon.channel());
+  const std::string text(60000, 'x');
+  const std::string dropped = "aibo_dropped_streams_total{stream=\"events\"}";
+  bool ended = false;
+  for (int round = 0; round < 30 && !ended; ++round) {
+    for (int i = 0; i < 100; ++i) {
+      v1::BridgeMessage m;
+      m.mutable_frame()->set_seq(static_cast<uint64_t>(round * 100 + i));
+      auto* b = m.mutable_frame()->add_values();
+      b->set_name("Pink_Ball");
+      b->set_unparsed(text);
+      robot.Send(m);
+    }
+    ended = WaitUntil(
+        [&] {
+          peak = std::max(peak, VmRssKib(daemon.pid()));
+          return MetricValue(daemon, dropped) >= 1;
+        },
+        milliseconds(250));
+  }
+  std::printf("unread subscriber: idle %ld KiB, peak %ld KiB\n", idle, peak);
+  ASSERT_TRUE(ended) << "the subscriber was never dropped";
+  // RESOURCE_EXHAUSTED naming why when no write was in flight; CANCELLED
+  // when one was (it would never have completed).
+  const grpc::Status end = dashboard.ReadToEnd();
+  EXPECT_TRUE(end.error_code() == grpc::StatusCode::RESOURCE_EXHAUSTED ||
+              end.error_code() == grpc::StatusCode::CANCELLED)
+      << end.error_code() << " " << end.error_message();
+  EXPECT_EQ(MetricValue(daemon, "aibo_event_subscribers"), 0);
+  // 1 MiB of events queued, and what the connection's window holds.
+  if (kRssMeasuresOurCode) {
+    EXPECT_LT(peak - idle, 32 * 1024) << "idle " << idle;
+  }
+}
+
 }  // namespace
 }  // namespace aibo::testing

@@ -70,5 +70,50 @@ TEST(ServerEventHubTest, SequenceNumbersIncreaseAndFramesCanBeSkipped) {
   EXPECT_EQ(hub.subscribers(), 1u);
 }
 
+TEST(ServerEventHubTest, AQueueIsBoundedByBytesAndALargeEventStillGoesAlone) {
+  EventHub hub(100, 4096);
+  auto s = hub.Subscribe(false, nullptr);
+  const std::string kilobyte(1000, 'm');
+  for (int i = 0; i < 10; ++i) hub.Publish(ModeEvent(kilobyte));
+  aibo::v1::Event got;
+  ASSERT_TRUE(s->Pop(&got));
+  int popped = 1;
+  const uint64_t dropped = got.dropped_before();
+  while (s->Pop(&got)) ++popped;
+  // About 1 kB each: at most four fit in 4096 bytes; the rest were dropped.
+  EXPECT_LE(popped, 4);
+  EXPECT_GE(popped, 3);
+  EXPECT_EQ(dropped + static_cast<uint64_t>(popped), 10u);
+  EXPECT_FALSE(s->stalled());
+  hub.Publish(ModeEvent(std::string(8192, 'l')));
+  ASSERT_TRUE(s->Pop(&got));
+  EXPECT_EQ(got.mode().mode().size(), 8192u);
+}
+
+TEST(ServerEventHubTest, ASubscriberThatTakesNothingWhileAWholeQueueIsDroppedIsStalled) {
+  EventHub hub(4);
+  int wakes = 0;
+  auto stopped = hub.Subscribe(false, [&] { ++wakes; });
+  auto reading = hub.Subscribe(false, nullptr);
+  aibo::v1::Event got;
+  for (int i = 0; i < 7; ++i) {
+    hub.Publish(ModeEvent("e"));
+    while (reading->Pop(&got)) {
+    }
+  }
+  // Three dropped: not yet a whole queue.
+  EXPECT_FALSE(stopped->stalled());
+  hub.Publish(ModeEvent("e"));
+  EXPECT_TRUE(stopped->stalled());
+  EXPECT_FALSE(stopped->Pop(&got));  // its queue is freed
+  EXPECT_EQ(wakes, 2);               // the first event, and once to end its stream
+  EXPECT_EQ(hub.stalled_total(), 1u);
+  EXPECT_EQ(hub.subscribers(), 1u);
+  EXPECT_FALSE(reading->stalled());
+  hub.Publish(ModeEvent("e"));
+  EXPECT_FALSE(stopped->Pop(&got));
+  ASSERT_TRUE(reading->Pop(&got));
+}
+
 }  // namespace
 }  // namespace aibo::server
