@@ -27,6 +27,7 @@ constexpr LimitField kLimitFields[] = {
     {"stream_queue_messages", &LimitsConfig::stream_queue_messages, 1, 1 << 20},
     {"stream_queue_bytes", &LimitsConfig::stream_queue_bytes, 1024, 1 << 30},
     {"event_queue_bytes", &LimitsConfig::event_queue_bytes, 1024, 1 << 30},
+    {"max_frame_bytes", &LimitsConfig::max_frame_bytes, 256, 64 << 20},
 };
 
 template <typename T>

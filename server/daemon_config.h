@@ -29,6 +29,7 @@ struct LimitsConfig {
   int stream_queue_messages = 256;   // unread replies per RobotLink/Teleop stream
   int stream_queue_bytes = 1 << 20;  // their serialized bytes
   int event_queue_bytes = 1 << 20;   // per Events subscriber (event_queue counts)
+  int max_frame_bytes = 64 * 1024;   // one RobotLink message
 };
 
 struct DaemonConfig {

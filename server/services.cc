@@ -120,11 +120,16 @@ void FillEpisode(const StoredEpisode& e, v1::EpisodeSummary* out) {
 template <typename Request, typename Response, typename Channel, typename Hooks>
 class AttachedStream : public detail::BidiStream<Request, Response>, public Channel {
  public:
+  // A message larger than `max_message_bytes` (0: any gRPC takes) is refused
+  // by Hooks::Oversized and counted in `refused` (may be null).
   AttachedStream(Brain* brain, grpc::CallbackServerContext* ctx,
-                 detail::QueueLimits limits)
+                 detail::QueueLimits limits, size_t max_message_bytes,
+                 std::atomic<uint64_t>* refused)
       : detail::BidiStream<Request, Response>(std::move(limits), ctx),
         brain_(brain),
-        peer_(ctx->peer()) {}
+        peer_(ctx->peer()),
+        max_message_bytes_(max_message_bytes),
+        refused_(refused) {}
   // Attaches and starts reading; called once the most derived stream is built,
   // since the brain may call its channel methods on the strand at once.
   void Start() {
@@ -138,6 +143,14 @@ class AttachedStream : public detail::BidiStream<Request, Response>, public Chan
 
  private:
   void OnMessage(Request* message) override {
+    const size_t bytes = message->ByteSizeLong();
+    if (max_message_bytes_ != 0 && bytes > max_message_bytes_) {
+      // Refused here, before the brain copies, parses or publishes any of it.
+      if (refused_ != nullptr) refused_->fetch_add(1);
+      Hooks::Oversized(this, *message, bytes, max_message_bytes_);
+      message->Clear();
+      return;
+    }
     auto m = std::make_shared<typename Hooks::Message>(FromProto(*message));
     message->Clear();
     brain_->Post([this, m] { Hooks::Deliver(brain_, this, *m); });
@@ -161,14 +174,18 @@ class AttachedStream : public detail::BidiStream<Request, Response>, public Chan
 
   Brain* brain_;
   std::string peer_;
+  const size_t max_message_bytes_;
+  std::atomic<uint64_t>* const refused_;
 };
 
 // The stream `Stream` for an authorized caller, or one refused with why.
-// `what` names it in a drop's status; `dropped` counts its drops.
+// `what` names it in a drop's status; `dropped` counts its drops; messages
+// over `max_message_bytes` (0: no limit of its own) are refused and counted
+// in aibo_rejected_frames_total.
 template <typename Stream, typename Request, typename Response>
 grpc::ServerBidiReactor<Request, Response>* OpenAttached(
     const ServiceDeps& d, grpc::CallbackServerContext* ctx, Role role, std::string what,
-    std::atomic<uint64_t> Metrics::*dropped) {
+    std::atomic<uint64_t> Metrics::*dropped, size_t max_message_bytes) {
   Status auth = Authorize(d, ctx, role);
   if (!auth.ok()) return new detail::FinishedBidi<Request, Response>(ToGrpcStatus(auth));
   detail::QueueLimits limits;
@@ -176,7 +193,8 @@ grpc::ServerBidiReactor<Request, Response>* OpenAttached(
   limits.max_bytes = static_cast<size_t>(d.limits.stream_queue_bytes);
   limits.what = std::move(what);
   limits.dropped = Counter(d, dropped);
-  auto* stream = new Stream(d.brain, ctx, std::move(limits));
+  auto* stream = new Stream(d.brain, ctx, std::move(limits), max_message_bytes,
+                            Counter(d, &Metrics::rejected_frames));
   stream->Start();
   return stream;
 }
@@ -188,6 +206,14 @@ struct RobotHooks {
     b->OnBridgeMessage(c, m);
   }
   static void Detach(Brain* b, RobotChannel* c) { b->DetachRobot(c); }
+  static void Oversized(RobotChannel* c, const v1::BridgeMessage& m, size_t bytes,
+                        size_t max) {
+    c->Send(RobotCommand{RobotCommand::Rejection{
+        StatusCode::kResourceExhausted,
+        "frame: " + std::to_string(bytes) + " bytes, more than limits.max_frame_bytes (" +
+            std::to_string(max) + ")",
+        m.frame().seq()}});
+  }
 };
 
 class RobotLinkStream final : public AttachedStream<v1::BridgeMessage, v1::RobotCommand,
@@ -205,7 +231,8 @@ class RobotLinkService final : public v1::RobotLink::CallbackService {
   grpc::ServerBidiReactor<v1::BridgeMessage, v1::RobotCommand>* Connect(
       grpc::CallbackServerContext* ctx) override {
     return OpenAttached<RobotLinkStream, v1::BridgeMessage, v1::RobotCommand>(
-        d_, ctx, Role::kRobot, "RobotLink", &Metrics::dropped_robot_links);
+        d_, ctx, Role::kRobot, "RobotLink", &Metrics::dropped_robot_links,
+        static_cast<size_t>(d_.limits.max_frame_bytes));
   }
 
  private:
@@ -219,6 +246,8 @@ struct TeleopHooks {
     b->OnTeleopRequest(c, m);
   }
   static void Detach(Brain* b, TeleopChannel* c) { b->DetachTeleop(c); }
+  // Teleop requests are bounded by max_message_bytes only.
+  static void Oversized(TeleopChannel*, const v1::TeleopRequest&, size_t, size_t) {}
 };
 
 class TeleopStream final : public AttachedStream<v1::TeleopRequest, v1::TeleopUpdate,
@@ -237,7 +266,7 @@ class TeleopService final : public v1::Teleop::CallbackService {
   grpc::ServerBidiReactor<v1::TeleopRequest, v1::TeleopUpdate>* Drive(
       grpc::CallbackServerContext* ctx) override {
     return OpenAttached<TeleopStream, v1::TeleopRequest, v1::TeleopUpdate>(
-        d_, ctx, Role::kOperator, "Teleop", &Metrics::dropped_teleops);
+        d_, ctx, Role::kOperator, "Teleop", &Metrics::dropped_teleops, 0);
   }
 
  private:

@@ -9,6 +9,8 @@
 // client that leaves more than limits.stream_queue_messages replies (or
 // stream_queue_bytes) unread is dropped: its call is cancelled, it loses the
 // robot link or the lease at once, and aibo_dropped_streams_total counts it.
+// A RobotLink message over limits.max_frame_bytes is refused with a
+// RESOURCE_EXHAUSTED Rejection before the brain sees it.
 #ifndef AIBO_SERVER_SERVICES_H_
 #define AIBO_SERVER_SERVICES_H_
 

@@ -223,5 +223,63 @@ TEST(DaemonLimitsTest, AnEventsSubscriberThatStopsReadingIsBoundedByBytesThenDro
   }
 }
 
+v1::BridgeMessage FrameWithText(uint64_t seq, size_t bytes) {
+  v1::BridgeMessage m;
+  m.mutable_frame()->set_seq(seq);
+  auto* b = m.mutable_frame()->add_values();
+  b->set_name("Pink_Ball");
+  b->set_unparsed(std::string(bytes, 'x'));
+  return m;
+}
+
+TEST(DaemonLimitsTest, AFrameOverMaxFrameBytesIsRefusedBeforeItIsPublished) {
+  Daemon daemon;
+  ASSERT_TRUE(daemon.ok());
+  auto control = v1::Control::NewStub(daemon.channel());
+  FakeDashboard dash(daemon.channel());
+  FakeRobot robot(daemon.channel());
+  robot.Send(FrameWithText(7, 100 * 1000));
+  auto refused = robot.Next([](const v1::RobotCommand& c) { return c.has_rejection(); });
+  ASSERT_TRUE(refused);
+  EXPECT_EQ(refused->rejection().frame_seq(), 7u);
+  EXPECT_EQ(refused->rejection().code(), static_cast<int>(grpc::RESOURCE_EXHAUSTED));
+  EXPECT_THAT(refused->rejection().message(),
+              HasSubstr("limits.max_frame_bytes (65536)"));
+  // The link stays up, and the next frame is taken; the dashboard never saw
+  // the refused one.
+  robot.Frame(0, 500, 8);
+  auto seen = dash.Next([](const v1::Event& e) {
+    return e.has_frame() && (e.frame().seq() == 7 || e.frame().seq() == 8);
+  });
+  ASSERT_TRUE(seen);
+  EXPECT_EQ(seen->frame().seq(), 8u);
+  EXPECT_TRUE(StatusOf(control.get()).robot_linked());
+  EXPECT_GE(MetricValue(daemon, "aibo_rejected_frames_total"), 1);
+}
+
+TEST(DaemonLimitsTest, AMessageOverMaxMessageBytesEndsItsCallWithResourceExhausted) {
+  Daemon daemon;
+  ASSERT_TRUE(daemon.ok());
+  // Its own call, with a deadline: gRPC refuses the message before aibod's
+  // code sees it and ends the call, so the client's write and reads end.
+  auto stub = v1::RobotLink::NewStub(daemon.channel());
+  grpc::ClientContext ctx;
+  ctx.set_deadline(std::chrono::system_clock::now() + seconds(30));
+  auto stream = stub->Connect(&ctx);
+  (void)stream->Write(FrameWithText(1, 2 << 20));  // false once the call has ended
+  v1::RobotCommand c;
+  while (stream->Read(&c)) {
+  }
+  const grpc::Status end = stream->Finish();
+  EXPECT_EQ(end.error_code(), grpc::StatusCode::RESOURCE_EXHAUSTED)
+      << end.error_message();
+  // aibod serves on, and the link is free for the next robot.
+  EXPECT_TRUE(WaitUntil(
+      [&] {
+        return !StatusOf(v1::Control::NewStub(daemon.channel()).get()).robot_linked();
+      },
+      seconds(10)));
+}
+
 }  // namespace
 }  // namespace aibo::testing

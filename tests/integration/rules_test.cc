@@ -150,7 +150,9 @@ TEST(DaemonRulesTest, ErrorsQuoteAtMost64BytesOfWhatWasSent) {
   f->set_seq(9);
   auto* ball = f->add_values();
   ball->set_name("Pink_Ball");
-  ball->set_unparsed(huge);
+  // Under limits.max_frame_bytes (64 KiB), so that the learner refuses it
+  // and quotes it; a larger frame is refused before it is read.
+  ball->set_unparsed(std::string(60000, 'x'));
   auto* d = f->add_values();
   d->set_name("Distance");
   d->set_raw(500);
