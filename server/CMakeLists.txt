@@ -36,6 +36,7 @@ add_library(aibo_server
   dream_job.cc
   detail/metrics_http.cc
   detail/sensor_values.cc
+  detail/stream_limiter.cc
   event_hub.cc
   export_stream.cc
   metrics.cc

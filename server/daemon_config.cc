@@ -28,6 +28,8 @@ constexpr LimitField kLimitFields[] = {
     {"stream_queue_bytes", &LimitsConfig::stream_queue_bytes, 1024, 1 << 30},
     {"event_queue_bytes", &LimitsConfig::event_queue_bytes, 1024, 1 << 30},
     {"max_frame_bytes", &LimitsConfig::max_frame_bytes, 256, 64 << 20},
+    {"max_streams_per_peer", &LimitsConfig::max_streams_per_peer, 1, 1 << 20},
+    {"max_streams", &LimitsConfig::max_streams, 1, 1 << 20},
 };
 
 template <typename T>

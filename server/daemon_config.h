@@ -30,6 +30,8 @@ struct LimitsConfig {
   int stream_queue_bytes = 1 << 20;  // their serialized bytes
   int event_queue_bytes = 1 << 20;   // per Events subscriber (event_queue counts)
   int max_frame_bytes = 64 * 1024;   // one RobotLink message
+  int max_streams_per_peer = 64;     // RobotLink, Teleop, Events per client address
+  int max_streams = 512;             // in total
 };
 
 struct DaemonConfig {

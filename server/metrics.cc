@@ -84,6 +84,9 @@ std::string Metrics::RenderPrometheus() const {
           false, &out);
   Counter("aibo_dropped_streams_total", "", "stream=\"events\"",
           stalled_subscribers ? stalled_subscribers() : 0, false, &out);
+  Counter("aibo_refused_streams_total",
+          "Streams refused at limits.max_streams_per_peer or limits.max_streams.", "",
+          refused_streams.load(), true, &out);
   Counter("aibo_store_rebuilds_total",
           "Rebuilds of the learner from the log after a failed store commit.", "",
           store_rebuilds.load(), true, &out);

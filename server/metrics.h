@@ -44,6 +44,8 @@ struct Metrics {
   // Streams cancelled because their client stopped reading (detail/stream.h).
   std::atomic<uint64_t> dropped_robot_links{0};
   std::atomic<uint64_t> dropped_teleops{0};
+  // Streams refused at the per-peer or total limit (detail/stream_limiter.h).
+  std::atomic<uint64_t> refused_streams{0};
   // The experience store: rebuilds of the learner from the log after a failed
   // commit, damaged records a --salvage recovery skipped, and whether the
   // store opened read-only (1) or not (0).

@@ -22,6 +22,7 @@
 #include "server/detail/call_canceller.h"
 #include "server/detail/finished.h"
 #include "server/detail/stream.h"
+#include "server/detail/stream_limiter.h"
 #include "server/event_hub.h"
 #include "server/export_stream.h"
 #include "server/metrics.h"
@@ -33,6 +34,7 @@ namespace aibo::server {
 namespace {
 
 namespace v1 = aibo::v1;
+using detail::StreamLimiter;
 
 // The call's "authorization" metadata value; empty when it has none.
 std::string_view AuthorizationOf(grpc::CallbackServerContext* ctx) {
@@ -44,6 +46,16 @@ std::string_view AuthorizationOf(grpc::CallbackServerContext* ctx) {
 
 Status Authorize(const ServiceDeps& d, grpc::CallbackServerContext* ctx, Role role) {
   return d.auth->Check(AuthorizationOf(ctx), role);
+}
+
+// The caller's place among the open long-lived streams: authorized and
+// within the limits, or the status to refuse the call with (counted).
+StatusOr<StreamLimiter::Slot> OpenSlot(const ServiceDeps& d, StreamLimiter* streams,
+                                       grpc::CallbackServerContext* ctx, Role role) {
+  AIBO_RETURN_IF_ERROR(Authorize(d, ctx, role));
+  StatusOr<StreamLimiter::Slot> slot = streams->Acquire(ctx->peer());
+  if (!slot.ok() && d.metrics != nullptr) d.metrics->refused_streams.fetch_add(1);
+  return slot;
 }
 
 // A counter of d's metrics, or null when nothing is counted.
@@ -122,14 +134,16 @@ class AttachedStream : public detail::BidiStream<Request, Response>, public Chan
  public:
   // A message larger than `max_message_bytes` (0: any gRPC takes) is refused
   // by Hooks::Oversized and counted in `refused` (may be null).
+  // `slot` is its place among the open streams, given back when it goes.
   AttachedStream(Brain* brain, grpc::CallbackServerContext* ctx,
                  detail::QueueLimits limits, size_t max_message_bytes,
-                 std::atomic<uint64_t>* refused)
+                 std::atomic<uint64_t>* refused, StreamLimiter::Slot slot)
       : detail::BidiStream<Request, Response>(std::move(limits), ctx),
         brain_(brain),
         peer_(ctx->peer()),
         max_message_bytes_(max_message_bytes),
-        refused_(refused) {}
+        refused_(refused),
+        slot_(std::move(slot)) {}
   // Attaches and starts reading; called once the most derived stream is built,
   // since the brain may call its channel methods on the strand at once.
   void Start() {
@@ -176,25 +190,29 @@ class AttachedStream : public detail::BidiStream<Request, Response>, public Chan
   std::string peer_;
   const size_t max_message_bytes_;
   std::atomic<uint64_t>* const refused_;
+  StreamLimiter::Slot slot_;
 };
 
-// The stream `Stream` for an authorized caller, or one refused with why.
+// The stream `Stream` for an authorized caller within the stream limits, or
+// one refused with why.
 // `what` names it in a drop's status; `dropped` counts its drops; messages
 // over `max_message_bytes` (0: no limit of its own) are refused and counted
 // in aibo_rejected_frames_total.
 template <typename Stream, typename Request, typename Response>
 grpc::ServerBidiReactor<Request, Response>* OpenAttached(
-    const ServiceDeps& d, grpc::CallbackServerContext* ctx, Role role, std::string what,
-    std::atomic<uint64_t> Metrics::*dropped, size_t max_message_bytes) {
-  Status auth = Authorize(d, ctx, role);
-  if (!auth.ok()) return new detail::FinishedBidi<Request, Response>(ToGrpcStatus(auth));
+    const ServiceDeps& d, StreamLimiter* streams, grpc::CallbackServerContext* ctx,
+    Role role, std::string what, std::atomic<uint64_t> Metrics::*dropped,
+    size_t max_message_bytes) {
+  StatusOr<StreamLimiter::Slot> slot = OpenSlot(d, streams, ctx, role);
+  if (!slot.ok())
+    return new detail::FinishedBidi<Request, Response>(ToGrpcStatus(slot.status()));
   detail::QueueLimits limits;
   limits.max_messages = static_cast<size_t>(d.limits.stream_queue_messages);
   limits.max_bytes = static_cast<size_t>(d.limits.stream_queue_bytes);
   limits.what = std::move(what);
   limits.dropped = Counter(d, dropped);
   auto* stream = new Stream(d.brain, ctx, std::move(limits), max_message_bytes,
-                            Counter(d, &Metrics::rejected_frames));
+                            Counter(d, &Metrics::rejected_frames), std::move(*slot));
   stream->Start();
   return stream;
 }
@@ -227,16 +245,18 @@ class RobotLinkStream final : public AttachedStream<v1::BridgeMessage, v1::Robot
 
 class RobotLinkService final : public v1::RobotLink::CallbackService {
  public:
-  explicit RobotLinkService(ServiceDeps d) : d_(d) {}
+  RobotLinkService(ServiceDeps d, std::shared_ptr<StreamLimiter> streams)
+      : d_(d), streams_(std::move(streams)) {}
   grpc::ServerBidiReactor<v1::BridgeMessage, v1::RobotCommand>* Connect(
       grpc::CallbackServerContext* ctx) override {
     return OpenAttached<RobotLinkStream, v1::BridgeMessage, v1::RobotCommand>(
-        d_, ctx, Role::kRobot, "RobotLink", &Metrics::dropped_robot_links,
+        d_, streams_.get(), ctx, Role::kRobot, "RobotLink", &Metrics::dropped_robot_links,
         static_cast<size_t>(d_.limits.max_frame_bytes));
   }
 
  private:
   ServiceDeps d_;
+  std::shared_ptr<StreamLimiter> streams_;
 };
 
 struct TeleopHooks {
@@ -262,15 +282,17 @@ class TeleopStream final : public AttachedStream<v1::TeleopRequest, v1::TeleopUp
 
 class TeleopService final : public v1::Teleop::CallbackService {
  public:
-  explicit TeleopService(ServiceDeps d) : d_(d) {}
+  TeleopService(ServiceDeps d, std::shared_ptr<StreamLimiter> streams)
+      : d_(d), streams_(std::move(streams)) {}
   grpc::ServerBidiReactor<v1::TeleopRequest, v1::TeleopUpdate>* Drive(
       grpc::CallbackServerContext* ctx) override {
     return OpenAttached<TeleopStream, v1::TeleopRequest, v1::TeleopUpdate>(
-        d_, ctx, Role::kOperator, "Teleop", &Metrics::dropped_teleops, 0);
+        d_, streams_.get(), ctx, Role::kOperator, "Teleop", &Metrics::dropped_teleops, 0);
   }
 
  private:
   ServiceDeps d_;
+  std::shared_ptr<StreamLimiter> streams_;
 };
 
 // --- Control ---
@@ -612,8 +634,9 @@ class PolicyService final : public v1::Policy::CallbackService {
 // completes at once runs OnDone there, which takes it.
 class EventsStream final : public grpc::ServerWriteReactor<v1::Event> {
  public:
-  EventsStream(EventHub* hub, bool skip_frames, grpc::CallbackServerContext* ctx)
-      : hub_(hub), state_(std::make_shared<State>()) {
+  EventsStream(EventHub* hub, bool skip_frames, grpc::CallbackServerContext* ctx,
+               StreamLimiter::Slot slot)
+      : hub_(hub), state_(std::make_shared<State>()), slot_(std::move(slot)) {
     std::weak_ptr<State> weak = state_;
     state_->canceller = std::make_unique<detail::CallCanceller>(ctx);
     subscriber_ = hub_->Subscribe(skip_frames, [weak] {
@@ -723,34 +746,41 @@ class EventsStream final : public grpc::ServerWriteReactor<v1::Event> {
   EventHub* hub_;
   std::shared_ptr<State> state_;
   std::shared_ptr<EventHub::Subscriber> subscriber_;
+  StreamLimiter::Slot slot_;
 };
 
 class EventsService final : public v1::Events::CallbackService {
  public:
-  explicit EventsService(ServiceDeps d) : d_(d) {}
+  EventsService(ServiceDeps d, std::shared_ptr<StreamLimiter> streams)
+      : d_(d), streams_(std::move(streams)) {}
   grpc::ServerWriteReactor<v1::Event>* Subscribe(
       grpc::CallbackServerContext* ctx, const v1::SubscribeRequest* request) override {
-    Status auth = Authorize(d_, ctx, Role::kViewer);
-    if (!auth.ok()) return new detail::FinishedWriter<v1::Event>(ToGrpcStatus(auth));
-    return new EventsStream(d_.hub, request->skip_frames(), ctx);
+    StatusOr<StreamLimiter::Slot> slot = OpenSlot(d_, streams_.get(), ctx, Role::kViewer);
+    if (!slot.ok())
+      return new detail::FinishedWriter<v1::Event>(ToGrpcStatus(slot.status()));
+    return new EventsStream(d_.hub, request->skip_frames(), ctx, std::move(*slot));
   }
 
  private:
   ServiceDeps d_;
+  std::shared_ptr<StreamLimiter> streams_;
 };
 
 }  // namespace
 
 std::vector<std::unique_ptr<grpc::Service>> MakeServices(const ServiceDeps& deps) {
   std::vector<std::unique_ptr<grpc::Service>> services;
-  services.push_back(std::make_unique<RobotLinkService>(deps));
-  services.push_back(std::make_unique<TeleopService>(deps));
+  // One count of the long-lived streams, shared by the services that open them.
+  auto streams = std::make_shared<StreamLimiter>(deps.limits.max_streams_per_peer,
+                                                 deps.limits.max_streams);
+  services.push_back(std::make_unique<RobotLinkService>(deps, streams));
+  services.push_back(std::make_unique<TeleopService>(deps, streams));
   // Viewers' store reads share one set of reader threads; the services keep
   // it, so it is joined when they go, after the server stopped.
   auto reader = std::make_shared<StoreReader>();
   services.push_back(std::make_unique<ControlService>(deps, reader));
   services.push_back(std::make_unique<PolicyService>(deps, reader));
-  services.push_back(std::make_unique<EventsService>(deps));
+  services.push_back(std::make_unique<EventsService>(deps, streams));
   return services;
 }
 

@@ -10,7 +10,9 @@
 // stream_queue_bytes) unread is dropped: its call is cancelled, it loses the
 // robot link or the lease at once, and aibo_dropped_streams_total counts it.
 // A RobotLink message over limits.max_frame_bytes is refused with a
-// RESOURCE_EXHAUSTED Rejection before the brain sees it.
+// RESOURCE_EXHAUSTED Rejection before the brain sees it. RobotLink, Teleop and
+// Events streams beyond limits.max_streams_per_peer (per client address) or
+// limits.max_streams are refused with RESOURCE_EXHAUSTED naming the limit.
 #ifndef AIBO_SERVER_SERVICES_H_
 #define AIBO_SERVER_SERVICES_H_
 

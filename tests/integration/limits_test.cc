@@ -281,5 +281,31 @@ TEST(DaemonLimitsTest, AMessageOverMaxMessageBytesEndsItsCallWithResourceExhaust
       seconds(10)));
 }
 
+TEST(DaemonLimitsTest, StreamsPerPeerAreLimitedAndTheirPlacesComeBack) {
+  Daemon daemon(WithLimits("max_streams_per_peer = 3\n"));
+  ASSERT_TRUE(daemon.ok());
+  auto first = std::make_unique<UnreadSubscriber>(daemon);
+  UnreadSubscriber second(daemon), third(daemon);
+  {
+    UnreadSubscriber fourth(daemon);
+    const grpc::Status refused = fourth.ReadToEnd();
+    EXPECT_EQ(refused.error_code(), grpc::StatusCode::RESOURCE_EXHAUSTED);
+    EXPECT_THAT(refused.error_message(), HasSubstr("limits.max_streams_per_peer"));
+  }
+  // A robot link counts too: the same address.
+  {
+    FakeRobot robot(daemon.channel());
+    const grpc::Status refused = robot.WaitFinish();
+    EXPECT_EQ(refused.error_code(), grpc::StatusCode::RESOURCE_EXHAUSTED);
+  }
+  EXPECT_GE(MetricValue(daemon, "aibo_refused_streams_total"), 2);
+  first.reset();  // its place is given back once the call has ended
+  ASSERT_TRUE(WaitUntil(
+      [&] { return MetricValue(daemon, "aibo_event_subscribers") == 2; }, seconds(10)));
+  FakeDashboard again(daemon.channel());
+  EXPECT_TRUE(WaitUntil(
+      [&] { return MetricValue(daemon, "aibo_event_subscribers") == 3; }, seconds(10)));
+}
+
 }  // namespace
 }  // namespace aibo::testing
