@@ -121,19 +121,42 @@ std::string WithPort(const std::string& listen, int port) {
   return listen.substr(0, colon + 1) + std::to_string(port);
 }
 
+// What every server aibod starts shares.
+struct ServerSetup {
+  std::shared_ptr<grpc::ServerCredentials> creds;
+  int max_message_bytes = 0;
+  LimitsConfig limits;
+};
+
 // A server on `address` with `services` (or the start-up service); sets
 // *port to the bound port, 0 when it could not listen. Health starts
 // NOT_SERVING. SO_REUSEPORT lets the running server bind the start-up
 // server's port before that one closes, so the port never goes dark.
+//
+// Every connection is pinged once silent for limits.keepalive_time_ms and
+// closed when the ping goes unanswered for keepalive_timeout_ms: a frozen
+// peer (a stopped process, a dead network) cannot hold the robot link or the
+// lease for the minutes TCP takes to notice. A connection that has not
+// finished its HTTP/2 (TLS) handshake by handshake_timeout_ms, or has had no
+// call for max_connection_idle_ms, is closed too.
 std::unique_ptr<grpc::Server> StartServer(
-    const std::string& address, const std::shared_ptr<grpc::ServerCredentials>& creds,
-    int max_message_bytes, const std::vector<std::unique_ptr<grpc::Service>>& services,
+    const std::string& address, const ServerSetup& setup,
+    const std::vector<std::unique_ptr<grpc::Service>>& services,
     grpc::CallbackGenericService* generic, int* port) {
   grpc::ServerBuilder builder;
   *port = 0;
-  builder.AddListeningPort(address, creds, port);
+  builder.AddListeningPort(address, setup.creds, port);
   builder.AddChannelArgument(GRPC_ARG_ALLOW_REUSEPORT, 1);
-  builder.SetMaxReceiveMessageSize(max_message_bytes);
+  const LimitsConfig& l = setup.limits;
+  builder.AddChannelArgument(GRPC_ARG_KEEPALIVE_TIME_MS, l.keepalive_time_ms);
+  builder.AddChannelArgument(GRPC_ARG_KEEPALIVE_TIMEOUT_MS, l.keepalive_timeout_ms);
+  builder.AddChannelArgument(GRPC_ARG_KEEPALIVE_PERMIT_WITHOUT_CALLS, 1);
+  // Server pings are not held back by how little data the peer sends.
+  builder.AddChannelArgument(GRPC_ARG_HTTP2_MAX_PINGS_WITHOUT_DATA, 0);
+  builder.AddChannelArgument(GRPC_ARG_MAX_CONNECTION_IDLE_MS, l.max_connection_idle_ms);
+  builder.AddChannelArgument(GRPC_ARG_SERVER_HANDSHAKE_TIMEOUT_MS,
+                             l.handshake_timeout_ms);
+  builder.SetMaxReceiveMessageSize(setup.max_message_bytes);
   for (const auto& s : services) builder.RegisterService(s.get());
   if (generic != nullptr) builder.RegisterCallbackGenericService(generic);
   std::unique_ptr<grpc::Server> server = builder.BuildAndStart();
@@ -190,6 +213,8 @@ int RunDaemon(const DaemonConfig& start_config, const std::string& config_path,
     }
     creds = grpc::SslServerCredentials(ssl);
   }
+
+  const ServerSetup setup{creds, config.max_message_bytes, config.limits};
 
   // Signals are taken by sigwait below; block them before any thread starts.
   const sigset_t signals = BlockStopSignals(Hangup::kTake);
@@ -278,8 +303,7 @@ int RunDaemon(const DaemonConfig& start_config, const std::string& config_path,
   std::future<StatusOr<std::unique_ptr<Brain>>> making = std::async(
       std::launch::async, [&io, &bo] { return Brain::Create(io, std::move(bo)); });
   if (making.wait_for(kQuickStart) != std::future_status::ready) {
-    starting = StartServer(config.listen, creds, config.max_message_bytes, {},
-                           &starting_service, &port);
+    starting = StartServer(config.listen, setup, {}, &starting_service, &port);
     if (starting == nullptr) {
       spdlog::critical("cannot listen on {}", config.listen);
       (void)making.get();
@@ -306,14 +330,13 @@ int RunDaemon(const DaemonConfig& start_config, const std::string& config_path,
       starting != nullptr ? WithPort(config.listen, port) : config.listen;
   int bound = 0;
   std::unique_ptr<grpc::Server> server =
-      StartServer(address, creds, config.max_message_bytes, services, nullptr, &bound);
+      StartServer(address, setup, services, nullptr, &bound);
   if (starting != nullptr) {
     starting->Shutdown(std::chrono::system_clock::now() + std::chrono::milliseconds(200));
     starting.reset();
     if (server == nullptr) {
       // No SO_REUSEPORT (e.g. a unix socket): bind once the port is free.
-      server = StartServer(address, creds, config.max_message_bytes, services, nullptr,
-                           &bound);
+      server = StartServer(address, setup, services, nullptr, &bound);
     }
   }
   if (server == nullptr || (port != 0 && bound != port)) {

@@ -30,6 +30,10 @@ constexpr LimitField kLimitFields[] = {
     {"max_frame_bytes", &LimitsConfig::max_frame_bytes, 256, 64 << 20},
     {"max_streams_per_peer", &LimitsConfig::max_streams_per_peer, 1, 1 << 20},
     {"max_streams", &LimitsConfig::max_streams, 1, 1 << 20},
+    {"keepalive_time_ms", &LimitsConfig::keepalive_time_ms, 100, 3600000},
+    {"keepalive_timeout_ms", &LimitsConfig::keepalive_timeout_ms, 100, 3600000},
+    {"max_connection_idle_ms", &LimitsConfig::max_connection_idle_ms, 1000, 86400000},
+    {"handshake_timeout_ms", &LimitsConfig::handshake_timeout_ms, 100, 3600000},
 };
 
 template <typename T>

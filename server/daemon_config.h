@@ -26,12 +26,16 @@ struct SecurityConfig {
 // [limits]: what one peer may hold (deploy/aibod.toml documents each key).
 // Restart to change.
 struct LimitsConfig {
-  int stream_queue_messages = 256;   // unread replies per RobotLink/Teleop stream
-  int stream_queue_bytes = 1 << 20;  // their serialized bytes
-  int event_queue_bytes = 1 << 20;   // per Events subscriber (event_queue counts)
-  int max_frame_bytes = 64 * 1024;   // one RobotLink message
-  int max_streams_per_peer = 64;     // RobotLink, Teleop, Events per client address
-  int max_streams = 512;             // in total
+  int stream_queue_messages = 256;      // unread replies per RobotLink/Teleop stream
+  int stream_queue_bytes = 1 << 20;     // their serialized bytes
+  int event_queue_bytes = 1 << 20;      // per Events subscriber (event_queue counts)
+  int max_frame_bytes = 64 * 1024;      // one RobotLink message
+  int max_streams_per_peer = 64;        // RobotLink, Teleop, Events per client address
+  int max_streams = 512;                // in total
+  int keepalive_time_ms = 5000;         // ping a connection silent this long
+  int keepalive_timeout_ms = 5000;      // and close it when the ping goes unanswered
+  int max_connection_idle_ms = 600000;  // close a connection without calls
+  int handshake_timeout_ms = 10000;     // a connection must speak HTTP/2 (TLS) by then
 };
 
 struct DaemonConfig {

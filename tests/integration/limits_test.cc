@@ -9,6 +9,7 @@
 #include <algorithm>
 #include <atomic>
 #include <chrono>
+#include <csignal>
 #include <cstdio>
 #include <functional>
 #include <memory>
@@ -305,6 +306,41 @@ TEST(DaemonLimitsTest, StreamsPerPeerAreLimitedAndTheirPlacesComeBack) {
   FakeDashboard again(daemon.channel());
   EXPECT_TRUE(WaitUntil(
       [&] { return MetricValue(daemon, "aibo_event_subscribers") == 3; }, seconds(10)));
+}
+
+TEST(DaemonLimitsTest, ARobotClientFrozenWithSigstopLosesTheLinkWithinSeconds) {
+  Daemon daemon(WithLimits("keepalive_time_ms = 500\nkeepalive_timeout_ms = 1000\n"));
+  ASSERT_TRUE(daemon.ok());
+  auto control = v1::Control::NewStub(daemon.channel());
+  // The frozen client is a real process: aibo-sim's robot behind rcode-bridge.
+  ChildOptions so;
+  so.args = {"--port",  "0",   "--control-listen", "127.0.0.1:0",
+             "--speed", "max", "--seed",           "1"};
+  so.stdout_to = ChildOptions::Stdout::kPipe;
+  auto sim = ChildProcess::Start(AIBO_SIM_BIN, std::move(so));
+  ASSERT_TRUE(sim.ok()) << sim.status().ToString();
+  StatusOr<std::string> line = (*sim)->ReadLine(seconds(20));
+  ASSERT_TRUE(line.ok() && line->find("listening on") != std::string::npos);
+  ChildOptions bo;
+  bo.args = {"--robot",      line->substr(line->rfind(' ') + 1),
+             "--aibod",      daemon.address(),
+             "--actions",    AIBO_ACTIONS_TOML,
+             "--frame-rate", "20"};
+  auto bridge = ChildProcess::Start(RCODE_BRIDGE_BIN, std::move(bo));
+  ASSERT_TRUE(bridge.ok()) << bridge.status().ToString();
+  ASSERT_TRUE(
+      WaitUntil([&] { return StatusOf(control.get()).robot_linked(); }, seconds(30)));
+
+  (*bridge)->Signal(SIGSTOP);
+  const auto frozen = Clock::now();
+  const bool freed =
+      WaitUntil([&] { return !StatusOf(control.get()).robot_linked(); }, seconds(30));
+  const double took = std::chrono::duration<double>(Clock::now() - frozen).count();
+  (*bridge)->Signal(SIGCONT);
+  EXPECT_TRUE(freed) << "a frozen client still held the robot link after 30 s";
+  std::printf("frozen robot client: link freed after %.2f s\n", took);
+  (*bridge)->Stop(milliseconds(2000));
+  (*sim)->Stop(milliseconds(2000));
 }
 
 }  // namespace
