@@ -1,10 +1,13 @@
 #include "server/services.h"
 
+#include <atomic>
+#include <cstdint>
 #include <deque>
 #include <functional>
 #include <memory>
 #include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "aibo/v1/control.grpc.pb.h"
@@ -16,10 +19,13 @@
 #include "common/mutex.h"
 #include "common/thread_annotations.h"
 #include "server/brain.h"
+#include "server/detail/call_canceller.h"
 #include "server/detail/finished.h"
 #include "server/detail/stream.h"
+#include "server/detail/stream_limiter.h"
 #include "server/event_hub.h"
 #include "server/export_stream.h"
+#include "server/metrics.h"
 #include "server/proto_convert.h"
 #include "server/security.h"
 #include "server/store_reader.h"
@@ -28,6 +34,7 @@ namespace aibo::server {
 namespace {
 
 namespace v1 = aibo::v1;
+using detail::StreamLimiter;
 
 // The call's "authorization" metadata value; empty when it has none.
 std::string_view AuthorizationOf(grpc::CallbackServerContext* ctx) {
@@ -39,6 +46,22 @@ std::string_view AuthorizationOf(grpc::CallbackServerContext* ctx) {
 
 Status Authorize(const ServiceDeps& d, grpc::CallbackServerContext* ctx, Role role) {
   return d.auth->Check(AuthorizationOf(ctx), role);
+}
+
+// The caller's place among the open long-lived streams: authorized and
+// within the limits, or the status to refuse the call with (counted).
+StatusOr<StreamLimiter::Slot> OpenSlot(const ServiceDeps& d, StreamLimiter* streams,
+                                       grpc::CallbackServerContext* ctx, Role role) {
+  AIBO_RETURN_IF_ERROR(Authorize(d, ctx, role));
+  StatusOr<StreamLimiter::Slot> slot = streams->Acquire(ctx->peer());
+  if (!slot.ok() && d.metrics != nullptr) d.metrics->refused_streams.fetch_add(1);
+  return slot;
+}
+
+// A counter of d's metrics, or null when nothing is counted.
+std::atomic<uint64_t>* Counter(const ServiceDeps& d,
+                               std::atomic<uint64_t> Metrics::*field) {
+  return d.metrics == nullptr ? nullptr : &(d.metrics->*field);
 }
 
 // Runs `body` on the brain's strand and finishes the unary call with its Status.
@@ -109,8 +132,18 @@ void FillEpisode(const StoredEpisode& e, v1::EpisodeSummary* out) {
 template <typename Request, typename Response, typename Channel, typename Hooks>
 class AttachedStream : public detail::BidiStream<Request, Response>, public Channel {
  public:
-  AttachedStream(Brain* brain, std::string peer)
-      : brain_(brain), peer_(std::move(peer)) {}
+  // A message larger than `max_message_bytes` (0: any gRPC takes) is refused
+  // by Hooks::Oversized and counted in `refused` (may be null).
+  // `slot` is its place among the open streams, given back when it goes.
+  AttachedStream(Brain* brain, grpc::CallbackServerContext* ctx,
+                 detail::QueueLimits limits, size_t max_message_bytes,
+                 std::atomic<uint64_t>* refused, StreamLimiter::Slot slot)
+      : detail::BidiStream<Request, Response>(std::move(limits), ctx),
+        brain_(brain),
+        peer_(ctx->peer()),
+        max_message_bytes_(max_message_bytes),
+        refused_(refused),
+        slot_(std::move(slot)) {}
   // Attaches and starts reading; called once the most derived stream is built,
   // since the brain may call its channel methods on the strand at once.
   void Start() {
@@ -124,6 +157,14 @@ class AttachedStream : public detail::BidiStream<Request, Response>, public Chan
 
  private:
   void OnMessage(Request* message) override {
+    const size_t bytes = message->ByteSizeLong();
+    if (max_message_bytes_ != 0 && bytes > max_message_bytes_) {
+      // Refused here, before the brain copies, parses or publishes any of it.
+      if (refused_ != nullptr) refused_->fetch_add(1);
+      Hooks::Oversized(this, *message, bytes, max_message_bytes_);
+      message->Clear();
+      return;
+    }
     auto m = std::make_shared<typename Hooks::Message>(FromProto(*message));
     message->Clear();
     brain_->Post([this, m] { Hooks::Deliver(brain_, this, *m); });
@@ -132,6 +173,11 @@ class AttachedStream : public detail::BidiStream<Request, Response>, public Chan
   // the status the client sees even when it half-closes at once.
   void OnReadsDone() override {
     brain_->Post([this] { this->FinishOnce(grpc::Status::OK); });
+  }
+  // A client that does not read loses its channel now (the robot link, the
+  // lease), not once its cancelled call has ended.
+  void OnDropped() override {
+    brain_->Post([this] { Hooks::Detach(brain_, this); });
   }
   void OnStreamDone() override {
     brain_->Post([this] {
@@ -142,16 +188,31 @@ class AttachedStream : public detail::BidiStream<Request, Response>, public Chan
 
   Brain* brain_;
   std::string peer_;
+  const size_t max_message_bytes_;
+  std::atomic<uint64_t>* const refused_;
+  StreamLimiter::Slot slot_;
 };
 
-// The stream `Stream` for an authorized caller, or one refused with why.
+// The stream `Stream` for an authorized caller within the stream limits, or
+// one refused with why.
+// `what` names it in a drop's status; `dropped` counts its drops; messages
+// over `max_message_bytes` (0: no limit of its own) are refused and counted
+// in aibo_rejected_frames_total.
 template <typename Stream, typename Request, typename Response>
-grpc::ServerBidiReactor<Request, Response>* OpenAttached(const ServiceDeps& d,
-                                                         grpc::CallbackServerContext* ctx,
-                                                         Role role) {
-  Status auth = Authorize(d, ctx, role);
-  if (!auth.ok()) return new detail::FinishedBidi<Request, Response>(ToGrpcStatus(auth));
-  auto* stream = new Stream(d.brain, ctx->peer());
+grpc::ServerBidiReactor<Request, Response>* OpenAttached(
+    const ServiceDeps& d, StreamLimiter* streams, grpc::CallbackServerContext* ctx,
+    Role role, std::string what, std::atomic<uint64_t> Metrics::*dropped,
+    size_t max_message_bytes) {
+  StatusOr<StreamLimiter::Slot> slot = OpenSlot(d, streams, ctx, role);
+  if (!slot.ok())
+    return new detail::FinishedBidi<Request, Response>(ToGrpcStatus(slot.status()));
+  detail::QueueLimits limits;
+  limits.max_messages = static_cast<size_t>(d.limits.stream_queue_messages);
+  limits.max_bytes = static_cast<size_t>(d.limits.stream_queue_bytes);
+  limits.what = std::move(what);
+  limits.dropped = Counter(d, dropped);
+  auto* stream = new Stream(d.brain, ctx, std::move(limits), max_message_bytes,
+                            Counter(d, &Metrics::rejected_frames), std::move(*slot));
   stream->Start();
   return stream;
 }
@@ -163,6 +224,14 @@ struct RobotHooks {
     b->OnBridgeMessage(c, m);
   }
   static void Detach(Brain* b, RobotChannel* c) { b->DetachRobot(c); }
+  static void Oversized(RobotChannel* c, const v1::BridgeMessage& m, size_t bytes,
+                        size_t max) {
+    c->Send(RobotCommand{RobotCommand::Rejection{
+        StatusCode::kResourceExhausted,
+        "frame: " + std::to_string(bytes) + " bytes, more than limits.max_frame_bytes (" +
+            std::to_string(max) + ")",
+        m.frame().seq()}});
+  }
 };
 
 class RobotLinkStream final : public AttachedStream<v1::BridgeMessage, v1::RobotCommand,
@@ -176,15 +245,18 @@ class RobotLinkStream final : public AttachedStream<v1::BridgeMessage, v1::Robot
 
 class RobotLinkService final : public v1::RobotLink::CallbackService {
  public:
-  explicit RobotLinkService(ServiceDeps d) : d_(d) {}
+  RobotLinkService(ServiceDeps d, std::shared_ptr<StreamLimiter> streams)
+      : d_(d), streams_(std::move(streams)) {}
   grpc::ServerBidiReactor<v1::BridgeMessage, v1::RobotCommand>* Connect(
       grpc::CallbackServerContext* ctx) override {
     return OpenAttached<RobotLinkStream, v1::BridgeMessage, v1::RobotCommand>(
-        d_, ctx, Role::kRobot);
+        d_, streams_.get(), ctx, Role::kRobot, "RobotLink", &Metrics::dropped_robot_links,
+        static_cast<size_t>(d_.limits.max_frame_bytes));
   }
 
  private:
   ServiceDeps d_;
+  std::shared_ptr<StreamLimiter> streams_;
 };
 
 struct TeleopHooks {
@@ -194,6 +266,8 @@ struct TeleopHooks {
     b->OnTeleopRequest(c, m);
   }
   static void Detach(Brain* b, TeleopChannel* c) { b->DetachTeleop(c); }
+  // Teleop requests are bounded by max_message_bytes only.
+  static void Oversized(TeleopChannel*, const v1::TeleopRequest&, size_t, size_t) {}
 };
 
 class TeleopStream final : public AttachedStream<v1::TeleopRequest, v1::TeleopUpdate,
@@ -208,15 +282,17 @@ class TeleopStream final : public AttachedStream<v1::TeleopRequest, v1::TeleopUp
 
 class TeleopService final : public v1::Teleop::CallbackService {
  public:
-  explicit TeleopService(ServiceDeps d) : d_(d) {}
+  TeleopService(ServiceDeps d, std::shared_ptr<StreamLimiter> streams)
+      : d_(d), streams_(std::move(streams)) {}
   grpc::ServerBidiReactor<v1::TeleopRequest, v1::TeleopUpdate>* Drive(
       grpc::CallbackServerContext* ctx) override {
     return OpenAttached<TeleopStream, v1::TeleopRequest, v1::TeleopUpdate>(
-        d_, ctx, Role::kOperator);
+        d_, streams_.get(), ctx, Role::kOperator, "Teleop", &Metrics::dropped_teleops, 0);
   }
 
  private:
   ServiceDeps d_;
+  std::shared_ptr<StreamLimiter> streams_;
 };
 
 // --- Control ---
@@ -552,26 +628,42 @@ class PolicyService final : public v1::Policy::CallbackService {
 
 // A subscriber's event stream, one write in flight. The hub wakes it on the
 // publishing thread; its wake callback holds the state only weakly, so a
-// publish after the call ended does nothing. Finish is called outside the
-// state's lock: a finish that completes at once runs OnDone there, which
-// takes it.
+// publish after the call ended does nothing. A subscriber the hub found
+// stalled (it read nothing while a whole queue went by) is ended with
+// RESOURCE_EXHAUSTED. Finish is called outside the state's lock: a finish that
+// completes at once runs OnDone there, which takes it.
 class EventsStream final : public grpc::ServerWriteReactor<v1::Event> {
  public:
-  EventsStream(EventHub* hub, bool skip_frames)
-      : hub_(hub), state_(std::make_shared<State>()) {
+  EventsStream(EventHub* hub, bool skip_frames, grpc::CallbackServerContext* ctx,
+               StreamLimiter::Slot slot)
+      : hub_(hub), state_(std::make_shared<State>()), slot_(std::move(slot)) {
     std::weak_ptr<State> weak = state_;
+    state_->canceller = std::make_unique<detail::CallCanceller>(ctx);
     subscriber_ = hub_->Subscribe(skip_frames, [weak] {
-      if (auto s = weak.lock()) {
+      auto s = weak.lock();
+      if (!s) return;
+      std::optional<grpc::Status> finish;
+      EventsStream* stream;
+      bool cancel;
+      {
         MutexLock lock(&s->mu);
-        s->PumpLocked();
+        finish = s->PumpLocked();
+        stream = s->stream;
+        cancel = std::exchange(s->cancel_due, false);
       }
+      if (cancel) s->canceller->Cancel();
+      if (finish) stream->Finish(*finish);
     });
-    MutexLock lock(&state_->mu);
-    state_->stream = this;
-    state_->subscriber = subscriber_;
-    // Tells the client it is subscribed: events from now on reach it.
-    StartSendInitialMetadata();
-    state_->PumpLocked();
+    std::optional<grpc::Status> finish;
+    {
+      MutexLock lock(&state_->mu);
+      state_->stream = this;
+      state_->subscriber = subscriber_;
+      // Tells the client it is subscribed: events from now on reach it.
+      StartSendInitialMetadata();
+      finish = state_->PumpLocked();
+    }
+    if (finish) Finish(*finish);
   }
   void OnSendInitialMetadataDone(bool) override {}
 
@@ -581,11 +673,11 @@ class EventsStream final : public grpc::ServerWriteReactor<v1::Event> {
       MutexLock lock(&state_->mu);
       state_->writing = false;
       if (state_->pending_finish) {
-        finish = grpc::Status::CANCELLED;
+        finish = *state_->pending_finish;
       } else if (!ok) {
         finish = state_->FinishLocked(grpc::Status::OK);
       } else {
-        state_->PumpLocked();
+        finish = state_->PumpLocked();
       }
     }
     if (finish) Finish(*finish);
@@ -609,13 +701,25 @@ class EventsStream final : public grpc::ServerWriteReactor<v1::Event> {
 
  private:
   struct State {
-    // Starts the next write if an event is queued.
-    void PumpLocked() REQUIRES(mu) {
-      if (stream == nullptr || writing || finishing) return;
-      if (subscriber->Pop(&event)) {
+    // Starts the next write if an event is queued; the status to finish with
+    // now (see FinishLocked) when the hub found the subscriber stalled.
+    std::optional<grpc::Status> PumpLocked() REQUIRES(mu) {
+      if (stream == nullptr || finishing) return std::nullopt;
+      if (!writing && subscriber->Pop(&event)) {
         writing = true;
         stream->StartWrite(&event);
+        return std::nullopt;
       }
+      if (!subscriber->stalled()) return std::nullopt;
+      // Its write in flight would never complete: cancel it (the client sees
+      // CANCELLED), then finish with why.
+      if (writing) cancel_due = true;
+      return FinishLocked(grpc::Status(
+          grpc::StatusCode::RESOURCE_EXHAUSTED,
+          "Events: the subscriber read nothing while " +
+              std::to_string(subscriber->dropped_total()) +
+              " events were dropped (event_queue, limits.event_queue_bytes); "
+              "subscription dropped"));
     }
     // The status to finish with now (the caller calls Finish after releasing
     // mu), or none when the call is finishing already or once the write in
@@ -624,50 +728,59 @@ class EventsStream final : public grpc::ServerWriteReactor<v1::Event> {
       if (finishing) return std::nullopt;
       finishing = true;
       if (!writing) return status;
-      pending_finish = true;
+      pending_finish = status;
       return std::nullopt;
     }
 
     Mutex mu;
-    EventsStream* stream GUARDED_BY(mu) = nullptr;  // null until built, and once over
+    std::unique_ptr<detail::CallCanceller> canceller;  // set before the state is shared
+    bool cancel_due GUARDED_BY(mu) = false;            // TryCancel once mu is released
+    EventsStream* stream GUARDED_BY(mu) = nullptr;     // null until built, and once over
     std::shared_ptr<EventHub::Subscriber> subscriber GUARDED_BY(mu);
     v1::Event event GUARDED_BY(mu);  // the write in flight
     bool writing GUARDED_BY(mu) = false;
     bool finishing GUARDED_BY(mu) = false;
-    bool pending_finish GUARDED_BY(mu) = false;
+    std::optional<grpc::Status> pending_finish GUARDED_BY(mu);
   };
 
   EventHub* hub_;
   std::shared_ptr<State> state_;
   std::shared_ptr<EventHub::Subscriber> subscriber_;
+  StreamLimiter::Slot slot_;
 };
 
 class EventsService final : public v1::Events::CallbackService {
  public:
-  explicit EventsService(ServiceDeps d) : d_(d) {}
+  EventsService(ServiceDeps d, std::shared_ptr<StreamLimiter> streams)
+      : d_(d), streams_(std::move(streams)) {}
   grpc::ServerWriteReactor<v1::Event>* Subscribe(
       grpc::CallbackServerContext* ctx, const v1::SubscribeRequest* request) override {
-    Status auth = Authorize(d_, ctx, Role::kViewer);
-    if (!auth.ok()) return new detail::FinishedWriter<v1::Event>(ToGrpcStatus(auth));
-    return new EventsStream(d_.hub, request->skip_frames());
+    StatusOr<StreamLimiter::Slot> slot = OpenSlot(d_, streams_.get(), ctx, Role::kViewer);
+    if (!slot.ok())
+      return new detail::FinishedWriter<v1::Event>(ToGrpcStatus(slot.status()));
+    return new EventsStream(d_.hub, request->skip_frames(), ctx, std::move(*slot));
   }
 
  private:
   ServiceDeps d_;
+  std::shared_ptr<StreamLimiter> streams_;
 };
 
 }  // namespace
 
 std::vector<std::unique_ptr<grpc::Service>> MakeServices(const ServiceDeps& deps) {
   std::vector<std::unique_ptr<grpc::Service>> services;
-  services.push_back(std::make_unique<RobotLinkService>(deps));
-  services.push_back(std::make_unique<TeleopService>(deps));
+  // One count of the long-lived streams, shared by the services that open them.
+  auto streams = std::make_shared<StreamLimiter>(deps.limits.max_streams_per_peer,
+                                                 deps.limits.max_streams);
+  services.push_back(std::make_unique<RobotLinkService>(deps, streams));
+  services.push_back(std::make_unique<TeleopService>(deps, streams));
   // Viewers' store reads share one set of reader threads; the services keep
   // it, so it is joined when they go, after the server stopped.
   auto reader = std::make_shared<StoreReader>();
   services.push_back(std::make_unique<ControlService>(deps, reader));
   services.push_back(std::make_unique<PolicyService>(deps, reader));
-  services.push_back(std::make_unique<EventsService>(deps));
+  services.push_back(std::make_unique<EventsService>(deps, streams));
   return services;
 }
 
