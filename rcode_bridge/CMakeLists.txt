@@ -82,8 +82,8 @@ find_package(gRPC CONFIG REQUIRED)
 add_library(aibo_bridge_link bridge.cc)
 aibo_module_headers(aibo_bridge_link rcode_bridge)
 target_link_libraries(aibo_bridge_link
-  PUBLIC aibo_bridge aibo_common aibo_proto
-  PRIVATE aibo_client_common gRPC::grpc++ spdlog::spdlog Threads::Threads)
+  PUBLIC aibo_bridge aibo_common aibo_proto aibo_client_common
+  PRIVATE gRPC::grpc++ spdlog::spdlog Threads::Threads)
 target_compile_options(aibo_bridge_link PRIVATE ${AIBO_WARNINGS})
 
 add_executable(rcode-bridge bridge_main.cc)

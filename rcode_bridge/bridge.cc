@@ -170,9 +170,9 @@ class Bridge::Impl {
     }
     // gRPC's own reconnect backoff would grow to 2 min; held to the
     // bridge's, an aibod that is back is linked within max_delay.
-    channel_ = clients::MakeAibodChannel(options_.aibod_address,
-                                         options_.aibod_backoff.initial_delay,
-                                         options_.aibod_backoff.max_delay);
+    channel_ =
+        clients::MakeAibodChannel(options_.aibod, options_.aibod_backoff.initial_delay,
+                                  options_.aibod_backoff.max_delay);
     stub_ = v1::RobotLink::NewStub(channel_);
   }
   ~Impl() { CloseLink(); }
@@ -291,9 +291,7 @@ class Bridge::Impl {
 
 void Bridge::Impl::OpenLink() {
   auto link = std::make_unique<Link>();
-  if (!options_.token.empty()) {
-    link->ctx.AddMetadata("authorization", "Bearer " + options_.token);
-  }
+  options_.aibod.Authorize(&link->ctx);
   link->stream = stub_->Connect(&link->ctx);
   link->opened = Clock::now();
   Link* raw = link.get();
@@ -321,7 +319,7 @@ void Bridge::Impl::OpenLink() {
     link_up_ = false;
     cv_.SignalAll();
   });
-  spdlog::info("linking to aibod at {}", options_.aibod_address);
+  spdlog::info("linking to aibod at {}", options_.aibod.address());
   if (robot_lost_) {
     v1::BridgeMessage m;
     m.mutable_lost()->set_reason(lost_reason_);

@@ -29,6 +29,7 @@
 #include <vector>
 
 #include "aibo/v1/robot_link.pb.h"
+#include "clients/common/connection.h"
 #include "common/status.h"
 #include "rcode_bridge/action_map.h"
 #include "rcode_bridge/backoff.h"
@@ -42,8 +43,8 @@ std::vector<std::string> DefaultFrameSensors();
 
 struct BridgeOptions {
   RobotClientOptions robot;
-  std::string aibod_address = "127.0.0.1:50051";
-  std::string token;  // sent as "authorization: Bearer <token>" when non-empty
+  // aibod's address, credentials and token (clients/common/connection.h).
+  clients::Connection aibod;
   // Frame variables; empty: DefaultFrameSensors(). The map's touch sensors and
   // AU_Voice / AU_Voice_ID are always read too.
   std::vector<std::string> sensors;

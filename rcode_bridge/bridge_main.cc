@@ -14,6 +14,7 @@
 #include <string>
 #include <thread>
 
+#include "clients/common/connection_flags.h"
 #include "common/stop_signals.h"
 #include "rcode_bridge/action_map.h"
 #include "rcode_bridge/bridge.h"
@@ -43,7 +44,8 @@ bool SplitHostPort(const std::string& s, std::string* host, uint16_t* port) {
 
 int main(int argc, char** argv) {
   CLI::App app{"rcode-bridge: R-CODE robot <-> aibod RobotLink"};
-  std::string robot = "127.0.0.1:21002", aibod = "127.0.0.1:50051", token_file;
+  std::string robot = "127.0.0.1:21002";
+  aibo::clients::ConnectionFlags connection;
   std::string actions = "deploy/actions-ers210.toml";
   double frame_rate = 10.0;
   int action_timeout_ms = 10000;
@@ -51,9 +53,8 @@ int main(int argc, char** argv) {
   bool dry_run = false, verbose = false;
   app.add_option("--robot", robot, "the robot's R-CODE address HOST:PORT")
       ->capture_default_str();
-  app.add_option("--aibod", aibod, "aibod's gRPC address HOST:PORT")
-      ->capture_default_str();
-  app.add_option("--token-file", token_file, "file holding the robot-role bearer token");
+  // --aibod is the address's old name, kept for scripts.
+  aibo::clients::AddConnectionFlags(&app, &connection, ",--aibod");
   app.add_option("--actions", actions, "the action map (TOML)")->capture_default_str();
   app.add_option("--frame-rate", frame_rate, "idle sensor frames per second")
       ->capture_default_str()
@@ -86,20 +87,10 @@ int main(int argc, char** argv) {
   if (!SplitHostPort(robot, &options.robot.host, &options.robot.port)) {
     return Fail("--robot: expected HOST:PORT, got '" + robot + "'");
   }
-  std::string aibod_host;
-  uint16_t aibod_port = 0;
-  if (!SplitHostPort(aibod, &aibod_host, &aibod_port)) {
-    return Fail("--aibod: expected HOST:PORT, got '" + aibod + "'");
-  }
-  options.aibod_address = aibod;
-  if (!token_file.empty()) {
-    std::ifstream in(token_file);
-    if (!in) return Fail("--token-file: cannot read " + token_file);
-    std::getline(in, options.token);
-    while (!options.token.empty() &&
-           std::isspace(static_cast<unsigned char>(options.token.back())))
-      options.token.pop_back();
-  }
+  aibo::StatusOr<aibo::clients::Connection> aibod =
+      aibo::clients::OpenConnection(connection);
+  if (!aibod.ok()) return Fail(aibod.status().message());
+  options.aibod = *std::move(aibod);
   options.frame_rate = frame_rate;
   options.action_timeout = std::chrono::milliseconds(action_timeout_ms);
   options.robot.wait_poll_interval = std::chrono::milliseconds(wait_poll_ms);
@@ -108,6 +99,8 @@ int main(int argc, char** argv) {
 
   aibo::StatusOr<aibo::rcode::ActionMap> map = aibo::rcode::LoadActionMap(actions);
   if (!map.ok()) return Fail(map.status().ToString());
+  const std::string aibod_address = options.aibod.address();
+  const std::string aibod_source = options.aibod.options().addr_source;
   auto bridge = aibo::rcode::Bridge::Create(std::move(options), std::move(*map));
   if (!bridge.ok()) return Fail(bridge.status().ToString());
 
@@ -119,8 +112,8 @@ int main(int argc, char** argv) {
     b->Shutdown();
   });
 
-  spdlog::info("robot {}{}, aibod {}, {} frames/s", robot, dry_run ? " (dry run)" : "",
-               aibod, frame_rate);
+  spdlog::info("robot {}{}, aibod {} ({}), {} frames/s", robot,
+               dry_run ? " (dry run)" : "", aibod_address, aibod_source, frame_rate);
   const aibo::Status s = b->Run();
   watcher.join();
   const aibo::rcode::BridgeStats st = b->stats();

@@ -8,6 +8,7 @@ add_library(aibo_aiboctl STATIC
   aiboctl.cc
   detail/cli.cc
   detail/cmd_ambiguities.cc
+  detail/cmd_config.cc
   detail/cmd_dream.cc
   detail/cmd_episodes.cc
   detail/cmd_export.cc

@@ -1,7 +1,6 @@
 #include "clients/aiboctl/aiboctl.h"
 
 #include <CLI/CLI.hpp>
-#include <cstdlib>
 #include <optional>
 #include <string>
 #include <vector>
@@ -11,28 +10,30 @@
 #include "clients/aiboctl/detail/completion.h"
 #include "clients/aiboctl/detail/session.h"
 #include "clients/aiboctl/detail/settings.h"
+#include "clients/common/environment.h"
 #include "common/status.h"
 
 namespace aibo::aiboctl {
 namespace {
 
 using detail::CommandResult;
-using detail::kDefaultAddr;
 using detail::Leaf;
 using detail::Session;
 using detail::Settings;
 
-// Opens the session (token, TLS roots) and runs the leaf's command in it.
+// Opens the session (address, token, TLS files) and runs the leaf's command.
 CommandResult RunLeaf(const Leaf& leaf, const Settings& s, std::ostream& out,
-                      std::ostream& err) {
-  AIBO_ASSIGN_OR_RETURN(Session session, Session::Open(s, leaf.name, out, err));
+                      std::ostream& err, const clients::Getenv& env) {
+  AIBO_ASSIGN_OR_RETURN(Session session,
+                        Session::Open(s, leaf.name, out, err, {.getenv = env}));
   return leaf.run(session);
 }
 
-std::optional<std::string> ProcessEnv(const std::string& name) {
-  const char* v = std::getenv(name.c_str());
-  if (v == nullptr || *v == '\0') return std::nullopt;
-  return std::string(v);
+// How Run ends a command: its exit code, or a usage error written to err.
+int Finish(const std::string& name, const CommandResult& result, std::ostream& err) {
+  if (result.ok()) return *result;
+  err << "aiboctl " << name << ": error: " << result.status().message() << '\n';
+  return kExitUsage;
 }
 
 }  // namespace
@@ -57,16 +58,17 @@ int Run(const std::vector<std::string>& args, std::ostream& out, std::ostream& e
     out << BashCompletion();
     return kExitOk;
   }
-  Settings& s = cli.settings();
-  const auto env = options.getenv ? options.getenv : ProcessEnv;
-  if (s.addr.empty()) s.addr = env("AIBO_ADDR").value_or(kDefaultAddr);
-  if (s.token_file.empty()) s.token_file = env("AIBO_TOKEN_FILE").value_or("");
+  const Settings& s = cli.settings();
+  const clients::Getenv env = options.getenv ? options.getenv : clients::ProcessEnv;
+  if (cli.config_view()->parsed()) {
+    return Finish("config view", detail::CmdConfigView(s, env, out), err);
+  }
+  if (cli.config_use()->parsed()) {
+    return Finish("config use-context", detail::CmdConfigUseContext(s, env, out), err);
+  }
   for (const Leaf& leaf : cli.leaves()) {
     if (!leaf.app->parsed()) continue;
-    const CommandResult result = RunLeaf(leaf, s, out, err);
-    if (result.ok()) return *result;
-    err << "aiboctl " << leaf.name << ": error: " << result.status().message() << '\n';
-    return kExitUsage;
+    return Finish(leaf.name, RunLeaf(leaf, s, out, err, env), err);
   }
   err << "aiboctl: error: no subcommand; run aiboctl --help\n";
   return kExitUsage;

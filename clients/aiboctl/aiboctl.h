@@ -21,7 +21,8 @@ namespace aibo::aiboctl {
 enum ExitCode : int { kExitOk = 0, kExitServerError = 1, kExitUsage = 2 };
 
 struct Options {
-  // Environment look-up (AIBO_ADDR, AIBO_TOKEN_FILE); nullptr: the process's.
+  // Environment look-up (AIBO_ADDR, AIBO_TOKEN_FILE, HOME, ...; see
+  // docs/CLIENTS.md); nullptr: the process's.
   std::function<std::optional<std::string>(const std::string&)> getenv;
 };
 

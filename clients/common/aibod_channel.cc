@@ -1,13 +1,11 @@
 #include "clients/common/aibod_channel.h"
 
-#include <grpcpp/create_channel.h>
-#include <grpcpp/security/credentials.h>
-
 #include <algorithm>
 #include <cstdint>
 #include <limits>
 #include <string>
 #include <thread>
+#include <utility>
 
 namespace aibo::clients {
 
@@ -20,14 +18,14 @@ int Ms(std::chrono::milliseconds d) {
 
 }  // namespace
 
-std::shared_ptr<grpc::Channel> MakeAibodChannel(const std::string& address,
+std::shared_ptr<grpc::Channel> MakeAibodChannel(const Connection& connection,
                                                 std::chrono::milliseconds initial_backoff,
                                                 std::chrono::milliseconds max_backoff,
                                                 grpc::ChannelArguments args) {
   args.SetInt(GRPC_ARG_INITIAL_RECONNECT_BACKOFF_MS,
               Ms(std::min(initial_backoff, max_backoff)));
   args.SetInt(GRPC_ARG_MAX_RECONNECT_BACKOFF_MS, Ms(max_backoff));
-  return grpc::CreateCustomChannel(address, grpc::InsecureChannelCredentials(), args);
+  return connection.NewChannel(std::move(args));
 }
 
 bool WaitToRetry(grpc::Channel& channel, std::chrono::steady_clock::duration wait,

@@ -23,12 +23,15 @@
 #include <memory>
 #include <string>
 
+#include "clients/common/connection.h"
+
 namespace aibo::clients {
 
-// An insecure channel to `address` whose reconnect backoff starts at
-// `initial_backoff` and grows to at most `max_backoff` (gRPC keeps at least
-// 100 ms). `args` may carry other channel arguments.
-std::shared_ptr<grpc::Channel> MakeAibodChannel(const std::string& address,
+// A channel of `connection` (connection.h: its address and credentials) whose
+// reconnect backoff starts at `initial_backoff` and grows to at most
+// `max_backoff` (gRPC keeps at least 100 ms). `args` may carry other channel
+// arguments.
+std::shared_ptr<grpc::Channel> MakeAibodChannel(const Connection& connection,
                                                 std::chrono::milliseconds initial_backoff,
                                                 std::chrono::milliseconds max_backoff,
                                                 grpc::ChannelArguments args = {});

@@ -33,8 +33,8 @@ std::string ToJson(const google::protobuf::Message& m) {
 
 // Come back quickly when aibod or aibo-sim restarts: gRPC's own backoff
 // would grow to 2 min (clients/common/aibod_channel.h).
-std::shared_ptr<grpc::Channel> MakeChannel(const std::string& address) {
-  return clients::MakeAibodChannel(address, milliseconds(200), milliseconds(2000));
+std::shared_ptr<grpc::Channel> MakeChannel(const clients::Connection& connection) {
+  return clients::MakeAibodChannel(connection, milliseconds(200), milliseconds(2000));
 }
 
 int64_t NowMicros() {
@@ -79,14 +79,11 @@ struct AibodLink::Impl {
     MutexLock lock(&mu);
     return !cv.WaitFor(&mu, d, [this]() REQUIRES(mu) { return stop; });
   }
-  void AddToken(grpc::ClientContext* ctx) const {
-    if (!options.token.empty())
-      ctx->AddMetadata("authorization", "Bearer " + options.token);
-  }
+  void AddToken(grpc::ClientContext* ctx) const { options.aibod.Authorize(ctx); }
 
   void SetLink(bool connected, const std::string& error, milliseconds retry,
                int attempt) {
-    nlohmann::json j = {{"connected", connected}, {"address", options.aibod_address},
+    nlohmann::json j = {{"connected", connected}, {"address", options.aibod.address()},
                         {"error", error},         {"retry_in_ms", retry.count()},
                         {"attempt", attempt},     {"time_us", NowMicros()}};
     options.model->Set("link", j.dump());
@@ -286,12 +283,13 @@ struct AibodLink::Impl {
 
 AibodLink::AibodLink(AibodLinkOptions options) : impl_(std::make_unique<Impl>()) {
   impl_->options = std::move(options);
-  impl_->channel = MakeChannel(impl_->options.aibod_address);
+  impl_->channel = MakeChannel(impl_->options.aibod);
   impl_->control = v1::Control::NewStub(impl_->channel);
   impl_->policy = v1::Policy::NewStub(impl_->channel);
   impl_->events = v1::Events::NewStub(impl_->channel);
   if (!impl_->options.sim_address.empty()) {
-    impl_->sim = v1::SimWorld::NewStub(MakeChannel(impl_->options.sim_address));
+    impl_->sim = v1::SimWorld::NewStub(
+        MakeChannel(clients::Connection(impl_->options.sim_address)));
   }
 }
 

@@ -24,15 +24,16 @@
 #include <memory>
 #include <string>
 
+#include "clients/common/connection.h"
 #include "clients/dash/dash_model.h"
 #include "common/status.h"
 
 namespace aibo::dash {
 
 struct AibodLinkOptions {
-  std::string aibod_address = "127.0.0.1:50051";
-  // Sent with every read (a viewer token is enough); empty: none.
-  std::string token;
+  // aibod's address and credentials; its token (a viewer token is enough)
+  // is sent with every read.
+  clients::Connection aibod;
   // aibo-sim's SimWorld address; empty: no simulator, no yard.
   std::string sim_address;
   double yard_width_m = 1.5;  // as aibo-sim's --yard-width / --yard-depth

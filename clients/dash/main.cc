@@ -10,7 +10,7 @@
 #include <iostream>
 #include <sstream>
 
-#include "clients/common/token_file.h"
+#include "clients/common/connection_flags.h"
 #include "clients/dash/aibod_link.h"
 #include "clients/dash/dash_model.h"
 #include "clients/dash/dash_server.h"
@@ -42,9 +42,8 @@ int main(int argc, char** argv) {
   CLI::App app{"aibo-dash - the aibo-learn web dashboard"};
   std::string listen = "127.0.0.1:8080";
   std::string port_file;
-  const char* env_addr = std::getenv("AIBO_ADDR");
-  std::string addr = env_addr && *env_addr ? env_addr : "127.0.0.1:50051";
-  std::string token_file, sim, yard = "1500x1500";
+  aibo::clients::ConnectionFlags connection;
+  std::string sim, yard = "1500x1500";
   bool allow_remote = false;
   size_t client_queue = 256;
   size_t max_message_bytes = 64 * 1024;
@@ -53,10 +52,8 @@ int main(int argc, char** argv) {
   app.add_option("--listen", listen, "HTTP address host:port (port 0 picks one)")
       ->capture_default_str();
   app.add_option("--port-file", port_file, "write the bound HTTP port here");
-  app.add_option("--addr", addr, "aibod's gRPC address (env AIBO_ADDR)")
-      ->capture_default_str();
-  app.add_option("--token-file", token_file,
-                 "token for reading from aibod (a viewer token is enough)");
+  // A viewer token is enough for reading; writes use the page's own token.
+  aibo::clients::AddConnectionFlags(&app, &connection);
   app.add_option("--sim", sim, "aibo-sim's SimWorld address, to draw the yard");
   app.add_option("--yard", yard, "the simulator's yard WIDTHxDEPTH in mm")
       ->capture_default_str();
@@ -88,20 +85,18 @@ int main(int argc, char** argv) {
   }
 
   aibo::dash::AibodLinkOptions link_options;
-  link_options.aibod_address = addr;
+  aibo::StatusOr<aibo::clients::Connection> aibod =
+      aibo::clients::OpenConnection(connection);
+  if (!aibod.ok()) {
+    std::cerr << "aibo-dash: " << aibod.status().message() << "\n";
+    return 2;
+  }
+  link_options.aibod = *aibod;
   link_options.sim_address = sim;
   if (!ParseYard(yard, &link_options.yard_width_m, &link_options.yard_depth_m)) {
     std::cerr << "aibo-dash: --yard: expected WIDTHxDEPTH in mm (e.g. 1500x1500), got '"
               << yard << "'\n";
     return 2;
-  }
-  if (!token_file.empty()) {
-    aibo::StatusOr<std::string> token = aibo::clients::ReadTokenFile(token_file);
-    if (!token.ok()) {
-      std::cerr << "aibo-dash: " << token.status().message() << "\n";
-      return 2;
-    }
-    link_options.token = *token;
   }
 
   aibo::dash::FanOut fan_out;
@@ -141,8 +136,9 @@ int main(int argc, char** argv) {
   }
   link.Start();
   std::string host = listen.substr(0, listen.rfind(':'));
-  std::cout << "aibo-dash: http://" << host << ":" << *port << "/ (aibod " << addr
-            << (sim.empty() ? "" : ", sim " + sim) << ")" << std::endl;
+  std::cout << "aibo-dash: http://" << host << ":" << *port << "/ (aibod "
+            << aibod->address() << (sim.empty() ? "" : ", sim " + sim) << ")"
+            << std::endl;
 
   int sig = 0;
   sigwait(&signals, &sig);

@@ -16,8 +16,8 @@ target_compile_options(aibo_joy_mapping PRIVATE ${AIBO_WARNINGS})
 
 add_library(aibo_joy STATIC joy_app.cc sdl_input.cc teleop_session.cc)
 target_link_libraries(aibo_joy
-  PUBLIC aibo_joy_mapping
-  PRIVATE aibo_client_common aibo_grpc_status aibo_proto gRPC::grpc++ SDL2::SDL2 Threads::Threads)
+  PUBLIC aibo_joy_mapping aibo_client_common
+  PRIVATE aibo_grpc_status aibo_proto gRPC::grpc++ SDL2::SDL2 Threads::Threads)
 target_compile_options(aibo_joy PRIVATE ${AIBO_WARNINGS})
 
 add_executable(aibo-joy main.cc)

@@ -14,8 +14,7 @@ namespace {
 
 TeleopSessionOptions SessionOptions(const JoyOptions& o) {
   TeleopSessionOptions s;
-  s.address = o.address;
-  s.token = o.token;
+  s.aibod = o.aibod;
   s.print = o.print;
   s.retry_interval = o.retry_interval;
   return s;

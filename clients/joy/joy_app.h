@@ -9,14 +9,14 @@
 #include <functional>
 #include <string>
 
+#include "clients/common/connection.h"
 #include "clients/joy/joy_mapping.h"
 #include "common/status.h"
 
 namespace aibo::joy {
 
 struct JoyOptions {
-  std::string address = "127.0.0.1:50051";
-  std::string token;
+  clients::Connection aibod;  // address, credentials, operator token
   JoyMapping mapping = DefaultJoyMapping();
   // Prints one line; called from several threads, so it must serialise.
   std::function<void(const std::string&)> print;

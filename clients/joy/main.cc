@@ -9,19 +9,10 @@
 #include <iostream>
 #include <thread>
 
-#include "clients/common/token_file.h"
+#include "clients/common/connection_flags.h"
 #include "clients/joy/joy_app.h"
 #include "common/mutex.h"
 #include "common/stop_signals.h"
-
-namespace {
-
-std::string Env(const char* name) {
-  const char* v = std::getenv(name);
-  return v != nullptr ? v : "";
-}
-
-}  // namespace
 
 int main(int argc, char** argv) {
   // SIGINT/SIGTERM are taken with sigwait. Block them before anything starts a
@@ -31,13 +22,11 @@ int main(int argc, char** argv) {
   CLI::App app{
       "aibo-joy - drive the robot through aibod with a game controller or the "
       "keyboard"};
-  std::string addr, token_file, config;
+  aibo::clients::ConnectionFlags connection;
+  std::string config;
   bool keyboard = false, list = false;
-  app.add_option(
-      "--addr", addr,
-      "aibod's gRPC address host:port (env AIBO_ADDR; default 127.0.0.1:50051)");
-  app.add_option("--token-file", token_file,
-                 "file holding an operator bearer token (env AIBO_TOKEN_FILE)");
+  // Driving needs an operator token.
+  aibo::clients::AddConnectionFlags(&app, &connection);
   app.add_option("--config", config,
                  "mapping file (see deploy/joy-default.toml; default: its built-in "
                  "copy)");
@@ -70,14 +59,10 @@ int main(int argc, char** argv) {
 
   aibo::joy::JoyOptions options;
   options.print = print;
-  options.address = !addr.empty() ? addr : Env("AIBO_ADDR");
-  if (options.address.empty()) options.address = "127.0.0.1:50051";
-  if (token_file.empty()) token_file = Env("AIBO_TOKEN_FILE");
-  if (!token_file.empty()) {
-    aibo::StatusOr<std::string> token = aibo::clients::ReadTokenFile(token_file);
-    if (!token.ok()) return fail(token.status());
-    options.token = *token;
-  }
+  aibo::StatusOr<aibo::clients::Connection> aibod =
+      aibo::clients::OpenConnection(connection);
+  if (!aibod.ok()) return fail(aibod.status());
+  options.aibod = *std::move(aibod);
   if (!config.empty()) {
     aibo::StatusOr<aibo::joy::JoyMapping> mapping = aibo::joy::LoadJoyMappingFile(config);
     if (!mapping.ok()) return fail(mapping.status());

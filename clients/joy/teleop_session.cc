@@ -65,7 +65,7 @@ struct TeleopSession::Impl {
         // gRPC's own reconnect backoff would grow to 2 min; held to
         // retry_interval, a lease is taken again soon after aibod is back.
         channel(clients::MakeAibodChannel(
-            options.address,
+            options.aibod,
             std::min(options.retry_interval, std::chrono::milliseconds(100)),
             options.retry_interval)),
         stub(v1::Teleop::NewStub(channel)) {}
@@ -116,8 +116,7 @@ struct TeleopSession::Impl {
     std::string last_problem;
     for (;;) {
       auto ctx = std::make_unique<grpc::ClientContext>();
-      if (!options.token.empty())
-        ctx->AddMetadata("authorization", "Bearer " + options.token);
+      options.aibod.Authorize(ctx.get());
       {
         MutexLock lock(&mu);
         if (closing) break;
@@ -190,7 +189,7 @@ struct TeleopSession::Impl {
           last_sent = Clock::now();
         }
         last_problem->clear();
-        Print("holding the teleop lease of aibod at " + options.address +
+        Print("holding the teleop lease of aibod at " + options.aibod.address() +
               " (lease timeout " + std::to_string(u.accepted().lease_timeout_ms()) +
               " ms)");
         break;
@@ -273,10 +272,12 @@ struct TeleopSession::Impl {
       case grpc::StatusCode::ABORTED:
         problem = "lost the teleop lease: " + s.error_message() + retry;
         break;
-      case grpc::StatusCode::UNAVAILABLE:
-        problem = "aibod at " + options.address + " is unavailable (" +
-                  s.error_message() + ")" + retry;
+      case grpc::StatusCode::UNAVAILABLE: {
+        const std::string advice = options.aibod.Advice(s);
+        problem = "aibod at " + options.aibod.address() + " is unavailable (" +
+                  s.error_message() + ")" + (advice.empty() ? "" : "; " + advice) + retry;
         break;
+      }
       case grpc::StatusCode::UNAUTHENTICATED:
       case grpc::StatusCode::PERMISSION_DENIED: {
         const std::string m = "aibod refused this client: " + s.error_message() +

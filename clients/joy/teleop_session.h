@@ -17,14 +17,15 @@
 #include <memory>
 #include <string>
 
+#include "clients/common/connection.h"
 #include "clients/joy/joy_mapping.h"
 #include "common/status.h"
 
 namespace aibo::joy {
 
 struct TeleopSessionOptions {
-  std::string address = "127.0.0.1:50051";  // aibod's gRPC address
-  std::string token;                        // operator bearer token; "" sends none
+  // aibod's address, credentials and operator token ("" sends none).
+  clients::Connection aibod;
   // Prints one line (no newline). Called from several threads, one call at a
   // time per session; must be safe alongside the caller's own printing.
   std::function<void(const std::string&)> print;

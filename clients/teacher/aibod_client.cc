@@ -30,7 +30,14 @@ Status SeedRun::Cancelled() const {
 }
 
 Status SeedRun::Connect() {
-  auto channel = grpc::CreateChannel(aibod_addr_, grpc::InsecureChannelCredentials());
+  // The seed's own aibod, on loopback, through the clients' factory so that
+  // the teacher speaks to aibod as every other client does.
+  clients::ConnectionOptions to_aibod;
+  to_aibod.addr = aibod_addr_;
+  to_aibod.addr_source = "the seed's aibod";
+  StatusOr<clients::Connection> aibod = clients::Connection::Open(std::move(to_aibod));
+  AIBO_RETURN_IF_ERROR(aibod.status());
+  auto channel = aibod->NewChannel();
   control_ = v1::Control::NewStub(channel);
   teleop_stub_ = v1::Teleop::NewStub(channel);
   events_stub_ = v1::Events::NewStub(channel);

@@ -4,7 +4,7 @@ find_package(SQLite3 REQUIRED)
 
 # The real aibod on a free port, and the stand-in clients that drive it; the
 # client and integration tests share it.
-add_library(aibo_daemon_harness STATIC daemon_harness.cc)
+add_library(aibo_daemon_harness STATIC daemon_harness.cc pki.cc)
 aibo_module_headers(aibo_daemon_harness tests)
 target_link_libraries(aibo_daemon_harness
   PUBLIC aibo_actions aibo_proto aibo_child_process gRPC::grpc++ GTest::gtest)

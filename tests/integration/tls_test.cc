@@ -1,6 +1,6 @@
 // aibod serving TLS with bearer tokens: a CA, a server certificate for
-// 127.0.0.1/localhost and a client certificate are made with the openssl
-// command line; gRPC clients and aiboctl connect with and without them.
+// 127.0.0.1/localhost and client certificates are made with the openssl
+// command line (pki.h); gRPC clients and aiboctl connect with and without them.
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 #include <sys/stat.h>
@@ -14,94 +14,13 @@
 #include <string>
 
 #include "tests/integration/daemon_harness.h"
+#include "tests/integration/pki.h"
 
 namespace aibo::testing {
 namespace {
 
 namespace v1 = aibo::v1;
 using ::testing::HasSubstr;
-
-std::string ReadText(const std::string& path) {
-  std::ifstream in(path);
-  std::stringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
-
-// Runs a shell command; its exit code and (stdout + stderr) output.
-int RunShell(const std::string& command, std::string* output = nullptr) {
-  std::string text;
-  FILE* p = popen((command + " 2>&1").c_str(), "r");
-  if (p == nullptr) return -1;
-  std::array<char, 4096> buf;
-  size_t n;
-  while ((n = fread(buf.data(), 1, buf.size(), p)) > 0) text.append(buf.data(), n);
-  const int status = pclose(p);
-  if (output != nullptr) *output = text;
-  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-}
-
-// A CA, a server certificate (127.0.0.1, localhost) and a client certificate
-// signed by it, and a token file, in a temporary directory.
-class Pki {
- public:
-  Pki() {
-    const std::string key = "-newkey ec -pkeyopt ec_paramgen_curve:prime256v1 -nodes";
-    ok_ = Ssl("req -x509 " + key + " -keyout " + P("ca.key") + " -out " + P("ca.pem") +
-              " -days 2 -subj /CN=aibo-test-ca") &&
-          Leaf("server", "/CN=localhost",
-               "subjectAltName=IP:127.0.0.1,DNS:localhost\nextendedKeyUsage=serverAuth") &&
-          Leaf("client", "/CN=aibo-test-client", "extendedKeyUsage=clientAuth") &&
-          // A second CA that signed nothing aibod knows.
-          Ssl("req -x509 " + key + " -keyout " + P("other.key") + " -out " +
-              P("other.pem") + " -days 2 -subj /CN=aibo-other-ca");
-    std::ofstream(P("tokens")) << "operator op-secret-0123456789\nviewer view-secret-0123456789\n";
-    chmod(P("tokens").c_str(), 0600);
-    std::ofstream(P("op.token")) << "op-secret-0123456789\n";
-    chmod(P("op.token").c_str(), 0600);
-  }
-  bool ok() const { return ok_; }
-  const std::string& error() const { return error_; }
-  std::string P(const std::string& name) const { return dir_.Path(name); }
-  std::string Pem(const std::string& name) const { return ReadText(P(name)); }
-
-  // The [security] table serving TLS, optionally requiring client certificates.
-  std::string Toml(bool client_ca) const {
-    std::string t = "\n[security]\ntls_cert = \"" + P("server.pem") + "\"\ntls_key = \"" +
-                    P("server.key") + "\"\n";
-    if (client_ca) t += "tls_client_ca = \"" + P("ca.pem") + "\"\n";
-    return t;
-  }
-  std::shared_ptr<grpc::ChannelCredentials> Credentials(bool client_cert) const {
-    grpc::SslCredentialsOptions o;
-    o.pem_root_certs = Pem("ca.pem");
-    if (client_cert) {
-      o.pem_private_key = Pem("client.key");
-      o.pem_cert_chain = Pem("client.pem");
-    }
-    return grpc::SslCredentials(o);
-  }
-
- private:
-  bool Ssl(const std::string& args) {
-    std::string out;
-    if (RunShell("openssl " + args, &out) == 0) return true;
-    error_ = "openssl " + args + ": " + out;
-    return false;
-  }
-  bool Leaf(const std::string& name, const std::string& subject, const std::string& ext) {
-    std::ofstream(P(name + ".ext")) << ext << "\n";
-    return Ssl("req -newkey ec -pkeyopt ec_paramgen_curve:prime256v1 -nodes -keyout " +
-               P(name + ".key") + " -out " + P(name + ".csr") + " -subj " + subject) &&
-           Ssl("x509 -req -in " + P(name + ".csr") + " -CA " + P("ca.pem") + " -CAkey " +
-               P("ca.key") + " -CAcreateserial -days 2 -out " + P(name + ".pem") +
-               " -extfile " + P(name + ".ext"));
-  }
-
-  TempDir dir_{"aibod-tls"};
-  bool ok_ = false;
-  std::string error_;
-};
 
 grpc::Status GetStatus(const std::shared_ptr<grpc::Channel>& channel,
                        const std::string& token, v1::StatusReply* reply = nullptr) {
@@ -147,7 +66,8 @@ TEST(DaemonTlsTest, ServesTlsWithTokens) {
   EXPECT_EQ(s.error_code(), grpc::StatusCode::UNAUTHENTICATED) << s.error_message();
 
   // Plaintext never reaches the services.
-  s = GetStatus(Channel(daemon, grpc::InsecureChannelCredentials()), "view-secret-0123456789");
+  s = GetStatus(Channel(daemon, grpc::InsecureChannelCredentials()),
+                "view-secret-0123456789");
   EXPECT_EQ(s.error_code(), grpc::StatusCode::UNAVAILABLE) << s.error_message();
   // Nor does a client that trusts another CA.
   grpc::SslCredentialsOptions other;
@@ -156,8 +76,8 @@ TEST(DaemonTlsTest, ServesTlsWithTokens) {
   EXPECT_EQ(s.error_code(), grpc::StatusCode::UNAVAILABLE) << s.error_message();
 
   // aiboctl --tls --ca-file, by address and by the certificate's DNS name.
-  const std::string ctl = std::string(AIBOCTL_BIN) + " --tls --ca-file " + pki.P("ca.pem") +
-                          " --token-file " + pki.P("op.token");
+  const std::string ctl = std::string(AIBOCTL_BIN) + " --tls --ca-file " +
+                          pki.P("ca.pem") + " --token-file " + pki.P("op.token");
   std::string out;
   EXPECT_EQ(RunShell(ctl + " --addr " + daemon.address() + " status", &out), 0) << out;
   EXPECT_THAT(out, HasSubstr("idle"));
@@ -208,8 +128,78 @@ TEST(DaemonTlsTest, ClientCertificatesAreRequiredWithAClientCa) {
   EXPECT_EQ(s.error_code(), grpc::StatusCode::UNAUTHENTICATED) << s.error_message();
 
   // Trusting the CA but presenting no certificate: the handshake is refused.
-  s = GetStatus(Channel(daemon, pki.Credentials(/*client_cert=*/false)), "view-secret-0123456789");
+  s = GetStatus(Channel(daemon, pki.Credentials(/*client_cert=*/false)),
+                "view-secret-0123456789");
   EXPECT_EQ(s.error_code(), grpc::StatusCode::UNAVAILABLE) << s.error_message();
+  EXPECT_EQ(daemon.Stop(), 0);
+}
+
+// aiboctl over a TLS aibod that wants client certificates: one signed by
+// tls_client_ca is let in; none, or one another CA signed, is refused, and the
+// message names the fix; a certificate that is not its key's is refused by
+// aiboctl itself before it connects (exit 2).
+TEST(DaemonTlsTest, AiboctlPresentsItsClientCertificate) {
+  Pki pki;
+  ASSERT_TRUE(pki.ok()) << pki.error();
+  Daemon daemon(TlsOptions(pki, /*client_ca=*/true));
+  ASSERT_TRUE(daemon.ok());
+  const std::string ctl = std::string(AIBOCTL_BIN) + " --timeout 5 --addr " +
+                          daemon.address() + " --ca-file " + pki.P("ca.pem") +
+                          " --token-file " + pki.P("op.token");
+  const auto pair = [&pki](const std::string& cert, const std::string& key) {
+    return " --cert " + pki.P(cert) + " --key " + pki.P(key);
+  };
+  std::string out;
+  EXPECT_EQ(RunShell(ctl + pair("client.pem", "client.key") + " mode set teach", &out), 0)
+      << out;
+  v1::StatusReply st;
+  ASSERT_TRUE(GetStatus(daemon.channel(), kPkiViewerToken, &st).ok());
+  EXPECT_EQ(st.mode(), "teach");
+
+  EXPECT_EQ(RunShell(ctl + " status", &out), 1) << out;
+  EXPECT_THAT(out, HasSubstr("the server wants a client certificate: pass --cert/--key"));
+  EXPECT_EQ(RunShell(ctl + pair("stranger.pem", "stranger.key") + " status", &out), 1)
+      << out;
+  EXPECT_THAT(out, HasSubstr("UNAVAILABLE"));
+  EXPECT_THAT(out, HasSubstr("tls_client_ca did not sign the certificate --cert '" +
+                             pki.P("stranger.pem") + "'"));
+
+  EXPECT_EQ(RunShell(ctl + pair("client.pem", "server.key") + " status", &out), 2) << out;
+  EXPECT_THAT(out, HasSubstr("does not match"));
+  EXPECT_THAT(out, HasSubstr(pki.P("client.pem")));
+  EXPECT_THAT(out, HasSubstr(pki.P("server.key")));
+  EXPECT_EQ(RunShell(ctl + " --cert " + pki.P("client.pem") + " status", &out), 2) << out;
+  EXPECT_THAT(out, HasSubstr("without --key"));
+  EXPECT_EQ(daemon.Stop(), 0);
+}
+
+// A context of clients.toml carries the address, the TLS files and the
+// token, its paths relative to the file; a flag still wins over it.
+TEST(DaemonTlsTest, AContextCarriesTheTlsFilesAndTheToken) {
+  Pki pki;
+  ASSERT_TRUE(pki.ok()) << pki.error();
+  Daemon daemon(TlsOptions(pki, /*client_ca=*/true));
+  ASSERT_TRUE(daemon.ok());
+  std::ofstream(pki.P("clients.toml"))
+      << "current_context = \"lab\"\n[contexts.lab]\naddr = \"localhost:" << daemon.port()
+      << "\"\ntls = true\nca_file = \"ca.pem\"\ncert = \"client.pem\"\n"
+         "key = \"client.key\"\ntoken_file = \"op.token\"\n";
+  // From another directory, so that only the file's own directory can make
+  // the relative paths work.
+  const std::string ctl =
+      "cd / && env -u AIBO_ADDR -u AIBO_TOKEN_FILE AIBO_CLIENTS_CONFIG=" +
+      pki.P("clients.toml") + " " + AIBOCTL_BIN + " --timeout 5 ";
+  std::string out;
+  EXPECT_EQ(RunShell(ctl + "mode set teach", &out), 0) << out;
+  v1::StatusReply st;
+  ASSERT_TRUE(GetStatus(daemon.channel(), kPkiViewerToken, &st).ok());
+  EXPECT_EQ(st.mode(), "teach");
+  // --cert over the context's: another CA's certificate is refused.
+  EXPECT_EQ(RunShell(ctl + "--cert " + pki.P("stranger.pem") + " --key " +
+                         pki.P("stranger.key") + " status",
+                     &out),
+            1)
+      << out;
   EXPECT_EQ(daemon.Stop(), 0);
 }
 

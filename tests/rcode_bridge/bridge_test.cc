@@ -119,7 +119,7 @@ class BridgeSimTest : public ::testing::Test {
     o.robot.port = sim_->port();
     o.robot.silence_timeout = milliseconds(500);
     o.robot.wait_poll_interval = milliseconds(5);
-    o.aibod_address = "127.0.0.1:" + std::to_string(port);
+    o.aibod = clients::Connection("127.0.0.1:" + std::to_string(port));
     o.frame_rate = 50;
     o.robot_backoff.initial_delay = milliseconds(20);
     o.robot_backoff.max_delay = milliseconds(200);
@@ -299,7 +299,7 @@ TEST(BridgeDryRunTest, PrintsTheRcodeItWouldSend) {
   ASSERT_TRUE(server != nullptr);
   std::ostringstream out;
   BridgeOptions o;
-  o.aibod_address = "127.0.0.1:" + std::to_string(port);
+  o.aibod = clients::Connection("127.0.0.1:" + std::to_string(port));
   o.dry_run = true;
   o.dry_run_out = &out;
   o.frame_rate = 50;

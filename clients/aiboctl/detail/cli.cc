@@ -3,6 +3,8 @@
 #include <string>
 #include <utility>
 
+#include "clients/common/connection_flags.h"
+
 namespace aibo::aiboctl::detail {
 
 Cli::Cli()
@@ -11,11 +13,7 @@ Cli::Cli()
   app_.fallthrough();
   app_.require_subcommand(1);
   app_.set_help_all_flag("--help-all", "Print help for all subcommands");
-  app_.add_option("--addr", s.addr,
-                  "aibod's gRPC address host:port (env AIBO_ADDR; default " +
-                      std::string(kDefaultAddr) + ")");
-  app_.add_option("--token-file", s.token_file,
-                  "File holding the bearer token (env AIBO_TOKEN_FILE)");
+  clients::AddConnectionFlags(&app_, &s.connection);
   app_.add_option("--timeout", s.timeout_s,
                   "Deadline in seconds for each call (streams: for connecting)")
       ->check(CLI::PositiveNumber)
@@ -23,8 +21,6 @@ Cli::Cli()
   app_.add_option("-o,--output", s.output, "Output format: text or json")
       ->check(CLI::IsMember({"text", "json"}))
       ->capture_default_str();
-  app_.add_flag("--tls", s.tls, "Connect with TLS (needed off loopback)");
-  app_.add_option("--ca-file", s.ca_file, "PEM roots for --tls (default: system)");
 
   Add(app_.add_subcommand("status", "Mode, robot link, episode, table and store"),
       "status", CmdStatus);
@@ -148,6 +144,14 @@ Cli::Cli()
       ->check(CLI::NonNegativeNumber);
   watch->add_option("--count", s.count, "Stop after this many events");
   Add(watch, "watch", CmdWatch);
+
+  CLI::App* config =
+      app_.add_subcommand("config", "The contexts of clients.toml (docs/CLIENTS.md)");
+  config->require_subcommand(1);
+  config_view_ = config->add_subcommand(
+      "view", "Print the file's contexts and which is current (never a token)");
+  config_use_ = config->add_subcommand("use-context", "Make a context the current one");
+  config_use_->add_option("name", s.context_name, "The context's name")->required();
 
   CLI::App* completion = app_.add_subcommand("completion", "Print a shell completion");
   completion->add_option("shell", s.shell, "Only bash")

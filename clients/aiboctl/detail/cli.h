@@ -37,6 +37,9 @@ class Cli {
   Settings& settings() { return settings_; }
   const std::vector<Leaf>& leaves() const { return leaves_; }
   CLI::App* completion() const { return completion_; }
+  // `config view` and `config use-context`: they need no connection.
+  CLI::App* config_view() const { return config_view_; }
+  CLI::App* config_use() const { return config_use_; }
 
  private:
   void Add(CLI::App* a, std::string name, std::function<CommandResult(Session&)> run);
@@ -49,6 +52,8 @@ class Cli {
   Settings settings_;
   std::vector<Leaf> leaves_;
   CLI::App* completion_ = nullptr;
+  CLI::App* config_view_ = nullptr;
+  CLI::App* config_use_ = nullptr;
 };
 
 }  // namespace aibo::aiboctl::detail

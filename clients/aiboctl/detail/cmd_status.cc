@@ -162,7 +162,7 @@ CommandResult CmdHealth(Session& s) {
     s.out() << name << '\n';
   }
   if (status != 1) {
-    s.err() << "aiboctl health: aibod at " << s.settings().addr << " reports " << name
+    s.err() << "aiboctl health: aibod at " << s.address() << " reports " << name
             << (service.empty() ? "" : " for service '" + service + "'")
             << "; it may be starting or stopping, see its log.\n";
     return kExitServerError;

@@ -9,6 +9,8 @@
 
 #include "clients/aiboctl/aiboctl.h"
 #include "clients/aiboctl/detail/session.h"
+#include "clients/aiboctl/detail/settings.h"
+#include "clients/common/environment.h"
 #include "common/status.h"
 
 namespace aibo::aiboctl::detail {
@@ -65,6 +67,13 @@ CommandResult CmdDreamWatch(Session& s);
 // cmd_export.cc: the server's bytes to stdout or --file. Usage error when
 // --file cannot be written.
 CommandResult CmdExport(Session& s);
+
+// cmd_config.cc: clients.toml, no connection. A usage error (exit 2) when the
+// file does not load or, for use-context, has no such context.
+CommandResult CmdConfigView(const Settings& s, const clients::Getenv& env,
+                            std::ostream& out);
+CommandResult CmdConfigUseContext(const Settings& s, const clients::Getenv& env,
+                                  std::ostream& out);
 
 // cmd_watch.cc: prints events until --count of them, --for elapsing (both
 // exit 0), or the stream failing.

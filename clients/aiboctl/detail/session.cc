@@ -1,12 +1,11 @@
 #include "clients/aiboctl/detail/session.h"
 
+#include <algorithm>
 #include <chrono>
-#include <fstream>
 #include <sstream>
 #include <string_view>
 #include <utility>
 
-#include "clients/common/token_file.h"
 #include "common/grpc_status.h"
 #include "common/startup.h"
 
@@ -31,46 +30,39 @@ Clock::time_point After(double seconds) {
 }  // namespace
 
 StatusOr<Session> Session::Open(const Settings& s, std::string command, std::ostream& out,
-                                std::ostream& err) {
-  std::string token;
-  if (!s.token_file.empty()) {
-    AIBO_ASSIGN_OR_RETURN(token, clients::ReadTokenFile(s.token_file));
-  }
-  std::shared_ptr<grpc::ChannelCredentials> creds;
-  if (s.tls) {
-    grpc::SslCredentialsOptions ssl;
-    if (!s.ca_file.empty()) {
-      std::ifstream in(s.ca_file);
-      if (!in) return NotFoundError("cannot read --ca-file '" + s.ca_file + "'");
-      std::stringstream pem;
-      pem << in.rdbuf();
-      ssl.pem_root_certs = pem.str();
-    }
-    creds = grpc::SslCredentials(ssl);
-  } else {
-    creds = grpc::InsecureChannelCredentials();
-  }
-  return Session(s, std::move(command), std::move(token), std::move(creds), out, err);
+                                std::ostream& err,
+                                const clients::ResolveOptions& resolve) {
+  AIBO_ASSIGN_OR_RETURN(clients::Connection connection,
+                        clients::OpenConnection(s.connection, resolve));
+  return Session(s, std::move(command), std::move(connection), out, err);
 }
 
-Session::Session(const Settings& s, std::string command, std::string token,
-                 std::shared_ptr<grpc::ChannelCredentials> creds, std::ostream& out,
-                 std::ostream& err)
+Session::Session(const Settings& s, std::string command, clients::Connection connection,
+                 std::ostream& out, std::ostream& err)
     : s_(s),
       command_(std::move(command)),
-      token_(std::move(token)),
-      creds_(std::move(creds)),
+      connection_(std::move(connection)),
+      address_(connection_.address()),
       out_(out),
       err_(err) {}
 
 std::shared_ptr<grpc::Channel> Session::channel() {
-  if (channel_ == nullptr) channel_ = grpc::CreateChannel(s_.addr, creds_);
-  return channel_;
+  if (channel_ != nullptr) return channel_;
+  const std::vector<std::string>& all = connection_.addresses();
+  for (size_t i = 0; i + 1 < all.size(); ++i) {
+    auto ch = connection_.NewChannel(all[i], {});
+    if (ch->WaitForConnected(After(std::min(s_.timeout_s, 2.0)))) {
+      address_ = all[i];
+      return channel_ = ch;
+    }
+  }
+  address_ = all.back();
+  return channel_ = connection_.NewChannel(address_, {});
 }
 
 void Session::Prepare(grpc::ClientContext* ctx, double seconds) {
   if (seconds > 0) ctx->set_deadline(After(seconds));
-  if (!token_.empty()) ctx->AddMetadata("authorization", "Bearer " + token_);
+  connection_.Authorize(ctx);
 }
 
 bool Session::Connect() {
@@ -80,8 +72,9 @@ bool Session::Connect() {
 }
 
 ExitCode Session::Fail(const grpc::Status& st, double deadline_s) {
-  const std::string at = "aibod at " + s_.addr;
+  const std::string at = "aibod at " + address_;
   const std::string what = FromGrpcStatus(st).ToString();
+  const std::string advice = connection_.Advice(st);
   std::string msg;
   switch (st.error_code()) {
     case grpc::StatusCode::UNAVAILABLE:
@@ -92,8 +85,10 @@ ExitCode Session::Fail(const grpc::Status& st, double deadline_s) {
         break;
       }
       msg = "cannot reach " + at + " within the " + Seconds(s_.timeout_s) +
-            " deadline (" + what +
-            "). Is aibod running there? Pass --addr HOST:PORT or set AIBO_ADDR.";
+            " deadline (" + what + "). " +
+            (advice.empty() ? "Is aibod running there? Pass --addr HOST:PORT (or "
+                              "unix:/path) or set AIBO_ADDR."
+                            : "Note: " + advice + ".");
       break;
     case grpc::StatusCode::CANCELLED:
       // A call that reaches aibod's start-up server as it hands over to the

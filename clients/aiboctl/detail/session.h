@@ -1,6 +1,7 @@
-// Session: one aiboctl command's connection to aibod: the channel (plain or
-// TLS), the bearer token, the deadlines, where output goes, and how a failed
-// RPC is told to the user.
+// Session: one aiboctl command's connection to aibod: the channel (a unix:
+// socket, plain loopback TCP or TLS; clients/common/connection.h), the bearer
+// token, the deadlines, where output goes, and how a failed RPC is told to
+// the user.
 //
 // A Session belongs to one Run() call and is used from its thread only. It
 // refers to the Settings and the streams it is opened with, which must outlive
@@ -17,24 +18,32 @@
 
 #include "clients/aiboctl/aiboctl.h"
 #include "clients/aiboctl/detail/settings.h"
+#include "clients/common/connection.h"
+#include "clients/common/resolve_connection.h"
 #include "common/status.h"
 
 namespace aibo::aiboctl::detail {
 
 class Session {
  public:
-  // Reads the token file and, with --tls, the --ca-file: NOT_FOUND or
-  // INVALID_ARGUMENT naming the file when one cannot be used. `command` is the
+  // Resolves the connection (flags, `resolve.getenv`, clients.toml) and
+  // reads its token and TLS files: NOT_FOUND or INVALID_ARGUMENT naming the
+  // file, variable or context that cannot be used. `command` is the
   // subcommand ("mode set") that error messages name.
   static StatusOr<Session> Open(const Settings& s, std::string command, std::ostream& out,
-                                std::ostream& err);
+                                std::ostream& err,
+                                const clients::ResolveOptions& resolve);
 
   const Settings& settings() const { return s_; }
+  // aibod's address: the one channel() connected to, before that the first.
+  const std::string& address() const { return address_; }
   bool is_json() const { return s_.output == "json"; }
   std::ostream& out() { return out_; }
   std::ostream& err() { return err_; }
 
-  // Created on first use, then shared by all of this session's calls.
+  // Created on first use, then shared by all of this session's calls. With
+  // no address given, the first of the local socket and 127.0.0.1:50051 that
+  // connects within --timeout (at most 2 s for all but the last).
   std::shared_ptr<grpc::Channel> channel();
 
   // A unary call's context: the --timeout deadline and the token.
@@ -71,14 +80,13 @@ class Session {
   void Emit(const nlohmann::json& j) { out_ << j.dump() << '\n'; }
 
  private:
-  Session(const Settings& s, std::string command, std::string token,
-          std::shared_ptr<grpc::ChannelCredentials> creds, std::ostream& out,
-          std::ostream& err);
+  Session(const Settings& s, std::string command, clients::Connection connection,
+          std::ostream& out, std::ostream& err);
 
   const Settings& s_;
   std::string command_;
-  std::string token_;
-  std::shared_ptr<grpc::ChannelCredentials> creds_;
+  clients::Connection connection_;
+  std::string address_;  // the one in use (or to be tried first)
   std::ostream& out_;
   std::ostream& err_;
   std::shared_ptr<grpc::Channel> channel_;

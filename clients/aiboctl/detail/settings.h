@@ -9,22 +9,19 @@
 #include <string>
 #include <vector>
 
-namespace aibo::aiboctl::detail {
+#include "clients/common/resolve_connection.h"
 
-// Where aibod listens when neither --addr nor AIBO_ADDR says.
-inline constexpr char kDefaultAddr[] = "127.0.0.1:50051";
+namespace aibo::aiboctl::detail {
 
 // The learner's modes, as `mode set` takes them.
 inline const std::vector<std::string> kModes = {"idle", "teach", "online", "combined",
                                                 "offline"};
 
 struct Settings {
-  std::string addr;
-  std::string token_file;
+  clients::ConnectionFlags connection;  // --addr, --tls, --context, ...
   double timeout_s = 10;
   std::string output = "text";
-  bool tls = false;
-  std::string ca_file;
+  std::string context_name;  // config use-context
 
   std::string mode;
   std::string state;

@@ -3,7 +3,10 @@
 #include "clients/aiboctl/aiboctl.h"
 
 #include <gmock/gmock.h>
+#include <grpcpp/grpcpp.h>
+#include <grpcpp/health_check_service_interface.h>
 #include <gtest/gtest.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include <atomic>
@@ -28,6 +31,7 @@ using aibo::testing::Daemon;
 using aibo::testing::DaemonOptions;
 using nlohmann::json;
 using ::testing::HasSubstr;
+using ::testing::Not;
 
 struct Result {
   int code = -1;
@@ -59,8 +63,11 @@ std::string ReadFile(const std::string& path) {
   return s.str();
 }
 
-// Runs the real binary with stdout and stderr captured separately.
-Result RunBinary(const std::vector<std::string>& args, const std::string& dir) {
+// Runs the real binary with stdout and stderr captured separately; `env`
+// ("NAME=value") is added to the test's environment without its AIBO_*
+// variables and XDG_CONFIG_HOME.
+Result RunBinary(const std::vector<std::string>& args, const std::string& dir,
+                 const std::vector<std::string>& env = {}) {
   const std::string out_path = dir + "/ctl.out", err_path = dir + "/ctl.err";
   std::filesystem::remove(out_path);
   std::filesystem::remove(err_path);
@@ -69,13 +76,14 @@ Result RunBinary(const std::vector<std::string>& args, const std::string& dir) {
   o.stdout_to = ChildOptions::Stdout::kFile;
   o.stdout_path = out_path;
   o.stderr_path = err_path;
-  // The test's own address and token must not leak into the run.
+  // The test's own address, token and contexts must not leak into the run.
   o.environment.emplace();
   for (char** e = environ; *e != nullptr; ++e) {
     const std::string_view var(*e);
-    if (!var.starts_with("AIBO_ADDR=") && !var.starts_with("AIBO_TOKEN_FILE="))
+    if (!var.starts_with("AIBO_") && !var.starts_with("XDG_CONFIG_HOME="))
       o.environment->emplace_back(var);
   }
+  o.environment->insert(o.environment->end(), env.begin(), env.end());
   Result r;
   StatusOr<std::unique_ptr<ChildProcess>> child = ChildProcess::Start(AIBOCTL_BIN, o);
   if (!child.ok()) {
@@ -132,7 +140,8 @@ TEST_F(AiboctlTest, StatusText) {
   EXPECT_THAT(r.out, HasSubstr("table states"));
   EXPECT_THAT(r.out, HasSubstr("store"));
   // Nothing judged yet: the prior of one wrong judgement in ten.
-  EXPECT_THAT(r.out, HasSubstr("consistency 0.90 (0 of 0 repeated judgements disagreed)"));
+  EXPECT_THAT(r.out,
+              HasSubstr("consistency 0.90 (0 of 0 repeated judgements disagreed)"));
   EXPECT_THAT(r.out, HasSubstr("ends an episode by itself once"));
   EXPECT_EQ(r.err, "");
 }
@@ -581,6 +590,110 @@ TEST(AiboctlCompletionTest, CoversSubcommandsAndIsCommitted) {
   EXPECT_EQ(ReadFile(std::string(AIBO_SOURCE_DIR) + "/deploy/aiboctl.bash-completion"),
             script)
       << "regenerate: aiboctl completion bash > deploy/aiboctl.bash-completion";
+}
+
+// aiboctl over a Unix socket. aibod cannot listen on one yet, so an
+// in-process gRPC server serves the standard health service on unix: in a
+// temporary directory, and the real binary checks it.
+TEST(AiboctlUnixSocketTest, ChecksHealthOverASocketByAddressAndWithNoAddress) {
+  TempDir dir;
+  const std::string path = dir.path() + "/aibod.sock";
+  // The default health service is served only beside a synchronous service.
+  static v1::Control::Service control;
+  grpc::EnableDefaultHealthCheckService(true);
+  grpc::ServerBuilder builder;
+  builder.RegisterService(&control);
+  builder.AddListeningPort("unix:" + path, grpc::InsecureServerCredentials());
+  std::unique_ptr<grpc::Server> server = builder.BuildAndStart();
+  ASSERT_NE(server, nullptr);
+  for (const std::string& addr : {"unix:" + path, "unix://" + path}) {
+    Result r = RunBinary({"--addr", addr, "health"}, dir.path());
+    EXPECT_EQ(r.code, 0) << r.err;
+    EXPECT_EQ(r.out, "SERVING\n");
+  }
+  // No address: the socket $AIBO_SOCKET names.
+  const std::vector<std::string> env = {"AIBO_SOCKET=" + path,
+                                        "AIBO_CLIENTS_CONFIG=" + dir.path() + "/none"};
+  Result r = RunBinary({"health"}, dir.path(), env);
+  EXPECT_EQ(r.code, 0) << r.err;
+  EXPECT_EQ(r.out, "SERVING\n");
+  server->Shutdown();
+}
+
+// Contexts end to end with the real binary and XDG_CONFIG_HOME in a temporary
+// directory: flags > environment > context > defaults; config view and
+// use-context; an unknown context or a wrong key is exit 2.
+TEST_F(AiboctlTest, ContextsGiveWayToTheEnvironmentAndToFlags) {
+  TempDir dir;
+  const std::string cfg = dir.path() + "/cfg/aibo-learn";
+  std::filesystem::create_directories(cfg);
+  const std::string file = cfg + "/clients.toml";
+  dir.Write("cfg/aibo-learn/secret.token", "s3cr3t-token-value\n");
+  std::ofstream(file)
+      << "# where aibod is\ncurrent_context = \"down\"\n\n[contexts.down]\n"
+         "addr = \""
+      << kNoServer << "\"\n\n[contexts.up]\naddr = \"" << daemon_.address()
+      << "\"\ntoken_file = \"secret.token\"\n";
+  const std::vector<std::string> env = {"XDG_CONFIG_HOME=" + dir.path() + "/cfg"};
+  const auto plus = [&env](const std::string& var) {
+    std::vector<std::string> e = env;
+    e.push_back(var);
+    return e;
+  };
+  // The current context over the default address.
+  Result r = RunBinary({"--timeout", "1", "status"}, dir.path(), env);
+  EXPECT_EQ(r.code, 1);
+  EXPECT_THAT(r.err, HasSubstr(kNoServer));
+  // --context and AIBO_CONTEXT over current_context.
+  r = RunBinary({"--context", "up", "status"}, dir.path(), env);
+  EXPECT_EQ(r.code, 0) << r.err;
+  r = RunBinary({"status"}, dir.path(), plus("AIBO_CONTEXT=up"));
+  EXPECT_EQ(r.code, 0) << r.err;
+  // The environment over the context, the flag over both.
+  r = RunBinary({"status"}, dir.path(), plus("AIBO_ADDR=" + daemon_.address()));
+  EXPECT_EQ(r.code, 0) << r.err;
+  r = RunBinary({"--addr", daemon_.address(), "status"}, dir.path(),
+                plus(std::string("AIBO_ADDR=") + kNoServer));
+  EXPECT_EQ(r.code, 0) << r.err;
+  r = RunBinary({"--timeout", "1", "--context", "up", "status"}, dir.path(),
+                plus(std::string("AIBO_ADDR=") + kNoServer));
+  EXPECT_EQ(r.code, 1);
+  EXPECT_THAT(r.err, HasSubstr(kNoServer));
+
+  r = RunBinary({"--context", "office", "status"}, dir.path(), env);
+  EXPECT_EQ(r.code, 2);
+  EXPECT_THAT(r.err, HasSubstr("office"));
+  EXPECT_THAT(r.err, HasSubstr(file));
+
+  r = RunBinary({"config", "view"}, dir.path(), env);
+  EXPECT_EQ(r.code, 0) << r.err;
+  EXPECT_THAT(r.out, HasSubstr("current context: down"));
+  EXPECT_THAT(r.out, HasSubstr("* down addr=" + std::string(kNoServer)));
+  EXPECT_THAT(r.out, HasSubstr("  up addr=" + daemon_.address()));
+  EXPECT_THAT(r.out, HasSubstr("token_file=" + cfg + "/secret.token"));
+  EXPECT_THAT(r.out, Not(HasSubstr("s3cr3t")));
+
+  r = RunBinary({"config", "use-context", "up"}, dir.path(), env);
+  EXPECT_EQ(r.code, 0) << r.err;
+  r = RunBinary({"status"}, dir.path(), env);
+  EXPECT_EQ(r.code, 0) << r.err;
+  EXPECT_THAT(ReadFile(file), HasSubstr("# where aibod is\ncurrent_context = \"up\"\n"));
+  r = RunBinary({"config", "use-context", "office"}, dir.path(), env);
+  EXPECT_EQ(r.code, 2);
+  EXPECT_THAT(r.err, HasSubstr("no context office"));
+
+  // use-context on no file makes one, private.
+  const std::vector<std::string> fresh = {"XDG_CONFIG_HOME=" + dir.path() + "/fresh"};
+  r = RunBinary({"config", "use-context", "lab"}, dir.path(), fresh);
+  EXPECT_EQ(r.code, 0) << r.err;
+  struct stat st {};
+  ASSERT_EQ(stat((dir.path() + "/fresh/aibo-learn/clients.toml").c_str(), &st), 0);
+  EXPECT_EQ(st.st_mode & 0777, 0600u);
+
+  std::ofstream(file) << "[contexts.up]\nadr = \"x:1\"\n";
+  r = RunBinary({"status"}, dir.path(), env);
+  EXPECT_EQ(r.code, 2);
+  EXPECT_THAT(r.err, HasSubstr(file + ":2: contexts.up.adr: unknown key"));
 }
 
 }  // namespace

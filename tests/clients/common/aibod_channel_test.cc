@@ -49,8 +49,8 @@ void FailFirstConnect(grpc::Channel& channel) {
 TEST(AibodChannelTest, TheRetryFindsTheChannelReadyWhenTheServerCameBackDuringTheWait) {
   int port = FreedPort();
   ASSERT_GT(port, 0);
-  auto channel = MakeAibodChannel("127.0.0.1:" + std::to_string(port), milliseconds(100),
-                                  milliseconds(500));
+  auto channel = MakeAibodChannel(Connection("127.0.0.1:" + std::to_string(port)),
+                                  milliseconds(100), milliseconds(500));
   FailFirstConnect(*channel);
   EXPECT_NE(channel->GetState(false), GRPC_CHANNEL_READY);
   const int wanted = port;
@@ -66,8 +66,8 @@ TEST(AibodChannelTest, WaitsTheWholeTimeWhetherOrNotTheChannelIsReady) {
   int port = 0;
   auto server = Serve(&port);
   ASSERT_NE(server, nullptr);
-  auto up = MakeAibodChannel("127.0.0.1:" + std::to_string(port), milliseconds(100),
-                             milliseconds(500));
+  auto up = MakeAibodChannel(Connection("127.0.0.1:" + std::to_string(port)),
+                             milliseconds(100), milliseconds(500));
   ASSERT_TRUE(
       up->WaitForConnected(std::chrono::system_clock::now() + milliseconds(5000)));
   // A ready channel does not cut the wait short: a call aibod refused is not
@@ -77,7 +77,7 @@ TEST(AibodChannelTest, WaitsTheWholeTimeWhetherOrNotTheChannelIsReady) {
   EXPECT_GE(Clock::now() - start, milliseconds(300));
   server->Shutdown();
 
-  auto down = MakeAibodChannel("127.0.0.1:" + std::to_string(FreedPort()),
+  auto down = MakeAibodChannel(Connection("127.0.0.1:" + std::to_string(FreedPort())),
                                milliseconds(100), milliseconds(500));
   start = Clock::now();
   EXPECT_TRUE(WaitToRetry(*down, milliseconds(300), {}));
@@ -85,7 +85,7 @@ TEST(AibodChannelTest, WaitsTheWholeTimeWhetherOrNotTheChannelIsReady) {
 }
 
 TEST(AibodChannelTest, StopsWaitingWhenAskedTo) {
-  auto down = MakeAibodChannel("127.0.0.1:" + std::to_string(FreedPort()),
+  auto down = MakeAibodChannel(Connection("127.0.0.1:" + std::to_string(FreedPort())),
                                milliseconds(100), milliseconds(500));
   std::atomic<bool> stop{false};
   std::thread stopper([&] {
@@ -128,8 +128,9 @@ class RetryWhileStartingTest : public ::testing::Test {
     builder.AddListeningPort("127.0.0.1:0", grpc::InsecureServerCredentials(), &port);
     server_ = builder.BuildAndStart();
     ASSERT_NE(server_, nullptr);
-    stub_ = v1::Control::NewStub(MakeAibodChannel("127.0.0.1:" + std::to_string(port),
-                                                  milliseconds(100), milliseconds(500)));
+    stub_ = v1::Control::NewStub(
+        MakeAibodChannel(Connection("127.0.0.1:" + std::to_string(port)),
+                         milliseconds(100), milliseconds(500)));
   }
   void TearDown() override {
     if (server_ != nullptr) server_->Shutdown();

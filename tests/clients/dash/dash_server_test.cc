@@ -463,8 +463,7 @@ class DashUnderTest {
     model_ = std::make_unique<DashModel>(
         DashModelOptions{.fan_out = &fan_, .recent_limit = 50});
     AibodLinkOptions lo;
-    lo.aibod_address = address;
-    lo.token = kViewer;
+    lo.aibod = clients::Connection(address, kViewer);
     lo.model = model_.get();
     lo.status_interval = milliseconds(100);
     lo.backoff_initial = milliseconds(100);

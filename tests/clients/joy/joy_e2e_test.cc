@@ -316,7 +316,7 @@ class JoyEndToEndTest : public ::testing::Test {
   // Runs the pad loop in-process; its lines go to lines_.
   void StartJoy() {
     joy::JoyOptions o;
-    o.address = daemon_.address();
+    o.aibod = clients::Connection(daemon_.address());
     o.print = [this](const std::string& line) {
       std::fprintf(stderr, "  aibo-joy| %s\n", line.c_str());
       lines_.Push(line);
@@ -680,8 +680,7 @@ std::pair<aibo::Status, std::string> DriveWithToken(const Daemon& daemon,
   Inbox<std::string> lines;
   std::atomic<bool> stop{false};
   joy::JoyOptions o;
-  o.address = daemon.address();
-  o.token = token;
+  o.aibod = clients::Connection(daemon.address(), token);
   o.print = [&lines](const std::string& l) { lines.Push(l); };
   o.stop = &stop;
   aibo::Status result;
@@ -711,7 +710,7 @@ TEST(JoyReconnectTest, TakesTheLeaseAgainWhenAibodComesBack) {
   const int port = first->port();
   Inbox<std::string> lines;
   joy::TeleopSessionOptions o;
-  o.address = first->address();
+  o.aibod = clients::Connection(first->address());
   o.retry_interval = milliseconds(200);
   o.print = [&](const std::string& line) {
     std::fprintf(stderr, "  aibo-joy| %s\n", line.c_str());
