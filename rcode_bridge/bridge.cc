@@ -340,8 +340,9 @@ void Bridge::Impl::CloseLink() {
   link->reader.join();
   const grpc::Status s = link->stream->Finish();
   if (!s.ok() && s.error_code() != grpc::StatusCode::CANCELLED) {
-    spdlog::warn("aibod link ended: {} {}", static_cast<int>(s.error_code()),
-                 s.error_message());
+    const std::string advice = options_.aibod.Advice(s);
+    spdlog::warn("aibod link ended: {} {}{}", static_cast<int>(s.error_code()),
+                 s.error_message(), advice.empty() ? "" : " (" + advice + ")");
   }
   if (Clock::now() - link->opened > std::chrono::seconds(1)) aibod_backoff_.Reset();
 }

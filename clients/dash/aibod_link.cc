@@ -177,6 +177,9 @@ struct AibodLink::Impl {
         if (stop) return;
       }
       std::string error = s.ok() ? "aibod ended the event stream" : s.error_message();
+      if (const std::string advice = options.aibod.Advice(s); !advice.empty()) {
+        error += " (" + advice + ")";
+      }
       if (connected) error = "lost aibod: " + error;
       SetLink(false, error, backoff, attempt);
       // Waiting on the channel, not sleeping, lets the reconnection finish.

@@ -51,8 +51,9 @@ Pki::Pki() {
         ca("other", "aibo-other-ca") &&
         Leaf("stranger", "other", "/CN=aibo-stranger", "extendedKeyUsage=clientAuth");
   WritePrivate(P("tokens"), std::string("operator ") + kPkiOperatorToken + "\nviewer " +
-                                kPkiViewerToken + "\n");
+                                kPkiViewerToken + "\nrobot " + kPkiRobotToken + "\n");
   WritePrivate(P("op.token"), std::string(kPkiOperatorToken) + "\n");
+  WritePrivate(P("robot.token"), std::string(kPkiRobotToken) + "\n");
 }
 
 std::string Pki::Pem(const std::string& name) const { return ReadText(P(name)); }

@@ -3,7 +3,8 @@
 // 127.0.0.1 and localhost (server.pem/.key), a client certificate it signed
 // (client.pem/.key), a second CA that signed nothing aibod knows (other.pem)
 // and a client certificate that CA signed (stranger.pem/.key); and token
-// files: "tokens" (aibod's: operator and viewer) and "op.token".
+// files: "tokens" (aibod's: operator, viewer and robot), "op.token" and
+// "robot.token".
 //
 // Not thread-safe; one per test.
 #ifndef AIBO_TESTS_INTEGRATION_PKI_H_
@@ -20,6 +21,7 @@ namespace aibo::testing {
 
 inline constexpr char kPkiOperatorToken[] = "op-secret-0123456789";
 inline constexpr char kPkiViewerToken[] = "view-secret-0123456789";
+inline constexpr char kPkiRobotToken[] = "robot-secret-0123456789";
 
 // Runs a shell command; its exit code and (stdout + stderr) output.
 int RunShell(const std::string& command, std::string* output = nullptr);

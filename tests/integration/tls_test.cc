@@ -7,12 +7,15 @@
 #include <sys/wait.h>
 
 #include <array>
+#include <csignal>
 #include <cstdio>
 #include <cstdlib>
 #include <fstream>
 #include <sstream>
 #include <string>
+#include <thread>
 
+#include "common/child_process.h"
 #include "tests/integration/daemon_harness.h"
 #include "tests/integration/pki.h"
 
@@ -170,6 +173,36 @@ TEST(DaemonTlsTest, AiboctlPresentsItsClientCertificate) {
   EXPECT_THAT(out, HasSubstr(pki.P("server.key")));
   EXPECT_EQ(RunShell(ctl + " --cert " + pki.P("client.pem") + " status", &out), 2) << out;
   EXPECT_THAT(out, HasSubstr("without --key"));
+  EXPECT_EQ(daemon.Stop(), 0);
+}
+
+// rcode-bridge, which could speak only plaintext before, links to a TLS aibod
+// that wants client certificates, with its own certificate and a robot token.
+TEST(DaemonTlsTest, TheBridgeLinksOverMutualTls) {
+  Pki pki;
+  ASSERT_TRUE(pki.ok()) << pki.error();
+  Daemon daemon(TlsOptions(pki, /*client_ca=*/true));
+  ASSERT_TRUE(daemon.ok());
+  ChildOptions o;
+  o.args = {"--dry-run",         "--actions", AIBO_ACTIONS_TOML,   "--addr",
+            daemon.address(),    "--ca-file", pki.P("ca.pem"),     "--cert",
+            pki.P("client.pem"), "--key",     pki.P("client.key"), "--token-file",
+            pki.P("robot.token")};
+  o.stdout_to = ChildOptions::Stdout::kFile;
+  o.stdout_path = pki.P("bridge.out");
+  StatusOr<std::unique_ptr<ChildProcess>> bridge =
+      ChildProcess::Start(RCODE_BRIDGE_BIN, std::move(o));
+  ASSERT_TRUE(bridge.ok()) << bridge.status().ToString();
+  v1::StatusReply st;
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(60);
+  while (std::chrono::steady_clock::now() < deadline) {
+    if (GetStatus(daemon.channel(), kPkiViewerToken, &st).ok() && st.robot_linked())
+      break;
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  }
+  EXPECT_TRUE(st.robot_linked());
+  (*bridge)->Signal(SIGTERM);
+  EXPECT_EQ((*bridge)->Wait(), 0);
   EXPECT_EQ(daemon.Stop(), 0);
 }
 
