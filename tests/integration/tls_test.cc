@@ -161,6 +161,9 @@ TEST(DaemonTlsTest, AiboctlPresentsItsClientCertificate) {
 
   EXPECT_EQ(RunShell(ctl + " status", &out), 1) << out;
   EXPECT_THAT(out, HasSubstr("the server wants a client certificate: pass --cert/--key"));
+  // A stream says so too.
+  EXPECT_EQ(RunShell(ctl + " watch --count 1 --for 5", &out), 1) << out;
+  EXPECT_THAT(out, HasSubstr("the server wants a client certificate: pass --cert/--key"));
   EXPECT_EQ(RunShell(ctl + pair("stranger.pem", "stranger.key") + " status", &out), 1)
       << out;
   EXPECT_THAT(out, HasSubstr("UNAVAILABLE"));

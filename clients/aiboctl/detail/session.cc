@@ -6,6 +6,7 @@
 #include <string_view>
 #include <utility>
 
+#include "aibo/v1/control.grpc.pb.h"
 #include "common/grpc_status.h"
 #include "common/startup.h"
 
@@ -67,7 +68,17 @@ void Session::Prepare(grpc::ClientContext* ctx, double seconds) {
 
 bool Session::Connect() {
   if (channel()->WaitForConnected(After(s_.timeout_s))) return true;
-  Fail(grpc::Status(grpc::StatusCode::UNAVAILABLE, "could not connect"));
+  // WaitForConnected says only that it failed. A call, which fails at once on
+  // a failing channel, carries the transport's reason (a refused client
+  // certificate, say), and Fail can name the fix.
+  v1::Control::Stub stub(channel());
+  grpc::ClientContext ctx;
+  Prepare(&ctx, std::min(s_.timeout_s, 2.0));
+  v1::StatusReply reply;
+  const grpc::Status why = stub.GetStatus(&ctx, {}, &reply);
+  Fail(why.error_code() == grpc::StatusCode::UNAVAILABLE
+           ? why
+           : grpc::Status(grpc::StatusCode::UNAVAILABLE, "could not connect"));
   return false;
 }
 
