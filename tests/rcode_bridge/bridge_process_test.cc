@@ -55,11 +55,13 @@ TEST(RcodeBridgeProcessTest, ARobotThatTalksWithoutEndBeforeReadyCostsNoMemory) 
   }
   ASSERT_TRUE(talked) << "the bridge did not read what the robot sent";
   peak_kib = std::max(peak_kib, VmRssKib(pid));
-  if (kRssMeasuresOurCode)
+  if (kRssMeasuresOurCode) {
     EXPECT_LT(peak_kib - idle_kib, 16 * 1024) << "idle " << idle_kib << " KiB";
+  }
   std::this_thread::sleep_for(milliseconds(600));  // the robot has gone
-  if (kRssMeasuresOurCode)
+  if (kRssMeasuresOurCode) {
     EXPECT_LT(VmRssKib(pid), idle_kib * 11 / 10) << "idle " << idle_kib << " KiB";
+  }
   EXPECT_TRUE((*bridge)->Running());
   EXPECT_EQ((*bridge)->Stop(), 0);
 }

@@ -13,6 +13,8 @@ const num = (v) => (v === undefined || v === null || v === '' ? NaN : Number(v))
 const text = (id, v) => { const e = $(id); if (e && e.textContent !== String(v)) e.textContent = v; };
 const shortEnum = (v, prefix) => (typeof v === 'string' ? v.replace(prefix, '').toLowerCase() : '–');
 const fmt = (v, d = 3) => (Number.isFinite(num(v)) ? Number(num(v).toFixed(d)).toString() : '–');
+// An estimate shown to d places always (0.90, as aiboctl prints it), not trimmed.
+const fixed = (v, d) => (Number.isFinite(num(v)) ? num(v).toFixed(d) : '–');
 
 function learnNames(actions) {
   for (const a of actions || []) if (a && a.action) actionNames[a.action.id] = a.action.name;
@@ -121,7 +123,7 @@ function renderStatus() {
   text('count-pos', s.positive_final_entries);
   text('count-neg', s.negative_final_entries);
   const c = s.person;
-  if (c) text('person', `person's consistency ${fmt(c.consistency, 2)} (${c.disagreements} of ${c.repeated_judgements} repeated judgements disagreed)`);
+  if (c) text('person', `person's consistency ${fixed(c.consistency, 2)} (${c.disagreements} of ${c.repeated_judgements} repeated judgements disagreed)`);
   const p = S.params;
   if (p) text('params', `α ${fmt(p.alpha)} γ ${fmt(p.gamma)} λ ${fmt(p.lambda)} β ${fmt(p.beta)} r_rc ${fmt(p.remote_control_reward)} memory ${p.memory_length ?? '–'} actions`);
 }

@@ -40,7 +40,9 @@ class DashFloodTest : public ::testing::Test {
     std::filesystem::create_directories(dir_);
   }
   void TearDown() override {
-    if (dash_.ok() && *dash_) EXPECT_EQ((*dash_)->Stop(), 0);
+    if (dash_.ok() && *dash_) {
+      EXPECT_EQ((*dash_)->Stop(), 0);
+    }
     std::filesystem::remove_all(dir_);
   }
   int Start(const std::vector<std::string>& extra = {}) {
