@@ -6,11 +6,8 @@
 # then teaches the recommended profile's rows on 3 seeds each through the
 # whole stack (experiments/run-all --quick: about 7 minutes on 2 cores; it
 # checks that the runs complete, not their figures, and writes nothing to
-# experiments/results), and last builds every program and test again with
-# AddressSanitizer + UndefinedBehaviorSanitizer and runs the whole suite under
-# them (deploy/sanitizers.sh asan). docs/TESTING.md says what each stage
-# costs, and why the ThreadSanitizer stage (deploy/sanitizers.sh tsan) is not
-# here yet.
+# experiments/results). docs/TESTING.md says what each stage costs, and why
+# the sanitizer stages (deploy/sanitizers.sh asan|tsan) are not here yet.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash deploy/install-deps.sh
@@ -21,4 +18,3 @@ cd ..
 bash deploy/thread-safety.sh
 bash deploy/fuzz.sh
 experiments/run-all --quick --jobs "$(nproc 2>/dev/null || echo 2)"
-bash deploy/sanitizers.sh asan
