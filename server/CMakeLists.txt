@@ -42,7 +42,8 @@ add_library(aibo_server
   metrics.cc
   mode.cc
   proto_convert.cc
-  services.cc
+  services.cc services_robot.cc services_control.cc services_policy.cc
+  services_events.cc
   store_reader.cc
 )
 target_link_libraries(aibo_server
