@@ -85,8 +85,17 @@ if "$probe/bad" 2>/dev/null || [ -z "$(find "$reports" -type f)" ]; then
 fi
 rm -f "$reports"/*
 
+# The tests that run a process out of descriptors on purpose (their names say
+# OutOfDescriptors) are left to the normal suite: the sanitizer's runtime
+# needs descriptors of its own in the process it checks. UBSan's vptr check
+# probes the vtable through a pipe, so every check its cache has not seen
+# reports "invalid vptr, memory cannot be printed" for an object whose vptr it
+# has just read; a report cannot open its log file; LeakSanitizer cannot read
+# /proc/self/task at exit. Their reports would be the runtime's, not ours.
+starved=OutOfDescriptors
 failed=0
-(cd "$tree" && ctest --output-on-failure --timeout 900 -j"$jobs" "${select[@]}" "$@") || failed=1
+(cd "$tree" && ctest --output-on-failure --timeout 900 -j"$jobs" "${select[@]}" -E "$starved" "$@") ||
+  failed=1
 # A file that holds nothing but allocator_may_return_null's warnings (a
 # refused allocation that our code was handed null for, as intended above)
 # is printed but is no report; any other line makes it one.

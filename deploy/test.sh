@@ -6,8 +6,10 @@
 # then teaches the recommended profile's rows on 3 seeds each through the
 # whole stack (experiments/run-all --quick: about 7 minutes on 2 cores; it
 # checks that the runs complete, not their figures, and writes nothing to
-# experiments/results). docs/TESTING.md says what each stage costs, and why
-# the sanitizer stages (deploy/sanitizers.sh asan|tsan) are not here yet.
+# experiments/results), and last builds everything again with AddressSanitizer
+# and UndefinedBehaviorSanitizer in its own tree and runs the suite there
+# (deploy/sanitizers.sh asan). docs/TESTING.md says what each stage costs, and
+# why the ThreadSanitizer stage is not here yet.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash deploy/install-deps.sh
@@ -18,3 +20,4 @@ cd ..
 bash deploy/thread-safety.sh
 bash deploy/fuzz.sh
 experiments/run-all --quick --jobs "$(nproc 2>/dev/null || echo 2)"
+bash deploy/sanitizers.sh asan
