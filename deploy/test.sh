@@ -9,7 +9,7 @@
 # experiments/results), and last builds everything again with AddressSanitizer
 # and UndefinedBehaviorSanitizer in its own tree and runs the suite there
 # (deploy/sanitizers.sh asan). docs/TESTING.md says what each stage costs, and
-# why the ThreadSanitizer stage is not here yet.
+# why the ThreadSanitizer stage is not here.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash deploy/install-deps.sh
