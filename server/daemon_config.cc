@@ -2,8 +2,11 @@
 
 #include <toml++/toml.h>
 
+#include <algorithm>
 #include <cstdio>
 #include <fstream>
+#include <functional>
+#include <span>
 #include <sstream>
 #include <utility>
 
@@ -35,6 +38,91 @@ constexpr LimitField kLimitFields[] = {
     {"max_connection_idle_ms", &LimitsConfig::max_connection_idle_ms, 1000, 86400000},
     {"handshake_timeout_ms", &LimitsConfig::handshake_timeout_ms, 100, 3600000},
 };
+
+// The keys each table of aibod.toml may hold (the [limits] ones are
+// kLimitFields'); any other is refused, since a misspelt key would otherwise
+// leave its default in force unseen.
+constexpr std::string_view kRootKeys[] = {"listen",
+                                          "port_file",
+                                          "state_dir",
+                                          "log_level",
+                                          "mode",
+                                          "metrics_listen",
+                                          "metrics_public",
+                                          "lease_timeout_ms",
+                                          "action_timeout_ms",
+                                          "event_queue",
+                                          "max_message_bytes",
+                                          "seed",
+                                          "snapshot_every",
+                                          "store_max_pages",
+                                          "touch_feedback",
+                                          "touch_debounce_ms",
+                                          "ending_feedback_ms",
+                                          "praise_voice_ids",
+                                          "scold_voice_ids",
+                                          "security",
+                                          "limits",
+                                          "learner",
+                                          "dreaming"};
+constexpr std::string_view kSecurityKeys[] = {"tls_cert", "tls_key", "tls_client_ca",
+                                              "token_file"};
+constexpr std::string_view kLearnerKeys[] = {"profile",
+                                             "kind",
+                                             "algorithm",
+                                             "memory_length",
+                                             "alpha",
+                                             "gamma",
+                                             "lambda",
+                                             "instant_replays",
+                                             "beta",
+                                             "epsilon",
+                                             "policy",
+                                             "r_rc",
+                                             "final_key",
+                                             "resolve_by_evidence",
+                                             "skip_revisited_finals",
+                                             "rc_key",
+                                             "final_value",
+                                             "final_prior",
+                                             "confirm_finals",
+                                             "finals_judge_commands",
+                                             "untried_below_taught",
+                                             "count_passages",
+                                             "weigh_by_consistency",
+                                             "actions",
+                                             "fill_unvisited",
+                                             "feedback_delay_ms",
+                                             "sensors"};
+// One list for every kind of discretizer: a key another kind reads is not
+// refused here.
+constexpr std::string_view kSensorKeys[] = {"name",          "kind",    "min",     "max",
+                                            "bins",          "edges",   "samples", "map",
+                                            "default_class", "classes", "mask"};
+constexpr std::string_view kMaskKeys[] = {"gate", "gate_bin", "preset_bin"};
+constexpr std::string_view kDreamingKeys[] = {
+    "max_passes",   "tolerance",    "rbf",          "rbf_width",        "fading_memory",
+    "fading_decay", "fading_slots", "model_replay", "planning_updates", "threads"};
+
+// INVALID_ARGUMENT "<path><key>: unknown key (line N)" for the first key of `t`
+// that `known` does not name.
+Status RefuseUnknownKeys(const toml::table& t, std::string_view path,
+                         const std::function<bool(std::string_view)>& known) {
+  for (const auto& [key, value] : t) {
+    if (known(key.str())) continue;
+    return InvalidArgumentError(
+        std::string(path) + QuoteForError(std::string(key.str())) +
+        ": unknown key (line " + std::to_string(value.source().begin.line) + ")");
+  }
+  return Status::Ok();
+}
+
+Status RefuseUnknownKeys(const toml::table& t, std::string_view path,
+                         std::span<const std::string_view> known) {
+  return RefuseUnknownKeys(t, path, [known](std::string_view key) {
+    return std::find(known.begin(), known.end(), key) != known.end();
+  });
+}
 
 template <typename T>
 Status Get(const toml::table& t, std::string_view key, std::string_view path, T* out) {
@@ -105,6 +193,7 @@ StatusOr<learning::SensorSpec> ParseSensor(const toml::table& t,
   double min = 0, max = 1;
   int bins = 1, default_class = 0, classes = 2;
   std::vector<double> edges, samples;
+  AIBO_RETURN_IF_ERROR(RefuseUnknownKeys(t, path, kSensorKeys));
   AIBO_RETURN_IF_ERROR(Get(t, "name", path, &name));
   if (name.empty()) return InvalidArgumentError(path + "name: required");
   AIBO_RETURN_IF_ERROR(Get(t, "kind", path, &kind));
@@ -145,6 +234,7 @@ StatusOr<learning::SensorSpec> ParseSensor(const toml::table& t,
   learning::SensorSpec spec{name, *d, std::nullopt};
   if (const toml::table* m = t.get_as<toml::table>("mask")) {
     learning::SensorMask mask;
+    AIBO_RETURN_IF_ERROR(RefuseUnknownKeys(*m, path + "mask.", kMaskKeys));
     AIBO_RETURN_IF_ERROR(Get(*m, "gate", path + "mask.", &mask.gate));
     AIBO_RETURN_IF_ERROR(Get(*m, "gate_bin", path + "mask.", &mask.gate_bin));
     AIBO_RETURN_IF_ERROR(Get(*m, "preset_bin", path + "mask.", &mask.preset_bin));
@@ -199,6 +289,7 @@ void SetCustomDefaults(learning::LearnerConfig* c) {
 Status ParseLearner(const toml::table& t, learning::LearnerConfig* c,
                     learning::LearnerProfile* profile) {
   const std::string p = "learner.";
+  AIBO_RETURN_IF_ERROR(RefuseUnknownKeys(t, p, kLearnerKeys));
   std::string profile_name(learning::LearnerProfileName(*profile));
   AIBO_RETURN_IF_ERROR(Get(t, "profile", p, &profile_name));
   StatusOr<learning::LearnerProfile> named =
@@ -358,6 +449,7 @@ Status ParseDaemonConfig(std::string_view text, DaemonConfig* c) {
     m << "config: " << e.description() << " at line " << e.source().begin.line;
     return InvalidArgumentError(m.str());
   }
+  AIBO_RETURN_IF_ERROR(RefuseUnknownKeys(root, "", kRootKeys));
   AIBO_RETURN_IF_ERROR(Get(root, "listen", "", &c->listen));
   AIBO_RETURN_IF_ERROR(Get(root, "port_file", "", &c->port_file));
   AIBO_RETURN_IF_ERROR(Get(root, "state_dir", "", &c->state_dir));
@@ -386,6 +478,7 @@ Status ParseDaemonConfig(std::string_view text, DaemonConfig* c) {
   AIBO_RETURN_IF_ERROR(GetIntList(root, "praise_voice_ids", "", &c->praise_voice_ids));
   AIBO_RETURN_IF_ERROR(GetIntList(root, "scold_voice_ids", "", &c->scold_voice_ids));
   if (const toml::table* s = root.get_as<toml::table>("security")) {
+    AIBO_RETURN_IF_ERROR(RefuseUnknownKeys(*s, "security.", kSecurityKeys));
     AIBO_RETURN_IF_ERROR(Get(*s, "tls_cert", "security.", &c->security.tls_cert));
     AIBO_RETURN_IF_ERROR(Get(*s, "tls_key", "security.", &c->security.tls_key));
     AIBO_RETURN_IF_ERROR(
@@ -393,15 +486,10 @@ Status ParseDaemonConfig(std::string_view text, DaemonConfig* c) {
     AIBO_RETURN_IF_ERROR(Get(*s, "token_file", "security.", &c->security.token_file));
   }
   if (const toml::table* t = root.get_as<toml::table>("limits")) {
-    // A misspelt limit would otherwise leave its default in force unseen.
-    for (const auto& [key, value] : *t) {
-      bool known = false;
-      for (const LimitField& f : kLimitFields) known = known || key.str() == f.name;
-      if (!known) {
-        return InvalidArgumentError("limits." + QuoteForError(std::string(key.str())) +
-                                    ": unknown key");
-      }
-    }
+    AIBO_RETURN_IF_ERROR(RefuseUnknownKeys(*t, "limits.", [](std::string_view key) {
+      return std::any_of(std::begin(kLimitFields), std::end(kLimitFields),
+                         [key](const LimitField& f) { return key == f.name; });
+    }));
     for (const LimitField& f : kLimitFields) {
       AIBO_RETURN_IF_ERROR(Get(*t, f.name, "limits.", &(c->limits.*f.field)));
     }
@@ -416,6 +504,7 @@ Status ParseDaemonConfig(std::string_view text, DaemonConfig* c) {
       &c->learner);
   learning::ApplyDreamProfile(c->learner_profile, &c->dreaming);
   if (const toml::table* d = root.get_as<toml::table>("dreaming")) {
+    AIBO_RETURN_IF_ERROR(RefuseUnknownKeys(*d, "dreaming.", kDreamingKeys));
     AIBO_RETURN_IF_ERROR(CheckDreamProfile(*d, c->learner_profile));
     learning::DreamOptions& o = c->dreaming;
     const char* p = "dreaming.";

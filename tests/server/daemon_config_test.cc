@@ -121,6 +121,18 @@ TEST(ServerDaemonConfigTest, BadFieldsAreNamed) {
       {"[limits]\nstream_queue_bytes = \"lots\"\n",
        "limits.stream_queue_bytes: wrong type"},
       {"[limits]\nstream_queue_byte = 4096\n", "limits.stream_queue_byte: unknown key"},
+      // Misspelt keys in every table, named with their line, not left unseen.
+      {"listen = \"127.0.0.1:0\"\nlog_levle = \"debug\"\n", "log_levle: unknown key (line 2)"},
+      {"[security]\ntoken = \"t\"\n", "security.token: unknown key (line 2)"},
+      {"[learner]\nprofile = \"custom\"\nbeta_x = 3\n",
+       "learner.beta_x: unknown key (line 3)"},
+      {"[[learner.sensors]]\nname = \"D\"\nkind = \"integer\"\nmin = 0\nmaximum = 1\n",
+       "learner.sensors[0].maximum: unknown key (line 5)"},
+      {"[[learner.sensors]]\nname = \"D\"\nkind = \"integer\"\nmin = 0\nmax = 1\n"
+       "mask = { gate = \"D\", gate_bin = 0, preset = 1 }\n",
+       "learner.sensors[0].mask.preset: unknown key (line 6)"},
+      {"[dreaming]\nmax_pass = 3\n", "dreaming.max_pass: unknown key (line 2)"},
+      {"[dream]\nmax_passes = 3\n", "dream: unknown key (line 1)"},
       // Refused, not wrapped to 10 (2^32 + 10).
       {"lease_timeout_ms = 4294967306\n", "lease_timeout_ms: 4294967306 is out of range"},
       {"this is not toml", "config"},
