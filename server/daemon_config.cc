@@ -67,33 +67,10 @@ constexpr std::string_view kRootKeys[] = {"listen",
                                           "dreaming"};
 constexpr std::string_view kSecurityKeys[] = {"tls_cert", "tls_key", "tls_client_ca",
                                               "token_file"};
-constexpr std::string_view kLearnerKeys[] = {"profile",
-                                             "kind",
-                                             "algorithm",
-                                             "memory_length",
-                                             "alpha",
-                                             "gamma",
-                                             "lambda",
-                                             "instant_replays",
-                                             "beta",
-                                             "epsilon",
-                                             "policy",
-                                             "r_rc",
-                                             "final_key",
-                                             "resolve_by_evidence",
-                                             "skip_revisited_finals",
-                                             "rc_key",
-                                             "final_value",
-                                             "final_prior",
-                                             "confirm_finals",
-                                             "finals_judge_commands",
-                                             "untried_below_taught",
-                                             "count_passages",
-                                             "weigh_by_consistency",
-                                             "actions",
-                                             "fill_unvisited",
-                                             "feedback_delay_ms",
-                                             "sensors"};
+// [learner]'s keys besides the learning parameters (LearningParameterKeys).
+constexpr std::string_view kLearnerTaskKeys[] = {
+    "profile", "kind",           "memory_length",    "actions",
+    "sensors", "fill_unvisited", "feedback_delay_ms"};
 // One list for every kind of discretizer: a key another kind reads is not
 // refused here.
 constexpr std::string_view kSensorKeys[] = {"name",          "kind",    "min",     "max",
@@ -117,11 +94,14 @@ Status RefuseUnknownKeys(const toml::table& t, std::string_view path,
   return Status::Ok();
 }
 
+bool Contains(std::span<const std::string_view> names, std::string_view key) {
+  return std::find(names.begin(), names.end(), key) != names.end();
+}
+
 Status RefuseUnknownKeys(const toml::table& t, std::string_view path,
                          std::span<const std::string_view> known) {
-  return RefuseUnknownKeys(t, path, [known](std::string_view key) {
-    return std::find(known.begin(), known.end(), key) != known.end();
-  });
+  return RefuseUnknownKeys(
+      t, path, [known](std::string_view key) { return Contains(known, key); });
 }
 
 template <typename T>
@@ -289,7 +269,10 @@ void SetCustomDefaults(learning::LearnerConfig* c) {
 Status ParseLearner(const toml::table& t, learning::LearnerConfig* c,
                     learning::LearnerProfile* profile) {
   const std::string p = "learner.";
-  AIBO_RETURN_IF_ERROR(RefuseUnknownKeys(t, p, kLearnerKeys));
+  AIBO_RETURN_IF_ERROR(RefuseUnknownKeys(t, p, [](std::string_view key) {
+    return Contains(kLearnerTaskKeys, key) ||
+           Contains(learning::LearningParameterKeys(), key);
+  }));
   std::string profile_name(learning::LearnerProfileName(*profile));
   AIBO_RETURN_IF_ERROR(Get(t, "profile", p, &profile_name));
   StatusOr<learning::LearnerProfile> named =
