@@ -82,17 +82,22 @@ class Reader {
     *out = d == 1;
     return Status::Ok();
   }
+  // Items split at every comma. An empty item is refused: the encoders never
+  // write one, and "a,,b" or "a," would not read back as it was written
+  // (found by fuzz/record_payload_fuzzer.cc). No items at all is "".
   Status List(std::string_view key, std::vector<std::string>* out) {
     AIBO_ASSIGN_OR_RETURN(std::string v, Take(key));
     out->clear();
+    if (v.empty()) return Status::Ok();
     size_t i = 0;
-    while (i < v.size()) {
+    while (true) {
       size_t end = v.find(',', i);
       if (end == std::string::npos) end = v.size();
+      if (end == i) return Bad(key, "a comma-separated list without empty items");
       out->push_back(v.substr(i, end - i));
+      if (end == v.size()) return Status::Ok();
       i = end + 1;
     }
-    return Status::Ok();
   }
   Status Doubles(std::string_view key, std::vector<double>* out) {
     std::vector<std::string> items;

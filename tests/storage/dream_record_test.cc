@@ -218,6 +218,18 @@ TEST(storage_RecordPayloadTest, RoundTripsAndNamesWhatIsWrong) {
         HasSubstr("planning_updates is not an integer in -2147483648..2147483647"))
         << count;
   }
+  // A list with an empty item is refused: it would not read back as written
+  // (found by fuzz/record_payload_fuzzer.cc: "modes=teach,," read as
+  // [teach, ""], which is written "teach," and read back as [teach]).
+  for (const char* modes : {"teach,,", "teach,", ",teach", "teach,,online"}) {
+    std::string text = EncodeDreamOptions(o);
+    text.replace(text.find("modes="), std::string::npos, std::string("modes=") + modes);
+    auto m = DecodeDreamOptions(text);
+    EXPECT_EQ(m.status().code(), StatusCode::kInvalidArgument) << modes;
+    EXPECT_THAT(m.status().message(),
+                HasSubstr("modes is not a comma-separated list without empty items"))
+        << modes;
+  }
   std::string bad = EncodeDreamOptions(o);
   bad.replace(bad.find("outcomes=success"), 16, "outcomes=maybe");
   auto r = DecodeDreamOptions(bad);
