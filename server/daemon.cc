@@ -251,8 +251,10 @@ int RunDaemon(const DaemonConfig& start_config, const std::string& config_path,
   boost::asio::io_context io(1);
   auto work = boost::asio::make_work_guard(io);
   Metrics metrics;
+  // Its own fan-out thread: the brain's strand does not wait for subscribers.
   EventHub hub(static_cast<size_t>(config.event_queue),
-               static_cast<size_t>(config.limits.event_queue_bytes));
+               static_cast<size_t>(config.limits.event_queue_bytes),
+               EventHub::FanOut::kOwnThread);
   metrics.subscribers = [&hub] { return hub.subscribers(); };
   metrics.dropped_events = [&hub] { return hub.dropped_total(); };
   metrics.stalled_subscribers = [&hub] { return hub.stalled_total(); };

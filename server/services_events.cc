@@ -40,9 +40,9 @@ using detail::StreamLimiter;
 
 // --- Events ---
 
-// A subscriber's event stream, one write in flight. The hub wakes it on the
-// publishing thread; its wake callback holds the state only weakly, so a
-// publish after the call ended does nothing. A subscriber the hub found
+// A subscriber's event stream, one write in flight. The hub wakes it on its
+// fan-out thread (event_hub.h); its wake callback holds the state only
+// weakly, so a publish after the call ended does nothing. A subscriber the hub found
 // stalled (it read nothing while a whole queue went by) is ended with
 // RESOURCE_EXHAUSTED. Finish is called outside the state's lock: a finish that
 // completes at once runs OnDone there, which takes it.

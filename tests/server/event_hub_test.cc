@@ -2,6 +2,13 @@
 
 #include <gtest/gtest.h>
 
+#include <chrono>
+#include <condition_variable>
+#include <mutex>
+#include <string>
+#include <thread>
+#include <vector>
+
 namespace aibo::server {
 namespace {
 
@@ -113,6 +120,109 @@ TEST(ServerEventHubTest, ASubscriberThatTakesNothingWhileAWholeQueueIsDroppedIsS
   hub.Publish(ModeEvent("e"));
   EXPECT_FALSE(stopped->Pop(&got));
   ASSERT_TRUE(reading->Pop(&got));
+}
+
+// Generous: the suite runs on a loaded two-core machine.
+constexpr auto kPatience = std::chrono::seconds(60);
+
+TEST(ServerEventHubTest, ItsOwnThreadWakesTheSubscribersNotThePublisher) {
+  EventHub hub(8, 1 << 20, EventHub::FanOut::kOwnThread);
+  constexpr size_t kSubscribers = 50;
+  std::mutex mu;
+  std::condition_variable cv;
+  std::vector<std::thread::id> woken_on;
+  std::vector<std::shared_ptr<EventHub::Subscriber>> subscribers;
+  for (size_t i = 0; i < kSubscribers; ++i) {
+    subscribers.push_back(hub.Subscribe(false, [&] {
+      std::lock_guard<std::mutex> lock(mu);
+      woken_on.push_back(std::this_thread::get_id());
+      cv.notify_all();
+    }));
+  }
+  hub.Publish(ModeEvent("a"));
+  {
+    std::unique_lock<std::mutex> lock(mu);
+    ASSERT_TRUE(
+        cv.wait_for(lock, kPatience, [&] { return woken_on.size() == kSubscribers; }));
+    for (const std::thread::id& id : woken_on) EXPECT_NE(id, std::this_thread::get_id());
+  }
+  for (const auto& s : subscribers) {
+    aibo::v1::Event got;
+    ASSERT_TRUE(s->Pop(&got));
+    EXPECT_EQ(got.mode().mode(), "a");
+    EXPECT_EQ(got.seq(), 1u);
+  }
+  EXPECT_EQ(hub.unsent(), 0u);
+}
+
+TEST(ServerEventHubTest, AWakeThatBlocksHoldsNeitherThePublisherNorUnboundedMemory) {
+  constexpr size_t kCapacity = 4;
+  constexpr int kEvents = 20;
+  EventHub hub(kCapacity, 1 << 20, EventHub::FanOut::kOwnThread);
+  std::mutex mu;
+  std::condition_variable cv;
+  bool blocked = false, released = false, wake_returned = false;
+  auto stuck = hub.Subscribe(false, [&] {
+    std::unique_lock<std::mutex> lock(mu);
+    if (blocked) return;  // only its first wake blocks
+    blocked = true;
+    cv.notify_all();
+    cv.wait_for(lock, kPatience, [&] { return released; });
+    wake_returned = true;
+  });
+  auto reader = hub.Subscribe(false, nullptr);
+  uint64_t received = 0, dropped = 0, last_seq = 0;
+  auto read = [&] {
+    aibo::v1::Event got;
+    while (reader->Pop(&got)) {
+      EXPECT_GT(got.seq(), last_seq);
+      last_seq = got.seq();
+      ++received;
+      dropped += got.dropped_before();
+    }
+  };
+  hub.Publish(ModeEvent("0"));
+  {
+    std::unique_lock<std::mutex> lock(mu);
+    ASSERT_TRUE(cv.wait_for(lock, kPatience, [&] { return blocked; }));
+  }
+  // The fan-out thread is stuck in a wake: the publisher fans out itself.
+  for (int i = 1; i < kEvents; ++i) {
+    hub.Publish(ModeEvent(std::to_string(i)));
+    EXPECT_LE(hub.unsent(), kCapacity);
+    read();
+  }
+  {
+    std::lock_guard<std::mutex> lock(mu);
+    EXPECT_FALSE(wake_returned) << "a publish waited for a subscriber's wake";
+    released = true;
+    cv.notify_all();
+  }
+  // Every event reaches the reader or is counted as dropped, in order.
+  const auto deadline = std::chrono::steady_clock::now() + kPatience;
+  while (last_seq < static_cast<uint64_t>(kEvents) &&
+         std::chrono::steady_clock::now() < deadline) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(1));
+    read();
+  }
+  EXPECT_EQ(last_seq, static_cast<uint64_t>(kEvents));
+  EXPECT_EQ(received + dropped, static_cast<uint64_t>(kEvents));
+  EXPECT_TRUE(stuck->stalled());
+}
+
+TEST(ServerEventHubTest, ASubscriberGetsOnlyEventsPublishedAfterItSubscribed) {
+  EventHub hub(8, 1 << 20, EventHub::FanOut::kOwnThread);
+  auto first = hub.Subscribe(false, nullptr);
+  for (int i = 0; i < 100; ++i) hub.Publish(ModeEvent("before"));
+  auto later = hub.Subscribe(false, nullptr);
+  hub.Publish(ModeEvent("after"));
+  aibo::v1::Event got;
+  const auto deadline = std::chrono::steady_clock::now() + kPatience;
+  while (!later->Pop(&got) && std::chrono::steady_clock::now() < deadline)
+    std::this_thread::sleep_for(std::chrono::milliseconds(1));
+  EXPECT_EQ(got.mode().mode(), "after");
+  EXPECT_EQ(got.seq(), 101u);
+  EXPECT_FALSE(later->Pop(&got));
 }
 
 }  // namespace
