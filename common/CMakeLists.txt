@@ -23,3 +23,8 @@ target_compile_options(aibo_quote PRIVATE ${AIBO_WARNINGS})
 add_library(aibo_spare_descriptor STATIC spare_descriptor.cc)
 target_link_libraries(aibo_spare_descriptor PUBLIC aibo_common)
 target_compile_options(aibo_spare_descriptor PRIVATE ${AIBO_WARNINGS})
+
+# Heap tuning for long-running daemons (glibc's arenas and malloc_trim).
+add_library(aibo_heap STATIC heap.cc)
+target_link_libraries(aibo_heap PUBLIC aibo_common)
+target_compile_options(aibo_heap PRIVATE ${AIBO_WARNINGS})

@@ -49,7 +49,8 @@ add_library(aibo_server
 target_link_libraries(aibo_server
   PUBLIC aibo_daemon_config aibo_learning aibo_proto aibo_quote aibo_security Boost::headers
          spdlog::spdlog
-  PRIVATE aibo_grpc_status PkgConfig::TOMLPP gRPC::grpc++_reflection Threads::Threads)
+  PRIVATE aibo_grpc_status aibo_heap PkgConfig::TOMLPP gRPC::grpc++_reflection
+          Threads::Threads)
 aibo_module_headers(aibo_server server)
 target_compile_options(aibo_server PRIVATE ${AIBO_WARNINGS})
 # The experience store, once the storage module is there.
@@ -64,7 +65,7 @@ if(SYSTEMD_FOUND)
 endif()
 
 add_executable(aibod main.cc)
-target_link_libraries(aibod PRIVATE aibo_server)
+target_link_libraries(aibod PRIVATE aibo_server aibo_heap)
 if(TARGET CLI11::CLI11)
   target_link_libraries(aibod PRIVATE CLI11::CLI11)
 endif()

@@ -6,11 +6,16 @@
 #include <CLI/CLI.hpp>
 #include <iostream>
 
+#include "common/heap.h"
 #include "common/stop_signals.h"
 #include "server/daemon.h"
 #include "server/daemon_config.h"
 
 int main(int argc, char** argv) {
+  // Two arenas, not glibc's sixteen on two cores: freed memory stays in the
+  // arena it came from, and with one per gRPC thread the soak's aibod grew by
+  // 15% in four minutes, 6% with two (docs/BENCHMARKS.md). Before any thread.
+  aibo::BoundHeapArenas(2);
   // The stop and reload signals, blocked before anything starts a thread.
   aibo::BlockStopSignals(aibo::Hangup::kTake);
   CLI::App app{"aibod - the aibo-learn learner daemon"};
