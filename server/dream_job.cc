@@ -1,6 +1,9 @@
 #include "server/dream_job.h"
 
 #include <utility>
+#include <vector>
+
+#include "common/heap.h"
 
 namespace aibo::server {
 
@@ -43,7 +46,14 @@ void DreamJob::Run() {
     p.pass = pass;
     if (progress_) progress_(p);
   };
-  done_(learning::Dream(*inputs_, *episodes, options_));
+  StatusOr<learning::DreamResult> result = learning::Dream(*inputs_, *episodes, options_);
+  // A dream frees what it loaded and copied all at once: give that back, and
+  // whatever the other threads' arenas keep free, here, off the brain's
+  // strand, rather than let the resident memory grow with every dream.
+  std::vector<learning::DreamEpisode>().swap(*episodes);
+  inputs_.reset();
+  ReleaseFreeHeap();
+  done_(std::move(result));
 }
 
 }  // namespace aibo::server

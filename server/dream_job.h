@@ -5,6 +5,8 @@
 // brain keeps serving while it runs. Callbacks arrive on the job's thread:
 // `progress` after loading and after every pass, `done` exactly once with the
 // result (CANCELLED after Cancel()). The caller posts them where it needs them.
+// Before `done`, the job frees its inputs and the loaded episodes and returns
+// the heap's free memory to the kernel (common/heap.h), on its own thread.
 // Destroying the job cancels it and waits for the thread.
 // Thread-safety: Cancel() may be called from any thread.
 #ifndef AIBO_SERVER_DREAM_JOB_H_
@@ -17,13 +19,13 @@
 #include <thread>
 
 #include "common/status.h"
-#include "server/learner_driver.h"
 #include "learning/dreamer.h"
+#include "server/learner_driver.h"
 
 namespace aibo::server {
 
 struct DreamJobProgress {
-  bool loaded = false;     // false: still reading the store
+  bool loaded = false;       // false: still reading the store
   uint64_t episodes = 0;     // selected by the filter
   uint64_t transitions = 0;  // theirs
   learning::DreamProgress pass;
