@@ -21,6 +21,12 @@ using detail::Stmt;
 
 const learning::SystemClock kSystemClock;
 
+// The write connection's page cache, in KiB (SQLite's default is 2000). The
+// writer appends, so the pages it keeps are seldom read again, and with the
+// default its cache grew with the file: +0.56 MB of aibod's memory in the
+// soak's four minutes (docs/BENCHMARKS.md). Reads open connections of their own.
+constexpr int kWriteCacheKib = 256;
+
 Status ApplyPageLimit(Db* db, uint64_t pages) {
   // max_page_count never goes below the current size, so a limit is honest.
   return db->Exec("PRAGMA max_page_count=" +
@@ -155,6 +161,8 @@ class SqliteStoreImpl final : public ReadsStore {
           ActivateConfig(db.get(), hash_, text, committed + 1, clock_->NowMicros()));
     }
 
+    AIBO_RETURN_IF_ERROR(
+        db->Exec("PRAGMA cache_size=-" + std::to_string(kWriteCacheKib)));
     detail::WriterOptions w;
     w.path = path_;
     w.config_hash = hash_;
@@ -259,7 +267,9 @@ class ReadView final : public ReadsStore {
     return fn(*this);  // it is one already
   }
   Status SetPageLimit(uint64_t) override { return Refused(); }
-  const std::string& read_only_reason() const override { return store_.read_only_reason(); }
+  const std::string& read_only_reason() const override {
+    return store_.read_only_reason();
+  }
 
  private:
   static Status Refused() {

@@ -117,6 +117,27 @@ TEST_F(storage_StoreTest, AcknowledgedRecordsReadBackInOrder) {
   EXPECT_FALSE(episodes->front().finished);
 }
 
+TEST_F(storage_StoreTest, TheWritersPageCacheStaysBoundedAsTheFileGrows) {
+  const sqlite3_int64 before = sqlite3_memory_used();
+  auto store = Open();
+  ASSERT_NE(store, nullptr);
+  // About 6 MB of records, three times SQLite's default cache (2000 KiB),
+  // which would follow the file.
+  std::vector<std::future<Status>> acks;
+  for (int i = 0; i < 4000; ++i) {
+    LogRecord r;
+    r.kind = RecordKind::kFrame;
+    r.episode = 1 + i / 100;
+    r.raw.assign(200, 100.5 + i);
+    uint64_t seq = 0;
+    acks.push_back(store->Append(r, &seq));
+  }
+  for (auto& a : acks) ASSERT_TRUE(a.get().ok());
+  const sqlite3_int64 grown = sqlite3_memory_used() - before;
+  // The writer's 256 KiB and the connection's own structures.
+  EXPECT_LT(grown, 1 << 20) << "SQLite holds " << grown << " bytes more";
+}
+
 TEST_F(storage_StoreTest, AConsistentReadSeesOneStateWhileTheWriterGoesOn) {
   auto store = Open();
   auto append = [&](uint64_t episode, int n) {
