@@ -34,6 +34,11 @@ if(TARGET aibod AND TARGET rcode-bridge AND TARGET aibo-sim)
     ACTIONS_FILE="${PROJECT_SOURCE_DIR}/deploy/actions-ers210.toml"
     AIBOD_CONFIG="${PROJECT_SOURCE_DIR}/deploy/aibod.toml")
   add_dependencies(soak aibod rcode-bridge aibo-sim)
+  # Preloaded into the soak to tell aibod's heap from the rest of its memory
+  # (soak/heap_sampler.cc).
+  add_library(heap_sampler MODULE soak/heap_sampler.cc)
+  target_link_libraries(heap_sampler PRIVATE Threads::Threads ${CMAKE_DL_LIBS})
+  target_compile_options(heap_sampler PRIVATE ${AIBO_WARNINGS})
   if(AIBO_BUILD_TESTS)
     # The one benchmark ctest runs: 20 s of soak (about 45 s in all), judging
     # only what load cannot blur: no command lost, every dropped event
