@@ -12,7 +12,7 @@ using aibo::bench::Percentile;
 bool Report(const Options& o, const SoakOutcome& r) {
   bool ok = !r.failed_early && r.alive && r.mode_problem.empty();
   std::printf("load average after: %s\n\n", r.load_after.c_str());
-  std::printf("memory (VmRSS, MiB) and open descriptors, %zu r.samples every %.0f s\n",
+  std::printf("memory (VmRSS, MiB) and open descriptors, %zu samples every %.0f s\n",
               r.samples.size(), o.sample_s);
   std::printf("%-13s %8s %8s %8s %8s %8s %7s | %5s %5s %5s %5s %5s\n", "process", "idle",
               "start", "peak", "end", "after", "growth", "idle", "start", "peak", "end",
@@ -58,7 +58,7 @@ bool Report(const Options& o, const SoakOutcome& r) {
        {std::pair<const char*, const LatencyProbe::Samples&>{"idle", idle},
         std::pair<const char*, const LatencyProbe::Samples&>{"soak", soak}}) {
     std::printf(
-        "%-5s %6zu r.samples  in aibod p50 %.3f p99 %.3f max %.3f  |  delivered "
+        "%-5s %6zu samples  in aibod p50 %.3f p99 %.3f max %.3f  |  delivered "
         "p50 %.3f p99 %.3f max %.3f\n",
         label, s.delivered_ms.size(), Percentile(s.in_aibod_ms, 0.5),
         Percentile(s.in_aibod_ms, 0.99), Percentile(s.in_aibod_ms, 1.0),
@@ -96,7 +96,7 @@ bool Report(const Options& o, const SoakOutcome& r) {
   if (!t.ended.empty()) std::printf("  the teleop stream ended: %s\n", t.ended.c_str());
   if (t.lost > 0 || t.executed == 0 || !t.ended.empty()) ok = false;
 
-  std::printf("r.dreams: %d, %d installed\n", r.dreams, r.dreams_installed);
+  std::printf("dreams: %d, %d installed\n", r.dreams, r.dreams_installed);
   for (const std::string& p : r.dream_problems)
     std::printf("  not installed: %s\n", p.c_str());
   if (!r.mode_problem.empty())
@@ -137,7 +137,7 @@ bool Report(const Options& o, const SoakOutcome& r) {
   if (!r.alive)
     std::printf("a process died during the soak (logs in %s)\n", r.dir.c_str());
   if (r.interrupted) {
-    std::printf("interrupted: the r.subscribers cover the soak up to the signal\n");
+    std::printf("interrupted: the subscribers cover the soak up to the signal\n");
     ok = false;
   }
   std::printf("\n%s: commands lost %llu (target 0)", ok ? "PASS" : "FAIL",
