@@ -23,3 +23,10 @@ target_compile_options(aibo_quote PRIVATE ${AIBO_WARNINGS})
 add_library(aibo_spare_descriptor STATIC spare_descriptor.cc)
 target_link_libraries(aibo_spare_descriptor PUBLIC aibo_common)
 target_compile_options(aibo_spare_descriptor PRIVATE ${AIBO_WARNINGS})
+
+# The one way a TOML config file refuses an unknown key (aibo-sim, rcode-bridge).
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(TOMLPP REQUIRED IMPORTED_TARGET tomlplusplus)
+add_library(aibo_toml_keys STATIC toml_keys.cc)
+target_link_libraries(aibo_toml_keys PUBLIC aibo_common PkgConfig::TOMLPP PRIVATE aibo_quote)
+target_compile_options(aibo_toml_keys PRIVATE ${AIBO_WARNINGS})

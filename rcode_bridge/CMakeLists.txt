@@ -24,8 +24,8 @@ add_library(aibo_sim
 aibo_module_headers(aibo_sim rcode_bridge)
 target_link_libraries(aibo_sim
   PUBLIC aibo_common aibo_rcode
-  PRIVATE aibo_spare_descriptor Boost::headers Threads::Threads spdlog::spdlog
-          PkgConfig::TOMLPP)
+  PRIVATE aibo_spare_descriptor aibo_toml_keys Boost::headers Threads::Threads
+          spdlog::spdlog PkgConfig::TOMLPP)
 target_compile_options(aibo_sim PRIVATE ${AIBO_WARNINGS})
 
 # The robot side of the bridge: the R-CODE client, the action map and the

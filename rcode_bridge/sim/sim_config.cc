@@ -2,13 +2,11 @@
 
 #include <toml++/toml.h>
 
-#include <algorithm>
 #include <charconv>
 #include <cmath>
 #include <filesystem>
-#include <initializer_list>
 
-#include "common/quote.h"
+#include "common/toml_keys.h"
 
 namespace aibo::sim {
 
@@ -62,39 +60,6 @@ Status ReadBool(const toml::table& t, std::string_view key, bool* out) {
   }
   *out = node->value<bool>().value_or(*out);
   return Status::Ok();
-}
-
-// INVALID_ARGUMENT naming the first key of t that is not one of `known` (a
-// misspelt limit would otherwise be ignored without a word); `where` is the
-// table's name ("" for the top level).
-Status KnownKeys(const toml::table& t, std::string_view where,
-                 std::initializer_list<std::string_view> known) {
-  for (const auto& [key, node] : t) {
-    if (std::find(known.begin(), known.end(), key.str()) != known.end()) continue;
-    std::string list;
-    for (std::string_view k : known) list += (list.empty() ? "" : ", ") + std::string(k);
-    const std::string name = where.empty()
-                                 ? std::string(key.str())
-                                 : std::string(where) + "." + std::string(key.str());
-    return InvalidArgumentError(
-        "unknown key '" + QuoteForError(name) + "' (known " +
-        (where.empty() ? "at the top" : "in [" + std::string(where) + "]") + ": " + list +
-        ")");
-  }
-  return Status::Ok();
-}
-
-// The table `name` of root, or nullptr when absent; INVALID_ARGUMENT when it
-// is not a table or holds a key not in `known`.
-StatusOr<const toml::table*> Section(const toml::table& root, std::string_view name,
-                                     std::initializer_list<std::string_view> known) {
-  const toml::node* node = root.get(name);
-  if (node == nullptr) return static_cast<const toml::table*>(nullptr);
-  const toml::table* t = node->as_table();
-  if (t == nullptr)
-    return InvalidArgumentError("'" + std::string(name) + "' must be a table");
-  AIBO_RETURN_IF_ERROR(KnownKeys(*t, name, known));
-  return t;
 }
 
 Status ParseEvent(const toml::table& t, ScriptedEvent* e) {
@@ -158,9 +123,10 @@ Status ApplyLimits(const toml::table& l, SimConfig* c) {
 }
 
 Status ApplyTable(const toml::table& root, SimConfig* c) {
-  AIBO_RETURN_IF_ERROR(KnownKeys(root, "",
-                                 {"seed", "speed", "server", "limits", "yard", "ball",
-                                  "robot", "noise", "busy_lab", "clock", "event"}));
+  AIBO_RETURN_IF_ERROR(
+      CheckKnownKeys(root, "",
+                     {"seed", "speed", "server", "limits", "yard", "ball", "robot",
+                      "noise", "busy_lab", "clock", "event"}));
   if (const toml::node* seed = root.get("seed")) {
     const auto v = seed->value<int64_t>();
     if (!v || *v < 0) return InvalidArgumentError("'seed' must be an integer >= 0");
@@ -177,7 +143,8 @@ Status ApplyTable(const toml::table& root, SimConfig* c) {
       c->speed = *v;
     }
   }
-  AIBO_ASSIGN_OR_RETURN(const toml::table* s, Section(root, "server", {"port", "bind"}));
+  AIBO_ASSIGN_OR_RETURN(const toml::table* s,
+                        KnownSection(root, "server", {"port", "bind"}));
   if (s != nullptr) {
     int64_t port = c->server.port;
     AIBO_RETURN_IF_ERROR(ReadInteger(*s, "port", "server.port", 0, 65535, &port));
@@ -189,22 +156,22 @@ Status ApplyTable(const toml::table& root, SimConfig* c) {
     }
   }
   AIBO_ASSIGN_OR_RETURN(const toml::table* l,
-                        Section(root, "limits",
-                                {"max_variables", "max_queued_actions",
-                                 "reply_buffer_kib", "idle_timeout_s"}));
+                        KnownSection(root, "limits",
+                                     {"max_variables", "max_queued_actions",
+                                      "reply_buffer_kib", "idle_timeout_s"}));
   if (l != nullptr) {
     AIBO_RETURN_IF_ERROR(ApplyLimits(*l, c));
   }
   AIBO_ASSIGN_OR_RETURN(
       const toml::table* y,
-      Section(root, "yard", {"width_mm", "depth_mm", "wall_height_mm"}));
+      KnownSection(root, "yard", {"width_mm", "depth_mm", "wall_height_mm"}));
   if (y != nullptr) {
     AIBO_RETURN_IF_ERROR(ReadNumber(*y, "width_mm", &c->world.yard.width_mm));
     AIBO_RETURN_IF_ERROR(ReadNumber(*y, "depth_mm", &c->world.yard.depth_mm));
     AIBO_RETURN_IF_ERROR(ReadNumber(*y, "wall_height_mm", &c->world.yard.wall_height_mm));
   }
   AIBO_ASSIGN_OR_RETURN(const toml::table* b,
-                        Section(root, "ball", {"present", "x_mm", "y_mm"}));
+                        KnownSection(root, "ball", {"present", "x_mm", "y_mm"}));
   if (b != nullptr) {
     bool present = c->world.ball.has_value();
     AIBO_RETURN_IF_ERROR(ReadBool(*b, "present", &present));
@@ -214,22 +181,22 @@ Status ApplyTable(const toml::table& root, SimConfig* c) {
     c->world.ball = present ? std::optional<Point>(p) : std::nullopt;
   }
   AIBO_ASSIGN_OR_RETURN(const toml::table* r,
-                        Section(root, "robot", {"x_mm", "y_mm", "heading_deg"}));
+                        KnownSection(root, "robot", {"x_mm", "y_mm", "heading_deg"}));
   if (r != nullptr) {
     Pose& p = c->world.robot.start_pose;
     AIBO_RETURN_IF_ERROR(ReadNumber(*r, "x_mm", &p.x_mm));
     AIBO_RETURN_IF_ERROR(ReadNumber(*r, "y_mm", &p.y_mm));
     AIBO_RETURN_IF_ERROR(ReadNumber(*r, "heading_deg", &p.heading_deg));
   }
-  AIBO_ASSIGN_OR_RETURN(const toml::table* n, Section(root, "noise", {"scale"}));
+  AIBO_ASSIGN_OR_RETURN(const toml::table* n, KnownSection(root, "noise", {"scale"}));
   if (n != nullptr) {
     AIBO_RETURN_IF_ERROR(ReadNumber(*n, "scale", &c->noise_scale));
     if (c->noise_scale < 0) return InvalidArgumentError("'noise.scale' must be >= 0");
   }
   AIBO_ASSIGN_OR_RETURN(
       const toml::table* busy,
-      Section(root, "busy_lab",
-              {"enabled", "ball_moves_per_minute", "false_voices_per_minute"}));
+      KnownSection(root, "busy_lab",
+                   {"enabled", "ball_moves_per_minute", "false_voices_per_minute"}));
   if (busy != nullptr) {
     BusyLabOptions& bl = c->world.busy_lab;
     AIBO_RETURN_IF_ERROR(ReadBool(*busy, "enabled", &bl.enabled));
@@ -241,7 +208,8 @@ Status ApplyTable(const toml::table& root, SimConfig* c) {
       return InvalidArgumentError("busy_lab rates must be >= 0");
     }
   }
-  AIBO_ASSIGN_OR_RETURN(const toml::table* k, Section(root, "clock", {"start_hour"}));
+  AIBO_ASSIGN_OR_RETURN(const toml::table* k,
+                        KnownSection(root, "clock", {"start_hour"}));
   if (k != nullptr) {
     double hour = static_cast<double>(c->world.clock_start_s) / 3600.0;
     AIBO_RETURN_IF_ERROR(ReadNumber(*k, "start_hour", &hour));
@@ -257,7 +225,7 @@ Status ApplyTable(const toml::table& root, SimConfig* c) {
       const toml::table* t = node.as_table();
       if (t == nullptr) return InvalidArgumentError("each [[event]] must be a table");
       AIBO_RETURN_IF_ERROR(
-          KnownKeys(*t, "event", {"at_s", "say", "touch", "ball", "remove_ball"}));
+          CheckKnownKeys(*t, "event", {"at_s", "say", "touch", "ball", "remove_ball"}));
       ScriptedEvent e;
       AIBO_RETURN_IF_ERROR(ParseEvent(*t, &e));
       c->script.push_back(e);

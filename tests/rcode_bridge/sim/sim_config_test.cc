@@ -154,9 +154,11 @@ TEST(SimConfigTest, Errors) {
            {"[limits]\nidle_timeout_s = -1\n", "'limits.idle_timeout_s' must be 0..1e6"},
            {"[limits]\nidle_timeout_s = \"long\"\n", "idle_timeout_s"},
            {"[server]\nport = 21002.5\n", "'server.port' must be an integer 0..65535"},
-           // A misspelt key is refused naming it and the keys its table knows.
-           {"[limits]\nmax_variable = 2\n",
-            "unknown key 'limits.max_variable' (known in [limits]: max_variables, "
+           // A misspelt key is refused naming its line, itself and the keys its
+           // table knows.
+           {"seed = 3\n[limits]\nmax_variable = 2\n",
+            "line 3: unknown key 'limits.max_variable' (known in [limits]: "
+            "max_variables, "
             "max_queued_actions, reply_buffer_kib, idle_timeout_s)"},
            {"[limit]\nmax_variables = 2\n",
             "unknown key 'limit' (known at the top: seed,"},
