@@ -79,11 +79,11 @@ endif()
 find_package(gRPC CONFIG REQUIRED)
 # The bridge is a long-lived client of aibod: it keeps the clients' channel
 # (clients/common, added before this module).
-add_library(aibo_bridge_link bridge.cc)
+add_library(aibo_bridge_link bridge.cc bridge_config.cc)
 aibo_module_headers(aibo_bridge_link rcode_bridge)
 target_link_libraries(aibo_bridge_link
   PUBLIC aibo_bridge aibo_common aibo_proto aibo_client_common
-  PRIVATE gRPC::grpc++ spdlog::spdlog Threads::Threads)
+  PRIVATE aibo_toml_keys aibo_quote gRPC::grpc++ spdlog::spdlog Threads::Threads)
 target_compile_options(aibo_bridge_link PRIVATE ${AIBO_WARNINGS})
 
 add_executable(rcode-bridge bridge_main.cc)

@@ -7,9 +7,7 @@
 #include <spdlog/spdlog.h>
 
 #include <CLI/CLI.hpp>
-#include <charconv>
 #include <cstdio>
-#include <fstream>
 #include <iostream>
 #include <string>
 #include <thread>
@@ -18,6 +16,7 @@
 #include "common/stop_signals.h"
 #include "rcode_bridge/action_map.h"
 #include "rcode_bridge/bridge.h"
+#include "rcode_bridge/bridge_config.h"
 
 namespace {
 
@@ -26,44 +25,31 @@ int Fail(const std::string& what) {
   return 2;
 }
 
-// "host:port" -> host, port; false when malformed.
-bool SplitHostPort(const std::string& s, std::string* host, uint16_t* port) {
-  const size_t colon = s.rfind(':');
-  if (colon == std::string::npos || colon == 0) return false;
-  unsigned value = 0;
-  const char* begin = s.data() + colon + 1;
-  const char* end = s.data() + s.size();
-  auto [p, ec] = std::from_chars(begin, end, value);
-  if (ec != std::errc() || p != end || value > 65535) return false;
-  *host = s.substr(0, colon);
-  *port = static_cast<uint16_t>(value);
-  return true;
-}
-
 }  // namespace
 
 int main(int argc, char** argv) {
   CLI::App app{"rcode-bridge: R-CODE robot <-> aibod RobotLink"};
-  std::string robot = "127.0.0.1:21002";
-  aibo::clients::ConnectionFlags connection;
-  std::string actions = "deploy/actions-ers210.toml";
-  double frame_rate = 10.0;
-  int action_timeout_ms = 10000;
-  int wait_poll_ms = 50;
+  // What the flags say; a flag given overrides the --config file's value.
+  aibo::rcode::BridgeSettings flags;
+  std::string config_file;
   bool dry_run = false, verbose = false;
-  app.add_option("--robot", robot, "the robot's R-CODE address HOST:PORT")
+  app.add_option("--config", config_file,
+                 "TOML file of these settings, e.g. /etc/aibo-learn/robots/NAME.toml "
+                 "(flags override it)");
+  app.add_option("--robot", flags.robot, "the robot's R-CODE address HOST:PORT")
       ->capture_default_str();
   // --aibod is the address's old name, kept for scripts.
-  aibo::clients::AddConnectionFlags(&app, &connection, ",--aibod");
-  app.add_option("--actions", actions, "the action map (TOML)")->capture_default_str();
-  app.add_option("--frame-rate", frame_rate, "idle sensor frames per second")
+  aibo::clients::AddConnectionFlags(&app, &flags.aibod, ",--aibod");
+  app.add_option("--actions", flags.actions, "the action map (TOML)")
+      ->capture_default_str();
+  app.add_option("--frame-rate", flags.frame_rate, "idle sensor frames per second")
       ->capture_default_str()
       ->check(CLI::PositiveNumber);
-  app.add_option("--action-timeout", action_timeout_ms,
+  app.add_option("--action-timeout", flags.action_timeout_ms,
                  "upper bound for one action, ms (aibod's shorter timeout wins)")
       ->capture_default_str()
       ->check(CLI::PositiveNumber);
-  app.add_option("--wait-poll", wait_poll_ms,
+  app.add_option("--wait-poll", flags.wait_poll_ms,
                  "how often a running action's Wait is read, ms (a simulator in "
                  "lockstep finishes an action at the first read after its release)")
       ->capture_default_str()
@@ -79,25 +65,38 @@ int main(int argc, char** argv) {
     return app.exit(e);
   }
 
+  aibo::rcode::BridgeSettings settings;
+  if (!config_file.empty()) {
+    const aibo::Status loaded = aibo::rcode::LoadBridgeConfig(config_file, &settings);
+    if (!loaded.ok()) return Fail(loaded.ToString());
+  }
+  if (app.count("--robot")) settings.robot = flags.robot;
+  if (app.count("--actions")) settings.actions = flags.actions;
+  if (app.count("--frame-rate")) settings.frame_rate = flags.frame_rate;
+  if (app.count("--action-timeout")) settings.action_timeout_ms = flags.action_timeout_ms;
+  if (app.count("--wait-poll")) settings.wait_poll_ms = flags.wait_poll_ms;
+  settings.aibod = aibo::rcode::OverrideConnection(settings.aibod, flags.aibod);
+
   auto logger = spdlog::stderr_color_mt("rcode-bridge");
   spdlog::set_default_logger(logger);
   spdlog::set_level(verbose ? spdlog::level::debug : spdlog::level::info);
 
   aibo::rcode::BridgeOptions options;
-  if (!SplitHostPort(robot, &options.robot.host, &options.robot.port)) {
-    return Fail("--robot: expected HOST:PORT, got '" + robot + "'");
-  }
+  const aibo::Status robot = aibo::rcode::ParseHostPort(
+      settings.robot, &options.robot.host, &options.robot.port);
+  if (!robot.ok()) return Fail("--robot: " + robot.message());
   aibo::StatusOr<aibo::clients::Connection> aibod =
-      aibo::clients::OpenConnection(connection);
+      aibo::clients::OpenConnection(settings.aibod);
   if (!aibod.ok()) return Fail(aibod.status().message());
   options.aibod = *std::move(aibod);
-  options.frame_rate = frame_rate;
-  options.action_timeout = std::chrono::milliseconds(action_timeout_ms);
-  options.robot.wait_poll_interval = std::chrono::milliseconds(wait_poll_ms);
+  options.frame_rate = settings.frame_rate;
+  options.action_timeout = std::chrono::milliseconds(settings.action_timeout_ms);
+  options.robot.wait_poll_interval = std::chrono::milliseconds(settings.wait_poll_ms);
   options.dry_run = dry_run;
   options.dry_run_out = &std::cout;
 
-  aibo::StatusOr<aibo::rcode::ActionMap> map = aibo::rcode::LoadActionMap(actions);
+  aibo::StatusOr<aibo::rcode::ActionMap> map =
+      aibo::rcode::LoadActionMap(settings.actions);
   if (!map.ok()) return Fail(map.status().ToString());
   const std::string aibod_address = options.aibod.address();
   const std::string aibod_source = options.aibod.options().addr_source;
@@ -112,8 +111,9 @@ int main(int argc, char** argv) {
     b->Shutdown();
   });
 
-  spdlog::info("robot {}{}, aibod {} ({}), {} frames/s", robot,
-               dry_run ? " (dry run)" : "", aibod_address, aibod_source, frame_rate);
+  spdlog::info("robot {}{}, aibod {} ({}), {} frames/s, actions {}", settings.robot,
+               dry_run ? " (dry run)" : "", aibod_address, aibod_source,
+               settings.frame_rate, settings.actions);
   const aibo::Status s = b->Run();
   watcher.join();
   const aibo::rcode::BridgeStats st = b->stats();

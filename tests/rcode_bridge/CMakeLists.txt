@@ -15,6 +15,7 @@ aibo_add_test_binary(rcode_bridge_test
     sim/sim_world_service_test.cc
     bridge_test.cc
     bridge_process_test.cc
+    bridge_config_test.cc
   LIBS aibo_rcode aibo_sim aibo_sim_grpc aibo_proto aibo_bridge aibo_bridge_link aibo_child_process
        gRPC::grpc++
        Boost::headers Threads::Threads)
