@@ -53,6 +53,7 @@ add_executable(aibo-sim sim/main.cc)
 target_link_libraries(aibo-sim
   PRIVATE aibo_sim aibo_sim_grpc CLI11::CLI11 spdlog::spdlog Threads::Threads)
 target_compile_options(aibo-sim PRIVATE ${AIBO_WARNINGS})
+install(TARGETS aibo-sim RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 
 if(AIBO_BUILD_BENCH)
   find_package(benchmark REQUIRED)
@@ -90,3 +91,4 @@ add_executable(rcode-bridge bridge_main.cc)
 target_link_libraries(rcode-bridge
   PRIVATE aibo_bridge_link CLI11::CLI11 spdlog::spdlog Threads::Threads)
 target_compile_options(rcode-bridge PRIVATE ${AIBO_WARNINGS})
+install(TARGETS rcode-bridge RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

@@ -69,6 +69,7 @@ if(TARGET CLI11::CLI11)
   target_link_libraries(aibod PRIVATE CLI11::CLI11)
 endif()
 target_compile_options(aibod PRIVATE ${AIBO_WARNINGS})
+install(TARGETS aibod RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 
 if(AIBO_BUILD_BENCH)
   add_executable(daemon_bench ${PROJECT_SOURCE_DIR}/bench/daemon_bench.cc)
