@@ -9,7 +9,8 @@ function(aibo_add_test_binary name)
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600 LABELS ${name})
 endfunction()
 
-foreach(dir common learning storage server rcode_bridge clients integration experiments docs)
+foreach(dir common learning storage server rcode_bridge clients integration experiments docs
+    deploy)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${dir}/CMakeLists.txt AND NOT dir IN_LIST AIBO_SKIP_MODULES)
     add_subdirectory(${dir})
   endif()
