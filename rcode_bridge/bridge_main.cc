@@ -2,6 +2,8 @@
 // ERS-210 or aibo-sim) and RobotLink to aibod; see bridge.h. Logs go to
 // stderr; --dry-run prints the R-CODE it would send to stdout instead of
 // connecting to a robot. SIGINT/SIGTERM stop it with exit code 0.
+// --config FILE takes the settings from a TOML file (bridge_config.h); flags
+// given override it.
 #include <signal.h>
 #include <spdlog/sinks/stdout_color_sinks.h>
 #include <spdlog/spdlog.h>
