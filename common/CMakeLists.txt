@@ -28,3 +28,10 @@ target_compile_options(aibo_spare_descriptor PRIVATE ${AIBO_WARNINGS})
 add_library(aibo_heap STATIC heap.cc)
 target_link_libraries(aibo_heap PUBLIC aibo_common)
 target_compile_options(aibo_heap PRIVATE ${AIBO_WARNINGS})
+
+# The one way a TOML config file refuses an unknown key (aibo-sim, rcode-bridge).
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(TOMLPP REQUIRED IMPORTED_TARGET tomlplusplus)
+add_library(aibo_toml_keys STATIC toml_keys.cc)
+target_link_libraries(aibo_toml_keys PUBLIC aibo_common PkgConfig::TOMLPP PRIVATE aibo_quote)
+target_compile_options(aibo_toml_keys PRIVATE ${AIBO_WARNINGS})

@@ -24,8 +24,8 @@ add_library(aibo_sim
 aibo_module_headers(aibo_sim rcode_bridge)
 target_link_libraries(aibo_sim
   PUBLIC aibo_common aibo_rcode
-  PRIVATE aibo_spare_descriptor Boost::headers Threads::Threads spdlog::spdlog
-          PkgConfig::TOMLPP)
+  PRIVATE aibo_spare_descriptor aibo_toml_keys Boost::headers Threads::Threads
+          spdlog::spdlog PkgConfig::TOMLPP)
 target_compile_options(aibo_sim PRIVATE ${AIBO_WARNINGS})
 
 # The robot side of the bridge: the R-CODE client, the action map and the
@@ -53,6 +53,7 @@ add_executable(aibo-sim sim/main.cc)
 target_link_libraries(aibo-sim
   PRIVATE aibo_sim aibo_sim_grpc CLI11::CLI11 spdlog::spdlog Threads::Threads)
 target_compile_options(aibo-sim PRIVATE ${AIBO_WARNINGS})
+install(TARGETS aibo-sim RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 
 if(AIBO_BUILD_BENCH)
   find_package(benchmark REQUIRED)
@@ -79,14 +80,15 @@ endif()
 find_package(gRPC CONFIG REQUIRED)
 # The bridge is a long-lived client of aibod: it keeps the clients' channel
 # (clients/common, added before this module).
-add_library(aibo_bridge_link bridge.cc)
+add_library(aibo_bridge_link bridge.cc bridge_config.cc)
 aibo_module_headers(aibo_bridge_link rcode_bridge)
 target_link_libraries(aibo_bridge_link
   PUBLIC aibo_bridge aibo_common aibo_proto aibo_client_common
-  PRIVATE gRPC::grpc++ spdlog::spdlog Threads::Threads)
+  PRIVATE aibo_toml_keys aibo_quote gRPC::grpc++ spdlog::spdlog Threads::Threads)
 target_compile_options(aibo_bridge_link PRIVATE ${AIBO_WARNINGS})
 
 add_executable(rcode-bridge bridge_main.cc)
 target_link_libraries(rcode-bridge
   PRIVATE aibo_bridge_link CLI11::CLI11 spdlog::spdlog Threads::Threads)
 target_compile_options(rcode-bridge PRIVATE ${AIBO_WARNINGS})
+install(TARGETS rcode-bridge RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
