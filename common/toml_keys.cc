@@ -8,7 +8,7 @@
 namespace aibo {
 
 Status CheckKnownKeys(const toml::table& t, std::string_view where,
-                      std::initializer_list<std::string_view> known) {
+                      std::span<const std::string_view> known) {
   for (const auto& [key, node] : t) {
     if (std::find(known.begin(), known.end(), key.str()) != known.end()) continue;
     std::string list;
@@ -23,6 +23,12 @@ Status CheckKnownKeys(const toml::table& t, std::string_view where,
         ")");
   }
   return Status::Ok();
+}
+
+Status CheckKnownKeys(const toml::table& t, std::string_view where,
+                      std::initializer_list<std::string_view> known) {
+  return CheckKnownKeys(t, where,
+                        std::span<const std::string_view>(known.begin(), known.size()));
 }
 
 StatusOr<const toml::table*> KnownSection(const toml::table& root, std::string_view name,

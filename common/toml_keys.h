@@ -1,6 +1,6 @@
 // The one way a TOML configuration file refuses a key it does not know: a
 // misspelt key would otherwise leave its default in force without a word.
-// aibo-sim's --config and rcode-bridge's --config use it.
+// aibod's config, aibo-sim's --config and rcode-bridge's --config use it.
 //
 // Pure functions over caller-owned tables; thread-safe.
 #ifndef AIBO_COMMON_TOML_KEYS_H_
@@ -9,6 +9,7 @@
 #include <toml++/toml.h>
 
 #include <initializer_list>
+#include <span>
 #include <string_view>
 
 #include "common/status.h"
@@ -20,6 +21,8 @@ namespace aibo {
 //   "line 3: unknown key 'limits.max_variable' (known in [limits]: ...)".
 // `where` is the table's name ("" for the top level). The key is quoted with
 // QuoteForError.
+Status CheckKnownKeys(const toml::table& t, std::string_view where,
+                      std::span<const std::string_view> known);
 Status CheckKnownKeys(const toml::table& t, std::string_view where,
                       std::initializer_list<std::string_view> known);
 

@@ -93,9 +93,11 @@ rm -f "$reports"/*
 # has just read; a report cannot open its log file; LeakSanitizer cannot read
 # /proc/self/task at exit. Their reports would be the runtime's, not ours.
 starved=OutOfDescriptors
+# PackageDeb builds and tests the .deb in a gcc tree of its own: nothing of it
+# is sanitized, so it would only add a build to the stage.
 failed=0
-(cd "$tree" && ctest --output-on-failure --timeout 900 -j"$jobs" "${select[@]}" -E "$starved" "$@") ||
-  failed=1
+(cd "$tree" && ctest --output-on-failure --timeout 900 -j"$jobs" "${select[@]}" \
+  -E "$starved|PackageDeb" "$@") || failed=1
 # A file that holds nothing but allocator_may_return_null's warnings (a
 # refused allocation that our code was handed null for, as intended above)
 # is printed but is no report; any other line makes it one.

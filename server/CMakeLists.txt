@@ -19,7 +19,7 @@ target_compile_options(aibo_security PRIVATE ${AIBO_WARNINGS})
 
 add_library(aibo_daemon_config daemon_config.cc)
 target_link_libraries(aibo_daemon_config PUBLIC aibo_learning
-                      PRIVATE aibo_quote aibo_security PkgConfig::TOMLPP)
+                      PRIVATE aibo_quote aibo_security aibo_toml_keys PkgConfig::TOMLPP)
 aibo_module_headers(aibo_daemon_config server)
 target_compile_options(aibo_daemon_config PRIVATE ${AIBO_WARNINGS})
 

@@ -2,15 +2,14 @@
 
 #include <toml++/toml.h>
 
-#include <algorithm>
 #include <cstdio>
 #include <fstream>
-#include <functional>
 #include <span>
 #include <sstream>
 #include <utility>
 
 #include "common/quote.h"
+#include "common/toml_keys.h"
 #include "server/security.h"
 
 namespace aibo::server {
@@ -81,27 +80,25 @@ constexpr std::string_view kDreamingKeys[] = {
     "max_passes",   "tolerance",    "rbf",          "rbf_width",        "fading_memory",
     "fading_decay", "fading_slots", "model_replay", "planning_updates", "threads"};
 
-// INVALID_ARGUMENT "<path><key>: unknown key (line N)" for the first key of `t`
-// that `known` does not name.
-Status RefuseUnknownKeys(const toml::table& t, std::string_view path,
-                         const std::function<bool(std::string_view)>& known) {
-  for (const auto& [key, value] : t) {
-    if (known(key.str())) continue;
-    return InvalidArgumentError(
-        std::string(path) + QuoteForError(std::string(key.str())) +
-        ": unknown key (line " + std::to_string(value.source().begin.line) + ")");
-  }
-  return Status::Ok();
+// [learner]'s keys: the task's and the learning parameters.
+const std::vector<std::string_view>& LearnerKeys() {
+  static const std::vector<std::string_view> keys = [] {
+    std::vector<std::string_view> k(std::begin(kLearnerTaskKeys),
+                                    std::end(kLearnerTaskKeys));
+    const std::span<const std::string_view> learning = learning::LearningParameterKeys();
+    k.insert(k.end(), learning.begin(), learning.end());
+    return k;
+  }();
+  return keys;
 }
 
-bool Contains(std::span<const std::string_view> names, std::string_view key) {
-  return std::find(names.begin(), names.end(), key) != names.end();
-}
-
-Status RefuseUnknownKeys(const toml::table& t, std::string_view path,
-                         std::span<const std::string_view> known) {
-  return RefuseUnknownKeys(
-      t, path, [known](std::string_view key) { return Contains(known, key); });
+const std::vector<std::string_view>& LimitKeys() {
+  static const std::vector<std::string_view> keys = [] {
+    std::vector<std::string_view> k;
+    for (const LimitField& f : kLimitFields) k.push_back(f.name);
+    return k;
+  }();
+  return keys;
 }
 
 template <typename T>
@@ -173,7 +170,7 @@ StatusOr<learning::SensorSpec> ParseSensor(const toml::table& t,
   double min = 0, max = 1;
   int bins = 1, default_class = 0, classes = 2;
   std::vector<double> edges, samples;
-  AIBO_RETURN_IF_ERROR(RefuseUnknownKeys(t, path, kSensorKeys));
+  AIBO_RETURN_IF_ERROR(CheckKnownKeys(t, path.substr(0, path.size() - 1), kSensorKeys));
   AIBO_RETURN_IF_ERROR(Get(t, "name", path, &name));
   if (name.empty()) return InvalidArgumentError(path + "name: required");
   AIBO_RETURN_IF_ERROR(Get(t, "kind", path, &kind));
@@ -214,7 +211,7 @@ StatusOr<learning::SensorSpec> ParseSensor(const toml::table& t,
   learning::SensorSpec spec{name, *d, std::nullopt};
   if (const toml::table* m = t.get_as<toml::table>("mask")) {
     learning::SensorMask mask;
-    AIBO_RETURN_IF_ERROR(RefuseUnknownKeys(*m, path + "mask.", kMaskKeys));
+    AIBO_RETURN_IF_ERROR(CheckKnownKeys(*m, path + "mask", kMaskKeys));
     AIBO_RETURN_IF_ERROR(Get(*m, "gate", path + "mask.", &mask.gate));
     AIBO_RETURN_IF_ERROR(Get(*m, "gate_bin", path + "mask.", &mask.gate_bin));
     AIBO_RETURN_IF_ERROR(Get(*m, "preset_bin", path + "mask.", &mask.preset_bin));
@@ -269,10 +266,7 @@ void SetCustomDefaults(learning::LearnerConfig* c) {
 Status ParseLearner(const toml::table& t, learning::LearnerConfig* c,
                     learning::LearnerProfile* profile) {
   const std::string p = "learner.";
-  AIBO_RETURN_IF_ERROR(RefuseUnknownKeys(t, p, [](std::string_view key) {
-    return Contains(kLearnerTaskKeys, key) ||
-           Contains(learning::LearningParameterKeys(), key);
-  }));
+  AIBO_RETURN_IF_ERROR(CheckKnownKeys(t, "learner", LearnerKeys()));
   std::string profile_name(learning::LearnerProfileName(*profile));
   AIBO_RETURN_IF_ERROR(Get(t, "profile", p, &profile_name));
   StatusOr<learning::LearnerProfile> named =
@@ -432,7 +426,7 @@ Status ParseDaemonConfig(std::string_view text, DaemonConfig* c) {
     m << "config: " << e.description() << " at line " << e.source().begin.line;
     return InvalidArgumentError(m.str());
   }
-  AIBO_RETURN_IF_ERROR(RefuseUnknownKeys(root, "", kRootKeys));
+  AIBO_RETURN_IF_ERROR(CheckKnownKeys(root, "", kRootKeys));
   AIBO_RETURN_IF_ERROR(Get(root, "listen", "", &c->listen));
   AIBO_RETURN_IF_ERROR(Get(root, "port_file", "", &c->port_file));
   AIBO_RETURN_IF_ERROR(Get(root, "state_dir", "", &c->state_dir));
@@ -461,7 +455,7 @@ Status ParseDaemonConfig(std::string_view text, DaemonConfig* c) {
   AIBO_RETURN_IF_ERROR(GetIntList(root, "praise_voice_ids", "", &c->praise_voice_ids));
   AIBO_RETURN_IF_ERROR(GetIntList(root, "scold_voice_ids", "", &c->scold_voice_ids));
   if (const toml::table* s = root.get_as<toml::table>("security")) {
-    AIBO_RETURN_IF_ERROR(RefuseUnknownKeys(*s, "security.", kSecurityKeys));
+    AIBO_RETURN_IF_ERROR(CheckKnownKeys(*s, "security", kSecurityKeys));
     AIBO_RETURN_IF_ERROR(Get(*s, "tls_cert", "security.", &c->security.tls_cert));
     AIBO_RETURN_IF_ERROR(Get(*s, "tls_key", "security.", &c->security.tls_key));
     AIBO_RETURN_IF_ERROR(
@@ -469,10 +463,7 @@ Status ParseDaemonConfig(std::string_view text, DaemonConfig* c) {
     AIBO_RETURN_IF_ERROR(Get(*s, "token_file", "security.", &c->security.token_file));
   }
   if (const toml::table* t = root.get_as<toml::table>("limits")) {
-    AIBO_RETURN_IF_ERROR(RefuseUnknownKeys(*t, "limits.", [](std::string_view key) {
-      return std::any_of(std::begin(kLimitFields), std::end(kLimitFields),
-                         [key](const LimitField& f) { return key == f.name; });
-    }));
+    AIBO_RETURN_IF_ERROR(CheckKnownKeys(*t, "limits", LimitKeys()));
     for (const LimitField& f : kLimitFields) {
       AIBO_RETURN_IF_ERROR(Get(*t, f.name, "limits.", &(c->limits.*f.field)));
     }
@@ -487,7 +478,7 @@ Status ParseDaemonConfig(std::string_view text, DaemonConfig* c) {
       &c->learner);
   learning::ApplyDreamProfile(c->learner_profile, &c->dreaming);
   if (const toml::table* d = root.get_as<toml::table>("dreaming")) {
-    AIBO_RETURN_IF_ERROR(RefuseUnknownKeys(*d, "dreaming.", kDreamingKeys));
+    AIBO_RETURN_IF_ERROR(CheckKnownKeys(*d, "dreaming", kDreamingKeys));
     AIBO_RETURN_IF_ERROR(CheckDreamProfile(*d, c->learner_profile));
     learning::DreamOptions& o = c->dreaming;
     const char* p = "dreaming.";
