@@ -19,7 +19,17 @@ target_link_libraries(aibo_quote PUBLIC aibo_common)
 target_compile_options(aibo_quote PRIVATE ${AIBO_WARNINGS})
 
 # The descriptor an accept loop keeps in reserve for running out (EMFILE);
-# aibo-sim's R-CODE server and aibo-dash use it.
+# the guarded acceptor below uses it.
 add_library(aibo_spare_descriptor STATIC spare_descriptor.cc)
 target_link_libraries(aibo_spare_descriptor PUBLIC aibo_common)
 target_compile_options(aibo_spare_descriptor PRIVATE ${AIBO_WARNINGS})
+
+# The one accept loop (TCP and Unix sockets) that survives running out of
+# descriptors: aibod's listeners, /metrics, aibo-dash and aibo-sim use it.
+find_package(Boost 1.74 REQUIRED)
+find_package(spdlog REQUIRED)
+add_library(aibo_guarded_acceptor STATIC guarded_acceptor.cc)
+target_link_libraries(aibo_guarded_acceptor
+  PUBLIC aibo_common aibo_spare_descriptor Boost::headers
+  PRIVATE spdlog::spdlog)
+target_compile_options(aibo_guarded_acceptor PRIVATE ${AIBO_WARNINGS})

@@ -1,9 +1,10 @@
-// SpareDescriptor: one file descriptor an accept loop holds in reserve (aibo-sim's
-// R-CODE server and aibo-dash use it). When the process runs out of descriptors
-// (EMFILE, or ENFILE system-wide) a listening socket keeps reporting its pending
-// connection and accept() keeps failing: the loop spins and the client hangs
-// unanswered. Giving the spare up lets the loop take that connection off the
-// backlog, tell it why and close it, then take the spare back.
+// SpareDescriptor: one file descriptor an accept loop holds in reserve
+// (common/guarded_acceptor.h, the loop of every server here, uses it). When
+// the process runs out of descriptors (EMFILE, or ENFILE system-wide) a
+// listening socket keeps reporting its pending connection and accept() keeps
+// failing: the loop spins and the client hangs unanswered. Giving the spare
+// up lets the loop take that connection off the backlog, tell it why and
+// close it, then take the spare back.
 //
 // Thread-safety: one owner (the accept loop's thread).
 #ifndef AIBO_COMMON_SPARE_DESCRIPTOR_H_

@@ -24,7 +24,7 @@ add_library(aibo_sim
 aibo_module_headers(aibo_sim rcode_bridge)
 target_link_libraries(aibo_sim
   PUBLIC aibo_common aibo_rcode
-  PRIVATE aibo_spare_descriptor Boost::headers Threads::Threads spdlog::spdlog
+  PRIVATE aibo_guarded_acceptor Boost::headers Threads::Threads spdlog::spdlog
           PkgConfig::TOMLPP)
 target_compile_options(aibo_sim PRIVATE ${AIBO_WARNINGS})
 

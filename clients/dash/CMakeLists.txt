@@ -29,7 +29,7 @@ add_library(aibo_dash STATIC fan_out.cc dash_model.cc dash_server.cc aibod_link.
 aibo_module_headers(aibo_dash clients/dash)
 target_link_libraries(aibo_dash
   PUBLIC aibo_common aibo_dash_http aibo_client_common
-  PRIVATE aibo_grpc_status aibo_spare_descriptor aibo_proto gRPC::grpc++
+  PRIVATE aibo_grpc_status aibo_guarded_acceptor aibo_proto gRPC::grpc++
           Boost::headers
           nlohmann_json::nlohmann_json Threads::Threads)
 target_compile_options(aibo_dash PRIVATE ${AIBO_WARNINGS})

@@ -13,6 +13,7 @@
 
 #include "clients/dash/dash_model.h"
 #include "clients/dash/detail/http_handler.h"
+#include "common/guarded_acceptor.h"
 #include "common/spare_descriptor.h"
 
 namespace aibo::dash {
@@ -289,61 +290,24 @@ class HttpSession : public std::enable_shared_from_this<HttpSession> {
 
 struct DashServer::Impl {
   Shared shared;
-  tcp::acceptor acceptor{shared.io};
-  asio::steady_timer accept_retry{shared.io};
-  SpareDescriptor spare;  // see OnAcceptError
+  std::optional<GuardedAcceptor> acceptor;  // common/guarded_acceptor.h
   const std::string too_many =
       BusyReply("too many connections; aibo-dash --max-connections sets how many");
-  const std::string no_descriptors = BusyReply("out of file descriptors; try again");
   std::thread thread;
   bool stopped = false;
 
-  void Accept() {
-    acceptor.async_accept([this](beast::error_code ec, tcp::socket socket) {
-      if (ec == asio::error::operation_aborted || !acceptor.is_open()) return;
-      if (ec) {
-        OnAcceptError(ec);
-        return;
-      }
-      if (shared.connections.load() >= shared.options.max_connections) {
-        TurnAway(&socket, too_many);
-      } else {
-        // Small messages go out at once, not after the page's delayed ACK.
-        beast::error_code ignored;
-        socket.set_option(tcp::no_delay(true), ignored);
-        std::make_shared<HttpSession>(std::move(socket), &shared,
-                                      ConnectionSlot(&shared.connections))
-            ->Read();
-      }
-      Accept();
-    });
-  }
-
-  void TurnAway(tcp::socket* socket, const std::string& reply) {
-    ++shared.turned_away;  // counted before the peer can see the close
-    SendIfRoom(socket->native_handle(), reply);
-    beast::error_code ignored;
-    socket->close(ignored);
-  }
-
-  // Out of descriptors, the pending connection is taken with the spare and
-  // answered 503, and the next is accepted at once; anything else (or no
-  // spare) is retried after kAcceptRetry. The loop neither spins nor ends.
-  void OnAcceptError(const beast::error_code& ec) {
-    const bool out_of_descriptors =
-        ec == asio::error::no_descriptors ||
-        ec == boost::system::errc::too_many_files_open_in_system;
-    if (out_of_descriptors && spare.ShedOne(acceptor.native_handle(), no_descriptors)) {
-      ++shared.turned_away;
-      Accept();
-      return;
+  void OnConnection(tcp::socket socket) {
+    if (shared.connections.load() >= shared.options.max_connections) {
+      ++shared.turned_away;  // counted before the peer can see the close
+      SendIfRoom(socket.native_handle(), too_many);
+      return;  // the socket closes here
     }
-    accept_retry.expires_after(kAcceptRetry);
-    accept_retry.async_wait([this](beast::error_code e) {
-      if (e || !acceptor.is_open()) return;
-      spare.Reserve();
-      Accept();
-    });
+    // Small messages go out at once, not after the page's delayed ACK.
+    beast::error_code ignored;
+    socket.set_option(tcp::no_delay(true), ignored);
+    std::make_shared<HttpSession>(std::move(socket), &shared,
+                                  ConnectionSlot(&shared.connections))
+        ->Read();
   }
 };
 
@@ -383,17 +347,21 @@ StatusOr<int> DashServer::Start() {
                                 "' is not an IP address (e.g. 127.0.0.1 or [::1])");
   }
   tcp::endpoint endpoint(ip, static_cast<unsigned short>(hp->port));
-  impl_->acceptor.open(endpoint.protocol(), ec);
-  if (!ec) impl_->acceptor.set_option(asio::socket_base::reuse_address(true), ec);
-  if (!ec) impl_->acceptor.bind(endpoint, ec);
-  if (!ec) impl_->acceptor.listen(asio::socket_base::max_listen_connections, ec);
-  if (ec)
-    return UnavailableError("--listen: cannot listen on " + o.listen + ": " +
-                            ec.message());
-  const int bound = impl_->acceptor.local_endpoint().port();
-  impl_->Accept();
-  impl_->thread = std::thread([this] { impl_->shared.io.run(); });
-  return bound;
+  // Out of descriptors, a connection is answered 503 and closed; the loop
+  // neither spins nor ends.
+  GuardedAcceptorOptions ao;
+  ao.name = "--listen";
+  ao.retry = kAcceptRetry;
+  ao.farewell = BusyReply("out of file descriptors; try again");
+  ao.shed = &impl_->shared.turned_away;
+  Impl* impl = impl_.get();
+  impl->acceptor.emplace(impl->shared.io, ao, [impl](tcp::socket socket, int) {
+    impl->OnConnection(std::move(socket));
+  });
+  AIBO_RETURN_IF_ERROR(impl->acceptor->Listen(endpoint, o.listen));
+  impl->acceptor->Start();
+  impl->thread = std::thread([impl] { impl->shared.io.run(); });
+  return static_cast<int>(impl->acceptor->local_endpoint().port());
 }
 
 void DashServer::Stop() {

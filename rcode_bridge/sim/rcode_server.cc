@@ -11,6 +11,7 @@
 #include <utility>
 #include <vector>
 
+#include "common/guarded_acceptor.h"
 #include "common/spare_descriptor.h"
 #include "rcode_bridge/rcode_reader.h"
 
@@ -50,8 +51,8 @@ class RcodeServer::Impl {
   Impl(SimControl* control, RcodeServerOptions options)
       : options_(std::move(options)),
         work_(asio::make_work_guard(io_)),
-        acceptor_(io_),
-        accept_retry_(io_),
+        acceptor_(io_, AcceptorOptions(),
+                  [this](tcp::socket socket, int) { OnConnection(std::move(socket)); }),
         interpreter_(control, options_.interpreter) {}
 
   Status Listen();
@@ -62,18 +63,22 @@ class RcodeServer::Impl {
   uint16_t port() const { return port_; }
 
  private:
-  void DoAccept();
-  void OnAcceptError(const boost::system::error_code& ec);
+  // Out of descriptors, a connection is told so and closed
+  // (common/guarded_acceptor.h); the loop never spins nor ends.
+  static GuardedAcceptorOptions AcceptorOptions() {
+    GuardedAcceptorOptions o;
+    o.name = "R-CODE";
+    o.retry = kAcceptRetry;
+    o.farewell = std::string(kNoDescriptorsLine);
+    return o;
+  }
+  void OnConnection(tcp::socket socket);
   void Refuse(tcp::socket socket);
 
   const RcodeServerOptions options_;
   asio::io_context io_;
   asio::executor_work_guard<asio::io_context::executor_type> work_;
-  tcp::acceptor acceptor_;
-  asio::steady_timer accept_retry_;
-  SpareDescriptor spare_;                  // see OnAcceptError
-  bool accept_failing_ = false;            // logged once until an accept succeeds
-  uint64_t shed_ = 0;                      // connections turned away meanwhile
+  GuardedAcceptor acceptor_;
   RcodeInterpreter interpreter_;           // used on the I/O thread only
   std::weak_ptr<detail::Session> active_;  // the connected client, if any
   std::thread thread_;
@@ -259,71 +264,27 @@ Status RcodeServer::Impl::Listen() {
   if (options_.max_unsent_reply_bytes == 0) {
     return InvalidArgumentError("max_unsent_reply_bytes must be at least 1");
   }
-  boost::system::error_code ec;
   const tcp::endpoint endpoint(asio::ip::make_address_v4("127.0.0.1"), options_.port);
-  acceptor_.open(endpoint.protocol(), ec);
-  if (!ec) acceptor_.set_option(tcp::acceptor::reuse_address(true), ec);
-  if (!ec) acceptor_.bind(endpoint, ec);
-  if (!ec) acceptor_.listen(asio::socket_base::max_listen_connections, ec);
-  if (ec) {
-    return UnavailableError("cannot listen on 127.0.0.1:" +
-                            std::to_string(options_.port) + ": " + ec.message());
-  }
+  AIBO_RETURN_IF_ERROR(
+      acceptor_.Listen(endpoint, "127.0.0.1:" + std::to_string(options_.port)));
   port_ = acceptor_.local_endpoint().port();
-  DoAccept();
+  acceptor_.Start();
   return Status::Ok();
 }
 
-void RcodeServer::Impl::DoAccept() {
-  acceptor_.async_accept([this](boost::system::error_code ec, tcp::socket socket) {
-    if (!acceptor_.is_open() || ec == asio::error::operation_aborted) return;  // Stop()
-    if (ec) return OnAcceptError(ec);
-    if (accept_failing_) {
-      spdlog::info("R-CODE accept works again; {} connection(s) turned away meanwhile",
-                   shed_);
-      accept_failing_ = false;
-      shed_ = 0;
-    }
-    boost::system::error_code opt_ec;
-    socket.set_option(tcp::no_delay(true), opt_ec);  // one small line per round trip
-    const auto active = active_.lock();
-    if (active && !active->done()) {
-      Refuse(std::move(socket));
-    } else {
-      spdlog::info("R-CODE client connected");
-      auto session =
-          std::make_shared<detail::Session>(std::move(socket), &interpreter_, &options_);
-      active_ = session;
-      session->Start();
-    }
-    DoAccept();
-  });
-}
-
-// Out of descriptors, the pending connection is taken with the spare and told
-// so, and the next is accepted at once; anything else (or no spare) is
-// retried after kAcceptRetry. Either way the loop never spins.
-void RcodeServer::Impl::OnAcceptError(const boost::system::error_code& ec) {
-  if (!accept_failing_) {
-    spdlog::warn("R-CODE accept failed: {}; turning connections away until it works",
-                 ec.message());
-    accept_failing_ = true;
-  }
-  const bool out_of_descriptors =
-      ec == asio::error::no_descriptors ||
-      ec == boost::system::errc::too_many_files_open_in_system;
-  if (out_of_descriptors &&
-      spare_.ShedOne(acceptor_.native_handle(), kNoDescriptorsLine)) {
-    ++shed_;
-    DoAccept();
+void RcodeServer::Impl::OnConnection(tcp::socket socket) {
+  boost::system::error_code opt_ec;
+  socket.set_option(tcp::no_delay(true), opt_ec);  // one small line per round trip
+  const auto active = active_.lock();
+  if (active && !active->done()) {
+    Refuse(std::move(socket));
     return;
   }
-  accept_retry_.expires_after(kAcceptRetry);
-  accept_retry_.async_wait([this](boost::system::error_code e) {
-    if (e || !acceptor_.is_open()) return;
-    spare_.Reserve();
-    DoAccept();
-  });
+  spdlog::info("R-CODE client connected");
+  auto session =
+      std::make_shared<detail::Session>(std::move(socket), &interpreter_, &options_);
+  active_ = session;
+  session->Start();
 }
 
 void RcodeServer::Impl::Refuse(tcp::socket socket) {
@@ -340,9 +301,7 @@ void RcodeServer::Impl::Refuse(tcp::socket socket) {
 void RcodeServer::Impl::Stop() {
   if (stopped_.exchange(true)) return;
   asio::post(io_, [this] {
-    boost::system::error_code ec;
-    acceptor_.close(ec);
-    accept_retry_.cancel();
+    acceptor_.Close();
     if (const auto active = active_.lock()) active->Close();
   });
   work_.reset();

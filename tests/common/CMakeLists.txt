@@ -1,4 +1,4 @@
 aibo_add_test_binary(common_test
   SOURCES grpc_status_test.cc mutex_test.cc inbox_test.cc child_process_test.cc quote_test.cc
-           rate_limiter_test.cc
-  LIBS aibo_grpc_status aibo_child_process aibo_quote Threads::Threads)
+           rate_limiter_test.cc guarded_acceptor_test.cc
+  LIBS aibo_grpc_status aibo_child_process aibo_quote aibo_guarded_acceptor Threads::Threads)
