@@ -34,6 +34,9 @@ add_library(aibo_server
   learner_driver.cc
   daemon.cc
   dream_job.cc
+  detail/grpc_listener.cc
+  detail/listen_address.cc
+  detail/local_socket.cc
   detail/metrics_http.cc
   detail/sensor_values.cc
   detail/stream_limiter.cc
@@ -48,7 +51,7 @@ add_library(aibo_server
 )
 target_link_libraries(aibo_server
   PUBLIC aibo_daemon_config aibo_learning aibo_proto aibo_quote aibo_security Boost::headers
-         spdlog::spdlog
+         spdlog::spdlog aibo_guarded_acceptor
   PRIVATE aibo_grpc_status PkgConfig::TOMLPP gRPC::grpc++_reflection Threads::Threads)
 aibo_module_headers(aibo_server server)
 target_compile_options(aibo_server PRIVATE ${AIBO_WARNINGS})

@@ -7,11 +7,16 @@
 #include <pthread.h>
 #include <signal.h>
 #include <spdlog/spdlog.h>
+#include <sys/resource.h>
 
+#include <algorithm>
 #include <atomic>
+#include <cerrno>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <future>
+#include <optional>
 #include <thread>
 
 #ifdef AIBO_HAVE_SYSTEMD
@@ -22,6 +27,8 @@
 #include "common/stop_signals.h"
 #include "server/brain.h"
 #include "server/detail/finished.h"
+#include "server/detail/grpc_listener.h"
+#include "server/detail/local_socket.h"
 #include "server/detail/metrics_http.h"
 #include "server/event_hub.h"
 #include "server/metrics.h"
@@ -114,24 +121,26 @@ class StartingService final : public grpc::CallbackGenericService {
 // A start-up shorter than this never listens before the brain exists.
 constexpr std::chrono::milliseconds kQuickStart{250};
 
-// `listen` with its port replaced by `port` ("0.0.0.0:0" -> "0.0.0.0:4711").
-std::string WithPort(const std::string& listen, int port) {
-  const size_t colon = listen.rfind(':');
-  if (colon == std::string::npos) return listen;
-  return listen.substr(0, colon + 1) + std::to_string(port);
-}
-
 // What every server aibod starts shares.
 struct ServerSetup {
-  std::shared_ptr<grpc::ServerCredentials> creds;
+  std::shared_ptr<grpc::ServerCredentials> creds;  // of the TCP listener
   int max_message_bytes = 0;
   LimitsConfig limits;
 };
 
-// A server on `address` with `services` (or the start-up service); sets
-// *port to the bound port, 0 when it could not listen. Health starts
-// NOT_SERVING. SO_REUSEPORT lets the running server bind the start-up
-// server's port before that one closes, so the port never goes dark.
+// A gRPC server and the acceptors that feed it connections from `listener`.
+struct GrpcServer {
+  std::unique_ptr<grpc::experimental::ExternalConnectionAcceptor> tcp;
+  std::unique_ptr<grpc::experimental::ExternalConnectionAcceptor> local;
+  std::unique_ptr<grpc::Server> server;
+
+  detail::GrpcListener::Targets targets() const { return {tcp.get(), local.get()}; }
+};
+
+// A server with `services` (or the start-up service) fed by `listener`'s
+// sockets: the TCP port with setup.creds, the Unix socket in plaintext (its
+// file permissions are its security). Health starts NOT_SERVING. Null server
+// when gRPC cannot build it.
 //
 // Every connection is pinged once silent for limits.keepalive_time_ms and
 // closed when the ping goes unanswered for keepalive_timeout_ms: a frozen
@@ -139,14 +148,20 @@ struct ServerSetup {
 // lease for the minutes TCP takes to notice. A connection that has not
 // finished its HTTP/2 (TLS) handshake by handshake_timeout_ms, or has had no
 // call for max_connection_idle_ms, is closed too.
-std::unique_ptr<grpc::Server> StartServer(
-    const std::string& address, const ServerSetup& setup,
-    const std::vector<std::unique_ptr<grpc::Service>>& services,
-    grpc::CallbackGenericService* generic, int* port) {
+GrpcServer StartServer(const ServerSetup& setup, const detail::GrpcListener& listener,
+                       const std::vector<std::unique_ptr<grpc::Service>>& services,
+                       grpc::CallbackGenericService* generic) {
+  using Type = grpc::ServerBuilder::experimental_type::ExternalConnectionType;
   grpc::ServerBuilder builder;
-  *port = 0;
-  builder.AddListeningPort(address, setup.creds, port);
-  builder.AddChannelArgument(GRPC_ARG_ALLOW_REUSEPORT, 1);
+  GrpcServer out;
+  if (listener.has_tcp()) {
+    out.tcp =
+        builder.experimental().AddExternalConnectionAcceptor(Type::FROM_FD, setup.creds);
+  }
+  if (listener.has_local()) {
+    out.local = builder.experimental().AddExternalConnectionAcceptor(
+        Type::FROM_FD, grpc::InsecureServerCredentials());
+  }
   const LimitsConfig& l = setup.limits;
   builder.AddChannelArgument(GRPC_ARG_KEEPALIVE_TIME_MS, l.keepalive_time_ms);
   builder.AddChannelArgument(GRPC_ARG_KEEPALIVE_TIMEOUT_MS, l.keepalive_timeout_ms);
@@ -159,13 +174,79 @@ std::unique_ptr<grpc::Server> StartServer(
   builder.SetMaxReceiveMessageSize(setup.max_message_bytes);
   for (const auto& s : services) builder.RegisterService(s.get());
   if (generic != nullptr) builder.RegisterCallbackGenericService(generic);
-  std::unique_ptr<grpc::Server> server = builder.BuildAndStart();
-  if (server == nullptr || *port == 0) {
-    *port = 0;
-    return nullptr;
+  out.server = builder.BuildAndStart();
+  if (out.server == nullptr) return {};
+  out.server->GetHealthCheckService()->SetServingStatus(false);
+  return out;
+}
+
+// More descriptors before a flood of connections runs them out: the soft
+// limit is raised to the hard one (capped: nothing here needs more, and
+// select()-era code in libraries may misbehave above it).
+void RaiseDescriptorLimit() {
+  rlimit limit{};
+  if (getrlimit(RLIMIT_NOFILE, &limit) != 0) return;
+  const rlim_t want = std::min<rlim_t>(limit.rlim_max, 1 << 16);
+  if (limit.rlim_cur >= want) return;
+  const rlim_t was = limit.rlim_cur;
+  limit.rlim_cur = want;
+  if (setrlimit(RLIMIT_NOFILE, &limit) == 0) {
+    spdlog::info("file descriptor limit raised from {} to {}", was, want);
+  } else {
+    spdlog::warn("file descriptor limit stays at {}: {}", was, std::strerror(errno));
   }
-  server->GetHealthCheckService()->SetServingStatus(false);
-  return server;
+}
+
+// Binds the listeners of `config` (the TCP port, the Unix socket) on
+// `listener`; sets *port to the TCP port (0 without one). The exit code on
+// failure: 2 for a setting that cannot work, 1 when something else holds
+// the address.
+std::optional<int> BindListeners(const DaemonConfig& config,
+                                 detail::GrpcListener* listener, int* port) {
+  auto refuse = [](const Status& s) {
+    spdlog::critical("refusing to start: {}", s.ToString());
+    return s.code() == StatusCode::kUnavailable ? 1 : 2;
+  };
+  *port = 0;
+  if (!config.listen.empty()) {
+    StatusOr<int> bound = listener->ListenTcp(config.listen);
+    if (!bound.ok()) return refuse(bound.status());
+    *port = *bound;
+  }
+  const std::string local = LocalSocketOf(config);
+  if (local.empty()) return std::nullopt;
+  StatusOr<std::string> path = detail::SocketPath(local);
+  if (!path.ok()) return refuse(path.status());
+  StatusOr<unsigned> mode = LocalSocketMode(config.local_socket_mode);
+  if (!mode.ok()) return refuse(mode.status());
+  std::optional<gid_t> group;
+  if (!config.local_socket_group.empty()) {
+    StatusOr<gid_t> gid = detail::GroupId(config.local_socket_group);
+    if (!gid.ok()) return refuse(gid.status());
+    group = *gid;
+  }
+  // The default socket lives in the state directory, which a first start
+  // has not made yet (the store would make it next).
+  const std::filesystem::path dir = std::filesystem::path(*path).parent_path();
+  if (!config.state_dir.empty() && dir == std::filesystem::path(config.state_dir)) {
+    std::error_code ec;
+    std::filesystem::create_directories(dir, ec);
+  }
+  if (Status s = listener->ListenLocal(*path, static_cast<mode_t>(*mode), group); !s.ok())
+    return refuse(s);
+  return std::nullopt;
+}
+
+// "127.0.0.1:0 (port 4711, TLS)", "unix:/run/aibod/aibod.sock", or both.
+std::string Listening(const DaemonConfig& config, int port, bool tls) {
+  std::string out;
+  if (!config.listen.empty()) {
+    out = config.listen + " (port " + std::to_string(port) + ", " +
+          (tls ? "TLS" : "plaintext") + ")";
+  }
+  const std::string local = LocalSocketOf(config);
+  if (!local.empty()) out += (out.empty() ? "" : " and ") + local;
+  return out;
 }
 
 }  // namespace
@@ -185,7 +266,12 @@ int RunDaemon(const DaemonConfig& start_config, const std::string& config_path,
     }
     auth = std::move(*loaded);
   }
-  if (Status s = CheckListenPolicy(config.listen, tls, auth.enabled()); !s.ok()) {
+  // Validated with the config.
+  auth.set_local_role(RoleFromName(config.local_role).value_or(Role::kViewer));
+  if (Status s = config.listen.empty()
+                     ? Status::Ok()
+                     : CheckListenPolicy(config.listen, tls, auth.enabled());
+      !s.ok()) {
     spdlog::critical("refusing to start: {}", s.ToString());
     return 2;
   }
@@ -225,32 +311,49 @@ int RunDaemon(const DaemonConfig& start_config, const std::string& config_path,
   // says the port is bound, not that aibod serves: clients wait for SERVING.
   grpc::EnableDefaultHealthCheckService(true);
   grpc::reflection::InitProtoReflectionServerBuilderPlugin();
+  RaiseDescriptorLimit();
+  Metrics metrics;
   StartupProgress progress;
   StartingService starting_service(&progress);
-  std::unique_ptr<grpc::Server> starting;
+  // The listeners are bound first, by aibod itself (detail/grpc_listener.h):
+  // a second aibod on the port or the socket stops here, naming it, before
+  // it opens the store. Connections wait in the backlog until a server
+  // takes them.
+  detail::GrpcListenerOptions listener_options;
+  listener_options.descriptor_reserve = config.limits.descriptor_reserve;
+  listener_options.shed_tcp = &metrics.shed_connections_grpc;
+  listener_options.shed_local = &metrics.shed_connections_local;
+  detail::GrpcListener listener(listener_options);
   int port = 0;
+  if (std::optional<int> code = BindListeners(config, &listener, &port)) return *code;
+  const std::string listening = Listening(config, port, tls);
+  GrpcServer starting;
+  bool port_file_written = false;
   auto write_port_file = [&] {
     if (config.port_file.empty()) return;
     if (Status s = WriteFileAtomically(config.port_file, std::to_string(port) + "\n");
         !s.ok()) {
       spdlog::error("port_file: {}", s.ToString());
     }
+    port_file_written = true;
+  };
+  auto remove_port_file = [&] {
+    if (!port_file_written) return;
+    std::error_code ec;
+    std::filesystem::remove(config.port_file, ec);
   };
   auto fail_start = [&](int code) {
-    if (starting != nullptr) {
-      starting->Shutdown(std::chrono::system_clock::now() +
-                         std::chrono::milliseconds(200));
-      if (!config.port_file.empty()) {
-        std::error_code ec;
-        std::filesystem::remove(config.port_file, ec);
-      }
+    listener.SetTargets({});
+    if (starting.server != nullptr) {
+      starting.server->Shutdown(std::chrono::system_clock::now() +
+                                std::chrono::milliseconds(200));
     }
+    remove_port_file();
     return code;
   };
 
   boost::asio::io_context io(1);
   auto work = boost::asio::make_work_guard(io);
-  Metrics metrics;
   EventHub hub(static_cast<size_t>(config.event_queue),
                static_cast<size_t>(config.limits.event_queue_bytes));
   metrics.subscribers = [&hub] { return hub.subscribers(); };
@@ -303,14 +406,14 @@ int RunDaemon(const DaemonConfig& start_config, const std::string& config_path,
   std::future<StatusOr<std::unique_ptr<Brain>>> making = std::async(
       std::launch::async, [&io, &bo] { return Brain::Create(io, std::move(bo)); });
   if (making.wait_for(kQuickStart) != std::future_status::ready) {
-    starting = StartServer(config.listen, setup, {}, &starting_service, &port);
-    if (starting == nullptr) {
-      spdlog::critical("cannot listen on {}", config.listen);
+    starting = StartServer(setup, listener, {}, &starting_service);
+    if (starting.server == nullptr) {
+      spdlog::critical("cannot start the start-up gRPC server");
       (void)making.get();
       return 1;
     }
-    spdlog::info("aibod listening on {} (port {}), {}; starting", config.listen, port,
-                 tls ? "TLS" : "plaintext");
+    listener.SetTargets(starting.targets());
+    spdlog::info("aibod listening on {}; starting", listening);
     write_port_file();
   }
   StatusOr<std::unique_ptr<Brain>> made = making.get();
@@ -321,47 +424,36 @@ int RunDaemon(const DaemonConfig& start_config, const std::string& config_path,
   std::unique_ptr<Brain> brain = std::move(*made);
   std::thread brain_thread([&io] { io.run(); });
 
-  // The running server binds the start-up server's port beside it (or the
-  // configured address); then the start-up server closes, its clients
-  // reconnect to this one, and health turns SERVING.
+  // The running server takes the listeners' connections over from the
+  // start-up server; then the start-up server closes, its clients reconnect
+  // (to the same port or socket, now this server), and health turns SERVING.
   ServiceDeps deps{brain.get(), &hub, &auth, &metrics, config.limits};
   std::vector<std::unique_ptr<grpc::Service>> services = MakeServices(deps);
-  const std::string address =
-      starting != nullptr ? WithPort(config.listen, port) : config.listen;
-  int bound = 0;
-  std::unique_ptr<grpc::Server> server =
-      StartServer(address, setup, services, nullptr, &bound);
-  if (starting != nullptr) {
-    starting->Shutdown(std::chrono::system_clock::now() + std::chrono::milliseconds(200));
-    starting.reset();
-    if (server == nullptr) {
-      // No SO_REUSEPORT (e.g. a unix socket): bind once the port is free.
-      server = StartServer(address, setup, services, nullptr, &bound);
-    }
-  }
-  if (server == nullptr || (port != 0 && bound != port)) {
-    spdlog::critical("cannot listen on {}", address);
-    if (server != nullptr) server->Shutdown();
-    if (port != 0 && !config.port_file.empty()) {
-      std::error_code ec;
-      std::filesystem::remove(config.port_file, ec);
-    }
+  GrpcServer server = StartServer(setup, listener, services, nullptr);
+  if (server.server == nullptr) {
+    spdlog::critical("cannot start the gRPC server");
+    fail_start(1);
     work.reset();
     io.stop();
     brain_thread.join();
     return 1;
   }
-  // A quick start writes the port file once it serves, as before.
-  const bool port_file_due = port == 0;
-  if (port_file_due) {
-    port = bound;
-    spdlog::info("aibod listening on {} (port {}), {}", config.listen, port,
-                 tls ? "TLS" : "plaintext");
+  listener.SetTargets(server.targets());
+  if (starting.server != nullptr) {
+    starting.server->Shutdown(std::chrono::system_clock::now() +
+                              std::chrono::milliseconds(200));
+    starting = {};
   }
-  grpc::HealthCheckServiceInterface* health = server->GetHealthCheckService();
+  // A quick start writes the port file once it serves, as before.
+  const bool port_file_due = !port_file_written;
+  if (port_file_due) spdlog::info("aibod listening on {}", listening);
+  grpc::HealthCheckServiceInterface* health = server.server->GetHealthCheckService();
 
+  detail::MetricsHttpOptions metrics_options;
+  metrics_options.descriptor_reserve = config.limits.descriptor_reserve;
+  metrics_options.shed = &metrics.shed_connections_metrics;
   detail::MetricsHttpServer metrics_http(
-      [&metrics] { return metrics.RenderPrometheus(); });
+      [&metrics] { return metrics.RenderPrometheus(); }, metrics_options);
   if (!config.metrics_listen.empty()) {
     StatusOr<int> mport = metrics_http.Start(config.metrics_listen);
     if (!mport.ok()) {
@@ -377,7 +469,7 @@ int RunDaemon(const DaemonConfig& start_config, const std::string& config_path,
 
   health->SetServingStatus(true);
   if (port_file_due) write_port_file();
-  spdlog::info("aibod serving on {} (port {})", config.listen, port);
+  spdlog::info("aibod serving on {}", listening);
   Notify("READY=1");
 
   for (;;) {
@@ -430,7 +522,9 @@ int RunDaemon(const DaemonConfig& start_config, const std::string& config_path,
   health->SetServingStatus(false);
   // Streams are cancelled after the deadline; the brain finishes its step first
   // because every handler runs on its strand.
-  server->Shutdown(std::chrono::system_clock::now() + std::chrono::milliseconds(500));
+  listener.SetTargets({});
+  server.server->Shutdown(std::chrono::system_clock::now() +
+                          std::chrono::milliseconds(500));
   RunOnStrand(brain.get(), [&] {
     brain->Quiesce();
     StatusOr<uint64_t> snap = brain->Snapshot();
@@ -441,7 +535,8 @@ int RunDaemon(const DaemonConfig& start_config, const std::string& config_path,
     }
   });
   metrics_http.Stop();
-  server.reset();
+  server = {};
+  listener.Stop();  // removes the socket file
   work.reset();
   io.stop();
   brain_thread.join();

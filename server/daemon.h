@@ -1,15 +1,18 @@
 // RunDaemon: aibod's life from start-up to exit - the gRPC server (aibo.v1
-// services, grpc.health.v1, reflection), the brain, /metrics, and signals.
+// services, grpc.health.v1, reflection) on the TCP port and the Unix socket,
+// the brain, /metrics, and signals.
 //
-// Start-up: when building the brain takes longer than 250 ms (recovering a
-// large store), a start-up server listens first on the same port (port file
-// written): grpc.health.v1 NOT_SERVING, aibo.v1 calls UNAVAILABLE "aibod is
-// starting: ...". The running server then takes the port over (SO_REUSEPORT)
-// and health turns SERVING. Signals that arrive meanwhile are handled after.
+// Start-up: the listeners are bound first (detail/grpc_listener.h; a port or
+// socket another process holds stops aibod there, naming it). When building
+// the brain takes longer than 250 ms (recovering a large store), a start-up
+// server takes the listeners' connections first (port file written):
+// grpc.health.v1 NOT_SERVING, aibo.v1 calls UNAVAILABLE "aibod is starting:
+// ...". The running server then takes them over and health turns SERVING.
+// Signals that arrive meanwhile are handled after.
 // SIGTERM/SIGINT: health NOT_SERVING, stop accepting, finish the step, flush
-// the store, write a snapshot, return 0. SIGHUP: re-read the config file and
-// apply the live-safe fields (see LiveChanges), logging which.
-// Call once, from main, before any other thread is started.
+// the store, write a snapshot, remove the socket file, return 0. SIGHUP: re-read the
+// config file and apply the live-safe fields (see LiveChanges), logging which. Call once,
+// from main, before any other thread is started.
 #ifndef AIBO_SERVER_DAEMON_H_
 #define AIBO_SERVER_DAEMON_H_
 

@@ -3,6 +3,7 @@
 #include <toml++/toml.h>
 
 #include <cstdio>
+#include <cstdlib>
 #include <fstream>
 #include <sstream>
 #include <utility>
@@ -34,6 +35,7 @@ constexpr LimitField kLimitFields[] = {
     {"keepalive_timeout_ms", &LimitsConfig::keepalive_timeout_ms, 100, 3600000},
     {"max_connection_idle_ms", &LimitsConfig::max_connection_idle_ms, 1000, 86400000},
     {"handshake_timeout_ms", &LimitsConfig::handshake_timeout_ms, 100, 3600000},
+    {"descriptor_reserve", &LimitsConfig::descriptor_reserve, 0, 1 << 16},
 };
 
 template <typename T>
@@ -337,6 +339,34 @@ std::string List(const std::vector<T>& v) {
 
 }  // namespace
 
+std::string LocalSocketOf(const DaemonConfig& c) {
+  if (c.local_socket.has_value()) return *c.local_socket;
+  const char* runtime = std::getenv("RUNTIME_DIRECTORY");
+  // systemd may list several directories, separated by ':'.
+  if (runtime != nullptr && *runtime != '\0') {
+    const std::string first =
+        std::string(runtime).substr(0, std::string(runtime).find(':'));
+    return "unix:" + first + "/aibod.sock";
+  }
+  if (c.state_dir.empty()) return "";
+  return "unix:" + c.state_dir + "/aibod.sock";
+}
+
+StatusOr<unsigned> LocalSocketMode(const std::string& text) {
+  unsigned mode = 0;
+  bool ok = !text.empty() && text.size() <= 4;
+  for (char ch : text) {
+    ok = ok && ch >= '0' && ch <= '7';
+    mode = mode * 8 + static_cast<unsigned>(ch - '0');
+  }
+  if (!ok || mode > 0777) {
+    return InvalidArgumentError(
+        "local_socket_mode: expected an octal mode such as '0660', got '" +
+        QuoteForError(text) + "'");
+  }
+  return mode;
+}
+
 DaemonConfig DefaultDaemonConfig() {
   DaemonConfig c;
   learning::SensorSpec ball{"Pink_Ball", *Discretizer::Integer(0, 1), std::nullopt};
@@ -359,6 +389,14 @@ Status ParseDaemonConfig(std::string_view text, DaemonConfig* c) {
     return InvalidArgumentError(m.str());
   }
   AIBO_RETURN_IF_ERROR(Get(root, "listen", "", &c->listen));
+  if (root.contains("local_socket")) {
+    std::string local;
+    AIBO_RETURN_IF_ERROR(Get(root, "local_socket", "", &local));
+    c->local_socket = local;
+  }
+  AIBO_RETURN_IF_ERROR(Get(root, "local_socket_mode", "", &c->local_socket_mode));
+  AIBO_RETURN_IF_ERROR(Get(root, "local_socket_group", "", &c->local_socket_group));
+  AIBO_RETURN_IF_ERROR(Get(root, "local_role", "", &c->local_role));
   AIBO_RETURN_IF_ERROR(Get(root, "port_file", "", &c->port_file));
   AIBO_RETURN_IF_ERROR(Get(root, "state_dir", "", &c->state_dir));
   AIBO_RETURN_IF_ERROR(Get(root, "log_level", "", &c->log_level));
@@ -462,6 +500,27 @@ Status ValidateDaemonConfig(const DaemonConfig& c) {
     return InvalidArgumentError("store_max_pages must be at most 4294967294, got " +
                                 std::to_string(c.store_max_pages));
   }
+  const std::string local = LocalSocketOf(c);
+  if (c.listen.empty() && local.empty()) {
+    return InvalidArgumentError(
+        "listen and local_socket are both off; aibod needs at least one of them");
+  }
+  if (c.listen.rfind("unix", 0) == 0) {
+    return InvalidArgumentError("listen: '" + QuoteForError(c.listen) +
+                                "' is a Unix socket; set it as local_socket (listen is "
+                                "the TCP address)");
+  }
+  if (!local.empty() && (local.rfind("unix:/", 0) != 0)) {
+    return InvalidArgumentError(
+        "local_socket: expected 'unix:/absolute/path' or '', got '" +
+        QuoteForError(local) + "'");
+  }
+  AIBO_RETURN_IF_ERROR(LocalSocketMode(c.local_socket_mode).status());
+  if (!RoleFromName(c.local_role).has_value()) {
+    return InvalidArgumentError("local_role: unknown role '" +
+                                QuoteForError(c.local_role) +
+                                "' (viewer, operator or robot)");
+  }
   static constexpr const char* kLevels[] = {"trace", "debug",    "info", "warn",
                                             "error", "critical", "off"};
   bool level_ok = false;
@@ -494,6 +553,10 @@ std::string DaemonConfigToToml(const DaemonConfig& c) {
                                            "quantile",    "value_map", "integer"};
   std::ostringstream o;
   o << "listen = " << Quote(c.listen) << "\n"
+    << "local_socket = " << Quote(LocalSocketOf(c)) << "\n"
+    << "local_socket_mode = " << Quote(c.local_socket_mode) << "\n"
+    << "local_socket_group = " << Quote(c.local_socket_group) << "\n"
+    << "local_role = " << Quote(c.local_role) << "\n"
     << "port_file = " << Quote(c.port_file) << "\n"
     << "state_dir = " << Quote(c.state_dir) << "\n"
     << "log_level = " << Quote(c.log_level) << "\n"
@@ -654,6 +717,12 @@ std::vector<std::string> LiveChanges(const DaemonConfig& a, const DaemonConfig& 
 std::vector<std::string> RestartChanges(const DaemonConfig& a, const DaemonConfig& b) {
   std::vector<std::string> out;
   if (a.listen != b.listen) out.push_back("listen");
+  if (LocalSocketOf(a) != LocalSocketOf(b) ||
+      a.local_socket_mode != b.local_socket_mode ||
+      a.local_socket_group != b.local_socket_group) {
+    out.push_back("local_socket");
+  }
+  if (a.local_role != b.local_role) out.push_back("local_role");
   if (a.state_dir != b.state_dir) out.push_back("state_dir");
   if (a.store_max_pages != b.store_max_pages) out.push_back("store_max_pages");
   if (a.ending_feedback_ms != b.ending_feedback_ms) out.push_back("ending_feedback_ms");

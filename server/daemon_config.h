@@ -6,6 +6,7 @@
 #define AIBO_SERVER_DAEMON_CONFIG_H_
 
 #include <cstdint>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -36,10 +37,22 @@ struct LimitsConfig {
   int keepalive_timeout_ms = 5000;      // and close it when the ping goes unanswered
   int max_connection_idle_ms = 600000;  // close a connection without calls
   int handshake_timeout_ms = 10000;     // a connection must speak HTTP/2 (TLS) by then
+  // A connection whose descriptor comes within this many of RLIMIT_NOFILE is
+  // closed at accept (gRPC, the socket, /metrics), so a flood of connections
+  // leaves descriptors for the store and the clients already in; 0: only
+  // when accept itself fails (EMFILE).
+  int descriptor_reserve = 32;
 };
 
 struct DaemonConfig {
-  std::string listen = "127.0.0.1:50051";
+  std::string listen = "127.0.0.1:50051";  // TCP; empty: none
+  // The Unix socket for clients on this machine ("unix:/path"); empty: none.
+  // Unset: LocalSocketOf's default. Trusted by its file permissions: a call
+  // there without a token gets `local_role`.
+  std::optional<std::string> local_socket;
+  std::string local_socket_mode = "0660";  // octal
+  std::string local_socket_group;          // empty: this process's group
+  std::string local_role = "operator";
   std::string port_file;  // when set, the bound port is written here once listening
   std::string state_dir = "/var/lib/aibod";
   std::string log_level = "info";
@@ -83,6 +96,15 @@ struct DaemonConfig {
   // the filter, progress and cancel fields are not configured here.
   learning::DreamOptions dreaming;
 };
+
+// `local_socket` in effect: as set, or by default
+// "unix:$RUNTIME_DIRECTORY/aibod.sock" when RUNTIME_DIRECTORY is set (systemd's
+// RuntimeDirectory=aibod makes it /run/aibod), else "unix:<state_dir>/aibod.sock"
+// ("" without a state_dir).
+std::string LocalSocketOf(const DaemonConfig& config);
+
+// local_socket_mode as a mode (0..0777); INVALID_ARGUMENT quoting it.
+StatusOr<unsigned> LocalSocketMode(const std::string& text);
 
 // The defaults: the recommended profile over the thesis's behaviour-sequence
 // task (Pink_Ball, all 24 actions, memory 3).

@@ -17,13 +17,16 @@ int main(int argc, char** argv) {
   std::string config_path;
   std::string listen, port_file, state_dir, log_level, mode, metrics_listen,
       metrics_port_file;
-  std::string token_file;
+  std::string token_file, local_socket;
   int lease_timeout_ms = 0, action_timeout_ms = 0;
   int64_t store_max_pages = -1;
   bool print_config = false;
   bool salvage = false;
   app.add_option("--config", config_path, "TOML config file");
-  app.add_option("--listen", listen, "gRPC address host:port (port 0 picks one)");
+  app.add_option("--listen", listen,
+                 "gRPC address host:port (port 0 picks one); 'off': no TCP");
+  app.add_option("--local-socket", local_socket,
+                 "gRPC Unix socket unix:/path; 'off': none");
   app.add_option("--port-file", port_file, "write the bound gRPC port here");
   app.add_option("--state-dir", state_dir, "directory for the store and snapshots");
   app.add_option("--log-level", log_level, "trace|debug|info|warn|error|critical|off");
@@ -63,7 +66,9 @@ int main(int argc, char** argv) {
     }
   }
   auto apply_flags = [&](aibo::server::DaemonConfig* c) {
-    if (!listen.empty()) c->listen = listen;
+    if (!listen.empty()) c->listen = listen == "off" ? "" : listen;
+    if (!local_socket.empty())
+      c->local_socket = local_socket == "off" ? "" : local_socket;
     if (!port_file.empty()) c->port_file = port_file;
     if (!state_dir.empty()) c->state_dir = state_dir;
     if (!log_level.empty()) c->log_level = log_level;

@@ -87,6 +87,13 @@ std::string Metrics::RenderPrometheus() const {
   Counter("aibo_refused_streams_total",
           "Streams refused at limits.max_streams_per_peer or limits.max_streams.", "",
           refused_streams.load(), true, &out);
+  Counter("aibo_shed_connections_total",
+          "Connections closed at accept because file descriptors ran short.",
+          "listener=\"grpc\"", shed_connections_grpc.load(), true, &out);
+  Counter("aibo_shed_connections_total", "", "listener=\"local\"",
+          shed_connections_local.load(), false, &out);
+  Counter("aibo_shed_connections_total", "", "listener=\"metrics\"",
+          shed_connections_metrics.load(), false, &out);
   Counter("aibo_store_rebuilds_total",
           "Rebuilds of the learner from the log after a failed store commit.", "",
           store_rebuilds.load(), true, &out);

@@ -46,6 +46,11 @@ struct Metrics {
   std::atomic<uint64_t> dropped_teleops{0};
   // Streams refused at the per-peer or total limit (detail/stream_limiter.h).
   std::atomic<uint64_t> refused_streams{0};
+  // Connections closed at accept because descriptors ran short
+  // (common/guarded_acceptor.h), per listener.
+  std::atomic<uint64_t> shed_connections_grpc{0};
+  std::atomic<uint64_t> shed_connections_local{0};
+  std::atomic<uint64_t> shed_connections_metrics{0};
   // The experience store: rebuilds of the learner from the log after a failed
   // commit, damaged records a --salvage recovery skipped, and whether the
   // store opened read-only (1) or not (0).

@@ -23,6 +23,13 @@ std::string_view RoleName(Role role) {
   return "viewer";
 }
 
+std::optional<Role> RoleFromName(std::string_view name) {
+  for (Role r : {Role::kViewer, Role::kOperator, Role::kRobot}) {
+    if (name == RoleName(r)) return r;
+  }
+  return std::nullopt;
+}
+
 StatusOr<TokenAuth> TokenAuth::LoadFile(const std::string& path) {
   struct stat st {};
   if (::stat(path.c_str(), &st) != 0) {
@@ -60,17 +67,12 @@ StatusOr<TokenAuth> TokenAuth::Parse(std::string_view text) {
     if (!(fields >> token) || ((fields >> grant) && (fields >> extra))) {
       return InvalidArgumentError(where + ": expected '<role> <token> [export]'");
     }
-    Role r;
-    if (role == "viewer") {
-      r = Role::kViewer;
-    } else if (role == "operator") {
-      r = Role::kOperator;
-    } else if (role == "robot") {
-      r = Role::kRobot;
-    } else {
+    const std::optional<Role> named = RoleFromName(role);
+    if (!named.has_value()) {
       return InvalidArgumentError(where + ": unknown role '" + QuoteForError(role) +
                                   "' (viewer, operator or robot)");
     }
+    const Role r = *named;
     if (token.size() < 16) {
       return InvalidArgumentError(where + ": token shorter than 16 characters");
     }
@@ -106,23 +108,35 @@ StatusOr<TokenAuth::Holder> TokenAuth::Find(std::string_view authorization) cons
   return it->second;
 }
 
-Status TokenAuth::Check(std::string_view authorization, Role needed) const {
+StatusOr<TokenAuth::Holder> TokenAuth::Caller(std::string_view authorization,
+                                              Via via) const {
+  if (via == Via::kLocalSocket && authorization.empty()) {
+    return Holder{local_role_, local_role_ == Role::kOperator};
+  }
+  return Find(authorization);
+}
+
+Status TokenAuth::Check(std::string_view authorization, Role needed, Via via) const {
   if (!enabled_) return Status::Ok();
-  AIBO_ASSIGN_OR_RETURN(Holder holder, Find(authorization));
+  AIBO_ASSIGN_OR_RETURN(Holder holder, Caller(authorization, via));
   const Role have = holder.role;
   const bool ok = have == needed || (have == Role::kOperator && needed == Role::kViewer);
   if (!ok) {
-    return PermissionDeniedError("authorization: this call needs the " +
-                                 std::string(RoleName(needed)) + " role, the token has " +
-                                 std::string(RoleName(have)));
+    const bool local = via == Via::kLocalSocket && authorization.empty();
+    return PermissionDeniedError(
+        "authorization: this call needs the " + std::string(RoleName(needed)) +
+        " role, " +
+        (local ? "the local socket gives callers without a token " +
+                     std::string(RoleName(have)) + " (local_role)"
+               : "the token has " + std::string(RoleName(have))));
   }
   return Status::Ok();
 }
 
-Status TokenAuth::CheckExport(std::string_view authorization) const {
-  AIBO_RETURN_IF_ERROR(Check(authorization, Role::kViewer));
+Status TokenAuth::CheckExport(std::string_view authorization, Via via) const {
+  AIBO_RETURN_IF_ERROR(Check(authorization, Role::kViewer, via));
   if (!enabled_) return Status::Ok();
-  AIBO_ASSIGN_OR_RETURN(Holder holder, Find(authorization));
+  AIBO_ASSIGN_OR_RETURN(Holder holder, Caller(authorization, via));
   if (holder.may_export) return Status::Ok();
   return PermissionDeniedError(
       "authorization: exporting the raw log needs an operator token or a viewer "

@@ -12,6 +12,7 @@
 #ifndef AIBO_SERVER_SECURITY_H_
 #define AIBO_SERVER_SECURITY_H_
 
+#include <optional>
 #include <string>
 #include <string_view>
 #include <unordered_map>
@@ -22,6 +23,12 @@ namespace aibo::server {
 
 enum class Role { kViewer, kOperator, kRobot };
 std::string_view RoleName(Role role);
+// "viewer", "operator" or "robot"; nullopt for anything else.
+std::optional<Role> RoleFromName(std::string_view name);
+
+// Where a call came in. The Unix socket is trusted by its file permissions
+// (only its owner and group may connect): there a token is optional.
+enum class Via { kNetwork, kLocalSocket };
 
 class TokenAuth {
  public:
@@ -34,14 +41,18 @@ class TokenAuth {
   static StatusOr<TokenAuth> Parse(std::string_view text);
 
   bool enabled() const { return enabled_; }
+  // The role of a call on the local socket that has no token (default
+  // operator; an operator may export).
+  void set_local_role(Role role) { local_role_ = role; }
   // `authorization` is the metadata value ("Bearer <token>", the scheme in any
   // case as RFC 6750 allows), empty if absent. UNAUTHENTICATED for a missing
-  // or unknown token, PERMISSION_DENIED naming the role needed for a token of
-  // another role.
-  Status Check(std::string_view authorization, Role needed) const;
+  // (except on the local socket) or unknown token, PERMISSION_DENIED naming
+  // the role needed for a caller of another role.
+  Status Check(std::string_view authorization, Role needed,
+               Via via = Via::kNetwork) const;
   // As Check for exporting the raw log: an operator, or a viewer whose line
   // grants `export`; PERMISSION_DENIED saying so for another viewer.
-  Status CheckExport(std::string_view authorization) const;
+  Status CheckExport(std::string_view authorization, Via via = Via::kNetwork) const;
 
  private:
   struct Holder {
@@ -50,8 +61,11 @@ class TokenAuth {
   };
   // The holder of the token in `authorization`; UNAUTHENTICATED as Check.
   StatusOr<Holder> Find(std::string_view authorization) const;
+  // Find, or the local role for a call on the local socket without a token.
+  StatusOr<Holder> Caller(std::string_view authorization, Via via) const;
 
   bool enabled_ = false;
+  Role local_role_ = Role::kOperator;
   std::unordered_map<std::string, Holder> tokens_;
 };
 

@@ -250,7 +250,7 @@ class ControlService final : public v1::Control::CallbackService {
   }
   grpc::ServerWriteReactor<v1::ExportChunk>* Export(
       grpc::CallbackServerContext* ctx, const v1::ExportRequest* request) override {
-    Status auth = d_.auth->CheckExport(AuthorizationOf(ctx));
+    Status auth = d_.auth->CheckExport(AuthorizationOf(ctx), detail::ViaOf(ctx));
     if (!auth.ok())
       return new detail::FinishedWriter<v1::ExportChunk>(ToGrpcStatus(auth));
     // The exporter is taken on the strand; the export runs on a reader thread

@@ -1,7 +1,12 @@
 #include "clients/common/connection.h"
 
+#include <grp.h>
 #include <grpcpp/create_channel.h>
+#include <sys/stat.h>
+#include <unistd.h>
 
+#include <cerrno>
+#include <cstdio>
 #include <utility>
 
 #include "clients/common/address.h"
@@ -19,6 +24,29 @@ std::string Joined(const std::vector<std::string>& v, const std::string& sep) {
   std::string s;
   for (const std::string& x : v) s += (s.empty() ? "" : sep) + x;
   return s;
+}
+
+// Why this user cannot connect to the socket `path` when its permissions say
+// so, or "". aibod's socket is trusted by its mode and group, so the fix is
+// membership of the group, not a flag.
+std::string SocketPermissionAdvice(const std::string& path) {
+  if (path.empty() || ::access(path.c_str(), R_OK | W_OK) == 0 || errno != EACCES) {
+    return "";
+  }
+  std::string advice = "permission denied on the socket " + path;
+  struct stat st {};
+  if (::stat(path.c_str(), &st) == 0) {
+    char mode[8];
+    std::snprintf(mode, sizeof mode, "%04o", static_cast<unsigned>(st.st_mode & 07777));
+    const group* g = ::getgrgid(st.st_gid);
+    const std::string name = g != nullptr ? g->gr_name : std::to_string(st.st_gid);
+    advice += " (mode " + std::string(mode) + ", group " + name +
+              "): only its owner and group may use it; add this user to group " + name +
+              " (usermod -aG " + name + " USER, then log in again)";
+  } else {
+    advice += ": a directory on its path cannot be entered by this user";
+  }
+  return advice;
 }
 
 }  // namespace
@@ -90,6 +118,11 @@ std::string Connection::Advice(const grpc::Status& status) const {
         options_.cert + "'";
   } else if (closed) {
     advice = "if aibod there serves TLS, pass --tls (and --ca-file)";
+  }
+  for (const std::string& a : addresses_) {
+    const std::string denied = SocketPermissionAdvice(UnixSocketPath(a));
+    if (denied.empty()) continue;
+    advice += (advice.empty() ? "" : "; ") + denied;
   }
   if (addresses_.size() > 1) {
     if (!advice.empty()) advice += "; ";

@@ -79,7 +79,8 @@ class Connection {
 
   // What the user can do about a failed call beyond what its status says,
   // or "": for UNAVAILABLE, that the server wants a client certificate
-  // ("pass --cert/--key") or speaks TLS, and which addresses were tried.
+  // ("pass --cert/--key") or speaks TLS, that this user may not use a Unix
+  // socket tried (and which group to join), and which addresses were tried.
   std::string Advice(const grpc::Status& status) const;
 
  private:

@@ -3,7 +3,11 @@
 #include <boost/asio.hpp>
 #include <boost/beast/core.hpp>
 #include <boost/beast/http.hpp>
+#include <optional>
 #include <thread>
+
+#include "common/guarded_acceptor.h"
+#include "server/detail/listen_address.h"
 
 namespace aibo::server::detail {
 namespace {
@@ -12,6 +16,9 @@ namespace asio = boost::asio;
 namespace beast = boost::beast;
 namespace http = beast::http;
 using tcp = asio::ip::tcp;
+
+constexpr std::string_view kBusy =
+    "HTTP/1.1 503 Service Unavailable\r\nConnection: close\r\nContent-Length: 0\r\n\r\n";
 
 class Session : public std::enable_shared_from_this<Session> {
  public:
@@ -40,7 +47,8 @@ class Session : public std::enable_shared_from_this<Session> {
     response_.prepare_payload();
     http::async_write(stream_, response_,
                       [self = shared_from_this()](beast::error_code, size_t) {
-                        self->stream_.socket().shutdown(tcp::socket::shutdown_send);
+                        beast::error_code ec;
+                        self->stream_.socket().shutdown(tcp::socket::shutdown_send, ec);
                       });
   }
 
@@ -55,55 +63,37 @@ class Session : public std::enable_shared_from_this<Session> {
 
 struct MetricsHttpServer::Impl {
   std::function<std::string()> render;
+  MetricsHttpOptions options;
   asio::io_context io{1};
-  tcp::acceptor acceptor{io};
+  std::optional<GuardedAcceptor> acceptor;
   std::thread thread;
-
-  void Accept() {
-    acceptor.async_accept([this](beast::error_code ec, tcp::socket socket) {
-      if (ec) return;
-      std::make_shared<Session>(std::move(socket), &render)->Start();
-      Accept();
-    });
-  }
 };
 
-MetricsHttpServer::MetricsHttpServer(std::function<std::string()> render)
+MetricsHttpServer::MetricsHttpServer(std::function<std::string()> render,
+                                     MetricsHttpOptions options)
     : impl_(std::make_unique<Impl>()) {
   impl_->render = std::move(render);
+  impl_->options = options;
 }
 
 MetricsHttpServer::~MetricsHttpServer() { Stop(); }
 
 StatusOr<int> MetricsHttpServer::Start(const std::string& address) {
-  const auto colon = address.rfind(':');
-  if (colon == std::string::npos) {
-    return InvalidArgumentError("metrics_listen: expected host:port, got '" + address +
-                                "'");
-  }
-  std::string host = address.substr(0, colon);
-  if (host.size() > 2 && host.front() == '[') host = host.substr(1, host.size() - 2);
-  beast::error_code ec;
-  const auto ip = asio::ip::make_address(host, ec);
-  if (ec) return InvalidArgumentError("metrics_listen: bad address '" + host + "'");
-  int port = 0;
-  try {
-    port = std::stoi(address.substr(colon + 1));
-  } catch (...) {
-    return InvalidArgumentError("metrics_listen: bad port in '" + address + "'");
-  }
-  tcp::endpoint endpoint(ip, static_cast<unsigned short>(port));
-  impl_->acceptor.open(endpoint.protocol(), ec);
-  if (!ec) impl_->acceptor.set_option(asio::socket_base::reuse_address(true), ec);
-  if (!ec) impl_->acceptor.bind(endpoint, ec);
-  if (!ec) impl_->acceptor.listen(asio::socket_base::max_listen_connections, ec);
-  if (ec)
-    return UnavailableError("metrics_listen: cannot listen on " + address + ": " +
-                            ec.message());
-  const int bound = impl_->acceptor.local_endpoint().port();
-  impl_->Accept();
-  impl_->thread = std::thread([this] { impl_->io.run(); });
-  return bound;
+  AIBO_ASSIGN_OR_RETURN(std::vector<tcp::endpoint> endpoints,
+                        ResolveListen("metrics_listen", address));
+  GuardedAcceptorOptions o;
+  o.name = "metrics_listen";
+  o.descriptor_reserve = impl_->options.descriptor_reserve;
+  o.farewell = std::string(kBusy);
+  o.shed = impl_->options.shed;
+  Impl* impl = impl_.get();
+  impl->acceptor.emplace(impl->io, o, [impl](tcp::socket socket, int) {
+    std::make_shared<Session>(std::move(socket), &impl->render)->Start();
+  });
+  AIBO_RETURN_IF_ERROR(impl->acceptor->Listen(endpoints.front(), address));
+  impl->acceptor->Start();
+  impl->thread = std::thread([impl] { impl->io.run(); });
+  return static_cast<int>(impl->acceptor->local_endpoint().port());
 }
 
 void MetricsHttpServer::Stop() {

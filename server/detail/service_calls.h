@@ -34,9 +34,14 @@ inline std::string_view AuthorizationOf(grpc::CallbackServerContext* ctx) {
   return std::string_view(it->second.data(), it->second.size());
 }
 
+// Where the call came in: gRPC names a Unix socket's peer "unix:...".
+inline Via ViaOf(grpc::CallbackServerContext* ctx) {
+  return ctx->peer().rfind("unix:", 0) == 0 ? Via::kLocalSocket : Via::kNetwork;
+}
+
 inline Status Authorize(const ServiceDeps& d, grpc::CallbackServerContext* ctx,
                         Role role) {
-  return d.auth->Check(AuthorizationOf(ctx), role);
+  return d.auth->Check(AuthorizationOf(ctx), role, ViaOf(ctx));
 }
 
 // The caller's place among the open long-lived streams: authorized and

@@ -15,8 +15,8 @@ add_dependencies(aibo_daemon_harness aibod)
 aibo_add_test_binary(integration_test
   SOURCES integration_test.cc ambiguity_test.cc bridge_e2e_test.cc tls_test.cc
           startup_test.cc store_full_test.cc rules_test.cc store_reads_test.cc
-          limits_test.cc
-  LIBS aibo_daemon_harness aibo_proto gRPC::grpc++ aibo_server aibo_client_common
+          limits_test.cc listeners_test.cc
+  LIBS aibo_daemon_harness aibo_proto gRPC::grpc++ aibo_server aibo_client_common aibo_joy
        aibo_child_process SQLite::SQLite3)
 target_compile_definitions(integration_test PRIVATE
   AIBOD_BIN="$<TARGET_FILE:aibod>"

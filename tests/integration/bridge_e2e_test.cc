@@ -22,17 +22,6 @@ using std::chrono::milliseconds;
 
 const std::vector<int> kSequence = {kTurnLeft, kWalkForward, kSitDown};
 
-// Starts `bin` with `args`, stdout piped when asked; null when it could not.
-std::unique_ptr<ChildProcess> Spawn(const std::string& bin, std::vector<std::string> args,
-                                    bool pipe_stdout) {
-  ChildOptions o;
-  o.args = std::move(args);
-  if (pipe_stdout) o.stdout_to = ChildOptions::Stdout::kPipe;
-  StatusOr<std::unique_ptr<ChildProcess>> c = ChildProcess::Start(bin, std::move(o));
-  EXPECT_TRUE(c.ok()) << c.status().ToString();
-  return c.ok() ? std::move(*c) : nullptr;
-}
-
 // The next stdout line; "" on EOF or after a generous timeout.
 std::string ReadLine(ChildProcess& p) {
   StatusOr<std::string> line = p.ReadLine(std::chrono::seconds(20));
@@ -48,10 +37,10 @@ class BridgeEndToEndTest : public ::testing::Test {
  protected:
   void SetUp() override {
     ASSERT_TRUE(daemon_.ok());
-    sim_ = Spawn(AIBO_SIM_BIN,
-                 {"--port", "0", "--control-listen", "127.0.0.1:0", "--speed", "max",
-                  "--no-ball", "--noise", "0", "--seed", "1"},
-                 true);
+    sim_ = SpawnProgram(AIBO_SIM_BIN,
+                        {"--port", "0", "--control-listen", "127.0.0.1:0", "--speed",
+                         "max", "--no-ball", "--noise", "0", "--seed", "1"},
+                        true);
     ASSERT_NE(sim_, nullptr);
     const std::string rcode = ReadLine(*sim_);
     ASSERT_NE(rcode.find("listening on"), std::string::npos) << rcode;
@@ -74,10 +63,10 @@ class BridgeEndToEndTest : public ::testing::Test {
   }
 
   void StartBridge() {
-    bridge_ = Spawn(RCODE_BRIDGE_BIN,
-                    {"--robot", robot_address_, "--aibod", daemon_.address(), "--actions",
-                     AIBO_ACTIONS_TOML, "--frame-rate", "20"},
-                    false);
+    bridge_ = SpawnProgram(RCODE_BRIDGE_BIN,
+                           {"--robot", robot_address_, "--aibod", daemon_.address(),
+                            "--actions", AIBO_ACTIONS_TOML, "--frame-rate", "20"},
+                           false);
     ASSERT_NE(bridge_, nullptr);
   }
   void SetMode(const std::string& mode) {

@@ -83,6 +83,9 @@ TempDir::~TempDir() {
 Daemon::Daemon(DaemonOptions options) {
   config_ = dir_.Path("aibod.toml");
   const std::string& config = config_;
+  local_socket_ =
+      "unix:" + (options.state_dir.empty() ? dir_.Path("state") : options.state_dir) +
+      "/aibod.sock";
   std::ofstream(config) << options.root_toml << "\n" << kConfig << options.extra_toml;
   std::vector<std::string> args = {
       "--config",
@@ -382,6 +385,42 @@ void TeachSitDownAndJudge(FakeRobot& robot, FakeTeleop& teleop,
   });
   ASSERT_TRUE(fb);
   ASSERT_TRUE(fb->has_feedback()) << fb->DebugString();
+}
+
+long MetricValue(const Daemon& daemon, const std::string& sample) {
+  std::istringstream text(HttpGet(daemon.metrics_port(), "/metrics"));
+  std::string line;
+  while (std::getline(text, line)) {
+    if (line.rfind(sample + " ", 0) == 0)
+      return std::stol(line.substr(sample.size() + 1));
+  }
+  return -1;
+}
+
+bool WaitUntil(const std::function<bool()>& done, std::chrono::milliseconds timeout) {
+  const auto deadline = std::chrono::steady_clock::now() + timeout;
+  while (std::chrono::steady_clock::now() < deadline) {
+    if (done()) return true;
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  }
+  return done();
+}
+
+DaemonOptions WithLimits(const std::string& limits) {
+  DaemonOptions o;
+  o.extra_toml = "\n[limits]\n" + limits;
+  return o;
+}
+
+std::unique_ptr<ChildProcess> SpawnProgram(const std::string& bin,
+                                           std::vector<std::string> args,
+                                           bool pipe_stdout) {
+  ChildOptions o;
+  o.args = std::move(args);
+  if (pipe_stdout) o.stdout_to = ChildOptions::Stdout::kPipe;
+  StatusOr<std::unique_ptr<ChildProcess>> c = ChildProcess::Start(bin, std::move(o));
+  EXPECT_TRUE(c.ok()) << c.status().ToString();
+  return c.ok() ? std::move(*c) : nullptr;
 }
 
 }  // namespace aibo::testing

@@ -110,6 +110,8 @@ class Daemon {
   int metrics_port() const { return metrics_port_; }
   const std::string& state_dir() const { return dir_.path(); }
   std::string address() const { return "127.0.0.1:" + std::to_string(port_); }
+  // The Unix socket aibod listens on by default: "unix:<state dir>/aibod.sock".
+  const std::string& local_socket() const { return local_socket_; }
   std::shared_ptr<grpc::Channel> channel() const { return channel_; }
   const std::string& config_path() const { return config_; }
   void Signal(int sig);
@@ -131,12 +133,29 @@ class Daemon {
   std::unique_ptr<ChildProcess> child_;  // null once stopped or when it never started
   int port_ = 0;
   int metrics_port_ = 0;
+  std::string local_socket_;
   std::shared_ptr<grpc::Channel> channel_;
 };
 
 // One plain HTTP/1.1 GET of `path` on 127.0.0.1:`port` (e.g. /metrics): the
 // whole response, headers included; empty when it cannot connect.
 std::string HttpGet(int port, const std::string& path);
+
+// The value of the first /metrics sample line of `daemon` starting with
+// `sample` ("aibo_dropped_streams_total{stream=\"robot_link\"}"); -1 when absent.
+long MetricValue(const Daemon& daemon, const std::string& sample);
+
+// Polls `done` every 50 ms until it holds or `timeout` passes; its last answer.
+bool WaitUntil(const std::function<bool()>& done, std::chrono::milliseconds timeout);
+
+// Options whose [limits] table is `limits` ("max_streams = 4\n").
+DaemonOptions WithLimits(const std::string& limits);
+
+// Starts `bin` with `args`, stdout piped when asked; null (and a test
+// failure) when it could not.
+std::unique_ptr<ChildProcess> SpawnProgram(const std::string& bin,
+                                           std::vector<std::string> args,
+                                           bool pipe_stdout = false);
 
 // Adds `authorization: Bearer token` when token is non-empty.
 void SetToken(grpc::ClientContext* ctx, const std::string& token);

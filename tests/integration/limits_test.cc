@@ -32,28 +32,6 @@ using Clock = std::chrono::steady_clock;
 // No probe may raise aibod's memory by more than this (issue #26's target).
 constexpr long kPerPeerBoundKib = 64 * 1024;
 
-// The value of the first /metrics sample line starting with `sample`
-// ("aibo_dropped_streams_total{stream=\"robot_link\"}"); -1 when absent.
-long MetricValue(const Daemon& daemon, const std::string& sample) {
-  std::istringstream text(HttpGet(daemon.metrics_port(), "/metrics"));
-  std::string line;
-  while (std::getline(text, line)) {
-    if (line.rfind(sample + " ", 0) == 0)
-      return std::stol(line.substr(sample.size() + 1));
-  }
-  return -1;
-}
-
-// Polls `done` every 50 ms until it holds or `timeout` passes.
-bool WaitUntil(const std::function<bool()>& done, milliseconds timeout) {
-  const auto deadline = Clock::now() + timeout;
-  while (Clock::now() < deadline) {
-    if (done()) return true;
-    std::this_thread::sleep_for(milliseconds(50));
-  }
-  return done();
-}
-
 // aibod's resident memory, settled: the least of a few samples.
 long SettledRssKib(pid_t pid) {
   long least = VmRssKib(pid);
@@ -62,12 +40,6 @@ long SettledRssKib(pid_t pid) {
     least = std::min(least, VmRssKib(pid));
   }
   return least;
-}
-
-DaemonOptions WithLimits(const std::string& limits) {
-  DaemonOptions o;
-  o.extra_toml = "\n[limits]\n" + limits;
-  return o;
 }
 
 // A robot-role client that writes `frames` frames made by `frame` on its own

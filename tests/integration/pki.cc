@@ -37,7 +37,7 @@ int RunShell(const std::string& command, std::string* output) {
   return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
 }
 
-Pki::Pki() {
+Pki::Pki(const std::string& extra_ip) {
   const std::string key = "-newkey ec -pkeyopt ec_paramgen_curve:prime256v1 -nodes";
   const auto ca = [&](const std::string& name, const std::string& cn) {
     return Ssl("req -x509 " + key + " -keyout " + P(name + ".key") + " -out " +
@@ -45,7 +45,9 @@ Pki::Pki() {
   };
   ok_ = ca("ca", "aibo-test-ca") &&
         Leaf("server", "ca", "/CN=localhost",
-             "subjectAltName=IP:127.0.0.1,DNS:localhost\nextendedKeyUsage=serverAuth") &&
+             "subjectAltName=IP:127.0.0.1,DNS:localhost" +
+                 (extra_ip.empty() ? "" : ",IP:" + extra_ip) +
+                 "\nextendedKeyUsage=serverAuth") &&
         Leaf("client", "ca", "/CN=aibo-test-client", "extendedKeyUsage=clientAuth") &&
         // A second CA that signed nothing aibod knows, and a client of it.
         ca("other", "aibo-other-ca") &&

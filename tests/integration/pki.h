@@ -1,8 +1,8 @@
 // Certificates for TLS tests, made with the openssl command line in a
 // temporary directory: a CA (ca.pem, ca.key), a server certificate for
-// 127.0.0.1 and localhost (server.pem/.key), a client certificate it signed
-// (client.pem/.key), a second CA that signed nothing aibod knows (other.pem)
-// and a client certificate that CA signed (stranger.pem/.key); and token
+// 127.0.0.1, localhost and an optional extra address (server.pem/.key), a client
+// certificate it signed (client.pem/.key), a second CA that signed nothing aibod knows
+// (other.pem) and a client certificate that CA signed (stranger.pem/.key); and token
 // files: "tokens" (aibod's: operator, viewer and robot), "op.token" and
 // "robot.token".
 //
@@ -28,7 +28,9 @@ int RunShell(const std::string& command, std::string* output = nullptr);
 
 class Pki {
  public:
-  Pki();
+  // The server certificate is also valid for `extra_ip` when given (a
+  // non-loopback address of this host, for a client from "another machine").
+  explicit Pki(const std::string& extra_ip = "");
   bool ok() const { return ok_; }
   const std::string& error() const { return error_; }
   std::string P(const std::string& name) const { return dir_.Path(name); }

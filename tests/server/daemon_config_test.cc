@@ -2,6 +2,9 @@
 
 #include <gtest/gtest.h>
 
+#include <cstdlib>
+#include <functional>
+
 namespace aibo::server {
 namespace {
 
@@ -274,6 +277,65 @@ TEST(ServerDaemonConfigTest, LiveChangesAreListed) {
                                 "learner.final_prior", "learner.confirm_finals",
                                 "learner.finals_judge_commands", "learner.profile"}));
   EXPECT_TRUE(LiveChanges(a, c).empty());
+}
+
+TEST(ServerDaemonConfigTest, TheLocalSocketDefaultsBesideTheStoreOrInTheRuntimeDir) {
+  DaemonConfig c = DefaultDaemonConfig();
+  unsetenv("RUNTIME_DIRECTORY");
+  c.state_dir = "/var/lib/aibod";
+  EXPECT_EQ(LocalSocketOf(c), "unix:/var/lib/aibod/aibod.sock");
+  setenv("RUNTIME_DIRECTORY", "/run/aibod", 1);
+  EXPECT_EQ(LocalSocketOf(c), "unix:/run/aibod/aibod.sock");
+  unsetenv("RUNTIME_DIRECTORY");
+  c.state_dir = "";
+  EXPECT_EQ(LocalSocketOf(c), "");
+  c.local_socket = "unix:/tmp/x.sock";
+  EXPECT_EQ(LocalSocketOf(c), "unix:/tmp/x.sock");
+  EXPECT_EQ(c.local_socket_mode, "0660");
+  EXPECT_EQ(c.local_role, "operator");
+  ASSERT_TRUE(
+      ParseDaemonConfig("local_socket = \"\"\nlocal_socket_mode = \"0600\"\n"
+                        "local_socket_group = \"aibod\"\nlocal_role = \"viewer\"\n",
+                        &c)
+          .ok());
+  EXPECT_EQ(LocalSocketOf(c), "");
+  EXPECT_EQ(*LocalSocketMode(c.local_socket_mode), 0600u);
+  const std::string text = DaemonConfigToToml(c);
+  EXPECT_NE(text.find("local_socket = \"\""), std::string::npos) << text;
+  EXPECT_NE(text.find("local_socket_group = \"aibod\""), std::string::npos) << text;
+  EXPECT_NE(text.find("local_role = \"viewer\""), std::string::npos) << text;
+}
+
+TEST(ServerDaemonConfigTest, BadListenersAreNamed) {
+  const auto error = [](const std::function<void(DaemonConfig*)>& change) {
+    DaemonConfig c = DefaultDaemonConfig();
+    change(&c);
+    return ValidateDaemonConfig(c).ToString();
+  };
+  EXPECT_NE(error([](DaemonConfig* c) {
+              c->listen = "";
+              c->local_socket = "";
+            }).find("both off"),
+            std::string::npos);
+  EXPECT_NE(error([](DaemonConfig* c) {
+              c->local_socket_mode = "0999";
+            }).find("local_socket_mode"),
+            std::string::npos);
+  EXPECT_NE(error([](DaemonConfig* c) {
+              c->local_socket_mode = "rw-rw----";
+            }).find("local_socket_mode"),
+            std::string::npos);
+  EXPECT_NE(error([](DaemonConfig* c) { c->local_role = "admin"; }).find("local_role"),
+            std::string::npos);
+  EXPECT_NE(
+      error([](DaemonConfig* c) { c->local_socket = "tcp:/x"; }).find("local_socket"),
+      std::string::npos);
+  EXPECT_NE(
+      error([](DaemonConfig* c) { c->listen = "unix:/run/a.sock"; }).find("local_socket"),
+      std::string::npos);
+  DaemonConfig only_socket = DefaultDaemonConfig();
+  only_socket.listen = "";
+  EXPECT_TRUE(ValidateDaemonConfig(only_socket).ok());
 }
 
 }  // namespace

@@ -35,6 +35,31 @@ TEST(ServerTokenAuthTest, RolesAreChecked) {
             StatusCode::kUnauthenticated);
 }
 
+// The local socket is trusted by its file permissions: a call there without
+// a token has local_role; with one, the token's role; a bad one is refused.
+TEST(ServerTokenAuthTest, OnTheLocalSocketATokenIsOptional) {
+  StatusOr<TokenAuth> auth = TokenAuth::Parse(kTokens);
+  ASSERT_TRUE(auth.ok()) << auth.status().ToString();
+  constexpr Via kLocal = Via::kLocalSocket;
+  EXPECT_TRUE(auth->Check("", Role::kOperator, kLocal).ok());
+  EXPECT_TRUE(auth->CheckExport("", kLocal).ok());
+  EXPECT_EQ(auth->Check("", Role::kOperator).code(), StatusCode::kUnauthenticated);
+  EXPECT_EQ(auth->Check("", Role::kRobot, kLocal).code(), StatusCode::kPermissionDenied);
+  EXPECT_TRUE(auth->Check("Bearer robot-token-0123456789", Role::kRobot, kLocal).ok());
+  EXPECT_EQ(auth->Check("Bearer view-token-0123456789", Role::kOperator, kLocal).code(),
+            StatusCode::kPermissionDenied);
+  EXPECT_EQ(auth->Check("Bearer nope-nope-nope-nope", Role::kViewer, kLocal).code(),
+            StatusCode::kUnauthenticated);
+  auth->set_local_role(Role::kViewer);
+  const Status refused = auth->Check("", Role::kOperator, kLocal);
+  EXPECT_EQ(refused.code(), StatusCode::kPermissionDenied);
+  EXPECT_NE(refused.message().find("local_role"), std::string::npos) << refused.message();
+  EXPECT_TRUE(auth->Check("", Role::kViewer, kLocal).ok());
+  EXPECT_EQ(auth->CheckExport("", kLocal).code(), StatusCode::kPermissionDenied);
+  EXPECT_EQ(RoleFromName("robot"), Role::kRobot);
+  EXPECT_EQ(RoleFromName("admin"), std::nullopt);
+}
+
 TEST(ServerTokenAuthTest, OpenAccessWithoutAFile) {
   TokenAuth open;
   EXPECT_FALSE(open.enabled());
