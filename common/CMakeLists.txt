@@ -45,3 +45,9 @@ target_link_libraries(aibo_guarded_acceptor
   PUBLIC aibo_common aibo_spare_descriptor Boost::headers
   PRIVATE spdlog::spdlog)
 target_compile_options(aibo_guarded_acceptor PRIVATE ${AIBO_WARNINGS})
+
+# A TLS certificate and its key checked before gRPC gets them (aibod, clients).
+find_package(OpenSSL REQUIRED)
+add_library(aibo_tls_pair STATIC tls_pair.cc)
+target_link_libraries(aibo_tls_pair PUBLIC aibo_common PRIVATE OpenSSL::Crypto)
+target_compile_options(aibo_tls_pair PRIVATE ${AIBO_WARNINGS})

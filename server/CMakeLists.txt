@@ -52,7 +52,7 @@ add_library(aibo_server
 target_link_libraries(aibo_server
   PUBLIC aibo_daemon_config aibo_learning aibo_proto aibo_quote aibo_security Boost::headers
          spdlog::spdlog aibo_guarded_acceptor
-  PRIVATE aibo_grpc_status aibo_heap PkgConfig::TOMLPP gRPC::grpc++_reflection
+  PRIVATE aibo_grpc_status aibo_heap aibo_tls_pair PkgConfig::TOMLPP gRPC::grpc++_reflection
           Threads::Threads)
 aibo_module_headers(aibo_server server)
 target_compile_options(aibo_server PRIVATE ${AIBO_WARNINGS})

@@ -25,6 +25,7 @@
 
 #include "common/startup.h"
 #include "common/stop_signals.h"
+#include "common/tls_pair.h"
 #include "server/brain.h"
 #include "server/detail/finished.h"
 #include "server/detail/grpc_listener.h"
@@ -283,6 +284,14 @@ int RunDaemon(const DaemonConfig& start_config, const std::string& config_path,
     if (!cert.ok() || !key.ok()) {
       spdlog::critical("refusing to start: {}",
                        (!cert.ok() ? cert.status() : key.status()).ToString());
+      return 2;
+    }
+    if (Status pair =
+            CheckTlsPair(*cert, *key,
+                         {"security.tls_cert '" + config.security.tls_cert + "'",
+                          "security.tls_key '" + config.security.tls_key + "'"});
+        !pair.ok()) {
+      spdlog::critical("refusing to start: {}", pair.ToString());
       return 2;
     }
     ssl.pem_key_cert_pairs.push_back({*key, *cert});

@@ -19,5 +19,5 @@ add_library(aibo_client_common STATIC
 aibo_module_headers(aibo_client_common clients/common)
 target_link_libraries(aibo_client_common
   PUBLIC aibo_common gRPC::grpc++ CLI11::CLI11
-  PRIVATE aibo_quote OpenSSL::Crypto PkgConfig::TOMLPP)
+  PRIVATE aibo_quote aibo_tls_pair OpenSSL::Crypto PkgConfig::TOMLPP)
 target_compile_options(aibo_client_common PRIVATE ${AIBO_WARNINGS})

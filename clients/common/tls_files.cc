@@ -2,13 +2,14 @@
 
 #include <openssl/bio.h>
 #include <openssl/err.h>
-#include <openssl/evp.h>
 #include <openssl/pem.h>
 #include <openssl/x509.h>
 
 #include <fstream>
 #include <memory>
 #include <sstream>
+
+#include "common/tls_pair.h"
 
 namespace aibo::clients {
 namespace {
@@ -18,9 +19,6 @@ struct BioFree {
 };
 struct X509Free {
   void operator()(X509* x) const { X509_free(x); }
-};
-struct KeyFree {
-  void operator()(EVP_PKEY* k) const { EVP_PKEY_free(k); }
 };
 using Bio = std::unique_ptr<BIO, BioFree>;
 
@@ -69,18 +67,9 @@ StatusOr<grpc::SslCredentialsOptions> LoadTlsFiles(const TlsFiles& files) {
   if (files.cert.empty()) return ssl;
   AIBO_ASSIGN_OR_RETURN(ssl.pem_cert_chain, ReadPem(files.cert, "--cert"));
   AIBO_ASSIGN_OR_RETURN(ssl.pem_private_key, ReadPem(files.key, "--key"));
-  const auto cert = FirstCertificate(ssl.pem_cert_chain);
-  if (!cert) return NoPem("--cert", files.cert, "certificate");
-  Bio bio = MemoryBio(ssl.pem_private_key);
-  const std::unique_ptr<EVP_PKEY, KeyFree> key(
-      PEM_read_bio_PrivateKey(bio.get(), nullptr, nullptr, nullptr));
-  if (!key) return NoPem("--key", files.key, "private key (or it is encrypted)");
-  if (X509_check_private_key(cert.get(), key.get()) != 1) {
-    ERR_clear_error();
-    return InvalidArgumentError("the client certificate --cert '" + files.cert +
-                                "' does not match the key --key '" + files.key +
-                                "'; pass the key the certificate was made for");
-  }
+  AIBO_RETURN_IF_ERROR(
+      CheckTlsPair(ssl.pem_cert_chain, ssl.pem_private_key,
+                   {"--cert '" + files.cert + "'", "--key '" + files.key + "'"}));
   return ssl;
 }
 

@@ -17,7 +17,7 @@ aibo_add_test_binary(integration_test
           startup_test.cc store_full_test.cc rules_test.cc store_reads_test.cc
           limits_test.cc listeners_test.cc
   LIBS aibo_daemon_harness aibo_proto gRPC::grpc++ aibo_server aibo_client_common aibo_joy
-       aibo_child_process SQLite::SQLite3)
+       aibo_child_process SQLite::SQLite3 OpenSSL::Crypto)
 target_compile_definitions(integration_test PRIVATE
   AIBOD_BIN="$<TARGET_FILE:aibod>"
   AIBOCTL_BIN="$<TARGET_FILE:aiboctl>"

@@ -13,6 +13,9 @@
 #include <ifaddrs.h>
 #include <net/if.h>
 #include <netinet/in.h>
+#include <openssl/evp.h>
+#include <openssl/pem.h>
+#include <openssl/x509.h>
 #include <signal.h>
 #include <sys/resource.h>
 #include <sys/socket.h>
@@ -390,6 +393,63 @@ TEST(DaemonListenersTest, BadSocketPathsAreStartUpErrorsNamingTheFile) {
   EXPECT_THAT(err, HasSubstr(live.local_socket().substr(5)));
   EXPECT_THAT(err, HasSubstr("another process"));
   EXPECT_TRUE(StatusAnswers(live.local_socket()));
+}
+
+// A self-signed certificate whose validity ended a day ago, and its key,
+// written as PEM (the openssl command line of Debian 12 cannot date one back).
+bool WriteExpiredPair(const std::string& cert_path, const std::string& key_path) {
+  EVP_PKEY* key = EVP_EC_gen("P-256");
+  X509* cert = X509_new();
+  bool ok = key != nullptr && cert != nullptr;
+  if (ok) {
+    X509_set_version(cert, 2);
+    ASN1_INTEGER_set(X509_get_serialNumber(cert), 1);
+    X509_gmtime_adj(X509_getm_notBefore(cert), -2 * 86400);
+    X509_gmtime_adj(X509_getm_notAfter(cert), -86400);
+    X509_NAME* name = X509_get_subject_name(cert);
+    X509_NAME_add_entry_by_txt(name, "CN", MBSTRING_ASC,
+                               reinterpret_cast<const unsigned char*>("localhost"), -1,
+                               -1, 0);
+    X509_set_issuer_name(cert, name);
+    X509_set_pubkey(cert, key);
+    ok = X509_sign(cert, key, EVP_sha256()) > 0;
+  }
+  FILE* c = ok ? std::fopen(cert_path.c_str(), "w") : nullptr;
+  FILE* k = ok ? std::fopen(key_path.c_str(), "w") : nullptr;
+  ok = c != nullptr && k != nullptr && PEM_write_X509(c, cert) == 1 &&
+       PEM_write_PrivateKey(k, key, nullptr, nullptr, 0, nullptr, nullptr) == 1;
+  if (c != nullptr) std::fclose(c);
+  if (k != nullptr) std::fclose(k);
+  X509_free(cert);
+  EVP_PKEY_free(key);
+  return ok;
+}
+
+TEST(DaemonListenersTest, ACertificateThatDoesNotMatchItsKeyOrHasExpiredIsAStartUpError) {
+  Pki pki;
+  ASSERT_TRUE(pki.ok()) << pki.error();
+  TempDir dir("aibod-cert");
+  const std::string state = "state_dir = \"" + dir.Path("state") + "\"\n";
+  std::string err;
+  const auto run = [&](const std::string& cert, const std::string& key) {
+    return RunBriefly({"--config",
+                       WriteConfig(dir, state + "[security]\ntls_cert = \"" + cert +
+                                            "\"\ntls_key = \"" + key + "\"\n"),
+                       "--listen", "127.0.0.1:0", "--metrics-listen", "off"},
+                      dir.Path("err"), &err);
+  };
+  // The client's key beside the server's certificate.
+  EXPECT_EQ(run(pki.P("server.pem"), pki.P("client.key")), 2) << err;
+  EXPECT_THAT(err, HasSubstr("security.tls_cert '" + pki.P("server.pem") +
+                             "' does not match the key security.tls_key '" +
+                             pki.P("client.key") + "'"));
+  EXPECT_FALSE(std::filesystem::exists(dir.Path("state")));
+
+  ASSERT_TRUE(WriteExpiredPair(dir.Path("old.pem"), dir.Path("old.key")));
+  EXPECT_EQ(run(dir.Path("old.pem"), dir.Path("old.key")), 2) << err;
+  EXPECT_THAT(err, HasSubstr("the certificate security.tls_cert '" + dir.Path("old.pem") +
+                             "' has expired"));
+  EXPECT_FALSE(std::filesystem::exists(dir.Path("state")));
 }
 
 TEST(DaemonListenersTest, ADirectoryWithoutWriteAccessIsAStartUpErrorNamingIt) {
