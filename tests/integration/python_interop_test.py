@@ -1,7 +1,8 @@
 #!/usr/bin/env python3
 """Talks to the real aibod with Python's grpcio (an independent gRPC
-implementation): the standard health check, server reflection, and aibo.v1
-calls, so the protocol is not only tested against our own C++ stubs.
+implementation): the standard health check, server reflection (over TCP and
+the Unix socket) and aibo.v1 calls, so the protocol is not only tested
+against our own C++ stubs.
 
 Exits non-zero (with the reason) when the server misbehaves."""
 
@@ -48,7 +49,9 @@ def main():
         reflection_pb2 = load(os.path.join(gen, "grpc/reflection/v1alpha/reflection_pb2.py"))
 
         port_file = os.path.join(tmp, "port")
+        socket_path = os.path.join(tmp, "aibod.sock")
         proc = subprocess.Popen([args.aibod, "--listen", "127.0.0.1:0", "--port-file", port_file,
+                                 "--local-socket", "unix:" + socket_path,
                                  "--metrics-listen", "off", "--state-dir",
                                  os.path.join(tmp, "state"), "--log-level", "warn"])
         try:
@@ -81,27 +84,32 @@ def main():
             if reply.status != health_pb2.HealthCheckResponse.SERVING:
                 raise SystemExit("health: expected SERVING, got %s" % reply.status)
 
-            info = channel.stream_stream(
-                "/grpc.reflection.v1alpha.ServerReflection/ServerReflectionInfo",
-                request_serializer=reflection_pb2.ServerReflectionRequest.SerializeToString,
-                response_deserializer=reflection_pb2.ServerReflectionResponse.FromString)
-            requests = [reflection_pb2.ServerReflectionRequest(list_services=""),
-                        reflection_pb2.ServerReflectionRequest(
-                            file_containing_symbol="aibo.v1.Control")]
-            responses = list(info(iter(requests), timeout=10))
-            services = {s.name for s in responses[0].list_services_response.service}
-            for want in ("aibo.v1.RobotLink", "aibo.v1.Teleop", "aibo.v1.Control",
-                         "aibo.v1.Policy", "aibo.v1.Events", "grpc.health.v1.Health"):
-                if want not in services:
-                    raise SystemExit("reflection: %s missing from %s" % (want, sorted(services)))
-            methods = set()
-            for blob in responses[1].file_descriptor_response.file_descriptor_proto:
-                fd = descriptor_pb2.FileDescriptorProto.FromString(blob)
-                for svc in fd.service:
-                    if svc.name == "Control":
-                        methods |= {m.name for m in svc.method}
-            if not {"SetMode", "GetStatus", "SetParams"} <= methods:
-                raise SystemExit("reflection: Control methods %s" % sorted(methods))
+            # Reflection answers on both listeners, TCP and the Unix socket.
+            local = grpc.insecure_channel("unix:" + socket_path)
+            for where, ch in (("tcp", channel), ("the socket", local)):
+                info = ch.stream_stream(
+                    "/grpc.reflection.v1alpha.ServerReflection/ServerReflectionInfo",
+                    request_serializer=reflection_pb2.ServerReflectionRequest.SerializeToString,
+                    response_deserializer=reflection_pb2.ServerReflectionResponse.FromString)
+                requests = [reflection_pb2.ServerReflectionRequest(list_services=""),
+                            reflection_pb2.ServerReflectionRequest(
+                                file_containing_symbol="aibo.v1.Control")]
+                responses = list(info(iter(requests), timeout=10))
+                services = {s.name for s in responses[0].list_services_response.service}
+                for want in ("aibo.v1.RobotLink", "aibo.v1.Teleop", "aibo.v1.Control",
+                             "aibo.v1.Policy", "aibo.v1.Events", "grpc.health.v1.Health"):
+                    if want not in services:
+                        raise SystemExit("reflection over %s: %s missing from %s"
+                                     % (where, want, sorted(services)))
+                methods = set()
+                for blob in responses[1].file_descriptor_response.file_descriptor_proto:
+                    fd = descriptor_pb2.FileDescriptorProto.FromString(blob)
+                    for svc in fd.service:
+                        if svc.name == "Control":
+                            methods |= {m.name for m in svc.method}
+                if not {"SetMode", "GetStatus", "SetParams"} <= methods:
+                    raise SystemExit("reflection over %s: Control methods %s"
+                                     % (where, sorted(methods)))
 
             control = "/aibo.v1.Control/"
             set_mode = channel.unary_unary(
@@ -124,6 +132,15 @@ def main():
             except grpc.RpcError as e:
                 if e.code() != grpc.StatusCode.INVALID_ARGUMENT or "mode" not in e.details():
                     raise SystemExit("SetMode('sleepy'): %s %s" % (e.code(), e.details()))
+            # The socket sees the same daemon.
+            local_status = local.unary_unary(
+                control + "GetStatus",
+                request_serializer=control_pb2.GetStatusRequest.SerializeToString,
+                response_deserializer=control_pb2.StatusReply.FromString)(
+                    control_pb2.GetStatusRequest(), timeout=10)
+            if local_status.mode != "teach":
+                raise SystemExit("GetStatus over the socket: got %s" % local_status)
+            local.close()
             channel.close()
         finally:
             if proc.poll() is None:
