@@ -62,24 +62,9 @@ inline std::atomic<uint64_t>* Counter(const ServiceDeps& d,
   return d.metrics == nullptr ? nullptr : &(d.metrics->*field);
 }
 
-// Runs `body` on the brain's strand and finishes the unary call with its Status.
-template <typename Body>
-grpc::ServerUnaryReactor* OnStrand(const ServiceDeps& d, grpc::CallbackServerContext* ctx,
-                                   Role role, Body body) {
-  grpc::ServerUnaryReactor* reactor = ctx->DefaultReactor();
-  Status auth = Authorize(d, ctx, role);
-  if (!auth.ok()) {
-    reactor->Finish(ToGrpcStatus(auth));
-    return reactor;
-  }
-  d.brain->Post([reactor, body = std::move(body)]() mutable {
-    reactor->Finish(ToGrpcStatus(body()));
-  });
-  return reactor;
-}
-
-// Like OnStrand, but `body` gets the call's completion: it finishes the call
-// later (once the store committed what the call changed), exactly once.
+// Runs `body` on the brain's strand and finishes the call later, once `body`
+// calls its completion (e.g. once the store committed what the call changed),
+// exactly once.
 using Done = std::function<void(const Status&)>;
 template <typename Body>
 grpc::ServerUnaryReactor* OnStrandDeferred(const ServiceDeps& d,
@@ -95,6 +80,14 @@ grpc::ServerUnaryReactor* OnStrandDeferred(const ServiceDeps& d,
     body(Done([reactor](const Status& s) { reactor->Finish(ToGrpcStatus(s)); }));
   });
   return reactor;
+}
+
+// Runs `body` on the brain's strand and finishes the unary call with its Status.
+template <typename Body>
+grpc::ServerUnaryReactor* OnStrand(const ServiceDeps& d, grpc::CallbackServerContext* ctx,
+                                   Role role, Body body) {
+  return OnStrandDeferred(d, ctx, role,
+                          [body = std::move(body)](Done done) mutable { done(body()); });
 }
 
 // Runs a viewer's read of the store off the strand: `take` runs on the strand

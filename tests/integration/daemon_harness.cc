@@ -50,13 +50,6 @@ max = 900
 edges = [300, 500, 700]
 )";
 
-std::string ReadAll(const std::string& path) {
-  std::ifstream in(path);
-  std::stringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
-
 // Starts aibod with `args`; null (and a test failure) when it cannot.
 std::unique_ptr<ChildProcess> Spawn(const std::vector<std::string>& args) {
   ChildOptions o;
@@ -68,6 +61,13 @@ std::unique_ptr<ChildProcess> Spawn(const std::vector<std::string>& args) {
 }
 
 }  // namespace
+
+std::string ReadText(const std::string& path) {
+  std::ifstream in(path);
+  std::stringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
 
 TempDir::TempDir(const std::string& prefix) {
   std::string tmpl = "/tmp/" + prefix + "-XXXXXX";
@@ -105,12 +105,12 @@ Daemon::Daemon(DaemonOptions options) {
   if (!child_) return;
   const auto read_metrics_port = [this] {
     if (std::filesystem::exists(dir_.Path("metrics_port")))
-      metrics_port_ = std::atoi(ReadAll(dir_.Path("metrics_port")).c_str());
+      metrics_port_ = std::atoi(ReadText(dir_.Path("metrics_port")).c_str());
   };
   const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(20);
   while (std::chrono::steady_clock::now() < deadline) {
     if (std::filesystem::exists(dir_.Path("port"))) {
-      port_ = std::atoi(ReadAll(dir_.Path("port")).c_str());
+      port_ = std::atoi(ReadText(dir_.Path("port")).c_str());
       read_metrics_port();
       break;
     }

@@ -145,6 +145,9 @@ std::string HttpGet(int port, const std::string& path);
 // `sample` ("aibo_dropped_streams_total{stream=\"robot_link\"}"); -1 when absent.
 long MetricValue(const Daemon& daemon, const std::string& sample);
 
+// The whole of the file at `path`; empty when it cannot be read.
+std::string ReadText(const std::string& path);
+
 // Polls `done` every 50 ms until it holds or `timeout` passes; its last answer.
 bool WaitUntil(const std::function<bool()>& done, std::chrono::milliseconds timeout);
 

@@ -48,13 +48,6 @@ using std::chrono::seconds;
 using ::testing::HasSubstr;
 using Clock = std::chrono::steady_clock;
 
-std::string ReadText(const std::string& path) {
-  std::ifstream in(path);
-  std::stringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
-
 // A GetStatus on a fresh channel (a new connection, as a new client makes).
 grpc::Status StatusOn(const std::string& address, const std::string& token = "",
                       v1::StatusReply* reply = nullptr,
