@@ -38,6 +38,8 @@ constexpr LimitField kLimitFields[] = {
     {"max_connection_idle_ms", &LimitsConfig::max_connection_idle_ms, 1000, 86400000},
     {"handshake_timeout_ms", &LimitsConfig::handshake_timeout_ms, 100, 3600000},
     {"descriptor_reserve", &LimitsConfig::descriptor_reserve, 0, 1 << 16},
+    {"store_reader_threads", &LimitsConfig::store_reader_threads, 2, 64},
+    {"store_reader_queue", &LimitsConfig::store_reader_queue, 1, 1 << 16},
 };
 
 // The keys each table of aibod.toml may hold (the [limits] ones are

@@ -42,6 +42,11 @@ struct LimitsConfig {
   // leaves descriptors for the store and the clients already in; 0: only
   // when accept itself fails (EMFILE).
   int descriptor_reserve = 32;
+  // Viewers' store reads (episodes, ambiguities, exports) run on this many
+  // threads, one kept free of exports, with at most store_reader_queue
+  // waiting; past that a read is refused with RESOURCE_EXHAUSTED.
+  int store_reader_threads = 3;
+  int store_reader_queue = 64;
 };
 
 struct DaemonConfig {

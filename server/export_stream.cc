@@ -44,11 +44,13 @@ class ExportStream::Sink final : public std::streambuf {
   bool failed_ = false;
 };
 
-void ExportStream::Produce(const ExportFn& fn, const std::string& format) {
+void ExportStream::Produce(const ExportFn& fn, const std::string& format,
+                           const std::function<void()>& produced) {
   Sink sink(this);
   std::ostream out(&sink);
   Status s = fn(format, &out);
   if (s.ok() && !sink.Close()) s = UnavailableError("export: the client went away");
+  if (produced) produced();
   ProducerDone(ToGrpcStatus(s));
 }
 

@@ -16,6 +16,7 @@
 
 #include <cstddef>
 #include <deque>
+#include <functional>
 #include <string>
 
 #include "aibo/v1/control.pb.h"
@@ -36,7 +37,10 @@ class ExportStream final : public grpc::ServerWriteReactor<v1::ExportChunk> {
   // the call with its status: OK once every chunk is written, the export's
   // error (after the chunks already sent), UNAVAILABLE when the client stops
   // taking chunks, CANCELLED when it went away. Blocks while the queue is full.
-  void Produce(const ExportFn& fn, const std::string& format) EXCLUDES(mu_);
+  // `produced`, when set, is called once the export is written and before
+  // the call can finish (the store reader's release: the thread is free).
+  void Produce(const ExportFn& fn, const std::string& format,
+               const std::function<void()>& produced = {}) EXCLUDES(mu_);
   // Finishes the call with `status`, nothing written (the export could not
   // start). Instead of Produce.
   void Fail(const grpc::Status& status) EXCLUDES(mu_);

@@ -87,6 +87,10 @@ std::string Metrics::RenderPrometheus() const {
   Counter("aibo_refused_streams_total",
           "Streams refused at limits.max_streams_per_peer or limits.max_streams.", "",
           refused_streams.load(), true, &out);
+  Counter("aibo_refused_store_reads_total",
+          "Store reads refused at limits.store_reader_queue, or exports past "
+          "limits.store_reader_threads but one.",
+          "", refused_store_reads.load(), true, &out);
   Counter("aibo_shed_connections_total",
           "Connections closed at accept because file descriptors ran short.",
           "listener=\"grpc\"", shed_connections_grpc.load(), true, &out);

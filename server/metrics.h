@@ -46,6 +46,9 @@ struct Metrics {
   std::atomic<uint64_t> dropped_teleops{0};
   // Streams refused at the per-peer or total limit (detail/stream_limiter.h).
   std::atomic<uint64_t> refused_streams{0};
+  // Viewers' store reads refused at limits.store_reader_queue (or an export
+  // past the reader threads but one).
+  std::atomic<uint64_t> refused_store_reads{0};
   // Connections closed at accept because descriptors ran short
   // (common/guarded_acceptor.h), per listener.
   std::atomic<uint64_t> shed_connections_grpc{0};

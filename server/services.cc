@@ -5,6 +5,7 @@
 
 #include "server/detail/service_calls.h"
 #include "server/detail/stream_limiter.h"
+#include "server/metrics.h"
 #include "server/store_reader.h"
 
 namespace aibo::server {
@@ -18,7 +19,11 @@ std::vector<std::unique_ptr<grpc::Service>> MakeServices(const ServiceDeps& deps
   services.push_back(detail::MakeTeleopService(deps, streams));
   // Viewers' store reads share one set of reader threads; the services keep
   // it, so it is joined when they go, after the server stopped.
-  auto reader = std::make_shared<StoreReader>();
+  StoreReaderOptions reads;
+  reads.threads = deps.limits.store_reader_threads;
+  reads.max_waiting = static_cast<size_t>(deps.limits.store_reader_queue);
+  if (deps.metrics != nullptr) reads.refused = &deps.metrics->refused_store_reads;
+  auto reader = std::make_shared<StoreReader>(reads);
   services.push_back(detail::MakeControlService(deps, reader));
   services.push_back(detail::MakePolicyService(deps, reader));
   services.push_back(detail::MakeEventsService(deps, streams));

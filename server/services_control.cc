@@ -268,7 +268,9 @@ class ControlService final : public v1::Control::CallbackService {
         return;
       }
       Status queued =
-          reader_->PostLong([stream, fn, format] { stream->Produce(fn, format); });
+          reader_->PostLong([stream, fn, format](const StoreReader::Release& release) {
+            stream->Produce(fn, format, release);
+          });
       if (!queued.ok()) stream->Fail(ToGrpcStatus(queued));
     });
     return stream;

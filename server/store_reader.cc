@@ -12,37 +12,46 @@ StoreReader::StoreReader(StoreReaderOptions options)
 
 StoreReader::~StoreReader() { pool_.join(); }
 
+Status StoreReader::Refuse(std::string message) {
+  if (options_.refused != nullptr) ++*options_.refused;
+  return ResourceExhaustedError(std::move(message));
+}
+
 Status StoreReader::Admit(bool is_long) {
   const size_t threads = static_cast<size_t>(std::max(2, options_.threads));
   if (is_long && ++long_pending_ > threads - 1) {
     --long_pending_;
-    return ResourceExhaustedError("store reads: " + std::to_string(threads - 1) +
-                                  " exports run already; try again when one ends");
+    return Refuse("store reads: " + std::to_string(threads - 1) +
+                  " exports run already; try again when one ends");
   }
   if (++pending_ > threads + options_.max_waiting) {
     --pending_;
     if (is_long) --long_pending_;
-    return ResourceExhaustedError("store reads: " + std::to_string(options_.max_waiting) +
-                                  " reads wait already; try again shortly");
+    return Refuse("store reads: " + std::to_string(options_.max_waiting) +
+                  " reads wait already; try again shortly");
   }
   return Status::Ok();
 }
 
-Status StoreReader::Queue(std::function<void()> read, bool is_long) {
+Status StoreReader::Queue(Read read, bool is_long) {
   AIBO_RETURN_IF_ERROR(Admit(is_long));
   boost::asio::post(pool_, [this, read = std::move(read), is_long] {
-    read();
-    if (is_long) --long_pending_;
-    --pending_;
+    bool released = false;
+    const Release release = [this, is_long, &released] {
+      if (released) return;
+      released = true;
+      if (is_long) --long_pending_;
+      --pending_;
+    };
+    read(release);
+    release();
   });
   return Status::Ok();
 }
 
-Status StoreReader::Post(std::function<void()> read) {
-  return Queue(std::move(read), /*is_long=*/false);
-}
+Status StoreReader::Post(Read read) { return Queue(std::move(read), /*is_long=*/false); }
 
-Status StoreReader::PostLong(std::function<void()> read) {
+Status StoreReader::PostLong(Read read) {
   return Queue(std::move(read), /*is_long=*/true);
 }
 

@@ -20,6 +20,7 @@
 #include <atomic>
 #include <boost/asio/thread_pool.hpp>
 #include <cstddef>
+#include <cstdint>
 #include <functional>
 
 #include "common/status.h"
@@ -29,6 +30,9 @@ namespace aibo::server {
 struct StoreReaderOptions {
   int threads = 3;          // >= 2: one stays free of long reads
   size_t max_waiting = 64;  // reads queued behind the running ones
+  // Counts every read refused at a limit; null: not counted. Must outlive
+  // the reader.
+  std::atomic<uint64_t>* refused = nullptr;
 };
 
 class StoreReader {
@@ -38,20 +42,30 @@ class StoreReader {
   StoreReader(const StoreReader&) = delete;
   StoreReader& operator=(const StoreReader&) = delete;
 
+  // Gives a read's place in the limits back; a second call does nothing. A
+  // read calls it once it has its answer and before it sends it, so a client
+  // that asks again the moment it has the answer finds its place free (not
+  // refused by its own read that is still returning). A read that does not
+  // call it is released when it returns. Valid only while the read runs.
+  using Release = std::function<void()>;
+  using Read = std::function<void(const Release& release)>;
+
   // Queues `read` for a reader thread. RESOURCE_EXHAUSTED naming the limit
   // when max_waiting reads are queued already (`read` is then dropped).
-  Status Post(std::function<void()> read);
+  Status Post(Read read);
   // As Post, for a read that holds its thread for long: RESOURCE_EXHAUSTED
   // also when threads-1 long reads are queued or running.
-  Status PostLong(std::function<void()> read);
+  Status PostLong(Read read);
 
-  // Reads queued or running now.
+  // Reads queued or running and not released now.
   size_t pending() const { return pending_.load(); }
 
  private:
   // Counts `read` in (or refuses it) and posts it to the pool.
-  Status Queue(std::function<void()> read, bool is_long);
+  Status Queue(Read read, bool is_long);
   Status Admit(bool is_long);
+  // Counts a refusal and returns it.
+  Status Refuse(std::string message);
 
   const StoreReaderOptions options_;
   boost::asio::thread_pool pool_;

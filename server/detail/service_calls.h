@@ -92,14 +92,20 @@ grpc::ServerUnaryReactor* OnStrand(const ServiceDeps& d, grpc::CallbackServerCon
 
 // Runs a viewer's read of the store off the strand: `take` runs on the strand
 // and returns what reads (a function that keeps the store alive), then
-// `read(taken)` runs on a reader thread and its Status finishes the call. The
-// brain only hands a pointer over, and gRPC's threads never wait for a read.
+// `read(taken)` runs on a reader thread and its Status finishes the call, once
+// the read's place at the reader is given back. The brain only hands a
+// pointer over, and gRPC's threads never wait for a read.
 template <typename Take, typename Read>
 grpc::ServerUnaryReactor* OffStrand(const ServiceDeps& d, StoreReader* reader,
                                     grpc::CallbackServerContext* ctx, Role role,
                                     Take take, Read read) {
   return OnStrandDeferred(d, ctx, role, [reader, take, read](Done done) {
-    Status queued = reader->Post([taken = take(), read, done] { done(read(taken)); });
+    Status queued =
+        reader->Post([taken = take(), read, done](const StoreReader::Release& release) {
+          Status answer = read(taken);
+          release();
+          done(std::move(answer));
+        });
     if (!queued.ok()) done(queued);
   });
 }

@@ -165,5 +165,52 @@ TEST(StoreReadsTest, ListingsAndExportsGoOnWhileTheBrainWrites) {
   EXPECT_GT(trips_while_reading, 0) << "the robot got no action while viewers read";
 }
 
+// An export holds a reader thread while its client takes the chunks; with two
+// threads only one export runs at once, so a second is refused, counted, and
+// its place comes back when the first ends.
+TEST(StoreReadsTest, AnExportPastTheReaderThreadsIsRefusedAndCounted) {
+  Daemon daemon(WithLimits("store_reader_threads = 2\n"));
+  ASSERT_TRUE(daemon.ok());
+  FakeRobot robot(daemon.channel());
+  GoOnline(daemon);
+  // Enough log that the export cannot all sit in gRPC's windows and the
+  // export's queued chunks while its client reads nothing.
+  for (int i = 0; i < 3000; ++i) ASSERT_TRUE(RoundTrip(robot, i));
+
+  auto control = v1::Control::NewStub(daemon.channel());
+  auto held_ctx = std::make_unique<grpc::ClientContext>();
+  v1::ExportRequest req;
+  req.set_format("jsonl");
+  auto held = control->Export(held_ctx.get(), req);
+  v1::ExportChunk first;
+  ASSERT_TRUE(held->Read(&first)) << "the held export sent nothing";
+
+  std::string data;
+  const grpc::Status refused = Export(daemon.channel(), "jsonl", &data);
+  EXPECT_EQ(refused.error_code(), grpc::StatusCode::RESOURCE_EXHAUSTED)
+      << refused.error_message();
+  EXPECT_THAT(refused.error_message(), ::testing::HasSubstr("exports run already"));
+  EXPECT_EQ(MetricValue(daemon, "aibo_refused_store_reads_total"), 1);
+  // Short reads still get the other thread.
+  grpc::ClientContext list_ctx;
+  v1::ListEpisodesReply list;
+  EXPECT_TRUE(
+      v1::Policy::NewStub(daemon.channel())->ListEpisodes(&list_ctx, {}, &list).ok());
+
+  held_ctx->TryCancel();
+  held->Finish();
+  held.reset();
+  grpc::Status again;
+  for (int i = 0; i < 100; ++i) {
+    again = Export(daemon.channel(), "jsonl", &data);
+    if (again.ok()) break;
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  }
+  EXPECT_TRUE(again.ok()) << again.error_message();
+  uint64_t records = 0;
+  EXPECT_TRUE(ConsecutiveRecords(data, &records));
+  EXPECT_GE(records, 3000u);  // a record for each frame at least
+}
+
 }  // namespace
 }  // namespace aibo::testing

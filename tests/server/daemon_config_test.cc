@@ -38,6 +38,8 @@ TEST(ServerDaemonConfigTest, PrintedConfigReadsBackTheSame) {
   c.metrics_public = true;
   c.learner.fill_unvisited = {"Pink_Ball_D", "Distance"};
   c.limits.stream_queue_messages = 17;
+  c.limits.store_reader_threads = 5;
+  c.limits.store_reader_queue = 9;
   const std::string text = DaemonConfigToToml(c);
   DaemonConfig back = DefaultDaemonConfig();
   Status s = ParseDaemonConfig(text, &back);
@@ -48,6 +50,8 @@ TEST(ServerDaemonConfigTest, PrintedConfigReadsBackTheSame) {
   EXPECT_EQ(back.touch_debounce_ms, 750);
   EXPECT_TRUE(back.metrics_public);
   EXPECT_EQ(back.limits.stream_queue_messages, 17);
+  EXPECT_EQ(back.limits.store_reader_threads, 5);
+  EXPECT_EQ(back.limits.store_reader_queue, 9);
   EXPECT_TRUE(ValidateDaemonConfig(back).ok()) << ValidateDaemonConfig(back).ToString();
   EXPECT_EQ(back.learner.fill_unvisited, c.learner.fill_unvisited);
   EXPECT_TRUE(LiveChanges(c, back).empty());
@@ -121,6 +125,8 @@ TEST(ServerDaemonConfigTest, BadFieldsAreNamed) {
       {"listen = 5\n", "listen"},
       {"[limits]\nstream_queue_messages = 0\n",
        "limits.stream_queue_messages must be in 1..1048576, got 0"},
+      {"[limits]\nstore_reader_threads = 1\n",
+       "limits.store_reader_threads must be in 2..64, got 1"},
       {"[limits]\nstream_queue_bytes = \"lots\"\n",
        "limits.stream_queue_bytes: wrong type"},
       {"[limits]\nstream_queue_byte = 4096\n",

@@ -51,7 +51,9 @@ class FakeExportService final : public v1::Control::CallbackService {
       }
       return Status::Ok();
     };
-    Status queued = reader.PostLong([stream, fn] { stream->Produce(fn, "jsonl"); });
+    Status queued = reader.PostLong([stream, fn](const StoreReader::Release& release) {
+      stream->Produce(fn, "jsonl", release);
+    });
     if (!queued.ok())
       stream->Fail(grpc::Status(grpc::StatusCode::RESOURCE_EXHAUSTED, ""));
     return stream;
@@ -137,10 +139,11 @@ TEST_F(ExportStreamTest, AClientThatGoesAwayFreesTheReaderThread) {
 }
 
 TEST(StoreReaderTest, LongReadsLeaveAThreadAndWaitingReadsAreBounded) {
-  StoreReader reader({.threads = 2, .max_waiting = 2});
+  std::atomic<uint64_t> refused{0};
+  StoreReader reader({.threads = 2, .max_waiting = 2, .refused = &refused});
   std::promise<void> release;
   std::shared_future<void> released = release.get_future().share();
-  auto hold = [released] { released.wait(); };
+  auto hold = [released](const StoreReader::Release&) { released.wait(); };
   ASSERT_TRUE(reader.PostLong(hold).ok());
   Status second_long = reader.PostLong(hold);
   EXPECT_EQ(second_long.code(), StatusCode::kResourceExhausted);
@@ -153,11 +156,40 @@ TEST(StoreReaderTest, LongReadsLeaveAThreadAndWaitingReadsAreBounded) {
   Status full = reader.Post(hold);
   EXPECT_EQ(full.code(), StatusCode::kResourceExhausted);
   EXPECT_NE(full.message().find("wait"), std::string::npos) << full.message();
+  EXPECT_EQ(refused.load(), 2u) << "each refusal is counted";
   release.set_value();
   for (int i = 0; i < 200 && reader.pending() > 0; ++i)
     std::this_thread::sleep_for(milliseconds(10));
   EXPECT_EQ(reader.pending(), 0u);
-  EXPECT_TRUE(reader.Post([] {}).ok());
+  EXPECT_TRUE(reader.Post([](const StoreReader::Release&) {}).ok());
+}
+
+// A read that has its answer gives its place back before it sends it: the
+// client's next read, asked the moment the answer arrives, is not refused by
+// the read still returning on its thread.
+TEST(StoreReaderTest, AReadThatReleasesItsPlaceLeavesItToTheNext) {
+  StoreReader reader({.threads = 2, .max_waiting = 0});
+  std::promise<void> release_first;
+  std::shared_future<void> first_may_return = release_first.get_future().share();
+  std::promise<void> answered;
+  ASSERT_TRUE(
+      reader
+          .PostLong([&answered, first_may_return](const StoreReader::Release& release) {
+            release();
+            release();  // a second call does nothing
+            answered.set_value();
+            first_may_return.wait();
+          })
+          .ok());
+  answered.get_future().wait();
+  EXPECT_EQ(reader.pending(), 0u);
+  std::promise<void> second_ran;
+  Status second = reader.PostLong(
+      [&second_ran](const StoreReader::Release&) { second_ran.set_value(); });
+  EXPECT_TRUE(second.ok()) << second.ToString();
+  // The first still holds its thread; the second runs on the other.
+  if (second.ok()) second_ran.get_future().wait();
+  release_first.set_value();
 }
 
 }  // namespace
