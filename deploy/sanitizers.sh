@@ -2,8 +2,9 @@
 # The sanitizer stages CI runs after the normal suite, each in its own tree:
 #   asan  AddressSanitizer + UndefinedBehaviorSanitizer (with LeakSanitizer) in
 #         build-asan/, and the whole ctest suite under it;
-#   tsan  ThreadSanitizer in build-tsan/, and the test binaries whose code
-#         under test runs threads of its own (TSAN_BINARIES below).
+#   tsan  ThreadSanitizer in build-tsan/, and the tests of the binaries whose
+#         code under test runs threads of its own, except those that run
+#         gRPC (below: Debian's gRPC is not instrumented).
 # Every program is built sanitized, so the aibod, rcode-bridge, aibo-sim and
 # aibo-dash processes the tests start are checked too. Their reports go to
 # files in a fresh directory (log_path) rather than to a stderr that a test may
@@ -23,18 +24,28 @@ case "$kind" in
     sanitize="-fsanitize=address,undefined -fno-sanitize-recover=undefined"
     targets=()
     select=()
+    excluded=
     ;;
   tsan)
     sanitize="-fsanitize=thread"
-    # TSAN_BINARIES: the primitives the daemon's threads share (common: Inbox,
-    # Mutex, ChildProcess), the store's writer thread, aibod's brain strand,
-    # gRPC callback threads, dream job and /metrics thread, the bridge's
-    # reader thread and aibo-sim's server thread, and the real processes
-    # together. The learning core's tests are left out (its one pool is a
-    # parallel-for over disjoint ranges), and so are the clients'.
-    binaries=(common_test storage_test server_test rcode_bridge_test integration_test)
+    # The binaries whose code under test runs threads of its own: the
+    # primitives the daemon's threads share (common: Inbox, Mutex,
+    # ChildProcess, GuardedAcceptor), the store's writer thread, aibod's
+    # brain strand, event hub and stream limits, the bridge's reader thread
+    # and aibo-sim's server thread, and the learning core's pool (a dream's
+    # parallel-for must touch disjoint ranges). The clients' are left out.
+    binaries=(common_test storage_test server_test rcode_bridge_test learning_test)
     targets=(--target "${binaries[@]}")
+    # Left out: the tests that run gRPC, in the test or in a process it
+    # starts (integration_test is all of that kind). Debian's gRPC,
+    # protobuf and abseil are not instrumented, so TSan sees none of the
+    # locks and atomics that order their hand-overs to our threads and
+    # reports every such object; docs/TESTING.md has the count. They need
+    # those libraries built with -fsanitize=thread.
+    with_grpc='ServerServicesTest|ExportStreamTest|SimWorldService|BridgeSimTest'
+    with_grpc+='|BridgeDryRunTest|RcodeBridgeProcessTest|RcodeBridgeConfigTest|OverGrpc'
     select=(-L "^($(IFS='|'; echo "${binaries[*]}"))\$")
+    excluded="|$with_grpc"
     ;;
   *)
     echo "usage: deploy/sanitizers.sh asan|tsan [ctest arguments...]" >&2
@@ -60,12 +71,12 @@ log="log_path=$reports/report"
 # allocator_may_return_null: a failed allocation returns null, as glibc's
 # nothrow new does, so the code that reports one is what is tested
 # (QTableTest.AnAllocationThatFailsIsReportedNotThrown asks for petabytes);
-# ASan's default aborts the process instead.
+# ASan's and TSan's default reports and aborts instead.
 export ASAN_OPTIONS="$log:detect_leaks=1:check_initialization_order=1:allocator_may_return_null=1"
 export UBSAN_OPTIONS="$log:print_stacktrace=1"
 # A used suppression is not a report: its summary is not printed.
 export LSAN_OPTIONS="suppressions=$supp/lsan.supp:print_suppressions=0"
-export TSAN_OPTIONS="$log:suppressions=$supp/tsan.supp:print_suppressions=0:second_deadlock_stack=1"
+export TSAN_OPTIONS="$log:suppressions=$supp/tsan.supp:print_suppressions=0:second_deadlock_stack=1:allocator_may_return_null=1"
 
 # First prove the stage can fail: a program built with the same flags that
 # does what this sanitizer must catch has to leave a report file behind.
@@ -97,7 +108,7 @@ starved=OutOfDescriptors
 # is sanitized, so it would only add a build to the stage.
 failed=0
 (cd "$tree" && ctest --output-on-failure --timeout 900 -j"$jobs" "${select[@]}" \
-  -E "$starved|PackageDeb" "$@") || failed=1
+  -E "$starved|PackageDeb$excluded" "$@") || failed=1
 # A file that holds nothing but allocator_may_return_null's warnings (a
 # refused allocation that our code was handed null for, as intended above)
 # is printed but is no report; any other line makes it one.
