@@ -318,8 +318,14 @@ TEST(AiboSimProcessTest, OutOfDescriptorsTurnsClientsAwayAndServesAgainAtOnce) {
   first->SendLine("@DISS");
   first.reset();
 
-  // Its descriptor is free: the next client is served (how soon is a figure
-  // for a benchmark; on a loaded machine it can take more than a second).
+  // Once aibo-sim has closed its descriptor (it sees the client go on its
+  // own time: a client that connected before that would still be turned
+  // away), the next client is served (how soon is a figure for a benchmark;
+  // on a loaded machine it can take more than a second).
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(10);
+  while (OpenFds(sim.pid()) >= fds && std::chrono::steady_clock::now() < deadline)
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  ASSERT_LT(OpenFds(sim.pid()), fds) << "aibo-sim kept the first client's descriptor";
   RcodeTestClient next;
   ASSERT_TRUE(next.Connect(port));
   EXPECT_NE(next.NextText(std::chrono::seconds(10)), "<none>");
