@@ -33,7 +33,8 @@ Brain::Brain(boost::asio::io_context& io, BrainOptions options,
       started_(std::chrono::steady_clock::now()),
       mode_(options_.initial_mode),
       lease_timer_(strand_),
-      action_timer_(strand_) {}
+      action_timer_(strand_),
+      queue_timer_(strand_) {}
 
 Brain::~Brain() { dream_.reset(); }
 
@@ -89,7 +90,11 @@ StatusOr<Mode> Brain::SetMode(std::string_view name, Committed committed) {
     boost::asio::post(strand_, [committed] { committed(Status::Ok()); });
   }
   if (from == to) return from;
-  if (!TakesCommands(to)) queued_command_.reset();
+  if (!TakesCommands(to)) {
+    DropQueuedCommand(
+        FailedPreconditionError("command: dropped before it ran: the mode changed to " +
+                                std::string(ModeName(to)) + ", which takes no commands"));
+  }
   mode_ = to;
   driver_->SetMode(ModeName(to));
   Publish(ModeChanged{to, from});

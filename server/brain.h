@@ -210,6 +210,15 @@ class Brain {
   // Records a person's command (answering request `seq` once committed) and
   // sends it.
   Status PersonAction(learning::ActionId action, uint64_t seq);
+  // Queues a person's command (request `seq`, answered Queued at once) to go
+  // when the robot can take it: once the action in flight has finished, or,
+  // when the episode has no frame yet (feedback has just ended the last),
+  // once its first frame came; dropped, its client told, when none came
+  // within the lease. Replaces a command queued before.
+  void QueueCommand(learning::ActionId action, uint64_t seq);
+  // Forgets the queued command, if any; its client, if still attached, gets
+  // `why` as the answer to its request.
+  void DropQueuedCommand(const Status& why);
   // Sends an action already recorded to the robot; fills `update` (sent to the
   // teleop client once the record commits) with what was taken.
   void Dispatch(learning::ActionId action, learning::ActionSource source,
@@ -280,6 +289,9 @@ class Brain {
   boost::asio::steady_timer action_timer_;
   std::optional<learning::ActionId> queued_command_;  // a person's, waiting its turn
   uint64_t queued_seq_ = 0;
+  // Bounds a queued command's wait for an episode's first frame.
+  boost::asio::steady_timer queue_timer_;
+  uint64_t queue_generation_ = 0;  // changes with every command queued
 
   // The dream running, if any, and what it started from.
   std::unique_ptr<DreamJob> dream_;

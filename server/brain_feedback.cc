@@ -38,7 +38,9 @@ StatusOr<learning::FeedbackResult> Brain::Feedback(bool positive,
   // The judged state is the current one; an action still running is abandoned.
   action_timer_.cancel();
   in_flight_ = 0;
-  queued_command_.reset();
+  DropQueuedCommand(AbortedError(std::string("command: dropped before it ran: ") +
+                                 (positive ? "praise" : "a scolding") +
+                                 " ended the episode"));
   auto update = std::make_shared<TeleopUpdate>();
   StatusOr<learning::FeedbackResult> r =
       driver_->Feedback(positive, TeleopReply(update, seq));

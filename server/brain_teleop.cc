@@ -32,6 +32,7 @@ void Brain::DetachTeleop(TeleopChannel* channel) {
     Interrupt("teleop client left");
   }
   queued_command_.reset();
+  queue_timer_.cancel();
 }
 
 void Brain::ArmLease() {
@@ -57,6 +58,34 @@ void Brain::OnLeaseExpired() {
   holder->Close(AbortedError(why));
 }
 
+void Brain::QueueCommand(ActionId action, uint64_t seq) {
+  queued_command_ = action;
+  queued_seq_ = seq;
+  const uint64_t generation = ++queue_generation_;
+  teleop_->Send(TeleopUpdate{seq, TeleopUpdate::Queued{action}});
+  if (driver_->learner().has_state()) {
+    queue_timer_.cancel();
+    return;
+  }
+  queue_timer_.expires_after(options_.lease_timeout);
+  queue_timer_.async_wait([this, generation](const boost::system::error_code& ec) {
+    if (ec || generation != queue_generation_ || driver_->learner().has_state()) return;
+    DropQueuedCommand(DeadlineExceededError(
+        "command: dropped before it ran: no sensor frame came within " +
+        std::to_string(options_.lease_timeout.count()) +
+        " ms (the lease) to start the episode"));
+  });
+}
+
+void Brain::DropQueuedCommand(const Status& why) {
+  if (!queued_command_.has_value()) return;
+  queued_command_.reset();
+  if (teleop_ != nullptr) {
+    teleop_->Send(
+        TeleopUpdate{queued_seq_, TeleopUpdate::Rejected{why.code(), why.message()}});
+  }
+}
+
 void Brain::OnTeleopRequest(TeleopChannel* channel, const TeleopCommand& request) {
   if (channel != teleop_) return;
   ArmLease();
@@ -75,14 +104,12 @@ void Brain::OnTeleopRequest(TeleopChannel* channel, const TeleopCommand& request
                                   " does not take commands (teach and combined do)");
     } else if (robot_ == nullptr || robot_lost_) {
       s = FailedPreconditionError("command: no robot is linked");
-    } else if (!driver_->learner().has_state()) {
-      s = FailedPreconditionError("command: no sensor frame yet in this episode");
-    } else if (in_flight_ != 0 || driver_->learner().action_pending()) {
-      // The robot is busy; the person's command goes next (overriding the
-      // policy's choice in combined mode).
-      queued_command_ = *a;
-      queued_seq_ = request.seq;
-      channel->Send(TeleopUpdate{request.seq, TeleopUpdate::Queued{*a}});
+    } else if (!driver_->learner().has_state() || in_flight_ != 0 ||
+               driver_->learner().action_pending()) {
+      // The robot is busy, or the episode has not seen its first frame: the
+      // person's command goes next (overriding the policy's choice in
+      // combined mode).
+      QueueCommand(*a, request.seq);
     } else {
       s = PersonAction(*a, request.seq);
     }

@@ -245,7 +245,8 @@ struct TeleopSession::Impl {
         break;
       case v1::TeleopUpdate::kQueued:
         Print("queued: " + u.queued().action().name() +
-              " (runs when the robot finishes its action)");
+              " (runs once the robot has finished its action, or at the new "
+              "episode's first frame)");
         break;
       case v1::TeleopUpdate::KIND_NOT_SET:
         break;

@@ -248,8 +248,8 @@ TEST(DaemonIntegrationTest, TeachPraiseOnlineCombinedOffline) {
     EXPECT_GT(last.updates(), 0u);
     EXPECT_NE(client.Status().fingerprint(), before);
     // Dashboards saw it end.
-    auto dreamt =
-        dash.Next([](const v1::Event& e) { return e.has_dreaming() && e.dreaming().done(); });
+    auto dreamt = dash.Next(
+        [](const v1::Event& e) { return e.has_dreaming() && e.dreaming().done(); });
     ASSERT_TRUE(dreamt);
     EXPECT_TRUE(dreamt->dreaming().installed());
   }
@@ -585,6 +585,37 @@ TEST(DaemonIntegrationTest, BadInputIsRefusedAndTheDaemonKeepsRunning) {
     ASSERT_TRUE(client.StatusCall(&st).ok());
   }
   EXPECT_EQ(daemon.Stop(), 0);
+}
+
+// A key pressed right after praise, before the next episode's first frame,
+// waits for that frame and runs there instead of being refused.
+TEST(DaemonIntegrationTest, ACommandRightAfterPraiseRunsAtTheNextEpisodesFirstFrame) {
+  Daemon daemon;
+  ASSERT_TRUE(daemon.ok());
+  Client client(daemon.channel());
+  FakeRobot robot(daemon.channel());
+  ASSERT_TRUE(client.SetMode("teach").ok());
+  robot.Frame(0, 800, 1);
+  WaitForState(client);
+  FakeTeleop teleop(daemon.channel());
+  ASSERT_TRUE(teleop.Next([](const v1::TeleopUpdate& u) { return u.has_accepted(); }));
+  teleop.Praise(1);
+  ASSERT_TRUE(teleop.Next([](const v1::TeleopUpdate& u) { return u.has_feedback(); }));
+
+  teleop.Command(kSitDown, 2);
+  auto answer = teleop.Next([](const v1::TeleopUpdate& u) {
+    return u.seq() == 2 && (u.has_queued() || u.has_rejected() || u.has_action());
+  });
+  ASSERT_TRUE(answer);
+  EXPECT_TRUE(answer->has_queued()) << answer->DebugString();
+  robot.Frame(1, 400, 2);
+  auto cmd = robot.NextAction();
+  ASSERT_TRUE(cmd);
+  EXPECT_EQ(cmd->action().action().id(), kSitDown);
+  auto taken = teleop.Next(
+      [](const v1::TeleopUpdate& u) { return u.seq() == 2 && u.has_action(); });
+  ASSERT_TRUE(taken);
+  EXPECT_EQ(taken->action().source(), v1::ACTION_SOURCE_PERSON);
 }
 
 TEST(DaemonIntegrationTest, SilenceEndsTheLeaseAndStopsTheRobot) {

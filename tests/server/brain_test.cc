@@ -165,6 +165,107 @@ TEST_F(ServerBrainTest, APersonsCommandInTeachModeIsSentAndAnsweredOnceCommitted
   EXPECT_EQ(Kind<Act>(robot_.sent[1]).action, learning::ActionId{4});
 }
 
+// Praise ends the episode, and the next one has no state until its first
+// frame: a key pressed in between waits for that frame instead of being
+// refused.
+TEST_F(ServerBrainTest, ACommandBeforeTheEpisodesFirstFrameIsQueuedAndRunsWhenItComes) {
+  Make(Mode::kTeach);
+  ASSERT_TRUE(brain_->AttachRobot(&robot_).ok());
+  ASSERT_TRUE(brain_->AttachTeleop(&teleop_).ok());
+  Frame(0, 1);
+  Teleop(TeleopCommand{7, TeleopCommand::Command{3}});
+  ASSERT_EQ(robot_.sent.size(), 1u);
+  Finished(1);
+  Frame(1, 2);
+  Teleop(TeleopCommand{8, TeleopCommand::Praise{}});
+  ASSERT_TRUE(std::holds_alternative<TeleopUpdate::Feedback>(teleop_.sent.back().kind));
+  ASSERT_FALSE(brain_->learner().has_state());
+
+  Teleop(TeleopCommand{9, TeleopCommand::Command{4}});
+  EXPECT_EQ(teleop_.sent.back().seq, 9u);
+  EXPECT_EQ(Kind<TeleopUpdate::Queued>(teleop_.sent.back()).action,
+            learning::ActionId{4});
+  EXPECT_EQ(robot_.sent.size(), 1u) << "nothing is sent before the episode's first frame";
+
+  Frame(0, 3);
+  ASSERT_EQ(robot_.sent.size(), 2u);
+  EXPECT_EQ(Kind<Act>(robot_.sent[1]).action, learning::ActionId{4});
+  EXPECT_EQ(teleop_.sent.back().seq, 9u);
+  const auto& taken = Kind<TeleopUpdate::ActionTaken>(teleop_.sent.back());
+  EXPECT_EQ(taken.action, learning::ActionId{4});
+  EXPECT_EQ(taken.source, learning::ActionSource::kPerson);
+}
+
+// The wait for a first frame is bounded by the lease: a robot that sends
+// none gets the command dropped and its client told, not a command that
+// runs whenever a frame comes.
+TEST_F(ServerBrainTest,
+       AQueuedCommandWithNoFrameWithinTheLeaseIsDroppedAndItsClientTold) {
+  Make(Mode::kTeach, milliseconds(200));
+  ASSERT_TRUE(brain_->AttachRobot(&robot_).ok());
+  ASSERT_TRUE(brain_->AttachTeleop(&teleop_).ok());
+  Teleop(TeleopCommand{5, TeleopCommand::Command{4}});
+  EXPECT_EQ(Kind<TeleopUpdate::Queued>(teleop_.sent.back()).action,
+            learning::ActionId{4});
+  // Heartbeats keep the lease; the command's wait ends at 200 ms all the same.
+  uint64_t seq = 6;
+  for (int i = 0; i < 5; ++i) {
+    RunFor(milliseconds(80));
+    Teleop(TeleopCommand{seq++, TeleopCommand::Heartbeat{}});
+  }
+  ASSERT_FALSE(teleop_.closed.has_value()) << "the lease was kept";
+  const TeleopUpdate* dropped = nullptr;
+  for (const TeleopUpdate& u : teleop_.sent) {
+    if (u.seq == 5 && std::holds_alternative<TeleopUpdate::Rejected>(u.kind))
+      dropped = &u;
+  }
+  ASSERT_NE(dropped, nullptr) << "the client was not told";
+  const auto& rejected = Kind<TeleopUpdate::Rejected>(*dropped);
+  EXPECT_EQ(rejected.code, StatusCode::kDeadlineExceeded);
+  EXPECT_EQ(rejected.message,
+            "command: dropped before it ran: no sensor frame came within 200 ms (the "
+            "lease) to start the episode");
+  Frame(0, 1);
+  EXPECT_TRUE(robot_.sent.empty()) << "a dropped command does not run later";
+}
+
+// A command queued behind a running action, then overtaken by praise or a
+// mode without commands, is dropped with the reason, never left unanswered.
+TEST_F(ServerBrainTest, AQueuedCommandThatCannotRunIsAnsweredWithTheReason) {
+  Make(Mode::kTeach);
+  ASSERT_TRUE(brain_->AttachRobot(&robot_).ok());
+  ASSERT_TRUE(brain_->AttachTeleop(&teleop_).ok());
+  Frame(0, 1);
+  Teleop(TeleopCommand{7, TeleopCommand::Command{3}});
+  Teleop(TeleopCommand{8, TeleopCommand::Command{4}});
+  ASSERT_TRUE(std::holds_alternative<TeleopUpdate::Queued>(teleop_.sent.back().kind));
+  Teleop(TeleopCommand{9, TeleopCommand::Praise{}});
+  bool told = false;
+  for (const TeleopUpdate& u : teleop_.sent) {
+    if (u.seq != 8 || !std::holds_alternative<TeleopUpdate::Rejected>(u.kind)) continue;
+    told = true;
+    EXPECT_EQ(Kind<TeleopUpdate::Rejected>(u).message,
+              "command: dropped before it ran: praise ended the episode");
+  }
+  EXPECT_TRUE(told);
+
+  Frame(0, 2);
+  Teleop(TeleopCommand{10, TeleopCommand::Command{3}});
+  Teleop(TeleopCommand{11, TeleopCommand::Command{4}});
+  ASSERT_TRUE(std::holds_alternative<TeleopUpdate::Queued>(teleop_.sent.back().kind));
+  ASSERT_TRUE(brain_->SetMode("idle").ok());
+  Poll();
+  told = false;
+  for (const TeleopUpdate& u : teleop_.sent) {
+    if (u.seq != 11 || !std::holds_alternative<TeleopUpdate::Rejected>(u.kind)) continue;
+    told = true;
+    EXPECT_EQ(Kind<TeleopUpdate::Rejected>(u).message,
+              "command: dropped before it ran: the mode changed to idle, which takes no "
+              "commands");
+  }
+  EXPECT_TRUE(told);
+}
+
 TEST_F(ServerBrainTest, PraiseEndsTheEpisodeAndAnswersWithTheFeedback) {
   Make(Mode::kIdle);
   ASSERT_TRUE(brain_->AttachRobot(&robot_).ok());
