@@ -622,6 +622,28 @@ TEST_F(JoyEndToEndTest, KeyboardModeOnATerminal) {
   EXPECT_EQ(robot_->Count(kDoNothing), 0);
 }
 
+// A key pressed right after praise, before the next episode has its first
+// frame, waits for that frame in aibod and runs there; it used to be refused
+// ("no sensor frame yet in this episode").
+TEST_F(JoyEndToEndTest, AKeyRightAfterPraiseRunsAtTheNextEpisodesFirstFrame) {
+  PtyChild joy;
+  ASSERT_TRUE(joy.Start({"--keyboard", "--addr", daemon_.address()}));
+  ASSERT_TRUE(joy.WaitFor("holding the teleop lease")) << joy.output();
+  joy.Type("w");
+  ASSERT_EQ(robot_->NextAction(), kWalkForward);
+  ASSERT_TRUE(joy.WaitFor("step ")) << joy.output();
+
+  joy.Type("p1");  // praise and sit_down at once, as a quick hand does
+  ASSERT_TRUE(joy.WaitFor("feedback recorded")) << joy.output();
+  EXPECT_EQ(robot_->NextAction(), kSitDown) << joy.output();
+  ASSERT_TRUE(joy.WaitFor("robot: sit_down, chosen by you")) << joy.output();
+  EXPECT_EQ(Occurrences(joy.output(), "aibod refused"), 0u) << joy.output();
+
+  joy.Type("\x1b");
+  EXPECT_TRUE(joy.Drain()) << joy.output();
+  EXPECT_EQ(joy.Wait(), 0) << joy.output();
+}
+
 // Ctrl-C on the terminal and SIGTERM: one stop, then a clean exit.
 class JoyLeavingTest : public JoyEndToEndTest,
                        public ::testing::WithParamInterface<const char*> {};
