@@ -86,12 +86,12 @@ struct StepResult {
 // What praise or scolding did.
 struct FeedbackResult {
   uint64_t episode = 0;
-  StateKey state = 0;              // the state judged
+  StateKey state = 0;  // the state judged
   // How many steps before the current one the judged step is (0 unless the
   // learner credits a person's delay: LearnerConfig::feedback_delay).
   uint32_t steps_back = 0;
-  int64_t time_micros = 0;         // the learner's clock when it was given
-  uint64_t reward_entry = 0;       // id of the final entry recorded (0: none)
+  int64_t time_micros = 0;    // the learner's clock when it was given
+  uint64_t reward_entry = 0;  // id of the final entry recorded (0: none)
   // No entry was recorded: the judged state (or transition) had been reached
   // earlier in the episode (RewardOptions::skip_revisited_finals).
   bool revisited = false;
@@ -178,6 +178,10 @@ class Learner {
   virtual StatusOr<Explanation> Explain() = 0;
   virtual StatusOr<Explanation> Explain(std::span<const double> raw,
                                         std::span<const ActionId> memory) = 0;
+  // The same for a state given by its key (as reward entries, episodes and
+  // events name it). INVALID_ARGUMENT naming the key when it is no state of
+  // this state space; FAILED_PRECONDITION when the keys are hashed.
+  virtual StatusOr<Explanation> Explain(StateKey key) = 0;
 
   // The whole learning state (table, reward model, episode, traces, memory,
   // RNG) as bytes, and back. LoadState refuses bytes of another shape with

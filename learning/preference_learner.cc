@@ -140,6 +140,13 @@ StatusOr<Explanation> PreferenceLearner::Explain(std::span<const double> raw,
   return MakeExplanation();
 }
 
+StatusOr<Explanation> PreferenceLearner::Explain(StateKey key) {
+  std::vector<int> bins(space_.num_sensors());
+  ShortTermMemory m(space_.memory_length());
+  AIBO_RETURN_IF_ERROR(space_.Decode(key, bins, &m));
+  return MakeExplanation();
+}
+
 std::string PreferenceLearner::SaveState() const {
   std::string out;
   detail::ByteWriter w(&out);

@@ -44,6 +44,7 @@ class PreferenceLearner final : public Learner {
   StatusOr<Explanation> Explain() override;
   StatusOr<Explanation> Explain(std::span<const double> raw,
                                 std::span<const ActionId> memory) override;
+  StatusOr<Explanation> Explain(StateKey key) override;
   std::string SaveState() const override;
   std::function<std::string()> CaptureState() const override {
     // A copy's traces keep row pointers into this table, but SaveState reads

@@ -187,6 +187,7 @@ Status StateSpace::Decode(StateKey key, std::span<int> bins,
                           ShortTermMemory* memory) const {
   if (hashed_) return FailedPreconditionError("hashed state keys cannot be decoded");
   if (bins.size() != sensors_.size()) return InvalidArgumentError("wrong bin count");
+  const StateKey given = key;
   size_t d = 0;
   for (; d < sensors_.size(); ++d) {
     const uint64_t radix = sensors_[d].discretizer.radix();
@@ -199,6 +200,15 @@ Status StateSpace::Decode(StateKey key, std::span<int> bins,
     const uint64_t radix = actions_.size() + 1;
     slots[i] = static_cast<int>(key % radix) - 1;
     key /= radix;
+    if (i > 0 && slots[i] >= 0 && slots[i - 1] < 0) {
+      return InvalidArgumentError("state key " + std::to_string(given) +
+                                  " is no state: its memory has an empty slot newer "
+                                  "than a full one");
+    }
+  }
+  if (key != 0) {
+    return InvalidArgumentError("state key " + std::to_string(given) +
+                                " is past this state space's last state");
   }
   for (int i = memory_length_ - 1; i >= 0; --i) {
     if (slots[i] >= 0) m.Push(slots[i]);

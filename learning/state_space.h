@@ -83,7 +83,9 @@ class StateSpace {
   StatusOr<StateKey> Encode(std::span<const double> raw, const ShortTermMemory& memory);
 
   // Inverse of Key in mixed-radix mode: fills bins and memory. FAILED_PRECONDITION
-  // when hashed.
+  // when hashed; INVALID_ARGUMENT, naming the key, when no bins and memory have
+  // it (past the last state, or a memory with an empty slot newer than a full
+  // one).
   Status Decode(StateKey key, std::span<int> bins, ShortTermMemory* memory) const;
   // The key of the state that differs from `key` only in sensor i's bin, moved by
   // delta; nullopt when that bin would leave the sensor's range. Masks are not

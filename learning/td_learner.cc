@@ -586,6 +586,13 @@ StatusOr<Explanation> TdLearner::Explain(std::span<const double> raw,
   return MakeExplanation(key, bins, m);
 }
 
+StatusOr<Explanation> TdLearner::Explain(StateKey key) {
+  std::vector<int> bins(space_.num_sensors());
+  ShortTermMemory m(space_.memory_length());
+  AIBO_RETURN_IF_ERROR(space_.Decode(key, bins, &m));
+  return MakeExplanation(key, bins, m);
+}
+
 uint64_t TdLearner::Fingerprint() const {
   return q_.Fingerprint() * 31 + reward_.Fingerprint();
 }

@@ -79,6 +79,7 @@ class TdLearner final : public Learner {
   StatusOr<Explanation> Explain() override;
   StatusOr<Explanation> Explain(std::span<const double> raw,
                                 std::span<const ActionId> memory) override;
+  StatusOr<Explanation> Explain(StateKey key) override;
   std::string SaveState() const override;
   std::function<std::string()> CaptureState() const override {
     // A copy's traces keep row pointers into this table, but SaveState reads
@@ -133,9 +134,9 @@ class TdLearner final : public Learner {
     float decay = 0;  // trace decay its (deferred) update applies
   };
 
-  struct Recent {  // a step of the episode, kept for a delayed judgement
-    TransitionKey key;       // as Feedback would judge it then
-    int64_t arrived = 0;     // the clock when it was observed
+  struct Recent {              // a step of the episode, kept for a delayed judgement
+    TransitionKey key;         // as Feedback would judge it then
+    int64_t arrived = 0;       // the clock when it was observed
     uint64_t path_before = 0;  // path_ entries before this step's own
   };
 
@@ -235,7 +236,7 @@ class TdLearner final : public Learner {
   Ending ending_;
   FeedbackDelay delay_;
   std::vector<Recent> recent_;  // kept only with delay_ on
-  std::vector<int> fill_;  // sensor indices of LearnerConfig::fill_unvisited
+  std::vector<int> fill_;       // sensor indices of LearnerConfig::fill_unvisited
 };
 
 }  // namespace aibo::learning

@@ -124,7 +124,16 @@ Status Brain::SetParams(const ParamsChange& p, Committed committed) {
 
 StatusOr<PolicyAnswer> Brain::Query(const PolicyQuery& query) {
   StatusOr<learning::Explanation> ex = learning::Explanation{};
-  if (query.state.has_value()) {
+  if (query.state_key.has_value()) {
+    if (query.state.has_value()) {
+      return InvalidArgumentError(
+          "state_key: give a state by its key or by its sensors, "
+          "not both");
+    }
+    ex = driver_->learner().Explain(*query.state_key);
+    if (!ex.ok())
+      return Status(ex.status().code(), "state_key: " + ex.status().message());
+  } else if (query.state.has_value()) {
     std::vector<double> raw;
     AIBO_RETURN_IF_ERROR(ValuesFrom(driver_->learner().state_space(),
                                     query.state->sensors, "state.sensors", &raw));

@@ -190,6 +190,8 @@ struct PolicyQuery {
     std::vector<int> memory;  // action ids, newest first; not yet checked
   };
   std::optional<State> state;
+  // A state by its key instead (as reward entries and events name it).
+  std::optional<uint64_t> state_key;
 };
 
 // A reward-model entry with its action resolved (-1: not keyed on one).

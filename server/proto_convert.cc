@@ -146,6 +146,7 @@ PolicyQuery FromProto(const v1::PolicyQuery& query) {
         FromProto(query.state().sensors()),
         std::vector<int>(query.state().memory().begin(), query.state().memory().end())};
   }
+  if (query.has_state_key()) q.state_key = query.state_key();
   return q;
 }
 

@@ -47,6 +47,27 @@ TEST(StateSpaceTest, MemoryIsPartOfTheKey) {
   EXPECT_EQ(decoded, m);
 }
 
+// Only keys that Key can produce decode: not one past the last state, not a
+// memory with an empty slot newer than a full one.
+TEST(StateSpaceTest, DecodeRefusesKeysThatNameNoState) {
+  StateSpace space = SpaceOf(BehaviourSequenceConfig());  // 2 bins, memory 3 of 24
+  std::vector<int> bins(1);
+  ShortTermMemory m(3);
+  // Digits: bin, then memory slots newest first, each 0 (empty) .. 24.
+  const StateKey newest_empty_oldest_full = 0 + 2 * (0 + 25 * (0 + 25 * 5));
+  Status gap = space.Decode(newest_empty_oldest_full, bins, &m);
+  EXPECT_EQ(gap.code(), StatusCode::kInvalidArgument);
+  EXPECT_EQ(gap.message(),
+            "state key 6250 is no state: its memory has an empty slot "
+            "newer than a full one");
+  Status past = space.Decode(2 * 25 * 25 * 25, bins, &m);
+  EXPECT_EQ(past.code(), StatusCode::kInvalidArgument);
+  EXPECT_EQ(past.message(), "state key 31250 is past this state space's last state");
+  const StateKey full = 1 + 2 * (3 + 25 * (2 + 25 * 1));
+  ASSERT_TRUE(space.Decode(full, bins, &m).ok());
+  EXPECT_EQ(space.Key(bins, m), full);
+}
+
 TEST(StateSpaceTest, EveryDistinctStateHasADistinctKey) {
   StateSpace space = SpaceOf(AndysTestConfig(2));
   std::set<StateKey> keys;

@@ -236,6 +236,36 @@ TEST(TdLearnerTest, ExplainNamesActionsMemoryAndRewards) {
   EXPECT_EQ(before->greedy, ActionId::kWalkBackward);
 }
 
+// A state named by its key (as reward entries print it) is explained as the
+// same state given by its sensors and memory.
+TEST(TdLearnerTest, ExplainByKeyIsExplainByTheSameSensorsAndMemory) {
+  auto l = Make(BehaviourSequenceConfig());
+  ASSERT_TRUE(l->Observe(kBall).ok());
+  ASSERT_TRUE(l->Command(ActionId::kWalkBackward).ok());
+  ASSERT_TRUE(l->Observe(kBall).ok());
+  auto now = l->Explain();
+  ASSERT_TRUE(now.ok());
+  auto by_key = l->Explain(now->state);
+  ASSERT_TRUE(by_key.ok()) << by_key.status().ToString();
+  const ActionId memory[] = {ActionId::kWalkBackward};
+  auto by_raw = l->Explain(kBall, memory);
+  ASSERT_TRUE(by_raw.ok());
+  for (const auto* e : {&*by_key, &*by_raw}) {
+    EXPECT_EQ(e->state, now->state);
+    EXPECT_EQ(e->bins, now->bins);
+    EXPECT_EQ(e->memory, now->memory);
+    EXPECT_EQ(e->q, now->q);
+    EXPECT_EQ(e->greedy, now->greedy);
+    EXPECT_EQ(e->text, now->text);
+  }
+  // 2 ball bins x 25^3 memories: the first key past the last state is no state.
+  auto past = l->Explain(StateKey{2 * 25 * 25 * 25});
+  EXPECT_EQ(past.status().code(), StatusCode::kInvalidArgument);
+  EXPECT_EQ(past.status().message(),
+            "state key 31250 is past this state space's last state");
+  EXPECT_TRUE(l->Explain(StateKey{2 * 25 * 25 * 25 - 1}).ok());
+}
+
 TEST(TdLearnerTest, SavedStateContinuesBitForBit) {
   auto a = Make(BehaviourSequenceConfig(), 5);
   ASSERT_TRUE(a->Observe(kNoBall).ok());

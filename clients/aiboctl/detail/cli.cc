@@ -35,10 +35,17 @@ Cli::Cli()
   Add(mode_set, "mode set", CmdModeSet);
 
   auto state_options = [&s](CLI::App* a) {
-    a->add_option("--state", s.state,
-                  "Sensor values NAME=VALUE,... (default: the robot's current state)");
-    a->add_option("--memory", s.memory,
-                  "Short-term memory, newest first: action names or ids a,b,c");
+    CLI::Option* state = a->add_option(
+        "--state", s.state,
+        "Sensor values NAME=VALUE,... (default: the robot's current state)");
+    CLI::Option* memory =
+        a->add_option("--memory", s.memory,
+                      "Short-term memory, newest first: action names or ids a,b,c");
+    a->add_option("--state-key", s.key,
+                  "Instead: the state with this key, as `rewards list` and `episodes "
+                  "show` print it")
+        ->excludes(state)
+        ->excludes(memory);
   };
   CLI::App* policy = app_.add_subcommand(
       "policy", "Q-values, probabilities and greedy action for a state");

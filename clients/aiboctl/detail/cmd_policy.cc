@@ -1,4 +1,5 @@
-// aiboctl policy, why: the learnt policy in a state given by --state and --memory.
+// aiboctl policy, why: the learnt policy in a state given by --state and
+// --memory, or by --state-key.
 #include <charconv>
 #include <cmath>
 #include <cstdint>
@@ -96,7 +97,16 @@ CommandResult QueryPolicy(Session& s, v1::PolicyAnswer* answer) {
   auto stub = v1::Policy::NewStub(s.channel());
   v1::PolicyQuery query;
   const Settings& set = s.settings();
-  if (!set.state.empty() || !set.memory.empty()) {
+  if (!set.key.empty()) {
+    uint64_t key = 0;
+    auto [p, ec] = std::from_chars(set.key.data(), set.key.data() + set.key.size(), key);
+    if (ec != std::errc() || p != set.key.data() + set.key.size()) {
+      return InvalidArgumentError("--state-key: '" + set.key +
+                                  "' is not a state key (a whole number >= 0, as "
+                                  "`rewards list` prints it)");
+    }
+    query.set_state_key(key);
+  } else if (!set.state.empty() || !set.memory.empty()) {
     v1::PolicyAnswer known;
     if (NeedsActionNames(set)) {
       // The action list comes with any answer; ask for the state without memory.

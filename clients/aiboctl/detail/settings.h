@@ -26,6 +26,7 @@ struct Settings {
   std::string mode;
   std::string state;
   std::string memory;
+  std::string key;         // policy/why --state-key: a state by its key
   bool ambiguous = false;  // why --ambiguous
   uint64_t id = 0;
   uint32_t sweeps = 0;                    // 0: aibod's configured pass limit

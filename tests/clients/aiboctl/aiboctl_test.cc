@@ -256,6 +256,37 @@ TEST_F(AiboctlTest, WhyPrintsTheExplanation) {
                 (j["explanation"].get<std::string>().ends_with('\n') ? "" : "\n"));
 }
 
+// A state named by its key, as `rewards list` and `episodes show` print it, is
+// the same state as the one given by its sensors and memory.
+TEST_F(AiboctlTest, PolicyAndWhyByStateKey) {
+  Result by_state = Ctl(With({"-o", "json", "policy", "--state",
+                              "Pink_Ball=1,Distance=400", "--memory", "sit_down"}));
+  ASSERT_EQ(by_state.code, 0) << by_state.err;
+  const json state = json::parse(by_state.out);
+  const std::string key = state["state"].get<std::string>();
+  Result by_key = Ctl(With({"-o", "json", "policy", "--state-key", key}));
+  ASSERT_EQ(by_key.code, 0) << by_key.err;
+  EXPECT_EQ(json::parse(by_key.out), state);
+  Result why_state =
+      Ctl(With({"why", "--state", "Pink_Ball=1,Distance=400", "--memory", "sit_down"}));
+  Result why_key = Ctl(With({"why", "--state-key", key}));
+  ASSERT_EQ(why_key.code, 0) << why_key.err;
+  EXPECT_EQ(why_key.out, why_state.out);
+
+  Result not_a_number = Ctl(With({"why", "--state-key", "twelve"}));
+  EXPECT_EQ(not_a_number.code, 2);
+  EXPECT_THAT(not_a_number.err, HasSubstr("--state-key: 'twelve' is not a state key"));
+  Result both = Ctl(With({"policy", "--state-key", key, "--state", "Pink_Ball=1"}));
+  EXPECT_EQ(both.code, 2) << both.err;
+  EXPECT_THAT(both.err, HasSubstr("excludes"));
+  Result no_state = Ctl(With({"why", "--state-key", "18446744073709551615"}));
+  EXPECT_EQ(no_state.code, 1);
+  EXPECT_THAT(no_state.err, HasSubstr("INVALID_ARGUMENT"));
+  EXPECT_THAT(no_state.err,
+              HasSubstr("state_key: state key 18446744073709551615 is past this state "
+                        "space's last state"));
+}
+
 TEST_F(AiboctlTest, WhyAmbiguousSaysWhenThereAreNone) {
   Result r = Ctl(With({"-o", "json", "why", "--ambiguous"}));
   ASSERT_EQ(r.code, 0) << r.err;
