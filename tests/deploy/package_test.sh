@@ -1,8 +1,6 @@
 #!/usr/bin/env bash
 # The Debian package, built and taken apart with the real tools.
-# deploy/package.sh builds it in BUILD-deb, RelWithDebInfo, so the main build's
-# objects are ccache hits (ccache's base_dir makes paths relative to the build
-# tree, so the tree sits beside BUILD, at its depth). Its control fields,
+# deploy/package.sh builds it in BUILD-deb (package_deb.sh). Its control fields,
 # conffiles, maintainer scripts and file list are checked; it is extracted with
 # dpkg-deb -x into a scratch root, whose aibod, aibo-sim, rcode-bridge and
 # aiboctl then run together from their installed configs; systemd-analyze
@@ -29,13 +27,8 @@ fail() {
 }
 
 # --- build ------------------------------------------------------------------
-if [ -n "${AIBO_PACKAGE_DEB:-}" ]; then
-  deb=$AIBO_PACKAGE_DEB
-else
-  deb=$(AIBO_PACKAGE_BUILD_DIR="$build-deb" AIBO_PACKAGE_BUILD_TYPE=RelWithDebInfo \
-    nice bash "$src/deploy/package.sh" 2>"$tmp/package.log") ||
-    { tail -30 "$tmp/package.log" >&2; fail "deploy/package.sh failed"; }
-fi
+. "$src/tests/deploy/package_deb.sh"
+deb=$(package_deb "$src" "$build" "$tmp/package.log") || fail "no package to test"
 version=$(sed -n 's/^project(aibo_learn VERSION \([0-9.]*\).*/\1/p' "$src/CMakeLists.txt")
 [ "$(basename "$deb")" = "aibo-learn_${version}_amd64.deb" ] ||
   fail "package.sh printed '$deb', expected .../aibo-learn_${version}_amd64.deb"
@@ -64,12 +57,7 @@ done
 grep -q 'adduser --system --group' "$tmp/control/postinst" || fail "postinst makes no aibod user"
 grep -q 'deb-systemd-helper enable aibod.service' "$tmp/control/postinst" ||
   fail "postinst does not enable aibod.service"
-expected_conffiles="/etc/aibo-learn/aibod.toml
-/etc/aibo-learn/actions-ers210.toml
-/etc/aibo-learn/aibo-sim.toml
-/etc/aibo-learn/aibo-dash.env
-/etc/aibo-learn/robots/aibo1.toml
-/etc/aibo-learn/robots/sim.toml"
+expected_conffiles=$package_conffiles
 [ "$(sort "$tmp/control/conffiles")" = "$(sort <<<"$expected_conffiles")" ] ||
   fail "conffiles: $(cat "$tmp/control/conffiles")"
 
@@ -96,7 +84,7 @@ fi
 # --- the installed programs, from a scratch root ----------------------------
 root="$tmp/root"
 dpkg-deb -x "$deb" "$root"
-for b in aibod rcode-bridge aibo-sim aiboctl aibo-joy aibo-dash aibo-teacher; do
+for b in $package_binaries; do
   if readelf -d "$root/usr/bin/$b" | grep -Eq 'RPATH|RUNPATH'; then
     fail "$b keeps a build-tree RPATH"
   fi
