@@ -17,6 +17,9 @@ packages=(
   python3 python3-grpcio python3-protobuf
   chromium nodejs npm librsvg2-bin
   openssl
+  # a Debian 12 root to install the package into, and systemd to boot it
+  # (tests/deploy/package_root_test.sh)
+  mmdebstrap systemd-container iproute2
 )
 
 if [ "$(id -u)" -ne 0 ]; then
