@@ -78,7 +78,7 @@ prepare() {
   trap 'rm -rf "$tmp"' EXIT
   timeout 60 /usr/lib/apt/apt-helper download-file "$mirror/dists/bookworm/InRelease" \
     "$tmp/InRelease" >"$tmp/probe.log" 2>&1 ||
-    skip "the Debian mirror $mirror is not reachable: $(tail -1 "$tmp/probe.log")"
+    skip "the Debian mirror $mirror is not reachable: $(grep -m1 '^E:' "$tmp/probe.log" || tail -1 "$tmp/probe.log")"
 
   local deb
   deb=$(package_deb "$src" "$build" "$tmp/package.log") || fail "no package to test"
@@ -310,8 +310,13 @@ boot_with_systemd() {
   local mode
   mode=$(in_systemd stat -c '%a %U %G' /run/aibod/aibod.sock) || fail "no /run/aibod/aibod.sock"
   [ "$mode" = "660 aibod aibod" ] || fail "aibod.service's socket is $mode"
-  in_systemd setpriv --reuid=labuser --regid=labuser --init-groups --inh-caps=-all aiboctl status >"$tmp/status" 2>&1 ||
+  in_systemd setpriv --reuid=labuser --regid=labuser --init-groups --inh-caps=-all \
+    aiboctl status >"$tmp/status" 2>&1 ||
     fail "aiboctl status over aibod.service's socket: $(cat "$tmp/status")"
+  # The running unit's exposure, as systemd itself scores it (package_test.sh
+  # checks the offline score).
+  echo "systemd-analyze security aibod.service in the booted root:" \
+    "$(in_systemd systemd-analyze security aibod.service 2>&1 | grep -o 'Overall exposure level.*')"
 
   in_systemd systemctl start aibo-sim.service aibo-dash.service ||
     { in_systemd journalctl --no-pager | tail -20 >&2; fail "systemctl start aibo-sim aibo-dash"; }
