@@ -455,6 +455,21 @@ life_cycle() {
   fi
   echo "remove: programs and units gone; conffiles, user aibod and /var/lib/aibod kept; aibod.service masked"
 
+  # Installed again after a remove: the mask goes, aibod.service is enabled
+  # and runs again, with the admin's config; then removed once more.
+  apt_in_root -o Dpkg::Options::=--force-confold install /var/tmp/aibo-learn-upgrade.deb
+  [ ! -L "$root/etc/systemd/system/aibod.service" ] || fail "a reinstall left aibod.service masked"
+  [ "$(in_root systemctl is-enabled aibod.service)" = enabled ] ||
+    fail "after remove and install aibod.service is $(in_root systemctl is-enabled aibod.service)"
+  local running=""
+  if [ $target = in_systemd ]; then
+    eventually unit_is aibod.service active || fail "after remove and install aibod.service is not active"
+    running=" and running"
+  fi
+  grep -q '^# edited by the lab' "$conf" || fail "remove and install lost the admin's aibod.toml"
+  apt_in_root remove aibo-learn
+  echo "installed again after the remove: aibod.service unmasked, enabled$running; the admin's aibod.toml kept"
+
   # Purge: the configs and the package's unit records go; the user and the
   # store stay (Debian's way: files may still be theirs, the store is the
   # lab's).
