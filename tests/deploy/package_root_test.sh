@@ -16,8 +16,10 @@
 #     (Type=notify: active means READY=1 came), aibo-sim.service with
 #     rcode-bridge@sim linked, aibo-dash.service, aiboctl over
 #     /run/aibod/aibod.sock, a clean systemctl stop;
-#   - the maintainer scripts' life cycle: reinstall, an upgrade that keeps the
-#     admin's edited conffile (--force-confold), remove, purge.
+#   - the maintainer scripts' life cycle, in the booted root where it booted
+#     (so their systemctl calls act), else chrooted: reinstall, an upgrade
+#     that keeps the admin's edited conffile (--force-confold), remove,
+#     install again, remove, purge.
 #
 # Usage: package_root_test.sh SOURCE_DIR BUILD_DIR
 # The .deb as package_test.sh gets it (AIBO_PACKAGE_DEB, or built in
