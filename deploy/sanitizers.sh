@@ -104,8 +104,9 @@ rm -f "$reports"/*
 # has just read; a report cannot open its log file; LeakSanitizer cannot read
 # /proc/self/task at exit. Their reports would be the runtime's, not ours.
 starved=OutOfDescriptors
-# PackageDeb builds and tests the .deb in a gcc tree of its own: nothing of it
-# is sanitized, so it would only add a build to the stage.
+# PackageDeb and PackageDebInstallRoot (the pattern matches both) build and
+# test the .deb in a gcc tree of their own: nothing of it is sanitized, so
+# they would only add a build to the stage.
 failed=0
 (cd "$tree" && ctest --output-on-failure --timeout 900 -j"$jobs" "${select[@]}" \
   -E "$starved|PackageDeb$excluded" "$@") || failed=1
