@@ -618,14 +618,17 @@ TEST(AiboctlCompletionTest, CoversSubcommandsAndIsCommitted) {
               HasSubstr("\"mode set\") words=\"idle teach online combined offline"));
   EXPECT_THAT(script, HasSubstr("\"dream\") words=\"start cancel watch"));
   EXPECT_THAT(script, HasSubstr("--token-file"));
+  // Every option that takes a file completes file names, the mTLS pair too.
+  EXPECT_THAT(script, HasSubstr("--token-file|--ca-file|--cert|--key|-f|--file) "
+                                "COMPREPLY=($(compgen -f"));
   EXPECT_EQ(ReadFile(std::string(AIBO_SOURCE_DIR) + "/deploy/aiboctl.bash-completion"),
             script)
       << "regenerate: aiboctl completion bash > deploy/aiboctl.bash-completion";
 }
 
-// aiboctl over a Unix socket. aibod cannot listen on one yet, so an
-// in-process gRPC server serves the standard health service on unix: in a
-// temporary directory, and the real binary checks it.
+// aiboctl over a Unix socket, alone: an in-process gRPC server serves the
+// standard health service on unix: in a temporary directory, and the real
+// binary checks it (aibod's own socket is tests/integration/listeners_test.cc).
 TEST(AiboctlUnixSocketTest, ChecksHealthOverASocketByAddressAndWithNoAddress) {
   TempDir dir;
   const std::string path = dir.path() + "/aibod.sock";
