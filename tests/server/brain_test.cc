@@ -77,6 +77,14 @@ class ServerBrainTest : public ::testing::Test {
     brain_->OnTeleopRequest(&teleop_, r);
     Poll();
   }
+  // The teleop client's Rejected answer to request `seq`; null when none came.
+  const TeleopUpdate::Rejected* RejectionOf(uint64_t seq) const {
+    for (const TeleopUpdate& u : teleop_.sent) {
+      const auto* r = std::get_if<TeleopUpdate::Rejected>(&u.kind);
+      if (u.seq == seq && r != nullptr) return r;
+    }
+    return nullptr;
+  }
   // The faults published so far, by `what`.
   std::vector<aibo::v1::Fault> Faults() {
     std::vector<aibo::v1::Fault> out;
@@ -214,15 +222,10 @@ TEST_F(ServerBrainTest,
     Teleop(TeleopCommand{seq++, TeleopCommand::Heartbeat{}});
   }
   ASSERT_FALSE(teleop_.closed.has_value()) << "the lease was kept";
-  const TeleopUpdate* dropped = nullptr;
-  for (const TeleopUpdate& u : teleop_.sent) {
-    if (u.seq == 5 && std::holds_alternative<TeleopUpdate::Rejected>(u.kind))
-      dropped = &u;
-  }
-  ASSERT_NE(dropped, nullptr) << "the client was not told";
-  const auto& rejected = Kind<TeleopUpdate::Rejected>(*dropped);
-  EXPECT_EQ(rejected.code, StatusCode::kDeadlineExceeded);
-  EXPECT_EQ(rejected.message,
+  const TeleopUpdate::Rejected* rejected = RejectionOf(5);
+  ASSERT_NE(rejected, nullptr) << "the client was not told";
+  EXPECT_EQ(rejected->code, StatusCode::kDeadlineExceeded);
+  EXPECT_EQ(rejected->message,
             "command: dropped before it ran: no sensor frame came within 200 ms (the "
             "lease) to start the episode");
   Frame(0, 1);
@@ -240,14 +243,10 @@ TEST_F(ServerBrainTest, AQueuedCommandThatCannotRunIsAnsweredWithTheReason) {
   Teleop(TeleopCommand{8, TeleopCommand::Command{4}});
   ASSERT_TRUE(std::holds_alternative<TeleopUpdate::Queued>(teleop_.sent.back().kind));
   Teleop(TeleopCommand{9, TeleopCommand::Praise{}});
-  bool told = false;
-  for (const TeleopUpdate& u : teleop_.sent) {
-    if (u.seq != 8 || !std::holds_alternative<TeleopUpdate::Rejected>(u.kind)) continue;
-    told = true;
-    EXPECT_EQ(Kind<TeleopUpdate::Rejected>(u).message,
-              "command: dropped before it ran: praise ended the episode");
-  }
-  EXPECT_TRUE(told);
+  const TeleopUpdate::Rejected* by_praise = RejectionOf(8);
+  ASSERT_NE(by_praise, nullptr) << "the client was not told";
+  EXPECT_EQ(by_praise->message,
+            "command: dropped before it ran: praise ended the episode");
 
   Frame(0, 2);
   Teleop(TeleopCommand{10, TeleopCommand::Command{3}});
@@ -255,15 +254,11 @@ TEST_F(ServerBrainTest, AQueuedCommandThatCannotRunIsAnsweredWithTheReason) {
   ASSERT_TRUE(std::holds_alternative<TeleopUpdate::Queued>(teleop_.sent.back().kind));
   ASSERT_TRUE(brain_->SetMode("idle").ok());
   Poll();
-  told = false;
-  for (const TeleopUpdate& u : teleop_.sent) {
-    if (u.seq != 11 || !std::holds_alternative<TeleopUpdate::Rejected>(u.kind)) continue;
-    told = true;
-    EXPECT_EQ(Kind<TeleopUpdate::Rejected>(u).message,
-              "command: dropped before it ran: the mode changed to idle, which takes no "
-              "commands");
-  }
-  EXPECT_TRUE(told);
+  const TeleopUpdate::Rejected* by_mode = RejectionOf(11);
+  ASSERT_NE(by_mode, nullptr) << "the client was not told";
+  EXPECT_EQ(by_mode->message,
+            "command: dropped before it ran: the mode changed to idle, which takes no "
+            "commands");
 }
 
 TEST_F(ServerBrainTest, PraiseEndsTheEpisodeAndAnswersWithTheFeedback) {

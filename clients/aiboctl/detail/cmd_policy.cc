@@ -30,7 +30,9 @@ std::vector<std::string> SplitComma(const std::string& text) {
   return parts;
 }
 
-bool ParseInt(std::string_view t, int64_t* v) {
+// The whole of `t` as an integer of T's type; false when it is not one.
+template <typename T>
+bool ParseInt(std::string_view t, T* v) {
   auto [p, ec] = std::from_chars(t.data(), t.data() + t.size(), *v);
   return ec == std::errc() && p == t.data() + t.size();
 }
@@ -99,8 +101,7 @@ CommandResult QueryPolicy(Session& s, v1::PolicyAnswer* answer) {
   const Settings& set = s.settings();
   if (!set.key.empty()) {
     uint64_t key = 0;
-    auto [p, ec] = std::from_chars(set.key.data(), set.key.data() + set.key.size(), key);
-    if (ec != std::errc() || p != set.key.data() + set.key.size()) {
+    if (!ParseInt(set.key, &key)) {
       return InvalidArgumentError("--state-key: '" + set.key +
                                   "' is not a state key (a whole number >= 0, as "
                                   "`rewards list` prints it)");
